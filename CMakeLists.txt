@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.25)
+project(teleop_vf VERSION 0.1.0 LANGUAGES CXX)
+
+# Dynamic Guidance with Pseudoadmittance Virtual Fixtures: a DDS-distributed haptic
+# teleoperation system. See README.md.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every executable lands in build/bin.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(TELEOP_BUILD_TESTS "Build the unit and integration tests" ON)
+option(TELEOP_BUILD_BENCH "Build the Google Benchmark targets" ON)
+option(TELEOP_BUILD_DDS "Build the Fast DDS nodes" ON)
+option(TELEOP_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+# Warnings as errors for our own code only (generated code gets its own flags).
+add_library(teleop_warnings INTERFACE)
+target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+if(TELEOP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(config_loader)
+add_subdirectory(sim)
+if(TELEOP_BUILD_DDS)
+  find_package(fastcdr REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)
+  add_subdirectory(idl)
+  add_subdirectory(dds)
+  add_subdirectory(master_node)
+  add_subdirectory(proxy_node)
+  add_subdirectory(slave_node)
+endif()
+add_subdirectory(tools)
+
+if(TELEOP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(TELEOP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

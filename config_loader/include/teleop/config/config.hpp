@@ -1,0 +1,130 @@
+#pragma once
+// The whole configuration of a teleoperation setup, one YAML file shared by every node and the
+// launcher (config/*.yaml). Plain structs with defaults; LoadConfigFile validates everything at
+// once and reports every problem with its key path, the expected and the found value. Unknown
+// keys are errors. Units are SI unless a key's name says otherwise (`watchdog_ms`, `rate_hz`).
+
+#include <teleop/core/engine.hpp>
+#include <teleop/core/master_plant.hpp>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace YAML {
+class Node;
+}
+
+namespace teleop::config {
+
+/// A bad configuration: what() lists every problem, one per line, "file: key: expected …, found …".
+class ConfigError : public std::runtime_error {
+ public:
+  explicit ConfigError(const std::string& message) : std::runtime_error(message) {}
+};
+
+/// The guidance curve as described in the configuration (and on the `trajectory` topic).
+struct CurveConfig {
+  std::string type = "circle";  ///< line | circle | helix | polyline | recording
+  core::Vec3 start = core::Vec3::Zero();   ///< line, m.
+  core::Vec3 end = core::Vec3::UnitX();    ///< line, m.
+  core::Vec3 centre = core::Vec3::Zero();  ///< circle, m.
+  core::Vec3 normal = core::Vec3::UnitZ();  ///< circle.
+  core::Vec3 base = core::Vec3::Zero();    ///< helix, m.
+  core::Vec3 axis = core::Vec3::UnitX();   ///< helix.
+  core::Vec3 reference = core::Vec3::Zero();  ///< circle, helix: direction of s = 0.
+  double radius = 0.05;                    ///< circle, helix, m.
+  double pitch = 0.02;                     ///< helix, m per turn.
+  double turns = 3.0;                      ///< helix.
+  std::vector<core::Vec3> points;          ///< polyline, m.
+  bool closed = false;                     ///< polyline.
+  std::string file;                        ///< recording: path of a demonstration file.
+};
+
+struct SpeedConfig {
+  std::string type = "cosine";  ///< constant | cosine | sampled | axis_cosine | recording
+  double speed = 0.0;           ///< constant, m/s.
+  double mean = 0.21;           ///< cosine, axis_cosine, m/s.
+  double amplitude = 0.2;       ///< cosine, axis_cosine, m/s.
+  double cycles = 1.0;
+  double phase = 0.0;  ///< rad.
+  std::vector<double> s;       ///< sampled.
+  std::vector<double> values;  ///< sampled, m/s.
+  core::Vec3 origin = core::Vec3::Zero();  ///< axis_cosine, m.
+  core::Vec3 axis = core::Vec3::UnitX();   ///< axis_cosine.
+  double x_start = 0.0;                    ///< axis_cosine, m.
+  double x_end = 0.1;                      ///< axis_cosine, m.
+};
+
+struct TrajectoryConfig {
+  CurveConfig curve;
+  SpeedConfig speed;
+  core::GuidanceParams guidance;
+};
+
+/// DDS settings shared by every node.
+struct DdsConfig {
+  int domain = 0;         ///< DDS domain id, 0..232.
+  std::string name_space;  ///< Inserted after "rt/" in every topic name ("" for none); key `namespace`.
+  bool udp_only = false;   ///< Disable shared memory and data sharing: UDPv4 over loopback only.
+};
+
+struct MasterNodeConfig {
+  double rate_hz = 1000.0;       ///< Control loop rate.
+  double watchdog_ms = 20.0;     ///< No valid command for this long: force fades to zero.
+  double fade_ms = 10.0;         ///< Duration of that fade.
+  double force_limit = 3.3;      ///< Largest force norm rendered, N (PHANToM Omni peak ~3.3 N).
+  double stale_ms = 50.0;        ///< A command stamped older than this is rejected.
+  std::string device = "simulated";  ///< simulated (the only device for now).
+};
+
+struct ProxyNodeConfig {
+  double master_timeout_ms = 50.0;  ///< No master state for this long: the master is lost.
+};
+
+struct SlaveNodeConfig {
+  double rate_hz = 1000.0;
+  double proxy_timeout_ms = 50.0;
+};
+
+/// Scripted operator of the simulated master (sim/): what the hand does.
+struct OperatorConfig {
+  std::string type = "tracking";  ///< step | zero | tracking
+  core::Vec3 step_force = core::Vec3(0.4, 0.0, 0.0);  ///< step, N.
+  double release_at = -1.0;  ///< step: force zero from this time on, s (< 0: never).
+  double hand_stiffness = 50.0;  ///< tracking: spring to the intended point, N/m.
+  double hand_damping = 2.0;     ///< tracking: N s/m.
+  double lead_time = 0.05;       ///< tracking: how far ahead along the guidance the hand aims, s.
+};
+
+struct SimConfig {
+  double duration = 10.0;  ///< s.
+  double rate_hz = 1000.0;
+};
+
+struct TeleopConfig {
+  core::EngineParams engine;
+  core::MasterPlantParams master_plant;
+  core::FixtureSelection fixture;
+  TrajectoryConfig trajectory;
+  DdsConfig dds;
+  MasterNodeConfig master;
+  ProxyNodeConfig proxy;
+  SlaveNodeConfig slave;
+  OperatorConfig op;  ///< key `operator`.
+  SimConfig sim;
+  core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
+};
+
+/// Loads and validates a configuration file; missing keys keep their defaults.
+/// Throws ConfigError listing every problem.
+TeleopConfig LoadConfigFile(const std::string& path);
+/// Same from YAML text; `origin` names the source in messages.
+TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin = "<text>");
+
+/// Builds the guidance field described by `trajectory` (allocates: not for the control loop).
+/// Throws ConfigError (with the core's ParameterError text) when the geometry is invalid.
+std::shared_ptr<const core::GuidanceField> BuildGuidanceField(const TrajectoryConfig& trajectory);
+
+}  // namespace teleop::config

@@ -1,0 +1,62 @@
+#pragma once
+// The proxy / fixture engine: one step per master sample. Params / State / Step: the parameters
+// are immutable and validated, the state is preallocated, Step allocates nothing, never throws,
+// and is the same code in the lockstep simulator and in the 1 kHz proxy node.
+
+#include <teleop/core/fixtures.hpp>
+
+namespace teleop::core {
+
+struct EngineParams {
+  CouplingParams coupling;
+  AdmittanceParams admittance;
+  ActiveParams active;
+  PassiveParams passive;
+  /// Time over which a force step caused by switching fixtures is faded out, s.
+  double switch_ramp_time = 0.1;
+  /// Longest step accepted, s: a longer gap (lost samples) is integrated as this long.
+  double max_step = 0.01;
+  ProblemList Validate() const;
+};
+
+struct EngineState {
+  bool initialised = false;
+  Vec3 proxy_position = Vec3::Zero();  ///< x_p, m.
+  Vec3 proxy_velocity = Vec3::Zero();  ///< xdot_p over the last step, m/s.
+  double proxy_speed_estimate = 0.0;   ///< v_p of eq. 22 (filtered |xdot_p|), m/s.
+  double s_hint = 0.0;                 ///< Last matched curve parameter (sliding window).
+  bool search_globally = true;         ///< Next match uses the global search.
+  FixtureSelection selection;          ///< Fixture in force.
+  Vec3 last_force = Vec3::Zero();      ///< Last force on the master, N.
+  Vec3 force_offset = Vec3::Zero();    ///< Switching offset being faded out, N.
+  double ramp_remaining = 0.0;         ///< s.
+};
+
+struct EngineInput {
+  Vec3 master_position = Vec3::Zero();  ///< x_m, m.
+  Vec3 master_velocity = Vec3::Zero();  ///< xdot_m, m/s (eq. 13 only).
+  double dt = 0.001;                    ///< Time since the previous step, s.
+};
+
+struct EngineOutput {
+  bool valid = false;                   ///< False: input rejected (non-finite), force zero.
+  Vec3 force_on_master = Vec3::Zero();  ///< f_cm to render on the master, N.
+  GuidanceSample guidance;              ///< Field at the tool (proxy; master for eq. 13).
+  double speed_gain = 0.0;              ///< k_S used, m/(N s).
+  bool forward = true;                  ///< Passive: delta_d . f_r >= 0 (eq. 20) or eq. 21.
+};
+
+/// Puts the proxy on the master (no coupling force) and forgets the match: call when a master
+/// (re)appears so no force spike reaches the operator.
+void ResetEngine(EngineState& state, const Vec3& master_position, FixtureSelection selection);
+/// Call after the guidance field was replaced: the next match searches the whole curve.
+void OnGuidanceChanged(EngineState& state);
+
+/// One engine step. `selection` may change between steps: the force on the master stays
+/// continuous (the proxy state carries over; any remaining step is faded out over
+/// switch_ramp_time). Non-finite input: output.valid = false, zero force, state untouched.
+EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
+                        FixtureSelection selection, EngineState& state,
+                        const EngineInput& input) noexcept;
+
+}  // namespace teleop::core

@@ -1,0 +1,131 @@
+#include <teleop/core/engine.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::core {
+
+ProblemList EngineParams::Validate() const {
+  ProblemList problems;
+  problems.Append("coupling", coupling.Validate());
+  problems.Append("admittance", admittance.Validate());
+  problems.Append("active", active.Validate());
+  problems.Append("passive", passive.Validate());
+  problems.Require(std::isfinite(switch_ramp_time) && switch_ramp_time >= 0.0, "switch_ramp_time",
+                   "a finite time >= 0 s", switch_ramp_time);
+  problems.Require(std::isfinite(max_step) && max_step > 0.0 && max_step <= 1.0, "max_step",
+                   "a time in (0, 1] s", max_step);
+  return problems;
+}
+
+void ResetEngine(EngineState& state, const Vec3& master_position, FixtureSelection selection) {
+  state.initialised = true;
+  state.proxy_position = master_position;
+  state.proxy_velocity.setZero();
+  state.proxy_speed_estimate = 0.0;
+  state.search_globally = true;
+  state.selection = selection;
+  state.last_force.setZero();
+  state.force_offset.setZero();
+  state.ramp_remaining = 0.0;
+}
+
+void OnGuidanceChanged(EngineState& state) { state.search_globally = true; }
+
+namespace {
+GuidanceSample Match(const GuidanceField& field, EngineState& state, const Vec3& x) {
+  const GuidanceSample sample =
+      state.search_globally ? field.Evaluate(x) : field.EvaluateNear(x, state.s_hint);
+  state.s_hint = sample.s;
+  state.search_globally = false;
+  return sample;
+}
+}  // namespace
+
+EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
+                        FixtureSelection selection, EngineState& state,
+                        const EngineInput& input) noexcept {
+  EngineOutput output;
+  if (!input.master_position.allFinite() || !input.master_velocity.allFinite() ||
+      !std::isfinite(input.dt)) {
+    return output;  // valid = false, zero force, state untouched.
+  }
+  const Vec3& x_master = input.master_position;
+  const double dt = std::clamp(input.dt, 0.0, params.max_step);
+  if (!state.initialised) ResetEngine(state, x_master, selection);
+
+  const bool switching = selection != state.selection;
+  if (switching && state.selection.kind == FixtureKind::kDirectActive &&
+      selection.kind != FixtureKind::kDirectActive) {
+    // Place the proxy so that the coupling force equals the force being rendered (eq. 9).
+    state.proxy_position = x_master + state.last_force / params.coupling.stiffness;
+  }
+  const double k_sv = params.admittance.velocity_scale;
+  Vec3 force;
+  if (selection.kind == FixtureKind::kDirectActive) {
+    // Eq. 13: f_cm = k_pf (v_d delta_d - xdot_m), evaluated at the master.
+    output.guidance = Match(field, state, x_master);
+    const GuidanceSample& g = output.guidance;
+    force = selection.speed_guidance
+                ? Vec3(params.active.velocity_gain *
+                       (g.speed * g.direction - input.master_velocity))
+                : Vec3(params.active.direction_force * g.direction);
+    state.proxy_velocity = input.master_velocity;
+    state.proxy_position = x_master;
+    output.speed_gain = k_sv;
+  } else {
+    output.guidance = Match(field, state, state.proxy_position);
+    const GuidanceSample& g = output.guidance;
+    ProxyLaw law;
+    Vec3 direction = g.direction;
+    switch (selection.kind) {
+      case FixtureKind::kPassive: {
+        output.speed_gain =
+            SpeedGain(params.admittance, selection.speed_guidance, g.speed,
+                      state.proxy_speed_estimate);
+        output.forward = g.direction.dot(x_master - state.proxy_position) >= 0.0;
+        law = PassiveLaw(params.coupling, params.passive, output.speed_gain, output.forward);
+        break;
+      }
+      case FixtureKind::kActive:
+        output.speed_gain = k_sv;
+        law = ActiveLaw(params.coupling, params.active, k_sv, selection.speed_guidance, g.speed);
+        break;
+      default:  // kFreehand
+        output.speed_gain = k_sv;
+        law = FreehandLaw(params.coupling, k_sv);
+        direction.setZero();
+        break;
+    }
+    const Vec3 previous = state.proxy_position;
+    state.proxy_position = AdvanceProxy(law, direction, x_master, previous, dt);
+    if (dt > 0.0) state.proxy_velocity = (state.proxy_position - previous) / dt;
+    force = params.coupling.stiffness * (state.proxy_position - x_master);  // eq. 9
+  }
+
+  // Speed estimate v_p for eq. 22.
+  const double speed = state.proxy_velocity.norm();
+  if (params.admittance.speed_filter_cutoff > 0.0) {
+    const double blend = -std::expm1(-6.283185307179586 * params.admittance.speed_filter_cutoff * dt);
+    state.proxy_speed_estimate += blend * (speed - state.proxy_speed_estimate);
+  } else {
+    state.proxy_speed_estimate = speed;
+  }
+
+  // Fade out any step that the switch caused, so the force on the master stays continuous.
+  if (switching) {
+    state.selection = selection;
+    state.force_offset = state.last_force - force;
+    state.ramp_remaining = params.switch_ramp_time;
+  }
+  if (state.ramp_remaining > 0.0 && params.switch_ramp_time > 0.0) {
+    force += (state.ramp_remaining / params.switch_ramp_time) * state.force_offset;
+    state.ramp_remaining = std::max(0.0, state.ramp_remaining - dt);
+  }
+  state.last_force = force;
+  output.force_on_master = force;
+  output.valid = true;
+  return output;
+}
+
+}  // namespace teleop::core

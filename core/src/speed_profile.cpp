@@ -1,0 +1,130 @@
+#include <teleop/core/speed_profile.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::core {
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+
+template <class... Ts>
+struct Overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+Overloaded(Ts...) -> Overloaded<Ts...>;
+
+void RequireCosine(ProblemList& problems, double mean, double amplitude, double cycles,
+                   double phase) {
+  problems.Require(std::isfinite(mean), "mean", "a finite speed in m/s", mean);
+  problems.Require(std::isfinite(amplitude), "amplitude", "a finite speed in m/s", amplitude);
+  problems.Require(std::isfinite(cycles), "cycles", "a finite number", cycles);
+  problems.Require(std::isfinite(phase), "phase", "a finite angle in rad", phase);
+  if (std::isfinite(mean) && std::isfinite(amplitude)) {
+    problems.Require(mean - std::abs(amplitude) >= 0.0, "mean",
+                     ">= |amplitude| = " + FormatNumber(std::abs(amplitude)) +
+                         " (a speed profile never goes negative)",
+                     mean);
+  }
+}
+}  // namespace
+
+void SpeedProfile::Validate() {
+  ProblemList problems;
+  std::visit(Overloaded{
+                 [&](const ConstantSpeed& p) {
+                   problems.Require(std::isfinite(p.speed) && p.speed >= 0.0, "speed",
+                                    "a finite speed >= 0 m/s", p.speed);
+                 },
+                 [&](const CosineSpeed& p) {
+                   RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
+                 },
+                 [&](const SampledSpeed& p) {
+                   problems.Require(!p.s.empty(), "s", "at least one sample", "none");
+                   problems.Require(p.s.size() == p.speed.size(), "speed",
+                                    std::to_string(p.s.size()) + " values (one per s)",
+                                    std::to_string(p.speed.size()) + " values");
+                   for (std::size_t i = 0; i < p.s.size(); ++i) {
+                     const std::string key = "s[" + std::to_string(i) + "]";
+                     problems.Require(std::isfinite(p.s[i]) && p.s[i] >= 0.0 && p.s[i] <= 1.0,
+                                      key, "a value in [0, 1]", p.s[i]);
+                     if (i > 0 && std::isfinite(p.s[i])) {
+                       problems.Require(p.s[i] > p.s[i - 1], key,
+                                        "> s[" + std::to_string(i - 1) +
+                                            "] = " + FormatNumber(p.s[i - 1]) +
+                                            " (strictly increasing)",
+                                        p.s[i]);
+                     }
+                   }
+                   for (std::size_t i = 0; i < p.speed.size(); ++i) {
+                     problems.Require(std::isfinite(p.speed[i]) && p.speed[i] >= 0.0,
+                                      "speed[" + std::to_string(i) + "]",
+                                      "a finite speed >= 0 m/s", p.speed[i]);
+                   }
+                 },
+                 [&](AxisCosineSpeed& p) {
+                   problems.Require(p.axis.allFinite() && p.axis.norm() > 1e-12, "axis",
+                                    "a finite non-zero direction", FormatVector(p.axis));
+                   problems.Require(p.origin.allFinite(), "origin", "a finite point in m",
+                                    FormatVector(p.origin));
+                   problems.Require(std::isfinite(p.x_start), "x_start", "a finite position in m",
+                                    p.x_start);
+                   problems.Require(std::isfinite(p.x_end) && p.x_end != p.x_start, "x_end",
+                                    "a finite position in m different from x_start = " +
+                                        FormatNumber(p.x_start),
+                                    p.x_end);
+                   RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
+                   if (problems.empty()) p.axis.normalize();
+                 },
+             },
+             profile_);
+  problems.ThrowIfAny();
+}
+
+double SpeedProfile::At(double s, const Vec3& point) const {
+  return std::visit(
+      Overloaded{
+          [](const ConstantSpeed& p) { return p.speed; },
+          [s](const CosineSpeed& p) {
+            return std::max(0.0, p.mean + p.amplitude * std::cos(kTwoPi * p.cycles * s + p.phase));
+          },
+          [s](const SampledSpeed& p) {
+            if (s <= p.s.front()) return p.speed.front();
+            if (s >= p.s.back()) return p.speed.back();
+            const auto upper = std::upper_bound(p.s.begin(), p.s.end(), s);
+            const std::size_t i = static_cast<std::size_t>(upper - p.s.begin());
+            const double w = (s - p.s[i - 1]) / (p.s[i] - p.s[i - 1]);
+            return (1.0 - w) * p.speed[i - 1] + w * p.speed[i];
+          },
+          [&point](const AxisCosineSpeed& p) {
+            const double x = p.axis.dot(point - p.origin);
+            const double u = std::clamp((x - p.x_start) / (p.x_end - p.x_start), 0.0, 1.0);
+            return std::max(0.0, p.mean + p.amplitude * std::cos(kTwoPi * p.cycles * u + p.phase));
+          },
+      },
+      profile_);
+}
+
+double SpeedProfile::Minimum() const {
+  return std::visit(
+      Overloaded{
+          [](const ConstantSpeed& p) { return p.speed; },
+          [](const CosineSpeed& p) { return p.mean - std::abs(p.amplitude); },
+          [](const SampledSpeed& p) { return *std::min_element(p.speed.begin(), p.speed.end()); },
+          [](const AxisCosineSpeed& p) { return p.mean - std::abs(p.amplitude); },
+      },
+      profile_);
+}
+
+double SpeedProfile::Maximum() const {
+  return std::visit(
+      Overloaded{
+          [](const ConstantSpeed& p) { return p.speed; },
+          [](const CosineSpeed& p) { return p.mean + std::abs(p.amplitude); },
+          [](const SampledSpeed& p) { return *std::max_element(p.speed.begin(), p.speed.end()); },
+          [](const AxisCosineSpeed& p) { return p.mean + std::abs(p.amplitude); },
+      },
+      profile_);
+}
+
+}  // namespace teleop::core

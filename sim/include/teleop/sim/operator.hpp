@@ -1,0 +1,35 @@
+#pragma once
+// Scripted operators for headless runs: the hand that pushes the simulated master.
+
+#include <teleop/config/config.hpp>
+#include <teleop/core/guidance_field.hpp>
+
+#include <memory>
+
+namespace teleop::sim {
+
+struct OperatorInput {
+  double time = 0.0;                          ///< s since start.
+  core::Vec3 master_position = core::Vec3::Zero();  ///< m.
+  core::Vec3 master_velocity = core::Vec3::Zero();  ///< m/s.
+};
+
+/// step: a constant force (section V), optionally released; zero: no hand; tracking: a hand that
+/// follows the guidance curve at its speed profile through a spring-damper (a simple intention).
+class ScriptedOperator {
+ public:
+  /// `path` is needed by `tracking` only (may be null otherwise). Throws ConfigError if missing.
+  ScriptedOperator(const config::OperatorConfig& params,
+                   std::shared_ptr<const core::GuidanceField> path);
+  /// Force of the hand on the master, N. Never allocates.
+  core::Vec3 HandForce(const OperatorInput& input) noexcept;
+
+ private:
+  config::OperatorConfig params_;
+  std::shared_ptr<const core::GuidanceField> path_;
+  double s_intended_ = 0.0;
+  double last_time_ = 0.0;
+  bool started_ = false;
+};
+
+}  // namespace teleop::sim

@@ -1,0 +1,30 @@
+include(GoogleTest)
+
+# One executable per test file, named after it; ctest sees every GoogleTest case.
+function(teleop_add_gtest source)
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main teleop_warnings)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "TELEOP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endfunction()
+
+file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp)
+foreach(test ${core_tests})
+  teleop_add_gtest(${test} teleop_core)
+endforeach()
+
+file(GLOB config_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/config/*_test.cpp)
+foreach(test ${config_tests})
+  teleop_add_gtest(${test} teleop_config)
+endforeach()
+
+file(GLOB sim_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
+foreach(test ${sim_tests})
+  teleop_add_gtest(${test} teleop_sim teleop_config)
+endforeach()
+
+if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()

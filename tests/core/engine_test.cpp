@@ -1,0 +1,165 @@
+#include <teleop/core/engine.hpp>
+#include <teleop/core/master_plant.hpp>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+// Counts every heap allocation of this test program.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace teleop::core {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::vector<Vec3> FigureEight(int n) {
+  std::vector<Vec3> points;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * kPi * i / n;
+    points.emplace_back(0.05 * std::sin(t), 0.03 * std::sin(2 * t), 0.0);
+  }
+  return points;
+}
+
+const FixtureSelection kAll[] = {
+    {FixtureKind::kFreehand, false},     {FixtureKind::kDirectActive, true},
+    {FixtureKind::kDirectActive, false}, {FixtureKind::kActive, true},
+    {FixtureKind::kActive, false},       {FixtureKind::kPassive, true},
+    {FixtureKind::kPassive, false},
+};
+
+TEST(Engine, StepAllocatesNothing) {
+  EngineParams params;
+  params.active.velocity_gain = 1.0;
+  GuidanceParams guidance;
+  guidance.window_length = 0.01;
+  const GuidanceField fields[] = {
+      GuidanceField(Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), CosineSpeed{0.21, 0.2}, guidance),
+      GuidanceField(Polyline(FigureEight(2000), true), ConstantSpeed{0.1}, guidance),
+      GuidanceField(Helix(Vec3::Zero(), Vec3::UnitX(), 0.03, 0.01, 4), ConstantSpeed{0.1},
+                    guidance),
+  };
+  for (const GuidanceField& field : fields) {
+    for (const FixtureSelection& selection : kAll) {
+      EngineState state;
+      MasterPlantState master;
+      master.position = Vec3(0.05, 0.001, 0.0);
+      const long before = g_allocations.load();
+      for (int i = 0; i < 2000; ++i) {
+        EngineInput input;
+        input.master_position = master.position;
+        input.master_velocity = master.velocity;
+        const EngineOutput out = StepEngine(params, field, selection, state, input);
+        StepMasterPlant(MasterPlantParams{}, master, out.force_on_master + Vec3(0.1, 0.2, 0.0),
+                        input.dt);
+      }
+      EXPECT_EQ(g_allocations.load() - before, 0) << ToString(selection.kind);
+    }
+  }
+}
+
+TEST(Engine, SwitchingFixturesDoesNotMakeTheForceJump) {
+  EngineParams params;
+  params.active.velocity_gain = 1.0;
+  params.active.direction_force = 0.3;
+  MasterPlantParams plant;
+  plant.damping = 0.5;
+  GuidanceParams guidance;
+  const GuidanceField field(Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), CosineSpeed{0.21, 0.2},
+                            guidance);
+  MasterPlantState master;
+  master.position = Vec3(0.05, 0.0, 0.0);
+  EngineState state;
+  Vec3 previous_force = Vec3::Zero();
+  double largest_change_while_steady = 0.0, largest_change_at_switch = 0.0;
+  int index = 0;
+  for (int i = 0; i < 30000; ++i) {
+    if (i % 700 == 0) index = (index + 3) % 7;  // Every pair of fixtures in turn.
+    const bool switch_step = i % 700 == 0 && i > 0;
+    EngineInput input;
+    input.master_position = master.position;
+    input.master_velocity = master.velocity;
+    // A hand pulling around the circle.
+    const Vec3 hand = 0.3 * Vec3(-master.position.y(), master.position.x(), 0).normalized() +
+                      5.0 * (0.05 - master.position.norm()) * master.position.normalized();
+    const EngineOutput out = StepEngine(params, field, kAll[index], state, input);
+    const double change = (out.force_on_master - previous_force).norm();
+    if (i > 0) {
+      if (switch_step) largest_change_at_switch = std::max(largest_change_at_switch, change);
+      else largest_change_while_steady = std::max(largest_change_while_steady, change);
+    }
+    previous_force = out.force_on_master;
+    StepMasterPlant(plant, master, out.force_on_master + hand, input.dt);
+  }
+  // The step at a switch is no larger than the ordinary change from one period to the next.
+  EXPECT_LE(largest_change_at_switch, 1.5 * largest_change_while_steady + 1e-9);
+}
+
+TEST(Engine, NonFiniteInputIsRejectedAndLeavesTheStateAlone) {
+  EngineParams params;
+  const GuidanceField field(LineSegment(Vec3::Zero(), Vec3::UnitX()), ConstantSpeed{0.1},
+                            GuidanceParams{});
+  EngineState state;
+  EngineInput input;
+  input.master_position = Vec3(0.1, 0.01, 0);
+  StepEngine(params, field, {}, state, input);
+  const EngineState before = state;
+  for (double bad : {NAN, INFINITY}) {
+    EngineInput broken = input;
+    broken.master_position.y() = bad;
+    const EngineOutput out = StepEngine(params, field, {}, state, broken);
+    EXPECT_FALSE(out.valid);
+    EXPECT_EQ(out.force_on_master, Vec3::Zero());
+    EXPECT_EQ(state.proxy_position, before.proxy_position);
+    broken = input;
+    broken.dt = bad;
+    EXPECT_FALSE(StepEngine(params, field, {}, state, broken).valid);
+  }
+}
+
+TEST(Engine, ResetPutsTheProxyOnTheMasterSoNoForceSpikes) {
+  EngineParams params;
+  const GuidanceField field(LineSegment(Vec3::Zero(), Vec3::UnitX()), ConstantSpeed{0.1},
+                            GuidanceParams{});
+  EngineState state;
+  EngineInput input;
+  input.master_position = Vec3(0.2, 0.0, 0.0);
+  StepEngine(params, field, {}, state, input);
+  // The master reappears far away: after a reset the first force is tiny.
+  ResetEngine(state, Vec3(0.8, 0.1, 0.0), {});
+  input.master_position = Vec3(0.8, 0.1, 0.0);
+  const EngineOutput out = StepEngine(params, field, {}, state, input);
+  EXPECT_LT(out.force_on_master.norm(), 1e-3);
+}
+
+TEST(Engine, LongGapsAreIntegratedAsMaxStep) {
+  EngineParams params;
+  params.max_step = 0.005;
+  const GuidanceField field(LineSegment(Vec3::Zero(), Vec3::UnitX()), ConstantSpeed{0.0},
+                            GuidanceParams{});
+  const FixtureSelection freehand{FixtureKind::kFreehand, false};
+  EngineState a, b;
+  ResetEngine(a, Vec3::Zero(), freehand);
+  ResetEngine(b, Vec3::Zero(), freehand);
+  EngineInput input;
+  input.master_position = Vec3(0.5, 0, 0);
+  input.dt = 10.0;
+  StepEngine(params, field, freehand, a, input);
+  input.dt = 0.005;
+  StepEngine(params, field, freehand, b, input);
+  EXPECT_EQ(a.proxy_position, b.proxy_position);
+}
+
+}  // namespace
+}  // namespace teleop::core

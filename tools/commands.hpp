@@ -1,0 +1,13 @@
+#pragma once
+// Subcommands of build/bin/teleop, registered by the part of the project that owns them.
+
+#include <CLI/CLI.hpp>
+
+namespace teleop::tools {
+
+/// `teleop sim ...`: in-process lockstep simulations (sim_commands.cpp).
+void RegisterSimCommands(CLI::App& app, int& exit_code);
+/// `teleop launch|fixture|trajectory|echo|status ...`: the distributed system (dds_commands.cpp).
+void RegisterDdsCommands(CLI::App& app, int& exit_code);
+
+}  // namespace teleop::tools

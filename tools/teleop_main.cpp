@@ -1,0 +1,33 @@
+// build/bin/teleop: one entry point for simulations, launching and steering the system.
+#include "commands.hpp"
+
+#include <teleop/config/config.hpp>
+#include <teleop/core/types.hpp>
+
+#include <iostream>
+
+int main(int argc, char** argv) {
+  CLI::App app{"teleop: DDS-distributed haptic teleoperation with velocity-guiding virtual "
+               "fixtures (Dynamic Guidance with Pseudoadmittance Virtual Fixtures)"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  teleop::tools::RegisterSimCommands(app, exit_code);
+#ifdef TELEOP_WITH_DDS
+  teleop::tools::RegisterDdsCommands(app, exit_code);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  } catch (const teleop::config::ConfigError& error) {
+    std::cerr << "teleop: " << error.what() << "\n";
+    return 2;
+  } catch (const teleop::core::ParameterError& error) {
+    std::cerr << "teleop: invalid parameters:\n" << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "teleop: " << error.what() << "\n";
+    return 1;
+  }
+  return exit_code;
+}
