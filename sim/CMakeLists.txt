@@ -1,4 +1,6 @@
-# Simulated operators and the in-process lockstep simulator (headless runs, section V).
-add_library(teleop_sim src/operator.cpp src/lockstep.cpp src/section5.cpp)
+# Simulated operators, the in-process lockstep simulator (headless runs, section V) and the
+# section VI experiments. Every source in src/ belongs to the library.
+file(GLOB teleop_sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(teleop_sim ${teleop_sim_sources})
 target_include_directories(teleop_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_sim PUBLIC teleop_core teleop_config PRIVATE teleop_warnings)

@@ -7,6 +7,9 @@ namespace teleop::tools {
 
 /// `teleop sim ...`: in-process lockstep simulations (sim_commands.cpp).
 void RegisterSimCommands(CLI::App& app, int& exit_code);
+/// `teleop sim experiment ...`: the paper's section VI experiments (experiment_commands.cpp),
+/// added under the `sim` subcommand.
+void RegisterExperimentCommands(CLI::App& sim, int& exit_code);
 /// `teleop launch|fixture|trajectory|echo|status ...`: the distributed system (dds_commands.cpp).
 void RegisterDdsCommands(CLI::App& app, int& exit_code);
 

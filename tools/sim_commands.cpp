@@ -29,6 +29,7 @@ struct StepOptions {
   std::string speed_guidance = "on";
   double duration = 20.0;
   double release_at = -1.0;
+  double rate = 1000.0;
   std::string csv;
 };
 
@@ -57,7 +58,7 @@ void WriteTrace(const std::string& path, const std::vector<sim::SimSample>& samp
   out << "t,x_m,v_m,x_p,v_p,f_h,f_cm\n";
   char line[256];
   for (const auto& s : samples) {
-    std::snprintf(line, sizeof line, "%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.time,
+    std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.time,
                   s.master_position.x(), s.master_velocity.x(), s.proxy_position.x(),
                   s.proxy_velocity.x(), s.hand_force.x(), s.coupling_force.x());
     out << line;
@@ -67,9 +68,10 @@ void WriteTrace(const std::string& path, const std::vector<sim::SimSample>& samp
 
 void RunStep(const StepOptions& options) {
   const config::TeleopConfig base = config::LoadConfigFile(options.config);
-  const config::TeleopConfig config = sim::Section5Config(
+  config::TeleopConfig config = sim::Section5Config(
       base, ParseSelection(options.fixture, options.speed_guidance), options.duration,
       options.release_at);
+  config.sim.rate_hz = options.rate;
   WriteTrace(options.csv, sim::RunSimulation(config));
 }
 
@@ -164,6 +166,9 @@ void RunFigures(const FiguresOptions& options) {
 void RegisterSimCommands(CLI::App& app, int& exit_code) {
   CLI::App* sim = app.add_subcommand("sim", "in-process lockstep simulations (section V)");
   sim->require_subcommand(1);
+#ifdef TELEOP_WITH_EXPERIMENTS
+  RegisterExperimentCommands(*sim, exit_code);
+#endif
 
   auto step_options = std::make_shared<StepOptions>();
   CLI::App* step = sim->add_subcommand("step", "1-DOF step response of section V");
@@ -178,6 +183,8 @@ void RegisterSimCommands(CLI::App& app, int& exit_code) {
   step->add_option("--release-at", step_options->release_at,
                    "hand force zero from this time on, s (zero-input response)")
       ->check(CLI::NonNegativeNumber);
+  step->add_option("--rate", step_options->rate, "simulation rate, Hz (one row per period)")
+      ->check(CLI::Range(10.0, 1e6));
   step->add_option("--csv", step_options->csv, "output CSV: t,x_m,v_m,x_p,v_p,f_h,f_cm")
       ->required();
   step->callback([step_options, &exit_code] {

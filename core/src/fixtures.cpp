@@ -77,10 +77,11 @@ ProblemList PassiveParams::Validate() const {
 double SpeedGain(const AdmittanceParams& params, bool speed_guidance, double desired_speed,
                  double proxy_speed) {
   if (!speed_guidance) return params.velocity_scale;
-  const double exponent =
-      std::clamp(params.speed_gain * (desired_speed - proxy_speed),
-                 std::log(params.min_speed_factor), std::log(params.max_speed_factor));
-  return params.velocity_scale * std::exp(exponent);  // eq. 22
+  // exp overflows to +inf or underflows to 0 for huge errors; the clamp then bounds it (IEEE
+  // arithmetic, no trap), which saves two logarithms per step.
+  const double factor = std::clamp(std::exp(params.speed_gain * (desired_speed - proxy_speed)),
+                                   params.min_speed_factor, params.max_speed_factor);
+  return params.velocity_scale * factor;  // eq. 22
 }
 
 namespace {
