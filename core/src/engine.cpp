@@ -47,7 +47,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
                         const EngineInput& input) noexcept {
   EngineOutput output;
   if (!input.master_position.allFinite() || !input.master_velocity.allFinite() ||
-      !std::isfinite(input.dt)) {
+      !input.external_force.allFinite() || !std::isfinite(input.dt)) {
     return output;  // valid = false, zero force, state untouched.
   }
   const Vec3& x_master = input.master_position;
@@ -76,6 +76,9 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   } else {
     output.guidance = Match(field, state, state.proxy_position);
     const GuidanceSample& g = output.guidance;
+    // An external force f on the proxy adds to K_r (x_m - x_p): the laws act as if the master
+    // stood at x_m + f / K_r, so the same exact integration holds.
+    const Vec3 x_pull = x_master + input.external_force / params.coupling.stiffness;
     ProxyLaw law;
     Vec3 direction = g.direction;
     switch (selection.kind) {
@@ -83,7 +86,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
         output.speed_gain =
             SpeedGain(params.admittance, selection.speed_guidance, g.speed,
                       state.proxy_speed_estimate);
-        output.forward = g.direction.dot(x_master - state.proxy_position) >= 0.0;
+        output.forward = g.direction.dot(x_pull - state.proxy_position) >= 0.0;
         law = PassiveLaw(params.coupling, params.passive, output.speed_gain, output.forward);
         break;
       }
@@ -98,7 +101,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
         break;
     }
     const Vec3 previous = state.proxy_position;
-    state.proxy_position = AdvanceProxy(law, direction, x_master, previous, dt);
+    state.proxy_position = AdvanceProxy(law, direction, x_pull, previous, dt);
     if (dt > 0.0) state.proxy_velocity = (state.proxy_position - previous) / dt;
     force = params.coupling.stiffness * (state.proxy_position - x_master);  // eq. 9
   }

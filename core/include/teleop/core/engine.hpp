@@ -36,6 +36,9 @@ struct EngineInput {
   Vec3 master_position = Vec3::Zero();  ///< x_m, m.
   Vec3 master_velocity = Vec3::Zero();  ///< xdot_m, m/s (eq. 13 only).
   double dt = 0.001;                    ///< Time since the previous step, s.
+  /// Other forces on the proxy, N: the slaves' couplings (-force_scale f_slave, summed over the
+  /// slaves). Proxy-based fixtures only; eq. 13 has no proxy.
+  Vec3 external_force = Vec3::Zero();
 };
 
 struct EngineOutput {
