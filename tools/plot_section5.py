@@ -33,10 +33,12 @@ def main(out):
         for guidance, style in (("off", "-"), ("on", "--")):
             trace = read(f"{out}/step_{fixture}_sg_{guidance}.csv")
             ax.plot(trace["t"], trace["v_m"], style, label=f"master velocity, speed guidance {guidance}")
+        released = max(t for t, f in zip(trace["t"], trace["f_h"]) if f != 0.0)
         if fixture == "active":
-            ax.plot(analytic["t"], analytic["v_m"], ":", color="k", label="closed form of G(s)")
-        ax.axvline(x=max(t for t, f in zip(trace["t"], trace["f_h"]) if f != 0.0), color="0.7",
-                   lw=0.8, label="hand released")
+            shown = [(t, v) for t, v in zip(analytic["t"], analytic["v_m"]) if t <= released]
+            ax.plot([t for t, _ in shown], [v for _, v in shown], ":", color="k",
+                    label="closed form of G(s) (step, until release)")
+        ax.axvline(x=released, color="0.7", lw=0.8, label="hand released")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("master velocity")
         ax.set_title(f"Fig. {number}: {fixture} fixture, master response to a step of 0.4 (table I)")
