@@ -3,4 +3,4 @@
 file(GLOB teleop_sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(teleop_sim ${teleop_sim_sources})
 target_include_directories(teleop_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(teleop_sim PUBLIC teleop_core teleop_config PRIVATE teleop_warnings)
+target_link_libraries(teleop_sim PUBLIC teleop_core teleop_config teleop_recording PRIVATE teleop_warnings)

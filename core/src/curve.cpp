@@ -28,7 +28,7 @@ constexpr double kTieAbsoluteSquared = 1e-20;  // m^2
 constexpr double kParallelTolerance = 1e-9;
 
 // Segments per leaf of the polyline's bounding-volume hierarchy.
-constexpr std::uint32_t kLeafSegments = 4;
+constexpr std::uint32_t kLeafSegments = 8;
 // Halving from at most kMaxSamples segments gives a depth <= 30; a depth-first traversal that
 // pushes both children holds at most depth + 1 entries.
 constexpr std::size_t kMaxSamples = std::size_t{1} << 30;
@@ -69,6 +69,13 @@ bool IsBetter(double d2, double s, double best_d2, double best_s, double s_hint,
 /// True when nothing at squared distance >= lower_bound (m^2) can beat best_d2.
 bool CannotBeat(double lower_bound, double best_d2) {
   return best_d2 < kInfinity && lower_bound > best_d2 + TieMargin(best_d2);
+}
+
+/// Squared distance (m^2) from x to an axis-aligned box; 0 inside.
+double BoxDistanceSquared(const Eigen::Vector3d& lower, const Eigen::Vector3d& upper,
+                          const Vec3& x) {
+  const Vec3 outside = (lower - x).cwiseMax(x - upper).cwiseMax(0.0);
+  return outside.squaredNorm();
 }
 
 /// Unit vector normal to `unit_axis`: `reference` projected on the plane normal to the axis, or
@@ -115,8 +122,8 @@ LineSegment::LineSegment(const Vec3& start, const Vec3& end)
   RequireFinite(problems, "end", end);
   if (problems.empty()) {
     length_ = (end - start).norm();
-    problems.Require(length_ > 0.0, "end",
-                     "a point different from start (dT/ds != 0, eq. 1)", FormatVector(end));
+    problems.Require(length_ > 0.0, "end", "a point different from start (dT/ds != 0, eq. 1)",
+                     FormatVector(end));
     problems.Require(std::isfinite(length_), "end", "a finite distance from start in metres",
                      length_);
   }
@@ -142,7 +149,10 @@ CurvePoint LineSegment::Closest(const Vec3& x) const {
 // Circle
 
 Circle::Circle(const Vec3& centre, const Vec3& normal, double radius, const Vec3& reference)
-    : centre_(centre), normal_(Vec3::UnitZ()), u_(Vec3::UnitX()), v_(Vec3::UnitY()),
+    : centre_(centre),
+      normal_(Vec3::UnitZ()),
+      u_(Vec3::UnitX()),
+      v_(Vec3::UnitY()),
       radius_(radius) {
   ProblemList problems;
   RequireFinite(problems, "centre", centre);
@@ -189,8 +199,16 @@ CurvePoint Circle::Closest(const Vec3& x) const {
 
 Helix::Helix(const Vec3& base, const Vec3& axis, double radius, double pitch, double turns,
              const Vec3& reference)
-    : base_(base), axis_(Vec3::UnitZ()), u_(Vec3::UnitX()), v_(Vec3::UnitY()), radius_(radius),
-      pitch_(pitch), turns_(turns), length_(0.0), rise_per_radian_(0.0), total_angle_(0.0) {
+    : base_(base),
+      axis_(Vec3::UnitZ()),
+      u_(Vec3::UnitX()),
+      v_(Vec3::UnitY()),
+      radius_(radius),
+      pitch_(pitch),
+      turns_(turns),
+      length_(0.0),
+      rise_per_radian_(0.0),
+      total_angle_(0.0) {
   ProblemList problems;
   RequireFinite(problems, "base", base);
   RequireDirection(problems, "axis", axis);
@@ -206,8 +224,7 @@ Helix::Helix(const Vec3& base, const Vec3& axis, double radius, double pitch, do
   if (problems.empty()) {
     length_ = turns * std::hypot(kTwoPi * radius, pitch);
     problems.Require(std::isfinite(length_), "turns",
-                     "a helix of finite length (turns * sqrt((2 pi radius)^2 + pitch^2))",
-                     length_);
+                     "a helix of finite length (turns * sqrt((2 pi radius)^2 + pitch^2))", length_);
   }
   problems.ThrowIfAny();
   axis_ = axis.normalized();
@@ -305,10 +322,13 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
     double upper = 0.0;
     const double centre = window_of(k, lower, upper);
     if (lower > upper) return kInfinity;
-    const double axial_gap = std::max({lower - theta_axial, theta_axial - upper, 0.0});
-    const double angle_gap = std::max({lower - centre, centre - upper, 0.0});
+    // Heights c theta over the window span [min, max] (m); the gap to the height of x.
+    const double rise_low = std::min(c * lower, c * upper);
+    const double rise_high = std::max(c * lower, c * upper);
+    const double axial_gap = std::max({rise_low - axial, axial - rise_high, 0.0});  // m.
+    const double angle_gap = std::max({lower - centre, centre - upper, 0.0});       // rad.
     const double half_sine = std::sin(0.5 * std::min(angle_gap, kPi));
-    return radial_squared + c * c * axial_gap * axial_gap + 4.0 * rho_r * half_sine * half_sine;
+    return radial_squared + axial_gap * axial_gap + 4.0 * rho_r * half_sine * half_sine;
   };
 
   double best_d2 = kInfinity;
@@ -331,9 +351,10 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
     double bracket_high = std::min(upper, centre + half_middle);
     if (!(bracket_low < bracket_high)) return;
     if (!(half_derivative(bracket_low) < 0.0 && half_derivative(bracket_high) > 0.0)) return;
-    // Safeguarded Newton: h increases on the bracket, so the root is unique.
+    // Safeguarded Newton: h increases on the bracket, so the root is unique. A Newton step that
+    // leaves the bracket is replaced by bisection; a step below the resolution of theta ends it.
     double theta = std::min(std::max(centre, bracket_low), bracket_high);
-    for (int iteration = 0; iteration < 60; ++iteration) {
+    for (int iteration = 0; iteration < 100; ++iteration) {
       const double value = half_derivative(theta);
       if (value == 0.0) break;
       if (value < 0.0) {
@@ -341,21 +362,25 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
       } else {
         bracket_high = theta;
       }
-      const double slope = rho_r * std::cos(theta - phi) + c * c;
-      double next = theta - value / slope;
-      if (!(next > bracket_low && next < bracket_high)) next = 0.5 * (bracket_low + bracket_high);
-      const double step = std::abs(next - theta);
-      theta = next;
-      if (step <= 1e-15 * (1.0 + std::abs(theta)) ||
-          bracket_high - bracket_low <= 1e-15 * (1.0 + std::abs(theta))) {
+      const double tolerance =
+          4.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(theta));
+      const double newton_step = value / (rho_r * std::cos(theta - phi) + c * c);
+      if (std::abs(newton_step) <= tolerance) {
+        theta = std::min(std::max(theta - newton_step, bracket_low), bracket_high);
         break;
       }
+      double next = theta - newton_step;
+      if (!(next > bracket_low && next < bracket_high)) next = 0.5 * (bracket_low + bracket_high);
+      theta = next;
+      if (bracket_high - bracket_low <= tolerance) break;
     }
     consider(theta);
   };
 
   // Start in the window holding the axial projection of x (clamped to the range).
-  const double theta_start = std::min(std::max(theta_axial, theta_min), theta_max);
+  const double theta_start = std::isfinite(theta_axial)
+                                 ? std::min(std::max(theta_axial, theta_min), theta_max)
+                                 : (axial * c > 0.0 ? theta_max : theta_min);
   double k_start = std::round((theta_start - phi) / kTwoPi);
   k_start = std::min(std::max(k_start, k_first), k_last);
   search_window(k_start);
@@ -364,8 +389,9 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
   for (;;) {
     const double bound_left = window_lower_bound(k_left);
     const double bound_right = window_lower_bound(k_right);
-    const bool left_done = bound_left == kInfinity || CannotBeat(bound_left, best_d2);
-    const bool right_done = bound_right == kInfinity || CannotBeat(bound_right, best_d2);
+    // A bound that is infinite (outside the range) or NaN ends that side.
+    const bool left_done = !(bound_left < kInfinity) || CannotBeat(bound_left, best_d2);
+    const bool right_done = !(bound_right < kInfinity) || CannotBeat(bound_right, best_d2);
     if (left_done && right_done) break;
     if (!left_done && (right_done || bound_left <= bound_right)) {
       search_window(k_left);
@@ -403,10 +429,10 @@ Polyline::Polyline(std::vector<Vec3> samples, bool closed)
     RequireFinite(problems, key, points_[i]);
     all_finite = all_finite && points_[i].allFinite();
     if (i > 0 && points_[i].allFinite() && points_[i - 1].allFinite()) {
-      problems.Require((points_[i] - points_[i - 1]).norm() > 0.0, key,
-                       "a point different from samples[" + std::to_string(i - 1) +
-                           "] (dT/ds != 0, eq. 1)",
-                       FormatVector(points_[i]));
+      problems.Require(
+          (points_[i] - points_[i - 1]).norm() > 0.0, key,
+          "a point different from samples[" + std::to_string(i - 1) + "] (dT/ds != 0, eq. 1)",
+          FormatVector(points_[i]));
     }
   }
   problems.Require(points_.size() <= kMaxSamples, "samples",
@@ -435,10 +461,12 @@ Polyline::Polyline(std::vector<Vec3> samples, bool closed)
   const std::size_t segment_count = closed_ ? points_.size() : points_.size() - 1;
   segment_length_.resize(segment_count);
   segment_start_s_.resize(segment_count);
+  segment_direction_.resize(segment_count);
   double arc = 0.0;
   for (std::size_t i = 0; i < segment_count; ++i) {
     segment_start_s_[i] = arc;  // Arc length for now, normalised below.
     segment_length_[i] = (SegmentEnd(i) - points_[i]).norm();
+    segment_direction_[i] = (SegmentEnd(i) - points_[i]) / segment_length_[i];
     arc += segment_length_[i];
   }
   length_ = arc;
@@ -447,6 +475,7 @@ Polyline::Polyline(std::vector<Vec3> samples, bool closed)
   for (double& start : segment_start_s_) start /= length_;
 
   nodes_.reserve(2 * (segment_count / kLeafSegments + 1));
+  leaf_nodes_.reserve(segment_count / kLeafSegments + 1);
   Build(0, static_cast<std::uint32_t>(segment_count));
 }
 
@@ -470,9 +499,13 @@ std::int32_t Polyline::Build(std::uint32_t first, std::uint32_t count) {
     node.upper = upper;
     node.first_segment = first;
     node.segment_count = count;
+    leaf_nodes_.push_back(index);  // Leaves are built in segment order.
     return index;
   }
-  const std::uint32_t left_count = count / 2;
+  // Split at a multiple of kLeafSegments: every leaf but the last holds exactly kLeafSegments
+  // segments, so segment i lies in leaf i / kLeafSegments.
+  const std::uint32_t leaf_count = (count + kLeafSegments - 1) / kLeafSegments;
+  const std::uint32_t left_count = leaf_count / 2 * kLeafSegments;
   const std::int32_t left = Build(first, left_count);
   const std::int32_t right = Build(first + left_count, count - left_count);
   Node& node = nodes_[static_cast<std::size_t>(index)];
@@ -511,24 +544,22 @@ Vec3 Polyline::Position(double s) const {
 }
 
 Vec3 Polyline::Tangent(double s) const {
-  const std::size_t segment = SegmentAt(UnitParameter(s, closed_));
-  return (SegmentEnd(segment) - points_[segment]) / segment_length_[segment];
+  return segment_direction_[SegmentAt(UnitParameter(s, closed_))];
 }
 
-void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint,
-                        Candidate& best) const {
-  const Vec3& start = points_[segment];
-  const Vec3 chord = SegmentEnd(segment) - start;
-  const Vec3 offset = x - start;
+void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint, Candidate& best) const {
+  const Vec3& direction = segment_direction_[segment];
+  const Vec3 offset = x - points_[segment];
   const double length = segment_length_[segment];
-  const double fraction = ClampUnit(offset.dot(chord) / (length * length));
-  const Vec3 gap = offset - fraction * chord;
+  const double along = std::min(std::max(offset.dot(direction), 0.0), length);  // m.
+  const Vec3 gap = offset - along * direction;
   const double d2 = gap.squaredNorm();
   if (best.distance_squared < kInfinity &&
       d2 > best.distance_squared + TieMargin(best.distance_squared)) {
     return;  // Fast exit: clearly farther.
   }
-  double s = segment_start_s_[segment] + fraction * length / length_;
+  const double fraction = along / length;
+  double s = segment_start_s_[segment] + along / length_;
   if (s >= 1.0) s = closed_ ? 0.0 : 1.0;
   if (IsBetter(d2, s, best.distance_squared, best.s, s_hint, closed_)) {
     best.distance_squared = d2;
@@ -554,8 +585,7 @@ CurvePoint Polyline::ToCurvePoint(const Candidate& best, const Vec3& x) const {
   } else if (closed_ && segment + 1 == segment_count && point.s == 0.0) {
     tangent_segment = 0;  // The end of the closing segment is s = 0.
   }
-  point.tangent = (SegmentEnd(tangent_segment) - points_[tangent_segment]) /
-                  segment_length_[tangent_segment];
+  point.tangent = segment_direction_[tangent_segment];
   point.distance = (point.position - x).norm();
   return point;
 }
@@ -576,15 +606,6 @@ CurvePoint Polyline::ClosestBruteForce(const Vec3& x) const {
 }
 
 CurvePoint Polyline::Closest(const Vec3& x) const { return ClosestGlobal(x, kNoHint); }
-
-namespace {
-/// Squared distance (m^2) from x to an axis-aligned box; 0 inside.
-double BoxDistanceSquared(const Eigen::Vector3d& lower, const Eigen::Vector3d& upper,
-                          const Vec3& x) {
-  const Vec3 outside = (lower - x).cwiseMax(x - upper).cwiseMax(0.0);
-  return outside.squaredNorm();
-}
-}  // namespace
 
 CurvePoint Polyline::ClosestGlobal(const Vec3& x, double s_hint) const {
   Candidate best;
@@ -628,6 +649,21 @@ CurvePoint Polyline::ClosestGlobal(const Vec3& x, double s_hint) const {
   return ToCurvePoint(best, x);
 }
 
+bool Polyline::InWindow(std::size_t segment, double low_arc, double high_arc) const {
+  const double start = segment_start_s_[segment] * length_;
+  const double end =
+      (segment + 1 < segment_start_s_.size() ? segment_start_s_[segment + 1] : 1.0) * length_;
+  if (start <= high_arc && end >= low_arc) return true;
+  // Closed: the window may reach across the seam (one lap either way suffices as 2 w < L).
+  return closed_ && ((start + length_ <= high_arc && end + length_ >= low_arc) ||
+                     (start - length_ <= high_arc && end - length_ >= low_arc));
+}
+
+// Walks outward from the segment holding the hint, one leaf of the hierarchy (kLeafSegments
+// consecutive segments) at a time, forward while the leaf starts before hint + w and backward
+// while it ends after hint - w (across the seam of closed polylines). A leaf whose box is farther
+// than the best candidate is skipped whole. The cost depends on the window and the sample
+// spacing, not on the number of samples.
 CurvePoint Polyline::ClosestInWindow(const Vec3& x, double s_hint, double window_length) const {
   if (!(window_length > 0.0) || !std::isfinite(window_length) || !std::isfinite(s_hint) ||
       !x.allFinite()) {
@@ -635,51 +671,61 @@ CurvePoint Polyline::ClosestInWindow(const Vec3& x, double s_hint, double window
   }
   const double hint = UnitParameter(s_hint, closed_);
   const double hint_arc = hint * length_;  // m.
-  const std::size_t segment_count = segment_start_s_.size();
-  const bool covers_everything = closed_ ? 2.0 * window_length >= length_
-                                         : (hint_arc - window_length <= 0.0 &&
-                                            hint_arc + window_length >= length_);
+  const double low_arc = hint_arc - window_length;
+  const double high_arc = hint_arc + window_length;
+  const bool covers_everything =
+      closed_ ? 2.0 * window_length >= length_ : (low_arc <= 0.0 && high_arc >= length_);
   if (covers_everything) return ClosestGlobal(x, hint);
 
+  const std::size_t segment_count = segment_start_s_.size();
+  const std::size_t leaf_count = leaf_nodes_.size();
   Candidate best;
-  const std::size_t first = SegmentAt(hint);
-  std::size_t visited = 0;
-  // Forward: every segment whose start is at arc length <= hint + window.
-  std::size_t segment = first;
+  auto search_leaf = [&](std::size_t leaf) {
+    const Node& node = nodes_[static_cast<std::size_t>(leaf_nodes_[leaf])];
+    if (CannotBeat(BoxDistanceSquared(node.lower, node.upper, x), best.distance_squared)) return;
+    for (std::uint32_t segment = node.first_segment;
+         segment < node.first_segment + node.segment_count; ++segment) {
+      if (InWindow(segment, low_arc, high_arc)) Consider(segment, x, hint, best);
+    }
+  };
+  const std::size_t first_leaf = SegmentAt(hint) / kLeafSegments;
+  search_leaf(first_leaf);
+  std::size_t visited = 1;
+  // Forward: leaves whose first segment starts at or before hint + w.
+  std::size_t leaf = first_leaf;
   double wrap = 0.0;  // m added to stored arc lengths after crossing the seam.
-  for (;;) {
-    Consider(segment, x, hint, best);
-    ++visited;
-    std::size_t next = segment + 1;
-    if (next == segment_count) {
+  while (visited < leaf_count) {
+    std::size_t next = leaf + 1;
+    if (next == leaf_count) {
       if (!closed_) break;
       next = 0;
       wrap += length_;
     }
-    if (visited >= segment_count ||
-        segment_start_s_[next] * length_ + wrap > hint_arc + window_length) {
-      break;
-    }
-    segment = next;
+    const std::size_t next_first_segment = next * kLeafSegments;
+    if (segment_start_s_[next_first_segment] * length_ + wrap > high_arc) break;
+    search_leaf(next);
+    ++visited;
+    leaf = next;
   }
-  // Backward: every segment whose end is at arc length >= hint - window.
-  segment = first;
+  // Backward: leaves whose last segment ends at or after hint - w.
+  leaf = first_leaf;
   wrap = 0.0;
-  while (visited < segment_count) {
+  while (visited < leaf_count) {
     std::size_t previous = 0;
-    if (segment == 0) {
+    if (leaf == 0) {
       if (!closed_) break;
-      previous = segment_count - 1;
+      previous = leaf_count - 1;
       wrap -= length_;
     } else {
-      previous = segment - 1;
+      previous = leaf - 1;
     }
+    const std::size_t end_segment = std::min((previous + 1) * kLeafSegments, segment_count);
     const double end_arc =
-        (previous + 1 < segment_count ? segment_start_s_[previous + 1] : 1.0) * length_ + wrap;
-    if (end_arc < hint_arc - window_length) break;
-    Consider(previous, x, hint, best);
+        (end_segment < segment_count ? segment_start_s_[end_segment] : 1.0) * length_ + wrap;
+    if (end_arc < low_arc) break;
+    search_leaf(previous);
     ++visited;
-    segment = previous;
+    leaf = previous;
   }
   return ToCurvePoint(best, x);
 }

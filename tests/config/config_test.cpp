@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <string>
 
 namespace teleop::config {
@@ -24,7 +23,7 @@ void ExpectError(const std::string& yaml, const std::string& expected) {
 }
 
 TEST(Config, ShippedFilesLoad) {
-  const std::string dir = std::string(std::getenv("TELEOP_SOURCE_DIR")) + "/config/";
+  const std::string dir = std::string(TELEOP_TEST_SOURCE_DIR) + "/config/";
   const TeleopConfig table = LoadConfigFile(dir + "paper_table1.yaml");
   EXPECT_DOUBLE_EQ(table.master_plant.mass, 0.06);
   EXPECT_DOUBLE_EQ(table.engine.coupling.stiffness, 0.2);

@@ -65,8 +65,7 @@ void* operator new[](std::size_t size, std::align_val_t alignment) {
 void* operator new(std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
   return CountedAllocateAligned(size, alignment);
 }
-void* operator new[](std::size_t size, std::align_val_t alignment,
-                     const std::nothrow_t&) noexcept {
+void* operator new[](std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
   return CountedAllocateAligned(size, alignment);
 }
 void operator delete(void* pointer) noexcept { Release(pointer); }
@@ -78,9 +77,7 @@ void operator delete[](void* pointer, const std::nothrow_t&) noexcept { Release(
 void operator delete(void* pointer, std::align_val_t) noexcept { Release(pointer); }
 void operator delete[](void* pointer, std::align_val_t) noexcept { Release(pointer); }
 void operator delete(void* pointer, std::size_t, std::align_val_t) noexcept { Release(pointer); }
-void operator delete[](void* pointer, std::size_t, std::align_val_t) noexcept {
-  Release(pointer);
-}
+void operator delete[](void* pointer, std::size_t, std::align_val_t) noexcept { Release(pointer); }
 void operator delete(void* pointer, std::align_val_t, const std::nothrow_t&) noexcept {
   Release(pointer);
 }
@@ -238,8 +235,8 @@ double ParameterGap(double a, double b, bool closed) {
   }
   const double distance_error = std::abs(point.distance - (point.position - x).norm());
   if (!(distance_error <= 1e-12)) {
-    return ::testing::AssertionFailure() << "distance differs from |T(s) - x| by "
-                                         << distance_error;
+    return ::testing::AssertionFailure()
+           << "distance differs from |T(s) - x| by " << distance_error;
   }
   return ::testing::AssertionSuccess();
 }
@@ -373,14 +370,14 @@ TEST(PolylineTest, LengthAndParametersAreArcLength) {
   EXPECT_DOUBLE_EQ(closed.Length(), 12.0);
   EXPECT_EQ(closed.SegmentCount(), 3u);
   EXPECT_TRUE(closed.Position(1.0).isApprox(closed.Position(0.0)));
-  EXPECT_TRUE(closed.Position(10.0 / 12.0).isApprox(Vec3(1.2, 1.6, 0.0)));  // 3 m into the 5 m side.
+  EXPECT_TRUE(
+      closed.Position(10.0 / 12.0).isApprox(Vec3(1.2, 1.6, 0.0)));  // 3 m into the 5 m side.
   EXPECT_TRUE(closed.Tangent(0.99).isApprox(Vec3(-0.6, -0.8, 0.0)));
 }
 
 TEST(PolylineTest, ClosedPolylineDropsALastSampleEqualToTheFirst) {
-  const Polyline closed({Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0), Vec3(1.0, 1.0, 0.0),
-                         Vec3(0.0, 0.0, 0.0)},
-                        true);
+  const Polyline closed(
+      {Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0), Vec3(1.0, 1.0, 0.0), Vec3(0.0, 0.0, 0.0)}, true);
   EXPECT_EQ(closed.samples().size(), 3u);
   EXPECT_EQ(closed.SegmentCount(), 3u);
   EXPECT_NEAR(closed.Length(), 2.0 + std::sqrt(2.0), 1e-12);
@@ -411,8 +408,7 @@ TEST(CurveTest, TangentEqualsFiniteDifferenceOfPosition) {
   std::mt19937 walk_rng(kSeed);
   const Polyline polyline(RandomWalkSamples(walk_rng, 50));
   for (std::size_t j = 0; j < polyline.SegmentCount(); ++j) {
-    const double s =
-        0.5 * (polyline.SampleParameter(j) + polyline.SampleParameter(j + 1));
+    const double s = 0.5 * (polyline.SampleParameter(j) + polyline.SampleParameter(j + 1));
     const Vec3 difference = (polyline.Position(s + h) - polyline.Position(s - h)) / (2.0 * h);
     ASSERT_LE((difference - polyline.Length() * polyline.Tangent(s)).norm(),
               1e-6 * polyline.Length());
@@ -551,11 +547,10 @@ TEST(PolylineTest, WindowFollowsTheBranchOfTheHintThroughTheFigureEightCrossing)
     const Vec3 x = polyline.Position(s_true) + offset * normal;
     const CurvePoint windowed = polyline.ClosestInWindow(x, hint, window);
     hint = windowed.s;
-    worst_windowed_error = std::max(
-        worst_windowed_error, ParameterGap(windowed.s, s_true, true) * polyline.Length());
-    worst_global_error =
-        std::max(worst_global_error,
-                 ParameterGap(polyline.Closest(x).s, s_true, true) * polyline.Length());
+    worst_windowed_error =
+        std::max(worst_windowed_error, ParameterGap(windowed.s, s_true, true) * polyline.Length());
+    worst_global_error = std::max(
+        worst_global_error, ParameterGap(polyline.Closest(x).s, s_true, true) * polyline.Length());
   }
   EXPECT_LE(worst_windowed_error, 0.01);
   // Near the crossing the offset point lies on the other branch, which the global search takes.
@@ -624,16 +619,14 @@ TEST(PolylineTest, WindowWrapsAcrossTheSeamOfAClosedPolyline) {
   // A window too short to reach: the answer stays inside the window.
   const CurvePoint short_window = polyline.ClosestInWindow(near_start, 0.99, 0.05);
   const double longest_segment = 2.0 * kPi / 1000.0;
-  EXPECT_LE(ParameterGap(short_window.s, 0.99, true) * polyline.Length(),
-            0.05 + longest_segment);
+  EXPECT_LE(ParameterGap(short_window.s, 0.99, true) * polyline.Length(), 0.05 + longest_segment);
   EXPECT_GT(short_window.distance, forward.distance);
 }
 
 TEST(CurveTest, ClosedCurveParametersStayBelowOne) {
   const Circle circle(Vec3::Zero(), Vec3::UnitZ(), 1.0);
-  const Polyline square({Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0), Vec3(1.0, 1.0, 0.0),
-                         Vec3(0.0, 1.0, 0.0)},
-                        true);
+  const Polyline square(
+      {Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0), Vec3(1.0, 1.0, 0.0), Vec3(0.0, 1.0, 0.0)}, true);
   const Vec3 just_below_seam(1.0, -1e-17, 0.0);
   EXPECT_LT(circle.Closest(just_below_seam).s, 1.0);
   const Vec3 at_start(0.0, 0.0, 0.0);
@@ -670,16 +663,16 @@ TEST(CurveTest, DispatchesToTheWindowedSearchOnlyWhereItMatters) {
 
 TEST(CurveTest, QueriesWithNonFiniteInputsKeepParametersInRange) {
   std::mt19937 rng(kSeed);
-  const std::vector<Curve> curves = {
-      LineSegment(Vec3::Zero(), Vec3::UnitX()), Circle(Vec3::Zero(), Vec3::UnitZ(), 1.0),
-      MakeHelixA(), Polyline(RandomWalkSamples(rng, 30)), Polyline(RandomWalkSamples(rng, 30), true)};
+  const std::vector<Curve> curves = {LineSegment(Vec3::Zero(), Vec3::UnitX()),
+                                     Circle(Vec3::Zero(), Vec3::UnitZ(), 1.0), MakeHelixA(),
+                                     Polyline(RandomWalkSamples(rng, 30)),
+                                     Polyline(RandomWalkSamples(rng, 30), true)};
   const Vec3 bad(kNan, 0.0, kInf);
   for (const Curve& curve : curves) {
-    for (const CurvePoint& point :
-         {curve.Closest(bad), curve.ClosestInWindow(bad, 0.5, 0.1),
-          curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), kNan, 0.1),
-          curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), 7.0, 0.1),
-          curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), -3.0, 0.1)}) {
+    for (const CurvePoint& point : {curve.Closest(bad), curve.ClosestInWindow(bad, 0.5, 0.1),
+                                    curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), kNan, 0.1),
+                                    curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), 7.0, 0.1),
+                                    curve.ClosestInWindow(Vec3(0.1, 0.2, 0.3), -3.0, 0.1)}) {
       EXPECT_GE(point.s, 0.0);
       EXPECT_LE(point.s, 1.0);
     }
@@ -693,8 +686,9 @@ TEST(CurveTest, QueriesWithNonFiniteInputsKeepParametersInRange) {
 TEST(LineSegmentTest, RejectsEqualEnds) {
   const std::string error =
       ConstructionError([] { LineSegment(Vec3(1.0, 2.0, 3.0), Vec3(1.0, 2.0, 3.0)); });
-  EXPECT_TRUE(Contains(error, "end: expected a point different from start (dT/ds != 0, eq. 1), "
-                              "found [1, 2, 3]"))
+  EXPECT_TRUE(Contains(error,
+                       "end: expected a point different from start (dT/ds != 0, eq. 1), "
+                       "found [1, 2, 3]"))
       << error;
 }
 
@@ -726,15 +720,13 @@ TEST(CircleTest, RejectsNonPositiveRadius) {
 TEST(CircleTest, RejectsZeroOrNonFiniteNormal) {
   EXPECT_TRUE(Contains(ConstructionError([] { Circle(Vec3::Zero(), Vec3::Zero(), 1.0); }),
                        "normal: expected a finite non-zero direction vector, found [0, 0, 0]"));
-  EXPECT_TRUE(
-      Contains(ConstructionError([] { Circle(Vec3::Zero(), Vec3(0.0, kNan, 1.0), 1.0); }),
-               "normal: expected a finite non-zero direction vector, found [0, nan, 1]"));
+  EXPECT_TRUE(Contains(ConstructionError([] { Circle(Vec3::Zero(), Vec3(0.0, kNan, 1.0), 1.0); }),
+                       "normal: expected a finite non-zero direction vector, found [0, nan, 1]"));
 }
 
 TEST(CircleTest, RejectsNonFiniteCentreAndReference) {
-  EXPECT_TRUE(
-      Contains(ConstructionError([] { Circle(Vec3(kInf, 0.0, 0.0), Vec3::UnitZ(), 1.0); }),
-               "centre: expected finite coordinates, found [inf, 0, 0]"));
+  EXPECT_TRUE(Contains(ConstructionError([] { Circle(Vec3(kInf, 0.0, 0.0), Vec3::UnitZ(), 1.0); }),
+                       "centre: expected finite coordinates, found [inf, 0, 0]"));
   EXPECT_TRUE(Contains(
       ConstructionError([] { Circle(Vec3::Zero(), Vec3::UnitZ(), 1.0, Vec3(0.0, 0.0, kNan)); }),
       "reference: expected finite coordinates, found [0, 0, nan]"));
@@ -758,26 +750,24 @@ TEST(HelixTest, RejectsZeroOrNonFinitePitch) {
 }
 
 TEST(HelixTest, RejectsNonPositiveTurnsAndRadius) {
-  EXPECT_TRUE(
-      Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 1.0, 0.1, 0.0); }),
-               "turns: expected > 0, found 0"));
+  EXPECT_TRUE(Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 1.0, 0.1, 0.0); }),
+                       "turns: expected > 0, found 0"));
   EXPECT_TRUE(
       Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 1.0, 0.1, -2.0); }),
                "turns: expected > 0, found -2"));
   EXPECT_TRUE(
       Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 1.0, 0.1, kInf); }),
                "turns: expected a finite value, found inf"));
-  EXPECT_TRUE(
-      Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 0.0, 0.1, 1.0); }),
-               "radius: expected > 0, found 0"));
+  EXPECT_TRUE(Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::UnitZ(), 0.0, 0.1, 1.0); }),
+                       "radius: expected > 0, found 0"));
 }
 
 TEST(HelixTest, RejectsZeroAxisAndNonFinitePoints) {
   EXPECT_TRUE(Contains(ConstructionError([] { Helix(Vec3::Zero(), Vec3::Zero(), 1.0, 0.1, 1.0); }),
                        "axis: expected a finite non-zero direction vector, found [0, 0, 0]"));
-  EXPECT_TRUE(Contains(
-      ConstructionError([] { Helix(Vec3(0.0, kNan, 0.0), Vec3::UnitZ(), 1.0, 0.1, 1.0); }),
-      "base: expected finite coordinates, found [0, nan, 0]"));
+  EXPECT_TRUE(
+      Contains(ConstructionError([] { Helix(Vec3(0.0, kNan, 0.0), Vec3::UnitZ(), 1.0, 0.1, 1.0); }),
+               "base: expected finite coordinates, found [0, nan, 0]"));
   EXPECT_TRUE(Contains(ConstructionError([] {
                          Helix(Vec3::Zero(), Vec3::UnitZ(), 1.0, 0.1, 1.0, Vec3(kInf, 0, 0));
                        }),
@@ -809,8 +799,9 @@ TEST(PolylineTest, RejectsTooFewSamples) {
 }
 
 TEST(PolylineTest, RejectsClosedPolylineWithFewerThanThreeSamples) {
-  const std::string two =
-      ConstructionError([] { Polyline({Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0)}, true); });
+  const std::string two = ConstructionError([] {
+    Polyline({Vec3(0.0, 0.0, 0.0), Vec3(1.0, 0.0, 0.0)}, true);
+  });
   EXPECT_TRUE(Contains(two, "samples: expected at least 3 distinct points for a closed polyline"))
       << two;
   EXPECT_TRUE(Contains(two, "found 2")) << two;
@@ -870,8 +861,8 @@ TEST(CurveTest, QueriesDoNotAllocate) {
     const Curve& curve = curves[i % curves.size()];
     const CurvePoint global = curve.Closest(queries[i]);
     const CurvePoint windowed = curve.ClosestInWindow(queries[i], global.s, 0.05);
-    checksum += global.distance + windowed.s + curve.Position(windowed.s).x() +
-                curve.Tangent(global.s).y();
+    checksum +=
+        global.distance + windowed.s + curve.Position(windowed.s).x() + curve.Tangent(global.s).y();
     if (const auto* polyline = std::get_if<Polyline>(&curve.variant())) {
       checksum += polyline->ClosestBruteForce(queries[i]).distance;
     }

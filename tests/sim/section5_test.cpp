@@ -8,7 +8,7 @@ namespace teleop::sim {
 namespace {
 
 config::TeleopConfig TableOne() {
-  return config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
+  return config::LoadConfigFile(std::string(TELEOP_TEST_SOURCE_DIR) +
                                 "/config/paper_table1.yaml");
 }
 

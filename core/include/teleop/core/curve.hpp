@@ -16,10 +16,11 @@ namespace teleop::core {
 
 /// Result of a closest-point query.
 struct CurvePoint {
-  double s = 0.0;               ///< Curve parameter of the closest point, in [0, 1].
+  double s = 0.0;                ///< Curve parameter of the closest point, in [0, 1].
   Vec3 position = Vec3::Zero();  ///< T(s), m.
-  Vec3 tangent = Vec3::UnitX();  ///< Unit tangent delta_p(s) (eq. 2), in the direction of growing s.
-  double distance = 0.0;         ///< |T(s) - x|, m.
+  Vec3 tangent =
+      Vec3::UnitX();      ///< Unit tangent delta_p(s) (eq. 2), in the direction of growing s.
+  double distance = 0.0;  ///< |T(s) - x|, m.
 };
 
 /// Straight segment from `start` to `end` (open curve).
@@ -65,7 +66,8 @@ class Circle {
 /// Helix (spiral) about the axis through `base` with direction `axis`: radius `radius`, rise
 /// `pitch` metres per turn along the axis (may be zero: then a circle traversed `turns` times is
 /// refused, use Circle), `turns` > 0 turns. s = 0 at base + radius * reference; the angle is
-/// theta = 2 pi turns s, counter-clockwise about `axis`. Open curve.
+/// theta = 2 pi turns s, counter-clockwise about `axis`. Open curve. A negative pitch descends
+/// along `axis` (a left-handed helix). Length = turns * sqrt((2 pi radius)^2 + pitch^2).
 class Helix {
  public:
   Helix(const Vec3& base, const Vec3& axis, double radius, double pitch, double turns,
@@ -76,7 +78,8 @@ class Helix {
   bool IsClosed() const { return false; }
   /// Global minimum of the distance over the whole helix.
   CurvePoint Closest(const Vec3& x) const;
-  /// Minimum restricted to parameters within `window_length` metres of arc length of `s_hint`.
+  /// Minimum restricted to parameters within `window_length` metres of arc length of `s_hint`
+  /// (clamped to [0, Length()]); window_length <= 0 or non-finite: the global search.
   CurvePoint ClosestInWindow(const Vec3& x, double s_hint, double window_length) const;
 
  private:
@@ -100,13 +103,24 @@ class Helix {
 class Polyline {
  public:
   /// `samples`: at least two, finite, no two consecutive ones equal (eq. 1: dT/ds != 0).
-  /// `closed`: the last sample joins the first (they must then differ too).
+  /// `closed`: the last sample joins the first (they must then differ too). A closed polyline
+  /// whose last sample equals its first (a recorded loop) is accepted: that repeated last sample
+  /// is dropped, and at least three samples must remain.
   explicit Polyline(std::vector<Vec3> samples, bool closed = false);
+  /// s outside [0, 1] is clamped (open) or wrapped (closed).
   Vec3 Position(double s) const;
+  /// Direction of the segment holding s; at a sample, the segment that starts there (the last
+  /// segment at s = 1 of an open polyline).
   Vec3 Tangent(double s) const;
   double Length() const { return length_; }
   bool IsClosed() const { return closed_; }
+  /// Global closest point over every segment, through the hierarchy; no allocation.
   CurvePoint Closest(const Vec3& x) const;
+  /// Closest point over the segments whose arc-length interval meets
+  /// [s_hint * Length() - window_length, s_hint * Length() + window_length] (m), across the seam
+  /// of a closed polyline. Whole segments are searched, so the answer may lie up to one segment
+  /// beyond the window. Equal distances (within 1e-10 m) go to the candidate nearest s_hint.
+  /// window_length <= 0 or non-finite: the global search.
   CurvePoint ClosestInWindow(const Vec3& x, double s_hint, double window_length) const;
   /// Brute force over every segment, for tests and as a reference.
   CurvePoint ClosestBruteForce(const Vec3& x) const;
@@ -130,11 +144,16 @@ class Polyline {
   void Consider(std::size_t segment, const Vec3& x, double s_hint, Candidate& best) const;
   CurvePoint ToCurvePoint(const Candidate& best, const Vec3& x) const;
   CurvePoint ClosestGlobal(const Vec3& x, double s_hint) const;
+  /// True when the segment's arc-length interval meets [low_arc, high_arc] (m), across the seam
+  /// of a closed polyline.
+  bool InWindow(std::size_t segment, double low_arc, double high_arc) const;
 
-  std::vector<Vec3> points_;            // Samples (closed: the first is not repeated).
+  std::vector<Vec3> points_;             // Samples (closed: the first is not repeated).
   std::vector<double> segment_start_s_;  // s at the start of each segment.
   std::vector<double> segment_length_;   // m.
+  std::vector<Vec3> segment_direction_;  // Unit vector from the start to the end of each segment.
   std::vector<Node> nodes_;
+  std::vector<std::int32_t> leaf_nodes_;  // nodes_ index of leaf k: segments [8 k, 8 k + 8).
   bool closed_;
   double length_;
 };

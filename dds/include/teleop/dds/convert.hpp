@@ -1,0 +1,42 @@
+#pragma once
+// Conversions between messages and core/config types: the only place where both meet.
+
+#include <teleop/config/config.hpp>
+#include <teleop/dds/topics.hpp>
+
+#include <array>
+#include <cmath>
+#include <string>
+
+namespace teleop::dds {
+
+inline core::Vec3 ToVec3(const std::array<double, 3>& a) noexcept {
+  return core::Vec3(a[0], a[1], a[2]);
+}
+inline void FromVec3(const core::Vec3& v, std::array<double, 3>& a) noexcept {
+  a[0] = v.x();
+  a[1] = v.y();
+  a[2] = v.z();
+}
+inline bool AllFinite(const std::array<double, 3>& a) noexcept {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+
+/// Trajectory section of the configuration -> message (`recording` curves/speeds are sent as the
+/// polyline / sampled profile they were loaded into: not supported yet, throws ConfigError).
+teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& trajectory,
+                                       unsigned long long revision);
+/// Message -> trajectory configuration (validated later by BuildGuidanceField).
+/// Returns "" or a message naming the malformed field.
+std::string FromMessage(const teleop_msgs::msg::Trajectory& msg, config::TrajectoryConfig& out);
+
+/// Fixture selection (+ optional gains) -> message.
+teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selection,
+                                           const core::EngineParams* gains,
+                                           unsigned long long revision);
+/// Applies a fixture command: selection, and gains onto a copy of `params` if set_gains.
+/// Returns "" or what is wrong (unknown fixture, invalid gains); outputs untouched then.
+std::string FromMessage(const teleop_msgs::msg::FixtureCommand& msg,
+                        core::FixtureSelection& selection, core::EngineParams& params);
+
+}  // namespace teleop::dds

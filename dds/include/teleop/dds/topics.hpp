@@ -1,0 +1,121 @@
+#pragma once
+// Topic names, message types and QoS of the teleoperation system (docs/dds.md has the table).
+// DDS names follow the ROS 2 conventions: "rt/" + optional namespace + "teleop/...", types mangled
+// as teleop_msgs::msg::dds_::X_ (fastddsgen -typeros2).
+
+#include <teleop/core/fixtures.hpp>
+
+#include <FixtureCommandPubSubTypes.h>
+#include <ForceCommandPubSubTypes.h>
+#include <MasterStatePubSubTypes.h>
+#include <ProxyStatePubSubTypes.h>
+#include <SlaveStatePubSubTypes.h>
+#include <TrajectoryPubSubTypes.h>
+
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include <cstdint>
+#include <string>
+
+namespace teleop::dds {
+
+enum class TopicId {
+  kMasterState,     ///< master -> proxy, 1 kHz, best effort.
+  kForceCommand,    ///< proxy -> master, 1 kHz, best effort.
+  kProxyState,      ///< proxy -> slaves and monitors, 1 kHz, best effort.
+  kSlaveState,      ///< slave -> proxy and monitors, best effort.
+  kFixtureCommand,  ///< reliable, transient-local.
+  kTrajectory,      ///< reliable, transient-local.
+};
+
+/// "master/state", "master/force_command", ...: the part after "teleop/".
+const char* TopicSuffix(TopicId id);
+/// "master_state", ...: used in XML profile names and on the command line (`teleop echo`).
+const char* TopicKey(TopicId id);
+/// Parses a TopicKey or TopicSuffix; false when unknown.
+bool ParseTopic(const std::string& text, TopicId& id);
+/// "rt/" + name_space + "/teleop/" + suffix ("rt/teleop/..." for an empty namespace).
+std::string TopicName(const std::string& name_space, TopicId id);
+/// Empty, or ROS-name tokens ([A-Za-z_][A-Za-z0-9_]*) joined by '/'. Returns "" when valid, else
+/// a message saying what is wrong.
+std::string CheckNamespace(const std::string& name_space);
+
+/// The QoS chosen in code for each topic (docs/dds.md). An XML profile named
+/// "<TopicKey>_writer" / "<TopicKey>_reader" replaces them (Participant applies it).
+eprosima::fastdds::dds::DataWriterQos DefaultWriterQos(TopicId id);
+eprosima::fastdds::dds::DataReaderQos DefaultReaderQos(TopicId id);
+
+/// Message type <-> topic.
+template <typename Msg>
+struct MessageTraits;
+template <>
+struct MessageTraits<teleop_msgs::msg::MasterState> {
+  using PubSubType = teleop_msgs::msg::MasterStatePubSubType;
+  static constexpr TopicId kTopic = TopicId::kMasterState;
+  static constexpr bool kRealtime = true;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::ForceCommand> {
+  using PubSubType = teleop_msgs::msg::ForceCommandPubSubType;
+  static constexpr TopicId kTopic = TopicId::kForceCommand;
+  static constexpr bool kRealtime = true;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::ProxyState> {
+  using PubSubType = teleop_msgs::msg::ProxyStatePubSubType;
+  static constexpr TopicId kTopic = TopicId::kProxyState;
+  static constexpr bool kRealtime = true;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::SlaveState> {
+  using PubSubType = teleop_msgs::msg::SlaveStatePubSubType;
+  static constexpr TopicId kTopic = TopicId::kSlaveState;
+  static constexpr bool kRealtime = true;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::FixtureCommand> {
+  using PubSubType = teleop_msgs::msg::FixtureCommandPubSubType;
+  static constexpr TopicId kTopic = TopicId::kFixtureCommand;
+  static constexpr bool kRealtime = false;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::Trajectory> {
+  using PubSubType = teleop_msgs::msg::TrajectoryPubSubType;
+  static constexpr TopicId kTopic = TopicId::kTrajectory;
+  static constexpr bool kRealtime = false;
+};
+
+/// Throws std::runtime_error unless every 1 kHz type is plain and bounded (fixed size, no
+/// sequences or strings): called at node start-up.
+void CheckRealtimeTypes();
+
+/// MasterState.status.
+enum class MasterStatus : std::uint8_t {
+  kWaitingForCommand = 0,  ///< No valid command yet: zero force.
+  kCommanded = 1,          ///< Rendering the latest valid command.
+  kWatchdogFading = 2,     ///< No valid command for watchdog_ms: force fading to zero.
+  kWatchdogZero = 3,       ///< Fade finished: zero force until a valid command arrives.
+};
+/// ProxyState.status.
+enum class ProxyStatus : std::uint8_t {
+  kWaitingForMaster = 0,
+  kTracking = 1,    ///< Stepping the engine on every master sample.
+  kMasterLost = 2,  ///< No master state for master_timeout_ms: no commands sent.
+};
+/// SlaveState.status.
+enum class SlaveStatus : std::uint8_t {
+  kWaitingForProxy = 0,
+  kFollowing = 1,
+  kProxyLost = 2,  ///< Holding position.
+};
+const char* ToString(MasterStatus s);
+const char* ToString(ProxyStatus s);
+const char* ToString(SlaveStatus s);
+
+/// FixtureKind on the wire (octet).
+std::uint8_t FixtureCode(core::FixtureKind kind);
+/// False for an unknown code.
+bool FixtureFromCode(std::uint8_t code, core::FixtureKind& kind);
+
+}  // namespace teleop::dds

@@ -1,0 +1,139 @@
+#include <teleop/dds/convert.hpp>
+
+namespace teleop::dds {
+
+teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& t,
+                                       unsigned long long revision) {
+  if (t.curve.type == "recording" || t.speed.type == "recording") {
+    throw config::ConfigError("trajectory: 'recording' curves and speeds cannot be published "
+                              "yet; convert the recording to a polyline / sampled profile");
+  }
+  teleop_msgs::msg::Trajectory m;
+  m.revision(revision);
+  m.curve_type(t.curve.type);
+  FromVec3(t.curve.start, m.start());
+  FromVec3(t.curve.end, m.end());
+  FromVec3(t.curve.centre, m.centre());
+  FromVec3(t.curve.normal, m.normal());
+  FromVec3(t.curve.base, m.base());
+  FromVec3(t.curve.axis, m.axis());
+  FromVec3(t.curve.reference, m.reference());
+  m.radius(t.curve.radius);
+  m.pitch(t.curve.pitch);
+  m.turns(t.curve.turns);
+  m.points().reserve(3 * t.curve.points.size());
+  for (const core::Vec3& p : t.curve.points) {
+    m.points().push_back(p.x());
+    m.points().push_back(p.y());
+    m.points().push_back(p.z());
+  }
+  m.closed(t.curve.closed);
+  m.speed_type(t.speed.type);
+  m.speed(t.speed.speed);
+  m.mean(t.speed.mean);
+  m.amplitude(t.speed.amplitude);
+  m.cycles(t.speed.cycles);
+  m.phase(t.speed.phase);
+  m.speed_s(t.speed.s);
+  m.speed_values(t.speed.values);
+  FromVec3(t.speed.origin, m.speed_origin());
+  FromVec3(t.speed.axis, m.speed_axis());
+  m.x_start(t.speed.x_start);
+  m.x_end(t.speed.x_end);
+  m.correction_gain(t.guidance.correction_gain);
+  m.window_length(t.guidance.window_length);
+  return m;
+}
+
+std::string FromMessage(const teleop_msgs::msg::Trajectory& m, config::TrajectoryConfig& out) {
+  if (m.points().size() % 3 != 0) {
+    return "trajectory.points: expected x y z triples, found " +
+           std::to_string(m.points().size()) + " numbers";
+  }
+  config::TrajectoryConfig t = out;
+  t.curve.type = m.curve_type();
+  t.curve.start = ToVec3(m.start());
+  t.curve.end = ToVec3(m.end());
+  t.curve.centre = ToVec3(m.centre());
+  t.curve.normal = ToVec3(m.normal());
+  t.curve.base = ToVec3(m.base());
+  t.curve.axis = ToVec3(m.axis());
+  t.curve.reference = ToVec3(m.reference());
+  t.curve.radius = m.radius();
+  t.curve.pitch = m.pitch();
+  t.curve.turns = m.turns();
+  t.curve.points.clear();
+  for (std::size_t i = 0; i + 2 < m.points().size(); i += 3) {
+    t.curve.points.emplace_back(m.points()[i], m.points()[i + 1], m.points()[i + 2]);
+  }
+  t.curve.closed = m.closed();
+  t.curve.file.clear();
+  t.speed.type = m.speed_type();
+  t.speed.speed = m.speed();
+  t.speed.mean = m.mean();
+  t.speed.amplitude = m.amplitude();
+  t.speed.cycles = m.cycles();
+  t.speed.phase = m.phase();
+  t.speed.s = m.speed_s();
+  t.speed.values = m.speed_values();
+  t.speed.origin = ToVec3(m.speed_origin());
+  t.speed.axis = ToVec3(m.speed_axis());
+  t.speed.x_start = m.x_start();
+  t.speed.x_end = m.x_end();
+  t.guidance.correction_gain = m.correction_gain();
+  t.guidance.window_length = m.window_length();
+  out = std::move(t);
+  return "";
+}
+
+teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selection,
+                                           const core::EngineParams* gains,
+                                           unsigned long long revision) {
+  teleop_msgs::msg::FixtureCommand m;
+  m.revision(revision);
+  m.fixture(FixtureCode(selection.kind));
+  m.speed_guidance(selection.speed_guidance);
+  m.set_gains(gains != nullptr);
+  if (gains != nullptr) {
+    m.coupling_stiffness(gains->coupling.stiffness);
+    m.coupling_damping(gains->coupling.damping);
+    m.velocity_scale(gains->admittance.velocity_scale);
+    m.speed_gain(gains->admittance.speed_gain);
+    m.velocity_gain(gains->active.velocity_gain);
+    m.direction_force(gains->active.direction_force);
+    m.preferred_gain(gains->passive.preferred_gain);
+    m.attenuation(gains->passive.attenuation);
+  }
+  return m;
+}
+
+std::string FromMessage(const teleop_msgs::msg::FixtureCommand& m,
+                        core::FixtureSelection& selection, core::EngineParams& params) {
+  core::FixtureSelection s;
+  if (!FixtureFromCode(m.fixture(), s.kind)) {
+    return "fixture/command: unknown fixture code " + std::to_string(m.fixture());
+  }
+  s.speed_guidance = m.speed_guidance();
+  core::EngineParams p = params;
+  if (m.set_gains()) {
+    p.coupling.stiffness = m.coupling_stiffness();
+    p.coupling.damping = m.coupling_damping();
+    p.admittance.velocity_scale = m.velocity_scale();
+    p.admittance.speed_gain = m.speed_gain();
+    p.active.velocity_gain = m.velocity_gain();
+    p.active.direction_force = m.direction_force();
+    p.passive.preferred_gain = m.preferred_gain();
+    p.passive.attenuation = m.attenuation();
+    const core::ProblemList problems = p.Validate();
+    if (!problems.empty()) {
+      std::string text = "fixture/command: invalid gains:";
+      for (const std::string& problem : problems.problems()) text += " " + problem + ";";
+      return text;
+    }
+  }
+  selection = s;
+  params = p;
+  return "";
+}
+
+}  // namespace teleop::dds

@@ -1,0 +1,110 @@
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/node_main.hpp>
+#include <teleop/dds/topics.hpp>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <optional>
+
+namespace teleop::dds {
+
+namespace {
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" void OnStopSignal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+void InstallSignalHandlers() {
+  struct sigaction action {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+}  // namespace
+
+void RequestStop() noexcept { g_stop.store(true, std::memory_order_relaxed); }
+
+bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
+  if (g_stop.load(std::memory_order_relaxed)) return true;
+  return duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= duration_s;
+}
+
+int RunNodeMain(int argc, char** argv, const std::string& node_name,
+                const std::string& description,
+                const std::function<int(const NodeContext&)>& body) {
+  CLI::App app{description, node_name};
+  std::string config_path;
+  std::optional<int> domain;
+  std::optional<std::string> name_space;
+  bool udp_only = false;
+  double duration = 0.0;
+  std::string log_level = "info";
+  app.add_option("-c,--config", config_path, "YAML configuration file (config/*.yaml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
+      ->check(CLI::Range(0, 232));
+  app.add_option("-n,--namespace", name_space, "Topic namespace after rt/, overrides dds.namespace");
+  app.add_flag("--udp-only", udp_only, "UDPv4 over loopback only (sets dds.udp_only)");
+  app.add_option("--duration", duration, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  auto logger = spdlog::stderr_color_mt(node_name);
+  logger->set_pattern("[%H:%M:%S.%e] [" + node_name + "] [%^%l%$] %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  NodeContext context;
+  try {
+    if (!config_path.empty()) context.config = config::LoadConfigFile(config_path);
+    if (domain) context.config.dds.domain = *domain;
+    if (name_space) context.config.dds.name_space = *name_space;
+    if (udp_only) context.config.dds.udp_only = true;
+    const std::string ns_problem = CheckNamespace(context.config.dds.name_space);
+    if (!ns_problem.empty()) {
+      throw config::ConfigError("dds.namespace: expected ROS-style tokens joined by '/', found '" +
+                                context.config.dds.name_space + "' (" + ns_problem + ")");
+    }
+    CheckRealtimeTypes();
+  } catch (const config::ConfigError& e) {
+    spdlog::error("bad configuration: {}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  context.config_path = config_path;
+  context.duration_s = duration;
+  context.start_ns = MonotonicNs();
+  InstallSignalHandlers();
+  spdlog::info("starting: domain {}, namespace '{}', transport {}, config {}",
+               context.config.dds.domain, context.config.dds.name_space,
+               context.config.dds.udp_only ? "udp-only" : "shm+udp",
+               config_path.empty() ? "<defaults>" : config_path);
+  try {
+    const int code = body(context);
+    spdlog::info("stopped");
+    return code;
+  } catch (const config::ConfigError& e) {
+    spdlog::error("bad configuration: {}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("fatal: {}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace teleop::dds

@@ -1,0 +1,2 @@
+add_executable(master_node main.cpp master_node.cpp)
+target_link_libraries(master_node PRIVATE teleop_dds teleop_sim teleop_warnings)

@@ -1,0 +1,235 @@
+#include "master_node.hpp"
+
+#include <teleop/core/master_plant.hpp>
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/convert.hpp>
+#include <teleop/sim/operator.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+namespace teleop::master_node {
+
+using teleop_msgs::msg::ForceCommand;
+using teleop_msgs::msg::MasterState;
+
+CommandVerdict CommandFilter::Check(const ForceCommand& cmd, std::int64_t now_ns) noexcept {
+  if (!dds::AllFinite(cmd.force())) return CommandVerdict::kNonFinite;
+  const std::int64_t age = now_ns - cmd.stamp_ns();
+  if (age > stale_ns_ || age < -stale_ns_) return CommandVerdict::kStale;
+  if (cmd.source_id() != source_) {
+    const bool current_alive = has_valid_ && now_ns - last_valid_ns_ < watchdog_ns_;
+    if (current_alive) return CommandVerdict::kForeign;
+    source_ = cmd.source_id();
+    last_seq_ = 0;
+  }
+  if (cmd.seq() <= last_seq_) return CommandVerdict::kOutOfOrder;
+  last_seq_ = cmd.seq();
+  last_valid_ns_ = now_ns;
+  has_valid_ = true;
+  return CommandVerdict::kAccepted;
+}
+
+MasterNode::MasterNode(const dds::NodeContext& context)
+    : context_(context), config_(context.config) {
+  const auto& m = config_.master;
+  if (m.device != "simulated") {
+    throw config::ConfigError("master.device: expected 'simulated' (the only device so far), found '" +
+                              m.device + "'");
+  }
+  participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_master");
+  state_writer_ = participant_->MakeWriter<MasterState>();
+  command_reader_ = participant_->MakeReader<ForceCommand>(
+      [this](const ForceCommand& cmd) { commands_.Push(cmd); });
+}
+
+MasterNode::~MasterNode() {
+  command_reader_.reset();
+  state_writer_.reset();
+  participant_.reset();
+}
+
+void MasterNode::Report(bool final_report) {
+  const auto level = final_report ? spdlog::level::info : spdlog::level::debug;
+  spdlog::log(level,
+              "cycles {} overruns {} accepted {} rejected: non-finite {} out-of-order {} stale {} "
+              "foreign {}; watchdog trips {} saturations {} ring drops {}",
+              counters_.cycles.load(), counters_.overruns.load(), counters_.accepted.load(),
+              counters_.non_finite.load(), counters_.out_of_order.load(), counters_.stale.load(),
+              counters_.foreign.load(), counters_.watchdog_trips.load(),
+              counters_.saturations.load(), commands_.dropped());
+}
+
+namespace {
+// A late wake-up of up to this many periods is caught up (the VM wakes ~1-2 ms late at p99).
+constexpr std::int64_t kMaxCatchUp = 5;
+}  // namespace
+
+int MasterNode::Run() {
+  const auto& m = config_.master;
+  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / m.rate_hz));
+  const double dt = static_cast<double>(period_ns) * 1e-9;
+  const std::int64_t watchdog_ns = static_cast<std::int64_t>(m.watchdog_ms * 1e6);
+  const double fade_s = m.fade_ms * 1e-3;
+
+  // Everything the loop uses is built here, before the first deadline.
+  std::shared_ptr<const core::GuidanceField> path;
+  if (config_.op.type == "tracking") path = config::BuildGuidanceField(config_.trajectory);
+  sim::ScriptedOperator hand(config_.op, path);
+  core::MasterPlantState plant;
+  plant.position = config_.initial_master_position;
+  CommandFilter filter(m.stale_ms, m.watchdog_ms);
+  const std::uint32_t source_id = dds::NewSourceId();
+
+  // Reporter: logs events counted by the loop, so the loop never logs.
+  std::mutex report_mutex;
+  std::condition_variable report_cv;
+  bool report_done = false;
+  std::thread reporter([&] {
+    std::uint8_t status_seen = 255;
+    int ticks = 0;
+    std::unique_lock<std::mutex> lock(report_mutex);
+    while (!report_cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return report_done; })) {
+      const auto status = static_cast<dds::MasterStatus>(counters_.status.load());
+      if (static_cast<std::uint8_t>(status) != status_seen) {
+        status_seen = static_cast<std::uint8_t>(status);
+        if (status == dds::MasterStatus::kWatchdogFading) {
+          spdlog::warn("watchdog: no valid force command for {} ms, force fading to zero over {} ms",
+                       m.watchdog_ms, m.fade_ms);
+        } else {
+          spdlog::info("status: {}", dds::ToString(status));
+        }
+      }
+      if (++ticks % 50 == 0) Report(false);
+    }
+  });
+
+  MasterState msg;
+  ForceCommand cmd;
+  core::Vec3 commanded = core::Vec3::Zero();  // Latest valid command, N.
+  core::Vec3 fade_from = core::Vec3::Zero();  // Force when the watchdog tripped, N.
+  bool tripped = false;
+  std::uint64_t seq = 0;
+  std::uint64_t last_command_seq = 0;
+  std::int64_t round_trip_ns = 0;
+  std::uint32_t non_finite = 0, out_of_order = 0, stale = 0, foreign = 0, trips = 0;
+  std::uint64_t accepted = 0;
+  std::uint64_t operator_cycles = 0;
+
+  std::int64_t deadline = dds::MonotonicNs();
+  for (std::uint64_t k = 0;; ++k) {
+    const std::int64_t now = dds::MonotonicNs();
+    if (context_.ShouldStop(now)) break;
+
+    while (commands_.Pop(cmd)) {
+      switch (filter.Check(cmd, now)) {
+        case CommandVerdict::kAccepted:
+          commanded = dds::ToVec3(cmd.force());
+          last_command_seq = cmd.seq();
+          round_trip_ns = now - cmd.master_stamp_ns();
+          ++accepted;
+          tripped = false;
+          break;
+        case CommandVerdict::kNonFinite: ++non_finite; break;
+        case CommandVerdict::kStale: ++stale; break;
+        case CommandVerdict::kForeign: ++foreign; break;
+        case CommandVerdict::kOutOfOrder: ++out_of_order; break;
+      }
+    }
+
+    // Watchdog and fade.
+    core::Vec3 force = core::Vec3::Zero();
+    dds::MasterStatus status = dds::MasterStatus::kWaitingForCommand;
+    if (filter.has_valid()) {
+      const std::int64_t silent = now - filter.last_valid_ns();
+      if (silent <= watchdog_ns) {
+        force = commanded;
+        status = dds::MasterStatus::kCommanded;
+      } else {
+        if (!tripped) {
+          tripped = true;
+          fade_from = commanded;
+          ++trips;
+        }
+        const double into_fade = static_cast<double>(silent - watchdog_ns) * 1e-9;
+        const double factor = fade_s > 0.0 ? std::max(0.0, 1.0 - into_fade / fade_s) : 0.0;
+        force = factor * fade_from;
+        status = factor > 0.0 ? dds::MasterStatus::kWatchdogFading : dds::MasterStatus::kWatchdogZero;
+      }
+    }
+    // Saturation to the device's limit (NaN cannot get here: the filter rejected it).
+    const double norm = force.norm();
+    const bool saturated = norm > m.force_limit;
+    if (saturated) {
+      force *= m.force_limit / norm;
+      counters_.saturations.fetch_add(1, std::memory_order_relaxed);
+    }
+
+    // Publish the state at t_k, then advance the device to t_k+1 under the rendered force.
+    msg.seq(++seq);
+    msg.stamp_ns(now);
+    msg.source_id(source_id);
+    dds::FromVec3(plant.position, msg.position());
+    dds::FromVec3(plant.velocity, msg.velocity());
+    dds::FromVec3(force, msg.applied_force());
+    msg.status(static_cast<std::uint8_t>(status));
+    msg.buttons(0);
+    msg.force_saturated(saturated);
+    msg.last_command_seq(last_command_seq);
+    msg.round_trip_ns(round_trip_ns);
+    msg.commands_accepted(static_cast<std::uint32_t>(accepted));
+    msg.rejected_non_finite(non_finite);
+    msg.rejected_out_of_order(out_of_order);
+    msg.rejected_stale(stale);
+    msg.rejected_foreign(foreign);
+    msg.watchdog_trips(trips);
+    state_writer_->Write(msg);
+
+    // The simulated device holds still until the loop is closed (first valid command): the
+    // scripted operator's clock starts then, so a run is reproducible whatever discovery took.
+    if (filter.has_valid()) {
+      sim::OperatorInput in;
+      in.time = static_cast<double>(operator_cycles++) * dt;
+      in.master_position = plant.position;
+      in.master_velocity = plant.velocity;
+      const core::Vec3 hand_force = hand.HandForce(in);
+      core::StepMasterPlant(config_.master_plant, plant, force + hand_force, dt);
+    }
+
+    counters_.cycles.store(k + 1, std::memory_order_relaxed);
+    counters_.accepted.store(accepted, std::memory_order_relaxed);
+    counters_.non_finite.store(non_finite, std::memory_order_relaxed);
+    counters_.out_of_order.store(out_of_order, std::memory_order_relaxed);
+    counters_.stale.store(stale, std::memory_order_relaxed);
+    counters_.foreign.store(foreign, std::memory_order_relaxed);
+    counters_.watchdog_trips.store(trips, std::memory_order_relaxed);
+    counters_.status.store(static_cast<std::uint8_t>(status), std::memory_order_relaxed);
+
+    deadline += period_ns;
+    const std::int64_t after = dds::MonotonicNs();
+    if (after > deadline + kMaxCatchUp * period_ns) {
+      // Far behind (the VM stalled): skip the missed deadlines instead of bursting.
+      counters_.overruns.fetch_add(1, std::memory_order_relaxed);
+      deadline = after;
+    } else {
+      dds::SleepUntilNs(deadline);
+    }
+  }
+
+  {
+    std::lock_guard<std::mutex> lock(report_mutex);
+    report_done = true;
+  }
+  report_cv.notify_all();
+  reporter.join();
+  Report(true);
+  return 0;
+}
+
+}  // namespace teleop::master_node

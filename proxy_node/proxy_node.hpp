@@ -1,0 +1,59 @@
+#pragma once
+// The proxy node: steps the fixture engine (core::StepEngine) once per master sample and answers
+// with the force command; publishes the proxy state for slaves and monitors.
+//
+// Real-time contract per master sample (budget well under 1 ms; the engine step is ~1-5 us):
+//   take the sample, validate it, detect a (re)appearing master (ResetEngine at its position),
+//   adopt pending fixture / trajectory updates (try_lock, no allocation), step the engine, write
+//   the command and the state. Trajectories are parsed and their guidance field built in the DDS
+//   listener thread, never in the loop; the replaced field is freed outside the loop.
+
+#include <teleop/config/config.hpp>
+#include <teleop/dds/node_main.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/dds/slots.hpp>
+
+#include <atomic>
+#include <memory>
+
+namespace teleop::proxy_node {
+
+class ProxyNode {
+ public:
+  explicit ProxyNode(const dds::NodeContext& context);
+  ~ProxyNode();
+  int Run();
+
+ private:
+  struct FixtureUpdate {
+    core::FixtureSelection selection;
+    core::EngineParams params;
+    unsigned long long revision = 0;
+  };
+  struct TrajectoryUpdate {
+    std::shared_ptr<const core::GuidanceField> field;
+    unsigned long long revision = 0;
+  };
+  void OnFixtureCommand(const teleop_msgs::msg::FixtureCommand& msg);
+  void OnTrajectory(const teleop_msgs::msg::Trajectory& msg);
+
+  const dds::NodeContext& context_;
+  const config::TeleopConfig& config_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<teleop_msgs::msg::ForceCommand>> command_writer_;
+  std::unique_ptr<dds::Writer<teleop_msgs::msg::ProxyState>> state_writer_;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::MasterState>> master_reader_;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::SlaveState>> slave_reader_;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::FixtureCommand>> fixture_reader_;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::Trajectory>> trajectory_reader_;
+
+  // Listener side: newest revision seen, and the current engine parameters the fixture commands
+  // modify (listener thread only).
+  std::atomic<unsigned long long> fixture_revision_seen_{0};
+  std::atomic<unsigned long long> trajectory_revision_seen_{0};
+  core::EngineParams listener_params_;
+  dds::Mailbox<std::unique_ptr<FixtureUpdate>> fixture_mailbox_;
+  dds::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
+};
+
+}  // namespace teleop::proxy_node

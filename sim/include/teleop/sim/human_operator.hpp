@@ -1,0 +1,130 @@
+#pragma once
+// A simulated human operator for the experiments of section VI (docs/operator.md gives every
+// equation, the parameter values and their sources).
+//
+// The hand holds the stylus through an arm impedance: f_h = K_h (x_eq + xi - x_m) +
+// B_h (u - xdot_m) + n, where x_eq is the equilibrium point the operator commands, u its
+// velocity, xi physiological tremor and n signal-dependent force noise; the hand's mass moves
+// with the device (HandMass(), add it to the plant). The device's force therefore acts on the
+// hand through this impedance. The command u is the intention low-passed to the voluntary
+// bandwidth and built from delayed perception:
+//   u_raw = v_cmd t_op + [P_op(s_op) + a - x_hat]_perp / T_path,
+//   v_cmd = v_source - Y (f_along - D_exp v_along) / B_h,   da/dt = -Y f_perp / (K_h T_path),
+// with x_hat the hand position predicted over the proprioceptive delay, P_op the operator's model
+// of the path (with memory errors for a remembered path), D_exp the drag it expects of the bare
+// device, Y the guidance yield (1: lets unexpected forces move the hand as the relaxed arm
+// would) and v_source the intended speed: the displayed profile (visual), a learned memory of
+// the speed along the path (haptic, remembered), or a blend. The memory learns from the executed
+// speed at a fixed fraction per pass (use-dependent learning; docs/operator.md).
+// Everything is sized in BeginTrial(); Step() never allocates.
+
+#include <teleop/core/guidance_field.hpp>
+
+#include <memory>
+#include <random>
+#include <vector>
+
+namespace teleop::sim {
+
+enum class Intention {
+  kVisualProfile,   ///< Follows the displayed v_d along the displayed path (section VI.A).
+  kHapticGuidance,  ///< Explores with haptics only, speed unknown (section VI.B).
+  kRememberedPath,  ///< Traces a remembered path at a remembered speed (section VI.C).
+};
+
+struct HumanOperatorParams {
+  // Sensorimotor delays and bandwidth.
+  double visual_delay = 0.2;   ///< Visuomotor reaction delay, s.
+  double haptic_delay = 0.1;   ///< Proprioceptive / haptic feedback delay, s.
+  double bandwidth = 2.0;      ///< Voluntary movement bandwidth (first-order cut-off), Hz.
+  // Arm impedance at the fingertip / pen grip.
+  double hand_mass = 0.1;        ///< Effective hand mass moving with the stylus, kg.
+  double hand_stiffness = 200.0;  ///< K_h, N/m.
+  double hand_damping = 4.0;      ///< B_h, N s/m.
+  // Noise.
+  double tremor_frequency = 10.0;   ///< Centre of physiological tremor, Hz.
+  double tremor_bandwidth = 2.0;    ///< Spectral width of the tremor, Hz.
+  double tremor_amplitude = 30e-6;  ///< RMS displacement of x_eq per axis, m.
+  double force_noise_floor = 0.01;     ///< RMS force noise at zero force, N.
+  double force_noise_fraction = 0.03;  ///< RMS force noise per newton of hand force.
+  double force_noise_cutoff = 5.0;     ///< Bandwidth of the force noise, Hz.
+  double speed_error = 0.1;       ///< RMS relative error of produced speed (slow drift).
+  double speed_error_time = 1.0;  ///< Correlation time of that error, s.
+  // Intention.
+  double guidance_yield = 1.0;         ///< Y, dimensionless, >= 0.
+  double path_correction_time = 0.3;  ///< T_path, s.
+  double learning_rate = 0.3;          ///< Fraction of the speed error learnt per pass.
+  double memory_weight = 0.5;          ///< Visual intention: weight of the memory once learnt.
+  int memory_bins = 200;               ///< Resolution of the speed memory over s.
+  double comfortable_speed = 0.1;      ///< Prior speed when the profile is unknown, m/s.
+  double path_memory_error = 0.01;     ///< RMS error of a remembered path across it, m.
+  double speed_memory_error = 0.2;     ///< RMS relative error of a remembered speed profile.
+  /// Validates; throws core::ParameterError naming the field, the expected and the found value.
+  void Validate() const;
+};
+
+struct OperatorTask {
+  Intention intention = Intention::kVisualProfile;
+  /// The path and speed shown (visual) or demonstrated (remembered); for haptic guidance only the
+  /// path is known (the operator is told to move along it; its speed profile stays unknown).
+  std::shared_ptr<const core::GuidanceField> reference;
+  /// D_exp: force per speed the operator expects to need on the bare device, N s/m.
+  double expected_drag = 0.0;
+  /// A scripted pause (the expert of the pause demonstration): on passing s = pause_at the
+  /// intended speed is zero for pause_duration seconds. pause_at < 0: none.
+  double pause_at = -1.0;
+  double pause_duration = 0.0;  ///< s.
+};
+
+class HumanOperator {
+ public:
+  /// Draws the memory errors of this operator from `seed`. Throws core::ParameterError.
+  HumanOperator(const HumanOperatorParams& params, OperatorTask task, std::uint64_t seed);
+
+  /// Starts a trial with the hand at rest at `hand_position` (m), stepped every `dt` s.
+  /// The speed memory carries over from previous trials.
+  void BeginTrial(const core::Vec3& hand_position, double dt);
+  /// Force of the hand on the master, N, given the master state now. Never allocates.
+  core::Vec3 Step(const core::Vec3& master_position, const core::Vec3& master_velocity) noexcept;
+  /// Ends a trial: from the next one on, a visual operator also uses its memory.
+  void EndTrial();
+
+  double HandMass() const { return params_.hand_mass; }
+  /// Operator's current belief of its progress along its path model, in [0, 1].
+  double believed_s() const { return s_predicted_; }
+  /// Remembered speed at s (m/s), for plots and tests.
+  double RememberedSpeed(double s) const;
+  const core::Curve& path_model() const { return path_model_; }
+  int trials() const { return trials_; }
+
+ private:
+  std::size_t Bin(double s) const;
+  const core::Vec3& Delayed(const std::vector<core::Vec3>& ring, std::size_t steps) const;
+
+  HumanOperatorParams params_;
+  OperatorTask task_;
+  std::mt19937_64 random_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  core::Curve path_model_;
+  std::vector<double> memory_;       // Remembered speed per bin, m/s.
+  std::vector<unsigned char> seen_;  // Visual intention: bin visited in a previous trial.
+  bool memory_ready_ = false;
+  int trials_ = 0;
+
+  // Per-trial state.
+  double dt_ = 0.001;
+  std::size_t haptic_steps_ = 0, visual_steps_ = 0, head_ = 0;
+  std::vector<core::Vec3> ring_position_, ring_velocity_, ring_force_;
+  core::Vec3 x_eq_ = core::Vec3::Zero(), u_ = core::Vec3::Zero();
+  core::Vec3 offset_ = core::Vec3::Zero();  // a: yielded shift of the intended path, m.
+  core::Vec3 tremor_phase_ = core::Vec3::Zero(), noise_ = core::Vec3::Zero();
+  core::Vec3 last_force_ = core::Vec3::Zero();
+  double unexpected_along_ = 0.0;  // Low-passed unexpected force along the path, N.
+  core::Vec3 unexpected_across_ = core::Vec3::Zero();
+  double speed_error_state_ = 0.0;
+  double s_predicted_ = 0.0, s_delayed_ = 0.0, s_visual_ = 0.0;
+  double time_ = 0.0, pause_until_ = -1.0;
+  bool paused_once_ = false;
+};
+
+}  // namespace teleop::sim

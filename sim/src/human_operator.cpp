@@ -1,0 +1,293 @@
+#include <teleop/sim/human_operator.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::sim {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
+constexpr int kPathSamples = 600;
+constexpr double kMatchWindow = 0.05;  // m of arc length: the operator's own sliding window.
+
+double Wrap(double ds, bool closed) { return closed ? ds - std::round(ds) : ds; }
+
+core::Curve BuildPathModel(const core::Curve& reference, bool remembered, double rms,
+                           std::mt19937_64& random) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const bool closed = reference.IsClosed();
+  const int n = kPathSamples;
+  std::vector<core::Vec3> points;
+  points.reserve(n + 1);
+  // Memory error: a smooth random displacement across the path, three modes per axis.
+  core::Vec3 amplitude[3], phase[3];
+  for (int k = 0; k < 3; ++k) {
+    for (int axis = 0; axis < 3; ++axis) {
+      amplitude[k][axis] = normal(random) / (k + 1.0);
+      phase[k][axis] = kTwoPi * std::uniform_real_distribution<double>(0.0, 1.0)(random);
+    }
+  }
+  std::vector<core::Vec3> displacement(n + 1, core::Vec3::Zero());
+  double sum_squares = 0.0;
+  const int last = closed ? n - 1 : n;
+  for (int i = 0; i <= last; ++i) {
+    const double s = static_cast<double>(i) / n;
+    core::Vec3 d = core::Vec3::Zero();
+    for (int k = 0; k < 3; ++k) {
+      const double frequency = closed ? kTwoPi * (k + 1) : kPi * (k + 1);
+      for (int axis = 0; axis < 3; ++axis) {
+        d[axis] += amplitude[k][axis] * std::sin(frequency * s + phase[k][axis]);
+      }
+    }
+    const core::Vec3 tangent = reference.Tangent(s);
+    d -= d.dot(tangent) * tangent;
+    displacement[i] = d;
+    sum_squares += d.squaredNorm();
+  }
+  const double scale =
+      remembered && sum_squares > 0.0 ? rms / std::sqrt(sum_squares / (last + 1)) : 0.0;
+  for (int i = 0; i <= last; ++i) {
+    points.push_back(reference.Position(static_cast<double>(i) / n) + scale * displacement[i]);
+  }
+  return core::Polyline(std::move(points), closed);
+}
+}  // namespace
+
+void HumanOperatorParams::Validate() const {
+  core::ProblemList p;
+  auto positive = [&](double value, const char* key, const char* unit) {
+    p.Require(std::isfinite(value) && value > 0.0, key, std::string("a finite value > 0 ") + unit,
+              value);
+  };
+  auto non_negative = [&](double value, const char* key, const char* unit) {
+    p.Require(std::isfinite(value) && value >= 0.0, key,
+              std::string("a finite value >= 0 ") + unit, value);
+  };
+  non_negative(visual_delay, "visual_delay", "s");
+  non_negative(haptic_delay, "haptic_delay", "s");
+  positive(bandwidth, "bandwidth", "Hz");
+  non_negative(hand_mass, "hand_mass", "kg");
+  non_negative(hand_stiffness, "hand_stiffness", "N/m");
+  positive(hand_damping, "hand_damping", "N s/m");
+  positive(tremor_frequency, "tremor_frequency", "Hz");
+  non_negative(tremor_bandwidth, "tremor_bandwidth", "Hz");
+  non_negative(tremor_amplitude, "tremor_amplitude", "m");
+  non_negative(force_noise_floor, "force_noise_floor", "N");
+  non_negative(force_noise_fraction, "force_noise_fraction", "");
+  positive(force_noise_cutoff, "force_noise_cutoff", "Hz");
+  non_negative(speed_error, "speed_error", "");
+  positive(speed_error_time, "speed_error_time", "s");
+  non_negative(guidance_yield, "guidance_yield", "");
+  positive(path_correction_time, "path_correction_time", "s");
+  p.Require(std::isfinite(learning_rate) && learning_rate >= 0.0 && learning_rate <= 1.0,
+            "learning_rate", "a fraction in [0, 1]", learning_rate);
+  p.Require(std::isfinite(memory_weight) && memory_weight >= 0.0 && memory_weight <= 1.0,
+            "memory_weight", "a fraction in [0, 1]", memory_weight);
+  p.Require(memory_bins >= 2, "memory_bins", "an integer >= 2", memory_bins);
+  non_negative(comfortable_speed, "comfortable_speed", "m/s");
+  non_negative(path_memory_error, "path_memory_error", "m");
+  non_negative(speed_memory_error, "speed_memory_error", "");
+  p.ThrowIfAny();
+}
+
+HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask task,
+                             std::uint64_t seed)
+    : params_(params),
+      task_(std::move(task)),
+      random_(seed),
+      path_model_(core::LineSegment(core::Vec3::Zero(), core::Vec3::UnitX())) {
+  params_.Validate();
+  if (!task_.reference) {
+    throw core::ParameterError({"task.reference: expected a guidance field, found none"});
+  }
+  core::ProblemList p;
+  p.Require(std::isfinite(task_.expected_drag) && task_.expected_drag >= 0.0,
+            "task.expected_drag", "a finite drag >= 0 N s/m", task_.expected_drag);
+  p.ThrowIfAny();
+  const bool remembered = task_.intention == Intention::kRememberedPath;
+  path_model_ = BuildPathModel(task_.reference->curve(), remembered, params_.path_memory_error,
+                               random_);
+  const std::size_t bins = static_cast<std::size_t>(params_.memory_bins);
+  memory_.assign(bins, params_.comfortable_speed);
+  seen_.assign(bins, 0);
+  if (remembered) {
+    // Remembered speed: the demonstrated one with a global and a smooth relative error.
+    const double global = params_.speed_memory_error / std::sqrt(2.0) * normal_(random_);
+    const double a = params_.speed_memory_error / std::sqrt(2.0) * normal_(random_);
+    const double phase = kTwoPi * std::uniform_real_distribution<double>(0.0, 1.0)(random_);
+    const core::Curve& curve = task_.reference->curve();
+    for (std::size_t b = 0; b < bins; ++b) {
+      const double s = (b + 0.5) / static_cast<double>(bins);
+      const double v = task_.reference->speed().At(s, curve.Position(s));
+      memory_[b] = std::max(0.0, v * (1.0 + global + std::sqrt(2.0) * a * std::sin(kTwoPi * s +
+                                                                                      phase)));
+    }
+  } else if (task_.intention == Intention::kVisualProfile) {
+    std::fill(memory_.begin(), memory_.end(), 0.0);
+  }
+}
+
+std::size_t HumanOperator::Bin(double s) const {
+  const double bins = static_cast<double>(memory_.size());
+  const double index = std::floor(std::clamp(s, 0.0, 1.0) * bins);
+  return static_cast<std::size_t>(std::min(index, bins - 1.0));
+}
+
+double HumanOperator::RememberedSpeed(double s) const {
+  const double bins = static_cast<double>(memory_.size());
+  const double x = std::clamp(s, 0.0, 1.0) * bins - 0.5;
+  if (x <= 0.0) return memory_.front();
+  if (x >= bins - 1.0) return memory_.back();
+  const std::size_t i = static_cast<std::size_t>(x);
+  const double w = x - static_cast<double>(i);
+  return (1.0 - w) * memory_[i] + w * memory_[i + 1];
+}
+
+const core::Vec3& HumanOperator::Delayed(const std::vector<core::Vec3>& ring,
+                                         std::size_t steps) const {
+  const std::size_t size = ring.size();
+  return ring[(head_ + size - steps) % size];
+}
+
+void HumanOperator::BeginTrial(const core::Vec3& hand_position, double dt) {
+  dt_ = dt;
+  haptic_steps_ = static_cast<std::size_t>(std::lround(params_.haptic_delay / dt));
+  visual_steps_ = static_cast<std::size_t>(std::lround(params_.visual_delay / dt));
+  const std::size_t size = std::max(haptic_steps_, visual_steps_) + 1;
+  ring_position_.assign(size, hand_position);
+  ring_velocity_.assign(size, core::Vec3::Zero());
+  ring_force_.assign(size, core::Vec3::Zero());
+  head_ = 0;
+  x_eq_ = hand_position;
+  u_.setZero();
+  offset_.setZero();
+  for (int axis = 0; axis < 3; ++axis) {
+    tremor_phase_[axis] = kTwoPi * std::uniform_real_distribution<double>(0.0, 1.0)(random_);
+    noise_[axis] = normal_(random_);
+  }
+  last_force_.setZero();
+  unexpected_along_ = 0.0;
+  unexpected_across_.setZero();
+  speed_error_state_ = params_.speed_error * normal_(random_);
+  s_predicted_ = s_delayed_ = path_model_.Closest(hand_position).s;
+  s_visual_ = task_.reference->Evaluate(hand_position).s;
+  time_ = 0.0;
+  pause_until_ = -1.0;
+  paused_once_ = false;
+}
+
+void HumanOperator::EndTrial() {
+  ++trials_;
+  if (task_.intention == Intention::kVisualProfile) memory_ready_ = true;
+}
+
+core::Vec3 HumanOperator::Step(const core::Vec3& master_position,
+                               const core::Vec3& master_velocity) noexcept {
+  const double dt = dt_;
+  time_ += dt;
+  ring_position_[head_] = master_position;
+  ring_velocity_[head_] = master_velocity;
+  ring_force_[head_] = last_force_;
+  const core::Vec3& p_delayed = Delayed(ring_position_, haptic_steps_);
+  const core::Vec3& v_delayed = Delayed(ring_velocity_, haptic_steps_);
+  const core::Vec3& f_delayed = Delayed(ring_force_, haptic_steps_);
+  // Forward model: where the hand is now, from what proprioception reported haptic_delay ago.
+  const core::Vec3 x_hat = p_delayed + params_.haptic_delay * v_delayed;
+  const bool closed = path_model_.IsClosed();
+  const double length = path_model_.Length();
+  const core::CurvePoint predicted = path_model_.ClosestInWindow(x_hat, s_predicted_, kMatchWindow);
+  const core::CurvePoint felt = path_model_.ClosestInWindow(p_delayed, s_delayed_, kMatchWindow);
+  const core::Vec3& tangent = predicted.tangent;
+
+  // Use-dependent learning of the speed along the path: each pass over a bin moves it by
+  // learning_rate of the difference to the executed speed.
+  const double advance = Wrap(felt.s - s_delayed_, closed) * length;
+  if (advance > 0.0) {
+    const std::size_t b = Bin(felt.s);
+    const double executed = v_delayed.norm();
+    const double bin_length = length / static_cast<double>(memory_.size());
+    if (task_.intention == Intention::kVisualProfile && !memory_ready_ && !seen_[b]) {
+      memory_[b] = executed;  // First pass of the first trial: the memory starts as executed.
+      seen_[b] = 1;
+    } else {
+      const double fraction = std::min(1.0, params_.learning_rate * advance / bin_length);
+      memory_[b] += fraction * (executed - memory_[b]);
+    }
+  }
+  s_delayed_ = felt.s;
+  s_predicted_ = predicted.s;
+
+  // Slow relative error of the produced speed (Ornstein-Uhlenbeck).
+  const double decay = std::exp(-dt / params_.speed_error_time);
+  speed_error_state_ = decay * speed_error_state_ +
+                       params_.speed_error * std::sqrt(1.0 - decay * decay) * normal_(random_);
+
+  // The operator anticipates its own execution lag (the first-order lag of its command).
+  const double execution_lag = 1.0 / (kTwoPi * params_.bandwidth);
+  const double s_ahead = s_predicted_ + v_delayed.norm() * execution_lag / length;
+  const double s_lookup = closed ? s_ahead - std::floor(s_ahead) : std::min(s_ahead, 1.0);
+  double source;
+  if (task_.intention == Intention::kVisualProfile) {
+    const core::Vec3& p_seen = Delayed(ring_position_, visual_steps_);
+    const core::Vec3& v_seen = Delayed(ring_velocity_, visual_steps_);
+    // Forward model over the visual delay and the operator's own execution lag.
+    const core::GuidanceSample shown = task_.reference->EvaluateNear(
+        p_seen + (params_.visual_delay + execution_lag) * v_seen, s_visual_);
+    s_visual_ = shown.s;
+    source = memory_ready_ ? (1.0 - params_.memory_weight) * shown.speed +
+                                 params_.memory_weight * RememberedSpeed(s_lookup)
+                           : shown.speed;
+  } else {
+    source = RememberedSpeed(s_lookup);
+  }
+  source *= std::max(0.0, 1.0 + speed_error_state_);
+  if (task_.pause_at >= 0.0 && !paused_once_ && s_predicted_ >= task_.pause_at) {
+    paused_once_ = true;
+    pause_until_ = time_ + task_.pause_duration;
+  }
+  if (time_ < pause_until_) source = 0.0;
+  if (!closed && s_predicted_ >= 1.0 - 1e-3) source = 0.0;  // The end of the path: stop.
+
+  // Haptic following: forces the operator did not expect move its intention (guidance yield).
+  const double blend = -std::expm1(-kTwoPi * params_.bandwidth * dt);
+  const double along = f_delayed.dot(tangent);
+  const double expected = task_.expected_drag * v_delayed.dot(tangent);
+  unexpected_along_ += blend * ((along - expected) - unexpected_along_);
+  const core::Vec3 across = f_delayed - along * tangent;
+  unexpected_across_ += blend * (across - unexpected_across_);
+  const double yield_admittance = params_.guidance_yield / params_.hand_damping;
+  const double v_cmd = std::max(0.0, source - yield_admittance * unexpected_along_);
+  // Across the path the operator shifts its intended path by the displacement the felt force
+  // stands for (f / K_h), within its path-correction time (slow enough for the haptic delay).
+  offset_ -= params_.guidance_yield * dt / params_.path_correction_time * unexpected_across_ /
+             std::max(params_.hand_stiffness, 1.0);
+  offset_ -= offset_.dot(tangent) * tangent;
+  core::Vec3 correction = predicted.position + offset_ - x_hat;
+  correction -= correction.dot(tangent) * tangent;
+  const core::Vec3 wanted = v_cmd * tangent + correction / params_.path_correction_time;
+  u_ += blend * (wanted - u_);
+  x_eq_ += dt * u_;
+
+  // Physiological tremor: a narrow-band oscillation (phase diffusion) per axis.
+  core::Vec3 tremor;
+  const double diffusion = std::sqrt(kTwoPi * params_.tremor_bandwidth * dt);
+  for (int axis = 0; axis < 3; ++axis) {
+    tremor_phase_[axis] += kTwoPi * params_.tremor_frequency * dt + diffusion * normal_(random_);
+    tremor[axis] = std::sqrt(2.0) * params_.tremor_amplitude * std::sin(tremor_phase_[axis]);
+  }
+  tremor_phase_ = tremor_phase_.unaryExpr([](double a) { return std::fmod(a, kTwoPi); });
+  // Signal-dependent force noise, band-limited.
+  const double keep = std::exp(-kTwoPi * params_.force_noise_cutoff * dt);
+  const double fresh = std::sqrt(1.0 - keep * keep);
+  for (int axis = 0; axis < 3; ++axis) noise_[axis] = keep * noise_[axis] + fresh * normal_(random_);
+  const core::Vec3 impedance = params_.hand_stiffness * (x_eq_ + tremor - master_position) +
+                               params_.hand_damping * (u_ - master_velocity);
+  const core::Vec3 force =
+      impedance +
+      (params_.force_noise_floor + params_.force_noise_fraction * impedance.norm()) * noise_;
+  last_force_ = force;
+  head_ = (head_ + 1) % ring_position_.size();
+  return force;
+}
+
+}  // namespace teleop::sim

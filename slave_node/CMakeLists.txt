@@ -1,0 +1,2 @@
+add_executable(slave_node main.cpp)
+target_link_libraries(slave_node PRIVATE teleop_dds teleop_warnings)

@@ -1,0 +1,412 @@
+// Multi-process loopback tests: master_node, proxy_node, slave_node and teleop as real processes
+// over real Fast DDS. Every test has its own domain and namespace (derived from the pid), is
+// bounded in time, and is run twice: default transports (shared memory + UDP) and UDP only.
+#include "process.hpp"
+
+#include <teleop/config/config.hpp>
+#include <teleop/core/engine.hpp>
+#include <teleop/core/master_plant.hpp>
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/convert.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/sim/operator.hpp>
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+namespace teleop::testing {
+namespace {
+
+using namespace teleop_msgs::msg;
+
+void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+/// Domain and namespace unique to this test process (ctest runs each test in its own process).
+config::DdsConfig UniqueDds(bool udp_only, int offset = 0) {
+  config::DdsConfig d;
+  d.domain = 20 + static_cast<int>((getpid() + offset) % 200);
+  d.name_space = "it" + std::to_string(getpid()) + "_" + std::to_string(offset);
+  d.udp_only = udp_only;
+  return d;
+}
+
+std::string Yaml(const config::DdsConfig& d, const std::string& operator_yaml,
+                 const std::string& trajectory_yaml, const std::string& extra = "") {
+  return "engine:\n"
+         "  coupling: {stiffness: 100.0, damping: 0.35}\n"
+         "  admittance: {velocity_scale: 1.0, speed_gain: 5.0, speed_filter_cutoff: 20.0}\n"
+         "  switch_ramp_time: 0.1\n"
+         "  max_step: 0.01\n"
+         "master_plant: {mass: 0.06, damping: 0.5}\n"
+         "fixture: {kind: passive, speed_guidance: true}\n" +
+         trajectory_yaml + operator_yaml +
+         "dds: {domain: " + std::to_string(d.domain) + ", namespace: " + d.name_space +
+         ", udp_only: " + (d.udp_only ? "true" : "false") + "}\n"
+         "master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, stale_ms: 50.0}\n"
+         "proxy: {master_timeout_ms: 50.0}\n" + extra;
+}
+const char* kLine =
+    "trajectory:\n"
+    "  curve: {type: line, start: [-10.0, 0.0, 0.0], end: [10.0, 0.0, 0.0]}\n"
+    "  speed: {type: constant, speed: 0.1}\n"
+    "  guidance: {correction_gain: 200.0, window_length: 0.0}\n";
+const char* kCircle =
+    "trajectory:\n"
+    "  curve: {type: circle, centre: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], radius: 0.1, reference: [1.0, 0.0, 0.0]}\n"
+    "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
+    "  guidance: {correction_gain: 200.0, window_length: 0.05}\n"
+    "initial_position: [0.1, 0.0, 0.0]\n";
+const char* kStepOperator = "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n";
+const char* kTrackingOperator = "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n";
+
+std::vector<std::string> NodeArgs(const std::string& config) { return {"--config", config}; }
+
+std::unique_ptr<Process> StartNode(const std::string& name, const std::string& config,
+                                   const std::string& tag) {
+  return std::make_unique<Process>(BinDir() + "/" + name, NodeArgs(config),
+                                   "/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + ".log");
+}
+
+/// Records what the test participant receives.
+struct Recorder {
+  struct MasterSample {
+    std::int64_t rx_ns;
+    MasterState msg;
+  };
+  explicit Recorder(const config::DdsConfig& d) : participant(d, "teleop_test") {
+    master = participant.MakeReader<MasterState>([this](const MasterState& m) {
+      std::lock_guard<std::mutex> lock(mutex);
+      masters.push_back({dds::MonotonicNs(), m});
+    });
+    proxy = participant.MakeReader<ProxyState>([this](const ProxyState& p) {
+      std::lock_guard<std::mutex> lock(mutex);
+      proxies.push_back(p);
+    });
+  }
+  ~Recorder() {
+    proxy.reset();
+    master.reset();
+  }
+  std::vector<MasterSample> Masters() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return masters;
+  }
+  std::vector<ProxyState> Proxies() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return proxies;
+  }
+  /// Waits until `pred(latest master state)` holds; false on timeout.
+  template <typename Pred>
+  bool WaitMaster(Pred pred, double timeout_s) {
+    const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (dds::MonotonicNs() < until) {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!masters.empty() && pred(masters.back().msg)) return true;
+      }
+      SleepS(0.005);
+    }
+    return false;
+  }
+  dds::Participant participant;
+  std::mutex mutex;
+  std::vector<MasterSample> masters;
+  std::vector<ProxyState> proxies;
+  std::unique_ptr<dds::Reader<MasterState>> master;
+  std::unique_ptr<dds::Reader<ProxyState>> proxy;
+};
+
+bool Commanded(const MasterState& m) {
+  return m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded);
+}
+
+class Loopback : public ::testing::TestWithParam<bool> {
+ protected:
+  void TearDown() override { CleanSharedMemory(); }
+  bool udp_only() const { return GetParam(); }
+};
+
+// The in-process reference of the same scenario: the same core functions, a force command that
+// acts one sample after the state it was computed from (what the DDS loop does on one host).
+std::vector<core::Vec3> ReferenceRun(const config::TeleopConfig& cfg, int samples) {
+  auto field = config::BuildGuidanceField(cfg.trajectory);
+  sim::ScriptedOperator hand(cfg.op, field);
+  core::MasterPlantState plant;
+  plant.position = cfg.initial_master_position;
+  core::EngineState engine;
+  core::ResetEngine(engine, plant.position, cfg.fixture);
+  const double dt = 1.0 / cfg.master.rate_hz;
+  core::EngineInput in;
+  in.master_position = plant.position;
+  in.dt = dt;
+  core::Vec3 force = core::StepEngine(cfg.engine, *field, cfg.fixture, engine, in).force_on_master;
+  std::vector<core::Vec3> x;
+  for (int j = 0; j < samples; ++j) {
+    x.push_back(plant.position);
+    sim::OperatorInput op;
+    op.time = j * dt;
+    op.master_position = plant.position;
+    op.master_velocity = plant.velocity;
+    in.master_position = plant.position;
+    in.master_velocity = plant.velocity;
+    const core::Vec3 next = core::StepEngine(cfg.engine, *field, cfg.fixture, engine, in).force_on_master;
+    core::StepMasterPlant(cfg.master_plant, plant, force + hand.HandForce(op), dt);
+    force = next;
+  }
+  return x;
+}
+
+TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
+  const config::DdsConfig d = UniqueDds(udp_only());
+  const std::string path = WriteTempFile("step.yaml", Yaml(d, kStepOperator, kLine));
+  const config::TeleopConfig cfg = config::LoadConfigFile(path);
+  Recorder rec(d);
+  auto proxy = StartNode("proxy_node", path, "step_proxy");
+  SleepS(0.3);
+  auto master = StartNode("master_node", path, "step_master");
+  ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << master->Log() << proxy->Log();
+  SleepS(1.2);
+  master->Signal(SIGTERM);
+  proxy->Signal(SIGTERM);
+  ASSERT_TRUE(master->Wait(5.0));
+  ASSERT_TRUE(proxy->Wait(5.0));
+  EXPECT_EQ(master->ExitCode(), 0) << master->Log();
+  EXPECT_EQ(proxy->ExitCode(), 0) << proxy->Log();
+
+  // Index the DDS run by the master's cycle: j = seq - seq of the first commanded cycle.
+  const auto samples = rec.Masters();
+  std::uint64_t first = 0;
+  for (const auto& s : samples) {
+    if (Commanded(s.msg)) {
+      first = s.msg.seq();
+      break;
+    }
+  }
+  ASSERT_GT(first, 0u);
+  const int n = 1000;  // 1 s.
+  const std::vector<core::Vec3> ref = ReferenceRun(cfg, n);
+  double max_error = 0.0, max_travel = 0.0;
+  int compared = 0;
+  for (const auto& s : samples) {
+    if (s.msg.seq() < first) continue;
+    const std::uint64_t j = s.msg.seq() - first;
+    if (j >= static_cast<std::uint64_t>(n)) break;
+    max_error = std::max(max_error, (dds::ToVec3(s.msg.position()) - ref[j]).norm());
+    max_travel = std::max(max_travel, (ref[j] - ref[0]).norm());
+    ++compared;
+  }
+  ASSERT_GT(compared, n / 2) << "too few master samples received";
+  // Tolerance: the DDS loop renders each command one cycle late like the reference, but a
+  // command that misses its cycle (wake-up jitter of ~1-2 ms on this VM) is held one more cycle.
+  // At the response's speed (<= 0.3 m/s) each such cycle shifts the position by <= 0.3 mm; 5 % of
+  // the travel bounds the accumulated effect while a wrong model (no coupling, wrong sign,
+  // doubled delay) differs by far more.
+  RecordProperty("max_error_m", std::to_string(max_error));
+  if (std::getenv("TELEOP_IT_DUMP")) {
+    for (const auto& s : samples) {
+      if (s.msg.seq() < first || s.msg.seq() - first >= static_cast<std::uint64_t>(n)) continue;
+      const std::uint64_t j = s.msg.seq() - first;
+      std::printf("%llu %.6f %.6f %.4f %lld\n", static_cast<unsigned long long>(j), s.msg.position()[0], ref[j].x(),
+                  s.msg.applied_force()[0], static_cast<long long>(s.msg.round_trip_ns()));
+    }
+  }
+  EXPECT_GT(max_travel, 0.05);
+  EXPECT_LT(max_error, 0.05 * max_travel) << "max error " << max_error << " m over travel " << max_travel;
+}
+
+TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {
+  const config::DdsConfig d = UniqueDds(udp_only());
+  const std::string path = WriteTempFile("late.yaml", Yaml(d, kTrackingOperator, kCircle));
+  config::TrajectoryConfig t = config::LoadConfigFile(path).trajectory;
+  t.curve.radius = 0.08;
+  const unsigned long long revision = static_cast<unsigned long long>(dds::MonotonicNs());
+  dds::Participant p(d, "teleop_test");
+  auto writer = p.MakeWriter<Trajectory>();
+  ASSERT_TRUE(writer->Write(dds::ToMessage(t, revision)));
+  SleepS(0.2);
+  Recorder rec(d);
+  auto proxy = StartNode("proxy_node", path, "late_proxy");
+  bool got = false;
+  for (int i = 0; i < 500 && !got; ++i) {
+    for (const auto& s : rec.Proxies()) got = got || s.trajectory_revision() == revision;
+    SleepS(0.01);
+  }
+  EXPECT_TRUE(got) << proxy->Log();
+  proxy->Signal(SIGTERM);
+  EXPECT_TRUE(proxy->Wait(5.0));
+  EXPECT_NE(proxy->Log().find("trajectory " + std::to_string(revision)), std::string::npos);
+  writer.reset();
+}
+
+TEST_P(Loopback, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
+  const config::DdsConfig d = UniqueDds(udp_only());
+  const std::string path = WriteTempFile("kill.yaml", Yaml(d, kTrackingOperator, kCircle));
+  Recorder rec(d);
+  auto proxy = StartNode("proxy_node", path, "kill_proxy1");
+  auto master = StartNode("master_node", path, "kill_master");
+  ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << master->Log();
+  SleepS(1.0);
+  const std::int64_t killed = dds::MonotonicNs();
+  proxy->Signal(SIGKILL);
+  ASSERT_TRUE(proxy->Wait(2.0));
+  // watchdog 20 ms + fade 10 ms; 50 ms slack for signal delivery and the test's own wake-ups.
+  const double bound_s = 0.020 + 0.010 + 0.050;
+  ASSERT_TRUE(rec.WaitMaster([](const MasterState& m) {
+    return m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kWatchdogZero) &&
+           dds::ToVec3(m.applied_force()).norm() == 0.0;
+  }, 2.0));
+  std::int64_t zero_at = 0;
+  for (const auto& s : rec.Masters()) {
+    if (s.rx_ns > killed && dds::ToVec3(s.msg.applied_force()).norm() == 0.0) {
+      zero_at = s.msg.stamp_ns();
+      break;
+    }
+  }
+  ASSERT_GT(zero_at, 0);
+  EXPECT_LT(static_cast<double>(zero_at - killed) * 1e-9, bound_s);
+
+  // Restart: guidance resumes and the first 0.5 s after resuming has no spike. The proxy is
+  // re-initialised at the master (zero coupling force), so the force grows smoothly from zero;
+  // bound: 0.3 N, below the hand's force scale and far below the 3.3 N limit a spike would hit.
+  const std::size_t before = rec.Masters().size();
+  auto proxy2 = StartNode("proxy_node", path, "kill_proxy2");
+  ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << proxy2->Log();
+  SleepS(0.5);
+  const auto samples = rec.Masters();
+  double max_force = 0.0;
+  std::int64_t resumed = 0;
+  for (std::size_t i = before; i < samples.size(); ++i) {
+    if (!Commanded(samples[i].msg)) continue;
+    if (resumed == 0) resumed = samples[i].msg.stamp_ns();
+    if (samples[i].msg.stamp_ns() - resumed > 500'000'000) break;
+    max_force = std::max(max_force, dds::ToVec3(samples[i].msg.applied_force()).norm());
+  }
+  EXPECT_LT(max_force, 0.3);
+  EXPECT_GE(samples.back().msg.watchdog_trips(), 1u);
+  bool reset_seen = false;
+  for (const auto& s : rec.Proxies()) reset_seen = reset_seen || s.master_resets() >= 1;
+  EXPECT_TRUE(reset_seen);
+  master->Signal(SIGTERM);
+  proxy2->Signal(SIGTERM);
+  EXPECT_TRUE(master->Wait(5.0));
+  EXPECT_TRUE(proxy2->Wait(5.0));
+}
+
+TEST_P(Loopback, ForeignNanAndStaleCommandsAreRejected) {
+  const config::DdsConfig d = UniqueDds(udp_only());
+  const std::string path = WriteTempFile("foreign.yaml", Yaml(d, kTrackingOperator, kCircle));
+  Recorder rec(d);
+  auto proxy = StartNode("proxy_node", path, "foreign_proxy");
+  auto master = StartNode("master_node", path, "foreign_master");
+  ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << master->Log();
+  auto writer = rec.participant.MakeWriter<ForceCommand>();
+  for (int i = 0; i < 200 && writer->MatchedReaders() == 0; ++i) SleepS(0.01);
+  ForceCommand bad;
+  bad.source_id(0xBADu);
+  for (int i = 1; i <= 100; ++i) {
+    bad.seq(static_cast<unsigned long long>(1000 + i));
+    if (i % 2 == 0) {
+      bad.stamp_ns(dds::MonotonicNs());
+      bad.force({NAN, 1.0, INFINITY});
+    } else {
+      bad.stamp_ns(dds::MonotonicNs() - 1'000'000'000LL);  // 1 s old.
+      bad.force({100.0, 0.0, 0.0});
+    }
+    writer->Write(bad);
+    SleepS(0.002);
+  }
+  SleepS(0.2);
+  const auto samples = rec.Masters();
+  ASSERT_FALSE(samples.empty());
+  const MasterState& last = samples.back().msg;
+  EXPECT_GT(last.rejected_non_finite(), 0u);
+  EXPECT_GT(last.rejected_stale(), 0u);
+  for (const auto& s : samples) {
+    ASSERT_TRUE(dds::AllFinite(s.msg.applied_force()));
+    ASSERT_LE(dds::ToVec3(s.msg.applied_force()).norm(), 3.3 + 1e-9);
+  }
+  // The real proxy stayed in control.
+  EXPECT_TRUE(Commanded(last));
+  writer.reset();
+  master->Signal(SIGTERM);
+  proxy->Signal(SIGTERM);
+  EXPECT_TRUE(master->Wait(5.0));
+  EXPECT_TRUE(proxy->Wait(5.0));
+}
+
+TEST_P(Loopback, NamespacesAndDomainsDoNotCrossTalk) {
+  const config::DdsConfig a = UniqueDds(udp_only(), 0);
+  config::DdsConfig other_ns = a;
+  other_ns.name_space += "_b";
+  config::DdsConfig other_domain = a;
+  other_domain.domain = 20 + (a.domain - 20 + 100) % 200;
+  const std::string path = WriteTempFile("ns.yaml", Yaml(a, kTrackingOperator, kCircle));
+  Recorder same(a), wrong_ns(other_ns), wrong_domain(other_domain);
+  auto master = StartNode("master_node", path, "ns_master");
+  ASSERT_TRUE(same.WaitMaster([](const MasterState&) { return true; }, 10.0)) << master->Log();
+  SleepS(1.0);
+  EXPECT_GT(same.Masters().size(), 100u);
+  EXPECT_TRUE(wrong_ns.Masters().empty());
+  EXPECT_TRUE(wrong_domain.Masters().empty());
+  master->Signal(SIGTERM);
+  EXPECT_TRUE(master->Wait(5.0));
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, Loopback, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "UdpOnly" : "SharedMemory";
+                         });
+
+// --- Bad configuration and command lines ----------------------------------------------------
+struct RunResult {
+  int code;
+  std::string log;
+};
+RunResult RunTool(const std::string& program, const std::vector<std::string>& args) {
+  Process p(BinDir() + "/" + program, args, "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli.log");
+  EXPECT_TRUE(p.Wait(15.0));
+  return {p.ExitCode(), p.Log()};
+}
+
+TEST(BadConfiguration, NodesRejectBadFilesAndArguments) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+    const RunResult missing = RunTool(node, {"--config", "/nonexistent.yaml"});
+    EXPECT_EQ(missing.code, 2) << node << missing.log;
+    EXPECT_NE(missing.log.find("nonexistent"), std::string::npos) << missing.log;
+
+    const std::string bad = WriteTempFile("bad.yaml", "master: {watchdog_ms: -5, bogus_key: 1}\n");
+    const RunResult invalid = RunTool(node, {"--config", bad});
+    EXPECT_EQ(invalid.code, 2) << node << invalid.log;
+    EXPECT_NE(invalid.log.find("bogus_key"), std::string::npos) << invalid.log;
+
+    const RunResult domain = RunTool(node, {"--domain", "999"});
+    EXPECT_NE(domain.code, 0) << node << domain.log;
+
+    const RunResult ns = RunTool(node, {"--namespace", "bad/ns/"});
+    EXPECT_EQ(ns.code, 2) << node << ns.log;
+    EXPECT_NE(ns.log.find("namespace"), std::string::npos) << ns.log;
+  }
+}
+
+TEST(BadConfiguration, TeleopCommandsRejectBadInput) {
+  EXPECT_NE(RunTool("teleop", {"launch", "/nonexistent.yaml", "--duration", "1"}).code, 0);
+  const RunResult kind = RunTool("teleop", {"fixture", "sideways", "--domain", "231"});
+  EXPECT_NE(kind.code, 0);
+  EXPECT_NE(kind.log.find("sideways"), std::string::npos) << kind.log;
+  EXPECT_NE(RunTool("teleop", {"echo", "no_such_topic", "--count", "1"}).code, 0);
+  // Nobody listening: a clear failure, not a silent success.
+  const RunResult lonely = RunTool("teleop", {"fixture", "active", "--domain", "231", "--namespace",
+                                          "nobody" + std::to_string(getpid())});
+  EXPECT_EQ(lonely.code, 1) << lonely.log;
+}
+
+}  // namespace
+}  // namespace teleop::testing

@@ -1,0 +1,117 @@
+// The orderings the paper reports (tables II, III, figure 5) for fixed seeds, with the full
+// 10 trials per condition (about 1 s per seed), and the pause demonstration.
+#include <teleop/sim/experiments.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+namespace teleop::sim {
+namespace {
+
+ExperimentSetup MakeSetup(std::uint64_t seed, int trials) {
+  ExperimentSetup setup;
+  setup.device = config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
+                                        "/config/experiment_omni.yaml");
+  setup.seed = seed;
+  setup.trials = trials;
+  setup.keep_traces = false;
+  return setup;
+}
+
+double Mean(const std::vector<double>& v) { return Summarise(v).mean; }
+
+class Seeded : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(Seeded, TableTwoSpeedGuidanceBeatsFreehandAndNoGuidance) {
+  const auto r = RunSpeedMatching(MakeSetup(GetParam(), 10));
+  ASSERT_EQ(r.size(), 5u);  // freehand, passive_sg, passive, active_sg, active
+  const double freehand = Mean(r[0].errors);
+  EXPECT_LT(Mean(r[1].errors), freehand);
+  EXPECT_LT(Mean(r[1].errors), Mean(r[2].errors));
+  EXPECT_LT(Mean(r[3].errors), freehand);
+  EXPECT_LT(Mean(r[3].errors), Mean(r[4].errors));
+}
+
+TEST_P(Seeded, TableThreeFixturesHelpPositionSpeedGuidanceHelpsSpeed) {
+  TrajectoryTask task;
+  const auto r = RunTrajectoryMatching(MakeSetup(GetParam(), 10), task, "");
+  const auto& c = r.conditions;
+  ASSERT_EQ(c.size(), 5u);
+  EXPECT_GT(r.demonstration.size(), 500u);  // ~7 s at 100 Hz.
+  EXPECT_LT(Mean(c[1].errors), Mean(c[0].errors)) << "passive with speed guidance, Err_p";
+  EXPECT_LT(Mean(c[2].errors), Mean(c[0].errors)) << "passive, Err_p";
+  EXPECT_LT(Mean(c[1].speed_errors), Mean(c[2].speed_errors)) << "passive, Err_s";
+  EXPECT_LT(Mean(c[3].speed_errors), Mean(c[4].speed_errors)) << "active, Err_s";
+}
+
+TEST_P(Seeded, FigureFiveErrorDecreasesOverTheTrialForBothKinds) {
+  const auto trials = RunSpeedDiscovery(MakeSetup(GetParam(), 4), 20.0);
+  const auto profiles = SpeedDiscoveryProfiles();
+  for (bool sinusoidal : {false, true}) {
+    double early = 0, late = 0;
+    for (const auto& t : trials) {
+      if (profiles[static_cast<std::size_t>(t.profile)].sinusoidal != sinusoidal) continue;
+      early += t.early_error;
+      late += t.late_error;
+    }
+    EXPECT_LT(late, 0.8 * early) << (sinusoidal ? "sinusoidal" : "constant");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, Seeded, ::testing::Values(1u, 4u));
+
+TEST(PauseDemonstration, OursIsFollowableToTheEndAndFasterThanThePapers) {
+  const PauseResult r = RunPauseDemonstration(MakeSetup(1, 1));
+  ASSERT_EQ(r.ours.pauses.size(), 1u);
+  EXPECT_NEAR(r.ours.pauses[0].duration(), 1.5, 0.4);
+  ASSERT_EQ(r.runs.size(), 4u);  // paper zero input, paper student, ours zero input, ours student
+  for (const auto& run : r.runs) {
+    if (run.bridged) {
+      EXPECT_TRUE(run.reached_end) << run.name;
+    }
+  }
+  // With the hand released, the paper's v(s) makes the device crawl through the pause.
+  EXPECT_GT(r.runs[0].time_to_end, 1.3 * r.runs[2].time_to_end);
+  double paper_min = 1e9, ours_min = 1e9;
+  for (std::size_t i = 1; i + 1 < r.ours.speed.speed.size(); ++i) {
+    paper_min = std::min(paper_min, r.paper.speed.speed[i]);
+    ours_min = std::min(ours_min, r.ours.speed.speed[i]);
+  }
+  EXPECT_LT(paper_min, 0.05 * r.paper.median_speed);
+  EXPECT_GE(ours_min, 0.25 * r.ours.median_speed - 1e-12);
+}
+
+TEST(HumanOperator, RejectsInvalidParameters) {
+  HumanOperatorParams p;
+  p.bandwidth = 0.0;
+  p.learning_rate = 2.0;
+  try {
+    p.Validate();
+    FAIL();
+  } catch (const core::ParameterError& e) {
+    EXPECT_EQ(e.problems().size(), 2u);
+    EXPECT_NE(std::string(e.what()).find("bandwidth: expected a finite value > 0 Hz, found 0"),
+              std::string::npos);
+  }
+}
+
+TEST(HumanOperator, SameSeedSameForceDifferentSeedDifferentForce) {
+  auto field = std::make_shared<const core::GuidanceField>(
+      core::LineSegment(core::Vec3::Zero(), core::Vec3(0.2, 0, 0)), core::ConstantSpeed{0.05},
+      core::GuidanceParams{});
+  auto force = [&](std::uint64_t seed) {
+    HumanOperator h({}, {Intention::kHapticGuidance, field, 1.45}, seed);
+    h.BeginTrial(core::Vec3::Zero(), 0.001);
+    core::Vec3 f = core::Vec3::Zero();
+    for (int i = 0; i < 500; ++i) f = h.Step(core::Vec3::Zero(), core::Vec3::Zero());
+    return f;
+  };
+  EXPECT_EQ(force(3), force(3));
+  EXPECT_NE(force(3), force(4));
+  // Held still, the hand pushes forward along the path (it intends to move at ~0.1 m/s).
+  EXPECT_GT(force(3).x(), 0.05);
+}
+
+}  // namespace
+}  // namespace teleop::sim

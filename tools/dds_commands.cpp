@@ -1,0 +1,616 @@
+// `teleop launch|fixture|trajectory|echo|status`: run and steer the distributed system over DDS.
+#include "commands.hpp"
+
+#include <teleop/config/config.hpp>
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/convert.hpp>
+#include <teleop/dds/participant.hpp>
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace teleop::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace teleop_msgs::msg;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStop(int) { g_stop.store(true); }
+void InstallStopHandlers() {
+  struct sigaction action {};
+  action.sa_handler = OnStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+/// DDS options shared by every subcommand.
+struct DdsOptions {
+  std::string config_path;
+  std::optional<int> domain;
+  std::optional<std::string> name_space;
+  bool udp_only = false;
+
+  void Add(CLI::App* cmd, bool config_option) {
+    if (config_option) {
+      cmd->add_option("-c,--config", config_path, "Configuration file for the dds section")
+          ->check(CLI::ExistingFile);
+    }
+    cmd->add_option("-d,--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+    cmd->add_option("-n,--namespace", name_space, "Topic namespace after rt/");
+    cmd->add_flag("--udp-only", udp_only, "UDPv4 only (no shared memory)");
+  }
+  config::DdsConfig Resolve(const config::TeleopConfig& base) const {
+    config::DdsConfig dds = base.dds;
+    if (domain) dds.domain = *domain;
+    if (name_space) dds.name_space = *name_space;
+    if (udp_only) dds.udp_only = true;
+    const std::string problem = dds::CheckNamespace(dds.name_space);
+    if (!problem.empty()) {
+      throw config::ConfigError("namespace '" + dds.name_space + "': " + problem);
+    }
+    return dds;
+  }
+  config::DdsConfig Resolve() const {
+    return Resolve(config_path.empty() ? config::TeleopConfig{} : config::LoadConfigFile(config_path));
+  }
+};
+
+std::string Describe(const config::DdsConfig& d) {
+  return "domain " + std::to_string(d.domain) + ", namespace '" + d.name_space + "'";
+}
+
+fs::path ExecutableDir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path(".") : self.parent_path();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Monitor: subscribes to every stream, counts rates, latency, speed error. Not real-time.
+struct TopicStats {
+  std::uint64_t count = 0, window = 0;
+  std::uint32_t sources = 0;  // Last source id seen.
+};
+
+class Monitor {
+ public:
+  explicit Monitor(dds::Participant& p) {
+    master_ = p.MakeReader<MasterState>([this](const MasterState& m) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Count(master_stats_, m.source_id());
+      last_master_ = m;
+      have_master_ = true;
+      if (m.round_trip_ns() > 0 && m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded)) {
+        const double rt = static_cast<double>(m.round_trip_ns()) * 1e-6;
+        latency_sum_ms_ += rt;
+        ++latency_n_;
+        latency_max_ms_ = std::max(latency_max_ms_, rt);
+        window_latency_sum_ += rt;
+        ++window_latency_n_;
+      }
+      max_applied_ = std::max(max_applied_, dds::ToVec3(m.applied_force()).norm());
+    });
+    command_ = p.MakeReader<ForceCommand>([this](const ForceCommand& c) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Count(command_stats_, c.source_id());
+    });
+    proxy_ = p.MakeReader<ProxyState>([this](const ProxyState& s) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Count(proxy_stats_, s.source_id());
+      last_proxy_ = s;
+      have_proxy_ = true;
+      if (s.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking)) {
+        const double error = dds::ToVec3(s.velocity()).norm() - s.v_d();
+        speed_error_sum_ += std::abs(error);
+        ++speed_error_n_;
+        window_speed_error_ = error;
+      }
+    });
+    slave_ = p.MakeReader<SlaveState>([this](const SlaveState& s) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Count(slave_stats_, s.source_id());
+    });
+  }
+  ~Monitor() {
+    slave_.reset();
+    proxy_.reset();
+    command_.reset();
+    master_.reset();
+  }
+
+  /// One status line; resets the window counters. `window_s`: time since the previous call.
+  std::string StatusLine(double window_s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    char line[512];
+    const double rate_m = master_stats_.window / window_s, rate_c = command_stats_.window / window_s;
+    const double rate_p = proxy_stats_.window / window_s, rate_s = slave_stats_.window / window_s;
+    const double rt = window_latency_n_ > 0 ? window_latency_sum_ / window_latency_n_ : NAN;
+    core::FixtureKind kind = core::FixtureKind::kPassive;
+    const bool known = have_proxy_ && dds::FixtureFromCode(last_proxy_.fixture(), kind);
+    std::snprintf(line, sizeof line,
+                  "master %4.0f Hz  cmd %4.0f Hz  proxy %4.0f Hz  slave %4.0f Hz | rtt %5.2f ms | "
+                  "%s%s | %s | speed err %+6.3f m/s | |f| %.3f N",
+                  rate_m, rate_c, rate_p, rate_s, rt,
+                  known ? std::string(core::ToString(kind)).c_str() : "-",
+                  known ? (last_proxy_.speed_guidance() ? "+speed" : "") : "",
+                  have_master_ ? dds::ToString(static_cast<dds::MasterStatus>(last_master_.status())) : "no master",
+                  window_speed_error_,
+                  have_master_ ? dds::ToVec3(last_master_.applied_force()).norm() : 0.0);
+    master_stats_.window = command_stats_.window = proxy_stats_.window = slave_stats_.window = 0;
+    window_latency_sum_ = 0.0;
+    window_latency_n_ = 0;
+    return line;
+  }
+
+  std::string Report(double elapsed_s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::ostringstream out;
+    auto rate = [&](const TopicStats& s) { return elapsed_s > 0 ? s.count / elapsed_s : 0.0; };
+    out << "report over " << elapsed_s << " s:\n";
+    out << "  samples (mean rate): master/state " << master_stats_.count << " (" << rate(master_stats_)
+        << " Hz), master/force_command " << command_stats_.count << " (" << rate(command_stats_)
+        << " Hz), proxy/state " << proxy_stats_.count << " (" << rate(proxy_stats_)
+        << " Hz), slave/state " << slave_stats_.count << " (" << rate(slave_stats_) << " Hz)\n";
+    out << "  round trip master->proxy->master: mean "
+        << (latency_n_ ? latency_sum_ms_ / latency_n_ : NAN) << " ms, max " << latency_max_ms_ << " ms\n";
+    out << "  mean |speed error| " << (speed_error_n_ ? speed_error_sum_ / speed_error_n_ : NAN)
+        << " m/s, max |applied force| " << max_applied_ << " N\n";
+    if (have_master_) {
+      out << "  master: accepted " << last_master_.commands_accepted() << ", rejected non-finite "
+          << last_master_.rejected_non_finite() << " out-of-order " << last_master_.rejected_out_of_order()
+          << " stale " << last_master_.rejected_stale() << " foreign " << last_master_.rejected_foreign()
+          << ", watchdog trips " << last_master_.watchdog_trips() << "\n";
+    }
+    if (have_proxy_) {
+      out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "
+          << last_proxy_.fixture_revision() << ", trajectory revision " << last_proxy_.trajectory_revision()
+          << "\n";
+    }
+    return out.str();
+  }
+
+  std::uint64_t MasterCount() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return master_stats_.count;
+  }
+
+ private:
+  static void Count(TopicStats& s, std::uint32_t source) {
+    ++s.count;
+    ++s.window;
+    s.sources = source;
+  }
+  std::mutex mutex_;
+  TopicStats master_stats_, command_stats_, proxy_stats_, slave_stats_;
+  MasterState last_master_;
+  ProxyState last_proxy_;
+  bool have_master_ = false, have_proxy_ = false;
+  double latency_sum_ms_ = 0.0, latency_max_ms_ = 0.0, window_latency_sum_ = 0.0;
+  std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
+  double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
+  std::uint64_t speed_error_n_ = 0;
+  std::unique_ptr<dds::Reader<MasterState>> master_;
+  std::unique_ptr<dds::Reader<ForceCommand>> command_;
+  std::unique_ptr<dds::Reader<ProxyState>> proxy_;
+  std::unique_ptr<dds::Reader<SlaveState>> slave_;
+};
+
+/// Keeps the newest fixture command and trajectory alive (transient-local) for late-joining or
+/// restarted proxies, after the `teleop fixture|trajectory` process that issued them has exited.
+class Relay {
+ public:
+  explicit Relay(dds::Participant& p) {
+    fixture_writer_ = p.MakeWriter<FixtureCommand>();
+    trajectory_writer_ = p.MakeWriter<Trajectory>();
+    fixture_reader_ = p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (m.revision() > fixture_revision_) {
+        fixture_revision_ = m.revision();
+        fixture_writer_->Write(m);
+      }
+    });
+    trajectory_reader_ = p.MakeReader<Trajectory>([this](const Trajectory& m) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (m.revision() > trajectory_revision_) {
+        trajectory_revision_ = m.revision();
+        trajectory_writer_->Write(m);
+      }
+    });
+  }
+  ~Relay() {
+    trajectory_reader_.reset();
+    fixture_reader_.reset();
+    trajectory_writer_.reset();
+    fixture_writer_.reset();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::uint64_t fixture_revision_ = 0, trajectory_revision_ = 0;
+  std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
+  std::unique_ptr<dds::Writer<Trajectory>> trajectory_writer_;
+  std::unique_ptr<dds::Reader<FixtureCommand>> fixture_reader_;
+  std::unique_ptr<dds::Reader<Trajectory>> trajectory_reader_;
+};
+
+// ---------------------------------------------------------------------------------------------
+struct Child {
+  std::string name;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t Spawn(const std::string& program, const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(program.c_str()));
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) throw std::runtime_error("cannot start " + program + ": " + std::strerror(rc));
+  return pid;
+}
+
+std::string DescribeExit(int status) {
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
+  return "status " + std::to_string(status);
+}
+
+int Launch(const std::string& config_arg, const DdsOptions& options, double duration) {
+  fs::path config_path = config_arg;
+  if (config_arg.empty()) {
+    config_path = "config/demo.yaml";
+    if (!fs::exists(config_path)) config_path = ExecutableDir() / "../../config/demo.yaml";
+  }
+  if (!fs::exists(config_path)) {
+    throw config::ConfigError("configuration file " + config_path.string() + " not found");
+  }
+  config_path = fs::absolute(config_path);
+  const config::TeleopConfig cfg = config::LoadConfigFile(config_path.string());
+  const config::DdsConfig dds_cfg = options.Resolve(cfg);
+
+  std::vector<std::string> args = {"--config", config_path.string(), "--domain",
+                                   std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
+  if (dds_cfg.udp_only) args.push_back("--udp-only");
+  const fs::path bin = ExecutableDir();
+  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+    if (!fs::exists(bin / node)) {
+      throw std::runtime_error((bin / node).string() + " not found: build all targets first");
+    }
+  }
+
+  InstallStopHandlers();
+  dds::Participant participant(dds_cfg, "teleop_launch");
+  auto monitor = std::make_unique<Monitor>(participant);
+  auto relay = std::make_unique<Relay>(participant);
+
+  std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
+            << (dds_cfg.udp_only ? ", udp-only" : "") << ")\n";
+  std::vector<Child> children;
+  for (const char* node : {"slave_node", "proxy_node", "master_node"}) {
+    Child child;
+    child.name = node;
+    child.pid = Spawn((bin / node).string(), args);
+    children.push_back(child);
+  }
+
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const std::int64_t start = dds::MonotonicNs();
+  std::int64_t last_status = start;
+  int exit_code = 0;
+  bool stopping = false;
+  std::string failure;
+  while (!stopping) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (Child& child : children) {
+      if (child.exited) continue;
+      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
+        child.exited = true;
+        failure = child.name + " died unexpectedly (" + DescribeExit(child.status) + ")";
+        exit_code = 1;
+        stopping = true;
+      }
+    }
+    const std::int64_t now = dds::MonotonicNs();
+    if (g_stop.load()) stopping = true;
+    if (duration > 0 && static_cast<double>(now - start) * 1e-9 >= duration) stopping = true;
+    const double since = static_cast<double>(now - last_status) * 1e-9;
+    if (since >= (tty ? 0.5 : 1.0)) {
+      last_status = now;
+      const std::string line = monitor->StatusLine(since);
+      if (tty) {
+        std::cerr << "\r\033[K" << line << std::flush;
+      } else {
+        std::cerr << "[" << static_cast<int>(static_cast<double>(now - start) * 1e-9) << " s] " << line << "\n";
+      }
+    }
+  }
+  if (tty) std::cerr << "\n";
+  if (!failure.empty()) std::cerr << "teleop launch: " << failure << "\n";
+
+  // Stop the children: SIGTERM, then SIGKILL after 3 s.
+  for (Child& child : children) {
+    if (!child.exited) kill(child.pid, SIGTERM);
+  }
+  const std::int64_t term_sent = dds::MonotonicNs();
+  while (true) {
+    bool all = true;
+    for (Child& child : children) {
+      if (child.exited) continue;
+      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
+        child.exited = true;
+        if (!(WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0)) {
+          std::cerr << "teleop launch: " << child.name << " ended badly (" << DescribeExit(child.status) << ")\n";
+          exit_code = 1;
+        }
+      } else {
+        all = false;
+      }
+    }
+    if (all) break;
+    if (dds::MonotonicNs() - term_sent > 3'000'000'000LL) {
+      for (Child& child : children) {
+        if (child.exited) continue;
+        std::cerr << "teleop launch: " << child.name << " ignored SIGTERM for 3 s: SIGKILL\n";
+        kill(child.pid, SIGKILL);
+        waitpid(child.pid, &child.status, 0);
+        child.exited = true;
+        exit_code = 1;
+      }
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const double elapsed = static_cast<double>(dds::MonotonicNs() - start) * 1e-9;
+  std::cerr << monitor->Report(elapsed);
+  std::cerr << "  children:";
+  for (const Child& child : children) std::cerr << " " << child.name << " " << DescribeExit(child.status) << ";";
+  std::cerr << "\n";
+  if (monitor->MasterCount() == 0) {
+    std::cerr << "teleop launch: no master state was received: DDS discovery failed?\n";
+    exit_code = 1;
+  }
+  relay.reset();
+  monitor.reset();
+  return exit_code;
+}
+
+// ---------------------------------------------------------------------------------------------
+template <typename Msg>
+int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* what, double wait_s) {
+  dds::Participant participant(dds_cfg, "teleop_cli");
+  auto writer = participant.MakeWriter<Msg>();
+  const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
+  while (writer->MatchedReaders() == 0 && dds::MonotonicNs() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  // Give the other subscribers (the proxy and the launcher's relay) time to match too.
+  if (writer->MatchedReaders() > 0) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int readers = writer->MatchedReaders();
+  if (readers == 0) {
+    std::cerr << "teleop: no subscriber of " << what << " on " << Describe(dds_cfg)
+              << " within " << wait_s << " s: is the system running (teleop launch)?\n";
+    return 1;
+  }
+  writer->Write(msg);
+  const bool acked = writer->WaitForAcknowledgments(3.0);
+  std::cerr << "teleop: " << what << " published to " << readers << " subscriber(s) on "
+            << Describe(dds_cfg) << (acked ? ", acknowledged" : ", NOT acknowledged within 3 s") << "\n";
+  writer.reset();
+  return acked ? 0 : 1;
+}
+
+std::string Vec(const std::array<double, 3>& a) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.5f, %.5f, %.5f]", a[0], a[1], a[2]);
+  return buf;
+}
+
+std::string Format(const MasterState& m) {
+  std::ostringstream o;
+  o << "seq " << m.seq() << " stamp " << m.stamp_ns() << " pos " << Vec(m.position()) << " vel "
+    << Vec(m.velocity()) << " force " << Vec(m.applied_force()) << " status "
+    << dds::ToString(static_cast<dds::MasterStatus>(m.status())) << " rtt_ms " << m.round_trip_ns() * 1e-6
+    << " accepted " << m.commands_accepted() << " rejected nf/ooo/stale/foreign " << m.rejected_non_finite()
+    << "/" << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign();
+  return o.str();
+}
+std::string Format(const ForceCommand& c) {
+  std::ostringstream o;
+  o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " master_seq " << c.master_seq() << " force "
+    << Vec(c.force());
+  return o.str();
+}
+std::string Format(const ProxyState& s) {
+  std::ostringstream o;
+  core::FixtureKind kind = core::FixtureKind::kPassive;
+  const bool known = dds::FixtureFromCode(s.fixture(), kind);
+  o << "seq " << s.seq() << " pos " << Vec(s.position()) << " vel " << Vec(s.velocity()) << " s " << s.s()
+    << " delta_d " << Vec(s.delta_d()) << " v_d " << s.v_d() << " k_s " << s.k_s() << " fixture "
+    << (known ? std::string(core::ToString(kind)) : "?") << (s.speed_guidance() ? "+speed" : "")
+    << " status " << dds::ToString(static_cast<dds::ProxyStatus>(s.status())) << " traj_rev "
+    << s.trajectory_revision() << " resets " << s.master_resets();
+  return o.str();
+}
+std::string Format(const SlaveState& s) {
+  std::ostringstream o;
+  o << "seq " << s.seq() << " pos " << Vec(s.position()) << " vel " << Vec(s.velocity()) << " contact "
+    << Vec(s.contact_force()) << " status " << dds::ToString(static_cast<dds::SlaveStatus>(s.status()));
+  return o.str();
+}
+std::string Format(const FixtureCommand& f) {
+  std::ostringstream o;
+  core::FixtureKind kind = core::FixtureKind::kPassive;
+  const bool known = dds::FixtureFromCode(f.fixture(), kind);
+  o << "revision " << f.revision() << " fixture " << (known ? std::string(core::ToString(kind)) : "?")
+    << " speed_guidance " << (f.speed_guidance() ? "on" : "off") << " set_gains " << f.set_gains();
+  return o.str();
+}
+std::string Format(const Trajectory& t) {
+  std::ostringstream o;
+  o << "revision " << t.revision() << " curve " << t.curve_type() << " (" << t.points().size() / 3
+    << " points) speed " << t.speed_type() << " radius " << t.radius() << " mean " << t.mean()
+    << " amplitude " << t.amplitude();
+  return o.str();
+}
+
+template <typename Msg>
+int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
+  InstallStopHandlers();
+  dds::Participant participant(dds_cfg, "teleop_echo");
+  std::mutex mutex;
+  std::vector<std::string> lines;
+  auto reader = participant.MakeReader<Msg>([&](const Msg& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    lines.push_back(Format(m));
+  });
+  int printed = 0;
+  const std::int64_t start = dds::MonotonicNs();
+  while (!g_stop.load() && (count <= 0 || printed < count)) {
+    std::vector<std::string> batch;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      batch.swap(lines);
+    }
+    for (const std::string& line : batch) {
+      if (count > 0 && printed >= count) break;
+      std::cout << line << "\n";
+      ++printed;
+    }
+    std::cout << std::flush;
+    if (timeout_s > 0 && static_cast<double>(dds::MonotonicNs() - start) * 1e-9 > timeout_s) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  reader.reset();
+  if (count > 0 && printed < count) {
+    std::cerr << "teleop echo: received " << printed << " of " << count << " samples within "
+              << timeout_s << " s on " << Describe(dds_cfg) << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+int Status(const config::DdsConfig& dds_cfg, double listen_s) {
+  dds::Participant participant(dds_cfg, "teleop_status");
+  Monitor monitor(participant);
+  std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(listen_s * 1000)));
+  std::string line = monitor.StatusLine(listen_s);
+  std::cout << Describe(dds_cfg) << ":\n" << line << "\n";
+  // Nodes present = their stream arrives.
+  const bool any = monitor.MasterCount() > 0;
+  std::cout << monitor.Report(listen_s);
+  return any ? 0 : 1;
+}
+
+}  // namespace
+
+void RegisterDdsCommands(CLI::App& app, int& exit_code) {
+  // launch
+  {
+    auto* cmd = app.add_subcommand("launch", "Start master, proxy and slave nodes from one YAML file");
+    auto config = std::make_shared<std::string>();
+    auto options = std::make_shared<DdsOptions>();
+    auto duration = std::make_shared<double>(0.0);
+    cmd->add_option("config", *config, "Configuration file (default config/demo.yaml)");
+    options->Add(cmd, false);
+    cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->callback([=, &exit_code] { exit_code = Launch(*config, *options, *duration); });
+  }
+  // fixture
+  {
+    auto* cmd = app.add_subcommand("fixture", "Select the fixture of the running proxy");
+    auto kind = std::make_shared<std::string>();
+    auto speed = std::make_shared<std::string>("on");
+    auto options = std::make_shared<DdsOptions>();
+    cmd->add_option("kind", *kind, "freehand | direct_active | active | passive")->required();
+    cmd->add_option("--speed-guidance", *speed, "on | off")->check(CLI::IsMember({"on", "off"}));
+    options->Add(cmd, true);
+    cmd->callback([=, &exit_code] {
+      core::FixtureSelection selection;
+      if (!core::ParseFixtureKind(*kind, selection.kind)) {
+        throw config::ConfigError("fixture: expected freehand, direct_active, active or passive, found '" +
+                                  *kind + "'");
+      }
+      selection.speed_guidance = *speed == "on";
+      const auto msg = dds::ToMessage(selection, nullptr, static_cast<unsigned long long>(dds::MonotonicNs()));
+      exit_code = PublishOnce(options->Resolve(), msg, "fixture command", 5.0);
+    });
+  }
+  // trajectory
+  {
+    auto* cmd = app.add_subcommand("trajectory", "Publish the trajectory section of a YAML file");
+    auto file = std::make_shared<std::string>();
+    auto options = std::make_shared<DdsOptions>();
+    cmd->add_option("file", *file, "YAML file with a trajectory section")->required()->check(CLI::ExistingFile);
+    options->Add(cmd, true);
+    cmd->callback([=, &exit_code] {
+      const config::TeleopConfig loaded = config::LoadConfigFile(*file);
+      config::BuildGuidanceField(loaded.trajectory);  // Validate before publishing.
+      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(dds::MonotonicNs()));
+      exit_code = PublishOnce(options->Resolve(), msg, "trajectory", 5.0);
+    });
+  }
+  // echo
+  {
+    auto* cmd = app.add_subcommand("echo", "Print the samples of a topic");
+    auto topic = std::make_shared<std::string>();
+    auto count = std::make_shared<int>(0);
+    auto timeout = std::make_shared<double>(0.0);
+    auto options = std::make_shared<DdsOptions>();
+    cmd->add_option("topic", *topic,
+                    "master_state | force_command | proxy_state | slave_state | fixture_command | "
+                    "trajectory (or master/state, ...)")
+        ->required();
+    cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--timeout", *timeout, "Give up after this many seconds (0: never)")
+        ->check(CLI::NonNegativeNumber);
+    options->Add(cmd, true);
+    cmd->callback([=, &exit_code] {
+      dds::TopicId id;
+      if (!dds::ParseTopic(*topic, id)) throw config::ConfigError("echo: unknown topic '" + *topic + "'");
+      const config::DdsConfig d = options->Resolve();
+      switch (id) {
+        case dds::TopicId::kMasterState: exit_code = Echo<MasterState>(d, *count, *timeout); break;
+        case dds::TopicId::kForceCommand: exit_code = Echo<ForceCommand>(d, *count, *timeout); break;
+        case dds::TopicId::kProxyState: exit_code = Echo<ProxyState>(d, *count, *timeout); break;
+        case dds::TopicId::kSlaveState: exit_code = Echo<SlaveState>(d, *count, *timeout); break;
+        case dds::TopicId::kFixtureCommand: exit_code = Echo<FixtureCommand>(d, *count, *timeout); break;
+        case dds::TopicId::kTrajectory: exit_code = Echo<Trajectory>(d, *count, *timeout); break;
+      }
+    });
+  }
+  // status
+  {
+    auto* cmd = app.add_subcommand("status", "Which nodes are present and their rates");
+    auto listen = std::make_shared<double>(1.0);
+    auto options = std::make_shared<DdsOptions>();
+    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(CLI::PositiveNumber);
+    options->Add(cmd, true);
+    cmd->callback([=, &exit_code] { exit_code = Status(options->Resolve(), *listen); });
+  }
+}
+
+}  // namespace teleop::tools

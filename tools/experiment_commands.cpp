@@ -1,0 +1,100 @@
+// `teleop sim experiment NAME ...`: the section VI experiments and the pause demonstration.
+#include "commands.hpp"
+
+#include <teleop/sim/experiments.hpp>
+
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#ifndef TELEOP_CONFIG_DIR
+#define TELEOP_CONFIG_DIR "config"
+#endif
+#ifndef TELEOP_TOOLS_DIR
+#define TELEOP_TOOLS_DIR "tools"
+#endif
+
+namespace teleop::tools {
+namespace {
+
+struct ExperimentOptions {
+  std::string name;
+  std::string config = std::string(TELEOP_CONFIG_DIR) + "/experiment_omni.yaml";
+  int trials = 10;
+  std::uint64_t seed = 1;
+  std::string out = "out/experiments";
+  double duration = 20.0;
+  bool plot = true;
+};
+
+void Plot(const std::string& kind, const std::string& dir) {
+  const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
+                              "/plot_experiments.py' " + kind + " '" + dir + "'";
+  if (std::system(command.c_str()) != 0) {
+    throw std::runtime_error("plotting failed: " + command +
+                             " (needs python3-matplotlib; --no-plot skips it)");
+  }
+}
+
+void Run(const ExperimentOptions& o) {
+  sim::ExperimentSetup setup;
+  setup.device = config::LoadConfigFile(o.config);
+  setup.trials = o.trials;
+  setup.seed = o.seed;
+  const std::string dir = o.out + "/" + o.name;
+  if (o.name == "speed-matching") {
+    const sim::SpeedMatchingTask task;
+    sim::WriteSpeedMatching(sim::RunSpeedMatching(setup, task), task, dir);
+    if (o.plot) Plot("speed-matching", dir);
+    std::cout << "speed matching: wrote " << dir << "/table2.md\n";
+  } else if (o.name == "speed-discovery") {
+    sim::WriteSpeedDiscovery(sim::RunSpeedDiscovery(setup, o.duration), dir);
+    if (o.plot) Plot("speed-discovery", dir);
+    std::cout << "speed discovery: wrote " << dir << "/table.md\n";
+  } else if (o.name == "trajectory-matching") {
+    if (std::system(("mkdir -p '" + dir + "'").c_str()) != 0) {
+      throw std::runtime_error("--out: cannot create '" + dir + "'");
+    }
+    const sim::TrajectoryTask task;
+    sim::WriteTrajectoryMatching(
+        sim::RunTrajectoryMatching(setup, task, dir + "/demonstration.rec"), dir);
+    if (o.plot) Plot("trajectory-matching", dir);
+    std::cout << "trajectory matching: wrote " << dir << "/table3.md and demonstration.rec\n";
+  } else if (o.name == "pause") {
+    sim::WritePauseDemonstration(sim::RunPauseDemonstration(setup), dir);
+    if (o.plot) Plot("pause", dir);
+    std::cout << "pause demonstration: wrote " << dir << "/table.md\n";
+  } else {
+    throw std::invalid_argument("experiment: expected speed-matching, speed-discovery, "
+                                "trajectory-matching or pause, found '" + o.name + "'");
+  }
+}
+
+}  // namespace
+
+void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
+  auto options = std::make_shared<ExperimentOptions>();
+  CLI::App* experiment = sim.add_subcommand(
+      "experiment", "section VI experiments: speed-matching (table II), speed-discovery "
+                    "(figure 5), trajectory-matching (table III), pause (a paused demonstration)");
+  experiment->add_option("name", options->name, "experiment")
+      ->required()
+      ->check(CLI::IsMember({"speed-matching", "speed-discovery", "trajectory-matching", "pause"}));
+  experiment->add_option("--config", options->config, "device configuration")
+      ->check(CLI::ExistingFile);
+  experiment->add_option("--trials", options->trials, "trials per condition")
+      ->check(CLI::Range(1, 1000));
+  experiment->add_option("--seed", options->seed, "random seed (std::mt19937_64)");
+  experiment->add_option("--out", options->out, "output folder (a sub-folder per experiment)");
+  experiment->add_option("--duration", options->duration, "speed-discovery trial length, s")
+      ->check(CLI::PositiveNumber);
+  experiment->add_flag("!--no-plot", options->plot, "CSVs and tables only");
+  experiment->callback([options, &exit_code] {
+    Run(*options);
+    exit_code = 0;
+  });
+}
+
+}  // namespace teleop::tools
