@@ -5,8 +5,8 @@
 // number of samples), global <= 5 us at 1e6 samples (sub-linear, bounding-volume hierarchy).
 // Query points are random with a fixed seed and precomputed; windowed queries walk along the
 // curve and use the previous answer as the hint, as the 1 kHz loop does. Random global queries
-// at 1e6 samples jump across a 60 MB hierarchy and pay cache misses; the walk variant shows the
-// search's growth with warm caches.
+// at 1e6 samples jump across ~80 MB of samples and hierarchy and pay cache misses; the walk
+// variant shows the search's own growth with warm caches.
 
 #include <teleop/core/curve.hpp>
 

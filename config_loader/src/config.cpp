@@ -1,5 +1,7 @@
 #include <teleop/config/config.hpp>
 
+#include <teleop/recording/recording.hpp>
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -220,10 +222,15 @@ void ReadTrajectory(Section& root, const std::string& key, TrajectoryConfig& tra
     s.Get("points", c.points);
     s.Get("closed", c.closed);
     s.Get("file", c.file);
-    const std::set<std::string> types = {"line", "circle", "helix", "polyline"};
+    const std::set<std::string> types = {"line", "circle", "helix", "polyline", "recording"};
     if (!types.count(c.type)) {
       problems.push_back(s.ChildPath("type") +
-                         ": expected one of line, circle, helix, polyline, found '" + c.type + "'");
+                         ": expected one of line, circle, helix, polyline, recording, found '" +
+                         c.type + "'");
+    }
+    if (c.type == "recording" && c.file.empty()) {
+      problems.push_back(s.ChildPath("file") +
+                         ": expected the path of a recording (curve type 'recording'), found none");
     }
   }
   {
@@ -241,7 +248,17 @@ void ReadTrajectory(Section& root, const std::string& key, TrajectoryConfig& tra
     s.Get("axis", v.axis);
     s.Get("x_start", v.x_start);
     s.Get("x_end", v.x_end);
-    const std::set<std::string> types = {"constant", "cosine", "sampled", "axis_cosine"};
+    if (trajectory.curve.type == "recording") {
+      const YAML::Node given = section.Child("speed");
+      if (given.IsDefined() && !given.IsNull() && v.type != "recording") {
+        problems.push_back(s.ChildPath("type") +
+                           ": expected 'recording' (the curve is a recording, its speeds guide), "
+                           "found '" + v.type + "'");
+      }
+      v.type = "recording";
+    }
+    const std::set<std::string> types = {"constant", "cosine", "sampled", "axis_cosine",
+                                         "recording"};
     if (!types.count(v.type)) {
       problems.push_back(s.ChildPath("type") +
                          ": expected one of constant, cosine, sampled, axis_cosine, found '" +
@@ -252,6 +269,88 @@ void ReadTrajectory(Section& root, const std::string& key, TrajectoryConfig& tra
     Section s(section.Child("guidance"), section.ChildPath("guidance"), problems);
     s.Get("correction_gain", trajectory.guidance.correction_gain);
     s.Get("window_length", trajectory.guidance.window_length);
+  }
+  {
+    core::DemonstrationParams& d = trajectory.demonstration;
+    Section s(section.Child("demonstration"), section.ChildPath("demonstration"), problems);
+    s.Get("smoothing_cutoff", d.smoothing_cutoff);
+    s.Get("min_spacing", d.min_spacing);
+    s.Get("bridge_pauses", d.bridge_pauses);
+    s.Get("pause_speed_fraction", d.pause_speed_fraction);
+    s.Get("resume_speed_fraction", d.resume_speed_fraction);
+    s.Get("speed_floor_fraction", d.speed_floor_fraction);
+  }
+}
+
+void ReadSlave(const YAML::Node& node, const std::string& path, SlaveConfig& slave,
+               std::vector<std::string>& problems) {
+  Section root(node, path, problems);
+  root.Get("id", slave.id);
+  core::SlaveChannelParams& c = slave.channel;
+  {
+    Section s(root.Child("coupling"), root.ChildPath("coupling"), problems);
+    s.Get("stiffness", c.coupling.stiffness);
+    s.Get("damping", c.coupling.damping);
+    s.Get("force_scale", c.coupling.force_scale);
+  }
+  {
+    Section s(root.Child("scaling"), root.ChildPath("scaling"), problems);
+    // A single number scales every axis alike.
+    YAML::Node scale = s.Child("scale");
+    if (scale.IsDefined() && scale.IsScalar()) {
+      double factor = 1.0;
+      s.Get("scale", factor);
+      c.scaling.scale = core::Vec3::Constant(factor);
+    } else {
+      s.Get("scale", c.scaling.scale);
+    }
+  }
+  {
+    Section s(root.Child("tremor"), root.ChildPath("tremor"), problems);
+    s.Get("enabled", c.tremor.enabled);
+    s.Get("lowpass_cutoff", c.tremor.lowpass_cutoff);
+    s.Get("lowpass_order", c.tremor.lowpass_order);
+    s.Get("notch_frequency", c.tremor.notch_frequency);
+    s.Get("notch_bandwidth", c.tremor.notch_bandwidth);
+  }
+  {
+    Section s(root.Child("limits"), root.ChildPath("limits"), problems);
+    s.Get("box_min", c.limits.box_min);
+    s.Get("box_max", c.limits.box_max);
+    s.Get("max_speed", c.limits.max_speed);
+    s.Get("max_force", c.limits.max_force);
+  }
+  {
+    Section s(root.Child("plant"), root.ChildPath("plant"), problems);
+    s.Get("mass", slave.plant.mass);
+    s.Get("damping", slave.plant.damping);
+    s.Get("substeps", slave.plant.substeps);
+  }
+  {
+    Section s(root.Child("wall"), root.ChildPath("wall"), problems);
+    s.Get("enabled", slave.wall.enabled);
+    s.Get("point", slave.wall.point);
+    s.Get("normal", slave.wall.normal);
+    s.Get("stiffness", slave.wall.stiffness);
+    s.Get("damping", slave.wall.damping);
+  }
+  root.Get("initial_position", slave.initial_position);
+}
+
+void ReadSlaves(Section& root, std::vector<SlaveConfig>& slaves,
+                std::vector<std::string>& problems) {
+  const YAML::Node list = root.Child("slaves");
+  if (!list.IsDefined() || list.IsNull()) return;
+  if (!list.IsSequence()) {
+    problems.push_back("slaves: expected a list of slave entries, found " + Describe(list));
+    return;
+  }
+  slaves.clear();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    SlaveConfig slave;
+    slave.id = static_cast<int>(i) + 1;
+    ReadSlave(list[i], "slaves[" + std::to_string(i) + "]", slave, problems);
+    slaves.push_back(slave);
   }
 }
 
@@ -299,6 +398,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     s.Get("rate_hz", config.slave.rate_hz);
     s.Get("proxy_timeout_ms", config.slave.proxy_timeout_ms);
   }
+  ReadSlaves(root, config.slaves, problems);
   {
     Section s(root.Child("operator"), "operator", problems);
     s.Get("type", config.op.type);
@@ -362,6 +462,24 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
           "operator.hand_damping", "a finite value >= 0 N s/m", c.op.hand_damping);
   Require(problems, std::isfinite(c.op.lead_time) && c.op.lead_time >= 0.0, "operator.lead_time",
           "a finite value >= 0 s", c.op.lead_time);
+  std::set<int> ids;
+  for (std::size_t i = 0; i < c.slaves.size(); ++i) {
+    const SlaveConfig& slave = c.slaves[i];
+    const std::string key = "slaves[" + std::to_string(i) + "]";
+    Require(problems, slave.id >= 1, key + ".id", "an integer >= 1", slave.id);
+    if (!ids.insert(slave.id).second) {
+      problems.push_back(key + ".id: expected an id no other slave has, found " +
+                         std::to_string(slave.id) + " again");
+    }
+    AppendCore(problems, key, slave.channel.Validate());
+    AppendCore(problems, key + ".plant", slave.plant.Validate());
+    AppendCore(problems, key + ".wall", slave.wall.Validate());
+    if (!slave.initial_position.allFinite()) {
+      problems.push_back(key + ".initial_position: expected finite numbers in m, found " +
+                         core::FormatVector(slave.initial_position));
+    }
+  }
+  AppendCore(problems, "trajectory.demonstration", c.trajectory.demonstration.Validate());
   positive(c.sim.duration, "sim.duration", "s");
   positive(c.sim.rate_hz, "sim.rate_hz", "Hz");
   if (!c.initial_master_position.allFinite()) {
@@ -379,7 +497,35 @@ std::string JoinProblems(const std::string& origin, const std::vector<std::strin
 
 }  // namespace
 
-TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin) {
+namespace {
+// Replaces a `recording` curve by the polyline and sampled speed of its demonstration.
+void ResolveRecording(TrajectoryConfig& t, const std::string& base_dir,
+                      std::vector<std::string>& problems) {
+  if (t.curve.type != "recording") return;
+  std::string path = t.curve.file;
+  if (!path.empty() && path[0] != '/' && !base_dir.empty()) path = base_dir + "/" + path;
+  try {
+    const recording::Recording rec = recording::ReadRecording(path);
+    const core::Demonstration demo = core::BuildDemonstration(rec.samples, t.demonstration);
+    t.curve.type = "polyline";
+    t.curve.closed = false;
+    t.curve.points = demo.path.samples();
+    t.speed = SpeedConfig{};
+    t.speed.type = "sampled";
+    t.speed.s = demo.speed.s;
+    t.speed.values = demo.speed.speed;
+    t.pauses = demo.pauses;
+  } catch (const recording::RecordingError& error) {
+    problems.push_back("trajectory.curve.file: " + std::string(error.what()));
+  } catch (const core::ParameterError& error) {
+    for (const auto& p : error.problems())
+      problems.push_back("trajectory.curve.file: " + path + ": " + p);
+  }
+}
+}  // namespace
+
+TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin,
+                            const std::string& base_dir) {
   YAML::Node document;
   try {
     document = YAML::Load(yaml_text);
@@ -389,6 +535,7 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
   std::vector<std::string> problems;
   TeleopConfig config = Parse(document, problems);
   if (problems.empty()) Validate(config, problems);
+  if (problems.empty()) ResolveRecording(config.trajectory, base_dir, problems);
   if (problems.empty()) {
     try {
       BuildGuidanceField(config.trajectory);
@@ -405,7 +552,8 @@ TeleopConfig LoadConfigFile(const std::string& path) {
   if (!file) throw ConfigError(path + ": cannot open the configuration file");
   std::stringstream text;
   text << file.rdbuf();
-  return LoadConfigText(text.str(), path);
+  const std::size_t slash = path.find_last_of('/');
+  return LoadConfigText(text.str(), path, slash == std::string::npos ? "." : path.substr(0, slash));
 }
 
 std::shared_ptr<const core::GuidanceField> BuildGuidanceField(const TrajectoryConfig& t) {

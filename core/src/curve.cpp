@@ -181,15 +181,20 @@ CurvePoint Circle::Closest(const Vec3& x) const {
   const Vec3 offset = x - centre_;
   const double along_u = offset.dot(u_);
   const double along_v = offset.dot(v_);
-  double s = 0.0;
-  // On the axis every point of the circle is equally close: keep s = 0.
-  if (std::isfinite(along_u) && std::isfinite(along_v) && (along_u != 0.0 || along_v != 0.0)) {
-    s = WrapUnit(std::atan2(along_v, along_u) / kTwoPi);
-  }
   CurvePoint point;
-  point.s = s;
-  point.position = Position(s);
-  point.tangent = Tangent(s);
+  const double in_plane = std::hypot(along_u, along_v);  // m from the axis.
+  // On the axis every point of the circle is equally close: keep s = 0.
+  if (in_plane > 0.0 && std::isfinite(in_plane)) {
+    point.s = WrapUnit(std::atan2(along_v, along_u) / kTwoPi);
+    const double cosine = along_u / in_plane;
+    const double sine = along_v / in_plane;
+    point.position = centre_ + radius_ * (cosine * u_ + sine * v_);
+    point.tangent = -sine * u_ + cosine * v_;
+  } else {
+    point.s = 0.0;
+    point.position = Position(0.0);
+    point.tangent = Tangent(0.0);
+  }
   point.distance = (point.position - x).norm();
   return point;
 }

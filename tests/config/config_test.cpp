@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 
 namespace teleop::config {
@@ -130,7 +131,7 @@ TEST(Config, GeometryErrorsComeFromTheCore) {
   ExpectError("trajectory: {curve: {type: circle, radius: 0}}",
               "trajectory.curve.radius: expected > 0, found 0");
   ExpectError("trajectory: {curve: {type: spline}}",
-              "trajectory.curve.type: expected one of line, circle, helix, polyline, found "
+              "trajectory.curve.type: expected one of line, circle, helix, polyline, recording, found "
               "'spline'");
   ExpectError("trajectory: {speed: {type: cosine, mean: 0.1, amplitude: 0.2}}",
               "trajectory.speed.mean");
@@ -152,6 +153,92 @@ TEST(Config, MissingFileAndBadYaml) {
               std::string::npos);
   }
   ExpectError("engine: {coupling: [", "test.yaml: not valid YAML");
+}
+
+}  // namespace
+}  // namespace teleop::config
+
+namespace teleop::config {
+namespace {
+
+TEST(Config, SlavesAreReadWithDefaultsPerEntry) {
+  const TeleopConfig c = LoadConfigText(R"(
+slaves:
+  - {id: 1, scaling: {scale: 0.2}, wall: {enabled: true, point: [0.01, 0, 0], normal: [-1, 0, 0]}}
+  - {id: 7, scaling: {scale: [1, 2, 3]}, coupling: {force_scale: 2.5}, initial_position: [0.1, 0, 0]}
+)");
+  ASSERT_EQ(c.slaves.size(), 2u);
+  EXPECT_EQ(c.slaves[0].id, 1);
+  EXPECT_EQ(c.slaves[0].channel.scaling.scale, core::Vec3::Constant(0.2));
+  EXPECT_TRUE(c.slaves[0].wall.enabled);
+  EXPECT_EQ(c.slaves[1].id, 7);
+  EXPECT_EQ(c.slaves[1].channel.scaling.scale, core::Vec3(1, 2, 3));
+  EXPECT_DOUBLE_EQ(c.slaves[1].channel.coupling.force_scale, 2.5);
+  EXPECT_DOUBLE_EQ(c.slaves[1].channel.coupling.stiffness, core::SlaveCouplingParams{}.stiffness);
+  EXPECT_DOUBLE_EQ(c.slaves[1].initial_position.x(), 0.1);
+  EXPECT_EQ(LoadConfigText("{}").slaves.size(), 1u);  // One 1:1 slave by default.
+}
+
+TEST(Config, BadSlavesNameTheEntryTheKeyAndTheValue) {
+  ExpectError("slaves: {id: 1}", "slaves: expected a list of slave entries, found a mapping");
+  ExpectError("slaves: [{id: 1}, {id: 1}]",
+              "slaves[1].id: expected an id no other slave has, found 1 again");
+  ExpectError("slaves: [{id: 0}]", "slaves[0].id: expected an integer >= 1, found 0");
+  ExpectError("slaves: [{coupling: {stiffness: -5}}]",
+              "slaves[0].coupling.stiffness: expected a finite K_2 > 0 in N/m, found -5");
+  ExpectError("slaves: [{scaling: {scale: 0}}]", "slaves[0].scaling.scale: expected finite factors");
+  ExpectError("slaves: [{tremor: {lowpass_order: 3}}]",
+              "slaves[0].tremor.lowpass_order: expected 2 or 4, found 3");
+  ExpectError("slaves: [{limits: {box_min: [0, 0, 0], box_max: [0, 1, 1]}}]",
+              "slaves[0].limits.box_max: expected finite coordinates above box_min");
+  ExpectError("slaves: [{wall: {normal: [0, 0, 2]}}]",
+              "slaves[0].wall.normal: expected a unit vector, found [0, 0, 2]");
+  ExpectError("slaves: [{plant: {mass: 0}}]", "slaves[0].plant.mass: expected a mass > 0 kg");
+  ExpectError("slaves: [{colour: red}]", "slaves[0].colour: unknown key");
+}
+
+std::string WriteFile(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Config, RecordingCurvesBecomeAPolylineAndSampledSpeed) {
+  std::string text =
+      "# teleop-recording 1\n# rate_hz: 100\n# units: time=s position=m\n# source: test\nt,x,y,z\n";
+  for (int i = 0; i <= 100; ++i) {
+    text += std::to_string(0.01 * i) + "," + std::to_string(0.001 * i) + ",0,0\n";
+  }
+  WriteFile("line.rec", text);
+  const std::string config_path = WriteFile(
+      "recorded.yaml", "trajectory: {curve: {type: recording, file: line.rec}}\n");
+  const TeleopConfig c = LoadConfigFile(config_path);  // The path is relative to the file.
+  EXPECT_EQ(c.trajectory.curve.type, "polyline");
+  EXPECT_GT(c.trajectory.curve.points.size(), 10u);
+  EXPECT_EQ(c.trajectory.speed.type, "sampled");
+  // 0.1 m/s demonstrated (the smoothing pulls the ends in: compare in the middle).
+  const auto& v = c.trajectory.speed.values;
+  EXPECT_NEAR(v[v.size() / 2], 0.1, 0.01);
+  EXPECT_NE(BuildGuidanceField(c.trajectory), nullptr);
+}
+
+TEST(Config, BadRecordingsAreRefusedThroughTheConfiguration) {
+  WriteFile("bad.rec", "t,x,y,z\n0,0,0,0\n");
+  const std::string config_path =
+      WriteFile("bad.yaml", "trajectory: {curve: {type: recording, file: bad.rec}}\n");
+  try {
+    LoadConfigFile(config_path);
+    FAIL();
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("trajectory.curve.file: "), std::string::npos)
+        << error.what();
+    EXPECT_NE(std::string(error.what()).find("# teleop-recording 1"), std::string::npos)
+        << error.what();
+  }
+  ExpectError("trajectory: {curve: {type: recording}}",
+              "trajectory.curve.file: expected the path of a recording");
+  ExpectError("trajectory: {curve: {type: recording, file: x.rec}, speed: {type: constant}}",
+              "trajectory.speed.type: expected 'recording'");
 }
 
 }  // namespace

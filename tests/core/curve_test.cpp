@@ -473,6 +473,23 @@ TEST(HelixTest, StretchedLeftHandedHelixClosestMatchesBruteForce) {
   ExpectMatchesDenseReference(MakeHelixStretched(), 9001);
 }
 
+TEST(HelixTest, ExtremePitchesGiveTheGlobalMinimum) {
+  // Pitch 1e-300 m: the heights of all turns coincide in floating point (no useful axial bound);
+  // pitch 1e3 m: one turn spans a kilometre.
+  for (const double pitch : {1e-300, 1e3}) {
+    const Curve helix = Helix(Vec3(0.1, 0.2, 0.3), Vec3::UnitY(), 0.2, pitch, 5.0);
+    const std::vector<Vec3> dense = DenseSamples(helix, 20001);
+    std::mt19937 rng(kSeed);
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 x = RandomQuery(rng, dense, 0.05);
+      const CurvePoint point = helix.Closest(x);
+      ASSERT_TRUE(IsConsistent(helix, point, x)) << "pitch " << pitch << " query " << i;
+      ASSERT_LE(point.distance, ReferenceDistance(helix, dense, 0.0, 1.0, x) + 1e-9)
+          << "pitch " << pitch << " query " << i;
+    }
+  }
+}
+
 TEST(HelixTest, PointsOnTheAxisAndOnTheCurve) {
   const Helix helix = MakeHelixA();
   for (int i = 0; i <= 20; ++i) {

@@ -4,8 +4,10 @@
 // once and reports every problem with its key path, the expected and the found value. Unknown
 // keys are errors. Units are SI unless a key's name says otherwise (`watchdog_ms`, `rate_hz`).
 
+#include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
+#include <teleop/core/slave.hpp>
 
 #include <memory>
 #include <stdexcept>
@@ -39,11 +41,17 @@ struct CurveConfig {
   double turns = 3.0;                      ///< helix.
   std::vector<core::Vec3> points;          ///< polyline, m.
   bool closed = false;                     ///< polyline.
-  std::string file;                        ///< recording: path of a demonstration file.
+  /// recording: path of a demonstration file (docs/recording.md), relative to the configuration
+  /// file. At load it is read, converted (core::BuildDemonstration with `demonstration`) and
+  /// replaced by the polyline and sampled speed it gives, so the rest of the system, the
+  /// trajectory topic included, sees `polyline` + `sampled`.
+  std::string file;
 };
 
 struct SpeedConfig {
-  std::string type = "cosine";  ///< constant | cosine | sampled | axis_cosine | recording
+  /// constant | cosine | sampled | axis_cosine; with a `recording` curve the speed comes from the
+  /// recording and this section must be absent or `recording`.
+  std::string type = "cosine";
   double speed = 0.0;           ///< constant, m/s.
   double mean = 0.21;           ///< cosine, axis_cosine, m/s.
   double amplitude = 0.2;       ///< cosine, axis_cosine, m/s.
@@ -61,6 +69,9 @@ struct TrajectoryConfig {
   CurveConfig curve;
   SpeedConfig speed;
   core::GuidanceParams guidance;
+  core::DemonstrationParams demonstration;  ///< For curve type `recording`.
+  /// Pauses found in the demonstration (curve type `recording`), for reports.
+  std::vector<core::DemonstrationPause> pauses;
 };
 
 /// DDS settings shared by every node.
@@ -88,6 +99,16 @@ struct SlaveNodeConfig {
   double proxy_timeout_ms = 50.0;
 };
 
+/// One slave tool following the proxy (docs/slave.md); key `slaves`, a list. `slave_node
+/// --slave-id N` runs the entry with that id.
+struct SlaveConfig {
+  int id = 1;                          ///< Unique, >= 1.
+  core::SlaveChannelParams channel;    ///< keys coupling, scaling {scale}, tremor, limits.
+  core::SlavePlantParams plant;        ///< key plant.
+  core::WallParams wall;               ///< key wall.
+  core::Vec3 initial_position = core::Vec3::Zero();  ///< m; the slave's anchor at start.
+};
+
 /// Scripted operator of the simulated master (sim/): what the hand does.
 struct OperatorConfig {
   std::string type = "tracking";  ///< step | zero | tracking
@@ -112,6 +133,7 @@ struct TeleopConfig {
   MasterNodeConfig master;
   ProxyNodeConfig proxy;
   SlaveNodeConfig slave;
+  std::vector<SlaveConfig> slaves = {SlaveConfig{}};  ///< key `slaves`; default: one, 1:1.
   OperatorConfig op;  ///< key `operator`.
   SimConfig sim;
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
@@ -120,8 +142,10 @@ struct TeleopConfig {
 /// Loads and validates a configuration file; missing keys keep their defaults.
 /// Throws ConfigError listing every problem.
 TeleopConfig LoadConfigFile(const std::string& path);
-/// Same from YAML text; `origin` names the source in messages.
-TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin = "<text>");
+/// Same from YAML text; `origin` names the source in messages; relative recording paths are
+/// taken from `base_dir`.
+TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin = "<text>",
+                            const std::string& base_dir = ".");
 
 /// Builds the guidance field described by `trajectory` (allocates: not for the control loop).
 /// Throws ConfigError (with the core's ParameterError text) when the geometry is invalid.
