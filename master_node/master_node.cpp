@@ -74,7 +74,6 @@ constexpr std::int64_t kMaxCatchUp = 5;
 int MasterNode::Run() {
   const auto& m = config_.master;
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / m.rate_hz));
-  const double dt = static_cast<double>(period_ns) * 1e-9;
   const std::int64_t watchdog_ns = static_cast<std::int64_t>(m.watchdog_ms * 1e6);
   const double fade_s = m.fade_ms * 1e-3;
 
@@ -120,12 +119,24 @@ int MasterNode::Run() {
   std::int64_t round_trip_ns = 0;
   std::uint32_t non_finite = 0, out_of_order = 0, stale = 0, foreign = 0, trips = 0;
   std::uint64_t accepted = 0;
-  std::uint64_t operator_cycles = 0;
+  // The simulated device evolves in real time: each cycle first advances it over the time that
+  // really passed since the previous cycle under the force rendered then, so its physics agree
+  // with the stamps the proxy integrates by (docs/dds.md).
+  bool closed = false;               // A valid command has arrived: the operator's clock runs.
+  std::int64_t closed_at_ns = 0;     // Stamp of the first cycle with a valid command.
+  std::int64_t previous_ns = 0;      // Stamp of the previous cycle.
+  core::Vec3 previous_total = core::Vec3::Zero();  // Rendered + hand force over that interval, N.
+  constexpr double kMaxPlantStep = 0.1;  // s: a longer stall is integrated as this long.
 
   std::int64_t deadline = dds::MonotonicNs();
   for (std::uint64_t k = 0;; ++k) {
     const std::int64_t now = dds::MonotonicNs();
     if (context_.ShouldStop(now)) break;
+    if (closed) {
+      const double elapsed =
+          std::clamp(static_cast<double>(now - previous_ns) * 1e-9, 0.0, kMaxPlantStep);
+      core::StepMasterPlant(config_.master_plant, plant, previous_total, elapsed);
+    }
 
     while (commands_.Pop(cmd)) {
       switch (filter.Check(cmd, now)) {
@@ -171,7 +182,26 @@ int MasterNode::Run() {
       counters_.saturations.fetch_add(1, std::memory_order_relaxed);
     }
 
-    // Publish the state at t_k, then advance the device to t_k+1 under the rendered force.
+    // The hand at t_k; the operator's clock starts when the loop closes, so a run is reproducible
+    // whatever discovery took (the simulated device holds still until then).
+    if (!closed && filter.has_valid()) {
+      closed = true;
+      closed_at_ns = now;
+    }
+    core::Vec3 hand_force = core::Vec3::Zero();
+    std::uint32_t buttons = 0;
+    if (closed) {
+      sim::OperatorInput in;
+      in.time = static_cast<double>(now - closed_at_ns) * 1e-9;
+      in.master_position = plant.position;
+      in.master_velocity = plant.velocity;
+      hand_force = hand.HandForce(in);
+      buttons = hand.Buttons(in.time);
+    }
+    previous_total = force + hand_force;
+    previous_ns = now;
+
+    // Publish the state at t_k; the device advances under `force` until the next cycle.
     msg.seq(++seq);
     msg.stamp_ns(now);
     msg.source_id(source_id);
@@ -179,7 +209,7 @@ int MasterNode::Run() {
     dds::FromVec3(plant.velocity, msg.velocity());
     dds::FromVec3(force, msg.applied_force());
     msg.status(static_cast<std::uint8_t>(status));
-    msg.buttons(0);
+    msg.buttons(buttons);
     msg.force_saturated(saturated);
     msg.last_command_seq(last_command_seq);
     msg.round_trip_ns(round_trip_ns);
@@ -190,17 +220,6 @@ int MasterNode::Run() {
     msg.rejected_foreign(foreign);
     msg.watchdog_trips(trips);
     state_writer_->Write(msg);
-
-    // The simulated device holds still until the loop is closed (first valid command): the
-    // scripted operator's clock starts then, so a run is reproducible whatever discovery took.
-    if (filter.has_valid()) {
-      sim::OperatorInput in;
-      in.time = static_cast<double>(operator_cycles++) * dt;
-      in.master_position = plant.position;
-      in.master_velocity = plant.velocity;
-      const core::Vec3 hand_force = hand.HandForce(in);
-      core::StepMasterPlant(config_.master_plant, plant, force + hand_force, dt);
-    }
 
     counters_.cycles.store(k + 1, std::memory_order_relaxed);
     counters_.accepted.store(accepted, std::memory_order_relaxed);

@@ -26,7 +26,8 @@ ProxyNode::ProxyNode(const dds::NodeContext& context)
   command_writer_ = participant_->MakeWriter<ForceCommand>();
   state_writer_ = participant_->MakeWriter<ProxyState>();
   master_reader_ = participant_->MakeReader<MasterState>();  // Polled by the loop.
-  slave_reader_ = participant_->MakeReader<SlaveState>([](const SlaveState&) {});
+  slave_reader_ = participant_->MakeReader<SlaveState>(
+      [this](const SlaveState& msg) { OnSlaveState(msg); });
   fixture_reader_ = participant_->MakeReader<FixtureCommand>(
       [this](const FixtureCommand& msg) { OnFixtureCommand(msg); });
   trajectory_reader_ = participant_->MakeReader<Trajectory>(
@@ -41,6 +42,31 @@ ProxyNode::~ProxyNode() {
   state_writer_.reset();
   command_writer_.reset();
   participant_.reset();
+}
+
+void ProxyNode::OnSlaveState(const SlaveState& msg) {
+  // Listener thread (calls serialised by the reader): only copies into the slave's slot.
+  if (!dds::AllFinite(msg.force_on_proxy())) {
+    slaves_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  int slot = -1;
+  for (int i = 0; i < slots_used_; ++i) {
+    if (slot_ids_[static_cast<std::size_t>(i)] == msg.slave_id()) slot = i;
+  }
+  if (slot < 0) {
+    if (slots_used_ >= config::kMaxSlaves) {
+      slaves_rejected_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    slot = slots_used_;
+    slot_ids_[static_cast<std::size_t>(slot)] = msg.slave_id();
+    ++slots_used_;
+  }
+  SlaveSample sample;
+  sample.msg = msg;
+  sample.rx_ns = dds::MonotonicNs();
+  slave_slots_[static_cast<std::size_t>(slot)].Store(sample);
 }
 
 void ProxyNode::OnFixtureCommand(const FixtureCommand& msg) {
@@ -109,6 +135,37 @@ int ProxyNode::Run() {
   bool pending_continuity = false;
   core::Vec3 last_force = core::Vec3::Zero();
 
+  // Slaves: the loop's copies of the slots, and who was heard / lost.
+  const std::int64_t slave_timeout_ns =
+      static_cast<std::int64_t>(config_.proxy.slave_timeout_ms * 1e6);
+  std::array<SlaveSample, config::kMaxSlaves> slaves{};
+  std::array<unsigned long, config::kMaxSlaves> slave_seen{};
+  std::array<bool, config::kMaxSlaves> slave_live{};
+  core::Vec3 slave_force = core::Vec3::Zero();
+  std::uint8_t slaves_active = 0, slaves_lost = 0;
+  std::uint32_t slave_losses = 0;
+  std::uint32_t master_buttons = 0;
+  // Sum of -force_scale f_slave over the slaves heard within slave_timeout_ms (docs/slave.md).
+  auto combine_slaves = [&](std::int64_t now) {
+    slave_force.setZero();
+    slaves_active = slaves_lost = 0;
+    for (std::size_t i = 0; i < slaves.size(); ++i) {
+      slave_slots_[i].TryLoadNewer(slaves[i], slave_seen[i]);
+      if (slave_seen[i] == 0) continue;  // Never heard.
+      const bool live = now - slaves[i].rx_ns <= slave_timeout_ns;
+      if (live) {
+        slave_force += dds::ToVec3(slaves[i].msg.force_on_proxy());
+        ++slaves_active;
+      } else {
+        ++slaves_lost;
+        if (slave_live[i]) ++slave_losses;
+      }
+      slave_live[i] = live;
+    }
+    slaves_active_.store(slaves_active, std::memory_order_relaxed);
+    slave_losses_.store(slave_losses, std::memory_order_relaxed);
+  };
+
   const std::uint32_t source_id = dds::NewSourceId();
   std::uint64_t command_seq = 0, state_seq = 0;
   MasterState in;
@@ -134,6 +191,12 @@ int ProxyNode::Run() {
     out.trajectory_revision(trajectory_revision);
     out.fixture_revision(fixture_revision);
     out.master_resets(resets);
+    out.master_buttons(master_buttons);
+    dds::FromVec3(slave_force, out.slave_force());
+    out.slaves_active(slaves_active);
+    out.slaves_lost(slaves_lost);
+    out.slave_losses(slave_losses);
+    out.slaves_rejected(slaves_rejected_.load(std::memory_order_relaxed));
     state_writer_->Write(out);
   };
 
@@ -159,9 +222,21 @@ int ProxyNode::Run() {
   // Frees what the loop replaced, outside the loop.
   std::atomic<bool> housekeeping_stop{false};
   std::thread housekeeping([&] {
+    std::uint32_t losses_seen = 0, active_seen = 0;
     while (!housekeeping_stop.load()) {
       fixture_mailbox_.Collect();
       trajectory_mailbox_.Collect();
+      // Slave events, logged here so the loop never logs.
+      const std::uint32_t losses = slave_losses_.load(), active = slaves_active_.load();
+      if (losses != losses_seen) {
+        spdlog::warn("slave lost: no slave state for {} ms ({} loss(es) so far); its force is "
+                     "left out, guidance goes on", config_.proxy.slave_timeout_ms, losses);
+        losses_seen = losses;
+      }
+      if (active != active_seen) {
+        spdlog::info("slaves heard: {}", active);
+        active_seen = active;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   });
@@ -174,9 +249,11 @@ int ProxyNode::Run() {
     const bool got = master_reader_->WaitTake(in, 0.01);
     now = dds::MonotonicNs();
     if (!got) {
+      combine_slaves(now);  // Keeps the slave table (and its report) current without a master.
       if (status == dds::ProxyStatus::kTracking && now - last_master_rx > timeout_ns) {
         status = dds::ProxyStatus::kMasterLost;
         last_force.setZero();
+        master_buttons = 0;
         spdlog::warn("master lost: no state for {} ms; no commands until it reappears",
                      config_.proxy.master_timeout_ms);
       }
@@ -219,9 +296,12 @@ int ProxyNode::Run() {
 
     adopt_updates();
 
+    master_buttons = in.buttons();
+    combine_slaves(now);
     core::EngineInput input;
     input.master_position = dds::ToVec3(in.position());
     input.master_velocity = dds::ToVec3(in.velocity());
+    input.external_force = slave_force;
     input.dt = dt;
     result = core::StepEngine(params, *field, selection, engine, input);
     ++steps;

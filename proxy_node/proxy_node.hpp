@@ -4,8 +4,8 @@
 //
 // Real-time contract per master sample (budget well under 1 ms; the engine step is ~1-5 us):
 //   take the sample, validate it, detect a (re)appearing master (ResetEngine at its position),
-//   adopt pending fixture / trajectory updates (try_lock, no allocation), step the engine, write
-//   the command and the state. Trajectories are parsed and their guidance field built in the DDS
+//   adopt pending fixture / trajectory updates (try_lock, no allocation), sum the live slaves'
+//   forces (kMaxSlaves try_lock slots), step the engine, write the command and the state. Trajectories are parsed and their guidance field built in the DDS
 //   listener thread, never in the loop; the replaced field is freed outside the loop.
 
 #include <teleop/config/config.hpp>
@@ -13,7 +13,9 @@
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/slots.hpp>
 
+#include <array>
 #include <atomic>
+#include <cstdint>
 #include <memory>
 
 namespace teleop::proxy_node {
@@ -34,6 +36,12 @@ class ProxyNode {
     std::shared_ptr<const core::GuidanceField> field;
     unsigned long long revision = 0;
   };
+  /// A slave's latest state with its arrival time (CLOCK_MONOTONIC, ns).
+  struct SlaveSample {
+    teleop_msgs::msg::SlaveState msg;
+    std::int64_t rx_ns = 0;
+  };
+  void OnSlaveState(const teleop_msgs::msg::SlaveState& msg);
   void OnFixtureCommand(const teleop_msgs::msg::FixtureCommand& msg);
   void OnTrajectory(const teleop_msgs::msg::Trajectory& msg);
 
@@ -54,6 +62,15 @@ class ProxyNode {
   core::EngineParams listener_params_;
   dds::Mailbox<std::unique_ptr<FixtureUpdate>> fixture_mailbox_;
   dds::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
+
+  // Slaves (docs/slave.md): one slot per slave id, assigned by the listener in arrival order
+  // (listener thread only: slot_ids_, slots_used_); the loop reads the slots with try_lock.
+  std::array<dds::LatestSlot<SlaveSample>, config::kMaxSlaves> slave_slots_;
+  std::array<std::uint32_t, config::kMaxSlaves> slot_ids_{};
+  int slots_used_ = 0;
+  std::atomic<std::uint32_t> slaves_rejected_{0};  // Non-finite force, or table full.
+  std::atomic<std::uint32_t> slave_losses_{0};
+  std::atomic<std::uint32_t> slaves_active_{0};
 };
 
 }  // namespace teleop::proxy_node

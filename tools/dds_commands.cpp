@@ -16,7 +16,9 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -85,6 +87,8 @@ fs::path ExecutableDir() {
   return ec ? fs::path(".") : self.parent_path();
 }
 
+std::string Vec(const std::array<double, 3>& a);
+
 // ---------------------------------------------------------------------------------------------
 // Monitor: subscribes to every stream, counts rates, latency, speed error. Not real-time.
 struct TopicStats {
@@ -92,9 +96,27 @@ struct TopicStats {
   std::uint32_t sources = 0;  // Last source id seen.
 };
 
+/// Per slave id (the launch starts one slave_node per `slaves` entry).
+struct SlaveStats {
+  std::uint64_t count = 0, window = 0;
+  SlaveState last;
+  double max_contact = 0.0;  // Largest |contact force|, N.
+  std::uint64_t limited = 0;  // Samples with a limit flag.
+};
+
+/// Samples kept for --record-csv (teleop launch): one row per sample received.
+struct CsvRow {
+  std::int64_t stamp_ns;
+  char node;  // 'm' master, 'p' proxy, 's' slave.
+  std::uint32_t id;
+  std::array<double, 3> p, f, g;
+  int status;
+  unsigned flags;
+};
+
 class Monitor {
  public:
-  explicit Monitor(dds::Participant& p) {
+  explicit Monitor(dds::Participant& p, bool record = false) : record_(record) {
     master_ = p.MakeReader<MasterState>([this](const MasterState& m) {
       std::lock_guard<std::mutex> lock(mutex_);
       Count(master_stats_, m.source_id());
@@ -109,6 +131,10 @@ class Monitor {
         ++window_latency_n_;
       }
       max_applied_ = std::max(max_applied_, dds::ToVec3(m.applied_force()).norm());
+      if (record_) {
+        rows_.push_back({m.stamp_ns(), 'm', 0, m.position(), m.applied_force(), m.velocity(),
+                         m.status(), m.buttons()});
+      }
     });
     command_ = p.MakeReader<ForceCommand>([this](const ForceCommand& c) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -125,10 +151,26 @@ class Monitor {
         ++speed_error_n_;
         window_speed_error_ = error;
       }
+      if (record_) {
+        rows_.push_back({s.stamp_ns(), 'p', 0, s.position(), s.force_on_master(), s.slave_force(),
+                         s.status(), s.master_buttons()});
+      }
     });
     slave_ = p.MakeReader<SlaveState>([this](const SlaveState& s) {
       std::lock_guard<std::mutex> lock(mutex_);
       Count(slave_stats_, s.source_id());
+      SlaveStats& stats = slaves_[s.slave_id()];
+      ++stats.count;
+      ++stats.window;
+      stats.last = s;
+      stats.max_contact = std::max(stats.max_contact, dds::ToVec3(s.contact_force()).norm());
+      const unsigned limits = dds::SlaveFlags::kPositionLimited | dds::SlaveFlags::kSpeedLimited |
+                              dds::SlaveFlags::kForceLimited;
+      if ((s.flags() & limits) != 0) ++stats.limited;
+      if (record_) {
+        rows_.push_back({s.stamp_ns(), 's', s.slave_id(), s.position(), s.contact_force(),
+                         s.target(), s.status(), s.flags()});
+      }
     });
   }
   ~Monitor() {
@@ -156,10 +198,24 @@ class Monitor {
                   have_master_ ? dds::ToString(static_cast<dds::MasterStatus>(last_master_.status())) : "no master",
                   window_speed_error_,
                   have_master_ ? dds::ToVec3(last_master_.applied_force()).norm() : 0.0);
+    std::string text = line;
+    if (!slaves_.empty()) {
+      text += " | slaves";
+      for (auto& [id, stats] : slaves_) {
+        std::snprintf(line, sizeof line, " %u:%s %.0f Hz |fc| %.2f N", id,
+                      dds::ToString(static_cast<dds::SlaveStatus>(stats.last.status())),
+                      stats.window / window_s, dds::ToVec3(stats.last.contact_force()).norm());
+        text += line;
+        stats.window = 0;
+      }
+    }
+    if (have_proxy_ && last_proxy_.slaves_lost() > 0) {
+      text += " | " + std::to_string(last_proxy_.slaves_lost()) + " slave(s) LOST";
+    }
     master_stats_.window = command_stats_.window = proxy_stats_.window = slave_stats_.window = 0;
     window_latency_sum_ = 0.0;
     window_latency_n_ = 0;
-    return line;
+    return text;
   }
 
   std::string Report(double elapsed_s) {
@@ -184,7 +240,18 @@ class Monitor {
     if (have_proxy_) {
       out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "
           << last_proxy_.fixture_revision() << ", trajectory revision " << last_proxy_.trajectory_revision()
-          << "\n";
+          << ", slaves active " << static_cast<int>(last_proxy_.slaves_active()) << " lost "
+          << static_cast<int>(last_proxy_.slaves_lost()) << " (losses " << last_proxy_.slave_losses()
+          << ", rejected samples " << last_proxy_.slaves_rejected() << "), force of the slaves on the proxy "
+          << Vec(last_proxy_.slave_force()) << " N\n";
+    }
+    for (const auto& [id, stats] : slaves_) {
+      const SlaveState& l = stats.last;
+      out << "  slave " << id << ": " << stats.count << " samples (" << rate(SlaveAsTopic(stats))
+          << " Hz), status " << dds::ToString(static_cast<dds::SlaveStatus>(l.status())) << ", scale "
+          << Vec(l.scale()) << ", position " << Vec(l.position()) << " m, contact " << Vec(l.contact_force())
+          << " N (max |f| " << stats.max_contact << " N), force on proxy " << Vec(l.force_on_proxy())
+          << " N, samples at a limit " << stats.limited << "\n";
     }
     return out.str();
   }
@@ -193,8 +260,46 @@ class Monitor {
     std::lock_guard<std::mutex> lock(mutex_);
     return master_stats_.count;
   }
+  /// Slave ids heard so far.
+  std::vector<std::uint32_t> SlaveIds() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::uint32_t> ids;
+    for (const auto& entry : slaves_) ids.push_back(entry.first);
+    return ids;
+  }
+
+  /// Writes the recorded samples (--record-csv), times relative to `start_ns`. Columns:
+  /// t_s, node (master | proxy | slave), id (slave id, 0 otherwise), then three vectors whose
+  /// meaning depends on the node (docs/slave.md): master: position, applied force, velocity;
+  /// proxy: x_p, force on the master f_cm, slaves' force on the proxy; slave: position, contact
+  /// force, target. Then status and flags (master: buttons; proxy: forwarded buttons).
+  std::size_t WriteCsv(const std::string& path, std::int64_t start_ns) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<CsvRow> rows = rows_;
+    std::stable_sort(rows.begin(), rows.end(),
+                     [](const CsvRow& a, const CsvRow& b) { return a.stamp_ns < b.stamp_ns; });
+    std::ofstream file(path);
+    if (!file) throw std::runtime_error("--record-csv: cannot write " + path);
+    file << "t_s,node,id,px,py,pz,fx,fy,fz,gx,gy,gz,status,flags\n";
+    char line[512];
+    for (const CsvRow& r : rows) {
+      const char* node = r.node == 'm' ? "master" : r.node == 'p' ? "proxy" : "slave";
+      std::snprintf(line, sizeof line,
+                    "%.6f,%s,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%u\n",
+                    static_cast<double>(r.stamp_ns - start_ns) * 1e-9, node, r.id, r.p[0], r.p[1],
+                    r.p[2], r.f[0], r.f[1], r.f[2], r.g[0], r.g[1], r.g[2], r.status, r.flags);
+      file << line;
+    }
+    if (!file) throw std::runtime_error("--record-csv: writing " + path + " failed");
+    return rows.size();
+  }
 
  private:
+  static TopicStats SlaveAsTopic(const SlaveStats& s) {
+    TopicStats t;
+    t.count = s.count;
+    return t;
+  }
   static void Count(TopicStats& s, std::uint32_t source) {
     ++s.count;
     ++s.window;
@@ -209,6 +314,9 @@ class Monitor {
   std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
   double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
   std::uint64_t speed_error_n_ = 0;
+  bool record_ = false;
+  std::vector<CsvRow> rows_;
+  std::map<std::uint32_t, SlaveStats> slaves_;
   std::unique_ptr<dds::Reader<MasterState>> master_;
   std::unique_ptr<dds::Reader<ForceCommand>> command_;
   std::unique_ptr<dds::Reader<ProxyState>> proxy_;
@@ -278,7 +386,8 @@ std::string DescribeExit(int status) {
   return "status " + std::to_string(status);
 }
 
-int Launch(const std::string& config_arg, const DdsOptions& options, double duration) {
+int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
+           const std::string& record_csv) {
   fs::path config_path = config_arg;
   if (config_arg.empty()) {
     config_path = "config/demo.yaml";
@@ -295,6 +404,9 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
                                    std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
   if (dds_cfg.udp_only) args.push_back("--udp-only");
   const fs::path bin = ExecutableDir();
+  if (cfg.slaves.empty()) {
+    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
+  }
   for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
@@ -303,13 +415,30 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
 
   InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_launch");
-  auto monitor = std::make_unique<Monitor>(participant);
+  auto monitor = std::make_unique<Monitor>(participant, !record_csv.empty());
   auto relay = std::make_unique<Relay>(participant);
 
   std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
             << (dds_cfg.udp_only ? ", udp-only" : "") << ")\n";
   std::vector<Child> children;
-  for (const char* node : {"slave_node", "proxy_node", "master_node"}) {
+  // One slave_node per `slaves` entry, then the proxy, then the master.
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    Child child;
+    child.name = "slave_node " + std::to_string(slave.id);
+    std::vector<std::string> slave_args = args;
+    slave_args.push_back("--slave-id");
+    slave_args.push_back(std::to_string(slave.id));
+    child.pid = Spawn((bin / "slave_node").string(), slave_args);
+    children.push_back(child);
+  }
+  std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    std::cerr << " id " << slave.id << " scale " << core::FormatVector(slave.channel.scaling.scale)
+              << " force scale " << slave.channel.coupling.force_scale
+              << (slave.wall.enabled ? " (wall)" : "") << ";";
+  }
+  std::cerr << "\n";
+  for (const char* node : {"proxy_node", "master_node"}) {
     Child child;
     child.name = node;
     child.pid = Spawn((bin / node).string(), args);
@@ -392,6 +521,19 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::cerr << "teleop launch: no master state was received: DDS discovery failed?\n";
     exit_code = 1;
   }
+  const std::vector<std::uint32_t> heard = monitor->SlaveIds();
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    if (std::find(heard.begin(), heard.end(), static_cast<std::uint32_t>(slave.id)) == heard.end()) {
+      std::cerr << "teleop launch: no state of slave " << slave.id << " was received\n";
+      exit_code = 1;
+    }
+  }
+  if (!record_csv.empty()) {
+    const fs::path csv = record_csv;
+    if (csv.has_parent_path()) fs::create_directories(csv.parent_path());
+    const std::size_t rows = monitor->WriteCsv(record_csv, start);
+    std::cerr << "teleop launch: " << rows << " samples written to " << record_csv << "\n";
+  }
   relay.reset();
   monitor.reset();
   return exit_code;
@@ -451,13 +593,17 @@ std::string Format(const ProxyState& s) {
     << " delta_d " << Vec(s.delta_d()) << " v_d " << s.v_d() << " k_s " << s.k_s() << " fixture "
     << (known ? std::string(core::ToString(kind)) : "?") << (s.speed_guidance() ? "+speed" : "")
     << " status " << dds::ToString(static_cast<dds::ProxyStatus>(s.status())) << " traj_rev "
-    << s.trajectory_revision() << " resets " << s.master_resets();
+    << s.trajectory_revision() << " resets " << s.master_resets() << " buttons " << s.master_buttons()
+    << " slave_force " << Vec(s.slave_force()) << " slaves active/lost "
+    << static_cast<int>(s.slaves_active()) << "/" << static_cast<int>(s.slaves_lost());
   return o.str();
 }
 std::string Format(const SlaveState& s) {
   std::ostringstream o;
-  o << "seq " << s.seq() << " pos " << Vec(s.position()) << " vel " << Vec(s.velocity()) << " contact "
-    << Vec(s.contact_force()) << " status " << dds::ToString(static_cast<dds::SlaveStatus>(s.status()));
+  o << "slave " << s.slave_id() << " seq " << s.seq() << " pos " << Vec(s.position()) << " vel "
+    << Vec(s.velocity()) << " contact " << Vec(s.contact_force()) << " target " << Vec(s.target())
+    << " force_on_proxy " << Vec(s.force_on_proxy()) << " scale " << Vec(s.scale()) << " status "
+    << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags " << static_cast<int>(s.flags());
   return o.str();
 }
 std::string Format(const FixtureCommand& f) {
@@ -533,11 +679,15 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto config = std::make_shared<std::string>();
     auto options = std::make_shared<DdsOptions>();
     auto duration = std::make_shared<double>(0.0);
+    auto record_csv = std::make_shared<std::string>();
     cmd->add_option("config", *config, "Configuration file (default config/demo.yaml)");
     options->Add(cmd, false);
     cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
         ->check(CLI::NonNegativeNumber);
-    cmd->callback([=, &exit_code] { exit_code = Launch(*config, *options, *duration); });
+    cmd->add_option("--record-csv", *record_csv,
+                    "Write every master, proxy and slave sample received to this CSV file "
+                    "(tools/plot_slave.py plots it)");
+    cmd->callback([=, &exit_code] { exit_code = Launch(*config, *options, *duration, *record_csv); });
   }
   // fixture
   {

@@ -392,6 +392,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
   {
     Section s(root.Child("proxy"), "proxy", problems);
     s.Get("master_timeout_ms", config.proxy.master_timeout_ms);
+    s.Get("slave_timeout_ms", config.proxy.slave_timeout_ms);
   }
   {
     Section s(root.Child("slave"), "slave", problems);
@@ -407,6 +408,27 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     s.Get("hand_stiffness", config.op.hand_stiffness);
     s.Get("hand_damping", config.op.hand_damping);
     s.Get("lead_time", config.op.lead_time);
+    s.Get("tremor_amplitude", config.op.tremor_amplitude);
+    s.Get("tremor_frequency", config.op.tremor_frequency);
+    s.Get("tremor_direction", config.op.tremor_direction);
+    const YAML::Node clutch = s.Child("clutch");
+    if (clutch.IsDefined() && !clutch.IsNull()) {
+      bool ok = clutch.IsSequence();
+      for (std::size_t i = 0; ok && i < clutch.size(); ++i) {
+        try {
+          const std::vector<double> pair = clutch[i].as<std::vector<double>>();
+          if (pair.size() != 2) throw YAML::Exception(YAML::Mark(), "");
+          config.op.clutch.push_back({pair[0], pair[1]});
+        } catch (const YAML::Exception&) {
+          problems.push_back("operator.clutch[" + std::to_string(i) +
+                             "]: expected [press, release] in s, found " + Describe(clutch[i]));
+        }
+      }
+      if (!ok) {
+        problems.push_back("operator.clutch: expected a list of [press, release] pairs in s, "
+                           "found " + Describe(clutch));
+      }
+    }
   }
   {
     Section s(root.Child("sim"), "sim", problems);
@@ -443,6 +465,7 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
     problems.push_back("master.device: expected 'simulated', found '" + c.master.device + "'");
   }
   positive(c.proxy.master_timeout_ms, "proxy.master_timeout_ms", "ms");
+  positive(c.proxy.slave_timeout_ms, "proxy.slave_timeout_ms", "ms");
   positive(c.slave.rate_hz, "slave.rate_hz", "Hz");
   positive(c.slave.proxy_timeout_ms, "slave.proxy_timeout_ms", "ms");
   const std::set<std::string> operators = {"step", "zero", "tracking"};
@@ -462,6 +485,28 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
           "operator.hand_damping", "a finite value >= 0 N s/m", c.op.hand_damping);
   Require(problems, std::isfinite(c.op.lead_time) && c.op.lead_time >= 0.0, "operator.lead_time",
           "a finite value >= 0 s", c.op.lead_time);
+  for (std::size_t i = 0; i < c.op.clutch.size(); ++i) {
+    const auto& interval = c.op.clutch[i];
+    Require(problems,
+            std::isfinite(interval[0]) && std::isfinite(interval[1]) && interval[0] >= 0.0 &&
+                interval[1] > interval[0],
+            "operator.clutch[" + std::to_string(i) + "][1]",
+            "a release time after the press time " + core::FormatNumber(interval[0]) + " s",
+            interval[1]);
+  }
+  Require(problems, std::isfinite(c.op.tremor_amplitude) && c.op.tremor_amplitude >= 0.0,
+          "operator.tremor_amplitude", "a finite force >= 0 N", c.op.tremor_amplitude);
+  Require(problems, std::isfinite(c.op.tremor_frequency) && c.op.tremor_frequency > 0.0,
+          "operator.tremor_frequency", "a finite frequency > 0 Hz", c.op.tremor_frequency);
+  if (!c.op.tremor_direction.allFinite() || c.op.tremor_direction.norm() < 1e-9) {
+    problems.push_back("operator.tremor_direction: expected a finite non-zero direction, found " +
+                       core::FormatVector(c.op.tremor_direction));
+  }
+  if (c.slaves.size() > static_cast<std::size_t>(kMaxSlaves)) {
+    problems.push_back("slaves: expected at most " + std::to_string(kMaxSlaves) +
+                       " entries (the proxy's fixed slave table), found " +
+                       std::to_string(c.slaves.size()));
+  }
   std::set<int> ids;
   for (std::size_t i = 0; i < c.slaves.size(); ++i) {
     const SlaveConfig& slave = c.slaves[i];

@@ -37,7 +37,8 @@ bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
 
 int RunNodeMain(int argc, char** argv, const std::string& node_name,
                 const std::string& description,
-                const std::function<int(const NodeContext&)>& body) {
+                const std::function<int(const NodeContext&)>& body,
+                const NodeOptions& options) {
   CLI::App app{description, node_name};
   std::string config_path;
   std::optional<int> domain;
@@ -45,6 +46,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   bool udp_only = false;
   double duration = 0.0;
   std::string log_level = "info";
+  std::optional<int> slave_id;
   app.add_option("-c,--config", config_path, "YAML configuration file (config/*.yaml)")
       ->check(CLI::ExistingFile);
   app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
@@ -55,6 +57,10 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
       ->check(CLI::NonNegativeNumber);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  if (options.slave_id) {
+    app.add_option("--slave-id", slave_id,
+                   "The `slaves` entry to run, by its id (default: the first entry)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -77,6 +83,26 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
     if (!ns_problem.empty()) {
       throw config::ConfigError("dds.namespace: expected ROS-style tokens joined by '/', found '" +
                                 context.config.dds.name_space + "' (" + ns_problem + ")");
+    }
+    if (options.slave_id) {
+      const auto& slaves = context.config.slaves;
+      if (slaves.empty()) {
+        throw config::ConfigError("slaves: expected at least one entry for slave_node, found none");
+      }
+      context.slave_index = 0;
+      if (slave_id) {
+        context.slave_index = -1;
+        std::string known;
+        for (std::size_t i = 0; i < slaves.size(); ++i) {
+          if (slaves[i].id == *slave_id) context.slave_index = static_cast<int>(i);
+          known += (i ? ", " : "") + std::to_string(slaves[i].id);
+        }
+        if (context.slave_index < 0) {
+          throw config::ConfigError("--slave-id " + std::to_string(*slave_id) +
+                                    ": no entry with this id in `slaves` (ids: " + known +
+                                    "); pick one of them or add the entry to the file");
+        }
+      }
     }
     CheckRealtimeTypes();
   } catch (const config::ConfigError& e) {

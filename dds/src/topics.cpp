@@ -171,6 +171,7 @@ const char* ToString(SlaveStatus s) {
     case SlaveStatus::kWaitingForProxy: return "waiting_for_proxy";
     case SlaveStatus::kFollowing: return "following";
     case SlaveStatus::kProxyLost: return "proxy_lost";
+    case SlaveStatus::kClutched: return "clutched";
   }
   return "unknown";
 }

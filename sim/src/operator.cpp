@@ -13,7 +13,24 @@ ScriptedOperator::ScriptedOperator(const config::OperatorConfig& params,
   }
 }
 
+std::uint32_t ScriptedOperator::Buttons(double time) const noexcept {
+  for (const auto& interval : params_.clutch) {
+    if (time >= interval[0] && time < interval[1]) return 1u;
+  }
+  return 0u;
+}
+
 core::Vec3 ScriptedOperator::HandForce(const OperatorInput& input) noexcept {
+  core::Vec3 tremor = core::Vec3::Zero();
+  if (params_.tremor_amplitude > 0.0) {
+    tremor = params_.tremor_amplitude *
+             std::sin(6.283185307179586 * params_.tremor_frequency * input.time) *
+             params_.tremor_direction.normalized();
+  }
+  return IntendedForce(input) + tremor;
+}
+
+core::Vec3 ScriptedOperator::IntendedForce(const OperatorInput& input) noexcept {
   if (params_.type == "zero") return core::Vec3::Zero();
   if (params_.type == "step") {
     const bool released = params_.release_at >= 0.0 && input.time >= params_.release_at;

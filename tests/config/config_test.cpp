@@ -116,6 +116,7 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("proxy: {master_timeout_ms: 0}", "proxy.master_timeout_ms");
   ExpectError("slave: {rate_hz: -1}", "slave.rate_hz");
   ExpectError("slave: {proxy_timeout_ms: 0}", "slave.proxy_timeout_ms");
+  ExpectError("proxy: {slave_timeout_ms: -1}", "proxy.slave_timeout_ms");
   ExpectError("operator: {type: robot}", "operator.type: expected one of step, zero, tracking");
   ExpectError("operator: {step_force: [.nan, 0, 0]}", "operator.step_force");
   ExpectError("operator: {hand_stiffness: -1}", "operator.hand_stiffness");
@@ -195,6 +196,11 @@ TEST(Config, BadSlavesNameTheEntryTheKeyAndTheValue) {
               "slaves[0].wall.normal: expected a unit vector, found [0, 0, 2]");
   ExpectError("slaves: [{plant: {mass: 0}}]", "slaves[0].plant.mass: expected a mass > 0 kg");
   ExpectError("slaves: [{colour: red}]", "slaves[0].colour: unknown key");
+  {
+    std::string many = "slaves: [";
+    for (int i = 1; i <= kMaxSlaves + 1; ++i) many += (i > 1 ? ", {id: " : "{id: ") + std::to_string(i) + "}";
+    ExpectError(many + "]", "slaves: expected at most 16 entries (the proxy's fixed slave table), found 17");
+  }
 }
 
 std::string WriteFile(const std::string& name, const std::string& text) {

@@ -15,7 +15,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -90,10 +92,19 @@ struct Recorder {
       std::lock_guard<std::mutex> lock(mutex);
       proxies.push_back(p);
     });
+    command = participant.MakeReader<ForceCommand>([this](const ForceCommand& c) {
+      std::lock_guard<std::mutex> lock(mutex);
+      commands.push_back(c);
+    });
   }
   ~Recorder() {
+    command.reset();
     proxy.reset();
     master.reset();
+  }
+  std::vector<ForceCommand> Commands() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return commands;
   }
   std::vector<MasterSample> Masters() {
     std::lock_guard<std::mutex> lock(mutex);
@@ -120,8 +131,10 @@ struct Recorder {
   std::mutex mutex;
   std::vector<MasterSample> masters;
   std::vector<ProxyState> proxies;
+  std::vector<ForceCommand> commands;
   std::unique_ptr<dds::Reader<MasterState>> master;
   std::unique_ptr<dds::Reader<ProxyState>> proxy;
+  std::unique_ptr<dds::Reader<ForceCommand>> command;
 };
 
 bool Commanded(const MasterState& m) {
@@ -136,6 +149,8 @@ class Loopback : public ::testing::TestWithParam<bool> {
 
 // The in-process reference of the same scenario: the same core functions, a force command that
 // acts one sample after the state it was computed from (what the DDS loop does on one host).
+/// The same scenario in one process with ideal timing: every command is rendered on the very next
+/// master cycle, every period exactly 1/rate_hz.
 std::vector<core::Vec3> ReferenceRun(const config::TeleopConfig& cfg, int samples) {
   auto field = config::BuildGuidanceField(cfg.trajectory);
   sim::ScriptedOperator hand(cfg.op, field);
@@ -155,11 +170,10 @@ std::vector<core::Vec3> ReferenceRun(const config::TeleopConfig& cfg, int sample
     op.time = j * dt;
     op.master_position = plant.position;
     op.master_velocity = plant.velocity;
+    core::StepMasterPlant(cfg.master_plant, plant, force + hand.HandForce(op), dt);
     in.master_position = plant.position;
     in.master_velocity = plant.velocity;
-    const core::Vec3 next = core::StepEngine(cfg.engine, *field, cfg.fixture, engine, in).force_on_master;
-    core::StepMasterPlant(cfg.master_plant, plant, force + hand.HandForce(op), dt);
-    force = next;
+    force = core::StepEngine(cfg.engine, *field, cfg.fixture, engine, in).force_on_master;
   }
   return x;
 }
@@ -181,45 +195,119 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   EXPECT_EQ(master->ExitCode(), 0) << master->Log();
   EXPECT_EQ(proxy->ExitCode(), 0) << proxy->Log();
 
-  // Index the DDS run by the master's cycle: j = seq - seq of the first commanded cycle.
   const auto samples = rec.Masters();
-  std::uint64_t first = 0;
-  for (const auto& s : samples) {
-    if (Commanded(s.msg)) {
-      first = s.msg.seq();
+  const auto commands = rec.Commands();
+  std::map<std::uint64_t, std::size_t> state_at;  // master seq -> index in samples
+  for (std::size_t i = 0; i < samples.size(); ++i) state_at[samples[i].msg.seq()] = i;
+  std::size_t first = samples.size();
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (Commanded(samples[i].msg)) {
+      first = i;
       break;
     }
   }
-  ASSERT_GT(first, 0u);
+  ASSERT_LT(first, samples.size());
+  const std::int64_t closed_at = samples[first].msg.stamp_ns();
+
+  // 1. The master side, replayed exactly: from each recorded state the core's plant under the
+  // force the master says it rendered and the scripted hand, over the time between the stamps,
+  // gives the next recorded state. Proves the device loop is eq. 10 at the stamps' times.
+  {
+    auto field = config::BuildGuidanceField(cfg.trajectory);
+    sim::ScriptedOperator hand(cfg.op, field);  // `step`: stateless, so gaps do not matter.
+    double worst = 0.0;
+    int replayed = 0;
+    for (std::size_t i = first; i + 1 < samples.size(); ++i) {
+      const MasterState& a = samples[i].msg;
+      const MasterState& b = samples[i + 1].msg;
+      if (b.seq() != a.seq() + 1) continue;  // A state the recorder missed.
+      core::MasterPlantState plant;
+      plant.position = dds::ToVec3(a.position());
+      plant.velocity = dds::ToVec3(a.velocity());
+      sim::OperatorInput op;
+      op.time = static_cast<double>(a.stamp_ns() - closed_at) * 1e-9;
+      op.master_position = plant.position;
+      op.master_velocity = plant.velocity;
+      const double dt = std::min(0.1, static_cast<double>(b.stamp_ns() - a.stamp_ns()) * 1e-9);
+      core::StepMasterPlant(cfg.master_plant, plant,
+                            dds::ToVec3(a.applied_force()) + hand.HandForce(op), dt);
+      worst = std::max(worst, (plant.position - dds::ToVec3(b.position())).norm());
+      ++replayed;
+    }
+    EXPECT_GT(replayed, 900);
+    EXPECT_LT(worst, 1e-12) << "master plant replay, m";
+  }
+
+  // 2. The proxy side, replayed exactly: the core's engine stepped on the recorded master states
+  // the proxy answered, with dt from their stamps as the proxy does, gives the recorded commands.
+  {
+    auto field = config::BuildGuidanceField(cfg.trajectory);
+    core::EngineState engine;
+    double worst = 0.0;
+    int replayed = 0;
+    std::int64_t previous_stamp = 0;
+    for (const ForceCommand& c : commands) {
+      const auto found = state_at.find(c.master_seq());
+      if (found == state_at.end()) {
+        if (!engine.initialised) continue;  // Before the recorder matched.
+        break;                              // The recorder missed a state: stop replaying.
+      }
+      const MasterState& m = samples[found->second].msg;
+      core::EngineInput in;
+      in.master_position = dds::ToVec3(m.position());
+      in.master_velocity = dds::ToVec3(m.velocity());
+      if (!engine.initialised) {
+        // Until the loop closes the device holds still at its initial position, so the proxy's
+        // engine is in its reset state there: the replay can start at any such command.
+        if (Commanded(m) || in.master_position != cfg.initial_master_position) continue;
+        core::ResetEngine(engine, in.master_position, cfg.fixture);
+        in.dt = 1.0 / cfg.master.rate_hz;
+      } else {
+        in.dt = std::clamp(static_cast<double>(m.stamp_ns() - previous_stamp) * 1e-9, 0.0,
+                           cfg.engine.max_step);
+      }
+      previous_stamp = m.stamp_ns();
+      const core::Vec3 force =
+          core::StepEngine(cfg.engine, *field, cfg.fixture, engine, in).force_on_master;
+      worst = std::max(worst, (force - dds::ToVec3(c.force())).norm());
+      ++replayed;
+    }
+    EXPECT_GT(replayed, 900);
+    EXPECT_LT(worst, 1e-12) << "engine replay, N";
+  }
+
+  // 3. Against the same scenario with ideal timing (every period 1 ms, every command rendered on
+  // the next cycle). The device evolves in real time, so wake-up jitter (1-2 ms at p99 on this VM)
+  // and commands that miss their cycle move the trajectory away from the ideal one; parts 1 and 2
+  // are the exact checks. This part bounds the effect of timing: within 20 % of the travel when
+  // fewer than 2 % of the cycles rendered a late command, while a broken loop (no coupling, wrong
+  // sign) is off by more than the travel itself. Measured on a quiet machine: 0.1-2 % of it.
   const int n = 1000;  // 1 s.
   const std::vector<core::Vec3> ref = ReferenceRun(cfg, n);
+  std::map<std::uint64_t, std::uint64_t> answered;  // command seq -> master seq it answers
+  for (const ForceCommand& c : commands) answered[c.seq()] = c.master_seq();
+  int late = 0, compared = 0;
   double max_error = 0.0, max_travel = 0.0;
-  int compared = 0;
-  for (const auto& s : samples) {
-    if (s.msg.seq() < first) continue;
-    const std::uint64_t j = s.msg.seq() - first;
+  const std::uint64_t first_seq = samples[first].msg.seq();
+  for (std::size_t i = first; i < samples.size(); ++i) {
+    const MasterState& s = samples[i].msg;
+    const std::uint64_t j = s.seq() - first_seq;
     if (j >= static_cast<std::uint64_t>(n)) break;
-    max_error = std::max(max_error, (dds::ToVec3(s.msg.position()) - ref[j]).norm());
+    const auto a = answered.find(s.last_command_seq());
+    if (j > 0 && (a == answered.end() || a->second + 1 != s.seq())) ++late;
+    max_error = std::max(max_error, (dds::ToVec3(s.position()) - ref[j]).norm());
     max_travel = std::max(max_travel, (ref[j] - ref[0]).norm());
     ++compared;
   }
   ASSERT_GT(compared, n / 2) << "too few master samples received";
-  // Tolerance: the DDS loop renders each command one cycle late like the reference, but a
-  // command that misses its cycle (wake-up jitter of ~1-2 ms on this VM) is held one more cycle.
-  // At the response's speed (<= 0.3 m/s) each such cycle shifts the position by <= 0.3 mm; 5 % of
-  // the travel bounds the accumulated effect while a wrong model (no coupling, wrong sign,
-  // doubled delay) differs by far more.
+  RecordProperty("late_cycles", late);
   RecordProperty("max_error_m", std::to_string(max_error));
-  if (std::getenv("TELEOP_IT_DUMP")) {
-    for (const auto& s : samples) {
-      if (s.msg.seq() < first || s.msg.seq() - first >= static_cast<std::uint64_t>(n)) continue;
-      const std::uint64_t j = s.msg.seq() - first;
-      std::printf("%llu %.6f %.6f %.4f %lld\n", static_cast<unsigned long long>(j), s.msg.position()[0], ref[j].x(),
-                  s.msg.applied_force()[0], static_cast<long long>(s.msg.round_trip_ns()));
-    }
-  }
   EXPECT_GT(max_travel, 0.05);
-  EXPECT_LT(max_error, 0.05 * max_travel) << "max error " << max_error << " m over travel " << max_travel;
+  if (late < n / 50) {
+    EXPECT_LT(max_error, 0.2 * max_travel) << late << " late cycles; max error " << max_error;
+  }
+  std::printf("step response: %d of %d cycles rendered a late command; max error %.3g m over "
+              "travel %.3g m\n", late, compared, max_error, max_travel);
 }
 
 TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {

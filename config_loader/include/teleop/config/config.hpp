@@ -9,6 +9,7 @@
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
 
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -92,7 +93,14 @@ struct MasterNodeConfig {
 
 struct ProxyNodeConfig {
   double master_timeout_ms = 50.0;  ///< No master state for this long: the master is lost.
+  /// A slave silent for this long is lost: its force leaves the sum on the proxy (which keeps
+  /// guiding) and ProxyState.slaves_lost reports it.
+  double slave_timeout_ms = 50.0;
 };
+
+/// Most slaves one proxy combines (fixed table, no allocation in the loop); more `slaves`
+/// entries are a configuration error.
+constexpr int kMaxSlaves = 16;
 
 struct SlaveNodeConfig {
   double rate_hz = 1000.0;
@@ -117,6 +125,12 @@ struct OperatorConfig {
   double hand_stiffness = 50.0;  ///< tracking: spring to the intended point, N/m.
   double hand_damping = 2.0;     ///< tracking: N s/m.
   double lead_time = 0.05;       ///< tracking: how far ahead along the guidance the hand aims, s.
+  /// Clutch (indexing) button held during each [press, release] interval, s (MasterState bit 0).
+  std::vector<std::array<double, 2>> clutch;
+  /// A sinusoidal tremor added to the hand force: amplitude (N) along `tremor_direction`.
+  double tremor_amplitude = 0.0;
+  double tremor_frequency = 10.0;  ///< Hz.
+  core::Vec3 tremor_direction = core::Vec3::UnitX();  ///< Normalised at use.
 };
 
 struct SimConfig {

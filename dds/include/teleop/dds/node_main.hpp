@@ -1,7 +1,8 @@
 #pragma once
 // The common `main` of the nodes: command line (--config, --domain, --namespace, --udp-only,
-// --duration, --log-level, --help), configuration loading, logging to stderr, SIGINT/SIGTERM,
-// and the exit codes: 0 done, 1 runtime failure, 2 bad command line or configuration.
+// --duration, --log-level, --help; --slave-id for the slave node), configuration loading, logging
+// to stderr, SIGINT/SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad command line or
+// configuration.
 
 #include <teleop/config/config.hpp>
 
@@ -16,16 +17,27 @@ struct NodeContext {
   std::string config_path;  ///< "" when the built-in defaults are used.
   double duration_s = 0.0;  ///< > 0: stop after this long.
   std::int64_t start_ns = 0;
+  /// With NodeOptions::slave_id: index into config.slaves of the entry this node runs
+  /// (`--slave-id N`, default the first entry); -1 otherwise.
+  int slave_index = -1;
 
   /// True once SIGINT/SIGTERM arrived or the duration elapsed. Lock-free; safe in the loops.
   bool ShouldStop(std::int64_t now_ns) const noexcept;
+};
+
+/// Node-specific command-line options.
+struct NodeOptions {
+  /// Adds `--slave-id N`: the `slaves` entry to run. An id not in the configuration, or an empty
+  /// `slaves` list, is a configuration error (exit 2).
+  bool slave_id = false;
 };
 
 /// Runs `body` with the parsed context; `body` returns the exit code. Exceptions from `body`:
 /// config::ConfigError -> 2, anything else -> 1, each with a one-line message on stderr.
 int RunNodeMain(int argc, char** argv, const std::string& node_name,
                 const std::string& description,
-                const std::function<int(const NodeContext&)>& body);
+                const std::function<int(const NodeContext&)>& body,
+                const NodeOptions& options = {});
 
 /// Asks every loop of this process to stop (what the signal handler does).
 void RequestStop() noexcept;

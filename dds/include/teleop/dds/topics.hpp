@@ -105,10 +105,21 @@ enum class ProxyStatus : std::uint8_t {
 };
 /// SlaveState.status.
 enum class SlaveStatus : std::uint8_t {
-  kWaitingForProxy = 0,
-  kFollowing = 1,
-  kProxyLost = 2,  ///< Holding position.
+  kWaitingForProxy = 0,  ///< No tracking proxy state yet: holding the initial position.
+  kFollowing = 1,        ///< Following the scaled proxy through the second spring.
+  kProxyLost = 2,        ///< No proxy state for slave.proxy_timeout_ms: holding position.
+  kClutched = 3,         ///< Clutch held on the master: holding position, no force to the proxy.
 };
+/// SlaveState.flags bits: what limited the slave in this step (core::SlaveChannelOutput).
+namespace SlaveFlags {
+constexpr std::uint8_t kHolding = 1u << 0;          ///< Target held (clutch, proxy lost, NaN).
+constexpr std::uint8_t kPositionLimited = 1u << 1;  ///< Target clamped into the workspace box.
+constexpr std::uint8_t kSpeedLimited = 1u << 2;     ///< Target rate-limited to max_speed.
+constexpr std::uint8_t kForceLimited = 1u << 3;     ///< Coupling force norm-limited to max_force.
+constexpr std::uint8_t kNonFiniteInput = 1u << 4;   ///< A non-finite proxy sample was ignored.
+}  // namespace SlaveFlags
+/// MasterState.buttons / ProxyState.master_buttons bits.
+constexpr std::uint32_t kClutchButton = 1u << 0;
 const char* ToString(MasterStatus s);
 const char* ToString(ProxyStatus s);
 const char* ToString(SlaveStatus s);

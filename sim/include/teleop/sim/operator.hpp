@@ -4,6 +4,7 @@
 #include <teleop/config/config.hpp>
 #include <teleop/core/guidance_field.hpp>
 
+#include <cstdint>
 #include <memory>
 
 namespace teleop::sim {
@@ -21,10 +22,13 @@ class ScriptedOperator {
   /// `path` is needed by `tracking` only (may be null otherwise). Throws ConfigError if missing.
   ScriptedOperator(const config::OperatorConfig& params,
                    std::shared_ptr<const core::GuidanceField> path);
-  /// Force of the hand on the master, N. Never allocates.
+  /// Force of the hand on the master, N, tremor included. Never allocates.
   core::Vec3 HandForce(const OperatorInput& input) noexcept;
+  /// Buttons held at `time` s (bit 0: clutch, from operator.clutch).
+  std::uint32_t Buttons(double time) const noexcept;
 
  private:
+  core::Vec3 IntendedForce(const OperatorInput& input) noexcept;
   config::OperatorConfig params_;
   std::shared_ptr<const core::GuidanceField> path_;
   double s_intended_ = 0.0;
