@@ -10,6 +10,10 @@ void RegisterSimCommands(CLI::App& app, int& exit_code);
 /// `teleop sim experiment ...`: the paper's section VI experiments (experiment_commands.cpp),
 /// added under the `sim` subcommand.
 void RegisterExperimentCommands(CLI::App& sim, int& exit_code);
+/// `teleop record FILE`: a demonstration recorded from DDS (record_command.cpp).
+void RegisterRecordCommand(CLI::App& app, int& exit_code);
+/// `teleop bench ...`: benchmarks of the core and of the distributed loop (bench_command.cpp).
+void RegisterBenchCommands(CLI::App& app, int& exit_code);
 /// `teleop launch|fixture|trajectory|echo|status ...`: the distributed system (dds_commands.cpp).
 void RegisterDdsCommands(CLI::App& app, int& exit_code);
 

@@ -14,6 +14,10 @@ int main(int argc, char** argv) {
   teleop::tools::RegisterSimCommands(app, exit_code);
 #ifdef TELEOP_WITH_DDS
   teleop::tools::RegisterDdsCommands(app, exit_code);
+  teleop::tools::RegisterRecordCommand(app, exit_code);
+#endif
+#ifdef TELEOP_WITH_BENCH
+  teleop::tools::RegisterBenchCommands(app, exit_code);
 #endif
   try {
     app.parse(argc, argv);
