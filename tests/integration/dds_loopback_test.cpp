@@ -448,6 +448,37 @@ TEST_P(Loopback, NamespacesAndDomainsDoNotCrossTalk) {
   EXPECT_TRUE(master->Wait(5.0));
 }
 
+TEST_P(Loopback, XmlProfileOverridesTheQosOfTheCode) {
+  // A reader profile that asks for RELIABLE force commands, which the proxy's BEST_EFFORT writer
+  // cannot offer: with the profile loaded the master never matches the proxy and stays waiting;
+  // without it the loop closes. This shows the FASTRTPS_DEFAULT_PROFILES_FILE override is read.
+  const config::DdsConfig d = UniqueDds(udp_only());
+  const std::string path = WriteTempFile("xml.yaml", Yaml(d, kStepOperator, kLine));
+  const std::string profile = WriteTempFile(
+      "profiles.xml",
+      "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
+      "<profiles xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">\n"
+      "  <data_reader profile_name=\"force_command_reader\">\n"
+      "    <qos><reliability><kind>RELIABLE</kind></reliability></qos>\n"
+      "  </data_reader>\n"
+      "</profiles>\n");
+  Recorder rec(d);
+  auto proxy = StartNode("proxy_node", path, "xml_proxy");
+  setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
+  auto master = StartNode("master_node", path, "xml_master");
+  unsetenv("FASTRTPS_DEFAULT_PROFILES_FILE");
+  ASSERT_TRUE(rec.WaitMaster([](const MasterState&) { return true; }, 10.0)) << master->Log();
+  EXPECT_FALSE(rec.WaitMaster(Commanded, 2.0)) << "the profile was not applied";
+  master->Signal(SIGTERM);
+  ASSERT_TRUE(master->Wait(5.0));
+  auto plain = StartNode("master_node", path, "xml_master_plain");
+  EXPECT_TRUE(rec.WaitMaster(Commanded, 10.0)) << plain->Log() << proxy->Log();
+  plain->Signal(SIGTERM);
+  proxy->Signal(SIGTERM);
+  ASSERT_TRUE(plain->Wait(5.0));
+  ASSERT_TRUE(proxy->Wait(5.0));
+}
+
 INSTANTIATE_TEST_SUITE_P(Transports, Loopback, ::testing::Values(false, true),
                          [](const ::testing::TestParamInfo<bool>& info) {
                            return info.param ? "UdpOnly" : "SharedMemory";
