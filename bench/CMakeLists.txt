@@ -6,3 +6,26 @@ foreach(source ${core_benches})
   target_link_libraries(${name} PRIVATE teleop_core teleop_sim benchmark::benchmark teleop_warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endforeach()
+
+find_package(Threads REQUIRED)
+
+# Heap-allocation counter (LD_PRELOAD) and the probe that proves it counts (bench_stats_test).
+add_library(teleop_alloc_counter SHARED alloc_counter.cpp)
+set_target_properties(teleop_alloc_counter PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+target_link_libraries(teleop_alloc_counter PRIVATE teleop_warnings)
+add_executable(alloc_counter_probe alloc_counter_probe.cpp)
+target_link_libraries(alloc_counter_probe PRIVATE Threads::Threads teleop_warnings)
+set_target_properties(alloc_counter_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+# A bare clock_nanosleep loop at 1 kHz: the machine's own wake-up lateness (no DDS).
+add_executable(bare_loop bare_loop.cpp)
+target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node)  # loop_stats.hpp
+target_link_libraries(bare_loop PRIVATE teleop_warnings)
+set_target_properties(bare_loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+if(TELEOP_BUILD_DDS)
+  # The transport's own round trip with the nodes' types, QoS and transports.
+  add_executable(raw_pingpong raw_pingpong.cpp)
+  target_link_libraries(raw_pingpong PRIVATE teleop_dds teleop_loop_stats teleop_warnings)
+  set_target_properties(raw_pingpong PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+endif()

@@ -2,7 +2,8 @@
 # -typeros2 mangles the type names as ROS 2 does (teleop_msgs::msg::dds_::MasterState_).
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
-set(teleop_msgs_types MasterState ForceCommand ProxyState SlaveState FixtureCommand Trajectory)
+set(teleop_msgs_types MasterState ForceCommand ProxyState SlaveState FixtureCommand Trajectory
+                      SlaveCommand)
 set(teleop_msgs_out ${CMAKE_CURRENT_BINARY_DIR}/generated/teleop_msgs/msg)
 file(MAKE_DIRECTORY ${teleop_msgs_out})
 

@@ -13,6 +13,11 @@
 #include <condition_variable>
 #include <mutex>
 #include <thread>
+#include <utility>
+
+// Defined by the allocation counter of bench/ when it is preloaded (LD_PRELOAD): heap allocations
+// made so far by the calling thread. Absent otherwise (weak: the address is null).
+extern "C" unsigned long long teleop_alloc_thread_count() __attribute__((weak));
 
 namespace teleop::master_node {
 
@@ -36,8 +41,8 @@ CommandVerdict CommandFilter::Check(const ForceCommand& cmd, std::int64_t now_ns
   return CommandVerdict::kAccepted;
 }
 
-MasterNode::MasterNode(const dds::NodeContext& context)
-    : context_(context), config_(context.config) {
+MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
+    : context_(context), config_(context.config), stats_options_(std::move(stats)) {
   const auto& m = config_.master;
   if (m.device != "simulated") {
     throw config::ConfigError("master.device: expected 'simulated' (the only device so far), found '" +
@@ -46,7 +51,7 @@ MasterNode::MasterNode(const dds::NodeContext& context)
   participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_master");
   state_writer_ = participant_->MakeWriter<MasterState>();
   command_reader_ = participant_->MakeReader<ForceCommand>(
-      [this](const ForceCommand& cmd) { commands_.Push(cmd); });
+      [this](const ForceCommand& cmd) { commands_.Push({cmd, dds::MonotonicNs()}); });
 }
 
 MasterNode::~MasterNode() {
@@ -67,6 +72,16 @@ void MasterNode::Report(bool final_report) {
 }
 
 namespace {
+std::int64_t ThreadCpuNs() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+long long ThreadAllocations() noexcept {
+  return teleop_alloc_thread_count != nullptr
+             ? static_cast<long long>(teleop_alloc_thread_count())
+             : -1;
+}
 // A late wake-up of up to this many periods is caught up (the VM wakes ~1-2 ms late at p99).
 constexpr std::int64_t kMaxCatchUp = 5;
 }  // namespace
@@ -109,8 +124,24 @@ int MasterNode::Run() {
     }
   });
 
+  // Benchmark measurement (--stats-json): sized here, O(1) and allocation-free in the loop.
+  enum class StatsPhase { kOff, kWarmup, kMeasuring, kDraining, kDone };
+  const bool stats_on = !stats_options_.json_path.empty();
+  StatsPhase phase = stats_on ? StatsPhase::kWarmup : StatsPhase::kOff;
+  bench::RoundTripTracker round_trips;
+  bench::WakeupTracker wakeups;
+  bench::LoopReport report;
+  std::uint64_t phase_cycles = 0;
+  std::int64_t window_start_ns = 0, window_cpu_ns = 0;
+  long long window_allocations = -1;
+  if (stats_on) {
+    round_trips.Reserve(stats_options_.cycles + 16);
+    wakeups.Reserve(stats_options_.cycles + 16);
+  }
+
   MasterState msg;
-  ForceCommand cmd;
+  ArrivedCommand arrived;
+  const ForceCommand& cmd = arrived.cmd;
   core::Vec3 commanded = core::Vec3::Zero();  // Latest valid command, N.
   core::Vec3 fade_from = core::Vec3::Zero();  // Force when the watchdog tripped, N.
   bool tripped = false;
@@ -131,19 +162,21 @@ int MasterNode::Run() {
   std::int64_t deadline = dds::MonotonicNs();
   for (std::uint64_t k = 0;; ++k) {
     const std::int64_t now = dds::MonotonicNs();
-    if (context_.ShouldStop(now)) break;
+    if (context_.ShouldStop(now) || phase == StatsPhase::kDone) break;
+    if (phase == StatsPhase::kMeasuring) wakeups.Add(now - deadline, period_ns);
     if (closed) {
       const double elapsed =
           std::clamp(static_cast<double>(now - previous_ns) * 1e-9, 0.0, kMaxPlantStep);
       core::StepMasterPlant(config_.master_plant, plant, previous_total, elapsed);
     }
 
-    while (commands_.Pop(cmd)) {
+    while (commands_.Pop(arrived)) {
       switch (filter.Check(cmd, now)) {
         case CommandVerdict::kAccepted:
           commanded = dds::ToVec3(cmd.force());
           last_command_seq = cmd.seq();
-          round_trip_ns = now - cmd.master_stamp_ns();
+          round_trip_ns = arrived.rx_ns - cmd.master_stamp_ns();
+          if (phase != StatsPhase::kOff) round_trips.OnAnswer(cmd.master_seq(), arrived.rx_ns);
           ++accepted;
           tripped = false;
           break;
@@ -208,6 +241,7 @@ int MasterNode::Run() {
     dds::FromVec3(plant.position, msg.position());
     dds::FromVec3(plant.velocity, msg.velocity());
     dds::FromVec3(force, msg.applied_force());
+    dds::FromVec3(hand_force, msg.hand_force());
     msg.status(static_cast<std::uint8_t>(status));
     msg.buttons(buttons);
     msg.force_saturated(saturated);
@@ -219,6 +253,9 @@ int MasterNode::Run() {
     msg.rejected_stale(stale);
     msg.rejected_foreign(foreign);
     msg.watchdog_trips(trips);
+    if (phase != StatsPhase::kOff) {
+      round_trips.OnPublish(seq, dds::MonotonicNs(), phase == StatsPhase::kMeasuring);
+    }
     state_writer_->Write(msg);
 
     counters_.cycles.store(k + 1, std::memory_order_relaxed);
@@ -229,6 +266,28 @@ int MasterNode::Run() {
     counters_.foreign.store(foreign, std::memory_order_relaxed);
     counters_.watchdog_trips.store(trips, std::memory_order_relaxed);
     counters_.status.store(static_cast<std::uint8_t>(status), std::memory_order_relaxed);
+
+    // Measurement phases: warm-up once the loop is closed, the measured cycles, then a drain
+    // for the answers still in flight.
+    if (phase == StatsPhase::kWarmup && closed && ++phase_cycles >= stats_options_.warmup_cycles) {
+      phase = StatsPhase::kMeasuring;
+      phase_cycles = 0;
+      report.overruns = counters_.overruns.load(std::memory_order_relaxed);
+      window_start_ns = dds::MonotonicNs();
+      window_cpu_ns = ThreadCpuNs();
+      window_allocations = ThreadAllocations();
+    } else if (phase == StatsPhase::kMeasuring && ++phase_cycles >= stats_options_.cycles) {
+      phase = StatsPhase::kDraining;
+      report.cycles = phase_cycles;
+      phase_cycles = 0;
+      report.wall_ns = dds::MonotonicNs() - window_start_ns;
+      report.cpu_ns = ThreadCpuNs() - window_cpu_ns;
+      if (window_allocations >= 0) report.loop_allocations = ThreadAllocations() - window_allocations;
+      report.overruns = counters_.overruns.load(std::memory_order_relaxed) - report.overruns;
+    } else if (phase == StatsPhase::kDraining && ++phase_cycles >= stats_options_.drain_cycles) {
+      phase = StatsPhase::kDone;
+      report.complete = true;
+    }
 
     deadline += period_ns;
     const std::int64_t after = dds::MonotonicNs();
@@ -248,6 +307,24 @@ int MasterNode::Run() {
   report_cv.notify_all();
   reporter.join();
   Report(true);
+  if (stats_on) {
+    if (phase == StatsPhase::kMeasuring) {  // Stopped early: report what was measured.
+      report.cycles = phase_cycles;
+      report.wall_ns = dds::MonotonicNs() - window_start_ns;
+      report.cpu_ns = ThreadCpuNs() - window_cpu_ns;
+      report.overruns = counters_.overruns.load() - report.overruns;
+    }
+    report.program = "master_node";
+    report.rate_hz = m.rate_hz;
+    round_trips.Finish();
+    if (!bench::WriteJson(stats_options_.json_path, report, round_trips, wakeups)) {
+      spdlog::error("cannot write the statistics to {}", stats_options_.json_path);
+      return 1;
+    }
+    const auto rt = round_trips.round_trips().Summarise();
+    spdlog::info("stats: {} cycles, round trip p50 {} us p99 {} us, {} lost -> {}", report.cycles,
+                 rt.p50 / 1000, rt.p99 / 1000, round_trips.lost(), stats_options_.json_path);
+  }
   return 0;
 }
 

@@ -8,6 +8,8 @@
 // Nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
 // and logged by the reporter thread.
 
+#include "loop_stats.hpp"
+
 #include <teleop/config/config.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
@@ -16,6 +18,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <string>
 
 namespace teleop::master_node {
 
@@ -42,9 +45,20 @@ class CommandFilter {
   std::int64_t last_valid_ns_ = 0;
 };
 
+/// Measurement for `teleop bench` (master_node --stats-json FILE): after the loop closes and
+/// `warmup_cycles` more, `cycles` cycles are measured (round trip publish -> matching command
+/// arrival, stamped in the DDS callback; wake-up lateness; lost states), answers are awaited for
+/// `drain_cycles`, then the loop ends and the report is written. Empty `json_path`: off.
+struct StatsOptions {
+  std::string json_path;
+  std::uint64_t cycles = 10000;
+  std::uint64_t warmup_cycles = 500;
+  std::uint64_t drain_cycles = 100;
+};
+
 class MasterNode {
  public:
-  explicit MasterNode(const dds::NodeContext& context);
+  explicit MasterNode(const dds::NodeContext& context, StatsOptions stats = {});
   ~MasterNode();
   /// Runs the loop until the context says stop. Returns the exit code.
   int Run();
@@ -56,6 +70,11 @@ class MasterNode {
     std::atomic<std::uint32_t> watchdog_trips{0}, saturations{0};
     std::atomic<std::uint8_t> status{0};
   };
+  /// A force command with its arrival time (CLOCK_MONOTONIC ns, stamped in the DDS callback).
+  struct ArrivedCommand {
+    teleop_msgs::msg::ForceCommand cmd;
+    std::int64_t rx_ns = 0;
+  };
   void Report(bool final_report);
 
   const dds::NodeContext& context_;
@@ -63,7 +82,8 @@ class MasterNode {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::MasterState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ForceCommand>> command_reader_;
-  dds::SpscRing<teleop_msgs::msg::ForceCommand, 64> commands_;
+  dds::SpscRing<ArrivedCommand, 64> commands_;
+  StatsOptions stats_options_;
   Counters counters_;
 };
 

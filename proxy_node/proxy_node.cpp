@@ -50,6 +50,7 @@ void ProxyNode::OnSlaveState(const SlaveState& msg) {
     slaves_rejected_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
+  const std::int64_t now = dds::MonotonicNs();
   int slot = -1;
   for (int i = 0; i < slots_used_; ++i) {
     if (slot_ids_[static_cast<std::size_t>(i)] == msg.slave_id()) slot = i;
@@ -63,10 +64,21 @@ void ProxyNode::OnSlaveState(const SlaveState& msg) {
     slot_ids_[static_cast<std::size_t>(slot)] = msg.slave_id();
     ++slots_used_;
   }
+  const auto i = static_cast<std::size_t>(slot);
+  // Two processes with one slave id: the second is ignored while the first is alive (its force
+  // would otherwise alternate in the sum); a restarted slave is adopted once the old one is silent.
+  const std::int64_t timeout_ns = static_cast<std::int64_t>(config_.proxy.slave_timeout_ms * 1e6);
+  if (slot_sources_[i] != 0 && msg.source_id() != slot_sources_[i] &&
+      now - slot_rx_ns_[i] <= timeout_ns) {
+    slaves_rejected_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  slot_sources_[i] = msg.source_id();
+  slot_rx_ns_[i] = now;
   SlaveSample sample;
   sample.msg = msg;
-  sample.rx_ns = dds::MonotonicNs();
-  slave_slots_[static_cast<std::size_t>(slot)].Store(sample);
+  sample.rx_ns = now;
+  slave_slots_[i].Store(sample);
 }
 
 void ProxyNode::OnFixtureCommand(const FixtureCommand& msg) {

@@ -64,9 +64,13 @@ class ProxyNode {
   dds::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
 
   // Slaves (docs/slave.md): one slot per slave id, assigned by the listener in arrival order
-  // (listener thread only: slot_ids_, slots_used_); the loop reads the slots with try_lock.
+  // (listener thread only: slot_ids_, slot_sources_, slot_rx_ns_, slots_used_); the loop reads
+  // the slots with try_lock.
   std::array<dds::LatestSlot<SlaveSample>, config::kMaxSlaves> slave_slots_;
   std::array<std::uint32_t, config::kMaxSlaves> slot_ids_{};
+  std::array<std::uint32_t, config::kMaxSlaves> slot_sources_{};  // source_id in the slot.
+  std::array<std::int64_t, config::kMaxSlaves> slot_rx_ns_{};     // Its last arrival.
+
   int slots_used_ = 0;
   std::atomic<std::uint32_t> slaves_rejected_{0};  // Non-finite force, or table full.
   std::atomic<std::uint32_t> slave_losses_{0};

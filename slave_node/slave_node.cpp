@@ -15,6 +15,7 @@
 namespace teleop::slave_node {
 
 using teleop_msgs::msg::ProxyState;
+using teleop_msgs::msg::SlaveCommand;
 using teleop_msgs::msg::SlaveState;
 
 namespace {
@@ -41,14 +42,36 @@ SlaveNode::SlaveNode(const dds::NodeContext& context)
                               "].tremor with slave.rate_hz " +
                               core::FormatNumber(config_.slave.rate_hz) + ": " + e.what());
   }
-  participant_ = std::make_unique<dds::Participant>(
-      config_.dds, "teleop_slave_" + std::to_string(slave_.id));
+  participant_ =
+      std::make_unique<dds::Participant>(config_.dds, "teleop_slave_" + std::to_string(slave_.id));
   state_writer_ = participant_->MakeWriter<SlaveState>();
   proxy_reader_ = participant_->MakeReader<ProxyState>(
       [this](const ProxyState& msg) { latest_proxy_.Store(msg); });
+  command_reader_ = participant_->MakeReader<SlaveCommand>(
+      [this](const SlaveCommand& msg) { OnCommand(msg); });
+}
+
+void SlaveNode::OnCommand(const SlaveCommand& msg) {
+  // Listener thread: validate, log, hand over. Commands for other slaves are not ours.
+  if (msg.slave_id() != 0 && msg.slave_id() != static_cast<std::uint32_t>(slave_.id)) return;
+  if (msg.revision() <= command_revision_) return;
+  command_revision_ = msg.revision();
+  const core::Vec3 scale = dds::ToVec3(msg.scale());
+  core::MotionScalingParams check;
+  check.scale = scale;
+  const core::ProblemList problems = check.Validate();
+  if (!problems.empty()) {
+    spdlog::warn("slave command {} rejected: scale {}: expected finite factors > 0 per axis",
+                 msg.revision(), core::FormatVector(scale));
+    return;
+  }
+  spdlog::info("slave command {}: motion scale {} (taken with a new anchor when following)",
+               msg.revision(), core::FormatVector(scale));
+  latest_command_.Store(msg);
 }
 
 SlaveNode::~SlaveNode() {
+  command_reader_.reset();
   proxy_reader_.reset();
   state_writer_.reset();
   participant_.reset();
@@ -58,14 +81,14 @@ int SlaveNode::Run() {
   const std::int64_t period_ns =
       static_cast<std::int64_t>(std::llround(1e9 / config_.slave.rate_hz));
   const double dt = static_cast<double>(period_ns) * 1e-9;
-  const std::int64_t timeout_ns =
-      static_cast<std::int64_t>(config_.slave.proxy_timeout_ms * 1e6);
-  const core::Vec3 scale = channel_params_.scaling.scale;
-  spdlog::info("slave {}: scale {}, K_2 {} N/m, B_2 {} N s/m, force scale {}, tremor filter {}, "
-               "wall {}",
-               slave_.id, core::FormatVector(scale), channel_params_.coupling.stiffness,
-               channel_params_.coupling.damping, channel_params_.coupling.force_scale,
-               channel_params_.tremor.enabled ? "on" : "off", slave_.wall.enabled ? "on" : "off");
+  const std::int64_t timeout_ns = static_cast<std::int64_t>(config_.slave.proxy_timeout_ms * 1e6);
+  core::Vec3 scale = channel_params_.scaling.scale;  // Changed at run time by slave commands.
+  spdlog::info(
+      "slave {}: scale {}, K_2 {} N/m, B_2 {} N s/m, force scale {}, tremor filter {}, "
+      "wall {}",
+      slave_.id, core::FormatVector(scale), channel_params_.coupling.stiffness,
+      channel_params_.coupling.damping, channel_params_.coupling.force_scale,
+      channel_params_.tremor.enabled ? "on" : "off", slave_.wall.enabled ? "on" : "off");
 
   // Reporter: logs what the loop counted, so the loop never logs.
   std::mutex report_mutex;
@@ -94,11 +117,13 @@ int SlaveNode::Run() {
   plant.position = slave_.initial_position;
   const std::uint32_t source_id = dds::NewSourceId();
   ProxyState proxy;
+  SlaveCommand command;
+  unsigned long command_seen = 0;
   SlaveState msg;
   msg.slave_id(static_cast<std::uint32_t>(slave_.id));
   unsigned long seen = 0;
-  bool have_proxy = false;         // A tracking proxy state arrived at least once.
-  bool proxy_tracking = false;     // The latest proxy state says it is tracking a master.
+  bool have_proxy = false;      // A tracking proxy state arrived at least once.
+  bool proxy_tracking = false;  // The latest proxy state says it is tracking a master.
   bool clutch = false;
   std::uint32_t proxy_source = 0;
   std::uint64_t proxy_seq = 0;
@@ -114,20 +139,21 @@ int SlaveNode::Run() {
     if (context_.ShouldStop(now)) break;
 
     std::uint8_t flags = 0;
+    // A new scale (validated by the listener); the channel re-anchors with it, so no jump.
+    if (latest_command_.TryLoadNewer(command, command_seen)) scale = dds::ToVec3(command.scale());
     bool new_source = false;
     if (latest_proxy_.TryLoadNewer(proxy, seen)) {
       if (!dds::AllFinite(proxy.position())) {
         ++non_finite;
         flags |= dds::SlaveFlags::kNonFiniteInput;
       } else {
-        proxy_tracking =
-            proxy.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
+        proxy_seq = proxy.seq();
+        proxy_tracking = proxy.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
         if (proxy_tracking) {
           // A restarted proxy (new source) may start elsewhere: hold one step so the channel
           // re-takes its anchor there instead of jumping.
           new_source = have_proxy && proxy.source_id() != proxy_source;
           proxy_source = proxy.source_id();
-          proxy_seq = proxy.seq();
           proxy_position = dds::ToVec3(proxy.position());
           clutch = (proxy.master_buttons() & dds::kClutchButton) != 0;
           last_proxy_ns = now;
@@ -184,7 +210,7 @@ int SlaveNode::Run() {
     dds::FromVec3(out.target, msg.target());
     dds::FromVec3(out.coupling_force, msg.coupling_force());
     dds::FromVec3(out.force_on_proxy, msg.force_on_proxy());
-    dds::FromVec3(channel.scale, msg.scale());
+    dds::FromVec3(scale, msg.scale());
     msg.status(static_cast<std::uint8_t>(status));
     msg.flags(flags);
     state_writer_->Write(msg);
@@ -213,12 +239,13 @@ int SlaveNode::Run() {
   }
   report_cv.notify_all();
   reporter.join();
-  spdlog::info("slave {}: cycles {} overruns {} proxy losses {} non-finite proxy samples {}; "
-               "cycles limited: position {} speed {} force {}; last status {}; position {} m",
-               slave_.id, cycles_.load(), overruns_.load(), proxy_losses_.load(),
-               non_finite_.load(), position_limited_.load(), speed_limited_.load(),
-               force_limited_.load(), dds::ToString(static_cast<dds::SlaveStatus>(status_.load())),
-               core::FormatVector(plant.position));
+  spdlog::info(
+      "slave {}: cycles {} overruns {} proxy losses {} non-finite proxy samples {}; "
+      "cycles limited: position {} speed {} force {}; last status {}; position {} m",
+      slave_.id, cycles_.load(), overruns_.load(), proxy_losses_.load(), non_finite_.load(),
+      position_limited_.load(), speed_limited_.load(), force_limited_.load(),
+      dds::ToString(static_cast<dds::SlaveStatus>(status_.load())),
+      core::FormatVector(plant.position));
   return 0;
 }
 

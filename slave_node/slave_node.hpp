@@ -10,7 +10,8 @@
 // no logging in the loop: the reporter thread logs status changes counted in atomics.
 //
 // Inputs: rt/<ns>/teleop/proxy/state (position x_p, status, and the master's buttons forwarded by
-// the proxy: bit 0 clutch). Output: rt/<ns>/teleop/slave/state with force_on_proxy, which the
+// the proxy: bit 0 clutch); rt/<ns>/teleop/slave/command (a new motion scale, validated in the
+// listener and handed over through a try-lock slot). Output: rt/<ns>/teleop/slave/state with force_on_proxy, which the
 // proxy sums over its slaves into the engine's external force.
 
 #include <teleop/config/config.hpp>
@@ -40,7 +41,11 @@ class SlaveNode {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::SlaveState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ProxyState>> proxy_reader_;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::SlaveCommand>> command_reader_;
   dds::LatestSlot<teleop_msgs::msg::ProxyState> latest_proxy_;
+  dds::LatestSlot<teleop_msgs::msg::SlaveCommand> latest_command_;
+  std::uint64_t command_revision_ = 0;  // Listener thread only.
+  void OnCommand(const teleop_msgs::msg::SlaveCommand& msg);
 
   std::atomic<std::uint8_t> status_{0};
   std::atomic<std::uint64_t> cycles_{0}, overruns_{0}, non_finite_{0}, proxy_losses_{0};

@@ -260,6 +260,15 @@ class Monitor {
     std::lock_guard<std::mutex> lock(mutex_);
     return master_stats_.count;
   }
+  /// True once every slave in `ids` published a state saying it hears the proxy.
+  bool SlavesHearProxy(const std::vector<config::SlaveConfig>& ids) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const config::SlaveConfig& slave : ids) {
+      auto it = slaves_.find(static_cast<std::uint32_t>(slave.id));
+      if (it == slaves_.end() || it->second.last.proxy_seq() == 0) return false;
+    }
+    return true;
+  }
   /// Slave ids heard so far.
   std::vector<std::uint32_t> SlaveIds() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -438,12 +447,23 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
               << (slave.wall.enabled ? " (wall)" : "") << ";";
   }
   std::cerr << "\n";
-  for (const char* node : {"proxy_node", "master_node"}) {
+  auto spawn = [&](const char* node) {
     Child child;
     child.name = node;
     child.pid = Spawn((bin / node).string(), args);
     children.push_back(child);
+  };
+  spawn("proxy_node");
+  // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
+  // anchor where the proxy starts: the simulated master holds still until its loop closes.
+  const std::int64_t wait_until = dds::MonotonicNs() + 5'000'000'000LL;
+  while (!monitor->SlavesHearProxy(cfg.slaves) && dds::MonotonicNs() < wait_until && !g_stop.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  if (!monitor->SlavesHearProxy(cfg.slaves)) {
+    std::cerr << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
+  }
+  spawn("master_node");
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = dds::MonotonicNs();
@@ -606,6 +626,11 @@ std::string Format(const SlaveState& s) {
     << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags " << static_cast<int>(s.flags());
   return o.str();
 }
+std::string Format(const SlaveCommand& c) {
+  std::ostringstream o;
+  o << "revision " << c.revision() << " slave " << c.slave_id() << " scale " << Vec(c.scale());
+  return o.str();
+}
 std::string Format(const FixtureCommand& f) {
   std::ostringstream o;
   core::FixtureKind kind = core::FixtureKind::kPassive;
@@ -723,6 +748,47 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
       exit_code = PublishOnce(options->Resolve(), msg, "trajectory", 5.0);
     });
   }
+  // slave-scale
+  {
+    auto* cmd = app.add_subcommand(
+        "slave-scale", "Change the motion scale of running slaves (re-anchored: nothing jumps)");
+    auto factors = std::make_shared<std::vector<double>>();
+    auto slave_id = std::make_shared<int>(0);
+    auto options = std::make_shared<DdsOptions>();
+    cmd->add_option("scale", *factors, "One factor for every axis, or three (x y z); each > 0")
+        ->required()
+        ->expected(1, 3);
+    cmd->add_option("--slave-id", *slave_id, "The slave addressed (default 0: every slave)")
+        ->check(CLI::NonNegativeNumber);
+    options->Add(cmd, true);
+    cmd->callback([=, &exit_code] {
+      if (factors->size() != 1 && factors->size() != 3) {
+        throw config::ConfigError("slave-scale: expected 1 or 3 factors, found " +
+                                  std::to_string(factors->size()));
+      }
+      core::Vec3 scale = factors->size() == 1 ? core::Vec3::Constant((*factors)[0])
+                                              : core::Vec3((*factors)[0], (*factors)[1], (*factors)[2]);
+      if (!scale.allFinite() || scale.minCoeff() <= 0.0) {
+        throw config::ConfigError("slave-scale: expected finite factors > 0, found " +
+                                  core::FormatVector(scale));
+      }
+      if (!options->config_path.empty() && *slave_id != 0) {
+        const config::TeleopConfig loaded = config::LoadConfigFile(options->config_path);
+        const bool known = std::any_of(loaded.slaves.begin(), loaded.slaves.end(),
+                                       [&](const config::SlaveConfig& s) { return s.id == *slave_id; });
+        if (!known) {
+          throw config::ConfigError("slave-scale: --slave-id " + std::to_string(*slave_id) +
+                                    ": no entry with this id in `slaves` of " + options->config_path);
+        }
+      }
+      SlaveCommand msg;
+      msg.revision(static_cast<unsigned long long>(dds::MonotonicNs()));
+      msg.stamp_ns(dds::MonotonicNs());
+      msg.slave_id(static_cast<std::uint32_t>(*slave_id));
+      dds::FromVec3(scale, msg.scale());
+      exit_code = PublishOnce(options->Resolve(), msg, "slave command", 5.0);
+    });
+  }
   // echo
   {
     auto* cmd = app.add_subcommand("echo", "Print the samples of a topic");
@@ -732,7 +798,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("topic", *topic,
                     "master_state | force_command | proxy_state | slave_state | fixture_command | "
-                    "trajectory (or master/state, ...)")
+                    "trajectory | slave_command (or master/state, ...)")
         ->required();
     cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--timeout", *timeout, "Give up after this many seconds (0: never)")
@@ -749,6 +815,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         case dds::TopicId::kSlaveState: exit_code = Echo<SlaveState>(d, *count, *timeout); break;
         case dds::TopicId::kFixtureCommand: exit_code = Echo<FixtureCommand>(d, *count, *timeout); break;
         case dds::TopicId::kTrajectory: exit_code = Echo<Trajectory>(d, *count, *timeout); break;
+        case dds::TopicId::kSlaveCommand: exit_code = Echo<SlaveCommand>(d, *count, *timeout); break;
       }
     });
   }

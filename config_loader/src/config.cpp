@@ -404,6 +404,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     Section s(root.Child("operator"), "operator", problems);
     s.Get("type", config.op.type);
     s.Get("step_force", config.op.step_force);
+    s.Get("step_at", config.op.step_at);
     s.Get("release_at", config.op.release_at);
     s.Get("hand_stiffness", config.op.hand_stiffness);
     s.Get("hand_damping", config.op.hand_damping);
@@ -477,6 +478,8 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
     problems.push_back("operator.step_force: expected finite numbers in N, found " +
                        core::FormatVector(c.op.step_force));
   }
+  Require(problems, std::isfinite(c.op.step_at) && c.op.step_at >= 0.0, "operator.step_at",
+          "a finite time >= 0 s", c.op.step_at);
   Require(problems, std::isfinite(c.op.release_at), "operator.release_at",
           "a finite time in s (< 0: never)", c.op.release_at);
   Require(problems, std::isfinite(c.op.hand_stiffness) && c.op.hand_stiffness >= 0.0,

@@ -257,6 +257,117 @@ CurvePoint Helix::Closest(const Vec3& x) const {
   return ClosestInAngleRange(x, 0.0, total_angle_, kNoHint);
 }
 
+namespace {
+// Fast path of Helix::ClosestInWindow (the engine's query after its first step). With x in the
+// helix frame (p_u, p_v along u, v; a along the axis) and c = pitch / (2 pi), half the derivative
+// of the squared distance to the point at angle theta is
+//   h(theta) = r (p_u sin theta - p_v cos theta) + c (c theta - a),
+//   h'(theta) = r (p_u cos theta + p_v sin theta) + c^2 = r rho cos(theta - phi) + c^2.
+// Since |d/dtheta cos(theta - phi)| <= 1, h' > 0 on the whole range when h'(theta_0) - r rho w > 0,
+// with theta_0 the start (the hint) and w its largest distance to an end of the range: the
+// squared distance is then strictly convex on the range and its minimum is the root of h or an
+// end point, found by Newton's method safeguarded by a bracket (one sin/cos pair per step, no
+// atan2). Newton converges quadratically: once a step is below 1e-9 rad the next one would be
+// ~1e-18, so the step is applied and the iteration ends. Returns false (use the general search)
+// when the convexity test fails.
+struct HelixFrame {
+  const Vec3& base;
+  const Vec3& axis;
+  const Vec3& u;
+  const Vec3& v;
+  double radius, rise_per_radian;
+};
+bool ConvexHelixAngle(const HelixFrame& helix, const Vec3& x, double theta_min, double theta_max,
+                      double theta_hint, double& theta_out, double& sine_out, double& cosine_out) {
+  const Vec3 offset = x - helix.base;
+  const double axial = offset.dot(helix.axis);
+  const double p_u = offset.dot(helix.u);
+  const double p_v = offset.dot(helix.v);
+  const double r = helix.radius;
+  const double c = helix.rise_per_radian;
+  const double c2 = c * c;
+  const double rho = std::sqrt(p_u * p_u + p_v * p_v);
+  double low = theta_min, high = theta_max;  // h(low) < 0 < h(high) once checked.
+  bool low_checked = false, high_checked = false;
+  // h and h' from theta and its sine and cosine.
+  auto h_of = [&](double theta, double sine, double cosine, double& derivative) {
+    derivative = r * (p_u * cosine + p_v * sine) + c2;
+    return r * (p_u * sine - p_v * cosine) + c * (c * theta - axial);
+  };
+  double theta = std::min(std::max(theta_hint, theta_min), theta_max);
+  double sine = std::sin(theta);
+  double cosine = std::cos(theta);
+  // Moves theta to `next`: a small step rotates the sine and cosine (angle addition with the
+  // Taylor series of sin and cos of the step, exact to ~1e-17 for |step| < 1e-3) instead of
+  // calling sin and cos again.
+  auto move_to = [&](double next) {
+    const double step = next - theta;
+    theta = next;
+    if (std::abs(step) < 1e-3) {
+      const double step2 = step * step;
+      const double sin_step = step * (1.0 - step2 * (1.0 / 6.0));
+      const double cos_step = 1.0 - step2 * (0.5 - step2 * (1.0 / 24.0));
+      const double rotated_sine = sine * cos_step + cosine * sin_step;
+      cosine = cosine * cos_step - sine * sin_step;
+      sine = rotated_sine;
+    } else {
+      sine = std::sin(theta);
+      cosine = std::cos(theta);
+    }
+  };
+  const double reach = std::max(theta - theta_min, theta_max - theta);
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    double derivative = 0.0;
+    const double value = h_of(theta, sine, cosine, derivative);
+    if (!std::isfinite(value) || !(derivative > 0.0)) return false;
+    if (iteration == 0 && derivative - r * rho * reach <= 0.0) return false;  // Not provably convex.
+    if (value == 0.0) break;
+    if (value < 0.0) {
+      low = theta;
+      low_checked = true;
+    } else {
+      high = theta;
+      high_checked = true;
+    }
+    const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(theta));
+    const double step = value / derivative;
+    double next = theta - step;
+    if (std::abs(step) <= 1e-9 * (1.0 + std::abs(theta))) {
+      move_to(std::min(std::max(next, low), high));
+      break;
+    }
+    if (next <= low || next >= high) {
+      // Newton leaves the bracket. Towards an unchecked end of the range: the minimum is that end
+      // if h does not change sign before it.
+      if (next <= low && !low_checked) {
+        double d = 0.0;
+        if (h_of(theta_min, std::sin(theta_min), std::cos(theta_min), d) >= 0.0) {
+          move_to(theta_min);
+          break;
+        }
+        low = theta_min;
+        low_checked = true;
+      } else if (next >= high && !high_checked) {
+        double d = 0.0;
+        if (h_of(theta_max, std::sin(theta_max), std::cos(theta_max), d) <= 0.0) {
+          move_to(theta_max);
+          break;
+        }
+        high = theta_max;
+        high_checked = true;
+      }
+      next = 0.5 * (low + high);
+    }
+    move_to(next);
+    if (high - low <= tolerance) break;
+  }
+  theta_out = theta;
+  sine_out = sine;
+  cosine_out = cosine;
+  return true;
+}
+}  // namespace
+
 CurvePoint Helix::ClosestInWindow(const Vec3& x, double s_hint, double window_length) const {
   if (!(window_length > 0.0) || !std::isfinite(window_length) || !std::isfinite(s_hint)) {
     return Closest(x);
@@ -265,6 +376,19 @@ CurvePoint Helix::ClosestInWindow(const Vec3& x, double s_hint, double window_le
   const double half_width = window_length / length_;  // In units of s.
   const double s_min = ClampUnit(hint - half_width);
   const double s_max = ClampUnit(hint + half_width);
+  double theta = 0.0, sine = 0.0, cosine = 1.0;
+  if (x.allFinite() &&
+      ConvexHelixAngle({base_, axis_, u_, v_, radius_, rise_per_radian_}, x, s_min * total_angle_,
+                       s_max * total_angle_, hint * total_angle_, theta, sine, cosine)) {
+    CurvePoint point;
+    point.s = ClampUnit(theta / total_angle_);
+    // Position(s) and Tangent(s) from the sine and cosine of theta (= total_angle s up to
+    // rounding, and within [theta_min, theta_max] inside [0, total_angle]).
+    point.position = base_ + radius_ * (cosine * u_ + sine * v_) + (pitch_ * turns_ * point.s) * axis_;
+    point.tangent = (radius_ * (-sine * u_ + cosine * v_) + rise_per_radian_ * axis_).normalized();
+    point.distance = (point.position - x).norm();
+    return point;
+  }
   return ClosestInAngleRange(x, s_min * total_angle_, s_max * total_angle_, hint);
 }
 

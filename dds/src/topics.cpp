@@ -24,6 +24,7 @@ const char* TopicSuffix(TopicId id) {
     case TopicId::kSlaveState: return "slave/state";
     case TopicId::kFixtureCommand: return "fixture/command";
     case TopicId::kTrajectory: return "trajectory";
+    case TopicId::kSlaveCommand: return "slave/command";
   }
   return "?";
 }
@@ -36,13 +37,15 @@ const char* TopicKey(TopicId id) {
     case TopicId::kSlaveState: return "slave_state";
     case TopicId::kFixtureCommand: return "fixture_command";
     case TopicId::kTrajectory: return "trajectory";
+    case TopicId::kSlaveCommand: return "slave_command";
   }
   return "?";
 }
 
 bool ParseTopic(const std::string& text, TopicId& id) {
   for (TopicId candidate : {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState,
-                            TopicId::kSlaveState, TopicId::kFixtureCommand, TopicId::kTrajectory}) {
+                            TopicId::kSlaveState, TopicId::kFixtureCommand, TopicId::kTrajectory,
+                            TopicId::kSlaveCommand}) {
     if (text == TopicKey(candidate) || text == TopicSuffix(candidate) ||
         text == std::string("teleop/") + TopicSuffix(candidate)) {
       id = candidate;
@@ -83,6 +86,9 @@ bool IsStream(TopicId id) {
 }
 // Depth of the 1 kHz readers: the consumer drains every sample each cycle; a few cycles of slack.
 constexpr int kStreamReaderDepth = 16;
+// Slave commands are addressed by slave id on one unkeyed topic: keep the newest 16 (one per slave
+// of a full table) so that a late-joining slave still finds its own.
+constexpr int kSlaveCommandDepth = 16;
 }  // namespace
 
 fdds::DataWriterQos DefaultWriterQos(TopicId id) {
@@ -104,6 +110,7 @@ fdds::DataWriterQos DefaultWriterQos(TopicId id) {
     qos.history().depth = 1;
     qos.endpoint().history_memory_policy =
         eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    if (id == TopicId::kSlaveCommand) qos.history().depth = kSlaveCommandDepth;
     // A trajectory may exceed one datagram: fragments are sent from a separate thread.
     if (id == TopicId::kTrajectory) qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
   }
@@ -124,7 +131,7 @@ fdds::DataReaderQos DefaultReaderQos(TopicId id) {
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    qos.history().depth = 1;
+    qos.history().depth = id == TopicId::kSlaveCommand ? kSlaveCommandDepth : 1;
     qos.endpoint().history_memory_policy =
         eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   }

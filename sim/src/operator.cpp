@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <variant>
 
 namespace teleop::sim {
 
@@ -34,7 +35,8 @@ core::Vec3 ScriptedOperator::IntendedForce(const OperatorInput& input) noexcept 
   if (params_.type == "zero") return core::Vec3::Zero();
   if (params_.type == "step") {
     const bool released = params_.release_at >= 0.0 && input.time >= params_.release_at;
-    return released ? core::Vec3::Zero() : params_.step_force;
+    const bool before = input.time < params_.step_at;
+    return released || before ? core::Vec3::Zero() : params_.step_force;
   }
   // tracking: the hand aims at a point moving along the curve at the profile's speed.
   const core::Curve& curve = path_->curve();
@@ -46,8 +48,11 @@ core::Vec3 ScriptedOperator::IntendedForce(const OperatorInput& input) noexcept 
   const double dt = std::max(0.0, input.time - last_time_);
   last_time_ = input.time;
   const double length = curve.Length();
-  const core::Vec3 here = curve.Position(s_intended_);
-  const double speed = path_->speed().At(s_intended_, here);
+  // Only a speed given along a spatial axis reads the point (saves a curve evaluation per step).
+  const core::SpeedProfile& profile = path_->speed();
+  const bool needs_point = std::holds_alternative<core::AxisCosineSpeed>(profile.variant());
+  const double speed =
+      profile.At(s_intended_, needs_point ? curve.Position(s_intended_) : core::Vec3::Zero());
   s_intended_ += speed * dt / length;
   if (curve.IsClosed()) {
     s_intended_ -= std::floor(s_intended_);

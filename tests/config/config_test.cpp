@@ -123,6 +123,7 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("operator: {hand_damping: -1}", "operator.hand_damping");
   ExpectError("operator: {lead_time: -1}", "operator.lead_time");
   ExpectError("operator: {release_at: .inf}", "operator.release_at");
+  ExpectError("operator: {step_at: -1}", "operator.step_at: expected a finite time >= 0 s, found -1");
   ExpectError("sim: {duration: 0}", "sim.duration");
   ExpectError("sim: {rate_hz: 0}", "sim.rate_hz");
   ExpectError("initial_position: [.nan, 0, 0]", "initial_position: expected finite numbers");

@@ -20,3 +20,20 @@ teleop_add_integration_test(dds_loopback_test dds_loopback_test.cpp teleop_dds t
 teleop_add_integration_test(slave_integration_test slave_test.cpp teleop_dds)
 # `teleop record` against real nodes (section VI.C).
 teleop_add_integration_test(record_integration_test record_test.cpp teleop_config teleop_recording)
+
+# The instruments of `teleop bench` (loop statistics, allocation counter, --stats-json outputs).
+if(TELEOP_BUILD_BENCH)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(bench_stats_test bench_stats_test.cpp process.cpp)
+  target_link_libraries(bench_stats_test PRIVATE teleop_loop_stats nlohmann_json::nlohmann_json
+                        GTest::gtest_main teleop_warnings)
+  set_target_properties(bench_stats_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(bench_stats_test PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+                             TELEOP_TEST_BENCH_DIR="${CMAKE_BINARY_DIR}/bench")
+  add_dependencies(bench_stats_test master_node proxy_node raw_pingpong alloc_counter_probe
+                   teleop_alloc_counter)
+  gtest_discover_tests(bench_stats_test DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 60 LABELS integration RUN_SERIAL TRUE
+               ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()

@@ -180,14 +180,19 @@ std::vector<core::Vec3> ReferenceRun(const config::TeleopConfig& cfg, int sample
 
 TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   const config::DdsConfig d = UniqueDds(udp_only());
-  const std::string path = WriteTempFile("step.yaml", Yaml(d, kStepOperator, kLine));
+  // The step comes 0.5 s after the loop closes: until then the device rests at its initial
+  // position, so the proxy's engine is in its reset state and the replay below can start from any
+  // command the recorder caught in that time, however late it matched.
+  const std::string path = WriteTempFile(
+      "step.yaml",
+      Yaml(d, "operator: {type: step, step_force: [0.4, 0.0, 0.0], step_at: 0.5}\n", kLine));
   const config::TeleopConfig cfg = config::LoadConfigFile(path);
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "step_proxy");
   SleepS(0.3);
   auto master = StartNode("master_node", path, "step_master");
   ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << master->Log() << proxy->Log();
-  SleepS(1.2);
+  SleepS(1.7);
   master->Signal(SIGTERM);
   proxy->Signal(SIGTERM);
   ASSERT_TRUE(master->Wait(5.0));
@@ -207,14 +212,12 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
     }
   }
   ASSERT_LT(first, samples.size());
-  const std::int64_t closed_at = samples[first].msg.stamp_ns();
 
   // 1. The master side, replayed exactly: from each recorded state the core's plant under the
-  // force the master says it rendered and the scripted hand, over the time between the stamps,
-  // gives the next recorded state. Proves the device loop is eq. 10 at the stamps' times.
+  // force the master says it rendered plus the hand force it reports (the simulated operator's),
+  // over the time between the stamps, gives the next recorded state. Proves the device loop is
+  // eq. 10 at the stamps' times.
   {
-    auto field = config::BuildGuidanceField(cfg.trajectory);
-    sim::ScriptedOperator hand(cfg.op, field);  // `step`: stateless, so gaps do not matter.
     double worst = 0.0;
     int replayed = 0;
     for (std::size_t i = first; i + 1 < samples.size(); ++i) {
@@ -224,18 +227,16 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
       core::MasterPlantState plant;
       plant.position = dds::ToVec3(a.position());
       plant.velocity = dds::ToVec3(a.velocity());
-      sim::OperatorInput op;
-      op.time = static_cast<double>(a.stamp_ns() - closed_at) * 1e-9;
-      op.master_position = plant.position;
-      op.master_velocity = plant.velocity;
       const double dt = std::min(0.1, static_cast<double>(b.stamp_ns() - a.stamp_ns()) * 1e-9);
       core::StepMasterPlant(cfg.master_plant, plant,
-                            dds::ToVec3(a.applied_force()) + hand.HandForce(op), dt);
+                            dds::ToVec3(a.applied_force()) + dds::ToVec3(a.hand_force()), dt);
       worst = std::max(worst, (plant.position - dds::ToVec3(b.position())).norm());
       ++replayed;
     }
-    EXPECT_GT(replayed, 900);
+    EXPECT_GT(replayed, 1000);
     EXPECT_LT(worst, 1e-12) << "master plant replay, m";
+    // The hand is the scripted step: 0 until step_at after the loop closed, then 0.4 N.
+    EXPECT_EQ(dds::ToVec3(samples.back().msg.hand_force()), core::Vec3(0.4, 0.0, 0.0));
   }
 
   // 2. The proxy side, replayed exactly: the core's engine stepped on the recorded master states
@@ -257,9 +258,12 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
       in.master_position = dds::ToVec3(m.position());
       in.master_velocity = dds::ToVec3(m.velocity());
       if (!engine.initialised) {
-        // Until the loop closes the device holds still at its initial position, so the proxy's
-        // engine is in its reset state there: the replay can start at any such command.
-        if (Commanded(m) || in.master_position != cfg.initial_master_position) continue;
+        // Until the step the device rests at its initial position, so the proxy's engine is in
+        // its reset state there: the replay can start at any such command.
+        if (in.master_position != cfg.initial_master_position ||
+            in.master_velocity != core::Vec3::Zero()) {
+          continue;
+        }
         core::ResetEngine(engine, in.master_position, cfg.fixture);
         in.dt = 1.0 / cfg.master.rate_hz;
       } else {
@@ -272,40 +276,52 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
       worst = std::max(worst, (force - dds::ToVec3(c.force())).norm());
       ++replayed;
     }
-    EXPECT_GT(replayed, 900);
+    EXPECT_GT(replayed, 1000);
     EXPECT_LT(worst, 1e-12) << "engine replay, N";
   }
 
   // 3. Against the same scenario with ideal timing (every period 1 ms, every command rendered on
   // the next cycle). The device evolves in real time, so wake-up jitter (1-2 ms at p99 on this VM)
   // and commands that miss their cycle move the trajectory away from the ideal one; parts 1 and 2
-  // are the exact checks. This part bounds the effect of timing: within 20 % of the travel when
-  // fewer than 2 % of the cycles rendered a late command, while a broken loop (no coupling, wrong
-  // sign) is off by more than the travel itself. Measured on a quiet machine: 0.1-2 % of it.
-  const int n = 1000;  // 1 s.
+  // are the exact checks. This part bounds the effect of timing: within 5 % of the travel, while a
+  // broken loop (no coupling, wrong sign) is off by more than the travel itself. Measured on this
+  // VM, busy with builds: 0.2-0.7 % with up to 5 % of the cycles rendering a late command.
+  // Both runs are aligned at the cycle where the hand's step starts (the first one 0.5 s after the
+  // loop closed); before it everything rests.
+  const int n = 1500;  // 1.5 s after the loop closed, the step at 0.5 s.
   const std::vector<core::Vec3> ref = ReferenceRun(cfg, n);
+  int step_cycle = 0;  // First reference cycle whose hand time (j dt, as ReferenceRun) is past it.
+  while (step_cycle * (1.0 / cfg.master.rate_hz) < cfg.op.step_at) ++step_cycle;
+  std::size_t step_index = samples.size();
+  for (std::size_t i = first + 1; i < samples.size(); ++i) {
+    if (dds::ToVec3(samples[i].msg.hand_force()) != core::Vec3::Zero()) {
+      step_index = i;
+      break;
+    }
+  }
+  ASSERT_LT(step_index, samples.size());
+  ASSERT_EQ(samples[step_index - 1].msg.seq() + 1, samples[step_index].msg.seq())
+      << "the recorder missed the cycle before the step";
   std::map<std::uint64_t, std::uint64_t> answered;  // command seq -> master seq it answers
   for (const ForceCommand& c : commands) answered[c.seq()] = c.master_seq();
   int late = 0, compared = 0;
   double max_error = 0.0, max_travel = 0.0;
-  const std::uint64_t first_seq = samples[first].msg.seq();
-  for (std::size_t i = first; i < samples.size(); ++i) {
+  const std::uint64_t step_seq = samples[step_index].msg.seq();
+  for (std::size_t i = step_index; i < samples.size(); ++i) {
     const MasterState& s = samples[i].msg;
-    const std::uint64_t j = s.seq() - first_seq;
+    const std::uint64_t j = s.seq() - step_seq + static_cast<std::uint64_t>(step_cycle);
     if (j >= static_cast<std::uint64_t>(n)) break;
     const auto a = answered.find(s.last_command_seq());
-    if (j > 0 && (a == answered.end() || a->second + 1 != s.seq())) ++late;
+    if (a == answered.end() || a->second + 1 != s.seq()) ++late;
     max_error = std::max(max_error, (dds::ToVec3(s.position()) - ref[j]).norm());
-    max_travel = std::max(max_travel, (ref[j] - ref[0]).norm());
+    max_travel = std::max(max_travel, (ref[j] - ref[step_cycle]).norm());
     ++compared;
   }
-  ASSERT_GT(compared, n / 2) << "too few master samples received";
+  ASSERT_GT(compared, (n - step_cycle) / 2) << "too few master samples received";
   RecordProperty("late_cycles", late);
   RecordProperty("max_error_m", std::to_string(max_error));
   EXPECT_GT(max_travel, 0.05);
-  if (late < n / 50) {
-    EXPECT_LT(max_error, 0.2 * max_travel) << late << " late cycles; max error " << max_error;
-  }
+  EXPECT_LT(max_error, 0.05 * max_travel) << late << " late cycles; max error " << max_error;
   std::printf("step response: %d of %d cycles rendered a late command; max error %.3g m over "
               "travel %.3g m\n", late, compared, max_error, max_travel);
 }

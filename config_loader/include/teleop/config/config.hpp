@@ -121,6 +121,7 @@ struct SlaveConfig {
 struct OperatorConfig {
   std::string type = "tracking";  ///< step | zero | tracking
   core::Vec3 step_force = core::Vec3(0.4, 0.0, 0.0);  ///< step, N.
+  double step_at = 0.0;      ///< step: force zero before this time, s.
   double release_at = -1.0;  ///< step: force zero from this time on, s (< 0: never).
   double hand_stiffness = 50.0;  ///< tracking: spring to the intended point, N/m.
   double hand_damping = 2.0;     ///< tracking: N s/m.

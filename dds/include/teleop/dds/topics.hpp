@@ -9,6 +9,7 @@
 #include <ForceCommandPubSubTypes.h>
 #include <MasterStatePubSubTypes.h>
 #include <ProxyStatePubSubTypes.h>
+#include <SlaveCommandPubSubTypes.h>
 #include <SlaveStatePubSubTypes.h>
 #include <TrajectoryPubSubTypes.h>
 
@@ -27,6 +28,7 @@ enum class TopicId {
   kSlaveState,      ///< slave -> proxy and monitors, best effort.
   kFixtureCommand,  ///< reliable, transient-local.
   kTrajectory,      ///< reliable, transient-local.
+  kSlaveCommand,    ///< CLI -> slaves: run-time motion scale; reliable, transient-local (16 kept).
 };
 
 /// "master/state", "master/force_command", ...: the part after "teleop/".
@@ -83,6 +85,13 @@ template <>
 struct MessageTraits<teleop_msgs::msg::Trajectory> {
   using PubSubType = teleop_msgs::msg::TrajectoryPubSubType;
   static constexpr TopicId kTopic = TopicId::kTrajectory;
+  static constexpr bool kRealtime = false;
+};
+
+template <>
+struct MessageTraits<teleop_msgs::msg::SlaveCommand> {
+  using PubSubType = teleop_msgs::msg::SlaveCommandPubSubType;
+  static constexpr TopicId kTopic = TopicId::kSlaveCommand;
   static constexpr bool kRealtime = false;
 };
 

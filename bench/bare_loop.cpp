@@ -1,0 +1,87 @@
+// build/bench/bare_loop: a bare clock_nanosleep(TIMER_ABSTIME) loop, no DDS and no work: the
+// machine's own wake-up lateness, the floor under every node loop. Same deadline logic and
+// statistics as master_node (loop_stats.hpp).
+//   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]
+#include "loop_stats.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+
+namespace {
+std::int64_t Now(clockid_t clock) noexcept {
+  timespec ts{};
+  clock_gettime(clock, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+void SleepUntil(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000LL);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000LL);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
+  }
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  unsigned long long cycles = 10000;
+  double rate_hz = 1000.0;
+  std::string json;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (i + 1 < argc && arg == "--cycles") {
+      cycles = std::strtoull(argv[++i], nullptr, 10);
+    } else if (i + 1 < argc && arg == "--rate-hz") {
+      rate_hz = std::strtod(argv[++i], nullptr);
+    } else if (i + 1 < argc && arg == "--stats-json") {
+      json = argv[++i];
+    } else {
+      std::fprintf(stderr, "usage: bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]\n");
+      return 2;
+    }
+  }
+  if (cycles == 0 || !(rate_hz > 0.0)) {
+    std::fprintf(stderr, "bare_loop: --cycles must be > 0 and --rate-hz > 0\n");
+    return 2;
+  }
+  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+  constexpr std::int64_t kMaxCatchUp = 5;  // As master_node.
+  teleop::bench::WakeupTracker wakeups;
+  teleop::bench::RoundTripTracker none;
+  wakeups.Reserve(cycles);
+  teleop::bench::LoopReport report;
+  report.program = "bare_loop";
+  report.rate_hz = rate_hz;
+  const std::int64_t start = Now(CLOCK_MONOTONIC);
+  const std::int64_t cpu_start = Now(CLOCK_THREAD_CPUTIME_ID);
+  std::int64_t deadline = start + period_ns;
+  SleepUntil(deadline);
+  for (unsigned long long k = 0; k < cycles; ++k) {
+    wakeups.Add(Now(CLOCK_MONOTONIC) - deadline, period_ns);
+    deadline += period_ns;
+    const std::int64_t after = Now(CLOCK_MONOTONIC);
+    if (after > deadline + kMaxCatchUp * period_ns) {
+      ++report.overruns;
+      deadline = after;
+    } else {
+      SleepUntil(deadline);
+    }
+  }
+  report.cycles = cycles;
+  report.complete = true;
+  report.wall_ns = Now(CLOCK_MONOTONIC) - start;
+  report.cpu_ns = Now(CLOCK_THREAD_CPUTIME_ID) - cpu_start;
+  const auto s = wakeups.lateness().Summarise();
+  std::fprintf(stderr, "bare_loop: %llu cycles, lateness p50 %lld us p99 %lld us max %lld us, %llu late\n",
+               cycles, static_cast<long long>(s.p50 / 1000), static_cast<long long>(s.p99 / 1000),
+               static_cast<long long>(s.max / 1000),
+               static_cast<unsigned long long>(wakeups.late_cycles()));
+  if (!json.empty() && !teleop::bench::WriteJson(json, report, none, wakeups)) {
+    std::fprintf(stderr, "bare_loop: cannot write %s\n", json.c_str());
+    return 1;
+  }
+  return 0;
+}

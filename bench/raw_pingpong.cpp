@@ -1,0 +1,216 @@
+// build/bench/raw_pingpong: the transport's own round trip, no engine in the loop.
+//
+// Two processes over the same participant, topics, QoS and transport settings as the nodes
+// (teleop_dds), with the same message types:
+//   raw_pingpong --role pong ...  answers every MasterState with a ForceCommand (master_seq =
+//                                 the state's seq), taken by polling like proxy_node's loop;
+//   raw_pingpong --role ping ...  publishes MasterState at --rate-hz on absolute deadlines like
+//                                 master_node's loop, stamps each answer's arrival in the DDS
+//                                 callback, and writes the same statistics as
+//                                 master_node --stats-json (master_node/loop_stats.hpp).
+// teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
+#include "loop_stats.hpp"
+
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/dds/slots.hpp>
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <string>
+
+extern "C" unsigned long long teleop_alloc_thread_count() __attribute__((weak));
+
+namespace {
+
+using teleop_msgs::msg::ForceCommand;
+using teleop_msgs::msg::MasterState;
+namespace dds = teleop::dds;
+namespace bench = teleop::bench;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnStop(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+std::int64_t ThreadCpuNs() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+}
+long long ThreadAllocations() noexcept {
+  return teleop_alloc_thread_count != nullptr ? static_cast<long long>(teleop_alloc_thread_count())
+                                              : -1;
+}
+
+struct Options {
+  std::string role;
+  teleop::config::DdsConfig dds;
+  double rate_hz = 1000.0;
+  std::uint64_t cycles = 10000, warmup = 500, drain = 100;
+  double duration_s = 0.0;  // > 0: give up after this long (no answer, or pong's lifetime).
+  std::string stats_json;
+};
+
+bool TimeUp(const Options& o, std::int64_t start_ns, std::int64_t now_ns) {
+  if (g_stop.load(std::memory_order_relaxed)) return true;
+  return o.duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= o.duration_s;
+}
+
+int RunPong(const Options& o) {
+  dds::Participant participant(o.dds, "raw_pong");
+  auto writer = participant.MakeWriter<ForceCommand>();
+  auto reader = participant.MakeReader<MasterState>();  // Polled, like proxy_node.
+  const std::uint32_t source_id = dds::NewSourceId();
+  MasterState in;
+  ForceCommand cmd;
+  std::uint64_t seq = 0;
+  const std::int64_t start = dds::MonotonicNs();
+  while (!TimeUp(o, start, dds::MonotonicNs())) {
+    if (!reader->WaitTake(in, 0.01)) continue;
+    cmd.seq(++seq);
+    cmd.stamp_ns(dds::MonotonicNs());
+    cmd.source_id(source_id);
+    cmd.master_seq(in.seq());
+    cmd.master_stamp_ns(in.stamp_ns());
+    cmd.force()[0] = in.position()[0];
+    writer->Write(cmd);
+  }
+  std::fprintf(stderr, "raw_pingpong pong: answered %llu\n", static_cast<unsigned long long>(seq));
+  return 0;
+}
+
+int RunPing(const Options& o) {
+  struct Arrived {
+    ForceCommand cmd;
+    std::int64_t rx_ns = 0;
+  };
+  dds::SpscRing<Arrived, 64> ring;
+  dds::Participant participant(o.dds, "raw_ping");
+  auto writer = participant.MakeWriter<MasterState>();
+  auto reader = participant.MakeReader<ForceCommand>(
+      [&ring](const ForceCommand& c) { ring.Push({c, dds::MonotonicNs()}); });
+
+  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
+  constexpr std::int64_t kMaxCatchUp = 5;  // As master_node.
+  bench::RoundTripTracker round_trips;
+  bench::WakeupTracker wakeups;
+  bench::LoopReport report;
+  round_trips.Reserve(o.cycles + 16);
+  wakeups.Reserve(o.cycles + 16);
+  enum class Phase { kWaiting, kWarmup, kMeasuring, kDraining, kDone } phase = Phase::kWaiting;
+  std::uint64_t phase_cycles = 0, overruns = 0, seq = 0;
+  std::int64_t window_start = 0, window_cpu = 0;
+  long long window_allocations = -1;
+  const std::uint32_t source_id = dds::NewSourceId();
+  MasterState msg;
+  Arrived arrived;
+
+  const std::int64_t start = dds::MonotonicNs();
+  std::int64_t deadline = start;
+  while (true) {
+    const std::int64_t now = dds::MonotonicNs();
+    if (TimeUp(o, start, now) || phase == Phase::kDone) break;
+    if (phase == Phase::kMeasuring) wakeups.Add(now - deadline, period_ns);
+    while (ring.Pop(arrived)) {
+      round_trips.OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
+      if (phase == Phase::kWaiting) phase = Phase::kWarmup;
+    }
+    msg.seq(++seq);
+    msg.stamp_ns(now);
+    msg.source_id(source_id);
+    msg.position()[0] = 1e-3 * static_cast<double>(seq % 1000);
+    round_trips.OnPublish(seq, dds::MonotonicNs(), phase == Phase::kMeasuring);
+    writer->Write(msg);
+
+    if (phase == Phase::kWarmup && ++phase_cycles >= o.warmup) {
+      phase = Phase::kMeasuring;
+      phase_cycles = 0;
+      report.overruns = overruns;
+      window_start = dds::MonotonicNs();
+      window_cpu = ThreadCpuNs();
+      window_allocations = ThreadAllocations();
+    } else if (phase == Phase::kMeasuring && ++phase_cycles >= o.cycles) {
+      phase = Phase::kDraining;
+      report.cycles = phase_cycles;
+      phase_cycles = 0;
+      report.wall_ns = dds::MonotonicNs() - window_start;
+      report.cpu_ns = ThreadCpuNs() - window_cpu;
+      if (window_allocations >= 0) report.loop_allocations = ThreadAllocations() - window_allocations;
+      report.overruns = overruns - report.overruns;
+    } else if (phase == Phase::kDraining && ++phase_cycles >= o.drain) {
+      phase = Phase::kDone;
+      report.complete = true;
+    }
+
+    deadline += period_ns;
+    const std::int64_t after = dds::MonotonicNs();
+    if (after > deadline + kMaxCatchUp * period_ns) {
+      ++overruns;
+      deadline = after;
+    } else {
+      dds::SleepUntilNs(deadline);
+    }
+  }
+  if (phase == Phase::kMeasuring) {
+    report.cycles = phase_cycles;
+    report.wall_ns = dds::MonotonicNs() - window_start;
+    report.cpu_ns = ThreadCpuNs() - window_cpu;
+    report.overruns = overruns - report.overruns;
+  }
+  report.program = "raw_pingpong";
+  report.rate_hz = o.rate_hz;
+  round_trips.Finish();
+  const auto rt = round_trips.round_trips().Summarise();
+  std::fprintf(stderr, "raw_pingpong ping: %llu cycles, round trip p50 %lld us p99 %lld us, %llu lost\n",
+               static_cast<unsigned long long>(report.cycles), static_cast<long long>(rt.p50 / 1000),
+               static_cast<long long>(rt.p99 / 1000),
+               static_cast<unsigned long long>(round_trips.lost()));
+  if (!o.stats_json.empty() && !bench::WriteJson(o.stats_json, report, round_trips, wakeups)) {
+    std::fprintf(stderr, "raw_pingpong: cannot write %s\n", o.stats_json.c_str());
+    return 1;
+  }
+  return report.complete ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Raw Fast DDS ping-pong with the nodes' types, QoS and transports (no engine)",
+               "raw_pingpong"};
+  Options o;
+  app.add_option("--role", o.role, "ping (measures) or pong (answers)")
+      ->required()
+      ->check(CLI::IsMember({"ping", "pong"}));
+  app.add_option("-d,--domain", o.dds.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("-n,--namespace", o.dds.name_space, "Topic namespace after rt/");
+  app.add_flag("--udp-only", o.dds.udp_only, "UDPv4 over loopback only (as dds.udp_only)");
+  app.add_option("--rate-hz", o.rate_hz, "Ping rate, Hz")->check(CLI::PositiveNumber);
+  app.add_option("--cycles", o.cycles, "Measured cycles")->check(CLI::PositiveNumber);
+  app.add_option("--warmup", o.warmup, "Cycles after the first answer before measuring");
+  app.add_option("--drain", o.drain, "Cycles after the measured ones to collect answers");
+  app.add_option("--duration", o.duration_s, "Give up after this many seconds (0: never)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--stats-json", o.stats_json, "Ping: write the statistics here");
+  CLI11_PARSE(app, argc, argv);
+  const std::string ns_problem = teleop::dds::CheckNamespace(o.dds.name_space);
+  if (!ns_problem.empty()) {
+    std::fprintf(stderr, "raw_pingpong: --namespace '%s': %s\n", o.dds.name_space.c_str(),
+                 ns_problem.c_str());
+    return 2;
+  }
+  struct sigaction action {};
+  action.sa_handler = OnStop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  try {
+    teleop::dds::CheckRealtimeTypes();
+    return o.role == "ping" ? RunPing(o) : RunPong(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "raw_pingpong: %s\n", e.what());
+    return 1;
+  }
+}
