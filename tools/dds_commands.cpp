@@ -1,5 +1,6 @@
 // `teleop launch|fixture|trajectory|echo|status`: run and steer the distributed system over DDS.
 #include "commands.hpp"
+#include "dds_options.hpp"
 
 #include <teleop/config/config.hpp>
 #include <teleop/dds/clock.hpp>
@@ -43,42 +44,6 @@ void InstallStopHandlers() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
-}
-
-/// DDS options shared by every subcommand.
-struct DdsOptions {
-  std::string config_path;
-  std::optional<int> domain;
-  std::optional<std::string> name_space;
-  bool udp_only = false;
-
-  void Add(CLI::App* cmd, bool config_option) {
-    if (config_option) {
-      cmd->add_option("-c,--config", config_path, "Configuration file for the dds section")
-          ->check(CLI::ExistingFile);
-    }
-    cmd->add_option("-d,--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
-    cmd->add_option("-n,--namespace", name_space, "Topic namespace after rt/");
-    cmd->add_flag("--udp-only", udp_only, "UDPv4 only (no shared memory)");
-  }
-  config::DdsConfig Resolve(const config::TeleopConfig& base) const {
-    config::DdsConfig dds = base.dds;
-    if (domain) dds.domain = *domain;
-    if (name_space) dds.name_space = *name_space;
-    if (udp_only) dds.udp_only = true;
-    const std::string problem = dds::CheckNamespace(dds.name_space);
-    if (!problem.empty()) {
-      throw config::ConfigError("namespace '" + dds.name_space + "': " + problem);
-    }
-    return dds;
-  }
-  config::DdsConfig Resolve() const {
-    return Resolve(config_path.empty() ? config::TeleopConfig{} : config::LoadConfigFile(config_path));
-  }
-};
-
-std::string Describe(const config::DdsConfig& d) {
-  return "domain " + std::to_string(d.domain) + ", namespace '" + d.name_space + "'";
 }
 
 fs::path ExecutableDir() {
@@ -400,7 +365,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   fs::path config_path = config_arg;
   if (config_arg.empty()) {
     config_path = "config/demo.yaml";
-    if (!fs::exists(config_path)) config_path = ExecutableDir() / "../../config/demo.yaml";
+    if (!fs::exists(config_path)) config_path = std::string(TELEOP_CONFIG_DIR) + "/demo.yaml";
   }
   if (!fs::exists(config_path)) {
     throw config::ConfigError("configuration file " + config_path.string() + " not found");
