@@ -400,7 +400,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
 
   // A steady window of the responders (the measurer reports its own): from 2.5 s after the start
   // (discovery and warm-up done) to just before the measurer can have finished.
-  const double window_start = std::min(2.5, 0.3 * expected_s);
+  const double window_start = std::min(2.5, 0.5 * expected_s);
   const double window_end = std::max(window_start + 0.5, expected_s);
   auto sample = [&](std::vector<long long>& cpu, std::vector<bench::AllocSnapshot>& allocs) {
     for (auto& r : responders) {
