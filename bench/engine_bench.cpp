@@ -55,7 +55,8 @@ std::shared_ptr<core::GuidanceField> MakeField(int curve, int samples) {
 
 const char* kCurveNames[] = {"line", "circle", "helix", "polyline"};
 
-// The master moves along the curve slightly off it, as a hand would; each iteration is one step.
+// The master moves along the curve slightly off it at 0.2 m/s, as a hand would (0.2 mm per 1 ms
+// step, wrapping after 4096 steps); each iteration is one step.
 void BM_FixtureStep(benchmark::State& bench) {
   const int curve = static_cast<int>(bench.range(0));
   const core::FixtureSelection selection = kSelections[bench.range(1)];
@@ -68,7 +69,7 @@ void BM_FixtureStep(benchmark::State& bench) {
   const int path_points = 4096;
   std::vector<Vec3> path(path_points);
   for (int i = 0; i < path_points; ++i) {
-    const double s = 0.999 * i / path_points;
+    const double s = std::fmod(0.0002 * i / field->curve().Length(), 0.999);
     path[i] = field->curve().Position(s) + Vec3(0.0005 * std::sin(0.1 * i), 0.0003, 0.0);
   }
   core::EngineState state;
