@@ -572,6 +572,17 @@ TEST_F(SlaveTool, ASecondProcessWithTheSameSlaveIdIsIgnored) {
   ASSERT_TRUE(rec.Wait(
       [&] { return !rec.proxies.empty() && rec.proxies.back().msg.slaves_rejected() > 200; }, 5.0))
       << second.Log();
+  // The test's own participant may discover the second process later than the proxy did.
+  ASSERT_TRUE(rec.Wait(
+      [&] {
+        const auto& stream = rec.slaves[1];
+        if (stream.empty()) return false;
+        for (const auto& m : stream)
+          if (m.msg.source_id() != stream.front().msg.source_id()) return true;
+        return false;
+      },
+      5.0))
+      << "the test never heard the second process";
   SleepS(0.3);
   second.Signal(SIGTERM);
   EXPECT_TRUE(second.Wait(5.0));
