@@ -186,7 +186,12 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"ping", "pong"}));
   app.add_option("-d,--domain", o.dds.domain, "DDS domain id")->check(CLI::Range(0, 232));
   app.add_option("-n,--namespace", o.dds.name_space, "Topic namespace after rt/");
-  app.add_flag("--udp-only", o.dds.udp_only, "UDPv4 over loopback only (as dds.udp_only)");
+  bool shared_memory = false;
+  app.add_flag("--shared-memory", shared_memory,
+               "add the shared-memory transport (as dds.udp_only: false; default UDPv4 only)");
+  // Accepted for old scripts: UDPv4 only is the default.
+  app.add_flag("--udp-only", o.dds.udp_only, "UDPv4 over loopback only (the default)")
+      ->excludes("--shared-memory");
   app.add_option("--rate-hz", o.rate_hz, "Ping rate, Hz")->check(CLI::PositiveNumber);
   app.add_option("--cycles", o.cycles, "Measured cycles")->check(CLI::PositiveNumber);
   app.add_option("--warmup", o.warmup, "Cycles after the first answer before measuring");
@@ -195,6 +200,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--stats-json", o.stats_json, "Ping: write the statistics here");
   CLI11_PARSE(app, argc, argv);
+  o.dds.udp_only = !shared_memory;
   const std::string ns_problem = teleop::dds::CheckNamespace(o.dds.name_space);
   if (!ns_problem.empty()) {
     std::fprintf(stderr, "raw_pingpong: --namespace '%s': %s\n", o.dds.name_space.c_str(),

@@ -39,7 +39,9 @@ operator:
 dds:
   domain: 0
   namespace: ""
-  udp_only: false
+  # UDPv4 over loopback (the default). false adds shared memory, which a killed peer can stall
+  # in Fast DDS 2.9 (docs/dds.md).
+  udp_only: true
 master:
   rate_hz: 1000.0
   watchdog_ms: 20.0

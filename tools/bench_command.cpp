@@ -4,7 +4,7 @@
 //  2. round trip through master_node + proxy_node (master_node --stats-json: publish -> arrival
 //     of the command with the matching master_seq, stamped in the DDS callback);
 //  3. the same against build/bench/raw_pingpong (same types, QoS, transports, no engine), in the
-//     same run, alternating, for the default transports and UDP only;
+//     same run, alternating, for UDP only (the default) and shared memory + UDP;
 //  4. 1 kHz regularity: the master loop and build/bench/bare_loop, with and without a busy-loop
 //     process on the other core;
 //  5. scaling with 1, 2, 4, 8 slave_node processes on one proxy;
@@ -335,7 +335,7 @@ struct RunSpec {
 };
 
 std::string Tag(const RunSpec& r, int counter) {
-  std::string t = r.kind + (r.udp_only ? "_udp" : "_default");
+  std::string t = r.kind + (r.udp_only ? "_udp" : "_shm");
   if (r.load) t += "_load";
   if (r.slaves > 0) t += "_" + std::to_string(r.slaves) + "slaves";
   return t + "_" + std::to_string(counter);
@@ -386,7 +386,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
                                        s.raw / (tag + "_master.log"), env);
   } else {
     std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace", name_space};
-    if (spec.udp_only) common.push_back("--udp-only");
+    common.push_back(spec.udp_only ? "--udp-only" : "--shared-memory");
     std::vector<std::string> pong = common;
     pong.insert(pong.end(), {"--role", "pong", "--duration", timeout.str()});
     responders.push_back(std::make_unique<Child>(s.bench_dir + "/raw_pingpong", pong,
@@ -814,7 +814,7 @@ int RunBench(Settings& s, const std::string& command_line) {
     std::map<std::string, std::vector<json>> ours, raw;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
       for (bool udp : {false, true}) {
-        const std::string t = udp ? "udp_only" : "default";
+        const std::string t = udp ? "udp_only" : "shared_memory";
         // Alternate the order so that a drift of the machine does not favour one side.
         RunSpec a{"nodes", udp, false, 0, s.cycles}, b{"raw", udp, false, 0, s.cycles};
         if (rep % 2 == 1) std::swap(a, b);
@@ -825,7 +825,7 @@ int RunBench(Settings& s, const std::string& command_line) {
       }
     }
     json rt;
-    for (const char* t : {"default", "udp_only"}) {
+    for (const char* t : {"udp_only", "shared_memory"}) {
       rt[t]["nodes"] = SummariseRuns(ours[t]);
       rt[t]["raw"] = SummariseRuns(raw[t]);
       rt[t]["ratio"]["p50"] = Ratio(ours[t], raw[t], "p50");
@@ -840,8 +840,8 @@ int RunBench(Settings& s, const std::string& command_line) {
     doc["round_trip"] = rt;
     doc["raw_runs"] = {{"nodes", ours}, {"raw", raw}};
     json reg;
-    json quiet = SummariseRuns(ours["default"]);
-    quiet["loop"] = "master_node (default transports)";
+    json quiet = SummariseRuns(ours["udp_only"]);
+    quiet["loop"] = "master_node (UDP only, the default)";
     quiet["load"] = false;
     reg["master_quiet"] = quiet;
     doc["regularity"] = reg;
@@ -850,14 +850,14 @@ int RunBench(Settings& s, const std::string& command_line) {
     std::cout << "1 kHz regularity\n";
     std::vector<json> loaded, bare, bare_loaded;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      loaded.push_back(RunLoop(s, RunSpec{"nodes", false, true, 0, s.load_cycles}));
+      loaded.push_back(RunLoop(s, RunSpec{"nodes", true, true, 0, s.load_cycles}));
       bare.push_back(RunBareLoop(s, false));
       bare_loaded.push_back(RunBareLoop(s, true));
     }
     all_node_runs.insert(all_node_runs.end(), loaded.begin(), loaded.end());
     json& reg = doc["regularity"];
     json l = SummariseRuns(loaded);
-    l["loop"] = "master_node (default transports)";
+    l["loop"] = "master_node (UDP only, the default)";
     l["load"] = true;
     reg["master_loaded"] = l;
     json b = SummariseRuns(bare);
@@ -880,12 +880,12 @@ int RunBench(Settings& s, const std::string& command_line) {
         if (r.value("udp_only", false) == udp) nodes_runs.push_back(r);
       }
       if (doc.contains("raw_runs") && doc["raw_runs"].contains("raw")) {
-        for (const json& r : doc["raw_runs"]["raw"].value(udp ? "udp_only" : "default", json::array())) {
+        for (const json& r : doc["raw_runs"]["raw"].value(udp ? "udp_only" : "shared_memory", json::array())) {
           raw_runs.push_back(r);
         }
       }
       if (nodes_runs.empty()) continue;
-      const std::string t = udp ? ", UDP only" : ", default transports";
+      const std::string t = udp ? ", UDP only" : ", shared memory + UDP";
       const json all = SummariseRuns(nodes_runs);
       allocations["master_node loop" + t] = all["loop_allocations_per_cycle"];
       allocations["proxy_node loop" + t] = all["responder_allocations_per_cycle"];
@@ -915,7 +915,7 @@ int RunBench(Settings& s, const std::string& command_line) {
       for (int n : {1, 2, 4, 8}) {
         std::vector<json> reps;
         for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-          reps.push_back(RunLoop(s, RunSpec{"nodes", false, false, n, s.scaling_cycles}));
+          reps.push_back(RunLoop(s, RunSpec{"nodes", true, false, n, s.scaling_cycles}));
         }
         json summary = SummariseRuns(reps);
         p99[n] = Num(summary, "/round_trip_us/p99/median");

@@ -376,7 +376,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
 
   std::vector<std::string> args = {"--config", config_path.string(), "--domain",
                                    std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
-  if (dds_cfg.udp_only) args.push_back("--udp-only");
+  args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
   const fs::path bin = ExecutableDir();
   if (cfg.slaves.empty()) {
     throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
@@ -393,7 +393,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   auto relay = std::make_unique<Relay>(participant);
 
   std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
-            << (dds_cfg.udp_only ? ", udp-only" : "") << ")\n";
+            << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
   std::vector<Child> children;
   // One slave_node per `slaves` entry, then the proxy, then the master.
   for (const config::SlaveConfig& slave : cfg.slaves) {

@@ -17,6 +17,7 @@ struct DdsOptions {
   std::optional<int> domain;
   std::optional<std::string> name_space;
   bool udp_only = false;
+  bool shared_memory = false;
 
   void Add(CLI::App* cmd, bool config_option) {
     if (config_option) {
@@ -25,13 +26,17 @@ struct DdsOptions {
     }
     cmd->add_option("-d,--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
     cmd->add_option("-n,--namespace", name_space, "Topic namespace after rt/");
-    cmd->add_flag("--udp-only", udp_only, "UDPv4 only (no shared memory)");
+    auto* udp_flag = cmd->add_flag("--udp-only", udp_only, "UDPv4 only (sets dds.udp_only: true)");
+    cmd->add_flag("--shared-memory", shared_memory,
+                  "add the shared-memory transport (sets dds.udp_only: false)")
+        ->excludes(udp_flag);
   }
   config::DdsConfig Resolve(const config::TeleopConfig& base) const {
     config::DdsConfig dds = base.dds;
     if (domain) dds.domain = *domain;
     if (name_space) dds.name_space = *name_space;
     if (udp_only) dds.udp_only = true;
+    if (shared_memory) dds.udp_only = false;
     const std::string problem = dds::CheckNamespace(dds.name_space);
     if (!problem.empty()) {
       throw config::ConfigError("namespace '" + dds.name_space + "': " + problem);

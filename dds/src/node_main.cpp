@@ -44,6 +44,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   std::optional<int> domain;
   std::optional<std::string> name_space;
   bool udp_only = false;
+  bool shared_memory = false;
   double duration = 0.0;
   std::string log_level = "info";
   std::optional<int> slave_id;
@@ -52,7 +53,11 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
       ->check(CLI::Range(0, 232));
   app.add_option("-n,--namespace", name_space, "Topic namespace after rt/, overrides dds.namespace");
-  app.add_flag("--udp-only", udp_only, "UDPv4 over loopback only (sets dds.udp_only)");
+  auto* udp_flag =
+      app.add_flag("--udp-only", udp_only, "UDPv4 over loopback only (sets dds.udp_only: true)");
+  app.add_flag("--shared-memory", shared_memory,
+               "add the shared-memory transport (sets dds.udp_only: false)")
+      ->excludes(udp_flag);
   app.add_option("--duration", duration, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
@@ -79,6 +84,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
     if (domain) context.config.dds.domain = *domain;
     if (name_space) context.config.dds.name_space = *name_space;
     if (udp_only) context.config.dds.udp_only = true;
+    if (shared_memory) context.config.dds.udp_only = false;
     const std::string ns_problem = CheckNamespace(context.config.dds.name_space);
     if (!ns_problem.empty()) {
       throw config::ConfigError("dds.namespace: expected ROS-style tokens joined by '/', found '" +

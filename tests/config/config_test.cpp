@@ -58,6 +58,8 @@ initial_position: [0.02, 0, 0]
   EXPECT_EQ(c.trajectory.curve.type, "helix");
   EXPECT_EQ(c.dds.domain, 7);
   EXPECT_EQ(c.dds.name_space, "bench_a");
+  EXPECT_TRUE(c.dds.udp_only) << "UDP only is the default transport (docs/dds.md)";
+  EXPECT_FALSE(LoadConfigText("dds: {udp_only: false}\n").dds.udp_only);
   EXPECT_DOUBLE_EQ(c.initial_master_position.x(), 0.02);
 }
 

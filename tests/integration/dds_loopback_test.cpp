@@ -1,6 +1,6 @@
 // Multi-process loopback tests: master_node, proxy_node, slave_node and teleop as real processes
 // over real Fast DDS. Every test has its own domain and namespace (derived from the pid), is
-// bounded in time, and is run twice: default transports (shared memory + UDP) and UDP only.
+// bounded in time, and is run twice: UDP only (the default) and shared memory + UDP.
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
@@ -350,8 +350,11 @@ TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {
   writer.reset();
 }
 
-TEST_P(Loopback, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
-  const config::DdsConfig d = UniqueDds(udp_only());
+// UDP only: with Fast DDS 2.9's shared-memory transport a SIGKILLed peer can leave a port's lock
+// held and stall the survivors' writes for ~1 s (seen in CI; docs/dds.md, "Transports"), which is
+// why UDP is the default and killing tests run on it.
+TEST(LoopbackUdp, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
+  const config::DdsConfig d = UniqueDds(true);
   const std::string path = WriteTempFile("kill.yaml", Yaml(d, kTrackingOperator, kCircle));
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "kill_proxy1");
@@ -529,6 +532,10 @@ TEST(BadConfiguration, NodesRejectBadFilesAndArguments) {
     const RunResult ns = RunTool(node, {"--namespace", "bad/ns/"});
     EXPECT_EQ(ns.code, 2) << node << ns.log;
     EXPECT_NE(ns.log.find("namespace"), std::string::npos) << ns.log;
+
+    const RunResult both = RunTool(node, {"--udp-only", "--shared-memory"});
+    EXPECT_EQ(both.code, 2) << node << both.log;
+    EXPECT_NE(both.log.find("excludes"), std::string::npos) << both.log;
   }
 }
 

@@ -79,7 +79,9 @@ struct TrajectoryConfig {
 struct DdsConfig {
   int domain = 0;         ///< DDS domain id, 0..232.
   std::string name_space;  ///< Inserted after "rt/" in every topic name ("" for none); key `namespace`.
-  bool udp_only = false;   ///< Disable shared memory and data sharing: UDPv4 over loopback only.
+  /// UDPv4 only (the default). false adds Fast DDS's shared-memory transport, which a SIGKILLed
+  /// peer can stall (docs/dds.md, "Transports").
+  bool udp_only = true;
 };
 
 struct MasterNodeConfig {
