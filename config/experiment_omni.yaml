@@ -30,6 +30,7 @@ trajectory:
   curve: {type: line, start: [0.0, 0.0, 0.0], end: [0.15, 0.0, 0.0]}
   speed: {type: constant, speed: 0.06}
   guidance: {correction_gain: 200.0, window_length: 0.05}
+# human_operator: {...}: the simulated person (every field and its default: docs/operator.md).
 sim:
   duration: 10.0
   rate_hz: 1000.0

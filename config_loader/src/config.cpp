@@ -432,6 +432,32 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     }
   }
   {
+    Section s(root.Child("human_operator"), "human_operator", problems);
+    HumanOperatorParams& h = config.human_operator;
+    s.Get("visual_delay", h.visual_delay);
+    s.Get("haptic_delay", h.haptic_delay);
+    s.Get("bandwidth", h.bandwidth);
+    s.Get("hand_mass", h.hand_mass);
+    s.Get("hand_stiffness", h.hand_stiffness);
+    s.Get("hand_damping", h.hand_damping);
+    s.Get("tremor_frequency", h.tremor_frequency);
+    s.Get("tremor_bandwidth", h.tremor_bandwidth);
+    s.Get("tremor_amplitude", h.tremor_amplitude);
+    s.Get("force_noise_floor", h.force_noise_floor);
+    s.Get("force_noise_fraction", h.force_noise_fraction);
+    s.Get("force_noise_cutoff", h.force_noise_cutoff);
+    s.Get("speed_error", h.speed_error);
+    s.Get("speed_error_time", h.speed_error_time);
+    s.Get("guidance_yield", h.guidance_yield);
+    s.Get("path_correction_time", h.path_correction_time);
+    s.Get("learning_rate", h.learning_rate);
+    s.Get("memory_weight", h.memory_weight);
+    s.Get("memory_bins", h.memory_bins);
+    s.Get("comfortable_speed", h.comfortable_speed);
+    s.Get("path_memory_error", h.path_memory_error);
+    s.Get("speed_memory_error", h.speed_memory_error);
+  }
+  {
     Section s(root.Child("sim"), "sim", problems);
     s.Get("duration", config.sim.duration);
     s.Get("rate_hz", config.sim.rate_hz);
@@ -443,6 +469,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
 void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());
+  AppendCore(problems, "human_operator", c.human_operator.Problems());
   AppendCore(problems, "trajectory.guidance", c.trajectory.guidance.Validate());
   Require(problems, c.dds.domain >= 0 && c.dds.domain <= 232, "dds.domain",
           "an integer in [0, 232]", c.dds.domain);

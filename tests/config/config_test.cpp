@@ -63,6 +63,24 @@ initial_position: [0.02, 0, 0]
   EXPECT_DOUBLE_EQ(c.initial_master_position.x(), 0.02);
 }
 
+TEST(Config, HumanOperatorSectionSetsEveryFieldAndIsValidated) {
+  const TeleopConfig c = LoadConfigText(
+      "human_operator: {visual_delay: 0.15, guidance_yield: 2.5, memory_bins: 50,\n"
+      "                 path_memory_error: 0.02, learning_rate: 0.1}\n");
+  EXPECT_DOUBLE_EQ(c.human_operator.visual_delay, 0.15);
+  EXPECT_DOUBLE_EQ(c.human_operator.guidance_yield, 2.5);
+  EXPECT_EQ(c.human_operator.memory_bins, 50);
+  EXPECT_DOUBLE_EQ(c.human_operator.path_memory_error, 0.02);
+  EXPECT_DOUBLE_EQ(c.human_operator.learning_rate, 0.1);
+  // Untouched fields keep the documented defaults (docs/operator.md).
+  EXPECT_DOUBLE_EQ(c.human_operator.haptic_delay, HumanOperatorParams{}.haptic_delay);
+  ExpectError("human_operator: {learning_rate: 1.5}",
+              "human_operator.learning_rate: expected a fraction in [0, 1], found 1.5");
+  ExpectError("human_operator: {bandwidth: 0}",
+              "human_operator.bandwidth: expected a finite value > 0 Hz, found 0");
+  ExpectError("human_operator: {reaction_time: 0.2}", "human_operator.reaction_time: unknown key");
+}
+
 TEST(Config, UnknownKeysAreErrors) {
   ExpectError("engine: {coupling: {stifness: 1}}",
               "engine.coupling.stifness: unknown key; expected one of: damping, stiffness");

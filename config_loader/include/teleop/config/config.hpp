@@ -4,6 +4,7 @@
 // once and reports every problem with its key path, the expected and the found value. Unknown
 // keys are errors. Units are SI unless a key's name says otherwise (`watchdog_ms`, `rate_hz`).
 
+#include <teleop/config/human_operator_params.hpp>
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
@@ -152,6 +153,8 @@ struct TeleopConfig {
   SlaveNodeConfig slave;
   std::vector<SlaveConfig> slaves = {SlaveConfig{}};  ///< key `slaves`; default: one, 1:1.
   OperatorConfig op;  ///< key `operator`.
+  /// key `human_operator`: the simulated person of `teleop sim experiment` (docs/operator.md).
+  HumanOperatorParams human_operator;
   SimConfig sim;
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
 };
