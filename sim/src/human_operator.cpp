@@ -163,18 +163,25 @@ core::Vec3 HumanOperator::Step(const core::Vec3& master_position,
   const core::CurvePoint felt = path_model_.ClosestInWindow(p_delayed, s_delayed_, kMatchWindow);
   const core::Vec3& tangent = predicted.tangent;
 
-  // Use-dependent learning of the speed along the path: each pass over a bin moves it by
-  // learning_rate of the difference to the executed speed.
+  // Learning along the path, per pass over a memory bin (docs/operator.md, "Learning").
   const double advance = Wrap(felt.s - s_delayed_, closed) * length;
   if (advance > 0.0) {
     const std::size_t b = Bin(felt.s);
     const double executed = v_delayed.norm();
     const double bin_length = length / static_cast<double>(memory_.size());
-    if (task_.intention == Intention::kVisualProfile && !memory_ready_ && !seen_[b]) {
-      memory_[b] = executed;  // First pass of the first trial: the memory starts as executed.
-      seen_[b] = 1;
+    const double fraction = std::min(1.0, params_.learning_rate * advance / bin_length);
+    if (task_.intention == Intention::kVisualProfile) {
+      // Error-based: the memory is the speed to command at s, corrected by the error seen on
+      // the display (v_d against the executed trace; Thoroughman & Shadmehr 2000). It starts
+      // as the displayed v_d, the command of the first trial.
+      const double displayed = task_.reference->speed().At(felt.s, felt.position);
+      if (!seen_[b]) {
+        memory_[b] = displayed;
+        seen_[b] = 1;
+      }
+      memory_[b] = std::max(0.0, memory_[b] + fraction * (displayed - executed));
     } else {
-      const double fraction = std::min(1.0, params_.learning_rate * advance / bin_length);
+      // Use-dependent: the memory drifts towards the executed speed (Diedrichsen et al. 2010).
       memory_[b] += fraction * (executed - memory_[b]);
     }
   }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <utility>
 
 namespace teleop::sim {
 namespace {
@@ -60,6 +61,31 @@ TEST_P(Seeded, FigureFiveErrorDecreasesOverTheTrialForBothKinds) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, Seeded, ::testing::Values(1u, 4u));
+
+// Table II's trend (section VI.A): with speed guidance the error decreases over the series of
+// 10 trials. Pooled over seeds 1-5 for both fixtures, and on every seed for the active fixture
+// (the passive one rises on seed 4: docs/results-experiments.md, "Trend over trials").
+TEST(SpeedMatchingTrend, ErrorDecreasesOverTheSeriesWithSpeedGuidance) {
+  auto first_and_last = [](const std::vector<double>& e) {
+    return std::pair<double, double>{(e[0] + e[1] + e[2]) / 3.0, (e[7] + e[8] + e[9]) / 3.0};
+  };
+  double first[2] = {0, 0}, last[2] = {0, 0};
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const auto r = RunSpeedMatching(MakeSetup(seed, 10));
+    ASSERT_EQ(r[1].condition.name, "passive_sg");
+    ASSERT_EQ(r[3].condition.name, "active_sg");
+    for (int k = 0; k < 2; ++k) {
+      const auto [f, l] = first_and_last(r[k == 0 ? 1 : 3].errors);
+      first[k] += f;
+      last[k] += l;
+      if (k == 1) {
+        EXPECT_LT(l, f) << "active with speed guidance, seed " << seed;
+      }
+    }
+  }
+  EXPECT_LT(last[0], 0.95 * first[0]) << "passive with speed guidance, pooled";
+  EXPECT_LT(last[1], 0.95 * first[1]) << "active with speed guidance, pooled";
+}
 
 TEST(PauseDemonstration, OursIsFollowableToTheEndAndFasterThanThePapers) {
   const PauseResult r = RunPauseDemonstration(MakeSetup(1, 1));

@@ -14,8 +14,9 @@
 // of the path (with memory errors for a remembered path), D_exp the drag it expects of the bare
 // device, Y the guidance yield (1: lets unexpected forces move the hand as the relaxed arm
 // would) and v_source the intended speed: the displayed profile (visual), a learned memory of
-// the speed along the path (haptic, remembered), or a blend. The memory learns from the executed
-// speed at a fixed fraction per pass (use-dependent learning; docs/operator.md).
+// the speed along the path (haptic, remembered), or a blend. The memory learns at a fixed
+// fraction per pass: from the error seen on the display (visual: error-based), or towards the
+// executed speed (haptic, remembered: use-dependent); docs/operator.md.
 // Everything is sized in BeginTrial(); Step() never allocates.
 
 #include <teleop/config/human_operator_params.hpp>
