@@ -19,7 +19,8 @@ set_target_properties(alloc_counter_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${
 
 # A bare clock_nanosleep loop at 1 kHz: the machine's own wake-up lateness (no DDS).
 add_executable(bare_loop bare_loop.cpp)
-target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node)  # loop_stats.hpp
+target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node  # loop_stats.hpp
+                                           ${CMAKE_SOURCE_DIR}/dds/include)  # clock.hpp only
 target_link_libraries(bare_loop PRIVATE teleop_warnings)
 set_target_properties(bare_loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 

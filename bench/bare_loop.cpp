@@ -4,6 +4,8 @@
 //   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]
 #include "loop_stats.hpp"
 
+#include <teleop/dds/clock.hpp>  // Header-only: the nodes' deadline logic, no DDS.
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,17 +14,10 @@
 #include <string>
 
 namespace {
-std::int64_t Now(clockid_t clock) noexcept {
+std::int64_t ThreadCpuNs() noexcept {
   timespec ts{};
-  clock_gettime(clock, &ts);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-void SleepUntil(std::int64_t deadline_ns) noexcept {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000LL);
-  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000LL);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
-  }
 }
 }  // namespace
 
@@ -48,32 +43,24 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
-  constexpr std::int64_t kMaxCatchUp = 5;  // As master_node.
   teleop::bench::WakeupTracker wakeups;
   teleop::bench::RoundTripTracker none;
   wakeups.Reserve(cycles);
   teleop::bench::LoopReport report;
   report.program = "bare_loop";
   report.rate_hz = rate_hz;
-  const std::int64_t start = Now(CLOCK_MONOTONIC);
-  const std::int64_t cpu_start = Now(CLOCK_THREAD_CPUTIME_ID);
+  const std::int64_t start = teleop::dds::MonotonicNs();
+  const std::int64_t cpu_start = ThreadCpuNs();
   std::int64_t deadline = start + period_ns;
-  SleepUntil(deadline);
+  teleop::dds::SleepUntilNs(deadline);
   for (unsigned long long k = 0; k < cycles; ++k) {
-    wakeups.Add(Now(CLOCK_MONOTONIC) - deadline, period_ns);
-    deadline += period_ns;
-    const std::int64_t after = Now(CLOCK_MONOTONIC);
-    if (after > deadline + kMaxCatchUp * period_ns) {
-      ++report.overruns;
-      deadline = after;
-    } else {
-      SleepUntil(deadline);
-    }
+    wakeups.Add(teleop::dds::MonotonicNs() - deadline, period_ns);
+    if (teleop::dds::WaitForNextPeriod(deadline, period_ns)) ++report.overruns;
   }
   report.cycles = cycles;
   report.complete = true;
-  report.wall_ns = Now(CLOCK_MONOTONIC) - start;
-  report.cpu_ns = Now(CLOCK_THREAD_CPUTIME_ID) - cpu_start;
+  report.wall_ns = teleop::dds::MonotonicNs() - start;
+  report.cpu_ns = ThreadCpuNs() - cpu_start;
   const auto s = wakeups.lateness().Summarise();
   std::fprintf(stderr, "bare_loop: %llu cycles, lateness p50 %lld us p99 %lld us max %lld us, %llu late\n",
                cycles, static_cast<long long>(s.p50 / 1000), static_cast<long long>(s.p99 / 1000),

@@ -94,7 +94,6 @@ int RunPing(const Options& o) {
       [&ring](const ForceCommand& c) { ring.Push({c, dds::MonotonicNs()}); });
 
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
-  constexpr std::int64_t kMaxCatchUp = 5;  // As master_node.
   bench::RoundTripTracker round_trips;
   bench::WakeupTracker wakeups;
   bench::LoopReport report;
@@ -145,14 +144,7 @@ int RunPing(const Options& o) {
       report.complete = true;
     }
 
-    deadline += period_ns;
-    const std::int64_t after = dds::MonotonicNs();
-    if (after > deadline + kMaxCatchUp * period_ns) {
-      ++overruns;
-      deadline = after;
-    } else {
-      dds::SleepUntilNs(deadline);
-    }
+    if (dds::WaitForNextPeriod(deadline, period_ns)) ++overruns;
   }
   if (phase == Phase::kMeasuring) {
     report.cycles = phase_cycles;

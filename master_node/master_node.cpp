@@ -82,8 +82,6 @@ long long ThreadAllocations() noexcept {
              ? static_cast<long long>(teleop_alloc_thread_count())
              : -1;
 }
-// A late wake-up of up to this many periods is caught up (the VM wakes ~1-2 ms late at p99).
-constexpr std::int64_t kMaxCatchUp = 5;
 }  // namespace
 
 int MasterNode::Run() {
@@ -289,14 +287,8 @@ int MasterNode::Run() {
       report.complete = true;
     }
 
-    deadline += period_ns;
-    const std::int64_t after = dds::MonotonicNs();
-    if (after > deadline + kMaxCatchUp * period_ns) {
-      // Far behind (the VM stalled): skip the missed deadlines instead of bursting.
+    if (dds::WaitForNextPeriod(deadline, period_ns)) {
       counters_.overruns.fetch_add(1, std::memory_order_relaxed);
-      deadline = after;
-    } else {
-      dds::SleepUntilNs(deadline);
     }
   }
 

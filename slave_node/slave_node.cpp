@@ -19,9 +19,6 @@ using teleop_msgs::msg::SlaveCommand;
 using teleop_msgs::msg::SlaveState;
 
 namespace {
-// A late wake-up of up to this many periods is caught up (as the master does); more is skipped.
-constexpr std::int64_t kMaxCatchUp = 5;
-
 core::SlaveChannelParams ChannelParams(const config::SlaveConfig& slave, double rate_hz) {
   core::SlaveChannelParams params = slave.channel;
   params.tremor.sample_rate = rate_hz;  // The filter runs once per slave cycle.
@@ -223,14 +220,8 @@ int SlaveNode::Run() {
     speed_limited_.store(speed_limited, std::memory_order_relaxed);
     force_limited_.store(force_limited, std::memory_order_relaxed);
 
-    deadline += period_ns;
-    const std::int64_t after = dds::MonotonicNs();
-    if (after > deadline + kMaxCatchUp * period_ns) {  // Far behind: skip, do not burst.
-      ++overruns;
-      overruns_.store(overruns, std::memory_order_relaxed);
-      deadline = after;
-    } else {
-      dds::SleepUntilNs(deadline);
+    if (dds::WaitForNextPeriod(deadline, period_ns)) {
+      overruns_.store(++overruns, std::memory_order_relaxed);
     }
   }
   {

@@ -25,6 +25,23 @@ inline void SleepUntilNs(std::int64_t deadline_ns) noexcept {
   }
 }
 
+/// A loop woken up late by up to this many periods catches up (runs the missed cycles at once).
+constexpr std::int64_t kMaxCatchUpPeriods = 5;
+
+/// The end of one cycle of a periodic loop: advances `deadline_ns` by `period_ns` and sleeps until
+/// it. Further behind than kMaxCatchUpPeriods (the VM stalled), it skips the missed deadlines
+/// instead of bursting through them (deadline_ns = now) and returns true: an overrun.
+inline bool WaitForNextPeriod(std::int64_t& deadline_ns, std::int64_t period_ns) noexcept {
+  deadline_ns += period_ns;
+  const std::int64_t now = MonotonicNs();
+  if (now > deadline_ns + kMaxCatchUpPeriods * period_ns) {
+    deadline_ns = now;
+    return true;
+  }
+  SleepUntilNs(deadline_ns);
+  return false;
+}
+
 /// A random, non-zero id for this process: messages carry it so a restarted node is a new source.
 std::uint32_t NewSourceId();
 
