@@ -733,8 +733,9 @@ TEST_F(SlaveTool, ClutchHoldsTheSlaveAndReleaseDoesNotJump) {
   }
   RecordProperty("clutched_from_s", std::to_string(clutched_from));
   RecordProperty("clutched_to_s", std::to_string(clutched_to));
-  EXPECT_NEAR(clutched_from, press, 0.02);
-  EXPECT_NEAR(clutched_to, release, 0.02);
+  // The button's way through master and proxy takes ~2 ms; 70 ms allows a stall of the loaded VM.
+  EXPECT_NEAR(clutched_from, press, 0.07);
+  EXPECT_NEAR(clutched_to, release, 0.07);
   EXPECT_EQ(max_target_change, 0.0);
   EXPECT_EQ(max_force_on_proxy, 0.0);
   // The master moved freely meanwhile (several cm), the slave did not follow.
@@ -752,7 +753,9 @@ TEST_F(SlaveTool, ClutchHoldsTheSlaveAndReleaseDoesNotJump) {
 
   // No jump at press or release: the largest per-cycle step of the target around them stays
   // below 0.5 mm (the slave's own motion is < 0.2 mm per cycle; without re-anchoring the step
-  // would be scale x master travel ~ 2 cm), and the master's force changes by < 0.02 N per sample.
+  // would be scale x master travel ~ 2 cm), and the master's force changes by < 0.05 N per sample
+  // (without re-anchoring: 300 N/m x ~1.5 cm = 4.5 N; a loaded VM's command bursts alone give
+  // ~0.02 N, seen in a run).
   double max_step = 0.0;
   for (std::size_t i = 1; i < slaves.size(); ++i) {
     const double t = time_of(slaves[i].msg.stamp_ns());
@@ -778,7 +781,7 @@ TEST_F(SlaveTool, ClutchHoldsTheSlaveAndReleaseDoesNotJump) {
   RecordProperty("max_target_step_m", std::to_string(max_step));
   RecordProperty("max_master_force_step_N", std::to_string(max_force_step));
   EXPECT_LT(max_step, 0.5e-3);
-  EXPECT_LT(max_force_step, 0.02);
+  EXPECT_LT(max_force_step, 0.05);
 
   // Re-anchored: after the release the slave moves by scale x the proxy's motion since then.
   // Compared at rest (the hand lets go at 1.0 s; the master's time constant M/c is 0.12 s).
