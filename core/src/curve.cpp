@@ -1,5 +1,7 @@
 #include <teleop/core/curve.hpp>
 
+#include <teleop/core/sorted_search.hpp>
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -182,7 +184,9 @@ CurvePoint Circle::Closest(const Vec3& x) const {
   const double along_u = offset.dot(u_);
   const double along_v = offset.dot(v_);
   CurvePoint point;
-  const double in_plane = std::hypot(along_u, along_v);  // m from the axis.
+  // m from the axis; sqrt instead of hypot (3x faster), hypot only where squares over/underflow.
+  double in_plane = std::sqrt(along_u * along_u + along_v * along_v);
+  if (!(in_plane > 1e-150 && in_plane < 1e150)) in_plane = std::hypot(along_u, along_v);
   // On the axis every point of the circle is equally close: keep s = 0.
   if (in_plane > 0.0 && std::isfinite(in_plane)) {
     point.s = WrapUnit(std::atan2(along_v, along_u) / kTwoPi);
@@ -654,8 +658,9 @@ const Vec3& Polyline::SegmentEnd(std::size_t segment) const {
 }
 
 std::size_t Polyline::SegmentAt(double s) const {
-  const auto after = std::upper_bound(segment_start_s_.begin(), segment_start_s_.end(), s);
-  const auto index = static_cast<std::size_t>(after - segment_start_s_.begin());
+  // O(1) for evenly spaced samples instead of a binary search over every segment.
+  const std::size_t index =
+      UpperBoundInterpolated(segment_start_s_.data(), segment_start_s_.size(), s);
   return index == 0 ? 0 : index - 1;
 }
 
@@ -676,7 +681,8 @@ Vec3 Polyline::Tangent(double s) const {
   return segment_direction_[SegmentAt(UnitParameter(s, closed_))];
 }
 
-void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint, Candidate& best) const {
+inline void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint,
+                               Candidate& best) const {
   const Vec3& direction = segment_direction_[segment];
   const Vec3 offset = x - points_[segment];
   const double length = segment_length_[segment];
@@ -685,8 +691,14 @@ void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint, Candi
   const double d2 = gap.squaredNorm();
   if (best.distance_squared < kInfinity &&
       d2 > best.distance_squared + TieMargin(best.distance_squared)) {
-    return;  // Fast exit: clearly farther.
+    return;  // Fast exit: clearly farther (most segments; kept small so that it inlines).
   }
+  Accept(segment, d2, along, s_hint, best);
+}
+
+[[gnu::noinline]] void Polyline::Accept(std::size_t segment, double d2, double along,
+                                        double s_hint, Candidate& best) const {
+  const double length = segment_length_[segment];
   const double fraction = along / length;
   double s = segment_start_s_[segment] + along / length_;
   if (s >= 1.0) s = closed_ ? 0.0 : 1.0;
@@ -812,8 +824,17 @@ CurvePoint Polyline::ClosestInWindow(const Vec3& x, double s_hint, double window
   auto search_leaf = [&](std::size_t leaf) {
     const Node& node = nodes_[static_cast<std::size_t>(leaf_nodes_[leaf])];
     if (CannotBeat(BoxDistanceSquared(node.lower, node.upper, x), best.distance_squared)) return;
-    for (std::uint32_t segment = node.first_segment;
-         segment < node.first_segment + node.segment_count; ++segment) {
+    const std::uint32_t end = node.first_segment + node.segment_count;
+    const double leaf_start = segment_start_s_[node.first_segment] * length_;
+    const double leaf_end = (end < segment_count ? segment_start_s_[end] : 1.0) * length_;
+    if (leaf_start >= low_arc && leaf_end <= high_arc) {
+      // The whole leaf lies in the window: every segment passes InWindow.
+      for (std::uint32_t segment = node.first_segment; segment < end; ++segment) {
+        Consider(segment, x, hint, best);
+      }
+      return;
+    }
+    for (std::uint32_t segment = node.first_segment; segment < end; ++segment) {
       if (InWindow(segment, low_arc, high_arc)) Consider(segment, x, hint, best);
     }
   };

@@ -108,9 +108,15 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
 
   // Speed estimate v_p for eq. 22.
   const double speed = state.proxy_velocity.norm();
-  if (params.admittance.speed_filter_cutoff > 0.0) {
-    const double blend = -std::expm1(-6.283185307179586 * params.admittance.speed_filter_cutoff * dt);
-    state.proxy_speed_estimate += blend * (speed - state.proxy_speed_estimate);
+  const double cutoff = params.admittance.speed_filter_cutoff;  // Hz.
+  if (cutoff > 0.0) {
+    if (cutoff != state.speed_filter_blend_cutoff || dt != state.speed_filter_blend_dt) {
+      state.speed_filter_blend = -std::expm1(-6.283185307179586 * cutoff * dt);
+      state.speed_filter_blend_cutoff = cutoff;
+      state.speed_filter_blend_dt = dt;
+    }
+    state.proxy_speed_estimate +=
+        state.speed_filter_blend * (speed - state.proxy_speed_estimate);
   } else {
     state.proxy_speed_estimate = speed;
   }

@@ -1,5 +1,7 @@
 #include <teleop/core/speed_profile.hpp>
 
+#include <teleop/core/sorted_search.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -89,10 +91,10 @@ double SpeedProfile::At(double s, const Vec3& point) const {
             return std::max(0.0, p.mean + p.amplitude * std::cos(kTwoPi * p.cycles * s + p.phase));
           },
           [s](const SampledSpeed& p) {
-            if (s <= p.s.front()) return p.speed.front();
+            if (!(s > p.s.front())) return p.speed.front();  // NaN too.
             if (s >= p.s.back()) return p.speed.back();
-            const auto upper = std::upper_bound(p.s.begin(), p.s.end(), s);
-            const std::size_t i = static_cast<std::size_t>(upper - p.s.begin());
+            // s[i - 1] <= s < s[i]; O(1) for evenly spaced samples (a demonstration).
+            const std::size_t i = UpperBoundInterpolated(p.s.data(), p.s.size(), s);
             const double w = (s - p.s[i - 1]) / (p.s[i] - p.s[i - 1]);
             return (1.0 - w) * p.speed[i - 1] + w * p.speed[i];
           },

@@ -161,5 +161,34 @@ TEST(Engine, LongGapsAreIntegratedAsMaxStep) {
   EXPECT_EQ(a.proxy_position, b.proxy_position);
 }
 
+// The speed filter's blend is cached per (cutoff, dt): v_p must follow the filter of eq. 22
+// recomputed every step, through changes of dt and of the cutoff.
+TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
+  EngineParams params;
+  params.admittance.speed_filter_cutoff = 20.0;
+  const GuidanceField field(Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), CosineSpeed{0.21, 0.2},
+                            GuidanceParams{});
+  EngineState state;
+  double reference = 0.0;  // v_p, m/s.
+  MasterPlantState master;
+  master.position = Vec3(0.05, 0.001, 0.0);
+  for (int i = 0; i < 600; ++i) {
+    if (i == 300) params.admittance.speed_filter_cutoff = 5.0;
+    EngineInput input;
+    input.master_position = master.position;
+    input.master_velocity = master.velocity;
+    input.dt = i % 50 < 25 ? 0.001 : 0.0025;
+    const EngineOutput out =
+        StepEngine(params, field, {FixtureKind::kPassive, true}, state, input);
+    const double blend =
+        -std::expm1(-2.0 * kPi * params.admittance.speed_filter_cutoff * input.dt);
+    reference += blend * (state.proxy_velocity.norm() - reference);
+    ASSERT_EQ(state.proxy_speed_estimate, reference) << "step " << i;
+    StepMasterPlant(MasterPlantParams{}, master, out.force_on_master + Vec3(0.0, 0.3, 0.0),
+                    input.dt);
+  }
+  EXPECT_GT(reference, 0.0);
+}
+
 }  // namespace
 }  // namespace teleop::core

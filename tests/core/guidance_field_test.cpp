@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace teleop::core {
 namespace {
@@ -98,6 +99,44 @@ TEST(GuidanceField, RejectsBadGains) {
               std::string::npos)
         << error.what();
   }
+}
+
+}  // namespace
+}  // namespace teleop::core
+
+namespace teleop::core {
+namespace {
+
+// The circle + one-period cosine profile reads v from the tangent (no cosine call): it must give
+// SpeedProfile::At at the matched s, for any phase, sign of amplitude, tilt and on the axis.
+TEST(GuidanceField, CircleCosineFastPathMatchesTheProfile) {
+  std::mt19937 rng(5u);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Circle circles[] = {
+      Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05),
+      Circle(Vec3(0.1, -0.2, 0.3), Vec3(1.0, 2.0, -0.5), 0.2, Vec3(0.0, 0.0, 1.0)),
+  };
+  const CosineSpeed profiles[] = {{0.21, 0.2}, {0.3, -0.25, 1.0, 0.7}, {0.1, 0.1, 1.0, -2.0}};
+  for (const Circle& circle : circles) {
+    for (const CosineSpeed& cosine : profiles) {
+      const GuidanceField field(circle, cosine, Gains(200.0));
+      const SpeedProfile reference = cosine;
+      for (int i = 0; i < 2000; ++i) {
+        const Vec3 x = i == 0 ? circle.centre()
+                              : Vec3(circle.centre() + 0.3 * Vec3(unit(rng), unit(rng), unit(rng)));
+        const GuidanceSample g = field.Evaluate(x);
+        ASSERT_NEAR(g.speed, reference.At(g.s, g.closest), 1e-14) << "query " << i;
+        // The same through SpeedAt at a point of the curve (what the scripted operator uses).
+        const double s = 0.5 * (unit(rng) + 1.0);
+        ASSERT_NEAR(field.SpeedAt(s, circle.Position(s), circle.Tangent(s)),
+                    reference.At(s, circle.Position(s)), 1e-14) << "s " << s;
+      }
+    }
+  }
+  // Other cycles take the general path.
+  const GuidanceField two(circles[0], CosineSpeed{0.3, 0.2, 2.0, 0.1}, Gains(200.0));
+  const GuidanceSample g = two.Evaluate(Vec3(0.01, 0.04, 0.0));
+  EXPECT_DOUBLE_EQ(g.speed, two.speed().At(g.s, g.closest));
 }
 
 }  // namespace

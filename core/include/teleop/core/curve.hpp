@@ -57,6 +57,9 @@ class Circle {
   const Vec3& centre() const { return centre_; }
   const Vec3& normal() const { return normal_; }
   double radius() const { return radius_; }
+  /// Unit vectors of the plane: T(s) = centre + radius (cos(2 pi s) u + sin(2 pi s) v).
+  const Vec3& u() const { return u_; }
+  const Vec3& v() const { return v_; }
 
  private:
   Vec3 centre_, normal_, u_, v_;
@@ -142,6 +145,9 @@ class Polyline {
   std::size_t SegmentAt(double s) const;
   const Vec3& SegmentEnd(std::size_t segment) const;
   void Consider(std::size_t segment, const Vec3& x, double s_hint, Candidate& best) const;
+  /// Consider's rare part: a segment at squared distance d2 (m^2), `along` m from its start, that
+  /// may beat `best`.
+  void Accept(std::size_t segment, double d2, double along, double s_hint, Candidate& best) const;
   CurvePoint ToCurvePoint(const Candidate& best, const Vec3& x) const;
   CurvePoint ClosestGlobal(const Vec3& x, double s_hint) const;
   /// True when the segment's arc-length interval meets [low_arc, high_arc] (m), across the seam

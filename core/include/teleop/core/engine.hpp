@@ -30,6 +30,11 @@ struct EngineState {
   Vec3 last_force = Vec3::Zero();      ///< Last force on the master, N.
   Vec3 force_offset = Vec3::Zero();    ///< Switching offset being faded out, N.
   double ramp_remaining = 0.0;         ///< s.
+  /// The speed filter's blend 1 - exp(-2 pi f_c dt) (eq. 22's v_p), kept for the (f_c in Hz, dt
+  /// in s) it was computed for: one expm1 per change of dt instead of one per step.
+  double speed_filter_blend = 0.0;
+  double speed_filter_blend_cutoff = -1.0;  ///< Hz; < 0: none computed yet.
+  double speed_filter_blend_dt = -1.0;      ///< s.
 };
 
 struct EngineInput {

@@ -29,7 +29,11 @@ class ScriptedOperator {
 
  private:
   core::Vec3 IntendedForce(const OperatorInput& input) noexcept;
+  enum class Kind { kZero, kStep, kTracking };
   config::OperatorConfig params_;
+  Kind kind_ = Kind::kZero;  // params_.type, parsed once (the step runs at 1 kHz).
+  core::Vec3 tremor_direction_ = core::Vec3::Zero();  // Unit vector.
+  bool speed_reads_point_ = false;  // The profile is v_d(x): it needs the curve's point.
   std::shared_ptr<const core::GuidanceField> path_;
   double s_intended_ = 0.0;
   double last_time_ = 0.0;
