@@ -41,7 +41,6 @@ void Plot(const std::string& kind, const std::string& dir) {
 void Run(const ExperimentOptions& o) {
   sim::ExperimentSetup setup;
   setup.device = config::LoadConfigFile(o.config);
-  setup.human = setup.device.human_operator;
   setup.trials = o.trials;
   setup.seed = o.seed;
   const std::string dir = o.out + "/" + o.name;

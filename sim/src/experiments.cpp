@@ -160,7 +160,8 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   for (std::size_t c = 0; c < conditions.size(); ++c) {
     ConditionResult result{conditions[c], {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
-    HumanOperator human(setup.human, {Intention::kVisualProfile, field, ExpectedDrag(setup.device)},
+    HumanOperator human(setup.device.human_operator,
+                        {Intention::kVisualProfile, field, ExpectedDrag(setup.device)},
                         Mix(setup.seed, 1, c));
     for (int k = 0; k < setup.trials; ++k) {
       const Loop loop = RunLoop(setup.device, *field, conditions[c].selection, &human,
@@ -268,7 +269,7 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
         core::Circle(core::Vec3::Zero(), core::Vec3::UnitZ(), radius, core::Vec3::UnitX()),
         profiles[static_cast<std::size_t>(trial.profile)].profile,
         setup.device.trajectory.guidance);
-    HumanOperator human(setup.human,
+    HumanOperator human(setup.device.human_operator,
                         {Intention::kHapticGuidance, field, ExpectedDrag(setup.device)},
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
     Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kPassive, true}, &human,
@@ -336,7 +337,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       helix, core::CosineSpeed{task.mean, task.amplitude, task.turns, 0.0},
       setup.device.trajectory.guidance);
   // The expert: knows the spiral and its speed exactly, no learning; demonstrates freehand.
-  HumanOperatorParams expert_params = setup.human;
+  HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
@@ -360,7 +361,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   for (int k = 0; k < setup.trials; ++k) {
     for (auto& c : result.conditions) {
       // The same student (same memory errors) in every condition of trial k.
-      HumanOperator student(setup.human,
+      HumanOperator student(setup.device.human_operator,
                             {Intention::kRememberedPath, reference, ExpectedDrag(setup.device)},
                             Mix(setup.seed, 5, static_cast<std::uint64_t>(k)));
       const Loop loop = RunLoop(setup.device, *reference, c.condition.selection, &student,
@@ -417,7 +418,7 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
   const core::LineSegment line(core::Vec3::Zero(), core::Vec3(0.2, 0, 0));
   auto expert_field = std::make_shared<const core::GuidanceField>(
       line, core::ConstantSpeed{0.08}, setup.device.trajectory.guidance);
-  HumanOperatorParams expert_params = setup.human;
+  HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
@@ -448,7 +449,8 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
       std::unique_ptr<HumanOperator> student;
       if (with_operator) {
         student = std::make_unique<HumanOperator>(
-            setup.human, OperatorTask{Intention::kHapticGuidance, field, ExpectedDrag(setup.device)},
+            setup.device.human_operator,
+            OperatorTask{Intention::kHapticGuidance, field, ExpectedDrag(setup.device)},
             Mix(setup.seed, 7));
       }
       Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kActive, true}, student.get(),

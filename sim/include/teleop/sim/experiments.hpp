@@ -15,8 +15,9 @@
 namespace teleop::sim {
 
 struct ExperimentSetup {
-  config::TeleopConfig device;  ///< Engine, master plant and sim.rate_hz (config/experiment_*.yaml).
-  HumanOperatorParams human;
+  /// Engine, master plant, sim.rate_hz and the simulated person (`human_operator`):
+  /// config/experiment_*.yaml.
+  config::TeleopConfig device;
   int trials = 10;
   std::uint64_t seed = 1;
   bool keep_traces = true;  ///< false: only the errors (tests).
