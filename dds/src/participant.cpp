@@ -3,6 +3,10 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <spdlog/spdlog.h>
 
 namespace teleop::dds {
 
@@ -11,7 +15,34 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 constexpr const char* kParticipantProfile = "teleop_participant";
+/// Participants of one host reached by unicast discovery on loopback (participant ids 0..N-1):
+/// a launch with 16 slaves, its monitors and command-line tools stay well below.
+constexpr std::uint32_t kLoopbackPeers = 48;
+
+/// DDS stays on this machine: UDP bound to loopback only (as ROS 2's LOCALHOST discovery range),
+/// discovery by unicast to the loopback peers (it works where lo has no multicast flag) and by
+/// multicast on lo where it has.
+void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList = {"127.0.0.1"};
+  udp->maxInitialPeersRange = kLoopbackPeers;
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  if (shared_memory) {
+    qos.transport().user_transports.push_back(
+        std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  }
+  qos.transport().user_transports.push_back(udp);
+  eprosima::fastrtps::rtps::Locator_t peer;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.initialPeersList.clear();
+  builtin.initialPeersList.push_back(peer);
+  eprosima::fastrtps::rtps::Locator_t multicast;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(multicast, 239, 255, 0, 1);
+  builtin.initialPeersList.push_back(multicast);
 }
+}  // namespace
 
 Participant::Participant(const config::DdsConfig& config, const std::string& node_name)
     : config_(config) {
@@ -36,13 +67,9 @@ Participant::Participant(const config::DdsConfig& config, const std::string& nod
         eprosima::fastrtps::Duration_t(1, 0);
   }
   qos.name(node_name);
-  if (config.udp_only) {
-    // UDPv4 only: no shared-memory transport (data sharing is off on every endpoint anyway).
-    qos.transport().use_builtin_transports = false;
-    qos.transport().user_transports.clear();
-    qos.transport().user_transports.push_back(
-        std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-  }
+  // UDPv4 on loopback only, plus shared memory unless udp_only (data sharing is off on every
+  // endpoint anyway).
+  StayOnLoopback(qos, !config.udp_only);
   participant_ = factory->create_participant(config.domain, qos);
   if (participant_ == nullptr) {
     throw std::runtime_error("cannot create the DDS participant '" + node_name + "' on domain " +
@@ -58,6 +85,9 @@ Participant::Participant(const config::DdsConfig& config, const std::string& nod
 }
 
 Participant::~Participant() {
+  if (const std::uint64_t malformed = MalformedSamples(); malformed > 0) {
+    spdlog::warn("{} malformed DDS sample(s) dropped (undecodable bytes on a topic)", malformed);
+  }
   // Writers and readers belong to their owners and must be gone already; anything left over is
   // deleted here.
   participant_->delete_contained_entities();

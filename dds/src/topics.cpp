@@ -1,4 +1,5 @@
 #include <teleop/dds/clock.hpp>
+#include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <cctype>
@@ -8,6 +9,14 @@
 namespace teleop::dds {
 
 namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+std::atomic<std::uint64_t> g_malformed_samples{0};
+}
+std::uint64_t MalformedSamples() noexcept {
+  return g_malformed_samples.load(std::memory_order_relaxed);
+}
+void CountMalformedSample() noexcept { g_malformed_samples.fetch_add(1, std::memory_order_relaxed); }
 
 std::uint32_t NewSourceId() {
   std::random_device device;

@@ -37,3 +37,5 @@ if(TELEOP_BUILD_BENCH)
     PROPERTIES TIMEOUT 60 LABELS integration RUN_SERIAL TRUE
                ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
+# Malformed payloads on every topic (issue "Safe on a shared network", item 1).
+teleop_add_integration_test(malformed_integration_test malformed_test.cpp teleop_dds)

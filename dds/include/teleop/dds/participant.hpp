@@ -5,6 +5,7 @@
 // std::runtime_error with a message saying what failed; Write/Take never throw.
 
 #include <teleop/config/config.hpp>
+#include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -129,7 +130,7 @@ class Participant {
   template <typename Msg>
   std::unique_ptr<Writer<Msg>> MakeWriter() {
     using Traits = MessageTraits<Msg>;
-    auto* topic = GetTopic(Traits::kTopic, new typename Traits::PubSubType());
+    auto* topic = GetTopic(Traits::kTopic, new GuardedType<typename Traits::PubSubType>());
     auto* writer = publisher_->create_datawriter(topic, WriterQos(Traits::kTopic));
     if (writer == nullptr) throw std::runtime_error("cannot create the writer of " + topic->get_name());
     return std::make_unique<Writer<Msg>>(publisher_, writer);
@@ -138,7 +139,7 @@ class Participant {
   template <typename Msg>
   std::unique_ptr<Reader<Msg>> MakeReader(typename Reader<Msg>::Callback callback = {}) {
     using Traits = MessageTraits<Msg>;
-    auto* topic = GetTopic(Traits::kTopic, new typename Traits::PubSubType());
+    auto* topic = GetTopic(Traits::kTopic, new GuardedType<typename Traits::PubSubType>());
     auto reader = std::make_unique<Reader<Msg>>(subscriber_, std::move(callback));
     reader->reader_ = subscriber_->create_datareader(topic, ReaderQos(Traits::kTopic),
                                                       reader->listener());
