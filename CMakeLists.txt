@@ -26,7 +26,10 @@ option(TELEOP_SANITIZE "Build with address and undefined-behaviour sanitizers" O
 add_library(teleop_warnings INTERFACE)
 target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
 if(TELEOP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # The allocation-counting tests replace operator new/delete with malloc/free; with the
+  # sanitizers' inlining GCC 12 then reports a false -Wmismatched-new-delete.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-mismatched-new-delete)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
