@@ -45,6 +45,13 @@ GuidanceSample Match(const GuidanceField& field, EngineState& state, const Vec3&
 EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
                         FixtureSelection selection, EngineState& state,
                         const EngineInput& input) noexcept {
+  EngineWorkspace workspace;
+  return StepEngine(params, field, selection, state, input, workspace);
+}
+
+EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
+                        FixtureSelection selection, EngineState& state, const EngineInput& input,
+                        EngineWorkspace& workspace) noexcept {
   EngineOutput output;
   if (!input.master_position.allFinite() || !input.master_velocity.allFinite() ||
       !input.external_force.allFinite() || !std::isfinite(input.dt)) {
@@ -102,7 +109,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
     }
     const Vec3 previous = state.proxy_position;
     state.proxy_position =
-        AdvanceProxy(law, direction, x_pull, previous, dt, state.closed_fractions);
+        AdvanceProxy(law, direction, x_pull, previous, dt, workspace.closed_fractions);
     if (dt > 0.0) state.proxy_velocity = (state.proxy_position - previous) / dt;
     force = params.coupling.stiffness * (state.proxy_position - x_master);  // eq. 9
   }
@@ -111,13 +118,13 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   const double speed = state.proxy_velocity.norm();
   const double cutoff = params.admittance.speed_filter_cutoff;  // Hz.
   if (cutoff > 0.0) {
-    if (cutoff != state.speed_filter_blend_cutoff || dt != state.speed_filter_blend_dt) {
-      state.speed_filter_blend = -std::expm1(-6.283185307179586 * cutoff * dt);
-      state.speed_filter_blend_cutoff = cutoff;
-      state.speed_filter_blend_dt = dt;
+    if (cutoff != workspace.speed_filter_cutoff || dt != workspace.speed_filter_dt) {
+      workspace.speed_filter_blend = -std::expm1(-6.283185307179586 * cutoff * dt);
+      workspace.speed_filter_cutoff = cutoff;
+      workspace.speed_filter_dt = dt;
     }
     state.proxy_speed_estimate +=
-        state.speed_filter_blend * (speed - state.proxy_speed_estimate);
+        workspace.speed_filter_blend * (speed - state.proxy_speed_estimate);
   } else {
     state.proxy_speed_estimate = speed;
   }

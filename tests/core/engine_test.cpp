@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -53,6 +54,7 @@ TEST(Engine, StepAllocatesNothing) {
   for (const GuidanceField& field : fields) {
     for (const FixtureSelection& selection : kAll) {
       EngineState state;
+      EngineWorkspace workspace;
       MasterPlantState master;
       master.position = Vec3(0.05, 0.001, 0.0);
       const long before = g_allocations.load();
@@ -60,7 +62,7 @@ TEST(Engine, StepAllocatesNothing) {
         EngineInput input;
         input.master_position = master.position;
         input.master_velocity = master.velocity;
-        const EngineOutput out = StepEngine(params, field, selection, state, input);
+        const EngineOutput out = StepEngine(params, field, selection, state, input, workspace);
         StepMasterPlant(MasterPlantParams{}, master, out.force_on_master + Vec3(0.1, 0.2, 0.0),
                         input.dt);
       }
@@ -161,14 +163,15 @@ TEST(Engine, LongGapsAreIntegratedAsMaxStep) {
   EXPECT_EQ(a.proxy_position, b.proxy_position);
 }
 
-// The speed filter's blend is cached per (cutoff, dt): v_p must follow the filter of eq. 22
-// recomputed every step, through changes of dt and of the cutoff.
+// The speed filter's blend is kept in the workspace per (cutoff, dt): v_p must follow the filter
+// of eq. 22 recomputed every step, through changes of dt and of the cutoff.
 TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
   EngineParams params;
   params.admittance.speed_filter_cutoff = 20.0;
   const GuidanceField field(Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), CosineSpeed{0.21, 0.2},
                             GuidanceParams{});
   EngineState state;
+  EngineWorkspace workspace;
   double reference = 0.0;  // v_p, m/s.
   MasterPlantState master;
   master.position = Vec3(0.05, 0.001, 0.0);
@@ -179,7 +182,7 @@ TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
     input.master_velocity = master.velocity;
     input.dt = i % 50 < 25 ? 0.001 : 0.0025;
     const EngineOutput out =
-        StepEngine(params, field, {FixtureKind::kPassive, true}, state, input);
+        StepEngine(params, field, {FixtureKind::kPassive, true}, state, input, workspace);
     const double blend =
         -std::expm1(-2.0 * kPi * params.admittance.speed_filter_cutoff * input.dt);
     reference += blend * (state.proxy_velocity.norm() - reference);
@@ -190,7 +193,7 @@ TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
   EXPECT_GT(reference, 0.0);
 }
 
-// The proxy law's expm1 are cached per rate (ClosedFractionCache): each step must equal
+// The proxy law's expm1 are kept per rate in the workspace (ClosedFractionCache): each step must equal
 // AdvanceProxy recomputed from the step's law, through forward / backward switches of the passive
 // law, eq. 22's changing k_S, the active and freehand laws and changes of dt.
 TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
@@ -205,6 +208,7 @@ TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
                                          {FixtureKind::kActive, false},
                                          {FixtureKind::kFreehand, false}};
   EngineState state;
+  EngineWorkspace workspace;
   ResetEngine(state, Vec3(0.05, 0.0, 0.0), selections[0]);
   int backward_steps = 0;
   for (int i = 0; i < 1000; ++i) {
@@ -215,7 +219,7 @@ TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
     input.dt = i % 50 < 25 ? 0.001 : 0.0025;
     const Vec3 previous = state.proxy_position;
     const bool switching = selection != state.selection;
-    const EngineOutput out = StepEngine(params, field, selection, state, input);
+    const EngineOutput out = StepEngine(params, field, selection, state, input, workspace);
     if (switching) continue;  // The proxy may be re-placed (eq. 9) before the law.
     const GuidanceSample& g = out.guidance;
     ProxyLaw law;
@@ -238,4 +242,71 @@ TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
 }
 
 }  // namespace
+void ExpectSameState(const EngineState& a, const EngineState& b, int step) {
+  ASSERT_EQ(a.initialised, b.initialised) << "step " << step;
+  ASSERT_EQ(a.proxy_position, b.proxy_position) << "step " << step;
+  ASSERT_EQ(a.proxy_velocity, b.proxy_velocity) << "step " << step;
+  ASSERT_EQ(a.proxy_speed_estimate, b.proxy_speed_estimate) << "step " << step;
+  ASSERT_EQ(a.s_hint, b.s_hint) << "step " << step;
+  ASSERT_EQ(a.search_globally, b.search_globally) << "step " << step;
+  ASSERT_EQ(a.selection, b.selection) << "step " << step;
+  ASSERT_EQ(a.last_force, b.last_force) << "step " << step;
+  ASSERT_EQ(a.force_offset, b.force_offset) << "step " << step;
+  ASSERT_EQ(a.ramp_remaining, b.ramp_remaining) << "step " << step;
+}
+
+// Model and workspace apart (Pinocchio's Model / Data): the workspace only saves work. Three
+// engines take the same inputs: one reuses its workspace, one gets a fresh workspace every step,
+// one uses the overload without a workspace. Outputs and states must be bit-identical through
+// every fixture, switches, changes of dt, the speed filter and a master fed by the force.
+TEST(Engine, ResultsDoNotDependOnTheWorkspace) {
+  EngineParams params;
+  params.coupling.stiffness = 200.0;
+  params.coupling.damping = 0.5;
+  params.admittance.speed_filter_cutoff = 20.0;
+  GuidanceParams guidance;
+  guidance.window_length = 0.01;
+  const GuidanceField fields[] = {
+      GuidanceField(Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), CosineSpeed{0.21, 0.2}, guidance),
+      GuidanceField(Helix(Vec3::Zero(), Vec3::UnitX(), 0.03, 0.01, 4), ConstantSpeed{0.1},
+                    guidance),
+  };
+  for (const GuidanceField& field : fields) {
+    EngineState reused, fresh, plain;
+    EngineWorkspace workspace;
+    MasterPlantState master;
+    master.position = field.curve().Position(0.0) + Vec3(0.0, 0.001, 0.0);
+    long workspace_hits = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const FixtureSelection selection = kAll[(i / 150) % 7];
+      EngineInput input;
+      input.master_position = master.position;
+      input.master_velocity = master.velocity;
+      input.dt = i % 40 < 20 ? 0.001 : 0.002;
+      input.external_force = Vec3(0.0, 0.0, 0.05 * std::sin(0.01 * i));
+      const EngineWorkspace before = workspace;
+      const EngineOutput a = StepEngine(params, field, selection, reused, input, workspace);
+      EngineWorkspace reset;
+      const EngineOutput b = StepEngine(params, field, selection, fresh, input, reset);
+      const EngineOutput c = StepEngine(params, field, selection, plain, input);
+      // The reused workspace did save work (a speed filter blend for this (cutoff, dt) was kept).
+      if (before.speed_filter_dt == std::clamp(input.dt, 0.0, params.max_step)) ++workspace_hits;
+      for (const EngineOutput* other : {&b, &c}) {
+        ASSERT_EQ(a.valid, other->valid) << "step " << i;
+        ASSERT_EQ(a.force_on_master, other->force_on_master) << "step " << i;
+        ASSERT_EQ(a.guidance.s, other->guidance.s) << "step " << i;
+        ASSERT_EQ(a.guidance.direction, other->guidance.direction) << "step " << i;
+        ASSERT_EQ(a.guidance.speed, other->guidance.speed) << "step " << i;
+        ASSERT_EQ(a.speed_gain, other->speed_gain) << "step " << i;
+        ASSERT_EQ(a.forward, other->forward) << "step " << i;
+      }
+      ExpectSameState(reused, fresh, i);
+      ExpectSameState(reused, plain, i);
+      StepMasterPlant(MasterPlantParams{}, master,
+                      a.force_on_master + Vec3(0.2 * std::cos(0.003 * i), 0.3, 0.0), input.dt);
+    }
+    EXPECT_GT(workspace_hits, 2000);
+  }
+}
+
 }  // namespace teleop::core

@@ -30,13 +30,21 @@ struct EngineState {
   Vec3 last_force = Vec3::Zero();      ///< Last force on the master, N.
   Vec3 force_offset = Vec3::Zero();    ///< Switching offset being faded out, N.
   double ramp_remaining = 0.0;         ///< s.
-  /// The speed filter's blend 1 - exp(-2 pi f_c dt) (eq. 22's v_p), kept for the (f_c in Hz, dt
-  /// in s) it was computed for: one expm1 per change of dt instead of one per step.
-  double speed_filter_blend = 0.0;
-  double speed_filter_blend_cutoff = -1.0;  ///< Hz; < 0: none computed yet.
-  double speed_filter_blend_dt = -1.0;      ///< s.
-  /// expm1 of the proxy law's rates (AdvanceProxy), kept while the rates and dt do not change.
+};
+
+/// What StepEngine may remember to save work, and nothing else (Pinocchio's Data beside its Model):
+/// values of pure functions of the step's inputs, each bit-identical to recomputing it. A fresh or
+/// reset workspace gives the very same outputs and state as a reused one; only the time differs.
+/// Keep one per engine (it is not shared between threads) and reuse it every step.
+struct EngineWorkspace {
+  /// expm1 of the proxy law's rates (AdvanceProxy), kept while the rates and dt do not change:
+  /// the freehand, active and constant-k_S passive laws then need no expm1 per step.
   ClosedFractionCache closed_fractions;
+  /// The speed filter's blend 1 - exp(-2 pi f_c dt) (eq. 22's v_p) for the (f_c in Hz, dt in s)
+  /// it was computed for: one expm1 per change of dt instead of one per step.
+  double speed_filter_blend = 0.0;
+  double speed_filter_cutoff = -1.0;  ///< Hz; < 0: none computed yet.
+  double speed_filter_dt = -1.0;      ///< s.
 };
 
 struct EngineInput {
@@ -65,6 +73,12 @@ void OnGuidanceChanged(EngineState& state);
 /// One engine step. `selection` may change between steps: the force on the master stays
 /// continuous (the proxy state carries over; any remaining step is faded out over
 /// switch_ramp_time). Non-finite input: output.valid = false, zero force, state untouched.
+/// `workspace` only saves work: the output and the new state do not depend on its contents.
+EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
+                        FixtureSelection selection, EngineState& state, const EngineInput& input,
+                        EngineWorkspace& workspace) noexcept;
+/// The same with a fresh workspace every call: identical results, without the saved work (an
+/// expm1 or two per step). For callers that do not keep a workspace yet.
 EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
                         FixtureSelection selection, EngineState& state,
                         const EngineInput& input) noexcept;
