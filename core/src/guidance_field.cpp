@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <variant>
 
 namespace teleop::core {
 
@@ -20,27 +19,11 @@ ProblemList GuidanceParams::Validate() const {
 GuidanceField::GuidanceField(Curve curve, SpeedProfile speed, GuidanceParams params)
     : curve_(std::move(curve)), speed_(std::move(speed)), params_(params) {
   params_.Validate().ThrowIfAny();
-  const auto* circle = std::get_if<Circle>(&curve_.variant());
-  const auto* cosine = std::get_if<CosineSpeed>(&speed_.variant());
-  if (circle != nullptr && cosine != nullptr && cosine->cycles == 1.0) {
-    circle_cosine_ = true;
-    circle_u_ = circle->u();
-    circle_v_ = circle->v();
-    cosine_mean_ = cosine->mean;
-    cosine_amplitude_ = cosine->amplitude;
-    cosine_phase_cos_ = std::cos(cosine->phase);
-    cosine_phase_sin_ = std::sin(cosine->phase);
-  }
 }
 
-double GuidanceField::SpeedAt(double s, const Vec3& position, const Vec3& tangent) const noexcept {
-  if (!circle_cosine_) return speed_.At(s, position);
-  // theta = 2 pi s and tangent = -sin(theta) u + cos(theta) v, so
-  // cos(theta + phase) = cos(theta) cos(phase) - sin(theta) sin(phase): no cosine call.
-  const double cos_theta = tangent.dot(circle_v_);
-  const double sin_theta = -tangent.dot(circle_u_);
-  return std::max(0.0, cosine_mean_ + cosine_amplitude_ * (cos_theta * cosine_phase_cos_ -
-                                                           sin_theta * cosine_phase_sin_));
+double GuidanceField::SpeedAt(double s, const Vec3& position,
+                              const Vec3& /*tangent*/) const noexcept {
+  return speed_.At(s, position);
 }
 
 GuidanceSample GuidanceField::Evaluate(const Vec3& x) const {
@@ -59,7 +42,7 @@ GuidanceSample GuidanceField::FromClosest(const Vec3& x, const CurvePoint& close
   sample.tangent = closest.tangent;
   sample.correction = closest.position - x;  // eq. 4
   sample.distance = sample.correction.norm();
-  sample.speed = SpeedAt(closest.s, closest.position, closest.tangent);
+  sample.speed = speed_.At(closest.s, closest.position);  // eq. 3
   // Past the end of an open curve the closest point is the end point and x lies beyond the plane
   // normal to the tangent there: the field stops, pulling back to the end with zero speed.
   sample.past_end = !curve_.IsClosed() && closest.s >= 1.0 &&

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -107,36 +108,38 @@ TEST(GuidanceField, RejectsBadGains) {
 namespace teleop::core {
 namespace {
 
-// The circle + one-period cosine profile reads v from the tangent (no cosine call): it must give
-// SpeedProfile::At at the matched s, for any phase, sign of amplitude, tilt and on the axis.
-TEST(GuidanceField, CircleCosineFastPathMatchesTheProfile) {
+// The paper's circle with a cosine profile (section VI.B, v = a + b cos(cycles theta + phase)):
+// for a point at a known angle theta off the circle (outward, inward and along the normal), the
+// field's speed is the analytic v at theta; for any phase, sign of amplitude, tilt and cycles.
+// SpeedAt (the scripted operator's query) gives the same at points of the curve.
+TEST(GuidanceField, CircleCosineSpeedIsTheProfileAtTheAngle) {
   std::mt19937 rng(5u);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const Circle circles[] = {
       Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05),
       Circle(Vec3(0.1, -0.2, 0.3), Vec3(1.0, 2.0, -0.5), 0.2, Vec3(0.0, 0.0, 1.0)),
   };
-  const CosineSpeed profiles[] = {{0.21, 0.2}, {0.3, -0.25, 1.0, 0.7}, {0.1, 0.1, 1.0, -2.0}};
+  const CosineSpeed profiles[] = {
+      {0.21, 0.2}, {0.3, -0.25, 1.0, 0.7}, {0.1, 0.1, 1.0, -2.0}, {0.3, 0.2, 2.0, 0.1}};
   for (const Circle& circle : circles) {
     for (const CosineSpeed& cosine : profiles) {
       const GuidanceField field(circle, cosine, Gains(200.0));
-      const SpeedProfile reference = cosine;
-      for (int i = 0; i < 2000; ++i) {
-        const Vec3 x = i == 0 ? circle.centre()
-                              : Vec3(circle.centre() + 0.3 * Vec3(unit(rng), unit(rng), unit(rng)));
+      for (int i = 0; i < 500; ++i) {
+        const double theta = 3.0 * unit(rng);  // rad, both signs.
+        const Vec3 radial = std::cos(theta) * circle.u() + std::sin(theta) * circle.v();
+        const Vec3 x = circle.centre() + circle.radius() * (1.0 + 0.5 * unit(rng)) * radial +
+                       0.1 * unit(rng) * circle.normal();
+        const double expected =
+            std::max(0.0, cosine.mean + cosine.amplitude *
+                                            std::cos(cosine.cycles * theta + cosine.phase));
         const GuidanceSample g = field.Evaluate(x);
-        ASSERT_NEAR(g.speed, reference.At(g.s, g.closest), 1e-14) << "query " << i;
-        // The same through SpeedAt at a point of the curve (what the scripted operator uses).
-        const double s = 0.5 * (unit(rng) + 1.0);
-        ASSERT_NEAR(field.SpeedAt(s, circle.Position(s), circle.Tangent(s)),
-                    reference.At(s, circle.Position(s)), 1e-14) << "s " << s;
+        ASSERT_NEAR(g.speed, expected, 1e-12) << "query " << i;
+        const double s = theta / (2.0 * std::acos(-1.0)) + (theta < 0.0 ? 1.0 : 0.0);
+        ASSERT_NEAR(field.SpeedAt(s, circle.Position(s), circle.Tangent(s)), expected, 1e-12)
+            << "s " << s;
       }
     }
   }
-  // Other cycles take the general path.
-  const GuidanceField two(circles[0], CosineSpeed{0.3, 0.2, 2.0, 0.1}, Gains(200.0));
-  const GuidanceSample g = two.Evaluate(Vec3(0.01, 0.04, 0.0));
-  EXPECT_DOUBLE_EQ(g.speed, two.speed().At(g.s, g.closest));
 }
 
 }  // namespace

@@ -44,8 +44,8 @@ class GuidanceField {
   /// (continuity on self-intersecting curves). Never allocates.
   GuidanceSample EvaluateNear(const Vec3& x, double s_hint) const;
 
-  /// v(s) at the curve's point (s, position, unit tangent), m/s: speed().At(s, position), read
-  /// from the tangent without a cosine for a circle with a one-period cosine profile.
+  /// v(s) at the curve's point (s, position in m), m/s: speed().At(s, position). `tangent` is not
+  /// read (it served a circle-only shortcut, now gone); callers may use speed().At directly.
   double SpeedAt(double s, const Vec3& position, const Vec3& tangent) const noexcept;
 
   const Curve& curve() const { return curve_; }
@@ -57,12 +57,6 @@ class GuidanceField {
   Curve curve_;
   SpeedProfile speed_;
   GuidanceParams params_;
-  // A Circle with a CosineSpeed of one period per turn (section VI.B, v = a + b cos theta): v is
-  // read from the closest point's tangent instead of a cosine of s (same value up to rounding).
-  bool circle_cosine_ = false;
-  Vec3 circle_u_ = Vec3::UnitX(), circle_v_ = Vec3::UnitY();
-  double cosine_mean_ = 0.0, cosine_amplitude_ = 0.0;    // m/s.
-  double cosine_phase_cos_ = 1.0, cosine_phase_sin_ = 0.0;
 };
 
 }  // namespace teleop::core
