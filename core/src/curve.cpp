@@ -263,19 +263,116 @@ CurvePoint Helix::Closest(const Vec3& x) const {
 }
 
 namespace {
-// Fast path of Helix::ClosestInWindow (the engine's query after its first step). With x in the
-// helix frame (p_u, p_v along u, v; a along the axis) and c = pitch / (2 pi), half the derivative
-// of the squared distance to the point at angle theta is
-//   h(theta) = r (p_u sin theta - p_v cos theta) + c (c theta - a),
-//   h'(theta) = r (p_u cos theta + p_v sin theta) + c^2 = r rho cos(theta - phi) + c^2.
-// Since |d/dtheta cos(theta - phi)| <= 1, h' > 0 on the whole range when h'(theta_0) - r rho w > 0,
-// with theta_0 the start (the hint) and w its largest distance to an end of the range: the
-// squared distance is then strictly convex on the range and its minimum is the root of h or an
-// end point, found by Newton's method safeguarded by a bracket (one sin/cos pair per step, no
-// atan2). Newton's error after a step from theta is -h''(xi) e^2 / (2 h'(theta)), e the error at
-// theta; with |e| <= 2 |step| and |h'''| <= r rho, once that bound is below theta's rounding
-// (usually after two steps, since h'' ~ 0 near the curve) the step is applied and the iteration
-// ends. Returns false (use the general search) when the convexity test fails.
+// The helix's one root solver, used by the windowed fast path and by every window of the general
+// search. With x in the helix frame (p_u, p_v along u, v; a along the axis; rho = |(p_u, p_v)|,
+// azimuth phi) and c = pitch / (2 pi), half the derivative of the squared distance f(theta) from
+// x to the helix point at angle theta is
+//   h(theta)  = r (p_u sin theta - p_v cos theta) + c (c theta - a) = r rho sin(theta - phi) + c (c theta - a),
+//   h'(theta) = r (p_u cos theta + p_v sin theta) + c^2            = r rho cos(theta - phi) + c^2.
+struct HelixAngle {
+  double theta = 0.0;  // rad.
+  double sine = 0.0;
+  double cosine = 1.0;
+  static HelixAngle At(double theta) { return {theta, std::sin(theta), std::cos(theta)}; }
+};
+struct HelixSlope {
+  double r, c, p_u, p_v, axial;  // m, m/rad, m, m, m.
+  /// h at `angle` (m^2/rad), and h' in `derivative` (m^2/rad^2).
+  double Value(const HelixAngle& angle, double& derivative) const {
+    derivative = r * (p_u * angle.cosine + p_v * angle.sine) + c * c;
+    return r * (p_u * angle.sine - p_v * angle.cosine) + c * (c * angle.theta - axial);
+  }
+};
+
+/// Moves `angle` to `theta`: a small step rotates the sine and cosine (RotateBySmallAngle) instead
+/// of calling sin and cos again (the windowed query's first Newton step is the proxy's motion since
+/// the hint, ~7e-3 rad per 1 ms on the benchmark's helix).
+void MoveTo(HelixAngle& angle, double theta) {
+  const double step = theta - angle.theta;
+  angle.theta = theta;
+  if (std::abs(step) <= kMaxSmallRotation) {
+    RotateBySmallAngle(step, angle.cosine, angle.sine);
+  } else {
+    angle.sine = std::sin(theta);
+    angle.cosine = std::cos(theta);
+  }
+}
+
+/// The minimum of f over [theta_min, theta_max] (rad) where h increases (f strictly convex there):
+/// the root of h, or an end where h does not change sign. Safeguarded Newton from `angle` (inside
+/// the range): h(theta) < 0 and > 0 bound a bracket, and a Newton step that leaves it bisects it.
+/// `min_negative` / `max_positive`: h(theta_min) < 0 / h(theta_max) > 0 is known. An end not known
+/// is evaluated only when Newton heads past it, and is the answer if h keeps its sign up to it.
+/// Stop: Newton's error after a step from theta is -h''(xi) e^2 / (2 h'(theta)), e the error at
+/// theta; with |e| <= 2 |step| and |h'''| <= r rho, once that bound (or the step) is below theta's
+/// rounding the step is applied and the iteration ends (usually after two steps near the curve,
+/// where h'' ~ 0). Returns false, `angle` unspecified, when h is not finite, or when h' <= 0 with
+/// an end not known (the caller's convexity proof failed to rounding).
+bool MinimiseOnIncreasingSlope(const HelixSlope& h, double theta_min, double theta_max,
+                               bool min_negative, bool max_positive, HelixAngle& angle) {
+  double low = theta_min, high = theta_max;  // h(low) < 0 < h(high) once known.
+  const double rho = std::sqrt(h.p_u * h.p_u + h.p_v * h.p_v);
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    double derivative = 0.0;
+    const double value = h.Value(angle, derivative);
+    if (!std::isfinite(value)) return false;
+    if (value == 0.0) break;
+    if (value < 0.0) {
+      low = angle.theta;
+      min_negative = true;
+    } else {
+      high = angle.theta;
+      max_positive = true;
+    }
+    const double theta = angle.theta;
+    const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(theta));
+    double next = 0.5 * (low + high);
+    if (derivative > 0.0) {
+      const double step = value / derivative;
+      const double error = 2.0 * std::abs(step);
+      const double curvature =
+          std::abs(h.r * (h.p_v * angle.cosine - h.p_u * angle.sine)) + h.r * rho * error;  // |h''|
+      if (std::abs(step) <= tolerance || error * error * curvature <= 2.0 * derivative * tolerance) {
+        MoveTo(angle, std::min(std::max(theta - step, low), high));
+        break;
+      }
+      next = theta - step;
+    } else if (!(min_negative && max_positive)) {
+      return false;
+    }
+    if (!(next > low && next < high)) {
+      // Newton leaves the bracket. Towards an end not known: the minimum is that end if h does
+      // not change sign before it.
+      if (next <= low && !min_negative) {
+        double d = 0.0;
+        if (h.Value(HelixAngle::At(theta_min), d) >= 0.0) {
+          MoveTo(angle, theta_min);
+          break;
+        }
+        low = theta_min;
+        min_negative = true;
+      } else if (next >= high && !max_positive) {
+        double d = 0.0;
+        if (h.Value(HelixAngle::At(theta_max), d) <= 0.0) {
+          MoveTo(angle, theta_max);
+          break;
+        }
+        high = theta_max;
+        max_positive = true;
+      }
+      next = 0.5 * (low + high);
+    }
+    MoveTo(angle, next);
+    if (high - low <= tolerance) break;
+  }
+  return true;
+}
+
+// Fast path of Helix::ClosestInWindow (the engine's query after its first step): since
+// |d/dtheta cos(theta - phi)| <= 1, h' > 0 on the whole range when h'(theta_0) - r rho w > 0, with
+// theta_0 the start (the hint) and w its largest distance to an end of the range; f is then
+// strictly convex on the range and MinimiseOnIncreasingSlope finds its minimum with one sin/cos
+// pair and no atan2. Returns false (use the general search) when that test fails.
 struct HelixFrame {
   const Vec3& base;
   const Vec3& axis;
@@ -284,91 +381,17 @@ struct HelixFrame {
   double radius, rise_per_radian;
 };
 bool ConvexHelixAngle(const HelixFrame& helix, const Vec3& x, double theta_min, double theta_max,
-                      double theta_hint, double& theta_out, double& sine_out, double& cosine_out) {
+                      double theta_hint, HelixAngle& angle) {
   const Vec3 offset = x - helix.base;
-  const double axial = offset.dot(helix.axis);
-  const double p_u = offset.dot(helix.u);
-  const double p_v = offset.dot(helix.v);
-  const double r = helix.radius;
-  const double c = helix.rise_per_radian;
-  const double c2 = c * c;
-  const double rho = std::sqrt(p_u * p_u + p_v * p_v);
-  double low = theta_min, high = theta_max;  // h(low) < 0 < h(high) once checked.
-  bool low_checked = false, high_checked = false;
-  // h and h' from theta and its sine and cosine.
-  auto h_of = [&](double theta, double sine, double cosine, double& derivative) {
-    derivative = r * (p_u * cosine + p_v * sine) + c2;
-    return r * (p_u * sine - p_v * cosine) + c * (c * theta - axial);
-  };
-  double theta = std::min(std::max(theta_hint, theta_min), theta_max);
-  double sine = std::sin(theta);
-  double cosine = std::cos(theta);
-  // Moves theta to `next`: a small step rotates the sine and cosine (RotateBySmallAngle) instead
-  // of calling sin and cos again. The first Newton step is the proxy's motion since the hint,
-  // ~7e-3 rad per 1 ms on the benchmark's helix.
-  auto move_to = [&](double next) {
-    const double step = next - theta;
-    theta = next;
-    if (std::abs(step) <= kMaxSmallRotation) {
-      RotateBySmallAngle(step, cosine, sine);
-    } else {
-      sine = std::sin(theta);
-      cosine = std::cos(theta);
-    }
-  };
-  const double reach = std::max(theta - theta_min, theta_max - theta);
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    double derivative = 0.0;
-    const double value = h_of(theta, sine, cosine, derivative);
-    if (!std::isfinite(value) || !(derivative > 0.0)) return false;
-    if (iteration == 0 && derivative - r * rho * reach <= 0.0) return false;  // Not provably convex.
-    if (value == 0.0) break;
-    if (value < 0.0) {
-      low = theta;
-      low_checked = true;
-    } else {
-      high = theta;
-      high_checked = true;
-    }
-    const double tolerance = 4.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(theta));
-    const double step = value / derivative;
-    double next = theta - step;
-    const double error = 2.0 * std::abs(step);
-    const double curvature = std::abs(r * (p_v * cosine - p_u * sine)) + r * rho * error;  // |h''|
-    if (std::abs(step) <= 1e-9 * (1.0 + std::abs(theta)) ||
-        error * error * curvature <= 2.0 * derivative * tolerance) {
-      move_to(std::min(std::max(next, low), high));
-      break;
-    }
-    if (next <= low || next >= high) {
-      // Newton leaves the bracket. Towards an unchecked end of the range: the minimum is that end
-      // if h does not change sign before it.
-      if (next <= low && !low_checked) {
-        double d = 0.0;
-        if (h_of(theta_min, std::sin(theta_min), std::cos(theta_min), d) >= 0.0) {
-          move_to(theta_min);
-          break;
-        }
-        low = theta_min;
-        low_checked = true;
-      } else if (next >= high && !high_checked) {
-        double d = 0.0;
-        if (h_of(theta_max, std::sin(theta_max), std::cos(theta_max), d) <= 0.0) {
-          move_to(theta_max);
-          break;
-        }
-        high = theta_max;
-        high_checked = true;
-      }
-      next = 0.5 * (low + high);
-    }
-    move_to(next);
-    if (high - low <= tolerance) break;
-  }
-  theta_out = theta;
-  sine_out = sine;
-  cosine_out = cosine;
-  return true;
+  const HelixSlope h{helix.radius, helix.rise_per_radian, offset.dot(helix.u), offset.dot(helix.v),
+                     offset.dot(helix.axis)};
+  angle = HelixAngle::At(std::min(std::max(theta_hint, theta_min), theta_max));
+  double derivative = 0.0;
+  if (!std::isfinite(h.Value(angle, derivative))) return false;
+  const double rho = std::sqrt(h.p_u * h.p_u + h.p_v * h.p_v);
+  const double reach = std::max(angle.theta - theta_min, theta_max - angle.theta);
+  if (!(derivative - h.r * rho * reach > 0.0)) return false;  // Not provably convex.
+  return MinimiseOnIncreasingSlope(h, theta_min, theta_max, false, false, angle);
 }
 }  // namespace
 
@@ -380,12 +403,13 @@ CurvePoint Helix::ClosestInWindow(const Vec3& x, double s_hint, double window_le
   const double half_width = window_length / length_;  // In units of s.
   const double s_min = ClampUnit(hint - half_width);
   const double s_max = ClampUnit(hint + half_width);
-  double theta = 0.0, sine = 0.0, cosine = 1.0;
+  HelixAngle angle;
   if (x.allFinite() &&
       ConvexHelixAngle({base_, axis_, u_, v_, radius_, rise_per_radian_}, x, s_min * total_angle_,
-                       s_max * total_angle_, hint * total_angle_, theta, sine, cosine)) {
+                       s_max * total_angle_, hint * total_angle_, angle)) {
+    const double sine = angle.sine, cosine = angle.cosine;
     CurvePoint point;
-    point.s = ClampUnit(theta / total_angle_);
+    point.s = ClampUnit(angle.theta / total_angle_);
     // Position(s) and Tangent(s) from the sine and cosine of theta (= total_angle s up to
     // rounding, and within [theta_min, theta_max] inside [0, total_angle]).
     point.position = base_ + radius_ * (cosine * u_ + sine * v_) + (pitch_ * turns_ * point.s) * axis_;
@@ -403,8 +427,9 @@ CurvePoint Helix::ClosestInWindow(const Vec3& x, double s_hint, double window_le
 // theta in [phi + 2 pi k - pi, phi + 2 pi k + pi]. In window k, h = f' / 2 = rho r sin(psi) +
 // c (c theta - a) with psi = theta - phi - 2 pi k has h' = rho r cos(psi) + c^2 > 0 for
 // |psi| < psi* = acos(-c^2 / (rho r)) (psi* = pi when c^2 >= rho r) and h' < 0 outside. So f has at
-// most one local minimum inside the window (the root of h in |psi| < psi*, found by safeguarded
-// Newton on a bracket) and the window's minimum is that root or one of the window's end points.
+// most one local minimum inside the window (the root of h in |psi| < psi*, found by
+// MinimiseOnIncreasingSlope, the fast path's solver) and the window's minimum is that root or one
+// of the window's end points.
 // Windows are visited outward from the one holding the axial projection of x, in order of the
 // lower bound (rho - r)^2 + min (c theta - a)^2 + min 4 rho r sin^2(psi / 2), which does not
 // decrease outward; the search stops when the bound exceeds the best distance found.
@@ -436,9 +461,7 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
     const double rise = c * theta - axial;
     return radial_squared + 4.0 * rho_r * half_sine * half_sine + rise * rise;
   };
-  auto half_derivative = [&](double theta) {
-    return rho_r * std::sin(theta - phi) + c * (c * theta - axial);
-  };
+  const HelixSlope slope{radius_, c, along_u, along_v, axial};
 
   const double k_first = std::ceil((theta_min - phi - kPi) / kTwoPi);
   const double k_last = std::floor((theta_max - phi + kPi) / kTwoPi);
@@ -480,34 +503,20 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
     if (lower > upper) return;
     consider(lower);
     consider(upper);
-    double bracket_low = std::max(lower, centre - half_middle);
-    double bracket_high = std::min(upper, centre + half_middle);
+    const double bracket_low = std::max(lower, centre - half_middle);
+    const double bracket_high = std::min(upper, centre + half_middle);
     if (!(bracket_low < bracket_high)) return;
-    if (!(half_derivative(bracket_low) < 0.0 && half_derivative(bracket_high) > 0.0)) return;
-    // Safeguarded Newton: h increases on the bracket, so the root is unique. A Newton step that
-    // leaves the bracket is replaced by bisection; a step below the resolution of theta ends it.
-    double theta = std::min(std::max(centre, bracket_low), bracket_high);
-    for (int iteration = 0; iteration < 100; ++iteration) {
-      const double value = half_derivative(theta);
-      if (value == 0.0) break;
-      if (value < 0.0) {
-        bracket_low = theta;
-      } else {
-        bracket_high = theta;
-      }
-      const double tolerance =
-          4.0 * std::numeric_limits<double>::epsilon() * (1.0 + std::abs(theta));
-      const double newton_step = value / (rho_r * std::cos(theta - phi) + c * c);
-      if (std::abs(newton_step) <= tolerance) {
-        theta = std::min(std::max(theta - newton_step, bracket_low), bracket_high);
-        break;
-      }
-      double next = theta - newton_step;
-      if (!(next > bracket_low && next < bracket_high)) next = 0.5 * (bracket_low + bracket_high);
-      theta = next;
-      if (bracket_high - bracket_low <= tolerance) break;
+    // h' > 0 on the bracket (|psi| < psi*): one root if h changes sign there, else none (the
+    // window's minimum is then one of its ends).
+    double derivative = 0.0;
+    if (!(slope.Value(HelixAngle::At(bracket_low), derivative) < 0.0 &&
+          slope.Value(HelixAngle::At(bracket_high), derivative) > 0.0)) {
+      return;
     }
-    consider(theta);
+    HelixAngle angle = HelixAngle::At(std::min(std::max(centre, bracket_low), bracket_high));
+    if (MinimiseOnIncreasingSlope(slope, bracket_low, bracket_high, true, true, angle)) {
+      consider(angle.theta);
+    }
   };
 
   // Start in the window holding the axial projection of x (clamped to the range).
