@@ -81,16 +81,18 @@ void BM_FixtureStep(benchmark::State& bench) {
     s_previous = s;
   }
   core::EngineState state;
+  core::EngineWorkspace workspace;  // Kept across steps, as the proxy node keeps it.
   core::EngineInput input;
   input.master_position = path[0];
-  core::StepEngine(params, *field, selection, state, input);
+  core::StepEngine(params, *field, selection, state, input, workspace);
   const core::EngineState start = state;
   int i = 1;
   for (auto _ : bench) {
     if (restart[i]) state = start;
     input.master_position = path[i];
     i = (i + 1) & (path_points - 1);
-    const core::EngineOutput out = core::StepEngine(params, *field, selection, state, input);
+    const core::EngineOutput out =
+        core::StepEngine(params, *field, selection, state, input, workspace);
     benchmark::DoNotOptimize(out.force_on_master);
   }
   bench.SetLabel(std::string(kCurveNames[curve]) + "/" +
