@@ -276,7 +276,7 @@ struct HelixAngle {
   static HelixAngle At(double theta) { return {theta, std::sin(theta), std::cos(theta)}; }
 };
 struct HelixSlope {
-  double r, c, p_u, p_v, axial;  // m, m/rad, m, m, m.
+  double r, c, p_u, p_v, axial, rho;  // m, m/rad, m, m, m, m.
   /// h at `angle` (m^2/rad), and h' in `derivative` (m^2/rad^2).
   double Value(const HelixAngle& angle, double& derivative) const {
     derivative = r * (p_u * angle.cosine + p_v * angle.sine) + c * c;
@@ -287,7 +287,7 @@ struct HelixSlope {
 /// Moves `angle` to `theta`: a small step rotates the sine and cosine (RotateBySmallAngle) instead
 /// of calling sin and cos again (the windowed query's first Newton step is the proxy's motion since
 /// the hint, ~7e-3 rad per 1 ms on the benchmark's helix).
-void MoveTo(HelixAngle& angle, double theta) {
+[[gnu::always_inline]] inline void MoveTo(HelixAngle& angle, double theta) {
   const double step = theta - angle.theta;
   angle.theta = theta;
   if (std::abs(step) <= kMaxSmallRotation) {
@@ -306,16 +306,21 @@ void MoveTo(HelixAngle& angle, double theta) {
 /// Stop: Newton's error after a step from theta is -h''(xi) e^2 / (2 h'(theta)), e the error at
 /// theta; with |e| <= 2 |step| and |h'''| <= r rho, once that bound (or the step) is below theta's
 /// rounding the step is applied and the iteration ends (usually after two steps near the curve,
-/// where h'' ~ 0). Returns false, `angle` unspecified, when h is not finite, or when h' <= 0 with
-/// an end not known (the caller's convexity proof failed to rounding).
-bool MinimiseOnIncreasingSlope(const HelixSlope& h, double theta_min, double theta_max,
-                               bool min_negative, bool max_positive, HelixAngle& angle) {
+/// where h'' ~ 0). Returns false, `angle` unspecified, when h is not finite, when h'(start) <=
+/// `required_slope` (the fast path's convexity test; -infinity: none), or when h' <= 0 with an end
+/// not known (the caller's convexity proof failed to rounding). Inlined into both callers (the
+/// windowed query's time is mostly this loop).
+[[gnu::always_inline]] inline bool MinimiseOnIncreasingSlope(const HelixSlope& h, double theta_min,
+                                                             double theta_max, bool min_negative,
+                                                             bool max_positive,
+                                                             double required_slope,
+                                                             HelixAngle& angle) {
   double low = theta_min, high = theta_max;  // h(low) < 0 < h(high) once known.
-  const double rho = std::sqrt(h.p_u * h.p_u + h.p_v * h.p_v);
   for (int iteration = 0; iteration < 100; ++iteration) {
     double derivative = 0.0;
     const double value = h.Value(angle, derivative);
     if (!std::isfinite(value)) return false;
+    if (iteration == 0 && !(derivative > required_slope)) return false;
     if (value == 0.0) break;
     if (value < 0.0) {
       low = angle.theta;
@@ -331,7 +336,7 @@ bool MinimiseOnIncreasingSlope(const HelixSlope& h, double theta_min, double the
       const double step = value / derivative;
       const double error = 2.0 * std::abs(step);
       const double curvature =
-          std::abs(h.r * (h.p_v * angle.cosine - h.p_u * angle.sine)) + h.r * rho * error;  // |h''|
+          std::abs(h.r * (h.p_v * angle.cosine - h.p_u * angle.sine)) + h.r * h.rho * error;  // |h''|
       if (std::abs(step) <= tolerance || error * error * curvature <= 2.0 * derivative * tolerance) {
         MoveTo(angle, std::min(std::max(theta - step, low), high));
         break;
@@ -383,15 +388,14 @@ struct HelixFrame {
 bool ConvexHelixAngle(const HelixFrame& helix, const Vec3& x, double theta_min, double theta_max,
                       double theta_hint, HelixAngle& angle) {
   const Vec3 offset = x - helix.base;
-  const HelixSlope h{helix.radius, helix.rise_per_radian, offset.dot(helix.u), offset.dot(helix.v),
-                     offset.dot(helix.axis)};
+  const double p_u = offset.dot(helix.u);
+  const double p_v = offset.dot(helix.v);
+  const HelixSlope h{helix.radius, helix.rise_per_radian, p_u, p_v, offset.dot(helix.axis),
+                     std::sqrt(p_u * p_u + p_v * p_v)};
   angle = HelixAngle::At(std::min(std::max(theta_hint, theta_min), theta_max));
-  double derivative = 0.0;
-  if (!std::isfinite(h.Value(angle, derivative))) return false;
-  const double rho = std::sqrt(h.p_u * h.p_u + h.p_v * h.p_v);
   const double reach = std::max(angle.theta - theta_min, theta_max - angle.theta);
-  if (!(derivative - h.r * rho * reach > 0.0)) return false;  // Not provably convex.
-  return MinimiseOnIncreasingSlope(h, theta_min, theta_max, false, false, angle);
+  return MinimiseOnIncreasingSlope(h, theta_min, theta_max, false, false, h.r * h.rho * reach,
+                                   angle);
 }
 }  // namespace
 
@@ -461,7 +465,7 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
     const double rise = c * theta - axial;
     return radial_squared + 4.0 * rho_r * half_sine * half_sine + rise * rise;
   };
-  const HelixSlope slope{radius_, c, along_u, along_v, axial};
+  const HelixSlope slope{radius_, c, along_u, along_v, axial, rho};
 
   const double k_first = std::ceil((theta_min - phi - kPi) / kTwoPi);
   const double k_last = std::floor((theta_max - phi + kPi) / kTwoPi);
@@ -514,7 +518,8 @@ CurvePoint Helix::ClosestInAngleRange(const Vec3& x, double theta_min, double th
       return;
     }
     HelixAngle angle = HelixAngle::At(std::min(std::max(centre, bracket_low), bracket_high));
-    if (MinimiseOnIncreasingSlope(slope, bracket_low, bracket_high, true, true, angle)) {
+    if (MinimiseOnIncreasingSlope(slope, bracket_low, bracket_high, true, true, -kInfinity,
+                                  angle)) {
       consider(angle.theta);
     }
   };
