@@ -267,8 +267,9 @@ namespace {
 // search. With x in the helix frame (p_u, p_v along u, v; a along the axis; rho = |(p_u, p_v)|,
 // azimuth phi) and c = pitch / (2 pi), half the derivative of the squared distance f(theta) from
 // x to the helix point at angle theta is
-//   h(theta)  = r (p_u sin theta - p_v cos theta) + c (c theta - a) = r rho sin(theta - phi) + c (c theta - a),
-//   h'(theta) = r (p_u cos theta + p_v sin theta) + c^2            = r rho cos(theta - phi) + c^2.
+//   h(theta)  = r (p_u sin theta - p_v cos theta) + c (c theta - a)
+//             = r rho sin(theta - phi) + c (c theta - a),
+//   h'(theta) = r (p_u cos theta + p_v sin theta) + c^2 = r rho cos(theta - phi) + c^2.
 struct HelixAngle {
   double theta = 0.0;  // rad.
   double sine = 0.0;
@@ -335,9 +336,10 @@ struct HelixSlope {
     if (derivative > 0.0) {
       const double step = value / derivative;
       const double error = 2.0 * std::abs(step);
-      const double curvature =
-          std::abs(h.r * (h.p_v * angle.cosine - h.p_u * angle.sine)) + h.r * h.rho * error;  // |h''|
-      if (std::abs(step) <= tolerance || error * error * curvature <= 2.0 * derivative * tolerance) {
+      const double curvature = std::abs(h.r * (h.p_v * angle.cosine - h.p_u * angle.sine)) +
+                               h.r * h.rho * error;  // |h''|
+      if (std::abs(step) <= tolerance ||
+          error * error * curvature <= 2.0 * derivative * tolerance) {
         MoveTo(angle, std::min(std::max(theta - step, low), high));
         break;
       }
@@ -390,8 +392,8 @@ bool ConvexHelixAngle(const HelixFrame& helix, const Vec3& x, double theta_min, 
   const Vec3 offset = x - helix.base;
   const double p_u = offset.dot(helix.u);
   const double p_v = offset.dot(helix.v);
-  const HelixSlope h{helix.radius, helix.rise_per_radian, p_u, p_v, offset.dot(helix.axis),
-                     std::sqrt(p_u * p_u + p_v * p_v)};
+  const double rho = std::sqrt(p_u * p_u + p_v * p_v);
+  const HelixSlope h{helix.radius, helix.rise_per_radian, p_u, p_v, offset.dot(helix.axis), rho};
   angle = HelixAngle::At(std::min(std::max(theta_hint, theta_min), theta_max));
   const double reach = std::max(angle.theta - theta_min, theta_max - angle.theta);
   return MinimiseOnIncreasingSlope(h, theta_min, theta_max, false, false, h.r * h.rho * reach,

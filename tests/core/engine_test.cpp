@@ -193,9 +193,9 @@ TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
   EXPECT_GT(reference, 0.0);
 }
 
-// The proxy law's expm1 are kept per rate in the workspace (ClosedFractionCache): each step must equal
-// AdvanceProxy recomputed from the step's law, through forward / backward switches of the passive
-// law, eq. 22's changing k_S, the active and freehand laws and changes of dt.
+// The proxy law's expm1 are kept per rate in the workspace (ClosedFractionCache): each step must
+// equal AdvanceProxy recomputed from the step's law, through forward / backward switches of the
+// passive law, eq. 22's changing k_S, the active and freehand laws and changes of dt.
 TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
   EngineParams params;
   params.coupling.stiffness = 200.0;

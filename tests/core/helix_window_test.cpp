@@ -78,6 +78,36 @@ TEST(HelixWindowTest, LargeWindowsAndFarQueriesMatchBruteForce) {
   ExpectWindowedMatchesBruteForce(Helix(Vec3::Zero(), Vec3::UnitZ(), 0.05, 0.02, 4.0), 0.5, 0.05);
 }
 
+// The one Newton solver at its edges, against brute force over the window: queries on the axis
+// (h' = c^2, every window convex), near it (the convexity test fails, the general search's windows
+// take the solver), far outside the helix (h' ~ r rho, several local minima per window) and on
+// the curve itself, with windows of a fraction of a turn to several turns and hints anywhere.
+TEST(HelixWindowTest, AxisFarAndOnCurveQueriesMatchBruteForce) {
+  const Vec3 base(0.01, 0.02, -0.03);
+  const Helix helix(base, Vec3(0.2, 1.0, 0.3), 0.04, 0.015, 4.0);
+  const Vec3 axis = Vec3(0.2, 1.0, 0.3).normalized();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 400; ++i) {
+    const double s_true = unit(rng);
+    const Vec3 on_curve = helix.Position(s_true);
+    const Vec3 on_axis = base + axis * axis.dot(on_curve - base);
+    // On the axis, at rho = r / 20, at rho = 6 r, on the curve.
+    const double radial_scale[] = {0.0, 0.05, 6.0, 1.0};
+    const Vec3 x = on_axis + radial_scale[i % 4] * (on_curve - on_axis);
+    const double window = helix.Length() * (0.002 + 0.4 * unit(rng));
+    const double hint = unit(rng);
+    const CurvePoint p = helix.ClosestInWindow(x, hint, window);
+    const double half = window / helix.Length();
+    const double s_min = std::clamp(hint - half, 0.0, 1.0);
+    const double s_max = std::clamp(hint + half, 0.0, 1.0);
+    ASSERT_GE(p.s, s_min - 1e-12) << i;
+    ASSERT_LE(p.s, s_max + 1e-12) << i;
+    EXPECT_NEAR(p.distance, BruteForceDistance(helix, x, s_min, s_max), 1e-9) << "query " << i;
+    EXPECT_NEAR(p.distance, (p.position - x).norm(), 1e-15);
+  }
+}
+
 // The engine's use: a walk along the helix, each query hinted by the previous answer. The fast
 // path stops Newton's iteration on an error bound; the answer must be the root of
 // h = (p(s) - x) . dp/ds to rounding: bisection of h's sign refined to the last bit around it.
