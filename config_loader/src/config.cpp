@@ -387,7 +387,11 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     s.Get("fade_ms", config.master.fade_ms);
     s.Get("force_limit", config.master.force_limit);
     s.Get("stale_ms", config.master.stale_ms);
+    s.Get("adoption_ms", config.master.adoption_ms);
+    s.Get("resume_ramp_ms", config.master.resume_ramp_ms);
     s.Get("device", config.master.device);
+    s.Get("device_plugin", config.master.device_plugin);
+    s.Get("replay_file", config.master.replay_file);
   }
   {
     Section s(root.Child("proxy"), "proxy", problems);
@@ -490,8 +494,24 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
           "a finite value >= 0 ms", c.master.fade_ms);
   positive(c.master.force_limit, "master.force_limit", "N");
   positive(c.master.stale_ms, "master.stale_ms", "ms");
-  if (c.master.device != "simulated") {
-    problems.push_back("master.device: expected 'simulated', found '" + c.master.device + "'");
+  Require(problems, std::isfinite(c.master.adoption_ms) && c.master.adoption_ms >= 0.0 &&
+          c.master.adoption_ms <= 1e4, "master.adoption_ms", "a time in [0, 10000] ms",
+          c.master.adoption_ms);
+  Require(problems, std::isfinite(c.master.resume_ramp_ms) && c.master.resume_ramp_ms >= 0.0 &&
+          c.master.resume_ramp_ms <= 1e4, "master.resume_ramp_ms", "a time in [0, 10000] ms",
+          c.master.resume_ramp_ms);
+  if (c.master.device != "simulated" && c.master.device != "replay" &&
+      c.master.device != "plugin") {
+    problems.push_back("master.device: expected one of simulated, replay, plugin, found '" +
+                       c.master.device + "'");
+  }
+  if (c.master.device == "plugin" && c.master.device_plugin.empty()) {
+    problems.push_back("master.device_plugin: expected the path of a device plugin (.so) for "
+                       "master.device: plugin, found nothing");
+  }
+  if (c.master.device == "replay" && c.master.replay_file.empty()) {
+    problems.push_back("master.replay_file: expected a recording or CSV file for "
+                       "master.device: replay, found nothing");
   }
   positive(c.proxy.master_timeout_ms, "proxy.master_timeout_ms", "ms");
   positive(c.proxy.slave_timeout_ms, "proxy.slave_timeout_ms", "ms");

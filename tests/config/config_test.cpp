@@ -135,7 +135,12 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("master: {fade_ms: -1}", "master.fade_ms");
   ExpectError("master: {force_limit: 0}", "master.force_limit");
   ExpectError("master: {stale_ms: 0}", "master.stale_ms");
-  ExpectError("master: {device: phantom}", "master.device: expected 'simulated', found 'phantom'");
+  ExpectError("master: {device: phantom}",
+              "master.device: expected one of simulated, replay, plugin, found 'phantom'");
+  ExpectError("master: {device: plugin}", "master.device_plugin: expected the path");
+  ExpectError("master: {device: replay}", "master.replay_file: expected a recording");
+  ExpectError("master: {adoption_ms: -1}", "master.adoption_ms: expected a time in [0, 10000]");
+  ExpectError("master: {resume_ramp_ms: 1e9}", "master.resume_ramp_ms");
   ExpectError("proxy: {master_timeout_ms: 0}", "proxy.master_timeout_ms");
   ExpectError("slave: {rate_hz: -1}", "slave.rate_hz");
   ExpectError("slave: {proxy_timeout_ms: 0}", "slave.proxy_timeout_ms");

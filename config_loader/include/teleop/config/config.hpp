@@ -91,7 +91,11 @@ struct MasterNodeConfig {
   double fade_ms = 10.0;         ///< Duration of that fade.
   double force_limit = 3.3;      ///< Largest force norm rendered, N (PHANToM Omni peak ~3.3 N).
   double stale_ms = 50.0;        ///< A command stamped older than this is rejected.
-  std::string device = "simulated";  ///< simulated (the only device for now).
+  double adoption_ms = 100.0;    ///< A new command source must stream consistently this long.
+  double resume_ramp_ms = 30.0;  ///< Force comes back through a ramp this long after a stall.
+  std::string device = "simulated";  ///< simulated | replay | plugin (docs/devices.md).
+  std::string device_plugin;     ///< device: plugin: path of the shared library.
+  std::string replay_file;       ///< device: replay: recording or CSV of positions.
 };
 
 struct ProxyNodeConfig {
