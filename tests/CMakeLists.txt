@@ -28,6 +28,32 @@ foreach(test ${sim_tests})
   teleop_add_gtest(${test} teleop_sim teleop_config)
 endforeach()
 
+# The device interface (docs/devices.md): unit tests, and a plugin built out of tree against the
+# installed header (tests/device_plugin_example), loaded through the ABI and stepped.
+file(GLOB device_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/device/*_test.cpp)
+foreach(test ${device_tests})
+  teleop_add_gtest(${test} teleop_device)
+  get_filename_component(name ${test} NAME_WE)
+  add_dependencies(${name} teleop_device_simulated)
+  target_compile_definitions(${name} PRIVATE TELEOP_TEST_LIB_DIR="${CMAKE_BINARY_DIR}/lib")
+endforeach()
+add_test(NAME DevicePlugin.OutOfTreeBuild
+         COMMAND ${CMAKE_COMMAND} -DTELEOP_BINARY_DIR=${CMAKE_BINARY_DIR}
+                 -DEXAMPLE_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/device_plugin_example
+                 -DWORK_DIR=${CMAKE_BINARY_DIR}/device_plugin_example
+                 -DDEVICE_CHECK=$<TARGET_FILE:teleop_device_check>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/device_plugin_example/out_of_tree_test.cmake)
+set_tests_properties(DevicePlugin.OutOfTreeBuild PROPERTIES TIMEOUT 120
+                     FIXTURES_SETUP device_plugin_example)
+if(TELEOP_BUILD_DDS)
+  # master_node driven by that plugin over DDS, closed by proxy_node (private network namespace).
+  add_test(NAME DevicePlugin.DrivesMasterNode
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/device_plugin_example/drive_master_test.sh
+                   ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/device_plugin_example)
+  set_tests_properties(DevicePlugin.DrivesMasterNode PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE
+                       LABELS integration FIXTURES_REQUIRED device_plugin_example)
+endif()
+
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
