@@ -1,13 +1,13 @@
 #include "master_node.hpp"
 
-#include <teleop/core/master_plant.hpp>
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
-#include <teleop/sim/operator.hpp>
+#include <teleop/device/make_device.hpp>
 
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -15,88 +15,130 @@
 #include <thread>
 #include <utility>
 
-// Defined by the allocation counter of bench/ when it is preloaded (LD_PRELOAD): heap allocations
-// made so far by the calling thread. Absent otherwise (weak: the address is null).
-extern "C" unsigned long long teleop_alloc_thread_count() __attribute__((weak));
-
 namespace teleop::master_node {
 
 using teleop_msgs::msg::ForceCommand;
 using teleop_msgs::msg::MasterState;
 
-CommandVerdict CommandFilter::Check(const ForceCommand& cmd, std::int64_t now_ns) noexcept {
-  if (!dds::AllFinite(cmd.force())) return CommandVerdict::kNonFinite;
-  const std::int64_t age = now_ns - cmd.stamp_ns();
-  if (age > stale_ns_ || age < -stale_ns_) return CommandVerdict::kStale;
-  if (cmd.source_id() != source_) {
-    const bool current_alive = has_valid_ && now_ns - last_valid_ns_ < watchdog_ns_;
-    if (current_alive) return CommandVerdict::kForeign;
-    source_ = cmd.source_id();
-    last_seq_ = 0;
+static_assert(static_cast<int>(core::MasterSafetyStatus::kWaitingForCommand) ==
+                      static_cast<int>(dds::MasterStatus::kWaitingForCommand) &&
+                  static_cast<int>(core::MasterSafetyStatus::kCommanded) ==
+                      static_cast<int>(dds::MasterStatus::kCommanded) &&
+                  static_cast<int>(core::MasterSafetyStatus::kWatchdogFading) ==
+                      static_cast<int>(dds::MasterStatus::kWatchdogFading) &&
+                  static_cast<int>(core::MasterSafetyStatus::kWatchdogZero) ==
+                      static_cast<int>(dds::MasterStatus::kWatchdogZero),
+              "MasterState.status carries core::MasterSafetyStatus");
+
+namespace {
+constexpr std::uint8_t kAdmitAll = 1u, kAdmitSource = 2u, kAdmitCandidate = 4u;
+
+core::MasterCommand ToCore(const ForceCommand& cmd, std::int64_t rx_ns) noexcept {
+  core::MasterCommand c;
+  c.force = dds::ToVec3(cmd.force());
+  c.seq = cmd.seq();
+  c.stamp_ns = cmd.stamp_ns();
+  c.source_id = cmd.source_id();
+  c.arrival_ns = rx_ns;
+  return c;
+}
+}  // namespace
+
+core::MasterSafetyParams SafetyParams(const config::MasterNodeConfig& m, double device_max_force) {
+  core::MasterSafetyParams p;
+  p.watchdog_ms = m.watchdog_ms;
+  p.fade_ms = m.fade_ms;
+  p.force_limit = std::min(m.force_limit, device_max_force);
+  p.stale_ms = m.stale_ms;
+  p.adoption_ms = m.adoption_ms;
+  p.resume_ramp_ms = m.resume_ramp_ms;
+  const core::ProblemList problems = p.Validate();
+  if (!problems.empty()) {
+    std::string message;
+    for (const auto& problem : problems.problems()) {
+      message += (message.empty() ? "master." : "\nmaster.") + problem;
+    }
+    throw config::ConfigError(message);
   }
-  if (cmd.seq() <= last_seq_) return CommandVerdict::kOutOfOrder;
-  last_seq_ = cmd.seq();
-  last_valid_ns_ = now_ns;
-  has_valid_ = true;
-  return CommandVerdict::kAccepted;
+  return p;
 }
 
 MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
     : context_(context), config_(context.config), stats_options_(std::move(stats)) {
-  const auto& m = config_.master;
-  if (m.device != "simulated") {
-    throw config::ConfigError("master.device: expected 'simulated' (the only device so far), found '" +
-                              m.device + "'");
-  }
+  device_ = device::MakeDevice(config_, context.config_path);
+  safety_params_ = SafetyParams(config_.master, device_->Limits().max_force);
+  spdlog::info("device: {} (force limit {} N)", device_->Name(), safety_params_.force_limit);
   participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_master");
   state_writer_ = participant_->MakeWriter<MasterState>();
   command_reader_ = participant_->MakeReader<ForceCommand>(
-      [this](const ForceCommand& cmd) { commands_.Push({cmd, dds::MonotonicNs()}); });
+      [this](const ForceCommand& cmd) { OnCommand(cmd); });
 }
 
 MasterNode::~MasterNode() {
   command_reader_.reset();
   state_writer_.reset();
   participant_.reset();
+  if (device_) device_->WriteForce(core::Vec3::Zero(), 0);
+}
+
+// DDS listener thread: the cheap pre-filter, then a copy into the ring. Never blocks.
+void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
+  const std::int64_t rx = dds::MonotonicNs();
+  core::MasterAdmission a;
+  const std::uint8_t flags = admission_flags_.load(std::memory_order_acquire);
+  const std::uint64_t ids = admitted_ids_.load(std::memory_order_acquire);
+  a.all = (flags & kAdmitAll) != 0u;
+  a.has_source = (flags & kAdmitSource) != 0u;
+  a.has_candidate = (flags & kAdmitCandidate) != 0u;
+  a.source_id = static_cast<std::uint32_t>(ids >> 32);
+  a.candidate_id = static_cast<std::uint32_t>(ids);
+  switch (core::PrefilterMasterCommand(safety_params_, a, ToCore(cmd, rx), rx)) {
+    case core::MasterCommandVerdict::kNonFinite:
+      counters_.pre_non_finite.fetch_add(1, std::memory_order_relaxed);
+      return;
+    case core::MasterCommandVerdict::kStale:
+      counters_.pre_stale.fetch_add(1, std::memory_order_relaxed);
+      return;
+    case core::MasterCommandVerdict::kForeign:
+      counters_.pre_foreign.fetch_add(1, std::memory_order_relaxed);
+      return;
+    default: break;
+  }
+  commands_.Push({cmd, rx});
+}
+
+void MasterNode::PublishAdmission(const core::MasterAdmission& a) noexcept {
+  const std::uint8_t flags = static_cast<std::uint8_t>((a.all ? kAdmitAll : 0u) |
+                                                       (a.has_source ? kAdmitSource : 0u) |
+                                                       (a.has_candidate ? kAdmitCandidate : 0u));
+  admitted_ids_.store((static_cast<std::uint64_t>(a.source_id) << 32) | a.candidate_id,
+                      std::memory_order_release);
+  admission_flags_.store(flags, std::memory_order_release);
 }
 
 void MasterNode::Report(bool final_report) {
   const auto level = final_report ? spdlog::level::info : spdlog::level::debug;
   spdlog::log(level,
-              "cycles {} overruns {} accepted {} rejected: non-finite {} out-of-order {} stale {} "
-              "foreign {}; watchdog trips {} saturations {} ring drops {}",
+              "cycles {} overruns {} accepted {} rejected: non-finite {} out-of-order {} "
+              "seq-jump {} stale {} foreign {}; watchdog trips {} saturations {} device errors {} "
+              "ring drops {}",
               counters_.cycles.load(), counters_.overruns.load(), counters_.accepted.load(),
-              counters_.non_finite.load(), counters_.out_of_order.load(), counters_.stale.load(),
-              counters_.foreign.load(), counters_.watchdog_trips.load(),
-              counters_.saturations.load(), commands_.dropped());
+              counters_.non_finite.load(), counters_.out_of_order.load(),
+              counters_.seq_jumps.load(), counters_.stale.load(), counters_.foreign.load(),
+              counters_.watchdog_trips.load(), counters_.saturations.load(),
+              counters_.device_errors.load(), commands_.dropped());
 }
-
-namespace {
-std::int64_t ThreadCpuNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-long long ThreadAllocations() noexcept {
-  return teleop_alloc_thread_count != nullptr
-             ? static_cast<long long>(teleop_alloc_thread_count())
-             : -1;
-}
-}  // namespace
 
 int MasterNode::Run() {
   const auto& m = config_.master;
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / m.rate_hz));
-  const std::int64_t watchdog_ns = static_cast<std::int64_t>(m.watchdog_ms * 1e6);
-  const double fade_s = m.fade_ms * 1e-3;
 
   // Everything the loop uses is built here, before the first deadline.
-  std::shared_ptr<const core::GuidanceField> path;
-  if (config_.op.type == "tracking") path = config::BuildGuidanceField(config_.trajectory);
-  sim::ScriptedOperator hand(config_.op, path);
-  core::MasterPlantState plant;
-  plant.position = config_.initial_master_position;
-  CommandFilter filter(m.stale_ms, m.watchdog_ms);
+  core::MasterSafetyState safety;
+  std::unique_ptr<bench::LoopProbe> probe;
+  if (!stats_options_.json_path.empty()) {
+    probe = std::make_unique<bench::LoopProbe>(stats_options_, "master_node", m.rate_hz);
+  }
   const std::uint32_t source_id = dds::NewSourceId();
 
   // Reporter: logs events counted by the loop, so the loop never logs.
@@ -105,6 +147,7 @@ int MasterNode::Run() {
   bool report_done = false;
   std::thread reporter([&] {
     std::uint8_t status_seen = 255;
+    std::uint32_t source_seen = 0, candidate_seen = 0;
     int ticks = 0;
     std::unique_lock<std::mutex> lock(report_mutex);
     while (!report_cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return report_done; })) {
@@ -118,179 +161,118 @@ int MasterNode::Run() {
           spdlog::info("status: {}", dds::ToString(status));
         }
       }
+      const std::uint32_t candidate = counters_.candidate.load();
+      if (candidate != candidate_seen && candidate != 0) {
+        spdlog::warn("command source {:#010x} on adoption trial ({} ms of consistent commands "
+                     "needed)", candidate, m.adoption_ms);
+      }
+      candidate_seen = candidate;
+      const std::uint32_t source = counters_.source.load();
+      if (source != source_seen) {
+        spdlog::info("command source {:#010x} adopted", source);
+        source_seen = source;
+      }
       if (++ticks % 50 == 0) Report(false);
     }
   });
 
-  // Benchmark measurement (--stats-json): sized here, O(1) and allocation-free in the loop.
-  enum class StatsPhase { kOff, kWarmup, kMeasuring, kDraining, kDone };
-  const bool stats_on = !stats_options_.json_path.empty();
-  StatsPhase phase = stats_on ? StatsPhase::kWarmup : StatsPhase::kOff;
-  bench::RoundTripTracker round_trips;
-  bench::WakeupTracker wakeups;
-  bench::LoopReport report;
-  std::uint64_t phase_cycles = 0;
-  std::int64_t window_start_ns = 0, window_cpu_ns = 0;
-  long long window_allocations = -1;
-  if (stats_on) {
-    round_trips.Reserve(stats_options_.cycles + 16);
-    wakeups.Reserve(stats_options_.cycles + 16);
-  }
-
   MasterState msg;
   ArrivedCommand arrived;
-  const ForceCommand& cmd = arrived.cmd;
-  core::Vec3 commanded = core::Vec3::Zero();  // Latest valid command, N.
-  core::Vec3 fade_from = core::Vec3::Zero();  // Force when the watchdog tripped, N.
-  bool tripped = false;
+  std::array<core::MasterCommand, kRing> batch;
+  std::array<std::int64_t, kRing> echoed_stamp{};  // master_stamp_ns of each command in `batch`.
+  device::DeviceState state;
+  bool engaged = false;  // A source was adopted: the device's operator clock runs.
   std::uint64_t seq = 0;
-  std::uint64_t last_command_seq = 0;
   std::int64_t round_trip_ns = 0;
-  std::uint32_t non_finite = 0, out_of_order = 0, stale = 0, foreign = 0, trips = 0;
-  std::uint64_t accepted = 0;
-  // The simulated device evolves in real time: each cycle first advances it over the time that
-  // really passed since the previous cycle under the force rendered then, so its physics agree
-  // with the stamps the proxy integrates by (docs/dds.md).
-  bool closed = false;               // A valid command has arrived: the operator's clock runs.
-  std::int64_t closed_at_ns = 0;     // Stamp of the first cycle with a valid command.
-  std::int64_t previous_ns = 0;      // Stamp of the previous cycle.
-  core::Vec3 previous_total = core::Vec3::Zero();  // Rendered + hand force over that interval, N.
-  constexpr double kMaxPlantStep = 0.1;  // s: a longer stall is integrated as this long.
+  std::uint32_t device_errors = 0;
 
   std::int64_t deadline = dds::MonotonicNs();
   for (std::uint64_t k = 0;; ++k) {
     const std::int64_t now = dds::MonotonicNs();
-    if (context_.ShouldStop(now) || phase == StatsPhase::kDone) break;
-    if (phase == StatsPhase::kMeasuring) wakeups.Add(now - deadline, period_ns);
-    if (closed) {
-      const double elapsed =
-          std::clamp(static_cast<double>(now - previous_ns) * 1e-9, 0.0, kMaxPlantStep);
-      core::StepMasterPlant(config_.master_plant, plant, previous_total, elapsed);
-    }
+    if (context_.ShouldStop(now) || (probe && probe->Done())) break;
+    if (probe) probe->OnWake(now, deadline);
 
+    // Take: the device at t_k, the commands that arrived since the last cycle.
+    const device::DeviceResult read = device_->Read(now, state);
+    std::size_t n = 0;
     while (commands_.Pop(arrived)) {
-      switch (filter.Check(cmd, now)) {
-        case CommandVerdict::kAccepted:
-          commanded = dds::ToVec3(cmd.force());
-          last_command_seq = cmd.seq();
-          round_trip_ns = arrived.rx_ns - cmd.master_stamp_ns();
-          if (phase != StatsPhase::kOff) round_trips.OnAnswer(cmd.master_seq(), arrived.rx_ns);
-          ++accepted;
-          tripped = false;
-          break;
-        case CommandVerdict::kNonFinite: ++non_finite; break;
-        case CommandVerdict::kStale: ++stale; break;
-        case CommandVerdict::kForeign: ++foreign; break;
-        case CommandVerdict::kOutOfOrder: ++out_of_order; break;
-      }
+      if (probe) probe->OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
+      echoed_stamp[n] = arrived.cmd.master_stamp_ns();
+      batch[n++] = ToCore(arrived.cmd, arrived.rx_ns);
     }
 
-    // Watchdog and fade.
-    core::Vec3 force = core::Vec3::Zero();
-    dds::MasterStatus status = dds::MasterStatus::kWaitingForCommand;
-    if (filter.has_valid()) {
-      const std::int64_t silent = now - filter.last_valid_ns();
-      if (silent <= watchdog_ns) {
-        force = commanded;
-        status = dds::MasterStatus::kCommanded;
-      } else {
-        if (!tripped) {
-          tripped = true;
-          fade_from = commanded;
-          ++trips;
-        }
-        const double into_fade = static_cast<double>(silent - watchdog_ns) * 1e-9;
-        const double factor = fade_s > 0.0 ? std::max(0.0, 1.0 - into_fade / fade_s) : 0.0;
-        force = factor * fade_from;
-        status = factor > 0.0 ? dds::MasterStatus::kWatchdogFading : dds::MasterStatus::kWatchdogZero;
-      }
+    // Step: every command rule.
+    const core::MasterSafetyOutput out =
+        core::StepMasterSafety(safety_params_, safety, batch.data(), n, now);
+    PublishAdmission(out.admission);
+    if (out.accepted_index >= 0) {
+      const auto i = static_cast<std::size_t>(out.accepted_index);
+      round_trip_ns = batch[i].arrival_ns - echoed_stamp[i];
     }
-    // Saturation to the device's limit (NaN cannot get here: the filter rejected it).
-    const double norm = force.norm();
-    const bool saturated = norm > m.force_limit;
-    if (saturated) {
-      force *= m.force_limit / norm;
-      counters_.saturations.fetch_add(1, std::memory_order_relaxed);
+    engaged = engaged || out.source_id != 0;
+
+    // Write: the force to the device (zero while the device reports an error).
+    const bool device_ok = read == device::DeviceResult::kOk;
+    const core::Vec3 force = device_ok ? out.force : core::Vec3::Zero();
+    if (!device_ok ||
+        device_->WriteForce(force, engaged ? device::kEngaged : 0u) != device::DeviceResult::kOk) {
+      ++device_errors;
     }
 
-    // The hand at t_k; the operator's clock starts when the loop closes, so a run is reproducible
-    // whatever discovery took (the simulated device holds still until then).
-    if (!closed && filter.has_valid()) {
-      closed = true;
-      closed_at_ns = now;
-    }
-    core::Vec3 hand_force = core::Vec3::Zero();
-    std::uint32_t buttons = 0;
-    if (closed) {
-      sim::OperatorInput in;
-      in.time = static_cast<double>(now - closed_at_ns) * 1e-9;
-      in.master_position = plant.position;
-      in.master_velocity = plant.velocity;
-      hand_force = hand.HandForce(in);
-      buttons = hand.Buttons(in.time);
-    }
-    previous_total = force + hand_force;
-    previous_ns = now;
-
-    // Publish the state at t_k; the device advances under `force` until the next cycle.
+    // Publish the state at t_k; the device renders `force` until the next cycle.
+    const core::MasterSafetyCounters& c = safety.counters;
+    const std::uint32_t non_finite = c.non_finite + counters_.pre_non_finite.load(std::memory_order_relaxed);
+    const std::uint32_t stale = c.stale + counters_.pre_stale.load(std::memory_order_relaxed);
+    const std::uint32_t foreign = c.foreign + counters_.pre_foreign.load(std::memory_order_relaxed);
     msg.seq(++seq);
     msg.stamp_ns(now);
     msg.source_id(source_id);
-    dds::FromVec3(plant.position, msg.position());
-    dds::FromVec3(plant.velocity, msg.velocity());
+    dds::FromVec3(state.position, msg.position());
+    dds::FromVec3(state.velocity, msg.velocity());
     dds::FromVec3(force, msg.applied_force());
-    dds::FromVec3(hand_force, msg.hand_force());
-    msg.status(static_cast<std::uint8_t>(status));
-    msg.buttons(buttons);
-    msg.force_saturated(saturated);
-    msg.last_command_seq(last_command_seq);
+    dds::FromVec3(state.hand_force, msg.hand_force());
+    msg.status(static_cast<std::uint8_t>(out.status));
+    msg.buttons(state.buttons);
+    msg.force_saturated(out.saturated);
+    msg.last_command_seq(out.last_command_seq);
     msg.round_trip_ns(round_trip_ns);
-    msg.commands_accepted(static_cast<std::uint32_t>(accepted));
+    msg.commands_accepted(static_cast<std::uint32_t>(c.accepted));
     msg.rejected_non_finite(non_finite);
-    msg.rejected_out_of_order(out_of_order);
+    msg.rejected_out_of_order(c.out_of_order);
     msg.rejected_stale(stale);
     msg.rejected_foreign(foreign);
-    msg.watchdog_trips(trips);
-    if (phase != StatsPhase::kOff) {
-      round_trips.OnPublish(seq, dds::MonotonicNs(), phase == StatsPhase::kMeasuring);
-    }
+    msg.watchdog_trips(c.watchdog_trips);
+    msg.command_source_id(out.source_id);
+    msg.candidate_source_id(out.candidate_id);
+    msg.adopting(out.adopting);
+    msg.resuming(out.ramping);
+    msg.rejected_seq_jump(c.seq_jumps);
+    msg.source_adoptions(c.adoptions);
+    msg.adoption_aborts(c.adoption_aborts);
+    msg.commands_superseded(static_cast<std::uint32_t>(c.superseded));
+    msg.device_errors(device_errors);
+    if (probe) probe->OnPublish(seq, engaged, counters_.overruns.load(std::memory_order_relaxed));
     state_writer_->Write(msg);
 
     counters_.cycles.store(k + 1, std::memory_order_relaxed);
-    counters_.accepted.store(accepted, std::memory_order_relaxed);
+    counters_.accepted.store(c.accepted, std::memory_order_relaxed);
     counters_.non_finite.store(non_finite, std::memory_order_relaxed);
-    counters_.out_of_order.store(out_of_order, std::memory_order_relaxed);
+    counters_.out_of_order.store(c.out_of_order, std::memory_order_relaxed);
+    counters_.seq_jumps.store(c.seq_jumps, std::memory_order_relaxed);
     counters_.stale.store(stale, std::memory_order_relaxed);
     counters_.foreign.store(foreign, std::memory_order_relaxed);
-    counters_.watchdog_trips.store(trips, std::memory_order_relaxed);
-    counters_.status.store(static_cast<std::uint8_t>(status), std::memory_order_relaxed);
-
-    // Measurement phases: warm-up once the loop is closed, the measured cycles, then a drain
-    // for the answers still in flight.
-    if (phase == StatsPhase::kWarmup && closed && ++phase_cycles >= stats_options_.warmup_cycles) {
-      phase = StatsPhase::kMeasuring;
-      phase_cycles = 0;
-      report.overruns = counters_.overruns.load(std::memory_order_relaxed);
-      window_start_ns = dds::MonotonicNs();
-      window_cpu_ns = ThreadCpuNs();
-      window_allocations = ThreadAllocations();
-    } else if (phase == StatsPhase::kMeasuring && ++phase_cycles >= stats_options_.cycles) {
-      phase = StatsPhase::kDraining;
-      report.cycles = phase_cycles;
-      phase_cycles = 0;
-      report.wall_ns = dds::MonotonicNs() - window_start_ns;
-      report.cpu_ns = ThreadCpuNs() - window_cpu_ns;
-      if (window_allocations >= 0) report.loop_allocations = ThreadAllocations() - window_allocations;
-      report.overruns = counters_.overruns.load(std::memory_order_relaxed) - report.overruns;
-    } else if (phase == StatsPhase::kDraining && ++phase_cycles >= stats_options_.drain_cycles) {
-      phase = StatsPhase::kDone;
-      report.complete = true;
-    }
+    counters_.watchdog_trips.store(c.watchdog_trips, std::memory_order_relaxed);
+    counters_.saturations.store(c.saturations, std::memory_order_relaxed);
+    counters_.device_errors.store(device_errors, std::memory_order_relaxed);
+    counters_.source.store(out.source_id, std::memory_order_relaxed);
+    counters_.candidate.store(out.candidate_id, std::memory_order_relaxed);
+    counters_.status.store(static_cast<std::uint8_t>(out.status), std::memory_order_relaxed);
 
     if (dds::WaitForNextPeriod(deadline, period_ns)) {
       counters_.overruns.fetch_add(1, std::memory_order_relaxed);
     }
   }
+  device_->WriteForce(core::Vec3::Zero(), 0);
 
   {
     std::lock_guard<std::mutex> lock(report_mutex);
@@ -299,23 +281,17 @@ int MasterNode::Run() {
   report_cv.notify_all();
   reporter.join();
   Report(true);
-  if (stats_on) {
-    if (phase == StatsPhase::kMeasuring) {  // Stopped early: report what was measured.
-      report.cycles = phase_cycles;
-      report.wall_ns = dds::MonotonicNs() - window_start_ns;
-      report.cpu_ns = ThreadCpuNs() - window_cpu_ns;
-      report.overruns = counters_.overruns.load() - report.overruns;
-    }
-    report.program = "master_node";
-    report.rate_hz = m.rate_hz;
-    round_trips.Finish();
-    if (!bench::WriteJson(stats_options_.json_path, report, round_trips, wakeups)) {
+  if (device_errors > 0) {
+    spdlog::error("device {}: {} failed calls, last: {}", device_->Name(), device_errors,
+                  device_->LastError());
+  }
+  if (probe) {
+    std::string summary;
+    if (!probe->Finish(counters_.overruns.load(), summary)) {
       spdlog::error("cannot write the statistics to {}", stats_options_.json_path);
       return 1;
     }
-    const auto rt = round_trips.round_trips().Summarise();
-    spdlog::info("stats: {} cycles, round trip p50 {} us p99 {} us, {} lost -> {}", report.cycles,
-                 rt.p50 / 1000, rt.p99 / 1000, round_trips.lost(), stats_options_.json_path);
+    spdlog::info("stats: {}", summary);
   }
   return 0;
 }

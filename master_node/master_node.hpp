@@ -1,19 +1,23 @@
 #pragma once
-// The master node: a haptic device (simulated by default: the plant of eq. 10 pushed by a scripted
-// operator) run at master.rate_hz on absolute deadlines.
+// The master node: a haptic device (device/: simulated, replay or a plugin, chosen by
+// master.device) run at master.rate_hz on absolute deadlines. Run() is take -> Step -> write:
+// read the device, take the commands that arrived, step MasterSafety (core/master_safety.hpp:
+// every decision about commands), write the force to the device, publish MasterState.
 //
 // Real-time contract of one cycle (budget: the period, 1 ms at 1 kHz; measured use ~20 us):
-//   drain the command ring, validate each command (NaN/Inf, stale, out-of-order, foreign source),
-//   watchdog and fade, saturation, operator + plant step, publish the state.
-// Nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
-// and logged by the reporter thread.
+// nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
+// and logged by the reporter thread. The DDS callback pre-filters commands (non-finite, stale,
+// foreign source) before they take ring space, so a flood cannot crowd out the live source.
+// Measurement (--stats-json) is an optional LoopProbe (loop_probe.hpp), null when off.
 
-#include "loop_stats.hpp"
+#include "loop_probe.hpp"
 
 #include <teleop/config/config.hpp>
+#include <teleop/core/master_safety.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/slots.hpp>
+#include <teleop/device/device.hpp>
 
 #include <atomic>
 #include <cstdint>
@@ -22,39 +26,15 @@
 
 namespace teleop::master_node {
 
-/// Outcome of validating one force command.
-enum class CommandVerdict { kAccepted, kNonFinite, kStale, kForeign, kOutOfOrder };
-
-/// The command filter of the master: pure, unit-testable, no DDS.
-class CommandFilter {
- public:
-  CommandFilter(double stale_ms, double watchdog_ms)
-      : stale_ns_(static_cast<std::int64_t>(stale_ms * 1e6)),
-        watchdog_ns_(static_cast<std::int64_t>(watchdog_ms * 1e6)) {}
-  /// `now_ns`: arrival time. A new source is adopted only once the current one has been silent
-  /// for the watchdog time (no two proxies fighting over the device).
-  CommandVerdict Check(const teleop_msgs::msg::ForceCommand& cmd, std::int64_t now_ns) noexcept;
-  std::int64_t last_valid_ns() const noexcept { return last_valid_ns_; }
-  bool has_valid() const noexcept { return has_valid_; }
-
- private:
-  std::int64_t stale_ns_, watchdog_ns_;
-  bool has_valid_ = false;
-  std::uint32_t source_ = 0;
-  std::uint64_t last_seq_ = 0;
-  std::int64_t last_valid_ns_ = 0;
-};
-
 /// Measurement for `teleop bench` (master_node --stats-json FILE): after the loop closes and
-/// `warmup_cycles` more, `cycles` cycles are measured (round trip publish -> matching command
-/// arrival, stamped in the DDS callback; wake-up lateness; lost states), answers are awaited for
-/// `drain_cycles`, then the loop ends and the report is written. Empty `json_path`: off.
-struct StatsOptions {
-  std::string json_path;
-  std::uint64_t cycles = 10000;
-  std::uint64_t warmup_cycles = 500;
-  std::uint64_t drain_cycles = 100;
-};
+/// `warmup_cycles` more, `cycles` cycles are measured, answers are awaited for `drain_cycles`,
+/// then the loop ends and the report is written. Empty `json_path`: off.
+using StatsOptions = bench::ProbeOptions;
+
+/// MasterSafety's parameters from the configuration, the force limit capped by the device's.
+/// Throws config::ConfigError naming the key.
+core::MasterSafetyParams SafetyParams(const config::MasterNodeConfig& master,
+                                      double device_max_force);
 
 class MasterNode {
  public:
@@ -66,23 +46,34 @@ class MasterNode {
  private:
   struct Counters {
     std::atomic<std::uint64_t> cycles{0}, overruns{0}, accepted{0};
-    std::atomic<std::uint32_t> non_finite{0}, out_of_order{0}, stale{0}, foreign{0};
-    std::atomic<std::uint32_t> watchdog_trips{0}, saturations{0};
+    std::atomic<std::uint32_t> non_finite{0}, out_of_order{0}, stale{0}, foreign{0}, seq_jumps{0};
+    std::atomic<std::uint32_t> watchdog_trips{0}, saturations{0}, device_errors{0};
     std::atomic<std::uint8_t> status{0};
+    std::atomic<std::uint32_t> source{0}, candidate{0};
+    // Dropped by the DDS callback's pre-filter (added to the published counters).
+    std::atomic<std::uint32_t> pre_non_finite{0}, pre_stale{0}, pre_foreign{0};
   };
   /// A force command with its arrival time (CLOCK_MONOTONIC ns, stamped in the DDS callback).
   struct ArrivedCommand {
     teleop_msgs::msg::ForceCommand cmd;
     std::int64_t rx_ns = 0;
   };
+  static constexpr std::size_t kRing = 64;
+  void OnCommand(const teleop_msgs::msg::ForceCommand& cmd) noexcept;
+  void PublishAdmission(const core::MasterAdmission& admission) noexcept;
   void Report(bool final_report);
 
   const dds::NodeContext& context_;
   const config::TeleopConfig& config_;
+  std::unique_ptr<device::Device> device_;
+  core::MasterSafetyParams safety_params_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::MasterState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ForceCommand>> command_reader_;
-  dds::SpscRing<ArrivedCommand, 64> commands_;
+  dds::SpscRing<ArrivedCommand, kRing> commands_;
+  // Who the callback admits (core::MasterAdmission, written by the loop): ids and flags.
+  std::atomic<std::uint64_t> admitted_ids_{0};
+  std::atomic<std::uint8_t> admission_flags_{1};
   StatsOptions stats_options_;
   Counters counters_;
 };
