@@ -7,9 +7,9 @@
 //   raw_pingpong --role ping ...  publishes MasterState at --rate-hz on absolute deadlines like
 //                                 master_node's loop, stamps each answer's arrival in the DDS
 //                                 callback, and writes the same statistics as
-//                                 master_node --stats-json (master_node/loop_stats.hpp).
+//                                 master_node --stats-json (the LoopProbe of master_node/loop_probe.hpp).
 // teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
-#include "loop_stats.hpp"
+#include "loop_probe.hpp"
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
@@ -23,8 +23,6 @@
 #include <cstdio>
 #include <string>
 
-extern "C" unsigned long long teleop_alloc_thread_count() __attribute__((weak));
-
 namespace {
 
 using teleop_msgs::msg::ForceCommand;
@@ -34,16 +32,6 @@ namespace bench = teleop::bench;
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnStop(int) { g_stop.store(true, std::memory_order_relaxed); }
-
-std::int64_t ThreadCpuNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-long long ThreadAllocations() noexcept {
-  return teleop_alloc_thread_count != nullptr ? static_cast<long long>(teleop_alloc_thread_count())
-                                              : -1;
-}
 
 struct Options {
   std::string role;
@@ -93,16 +81,16 @@ int RunPing(const Options& o) {
   auto reader = participant.MakeReader<ForceCommand>(
       [&ring](const ForceCommand& c) { ring.Push({c, dds::MonotonicNs()}); });
 
+  // The same probe as master_node --stats-json, at the same two points of the cycle.
+  bench::ProbeOptions options;
+  options.json_path = o.stats_json;
+  options.cycles = o.cycles;
+  options.warmup_cycles = o.warmup;
+  options.drain_cycles = o.drain;
+  bench::LoopProbe probe(options, "raw_pingpong", o.rate_hz);
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / o.rate_hz));
-  bench::RoundTripTracker round_trips;
-  bench::WakeupTracker wakeups;
-  bench::LoopReport report;
-  round_trips.Reserve(o.cycles + 16);
-  wakeups.Reserve(o.cycles + 16);
-  enum class Phase { kWaiting, kWarmup, kMeasuring, kDraining, kDone } phase = Phase::kWaiting;
-  std::uint64_t phase_cycles = 0, overruns = 0, seq = 0;
-  std::int64_t window_start = 0, window_cpu = 0;
-  long long window_allocations = -1;
+  std::uint64_t overruns = 0, seq = 0;
+  bool answered = false;  // The first answer came: the loop is closed.
   const std::uint32_t source_id = dds::NewSourceId();
   MasterState msg;
   Arrived arrived;
@@ -111,60 +99,32 @@ int RunPing(const Options& o) {
   std::int64_t deadline = start;
   while (true) {
     const std::int64_t now = dds::MonotonicNs();
-    if (TimeUp(o, start, now) || phase == Phase::kDone) break;
-    if (phase == Phase::kMeasuring) wakeups.Add(now - deadline, period_ns);
+    if (TimeUp(o, start, now) || probe.Done()) break;
+    probe.OnWake(now, deadline);
     while (ring.Pop(arrived)) {
-      round_trips.OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
-      if (phase == Phase::kWaiting) phase = Phase::kWarmup;
+      probe.OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
+      answered = true;
     }
     msg.seq(++seq);
     msg.stamp_ns(now);
     msg.source_id(source_id);
     msg.position()[0] = 1e-3 * static_cast<double>(seq % 1000);
-    round_trips.OnPublish(seq, dds::MonotonicNs(), phase == Phase::kMeasuring);
+    probe.OnPublish(seq, answered, overruns);
     writer->Write(msg);
-
-    if (phase == Phase::kWarmup && ++phase_cycles >= o.warmup) {
-      phase = Phase::kMeasuring;
-      phase_cycles = 0;
-      report.overruns = overruns;
-      window_start = dds::MonotonicNs();
-      window_cpu = ThreadCpuNs();
-      window_allocations = ThreadAllocations();
-    } else if (phase == Phase::kMeasuring && ++phase_cycles >= o.cycles) {
-      phase = Phase::kDraining;
-      report.cycles = phase_cycles;
-      phase_cycles = 0;
-      report.wall_ns = dds::MonotonicNs() - window_start;
-      report.cpu_ns = ThreadCpuNs() - window_cpu;
-      if (window_allocations >= 0) report.loop_allocations = ThreadAllocations() - window_allocations;
-      report.overruns = overruns - report.overruns;
-    } else if (phase == Phase::kDraining && ++phase_cycles >= o.drain) {
-      phase = Phase::kDone;
-      report.complete = true;
-    }
-
     if (dds::WaitForNextPeriod(deadline, period_ns)) ++overruns;
   }
-  if (phase == Phase::kMeasuring) {
-    report.cycles = phase_cycles;
-    report.wall_ns = dds::MonotonicNs() - window_start;
-    report.cpu_ns = ThreadCpuNs() - window_cpu;
-    report.overruns = overruns - report.overruns;
-  }
-  report.program = "raw_pingpong";
-  report.rate_hz = o.rate_hz;
-  round_trips.Finish();
-  const auto rt = round_trips.round_trips().Summarise();
+  std::string summary;
+  const bool written = probe.Finish(overruns, summary);
+  const auto rt = probe.round_trips().round_trips().Summarise();
   std::fprintf(stderr, "raw_pingpong ping: %llu cycles, round trip p50 %lld us p99 %lld us, %llu lost\n",
-               static_cast<unsigned long long>(report.cycles), static_cast<long long>(rt.p50 / 1000),
-               static_cast<long long>(rt.p99 / 1000),
-               static_cast<unsigned long long>(round_trips.lost()));
-  if (!o.stats_json.empty() && !bench::WriteJson(o.stats_json, report, round_trips, wakeups)) {
+               static_cast<unsigned long long>(probe.report().cycles),
+               static_cast<long long>(rt.p50 / 1000), static_cast<long long>(rt.p99 / 1000),
+               static_cast<unsigned long long>(probe.round_trips().lost()));
+  if (!written) {
     std::fprintf(stderr, "raw_pingpong: cannot write %s\n", o.stats_json.c_str());
     return 1;
   }
-  return report.complete ? 0 : 1;
+  return probe.report().complete ? 0 : 1;
 }
 
 }  // namespace
