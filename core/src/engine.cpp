@@ -28,9 +28,15 @@ void ResetEngine(EngineState& state, const Vec3& master_position, FixtureSelecti
   state.last_force.setZero();
   state.force_offset.setZero();
   state.ramp_remaining = 0.0;
+  state.continuity_pending = false;
 }
 
-void OnGuidanceChanged(EngineState& state) { state.search_globally = true; }
+void OnGuidanceChanged(EngineState& state) {
+  state.search_globally = true;
+  BeginForceContinuity(state);
+}
+
+void BeginForceContinuity(EngineState& state) noexcept { state.continuity_pending = true; }
 
 namespace {
 GuidanceSample Match(const GuidanceField& field, EngineState& state, const Vec3& x) {
@@ -123,8 +129,9 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   }
 
   // Fade out any step that the switch caused, so the force on the master stays continuous.
-  if (switching) {
+  if (switching || state.continuity_pending) {
     state.selection = selection;
+    state.continuity_pending = false;
     state.force_offset = state.last_force - force;
     state.ramp_remaining = params.switch_ramp_time;
   }

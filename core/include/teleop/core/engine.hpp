@@ -30,6 +30,7 @@ struct EngineState {
   Vec3 last_force = Vec3::Zero();      ///< Last force on the master, N.
   Vec3 force_offset = Vec3::Zero();    ///< Switching offset being faded out, N.
   double ramp_remaining = 0.0;         ///< s.
+  bool continuity_pending = false;     ///< Fade the next step's force step (BeginForceContinuity).
   /// The speed filter's blend 1 - exp(-2 pi f_c dt) (eq. 22's v_p), kept for the (f_c in Hz, dt
   /// in s) it was computed for: one expm1 per change of dt instead of one per step.
   double speed_filter_blend = 0.0;
@@ -59,8 +60,12 @@ struct EngineOutput {
 /// Puts the proxy on the master (no coupling force) and forgets the match: call when a master
 /// (re)appears so no force spike reaches the operator.
 void ResetEngine(EngineState& state, const Vec3& master_position, FixtureSelection selection);
-/// Call after the guidance field was replaced: the next match searches the whole curve.
+/// Call after the guidance field was replaced: the next match searches the whole curve, and the
+/// force step the new field causes is faded out (BeginForceContinuity).
 void OnGuidanceChanged(EngineState& state);
+/// The next step's change of force against the last step is faded out over switch_ramp_time, as
+/// for a fixture switch: the one continuity ramp for anything that changes the engine's inputs.
+void BeginForceContinuity(EngineState& state) noexcept;
 
 /// One engine step. `selection` may change between steps: the force on the master stays
 /// continuous (the proxy state carries over; any remaining step is faded out over

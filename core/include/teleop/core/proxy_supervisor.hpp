@@ -1,0 +1,148 @@
+#pragma once
+// What the proxy decides around the engine (docs/safety.md, "Proxy rules"): which master it
+// follows, when that master is lost or re-appears, which slave samples count, and the sum of the
+// live slaves' forces; then one core::StepEngine per master sample. Params / State / Step, pure:
+// no DDS, no clock (times are arguments), no allocation, no I/O. The proxy node and the lockstep
+// simulator run this same code.
+//
+// One cycle: AcceptMasterSample for every master sample taken since the last cycle, in arrival
+// order; AcceptSlaveSample for every slave sample likewise; then StepProxySupervisor once. Only the
+// newest acceptable master sample of a cycle is stepped (a backlog after a stall is dropped, not
+// replayed).
+
+#include <teleop/core/engine.hpp>
+
+#include <array>
+#include <cstdint>
+
+namespace teleop::core {
+
+/// Slots of the slave table (one per slave id).
+constexpr int kProxySlaveCapacity = 16;
+
+/// One master sample as the proxy received it.
+struct ProxyMasterSample {
+  Vec3 position = Vec3::Zero();  ///< x_m, m.
+  Vec3 velocity = Vec3::Zero();  ///< xdot_m, m/s.
+  std::uint64_t seq = 0;         ///< Master's sequence number (+1 per sample of a source).
+  std::int64_t stamp_ns = 0;     ///< Master's source time, ns (CLOCK_MONOTONIC of the host).
+  std::uint32_t source_id = 0;   ///< Random per master process.
+  std::uint32_t buttons = 0;     ///< Bit 0: clutch.
+  std::int64_t arrival_ns = 0;   ///< When the proxy took it, ns (same clock).
+};
+
+/// One slave sample as the proxy received it.
+struct ProxySlaveSample {
+  std::uint32_t slave_id = 0;         ///< `slaves[].id`.
+  std::uint32_t source_id = 0;        ///< Random per slave process.
+  Vec3 force_on_proxy = Vec3::Zero();  ///< -force_scale f_slave, N.
+  std::int64_t arrival_ns = 0;        ///< When the proxy received it, ns.
+};
+
+struct ProxySupervisorParams {
+  EngineParams engine;
+  /// No sample of the followed master for this long (arrival), or a gap this long between the
+  /// stamps of two of its samples: the master is lost; its next sample re-initialises the proxy at
+  /// its position. Another source is adopted only after the followed one was silent this long. s.
+  double master_timeout = 0.05;
+  /// A slave silent for this long leaves the sum; another process with its id is adopted. s.
+  double slave_timeout = 0.05;
+  /// dt of the first step after a (re)initialisation: the master's nominal period, s.
+  double nominal_dt = 0.001;
+  ProblemList Validate() const;
+};
+
+/// Numeric codes are those of the wire (dds::ProxyStatus).
+enum class ProxyTracking : std::uint8_t {
+  kWaitingForMaster = 0,
+  kTracking = 1,    ///< Stepping the engine on the followed master's samples.
+  kMasterLost = 2,  ///< The followed master is silent: no commands.
+};
+
+/// One slot of the slave table.
+struct ProxySlaveSlot {
+  std::uint32_t slave_id = 0;
+  std::uint32_t source_id = 0;       ///< Process currently owning the id.
+  std::int64_t arrival_ns = 0;       ///< Its last accepted sample, ns.
+  Vec3 force_on_proxy = Vec3::Zero();  ///< N.
+  bool live = false;                 ///< Heard within slave_timeout at the last step.
+};
+
+struct ProxySupervisorState {
+  EngineState engine;
+  ProxyTracking tracking = ProxyTracking::kWaitingForMaster;
+
+  // The followed master (source_id 0: none yet).
+  std::uint32_t master_source = 0;
+  std::uint64_t master_seq = 0;        ///< Last stepped sample.
+  std::int64_t master_stamp_ns = 0;    ///< Its stamp.
+  std::int64_t master_arrival_ns = 0;  ///< Its arrival.
+  std::uint32_t master_buttons = 0;    ///< Of the last stepped sample; 0 once lost.
+  /// The newest acceptable sample of this cycle, not stepped yet.
+  bool pending = false;
+  ProxyMasterSample pending_sample;
+
+  // Another source on the master topic while the followed one is alive (ignored).
+  std::uint32_t second_master_source = 0;      ///< The last one heard (0: none ever).
+  std::int64_t second_master_arrival_ns = 0;   ///< Its last sample, ns.
+  bool second_master = false;  ///< One was heard within master_timeout (as of the last step).
+
+  // Slaves.
+  std::array<ProxySlaveSlot, kProxySlaveCapacity> slaves{};
+  int slaves_used = 0;
+  Vec3 slave_force = Vec3::Zero();  ///< Sum of the live slaves' force_on_proxy, N.
+  std::uint8_t slaves_active = 0;   ///< Heard within slave_timeout.
+  std::uint8_t slaves_lost = 0;     ///< Heard before, silent longer.
+
+  // Last step, for reports between steps.
+  EngineOutput last_output;
+  Vec3 force_on_master = Vec3::Zero();  ///< Last force commanded, N; zero once the master is lost.
+
+  // Counters since start.
+  std::uint64_t steps = 0;
+  std::uint32_t master_resets = 0;         ///< (Re)initialisations at a master's position.
+  std::uint32_t master_losses = 0;
+  std::uint32_t master_non_finite = 0;     ///< Samples with a non-finite position or velocity.
+  std::uint32_t master_foreign = 0;        ///< Samples of another source, ignored.
+  std::uint32_t master_duplicates = 0;     ///< Repeated, reordered or unstamped-forward samples.
+  std::uint32_t master_backlog_dropped = 0;  ///< Superseded by a newer one in the same cycle.
+  std::uint32_t slaves_rejected = 0;  ///< Non-finite force, table full, second process per id.
+  std::uint32_t slave_losses = 0;     ///< Times a live slave went silent.
+};
+
+struct ProxySupervisorOutput {
+  /// True: a master sample was stepped; send force_on_master as the answer to it.
+  bool command = false;
+  Vec3 force_on_master = Vec3::Zero();  ///< f_cm, N.
+  std::uint64_t master_seq = 0;         ///< The sample answered.
+  std::int64_t master_stamp_ns = 0;
+  bool reinitialised = false;  ///< This step re-initialised the proxy at the master.
+  bool master_lost = false;    ///< The followed master was declared lost in this step.
+};
+
+/// Classifies one master sample: rejected (non-finite), ignored (another source while the
+/// followed master is tracked; a repeated or older seq of it), or kept as the cycle's newest
+/// (a sample it supersedes counts as backlog dropped). Returns true if kept.
+bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept;
+
+/// Enters one slave sample into the table: rejected if its force is non-finite, if the table is
+/// full, or if another process with the same id was heard within slave_timeout (a restarted slave
+/// is adopted once the old process is silent). Returns true if accepted.
+bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                       const ProxySlaveSample& sample) noexcept;
+
+/// The cycle's step at time `now_ns`: updates slave liveness and the sum; steps the engine on the
+/// pending master sample, re-initialising at the master (ResetEngine) when it is the first, comes
+/// from a newly adopted source, or follows a gap > master_timeout (a stall); dt is the stamp
+/// difference (clamped once, by the engine's max_step). Without a pending sample: declares the
+/// master lost after master_timeout (force zero, no command).
+ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
+                                          const GuidanceField& field, FixtureSelection selection,
+                                          ProxySupervisorState& state,
+                                          std::int64_t now_ns) noexcept;
+
+/// After the guidance field was replaced: global re-match, and the force step it causes is faded
+/// out by the engine over switch_ramp_time (core::OnGuidanceChanged).
+void OnProxyGuidanceChanged(ProxySupervisorState& state) noexcept;
+
+}  // namespace teleop::core

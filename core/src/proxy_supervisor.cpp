@@ -1,0 +1,193 @@
+#include <teleop/core/proxy_supervisor.hpp>
+
+#include <cmath>
+
+namespace teleop::core {
+
+namespace {
+std::int64_t ToNs(double seconds) noexcept { return static_cast<std::int64_t>(seconds * 1e9); }
+bool FiniteTime(double t) { return std::isfinite(t) && t > 0.0 && t <= 10.0; }
+}  // namespace
+
+ProblemList ProxySupervisorParams::Validate() const {
+  ProblemList problems;
+  problems.Append("engine", engine.Validate());
+  problems.Require(FiniteTime(master_timeout), "master_timeout", "a time in (0, 10] s",
+                   master_timeout);
+  problems.Require(FiniteTime(slave_timeout), "slave_timeout", "a time in (0, 10] s",
+                   slave_timeout);
+  problems.Require(std::isfinite(nominal_dt) && nominal_dt > 0.0 && nominal_dt <= 1.0,
+                   "nominal_dt", "a time in (0, 1] s", nominal_dt);
+  return problems;
+}
+
+bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept {
+  if (!sample.position.allFinite() || !sample.velocity.allFinite()) {
+    ++state.master_non_finite;
+    return false;
+  }
+  // The source this cycle follows: the tracked master, else the first candidate of the cycle.
+  const bool tracking = state.tracking == ProxyTracking::kTracking;
+  std::uint32_t followed = 0;
+  if (tracking) {
+    followed = state.master_source;
+  } else if (state.pending) {
+    followed = state.pending_sample.source_id;
+  }
+  if (followed != 0 && sample.source_id != followed) {
+    // A second master (or a foreign stream) on the topic: never re-initialises the proxy while
+    // the followed master is tracked; it is adopted only once that one was lost.
+    ++state.master_foreign;
+    state.second_master_source = sample.source_id;
+    state.second_master_arrival_ns = sample.arrival_ns;
+    return false;
+  }
+  // Order within one source: seq must rise and the stamp must advance.
+  bool have_reference = false;
+  std::uint64_t reference_seq = 0;
+  std::int64_t reference_stamp = 0;
+  if (state.pending) {
+    have_reference = true;
+    reference_seq = state.pending_sample.seq;
+    reference_stamp = state.pending_sample.stamp_ns;
+  } else if (state.master_source != 0 && sample.source_id == state.master_source) {
+    have_reference = true;
+    reference_seq = state.master_seq;
+    reference_stamp = state.master_stamp_ns;
+  }
+  if (have_reference && (sample.seq <= reference_seq || sample.stamp_ns <= reference_stamp)) {
+    ++state.master_duplicates;
+    return false;
+  }
+  if (state.pending) ++state.master_backlog_dropped;  // Newest only: stale samples not replayed.
+  state.pending_sample = sample;
+  state.pending = true;
+  return true;
+}
+
+bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                       const ProxySlaveSample& sample) noexcept {
+  if (!sample.force_on_proxy.allFinite()) {
+    ++state.slaves_rejected;
+    return false;
+  }
+  int slot = -1;
+  for (int i = 0; i < state.slaves_used; ++i) {
+    if (state.slaves[static_cast<std::size_t>(i)].slave_id == sample.slave_id) slot = i;
+  }
+  if (slot < 0) {
+    if (state.slaves_used >= kProxySlaveCapacity) {
+      ++state.slaves_rejected;  // Table full.
+      return false;
+    }
+    slot = state.slaves_used++;
+    state.slaves[static_cast<std::size_t>(slot)] = ProxySlaveSlot{};
+    state.slaves[static_cast<std::size_t>(slot)].slave_id = sample.slave_id;
+  }
+  ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(slot)];
+  // Two processes with one id: the second is ignored while the first is alive (their forces would
+  // alternate in the sum); a restarted slave is adopted once the old process is silent.
+  if (s.source_id != 0 && sample.source_id != s.source_id &&
+      sample.arrival_ns - s.arrival_ns <= ToNs(params.slave_timeout)) {
+    ++state.slaves_rejected;
+    return false;
+  }
+  s.source_id = sample.source_id;
+  s.arrival_ns = sample.arrival_ns;
+  s.force_on_proxy = sample.force_on_proxy;
+  return true;
+}
+
+namespace {
+// Sum of -force_scale f_slave over the slaves heard within slave_timeout (docs/slave.md).
+void CombineSlaves(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                   std::int64_t now_ns) noexcept {
+  const std::int64_t timeout_ns = ToNs(params.slave_timeout);
+  state.slave_force.setZero();
+  state.slaves_active = 0;
+  state.slaves_lost = 0;
+  for (int i = 0; i < state.slaves_used; ++i) {
+    ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(i)];
+    const bool live = now_ns - s.arrival_ns <= timeout_ns;
+    if (live) {
+      state.slave_force += s.force_on_proxy;
+      ++state.slaves_active;
+    } else {
+      ++state.slaves_lost;
+      if (s.live) ++state.slave_losses;
+    }
+    s.live = live;
+  }
+}
+}  // namespace
+
+ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
+                                          const GuidanceField& field, FixtureSelection selection,
+                                          ProxySupervisorState& state,
+                                          std::int64_t now_ns) noexcept {
+  ProxySupervisorOutput output;
+  const std::int64_t master_timeout_ns = ToNs(params.master_timeout);
+  CombineSlaves(params, state, now_ns);
+  state.second_master = state.second_master_source != 0 &&
+                        now_ns - state.second_master_arrival_ns <= master_timeout_ns;
+
+  if (!state.pending) {
+    if (state.tracking == ProxyTracking::kTracking &&
+        now_ns - state.master_arrival_ns > master_timeout_ns) {
+      state.tracking = ProxyTracking::kMasterLost;
+      state.force_on_master.setZero();
+      state.master_buttons = 0;
+      ++state.master_losses;
+      output.master_lost = true;
+    }
+    return output;
+  }
+
+  const ProxyMasterSample& m = state.pending_sample;
+  state.pending = false;
+  // A gap longer than the timeout (the master, the network or this process stalled) is a
+  // re-appearance: the proxy starts again at the master's newest position, no spike.
+  const bool reinitialise = state.tracking != ProxyTracking::kTracking ||
+                            m.source_id != state.master_source ||
+                            m.arrival_ns - state.master_arrival_ns > master_timeout_ns ||
+                            m.stamp_ns - state.master_stamp_ns > master_timeout_ns;
+  EngineInput input;
+  input.master_position = m.position;
+  input.master_velocity = m.velocity;
+  input.external_force = state.slave_force;
+  if (reinitialise) {
+    ResetEngine(state.engine, m.position, selection);
+    ++state.master_resets;
+    state.tracking = ProxyTracking::kTracking;
+    if (m.source_id == state.second_master_source) {
+      state.second_master_source = 0;  // The second master is the followed one now.
+      state.second_master = false;
+    }
+    state.master_source = m.source_id;
+    input.dt = params.nominal_dt;
+    output.reinitialised = true;
+  } else {
+    // The engine clamps dt to max_step: the only clamp.
+    input.dt = static_cast<double>(m.stamp_ns - state.master_stamp_ns) * 1e-9;
+  }
+  state.master_seq = m.seq;
+  state.master_stamp_ns = m.stamp_ns;
+  state.master_arrival_ns = m.arrival_ns;
+  state.master_buttons = m.buttons;
+
+  state.last_output = StepEngine(params.engine, field, selection, state.engine, input);
+  ++state.steps;
+  state.force_on_master =
+      state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();
+  output.command = true;
+  output.force_on_master = state.force_on_master;
+  output.master_seq = m.seq;
+  output.master_stamp_ns = m.stamp_ns;
+  return output;
+}
+
+void OnProxyGuidanceChanged(ProxySupervisorState& state) noexcept {
+  OnGuidanceChanged(state.engine);
+}
+
+}  // namespace teleop::core
