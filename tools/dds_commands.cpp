@@ -601,7 +601,7 @@ std::string Format(const FixtureCommand& f) {
   core::FixtureKind kind = core::FixtureKind::kPassive;
   const bool known = dds::FixtureFromCode(f.fixture(), kind);
   o << "revision " << f.revision() << " fixture " << (known ? std::string(core::ToString(kind)) : "?")
-    << " speed_guidance " << (f.speed_guidance() ? "on" : "off") << " set_gains " << f.set_gains();
+    << " speed_guidance " << (f.speed_guidance() ? "on" : "off");
   return o.str();
 }
 std::string Format(const Trajectory& t) {
@@ -695,7 +695,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                                   *kind + "'");
       }
       selection.speed_guidance = *speed == "on";
-      const auto msg = dds::ToMessage(selection, nullptr, static_cast<unsigned long long>(dds::MonotonicNs()));
+      const auto msg = dds::ToMessage(selection, static_cast<unsigned long long>(dds::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "fixture command", 5.0);
     });
   }

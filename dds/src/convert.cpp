@@ -87,52 +87,22 @@ std::string FromMessage(const teleop_msgs::msg::Trajectory& m, config::Trajector
 }
 
 teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selection,
-                                           const core::EngineParams* gains,
                                            unsigned long long revision) {
   teleop_msgs::msg::FixtureCommand m;
   m.revision(revision);
   m.fixture(FixtureCode(selection.kind));
   m.speed_guidance(selection.speed_guidance);
-  m.set_gains(gains != nullptr);
-  if (gains != nullptr) {
-    m.coupling_stiffness(gains->coupling.stiffness);
-    m.coupling_damping(gains->coupling.damping);
-    m.velocity_scale(gains->admittance.velocity_scale);
-    m.speed_gain(gains->admittance.speed_gain);
-    m.velocity_gain(gains->active.velocity_gain);
-    m.direction_force(gains->active.direction_force);
-    m.preferred_gain(gains->passive.preferred_gain);
-    m.attenuation(gains->passive.attenuation);
-  }
   return m;
 }
 
 std::string FromMessage(const teleop_msgs::msg::FixtureCommand& m,
-                        core::FixtureSelection& selection, core::EngineParams& params) {
+                        core::FixtureSelection& selection) {
   core::FixtureSelection s;
   if (!FixtureFromCode(m.fixture(), s.kind)) {
     return "fixture/command: unknown fixture code " + std::to_string(m.fixture());
   }
   s.speed_guidance = m.speed_guidance();
-  core::EngineParams p = params;
-  if (m.set_gains()) {
-    p.coupling.stiffness = m.coupling_stiffness();
-    p.coupling.damping = m.coupling_damping();
-    p.admittance.velocity_scale = m.velocity_scale();
-    p.admittance.speed_gain = m.speed_gain();
-    p.active.velocity_gain = m.velocity_gain();
-    p.active.direction_force = m.direction_force();
-    p.passive.preferred_gain = m.preferred_gain();
-    p.passive.attenuation = m.attenuation();
-    const core::ProblemList problems = p.Validate();
-    if (!problems.empty()) {
-      std::string text = "fixture/command: invalid gains:";
-      for (const std::string& problem : problems.problems()) text += " " + problem + ";";
-      return text;
-    }
-  }
   selection = s;
-  params = p;
   return "";
 }
 

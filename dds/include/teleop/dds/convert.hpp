@@ -30,13 +30,12 @@ teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& trajector
 /// Returns "" or a message naming the malformed field.
 std::string FromMessage(const teleop_msgs::msg::Trajectory& msg, config::TrajectoryConfig& out);
 
-/// Fixture selection (+ optional gains) -> message.
+/// Fixture selection -> message.
 teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selection,
-                                           const core::EngineParams* gains,
                                            unsigned long long revision);
-/// Applies a fixture command: selection, and gains onto a copy of `params` if set_gains.
-/// Returns "" or what is wrong (unknown fixture, invalid gains); outputs untouched then.
+/// Message -> fixture selection. Returns "" or what is wrong (unknown fixture code); `selection`
+/// untouched then.
 std::string FromMessage(const teleop_msgs::msg::FixtureCommand& msg,
-                        core::FixtureSelection& selection, core::EngineParams& params);
+                        core::FixtureSelection& selection);
 
 }  // namespace teleop::dds
