@@ -42,7 +42,9 @@ bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sa
     state.second_master_arrival_ns = sample.arrival_ns;
     return false;
   }
-  // Order within one source: seq must rise and the stamp must advance.
+  // Order within one source: seq must rise and the stamp must advance. Against the last stepped
+  // sample only while tracking: once lost, the followed source starts afresh, so a spoofed seq or
+  // stamp far ahead locks the real stream out for one timeout at most.
   bool have_reference = false;
   std::uint64_t reference_seq = 0;
   std::int64_t reference_stamp = 0;
@@ -50,7 +52,7 @@ bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sa
     have_reference = true;
     reference_seq = state.pending_sample.seq;
     reference_stamp = state.pending_sample.stamp_ns;
-  } else if (state.master_source != 0 && sample.source_id == state.master_source) {
+  } else if (tracking) {
     have_reference = true;
     reference_seq = state.master_seq;
     reference_stamp = state.master_stamp_ns;

@@ -161,6 +161,34 @@ TEST(ProxySupervisor, RepeatedReorderedAndUnadvancedSamplesAreIgnored) {
   EXPECT_EQ(state.master_resets, 1u);
 }
 
+// One sample with the followed master's source_id and a seq (and stamp) far ahead makes every real
+// sample look old: the real stream is locked out only until the master is declared lost, then it
+// re-initialises the proxy (bumpless) and is followed again.
+TEST(ProxySupervisor, ASeqFarAheadLocksTheMasterOutForOneTimeoutAtMost) {
+  const ProxySupervisorParams params = Params();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  int i = 0;
+  for (; i < 100; ++i) Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i)));
+  Cycle(params, field, state,
+        Master(kMasterA, ~std::uint64_t{0}, std::int64_t{1} << 62, Path(i)));  // Spoofed.
+  const std::int64_t spoofed_at = i * kMs;
+  std::int64_t followed_again = -1;
+  for (++i; i < 300 && followed_again < 0; ++i) {
+    const ProxySupervisorOutput out =
+        Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i)));
+    if (out.command) {
+      EXPECT_TRUE(out.reinitialised);
+      followed_again = i * kMs;
+    }
+  }
+  ASSERT_GT(followed_again, 0);
+  EXPECT_LE(followed_again - spoofed_at, 52 * kMs);
+  EXPECT_EQ(state.master_source, kMasterA);
+  // And it is tracked normally afterwards.
+  EXPECT_FALSE(Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i))).reinitialised);
+}
+
 TEST(ProxySupervisor, NonFiniteMasterSamplesAreRejectedAndCounted) {
   const ProxySupervisorParams params = Params();
   const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
