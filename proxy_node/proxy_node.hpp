@@ -1,24 +1,42 @@
 #pragma once
-// The proxy node: steps the fixture engine (core::StepEngine) once per master sample and answers
-// with the force command; publishes the proxy state for slaves and monitors.
+// The proxy node: take -> core::StepProxySupervisor -> write. Every decision (which master is
+// followed, loss and re-appearance, stalls, the slave table and its sum, the engine step) is the
+// supervisor's (core/proxy_supervisor.hpp, docs/safety.md "Proxy rules"); this file only moves
+// samples between DDS and the supervisor.
 //
-// Real-time contract per master sample (budget well under 1 ms; the engine step is ~1-5 us):
-//   take the sample, validate it, detect a (re)appearing master (ResetEngine at its position),
-//   adopt pending fixture / trajectory updates (try_lock, no allocation), sum the live slaves'
-//   forces (kMaxSlaves try_lock slots), step the engine, write the command and the state. Trajectories are parsed and their guidance field built in the DDS
-//   listener thread, never in the loop; the replaced field is freed outside the loop.
+// Real-time contract per cycle (budget well under 1 ms; the supervisor's step is ~1-5 us): wait
+// for master samples (10 ms at most), take every one available (at most kMaxMasterDrain) and hand
+// each to the supervisor, which keeps the newest; hand it the slave samples queued by the listener
+// (a preallocated ring); adopt pending fixture / trajectory updates (try_lock, no allocation);
+// step; write the force command and the proxy state. No allocation, no logging, no blocking
+// besides the wait: a housekeeping thread logs the counted events and frees replaced fields.
+//
+// Trajectories: the listener only checks the size (kMaxTrajectoryPoints) and copies the message;
+// a worker thread at nice 19 converts it and builds the guidance field, so a large trajectory
+// never takes CPU from the loops nor holds up the DDS receive thread.
 
 #include <teleop/config/config.hpp>
+#include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/slots.hpp>
 
-#include <array>
 #include <atomic>
+#include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 namespace teleop::proxy_node {
+
+/// Largest trajectory accepted: polyline points (x y z triples) and samples of a sampled speed
+/// profile, each. 1e6 points are 24 MB on the wire; larger ones are rejected with a message naming
+/// the field, the limit and the count.
+constexpr std::size_t kMaxTrajectoryPoints = 1'000'000;
+/// Most master samples taken in one cycle (the reader keeps 16; a flood cannot hold the loop).
+constexpr int kMaxMasterDrain = 64;
 
 class ProxyNode {
  public:
@@ -29,24 +47,20 @@ class ProxyNode {
  private:
   struct FixtureUpdate {
     core::FixtureSelection selection;
-    core::EngineParams params;
     unsigned long long revision = 0;
   };
   struct TrajectoryUpdate {
     std::shared_ptr<const core::GuidanceField> field;
     unsigned long long revision = 0;
   };
-  /// A slave's latest state with its arrival time (CLOCK_MONOTONIC, ns).
-  struct SlaveSample {
-    teleop_msgs::msg::SlaveState msg;
-    std::int64_t rx_ns = 0;
-  };
   void OnSlaveState(const teleop_msgs::msg::SlaveState& msg);
   void OnFixtureCommand(const teleop_msgs::msg::FixtureCommand& msg);
   void OnTrajectory(const teleop_msgs::msg::Trajectory& msg);
+  void BuildTrajectories();  // The worker thread.
 
   const dds::NodeContext& context_;
   const config::TeleopConfig& config_;
+  const core::ProxySupervisorParams params_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::ForceCommand>> command_writer_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::ProxyState>> state_writer_;
@@ -55,26 +69,22 @@ class ProxyNode {
   std::unique_ptr<dds::Reader<teleop_msgs::msg::FixtureCommand>> fixture_reader_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::Trajectory>> trajectory_reader_;
 
-  // Listener side: newest revision seen, and the current engine parameters the fixture commands
-  // modify (listener thread only).
+  // Listener side: the newest revisions seen (listener threads only write them).
   std::atomic<unsigned long long> fixture_revision_seen_{0};
   std::atomic<unsigned long long> trajectory_revision_seen_{0};
-  core::EngineParams listener_params_;
   dds::Mailbox<std::unique_ptr<FixtureUpdate>> fixture_mailbox_;
   dds::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
 
-  // Slaves (docs/slave.md): one slot per slave id, assigned by the listener in arrival order
-  // (listener thread only: slot_ids_, slot_sources_, slot_rx_ns_, slots_used_); the loop reads
-  // the slots with try_lock.
-  std::array<dds::LatestSlot<SlaveSample>, config::kMaxSlaves> slave_slots_;
-  std::array<std::uint32_t, config::kMaxSlaves> slot_ids_{};
-  std::array<std::uint32_t, config::kMaxSlaves> slot_sources_{};  // source_id in the slot.
-  std::array<std::int64_t, config::kMaxSlaves> slot_rx_ns_{};     // Its last arrival.
+  // Slave samples, listener -> loop, in arrival order (16 slaves at 1 kHz fill 160 in the 10 ms
+  // the loop may wait without a master). Overflow is counted (ProxyState.slave_samples_dropped).
+  dds::SpscRing<core::ProxySlaveSample, 1024> slave_ring_;
 
-  int slots_used_ = 0;
-  std::atomic<std::uint32_t> slaves_rejected_{0};  // Non-finite force, or table full.
-  std::atomic<std::uint32_t> slave_losses_{0};
-  std::atomic<std::uint32_t> slaves_active_{0};
+  // Trajectory worker: the newest message not built yet (newer ones replace it).
+  std::mutex trajectory_mutex_;
+  std::condition_variable trajectory_cv_;
+  std::unique_ptr<teleop_msgs::msg::Trajectory> trajectory_pending_;
+  bool trajectory_stop_ = false;
+  std::thread trajectory_worker_;
 };
 
 }  // namespace teleop::proxy_node
