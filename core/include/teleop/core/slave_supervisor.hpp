@@ -1,0 +1,153 @@
+#pragma once
+// What a slave decides each cycle (issues 10 and 11), as a Params / State / Step: which proxy it
+// follows, when that proxy is lost, clutch, run-time motion scale, and how the force on the proxy
+// comes back after a hold. It calls StepSlaveChannel (section IV.A); the caller steps the plant.
+// slave_node runs it between take and write; tests run it without DDS (docs/slave.md, "Slave
+// rules" in docs/safety.md). Nothing here allocates, logs or blocks.
+//
+// Rules (each has a unit test in tests/core/slave_supervisor_test.cpp):
+//  1. Lock: the first proxy source heard is followed; samples of any other source are ignored
+//     and counted (`foreign`) while the locked one was heard within `proxy_timeout`. A source
+//     silent for longer is released, and the next source heard (the same one or a restarted
+//     proxy) is adopted.
+//  2. Order: a sample of the locked source whose seq is not above the last accepted one is
+//     ignored (`out_of_order`); one that jumps further ahead than the proxy can count in the time
+//     since the last accepted sample is ignored too (`seq_jumps`), so one spoofed seq cannot lock
+//     the live stream out. Of several new samples in one step only the newest counts: after a
+//     stall the channel resumes from the newest sample, a backlog is not replayed.
+//  3. Liveness: no tracking sample of the locked source for `proxy_timeout`, a sample saying the
+//     proxy does not track a master, or no locked source at all: proxy lost, the target is held
+//     and no force goes to the proxy. A re-adopted source is held one more step, so the channel
+//     re-takes its anchor at the new proxy position instead of jumping there; so is a gap of
+//     more than `proxy_timeout` between two accepted tracking samples that no step saw as a loss
+//     (this slave itself stalled), which also counts as a loss.
+//  4. Non-finite positions are rejected (`non_finite`) before any other rule looks at them.
+//  5. Scale commands (TakeScaleCommand): for this slave (or 0: every slave), newer revision than
+//     the last one seen, finite factors > 0; the channel takes the new scale with a new anchor.
+//  6. Force ramp: after any hold (clutch, loss, adoption, start) the force on the proxy returns
+//     as ramp x force, ramp rising linearly from 0 to 1 over `force_ramp`; never a step.
+
+#include <teleop/core/slave.hpp>
+#include <teleop/core/types.hpp>
+
+#include <cstdint>
+
+namespace teleop::core {
+
+/// One proxy state as the slave receives it (converted from the wire at the node's edge).
+struct ProxySample {
+  Vec3 position = Vec3::Zero();  ///< x_p, m.
+  std::uint64_t seq = 0;         ///< The proxy's sequence number (rises by one per step).
+  std::int64_t stamp_ns = 0;     ///< The proxy's stamp, CLOCK_MONOTONIC ns (reported only).
+  std::uint32_t source_id = 0;   ///< Random per proxy process.
+  bool tracking = false;         ///< The proxy tracks a master (ProxyStatus::kTracking).
+  bool clutch = false;           ///< Clutch button of the master sample the proxy stepped on.
+  std::int64_t arrival_ns = 0;   ///< When the slave received it, on the slave's clock, ns.
+};
+
+/// A run-time motion scale command (SlaveCommand on the wire).
+struct ScaleCommand {
+  std::uint64_t revision = 0;     ///< Newer revisions replace older ones.
+  std::uint32_t slave_id = 0;     ///< Addressed slave id; 0: every slave.
+  Vec3 scale = Vec3::Ones();      ///< New motion scale S per axis, finite and > 0.
+};
+
+enum class ScaleCommandVerdict : std::uint8_t {
+  kAccepted = 0,         ///< Taken: the channel re-anchors with it when it next follows.
+  kNotForThisSlave = 1,  ///< Addressed to another slave id: ignored, not counted.
+  kOld = 2,              ///< Revision not newer than the last one seen: ignored, not counted.
+  kBadScale = 3,         ///< A factor not finite or <= 0: rejected and counted.
+};
+
+/// Same codes as dds::SlaveStatus.
+enum class SlaveMode : std::uint8_t {
+  kWaitingForProxy = 0,  ///< No tracking proxy sample yet: holding the initial position.
+  kFollowing = 1,
+  kProxyLost = 2,  ///< Holding the target, no force to the proxy.
+  kClutched = 3,   ///< Holding the target, no force to the proxy.
+};
+
+struct SlaveSupervisorParams {
+  SlaveChannelParams channel;  ///< tremor.sample_rate must be the loop rate.
+  std::uint32_t slave_id = 1;  ///< This slave's `slaves[].id`, >= 1.
+  double proxy_timeout = 0.05;  ///< s (slave.proxy_timeout_ms): loss and release of the lock.
+  double force_ramp = 0.03;     ///< s: time of the force ramp after a hold; 0: no ramp.
+  /// Fastest rate at which a proxy's seq can rise, Hz (twice the highest loop rate accepted).
+  double max_seq_rate = 20000.0;
+  /// Seq advance accepted on top of max_seq_rate x elapsed time (bursts of delivery).
+  std::uint64_t seq_jump_margin = 64;
+  ProblemList Validate() const;
+};
+
+/// Counters since start (reported by the node, never reset).
+struct SlaveSupervisorCounters {
+  std::uint64_t cycles = 0;
+  std::uint64_t non_finite = 0;    ///< Proxy samples with a non-finite position.
+  std::uint64_t foreign = 0;       ///< Samples of another source while the lock was alive.
+  std::uint64_t out_of_order = 0;  ///< Samples of the locked source, seq not above the last.
+  std::uint64_t seq_jumps = 0;     ///< Samples of the locked source, seq implausibly far ahead.
+  std::uint64_t adoptions = 0;     ///< Sources locked to (the first one included).
+  std::uint64_t proxy_losses = 0;  ///< Transitions into proxy lost.
+  std::uint64_t position_limited = 0, speed_limited = 0, force_limited = 0;  ///< Cycles.
+  std::uint64_t commands_accepted = 0, commands_rejected = 0;
+};
+
+struct SlaveSupervisorState {
+  SlaveChannelState channel;
+  Vec3 scale = Vec3::Ones();  ///< Motion scale in use, per axis (set from params at Reset).
+  bool locked = false;        ///< A source is locked.
+  std::uint32_t source_id = 0;
+  std::uint64_t last_seq = 0;         ///< Last accepted seq of the locked source.
+  std::int64_t last_heard_ns = 0;     ///< Arrival of the last accepted sample, ns.
+  std::int64_t last_tracking_ns = 0;  ///< Arrival of the last accepted tracking sample, ns.
+  bool had_proxy = false;     ///< A tracking sample was accepted at least once.
+  bool tracking = false;      ///< The last accepted sample said tracking.
+  bool clutch = false;        ///< Clutch of the last accepted tracking sample.
+  bool hold_once = false;     ///< A source was re-adopted: hold this step.
+  bool was_lost = false;
+  Vec3 proxy_position = Vec3::Zero();  ///< Of the last accepted tracking sample, m.
+  std::uint64_t proxy_seq = 0;         ///< Of the last accepted sample (any status), 0: none.
+  double ramp = 0.0;                   ///< Force ramp factor in [0, 1].
+  std::uint64_t command_revision = 0;  ///< Last scale command revision seen.
+  SlaveSupervisorCounters counters;
+};
+
+/// Start state: the motion scale of the configuration, nothing heard.
+void ResetSlaveSupervisor(const SlaveSupervisorParams& params, SlaveSupervisorState& state) noexcept;
+
+struct SlaveSupervisorInput {
+  const ProxySample* samples = nullptr;  ///< Samples received since the last step, any order.
+  int sample_count = 0;
+  Vec3 slave_position = Vec3::Zero();  ///< x_s, m.
+  Vec3 slave_velocity = Vec3::Zero();  ///< m/s.
+  std::int64_t now_ns = 0;             ///< The slave's clock at this step, ns.
+  double dt = 0.001;                   ///< s, the loop period.
+};
+
+struct SlaveSupervisorOutput {
+  SlaveChannelOutput channel;  ///< force_on_proxy already multiplied by the ramp.
+  SlaveMode mode = SlaveMode::kWaitingForProxy;
+  bool non_finite_input = false;  ///< A sample of this step was rejected as non-finite.
+  bool ignored_input = false;     ///< A sample of this step was foreign, out of order or a jump.
+  std::uint64_t proxy_seq = 0;    ///< Last accepted proxy seq (any status), 0: none yet.
+  std::uint32_t proxy_source = 0;  ///< Locked source id, 0: none.
+  Vec3 scale = Vec3::Ones();       ///< Motion scale in use.
+  double ramp = 0.0;               ///< Force ramp factor applied, [0, 1].
+};
+
+/// One cycle: take the samples (rules 1-4), decide the mode, step the channel, ramp the force
+/// (rule 6), count. Frames: world, like the channel.
+SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
+                                          const TremorFilterDesign& filter,
+                                          SlaveSupervisorState& state,
+                                          const SlaveSupervisorInput& input) noexcept;
+
+/// True when every factor of `scale` is finite and > 0 (MotionScalingParams' rule).
+bool IsValidMotionScale(const Vec3& scale) noexcept;
+
+/// Rule 5: takes a scale command into the state (used from the next step on).
+ScaleCommandVerdict TakeScaleCommand(const SlaveSupervisorParams& params,
+                                     SlaveSupervisorState& state,
+                                     const ScaleCommand& command) noexcept;
+
+}  // namespace teleop::core

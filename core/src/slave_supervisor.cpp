@@ -1,0 +1,186 @@
+#include <teleop/core/slave_supervisor.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::core {
+
+ProblemList SlaveSupervisorParams::Validate() const {
+  ProblemList p;
+  p.Append("channel", channel.Validate());
+  p.Require(slave_id >= 1, "slave_id", "an id >= 1", static_cast<double>(slave_id));
+  p.Require(std::isfinite(proxy_timeout) && proxy_timeout > 0 && proxy_timeout <= 10.0,
+            "proxy_timeout", "a time in (0, 10] s", proxy_timeout);
+  p.Require(std::isfinite(force_ramp) && force_ramp >= 0 && force_ramp <= 1.0, "force_ramp",
+            "a time in [0, 1] s", force_ramp);
+  p.Require(std::isfinite(max_seq_rate) && max_seq_rate > 0 && max_seq_rate <= 1e6,
+            "max_seq_rate", "a rate in (0, 1e6] Hz", max_seq_rate);
+  return p;
+}
+
+void ResetSlaveSupervisor(const SlaveSupervisorParams& params,
+                          SlaveSupervisorState& state) noexcept {
+  state = SlaveSupervisorState{};
+  state.scale = params.channel.scaling.scale;
+}
+
+bool IsValidMotionScale(const Vec3& scale) noexcept {
+  return scale.allFinite() && scale.minCoeff() > 0;
+}
+
+namespace {
+
+// Rule 2 for a sample of the locked source: accept it into the state, or count why not.
+void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_ns,
+                      SlaveSupervisorState& state, const ProxySample& s,
+                      SlaveSupervisorOutput& out) noexcept {
+  if (s.seq <= state.last_seq) {
+    ++state.counters.out_of_order;
+    out.ignored_input = true;
+    return;
+  }
+  const double elapsed = std::max(0.0, static_cast<double>(s.arrival_ns - state.last_heard_ns) * 1e-9);
+  const double allowed = static_cast<double>(params.seq_jump_margin) + params.max_seq_rate * elapsed;
+  if (static_cast<double>(s.seq - state.last_seq) > allowed) {
+    ++state.counters.seq_jumps;
+    out.ignored_input = true;
+    return;
+  }
+  state.last_seq = s.seq;
+  state.last_heard_ns = std::max(state.last_heard_ns, s.arrival_ns);
+  state.proxy_seq = s.seq;
+  state.tracking = s.tracking;
+  if (s.tracking) {
+    if (state.had_proxy && s.arrival_ns - state.last_tracking_ns > timeout_ns) {
+      // Rule 3 seen late: the stream was interrupted for longer than the timeout without a step
+      // noticing it (this slave stalled). Resume as after a loss: re-anchor, ramp.
+      state.hold_once = true;
+      if (!state.was_lost) ++state.counters.proxy_losses;
+    }
+    state.proxy_position = s.position;
+    state.clutch = s.clutch;
+    state.last_tracking_ns = std::max(state.last_tracking_ns, s.arrival_ns);
+    state.had_proxy = true;
+  }
+}
+
+// Rule 1: lock to the source of `s` (its first sample is accepted as it is).
+void Adopt(SlaveSupervisorState& state, const ProxySample& s) noexcept {
+  state.hold_once = state.counters.adoptions > 0;  // Re-adoption: re-anchor, do not jump.
+  ++state.counters.adoptions;
+  state.locked = true;
+  state.source_id = s.source_id;
+  state.last_seq = s.seq;
+  state.last_heard_ns = s.arrival_ns;
+  state.proxy_seq = s.seq;
+  state.tracking = s.tracking;
+  if (s.tracking) {
+    state.proxy_position = s.position;
+    state.clutch = s.clutch;
+    state.last_tracking_ns = s.arrival_ns;
+    state.had_proxy = true;
+  }
+}
+
+}  // namespace
+
+SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
+                                          const TremorFilterDesign& filter,
+                                          SlaveSupervisorState& state,
+                                          const SlaveSupervisorInput& input) noexcept {
+  SlaveSupervisorOutput out;
+  ++state.counters.cycles;
+  const std::int64_t timeout_ns = static_cast<std::int64_t>(std::llround(params.proxy_timeout * 1e9));
+  const int n = input.samples != nullptr ? std::max(0, input.sample_count) : 0;
+  // Rule 4, then rule 2 for the locked source first (so that a foreign sample in the same batch
+  // cannot take over a source that is still speaking).
+  for (int i = 0; i < n; ++i) {
+    const ProxySample& s = input.samples[i];
+    if (!s.position.allFinite()) continue;
+    if (state.locked && s.source_id == state.source_id) TakeLockedSample(params, timeout_ns, state, s, out);
+  }
+  // Rule 1: a locked source silent for the timeout is released.
+  if (state.locked && input.now_ns - state.last_heard_ns > timeout_ns) state.locked = false;
+  const bool kept = state.locked;  // Its samples were taken in the first pass.
+  for (int i = 0; i < n; ++i) {
+    const ProxySample& s = input.samples[i];
+    if (!s.position.allFinite()) {
+      ++state.counters.non_finite;
+      out.non_finite_input = true;
+      continue;
+    }
+    if (kept && s.source_id == state.source_id) continue;
+    if (!state.locked) {
+      Adopt(state, s);
+      continue;
+    }
+    if (s.source_id == state.source_id) {  // Adopted in this very step: later samples in order.
+      TakeLockedSample(params, timeout_ns, state, s, out);
+      continue;
+    }
+    ++state.counters.foreign;
+    out.ignored_input = true;
+  }
+
+  // Rule 3.
+  const bool lost = state.had_proxy &&
+                    (!state.locked || !state.tracking ||
+                     input.now_ns - state.last_tracking_ns > timeout_ns);
+  if (lost && !state.was_lost) ++state.counters.proxy_losses;
+  state.was_lost = lost;
+  if (!state.had_proxy) {
+    out.mode = SlaveMode::kWaitingForProxy;
+  } else if (lost) {
+    out.mode = SlaveMode::kProxyLost;
+  } else {
+    out.mode = state.clutch ? SlaveMode::kClutched : SlaveMode::kFollowing;
+  }
+
+  SlaveChannelInput channel_input;
+  channel_input.proxy_position = state.proxy_position;
+  channel_input.proxy_alive = state.had_proxy && !lost && !state.hold_once;
+  channel_input.clutch = state.clutch;
+  channel_input.slave_position = input.slave_position;
+  channel_input.slave_velocity = input.slave_velocity;
+  channel_input.dt = input.dt;
+  state.hold_once = false;
+  out.channel = StepSlaveChannel(params.channel, filter, state.scale, state.channel, channel_input);
+
+  // Rule 6.
+  if (out.channel.holding) {
+    state.ramp = 0.0;
+  } else if (params.force_ramp > 0 && input.dt > 0) {
+    state.ramp = std::min(1.0, state.ramp + input.dt / params.force_ramp);
+  } else {
+    state.ramp = 1.0;
+  }
+  out.channel.force_on_proxy *= state.ramp;
+
+  if (out.channel.position_limited) ++state.counters.position_limited;
+  if (out.channel.speed_limited) ++state.counters.speed_limited;
+  if (out.channel.force_limited) ++state.counters.force_limited;
+  out.proxy_seq = state.proxy_seq;
+  out.proxy_source = state.locked ? state.source_id : 0;
+  out.scale = state.scale;
+  out.ramp = state.ramp;
+  return out;
+}
+
+ScaleCommandVerdict TakeScaleCommand(const SlaveSupervisorParams& params,
+                                     SlaveSupervisorState& state,
+                                     const ScaleCommand& command) noexcept {
+  if (command.slave_id != 0 && command.slave_id != params.slave_id) {
+    return ScaleCommandVerdict::kNotForThisSlave;
+  }
+  if (command.revision <= state.command_revision) return ScaleCommandVerdict::kOld;
+  state.command_revision = command.revision;
+  if (!IsValidMotionScale(command.scale)) {
+    ++state.counters.commands_rejected;
+    return ScaleCommandVerdict::kBadScale;
+  }
+  state.scale = command.scale;
+  ++state.counters.commands_accepted;
+  return ScaleCommandVerdict::kAccepted;
+}
+
+}  // namespace teleop::core

@@ -1,0 +1,666 @@
+// The slave's rules (core/slave_supervisor.hpp), one test per rule, deterministic, no DDS; and a
+// lockstep chain (hand -> master -> proxy -> delayed, lossy link -> supervised slave -> wall ->
+// delayed link -> proxy) that checks what the multi-process tests can only check on averages.
+#include <teleop/core/engine.hpp>
+#include <teleop/core/master_plant.hpp>
+#include <teleop/core/slave_supervisor.hpp>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace teleop::core {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+SlaveSupervisorParams Params() {
+  SlaveSupervisorParams p;
+  p.channel.tremor.enabled = false;  // Targets follow the proxy exactly (filter: slave_test).
+  p.channel.limits.max_speed = 100.0;
+  p.slave_id = 1;
+  return p;
+}
+
+// A slave under test: supervisor + filter, stepped at 1 kHz with a slave that stays where the
+// target puts it (the plant is the caller's; here the channel alone is under test).
+struct Slave {
+  explicit Slave(SlaveSupervisorParams p = Params()) : params(p) {
+    params.Validate().ThrowIfAny();
+    filter = DesignTremorFilter(params.channel.tremor);
+    ResetSlaveSupervisor(params, state);
+  }
+  SlaveSupervisorOutput Step(std::vector<ProxySample> samples) {
+    now += kMs;
+    for (ProxySample& s : samples) {
+      if (s.arrival_ns == 0) s.arrival_ns = now;
+    }
+    SlaveSupervisorInput in;
+    in.samples = samples.data();
+    in.sample_count = static_cast<int>(samples.size());
+    in.slave_position = position;
+    in.now_ns = now;
+    in.dt = 1e-3;
+    last = StepSlaveSupervisor(params, filter, state, in);
+    return last;
+  }
+  SlaveSupervisorOutput Idle(int steps) {
+    for (int i = 0; i < steps; ++i) Step({});
+    return last;
+  }
+  SlaveSupervisorParams params;
+  TremorFilterDesign filter;
+  SlaveSupervisorState state;
+  SlaveSupervisorOutput last;
+  Vec3 position = Vec3::Zero();
+  std::int64_t now = 1000 * kMs;
+};
+
+// A proxy stream: one source, seq rising by one per sample.
+struct Proxy {
+  std::uint32_t source;
+  std::uint64_t seq = 0;
+  ProxySample Next(const Vec3& x, bool tracking = true, bool clutch = false) {
+    ProxySample s;
+    s.position = x;
+    s.seq = ++seq;
+    s.source_id = source;
+    s.tracking = tracking;
+    s.clutch = clutch;
+    return s;
+  }
+};
+
+TEST(SlaveSupervisor, WaitsThenFollowsTheFirstProxyHeard) {
+  Slave slave;
+  EXPECT_EQ(slave.Step({}).mode, SlaveMode::kWaitingForProxy);
+  EXPECT_TRUE(slave.last.channel.holding);
+  Proxy a{7};
+  slave.Step({a.Next(Vec3(0.1, 0, 0))});  // The anchor.
+  const SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(0.11, 0, 0))});
+  EXPECT_EQ(out.mode, SlaveMode::kFollowing);
+  EXPECT_EQ(out.proxy_source, 7u);
+  EXPECT_EQ(out.proxy_seq, 2u);
+  EXPECT_NEAR(out.channel.target.x(), 0.01, 1e-12);  // S = 1 about the anchor.
+  EXPECT_EQ(slave.state.counters.adoptions, 1u);
+}
+
+TEST(SlaveSupervisor, AForeignStreamIsIgnoredAndCountedWhileTheLockedOneSpeaks) {
+  Slave slave;
+  Proxy a{1}, b{2};
+  slave.Step({a.Next(Vec3::Zero())});
+  for (int i = 1; i <= 200; ++i) {
+    // Interleaved, the foreign one louder (two per cycle) and first in the batch, far away.
+    const SlaveSupervisorOutput out = slave.Step(
+        {b.Next(Vec3(0.5, 0.5, 0)), b.Next(Vec3(0.5, 0.5, 0)), a.Next(Vec3(1e-4 * i, 0, 0))});
+    ASSERT_EQ(out.mode, SlaveMode::kFollowing);
+    ASSERT_NEAR(out.channel.target.x(), 1e-4 * i, 1e-12);
+    ASSERT_EQ(out.channel.target.y(), 0.0);
+    ASSERT_TRUE(out.ignored_input);
+  }
+  EXPECT_EQ(slave.state.counters.foreign, 400u);
+  EXPECT_EQ(slave.state.counters.adoptions, 1u);
+  EXPECT_EQ(slave.last.proxy_source, 1u);
+}
+
+TEST(SlaveSupervisor, ANewProxyIsAdoptedOnlyAfterTheLockedOneWasSilentForTheTimeout) {
+  Slave slave;  // proxy_timeout 50 ms.
+  Proxy a{1}, b{2};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  const Vec3 held = slave.last.channel.target;
+  const std::int64_t a_last = slave.now;
+  // a falls silent; b speaks from elsewhere at once. Ignored until a is 50 ms silent.
+  while (slave.now + kMs - a_last <= 50 * kMs) {
+    const SlaveSupervisorOutput out = slave.Step({b.Next(Vec3(0.3, 0, 0))});
+    ASSERT_EQ(out.proxy_source, 1u);
+    ASSERT_EQ(out.mode, SlaveMode::kFollowing) << (slave.now - a_last) / kMs << " ms";
+    ASSERT_EQ(out.channel.target, held);
+  }
+  EXPECT_EQ(slave.state.counters.foreign, 50u);
+  // 51 ms: a released, b adopted, held one step (re-anchor on b).
+  SlaveSupervisorOutput out = slave.Step({b.Next(Vec3(0.3, 0, 0))});
+  EXPECT_EQ(out.proxy_source, 2u);
+  EXPECT_EQ(slave.state.counters.adoptions, 2u);
+  EXPECT_TRUE(out.channel.holding);
+  EXPECT_EQ(out.channel.target, held);
+  EXPECT_EQ(out.channel.force_on_proxy, Vec3::Zero());
+  // Then it re-anchors on b where it is and follows b's motion: no jump to b's 0.3 m.
+  out = slave.Step({b.Next(Vec3(0.301, 0, 0))});
+  EXPECT_EQ(out.mode, SlaveMode::kFollowing);
+  EXPECT_NEAR((out.channel.target - held).norm(), 0.0, 1e-12);
+  out = slave.Step({b.Next(Vec3(0.302, 0, 0))});
+  EXPECT_NEAR((out.channel.target - held - Vec3(0.001, 0, 0)).norm(), 0.0, 1e-12);
+}
+
+TEST(SlaveSupervisor, ARestartedProxyIsHeldOneStepSoTheChannelReanchors) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.Step({a.Next(Vec3(0.02, 0, 0))});
+  const Vec3 before = slave.last.channel.target;
+  slave.Idle(60);  // Killed: lost after 50 ms.
+  EXPECT_EQ(slave.last.mode, SlaveMode::kProxyLost);
+  EXPECT_EQ(slave.state.counters.proxy_losses, 1u);
+  Proxy restarted{9};  // Starts elsewhere, seq from 1 again.
+  SlaveSupervisorOutput out = slave.Step({restarted.Next(Vec3(-0.2, 0.1, 0))});
+  EXPECT_TRUE(out.channel.holding);
+  EXPECT_EQ(out.channel.target, before);
+  out = slave.Step({restarted.Next(Vec3(-0.2, 0.1, 0.001))});  // The new anchor.
+  EXPECT_EQ(out.mode, SlaveMode::kFollowing);
+  EXPECT_NEAR((out.channel.target - before).norm(), 0.0, 1e-12);
+  out = slave.Step({restarted.Next(Vec3(-0.2, 0.1, 0.003))});
+  EXPECT_NEAR((out.channel.target - before - Vec3(0, 0, 0.002)).norm(), 0.0, 1e-12);
+}
+
+TEST(SlaveSupervisor, TheLockedProxyIsLostExactlyAfterTheTimeoutOrWhenItStopsTracking) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  const std::int64_t heard = slave.now;
+  while (slave.now + kMs - heard <= 50 * kMs) ASSERT_EQ(slave.Step({}).mode, SlaveMode::kFollowing);
+  EXPECT_EQ(slave.Step({}).mode, SlaveMode::kProxyLost);  // 51 ms.
+  EXPECT_TRUE(slave.last.channel.holding);
+  slave.Idle(100);
+  EXPECT_EQ(slave.state.counters.proxy_losses, 1u);  // One loss, not one per cycle.
+  // The same proxy speaks again (a stall of the proxy): followed again, re-adopted.
+  EXPECT_TRUE(slave.Step({a.Next(Vec3::Zero())}).channel.holding);  // Re-adoption: one hold.
+  EXPECT_EQ(slave.Step({a.Next(Vec3::Zero())}).mode, SlaveMode::kFollowing);
+  // A proxy that lost its master says so: lost at once, though it is heard every cycle.
+  EXPECT_EQ(slave.Step({a.Next(Vec3(0.05, 0, 0), false)}).mode, SlaveMode::kProxyLost);
+  EXPECT_EQ(slave.state.counters.proxy_losses, 2u);
+  for (int i = 0; i < 100; ++i) slave.Step({a.Next(Vec3(0.05, 0, 0), false)});
+  EXPECT_EQ(slave.last.mode, SlaveMode::kProxyLost);
+  EXPECT_EQ(slave.last.proxy_source, 1u) << "a non-tracking proxy keeps its lock";
+  EXPECT_EQ(slave.last.proxy_seq, a.seq);
+  EXPECT_EQ(slave.Step({a.Next(Vec3(0.05, 0, 0))}).mode, SlaveMode::kFollowing);
+  EXPECT_EQ(slave.state.counters.proxy_losses, 2u);
+}
+
+TEST(SlaveSupervisor, OutOfOrderAndDuplicateSamplesAreIgnored) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  const ProxySample s2 = a.Next(Vec3(0.002, 0, 0));
+  const ProxySample s3 = a.Next(Vec3(0.003, 0, 0));
+  ProxySample old = s2;
+  slave.Step({s3});
+  EXPECT_NEAR(slave.last.channel.target.x(), 0.003, 1e-12);
+  slave.Step({old, s3});  // Late and duplicate.
+  EXPECT_NEAR(slave.last.channel.target.x(), 0.003, 1e-12);
+  EXPECT_EQ(slave.last.proxy_seq, 3u);
+  EXPECT_EQ(slave.state.counters.out_of_order, 2u);
+  EXPECT_TRUE(slave.last.ignored_input);
+}
+
+TEST(SlaveSupervisor, ASpoofedSeqFarAheadCannotLockOutTheLiveStream) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  ProxySample spoof = a.Next(Vec3(0.4, 0, 0));
+  a.seq -= 1;
+  spoof.seq = std::numeric_limits<std::uint64_t>::max();
+  slave.Step({spoof});
+  EXPECT_EQ(slave.state.counters.seq_jumps, 1u);
+  for (int i = 1; i <= 100; ++i) {
+    const SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(1e-4 * i, 0, 0))});
+    ASSERT_EQ(out.mode, SlaveMode::kFollowing);
+    ASSERT_NEAR(out.channel.target.x(), 1e-4 * i, 1e-12);
+  }
+  EXPECT_EQ(slave.state.counters.out_of_order, 0u);
+  // Within the lock the accepted advance grows with the silence: 40 ms, +500 (< 64 + 800).
+  slave.Idle(40);
+  a.seq += 499;
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  EXPECT_EQ(slave.last.proxy_seq, a.seq);
+  EXPECT_EQ(slave.state.counters.seq_jumps, 1u);
+  // A real gap is not a jump: after 1 s of silence (the slave or the link stalled) the proxy has
+  // counted on by ~1000; that is accepted (re-adopted after the timeout, as a stall).
+  slave.Idle(1000);
+  a.seq += 1000;
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  EXPECT_EQ(slave.last.mode, SlaveMode::kFollowing);
+  EXPECT_EQ(slave.state.counters.seq_jumps, 1u);
+  // A jump within a live stream beyond margin + rate x elapsed is refused: 1 ms later, +100.
+  a.seq += 99;
+  slave.Step({a.Next(Vec3(0.2, 0, 0))});
+  EXPECT_EQ(slave.state.counters.seq_jumps, 2u);
+}
+
+TEST(SlaveSupervisor, AfterAStallOnlyTheNewestSampleIsUsed) {
+  // A backlog of 17 samples in one step gives exactly what the newest alone gives: nothing of
+  // the stale ones is replayed through the channel (its filter sees one sample per step).
+  SlaveSupervisorParams p = Params();
+  p.channel.tremor.enabled = true;
+  Slave backlog(p), newest(p);
+  Proxy a{1}, b{1};
+  backlog.Step({a.Next(Vec3::Zero())});
+  newest.Step({b.Next(Vec3::Zero())});
+  for (int i = 0; i < 20; ++i) {
+    backlog.Step({a.Next(Vec3(1e-4 * i, 0, 0))});
+    newest.Step({b.Next(Vec3(1e-4 * i, 0, 0))});
+  }
+  std::vector<ProxySample> queued;
+  for (int i = 0; i < 17; ++i) queued.push_back(a.Next(Vec3(0.01 + 0.001 * i, 0.002 * i, 0)));
+  b.seq = a.seq - 1;
+  const SlaveSupervisorOutput x = backlog.Step(queued);
+  const SlaveSupervisorOutput y = newest.Step({b.Next(queued.back().position)});
+  EXPECT_EQ(x.channel.target, y.channel.target);
+  EXPECT_EQ(x.channel.coupling_force, y.channel.coupling_force);
+  EXPECT_EQ(x.proxy_seq, y.proxy_seq);
+  // In reverse order too: the older ones are then out of order and ignored.
+  Slave reversed(p);
+  Proxy c{1};
+  reversed.Step({c.Next(Vec3::Zero())});
+  std::vector<ProxySample> backwards;
+  for (int i = 0; i < 17; ++i) backwards.push_back(c.Next(Vec3(0.001 * i, 0, 0)));
+  std::reverse(backwards.begin(), backwards.end());
+  reversed.Step(backwards);
+  EXPECT_EQ(reversed.last.proxy_seq, c.seq);
+  EXPECT_EQ(reversed.state.counters.out_of_order, 16u);
+}
+
+TEST(SlaveSupervisor, NonFiniteSamplesAreRejectedAndDoNotKeepTheProxyAlive) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.Step({a.Next(Vec3(0.001, 0, 0))});
+  const Vec3 target = slave.last.channel.target;
+  for (int i = 0; i < 100; ++i) {
+    ProxySample bad = a.Next(Vec3(NAN, 0, 0));
+    if (i % 2) bad.position.z() = std::numeric_limits<double>::infinity();
+    const SlaveSupervisorOutput out = slave.Step({bad});
+    ASSERT_TRUE(out.non_finite_input);
+    ASSERT_TRUE(out.channel.target.allFinite());
+    ASSERT_EQ(out.channel.target, target);
+  }
+  EXPECT_EQ(slave.state.counters.non_finite, 100u);
+  EXPECT_EQ(slave.last.mode, SlaveMode::kProxyLost) << "only NaN for 100 ms: the proxy is lost";
+  // A non-finite first sample does not take the lock either.
+  Slave fresh;
+  Proxy f{5};
+  fresh.Step({f.Next(Vec3(NAN, NAN, NAN))});
+  EXPECT_EQ(fresh.last.proxy_source, 0u);
+  EXPECT_EQ(fresh.last.mode, SlaveMode::kWaitingForProxy);
+}
+
+TEST(SlaveSupervisor, ClutchHoldsWithoutForceAndReleaseReanchors) {
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  const Vec3 held = slave.last.channel.target;
+  slave.position = held - Vec3(0.001, 0, 0);  // The second spring pulls: a force to the proxy.
+  for (int i = 0; i < 50; ++i) {
+    const SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(0.01 + 0.001 * i, 0, 0), true, true)});
+    ASSERT_EQ(out.mode, SlaveMode::kClutched);
+    ASSERT_EQ(out.channel.target, held);
+    ASSERT_EQ(out.channel.force_on_proxy, Vec3::Zero());
+    ASSERT_NE(out.channel.coupling_force, Vec3::Zero());
+  }
+  const SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(0.07, 0, 0))});
+  EXPECT_EQ(out.mode, SlaveMode::kFollowing);
+  EXPECT_NEAR((out.channel.target - held).norm(), 0.0, 1e-12);
+}
+
+TEST(SlaveSupervisor, ScaleCommandsAreValidatedAndTakenWithANewAnchor) {
+  Slave slave;
+  auto take = [&](std::uint64_t revision, std::uint32_t id, const Vec3& scale) {
+    return TakeScaleCommand(slave.params, slave.state, ScaleCommand{revision, id, scale});
+  };
+  EXPECT_EQ(take(10, 2, Vec3::Constant(3)), ScaleCommandVerdict::kNotForThisSlave);
+  EXPECT_EQ(take(10, 1, Vec3(1, 0, 1)), ScaleCommandVerdict::kBadScale);
+  EXPECT_EQ(take(11, 1, Vec3(1, -1, 1)), ScaleCommandVerdict::kBadScale);
+  EXPECT_EQ(take(12, 0, Vec3(NAN, 1, 1)), ScaleCommandVerdict::kBadScale);
+  EXPECT_EQ(take(13, 1, Vec3(1, 1, INFINITY)), ScaleCommandVerdict::kBadScale);
+  EXPECT_EQ(slave.state.scale, Vec3::Ones()) << "a rejected command changes nothing";
+  EXPECT_EQ(slave.state.counters.commands_rejected, 4u);
+  EXPECT_EQ(take(13, 1, Vec3::Constant(2)), ScaleCommandVerdict::kOld);
+  EXPECT_EQ(take(5, 0, Vec3::Constant(2)), ScaleCommandVerdict::kOld);
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  const Vec3 before = slave.last.channel.target;
+  EXPECT_EQ(take(14, 0, Vec3(2, 0.5, 1)), ScaleCommandVerdict::kAccepted);  // 0: every slave.
+  EXPECT_EQ(slave.state.counters.commands_accepted, 1u);
+  // Taken with a new anchor: no jump, then the new scale per axis.
+  SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(0.01, 0, 0))});
+  EXPECT_NEAR((out.channel.target - before).norm(), 0.0, 1e-12);
+  EXPECT_EQ(out.scale, Vec3(2, 0.5, 1));
+  out = slave.Step({a.Next(Vec3(0.011, 0.002, 0))});
+  EXPECT_NEAR((out.channel.target - before - Vec3(0.002, 0.001, 0)).norm(), 0.0, 1e-12);
+  // The configured scale is the start value.
+  SlaveSupervisorParams p = Params();
+  p.channel.scaling.scale = Vec3(0.2, 0.2, 0.2);
+  Slave configured(p);
+  EXPECT_EQ(configured.Step({}).scale, Vec3::Constant(0.2));
+}
+
+// Rule 6: the slave pulls (it stands 2 mm off its target), the proxy is lost and comes back.
+double LargestForceStepAfterReadoption(double ramp) {
+  SlaveSupervisorParams p = Params();
+  p.force_ramp = ramp;
+  Slave slave(p);
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.position = Vec3(-0.002, 0, 0);
+  for (int i = 0; i < 100; ++i) slave.Step({a.Next(Vec3::Zero())});
+  EXPECT_NEAR(slave.last.channel.force_on_proxy.x(), -0.6, 1e-9);  // -1 x 300 N/m x 2 mm.
+  slave.Idle(100);  // Lost.
+  EXPECT_EQ(slave.last.channel.force_on_proxy, Vec3::Zero());
+  double largest = 0.0;
+  Vec3 previous = Vec3::Zero();
+  for (int i = 0; i < 100; ++i) {
+    const Vec3 f = slave.Step({a.Next(Vec3::Zero())}).channel.force_on_proxy;
+    largest = std::max(largest, (f - previous).norm());
+    previous = f;
+  }
+  EXPECT_NEAR(previous.x(), -0.6, 1e-9) << "back to the full force";
+  return largest;
+}
+
+TEST(SlaveSupervisor, ForceOnTheProxyComesBackThroughARampAfterALoss) {
+  // 30 ms ramp at 1 kHz: steps of 0.6 N / 30 = 0.02 N; without the ramp, one step of 0.6 N.
+  EXPECT_NEAR(LargestForceStepAfterReadoption(0.03), 0.6 / 30, 1e-9);
+  EXPECT_NEAR(LargestForceStepAfterReadoption(0.0), 0.6, 1e-9);
+  // And monotone over exactly the ramp time after the one-step hold.
+  Slave slave;
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  slave.position = Vec3(-0.002, 0, 0);
+  double previous = 0.0;  // The first step (the anchor) had ramp 1/30 and no force.
+  for (int i = 2; i <= 40; ++i) {
+    const double f = -slave.Step({a.Next(Vec3::Zero())}).channel.force_on_proxy.x();
+    ASSERT_NEAR(slave.last.ramp, std::min(1.0, i / 30.0), 1e-12) << i;
+    ASSERT_GE(f, previous);
+    previous = f;
+  }
+  EXPECT_NEAR(previous, 0.6, 1e-9);
+}
+
+TEST(SlaveSupervisor, LimitFlagsAreCounted) {
+  SlaveSupervisorParams p = Params();
+  p.channel.limits.box_max = Vec3::Constant(0.0105);
+  p.channel.limits.max_speed = 1.0;
+  p.channel.limits.max_force = 1.0;
+  Slave slave(p);
+  Proxy a{1};
+  slave.Step({a.Next(Vec3::Zero())});
+  for (int i = 0; i < 20; ++i) slave.Step({a.Next(Vec3(0.1, 0, 0))});  // 0.1 m away at once.
+  // 1 mm per step: 10 steps up to 10 mm, then 10 more clamped back into the box at 10.5 mm.
+  EXPECT_EQ(slave.state.counters.speed_limited, 20u);
+  EXPECT_EQ(slave.state.counters.position_limited, 10u);
+  // The slave stays at 0: 300 N/m x 1 mm + 5 N s/m x 1 m/s, then 300 N/m x 10.5 mm, all > 1 N.
+  EXPECT_EQ(slave.state.counters.force_limited, 20u);
+  EXPECT_TRUE(slave.last.channel.position_limited);
+  EXPECT_EQ(slave.state.counters.cycles, 21u);
+}
+
+TEST(SlaveSupervisor, RejectsBadParametersNamingTheKey) {
+  SlaveSupervisorParams p;
+  p.slave_id = 0;
+  p.proxy_timeout = NAN;
+  p.force_ramp = -0.01;
+  p.max_seq_rate = 0;
+  p.channel.coupling.force_scale = 0;
+  const std::vector<std::string> problems = p.Validate().problems();
+  ASSERT_EQ(problems.size(), 5u);
+  EXPECT_EQ(problems[0], "channel.coupling.force_scale: expected a finite value > 0, found 0");
+  EXPECT_EQ(problems[1], "slave_id: expected an id >= 1, found 0");
+  EXPECT_EQ(problems[2], "proxy_timeout: expected a time in (0, 10] s, found nan");
+  EXPECT_EQ(problems[3], "force_ramp: expected a time in [0, 1] s, found -0.01");
+  EXPECT_EQ(problems[4], "max_seq_rate: expected a rate in (0, 1e6] Hz, found 0");
+  EXPECT_TRUE(Params().Validate().empty());
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bilateral chain in lockstep with the supervisor in the slave and a link in each direction
+// that delays (fixed or random), drops, and stalls: the in-process counterpart of
+// tests/integration/slave_test.cpp's wall test, with exact bounds.
+struct Link {
+  struct Item {
+    long due;
+    ProxySample proxy;
+    Vec3 force;
+  };
+  std::deque<Item> queue;
+};
+
+struct DelayedChain {
+  EngineParams engine;
+  MasterPlantParams master_plant;
+  SlaveSupervisorParams slave_params = Params();
+  SlavePlantParams slave_plant;
+  WallParams wall;
+  TremorFilterDesign filter;
+  GuidanceField field{LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.0},
+                      GuidanceParams{}};
+  MasterPlantState master;
+  EngineState proxy;
+  SlaveSupervisorState slave;
+  SlavePlantState tool;
+  Vec3 slave_force = Vec3::Zero();  // Newest force_on_proxy the proxy received.
+  Vec3 force_on_master = Vec3::Zero();
+  Link down, up;  // proxy -> slave, slave -> proxy
+  std::mt19937 rng{12345};
+  int min_delay = 1, max_delay = 1;  // Periods.
+  double loss = 0.0;
+  long tick = 0;
+  long stall_from = -1, stall_to = -1;  // The slave does not run in [from, to).
+  std::uint64_t seq = 0;
+  long last_up = 0;  // Tick of the last slave force the proxy received.
+  std::vector<ProxySample> arrived;
+  SlaveSupervisorOutput slave_out;
+
+  DelayedChain() {
+    engine.coupling.stiffness = 200.0;
+    engine.coupling.damping = 2.0;
+    engine.admittance.velocity_scale = 0.1;
+    master_plant.damping = 1.0;
+    slave_params.channel.coupling.damping = 10.0;
+    slave_params.channel.limits.max_speed = 0.5;  // The default.
+    wall.enabled = true;
+    wall.point = Vec3(0.01, 0, 0);
+    wall.normal = Vec3(-1, 0, 0);
+  }
+  void Prepare() {
+    slave_params.Validate().ThrowIfAny();
+    filter = DesignTremorFilter(slave_params.channel.tremor);
+    ResetSlaveSupervisor(slave_params, slave);
+  }
+  int Delay() { return std::uniform_int_distribution<int>(min_delay, max_delay)(rng); }
+  bool Lost() { return std::uniform_real_distribution<double>(0, 1)(rng) < loss; }
+  void Step(const Vec3& hand) {
+    ++tick;
+    const std::int64_t now = tick * kMs;
+    // Proxy: takes the newest slave force that has arrived.
+    while (!up.queue.empty() && up.queue.front().due <= tick) {
+      slave_force = up.queue.front().force;
+      last_up = tick;
+      up.queue.pop_front();
+    }
+    if (tick - last_up > 50) slave_force.setZero();  // proxy.slave_timeout_ms: the slave is lost.
+    EngineInput in;
+    in.master_position = master.position;
+    in.master_velocity = master.velocity;
+    in.external_force = slave_force;
+    const EngineOutput out = StepEngine(engine, field, {FixtureKind::kFreehand, false}, proxy, in);
+    force_on_master = out.force_on_master;
+    ProxySample s;
+    s.position = proxy.proxy_position;
+    s.seq = ++seq;
+    s.source_id = 42;
+    s.tracking = true;
+    if (!Lost()) down.queue.push_back({tick + Delay(), s, Vec3::Zero()});
+    // Slave: everything that has arrived (a stall leaves a backlog). Stalled, the whole process
+    // stops (SIGSTOP): loop and plant.
+    const bool stalled = tick >= stall_from && tick < stall_to;
+    if (!stalled) {
+      arrived.clear();
+      for (auto it = down.queue.begin(); it != down.queue.end();) {
+        if (it->due <= tick) {
+          ProxySample p = it->proxy;
+          p.arrival_ns = now;
+          arrived.push_back(p);
+          it = down.queue.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      SlaveSupervisorInput si;
+      si.samples = arrived.data();
+      si.sample_count = static_cast<int>(arrived.size());
+      si.slave_position = tool.position;
+      si.slave_velocity = tool.velocity;
+      si.now_ns = now;
+      si.dt = 1e-3;
+      slave_out = StepSlaveSupervisor(slave_params, filter, slave, si);
+      StepSlavePlant(slave_plant, wall, tool, slave_out.channel.coupling_force, 1e-3);
+      if (!Lost()) up.queue.push_back({tick + Delay(), ProxySample{}, slave_out.channel.force_on_proxy});
+    }
+    StepMasterPlant(master_plant, master, out.force_on_master + hand, 1e-3);
+  }
+};
+
+TEST(SupervisedSlaveChain, WallForceReachesTheMasterTimesTheForceScaleThroughADelayedLink) {
+  // Delays of 1-5 periods each way, fixed or random per sample, with 5 % loss: the value
+  // relation of docs/slave.md holds in steady state to 0.2 %, the master holds the hand.
+  struct Case {
+    int min_delay, max_delay;
+    double loss;
+  };
+  for (double force_scale : {0.5, 1.0}) {
+    for (const Case c : {Case{1, 1, 0.0}, Case{3, 3, 0.0}, Case{1, 5, 0.05}}) {
+      SCOPED_TRACE("force_scale " + std::to_string(force_scale) + " delay " +
+                   std::to_string(c.min_delay) + "-" + std::to_string(c.max_delay));
+      DelayedChain chain;
+      chain.slave_params.channel.coupling.force_scale = force_scale;
+      chain.min_delay = c.min_delay;
+      chain.max_delay = c.max_delay;
+      chain.loss = c.loss;
+      chain.Prepare();
+      const Vec3 hand(0.4, 0, 0);
+      for (int i = 0; i < 20000; ++i) chain.Step(hand);
+      const double contact = chain.tool.contact_force.x();
+      EXPECT_LT(contact, -0.1) << "the slave presses on the wall";
+      EXPECT_NEAR(chain.force_on_master.x(), force_scale * contact, 2e-3 * std::abs(contact));
+      EXPECT_NEAR(chain.force_on_master.x(), -0.4, 1e-3);
+      EXPECT_EQ(chain.slave_out.mode, SlaveMode::kFollowing);
+      EXPECT_EQ(chain.slave.counters.proxy_losses, 0u);
+    }
+  }
+}
+
+// Within 50 ms of the resume after a stall of `stall_s`: the largest per-period step of the force
+// on the master, and the largest per-period growth of the slave force the proxy receives, N.
+struct ResumeSteps {
+  double master = 0.0, slave = 0.0;
+};
+ResumeSteps StallAndResume(double stall_s, double force_ramp) {
+  DelayedChain chain;
+  chain.min_delay = 2;  // Fixed: a quiet steady state (random delays jitter the target).
+  chain.max_delay = 2;
+  chain.slave_params.force_ramp = force_ramp;
+  chain.Prepare();
+  const Vec3 hand(0.4, 0, 0);
+  for (int i = 0; i < 8000; ++i) chain.Step(hand);
+  EXPECT_LT(chain.tool.contact_force.x(), -0.3);  // 0.4 N with force_scale 1.
+  chain.stall_from = chain.tick + 1;
+  chain.stall_to = chain.stall_from + static_cast<long>(stall_s * 1000);
+  while (chain.tick < chain.stall_to) chain.Step(hand);
+  ResumeSteps steps;
+  Vec3 master = chain.force_on_master, slave = chain.slave_force;
+  for (int i = 0; i < 50; ++i) {
+    chain.Step(hand);
+    steps.master = std::max(steps.master, (chain.force_on_master - master).norm());
+    steps.slave = std::max(steps.slave, chain.slave_force.norm() - slave.norm());
+    master = chain.force_on_master;
+    slave = chain.slave_force;
+  }
+  // Longer than proxy_timeout: seen as a loss at the resume, so it re-anchored.
+  EXPECT_EQ(chain.slave.counters.proxy_losses, 1u);
+  EXPECT_EQ(chain.slave_out.mode, SlaveMode::kFollowing);
+  return steps;
+}
+
+TEST(SupervisedSlaveChain, AStalledSlaveResumesWithoutAForceSpikeOnTheMaster) {
+  // The slave presses on the wall; then the whole slave process stalls (SIGSTOP) for 0.05-1 s
+  // while the proxy goes on (and drops the slave's force after its slave_timeout, 50 ms). On
+  // resume the slave takes the newest proxy sample only, re-anchors, and its force comes back
+  // through the ramp. Bound (issue 11): the largest step of the master's force within 50 ms of
+  // the resume < 0.3 N, measured per period; and the slave force reaching the proxy grows by
+  // < 0.1 N per period (1/30 of the coupling force, which itself moves as the tool settles
+  // again: 0.03-0.06 N measured), where without the ramp it comes back in one step (> 0.3 N).
+  for (double stall_s : {0.05, 0.1, 0.3, 1.0}) {
+    SCOPED_TRACE("stall " + std::to_string(stall_s) + " s");
+    const ResumeSteps ramped = StallAndResume(stall_s, 0.03);
+    RecordProperty("largest_master_force_step_after_" + std::to_string(stall_s) + "s_N",
+                   std::to_string(ramped.master));
+    EXPECT_LT(ramped.master, 0.3);
+    RecordProperty("largest_slave_force_growth_after_" + std::to_string(stall_s) + "s_N",
+                   std::to_string(ramped.slave));
+    EXPECT_LT(ramped.slave, 0.1);
+    const ResumeSteps stepped = StallAndResume(stall_s, 0.0);
+    EXPECT_GT(stepped.slave, 0.3) << "the control without the ramp";
+  }
+}
+
+TEST(SupervisedSlaveChain, TheWallSceneOfTheMultiProcessTestSettlesInItsWindow) {
+  // tests/integration/slave_test.cpp, WallForceReachesTheMasterTimesTheForceScale, in lockstep
+  // with its parameters (freehand, K_r 100 N/m, k_sv 0.1, S 0.2, K_2 300 N/m, B_2 5 N s/m,
+  // force_scale 0.5, tremor filter on, wall 2000 N/m at 4 mm, hand 0.4 N from t = 0) and a link
+  // of 1-2 periods each way. What that test checks on a settled window found at run time (a
+  // loaded machine shifts it), here holds at the fixed window 2.4-3.4 s, with exact bounds.
+  DelayedChain chain;
+  chain.engine.coupling.stiffness = 100.0;
+  chain.engine.coupling.damping = 0.35;
+  chain.engine.admittance.velocity_scale = 0.1;
+  chain.master_plant.mass = 0.06;
+  chain.master_plant.damping = 0.5;
+  chain.slave_params.channel = SlaveChannelParams{};  // Defaults: filter on, max_speed 0.5 m/s.
+  chain.slave_params.channel.scaling.scale = Vec3::Constant(0.2);
+  chain.slave_params.channel.coupling.force_scale = 0.5;
+  chain.wall.point = Vec3(0.004, 0, 0);
+  chain.wall.stiffness = 2000.0;
+  chain.wall.damping = 5.0;
+  chain.min_delay = 1;
+  chain.max_delay = 2;
+  chain.Prepare();
+  const Vec3 hand(0.4, 0, 0);
+  double max_depth = -1.0, contact_sum = 0.0, master_sum = 0.0, depth_sum = 0.0;
+  double contact_low = 0.0, contact_high = -1e9;
+  int n = 0;
+  for (int i = 1; i <= 3400; ++i) {
+    chain.Step(hand);
+    max_depth = std::max(max_depth, chain.tool.position.x() - 0.004);
+    if (i < 2400) continue;
+    const double c = chain.tool.contact_force.x();
+    contact_sum += c;
+    master_sum += chain.force_on_master.x();
+    depth_sum += chain.tool.position.x() - 0.004;
+    contact_low = std::min(contact_low, c);
+    contact_high = std::max(contact_high, c);
+    ++n;
+  }
+  const double contact = contact_sum / n, master = master_sum / n, depth = depth_sum / n;
+  RecordProperty("contact_force_N", std::to_string(contact));
+  RecordProperty("master_force_N", std::to_string(master));
+  EXPECT_LT(contact, -0.5);
+  EXPECT_NEAR(master, -0.4, 0.002);
+  EXPECT_NEAR(master, 0.5 * contact, 0.002 * std::abs(master));  // The old test allowed 3 %.
+  EXPECT_GT(max_depth, 0.0);
+  EXPECT_LT(max_depth, 1e-3);
+  EXPECT_NEAR(depth, -contact / 2000.0, 0.01e-3);
+  EXPECT_LT(std::max(contact_high - contact, contact - contact_low), 0.05 * std::abs(contact))
+      << "still oscillating";
+  EXPECT_EQ(chain.slave.counters.proxy_losses, 0u);
+}
+
+}  // namespace
+}  // namespace teleop::core
