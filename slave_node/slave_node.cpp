@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -19,10 +20,45 @@ using teleop_msgs::msg::SlaveCommand;
 using teleop_msgs::msg::SlaveState;
 
 namespace {
-core::SlaveChannelParams ChannelParams(const config::SlaveConfig& slave, double rate_hz) {
-  core::SlaveChannelParams params = slave.channel;
-  params.tremor.sample_rate = rate_hz;  // The filter runs once per slave cycle.
+static_assert(static_cast<int>(core::SlaveMode::kWaitingForProxy) ==
+                  static_cast<int>(dds::SlaveStatus::kWaitingForProxy) &&
+              static_cast<int>(core::SlaveMode::kFollowing) ==
+                  static_cast<int>(dds::SlaveStatus::kFollowing) &&
+              static_cast<int>(core::SlaveMode::kProxyLost) ==
+                  static_cast<int>(dds::SlaveStatus::kProxyLost) &&
+              static_cast<int>(core::SlaveMode::kClutched) ==
+                  static_cast<int>(dds::SlaveStatus::kClutched),
+              "core::SlaveMode is written as dds::SlaveStatus");
+
+core::SlaveSupervisorParams SupervisorParams(const config::TeleopConfig& config,
+                                             const config::SlaveConfig& slave) {
+  core::SlaveSupervisorParams params;
+  params.channel = slave.channel;
+  params.channel.tremor.sample_rate = config.slave.rate_hz;  // The filter runs once per cycle.
+  params.slave_id = static_cast<std::uint32_t>(slave.id);
+  params.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
   return params;
+}
+
+// The node's edge: wire -> core.
+core::ProxySample ToSample(const ReceivedProxyState& r) noexcept {
+  core::ProxySample s;
+  s.position = dds::ToVec3(r.msg.position());
+  s.seq = r.msg.seq();
+  s.stamp_ns = r.msg.stamp_ns();
+  s.source_id = r.msg.source_id();
+  s.tracking = r.msg.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
+  s.clutch = (r.msg.master_buttons() & dds::kClutchButton) != 0;
+  s.arrival_ns = r.arrival_ns;
+  return s;
+}
+
+core::ScaleCommand ToCommand(const SlaveCommand& msg) noexcept {
+  core::ScaleCommand c;
+  c.revision = msg.revision();
+  c.slave_id = msg.slave_id();
+  c.scale = dds::ToVec3(msg.scale());
+  return c;
 }
 }  // namespace
 
@@ -30,10 +66,10 @@ SlaveNode::SlaveNode(const dds::NodeContext& context)
     : context_(context),
       config_(context.config),
       slave_(context.config.slaves.at(static_cast<std::size_t>(context.slave_index))),
-      channel_params_(ChannelParams(slave_, config_.slave.rate_hz)) {
+      params_(SupervisorParams(config_, slave_)) {
   try {
-    channel_params_.Validate().ThrowIfAny();
-    filter_ = core::DesignTremorFilter(channel_params_.tremor);
+    params_.Validate().ThrowIfAny();
+    filter_ = core::DesignTremorFilter(params_.channel.tremor);
   } catch (const core::ParameterError& e) {
     throw config::ConfigError("slaves[id " + std::to_string(slave_.id) +
                               "].tremor with slave.rate_hz " +
@@ -42,29 +78,17 @@ SlaveNode::SlaveNode(const dds::NodeContext& context)
   participant_ =
       std::make_unique<dds::Participant>(config_.dds, "teleop_slave_" + std::to_string(slave_.id));
   state_writer_ = participant_->MakeWriter<SlaveState>();
-  proxy_reader_ = participant_->MakeReader<ProxyState>(
-      [this](const ProxyState& msg) { latest_proxy_.Store(msg); });
+  // Listener threads: store only (the slot of the locked source, or the one for any other).
+  proxy_reader_ = participant_->MakeReader<ProxyState>([this](const ProxyState& msg) {
+    const ReceivedProxyState r{msg, dds::MonotonicNs()};
+    if (msg.source_id() == locked_source_.load(std::memory_order_relaxed)) {
+      locked_proxy_.Store(r);
+    } else {
+      other_proxy_.Store(r);
+    }
+  });
   command_reader_ = participant_->MakeReader<SlaveCommand>(
-      [this](const SlaveCommand& msg) { OnCommand(msg); });
-}
-
-void SlaveNode::OnCommand(const SlaveCommand& msg) {
-  // Listener thread: validate, log, hand over. Commands for other slaves are not ours.
-  if (msg.slave_id() != 0 && msg.slave_id() != static_cast<std::uint32_t>(slave_.id)) return;
-  if (msg.revision() <= command_revision_) return;
-  command_revision_ = msg.revision();
-  const core::Vec3 scale = dds::ToVec3(msg.scale());
-  core::MotionScalingParams check;
-  check.scale = scale;
-  const core::ProblemList problems = check.Validate();
-  if (!problems.empty()) {
-    spdlog::warn("slave command {} rejected: scale {}: expected finite factors > 0 per axis",
-                 msg.revision(), core::FormatVector(scale));
-    return;
-  }
-  spdlog::info("slave command {}: motion scale {} (taken with a new anchor when following)",
-               msg.revision(), core::FormatVector(scale));
-  latest_command_.Store(msg);
+      [this](const SlaveCommand& msg) { commands_.Push(msg); });
 }
 
 SlaveNode::~SlaveNode() {
@@ -78,23 +102,57 @@ int SlaveNode::Run() {
   const std::int64_t period_ns =
       static_cast<std::int64_t>(std::llround(1e9 / config_.slave.rate_hz));
   const double dt = static_cast<double>(period_ns) * 1e-9;
-  const std::int64_t timeout_ns = static_cast<std::int64_t>(config_.slave.proxy_timeout_ms * 1e6);
-  core::Vec3 scale = channel_params_.scaling.scale;  // Changed at run time by slave commands.
+  const core::SlaveChannelParams& channel = params_.channel;
   spdlog::info(
       "slave {}: scale {}, K_2 {} N/m, B_2 {} N s/m, force scale {}, tremor filter {}, "
-      "wall {}",
-      slave_.id, core::FormatVector(scale), channel_params_.coupling.stiffness,
-      channel_params_.coupling.damping, channel_params_.coupling.force_scale,
-      channel_params_.tremor.enabled ? "on" : "off", slave_.wall.enabled ? "on" : "off");
+      "wall {}, force ramp {} ms",
+      slave_.id, core::FormatVector(channel.scaling.scale), channel.coupling.stiffness,
+      channel.coupling.damping, channel.coupling.force_scale,
+      channel.tremor.enabled ? "on" : "off", slave_.wall.enabled ? "on" : "off",
+      params_.force_ramp * 1e3);
 
-  // Reporter: logs what the loop counted, so the loop never logs.
+  // Reporter: logs what the loop counted and decided, so the loop never logs.
   std::mutex report_mutex;
   std::condition_variable report_cv;
   bool report_done = false;
   std::thread reporter([&] {
     std::uint8_t status_seen = 255;
+    std::uint32_t source_seen = 0;
+    std::uint64_t foreign_seen = 0, out_of_order_seen = 0;
+    int quiet_ticks = 0;  // Foreign / out-of-order reports at most once per second.
     std::unique_lock<std::mutex> lock(report_mutex);
     while (!report_cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return report_done; })) {
+      CommandReport c;
+      while (command_reports_.Pop(c)) {
+        if (c.verdict == core::ScaleCommandVerdict::kAccepted) {
+          spdlog::info("slave command {}: motion scale {} (taken with a new anchor when following)",
+                       c.revision, core::FormatVector(c.scale));
+        } else {
+          spdlog::warn("slave command {} rejected: scale {}: expected finite factors > 0 per axis",
+                       c.revision, core::FormatVector(c.scale));
+        }
+      }
+      const std::uint32_t source = proxy_source_.load();
+      if (source != 0 && source != source_seen) {
+        spdlog::info("following proxy source {:08x} (adoption {})", source, adoptions_.load());
+      }
+      if (source != 0) source_seen = source;
+      if (++quiet_ticks >= 20) {
+        quiet_ticks = 0;
+        const std::uint64_t foreign = foreign_.load(), out_of_order = out_of_order_.load();
+        if (foreign != foreign_seen) {
+          spdlog::warn(
+              "ignoring proxy states of another source while locked to {:08x}: {} so far "
+              "(a second proxy on this domain and namespace?)",
+              source_seen, foreign);
+        }
+        if (out_of_order != out_of_order_seen) {
+          spdlog::warn("ignored {} proxy states of the locked source out of order or too far ahead",
+                       out_of_order);
+        }
+        foreign_seen = foreign;
+        out_of_order_seen = out_of_order;
+      }
       const std::uint8_t status = status_.load();
       if (status == status_seen) continue;
       status_seen = status;
@@ -109,116 +167,92 @@ int SlaveNode::Run() {
   });
 
   // Everything the loop uses exists before the first deadline.
-  core::SlaveChannelState channel;
+  core::SlaveSupervisorState supervisor;
+  core::ResetSlaveSupervisor(params_, supervisor);
   core::SlavePlantState plant;
   plant.position = slave_.initial_position;
   const std::uint32_t source_id = dds::NewSourceId();
-  ProxyState proxy;
+  ReceivedProxyState received;
+  std::array<core::ProxySample, 2> samples;
+  unsigned long locked_seen = 0, other_seen = 0;
   SlaveCommand command;
-  unsigned long command_seen = 0;
   SlaveState msg;
   msg.slave_id(static_cast<std::uint32_t>(slave_.id));
-  unsigned long seen = 0;
-  bool have_proxy = false;      // A tracking proxy state arrived at least once.
-  bool proxy_tracking = false;  // The latest proxy state says it is tracking a master.
-  bool clutch = false;
-  std::uint32_t proxy_source = 0;
-  std::uint64_t proxy_seq = 0;
-  std::int64_t last_proxy_ns = 0;  // Arrival (loop time) of the last valid tracking state.
-  core::Vec3 proxy_position = core::Vec3::Zero();
-  std::uint64_t seq = 0, overruns = 0, non_finite = 0, losses = 0;
-  std::uint64_t position_limited = 0, speed_limited = 0, force_limited = 0;
-  bool was_lost = false;
+  std::uint64_t overruns = 0;
 
   std::int64_t deadline = dds::MonotonicNs();
   while (true) {
     const std::int64_t now = dds::MonotonicNs();
     if (context_.ShouldStop(now)) break;
 
-    std::uint8_t flags = 0;
-    // A new scale (validated by the listener); the channel re-anchors with it, so no jump.
-    if (latest_command_.TryLoadNewer(command, command_seen)) scale = dds::ToVec3(command.scale());
-    bool new_source = false;
-    if (latest_proxy_.TryLoadNewer(proxy, seen)) {
-      if (!dds::AllFinite(proxy.position())) {
-        ++non_finite;
-        flags |= dds::SlaveFlags::kNonFiniteInput;
-      } else {
-        proxy_seq = proxy.seq();
-        proxy_tracking = proxy.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
-        if (proxy_tracking) {
-          // A restarted proxy (new source) may start elsewhere: hold one step so the channel
-          // re-takes its anchor there instead of jumping.
-          new_source = have_proxy && proxy.source_id() != proxy_source;
-          proxy_source = proxy.source_id();
-          proxy_position = dds::ToVec3(proxy.position());
-          clutch = (proxy.master_buttons() & dds::kClutchButton) != 0;
-          last_proxy_ns = now;
-          have_proxy = true;
-        }
+    // Take.
+    while (commands_.Pop(command)) {
+      const core::ScaleCommand c = ToCommand(command);
+      const core::ScaleCommandVerdict verdict = core::TakeScaleCommand(params_, supervisor, c);
+      if (verdict == core::ScaleCommandVerdict::kAccepted ||
+          verdict == core::ScaleCommandVerdict::kBadScale) {
+        command_reports_.Push(CommandReport{c.revision, c.scale, verdict});
       }
     }
-    const bool lost = have_proxy && (now - last_proxy_ns > timeout_ns || !proxy_tracking);
-    if (lost && !was_lost) ++losses;
-    was_lost = lost;
-    dds::SlaveStatus status = dds::SlaveStatus::kWaitingForProxy;
-    if (have_proxy) {
-      status = lost ? dds::SlaveStatus::kProxyLost
-                    : (clutch ? dds::SlaveStatus::kClutched : dds::SlaveStatus::kFollowing);
-    }
+    int count = 0;
+    if (locked_proxy_.TryLoadNewer(received, locked_seen)) samples[count++] = ToSample(received);
+    if (other_proxy_.TryLoadNewer(received, other_seen)) samples[count++] = ToSample(received);
 
-    core::SlaveChannelInput input;
-    input.proxy_position = proxy_position;
-    input.proxy_alive = have_proxy && !lost && !new_source;
-    input.clutch = clutch;
+    // Step.
+    core::SlaveSupervisorInput input;
+    input.samples = samples.data();
+    input.sample_count = count;
     input.slave_position = plant.position;
     input.slave_velocity = plant.velocity;
+    input.now_ns = now;
     input.dt = dt;
-    const core::SlaveChannelOutput out =
-        core::StepSlaveChannel(channel_params_, filter_, scale, channel, input);
-    core::StepSlavePlant(slave_.plant, slave_.wall, plant, out.coupling_force, dt);
+    const core::SlaveSupervisorOutput out =
+        core::StepSlaveSupervisor(params_, filter_, supervisor, input);
+    locked_source_.store(out.proxy_source, std::memory_order_relaxed);
+    core::StepSlavePlant(slave_.plant, slave_.wall, plant, out.channel.coupling_force, dt);
     if (!plant.position.allFinite() || !plant.velocity.allFinite()) {
       // Cannot happen with validated parameters; never publish NaN: restart at rest.
       plant = core::SlavePlantState{};
-      plant.position = out.target;
+      plant.position = out.channel.target;
     }
 
-    if (out.holding) flags |= dds::SlaveFlags::kHolding;
-    if (out.position_limited) {
-      flags |= dds::SlaveFlags::kPositionLimited;
-      ++position_limited;
-    }
-    if (out.speed_limited) {
-      flags |= dds::SlaveFlags::kSpeedLimited;
-      ++speed_limited;
-    }
-    if (out.force_limited) {
-      flags |= dds::SlaveFlags::kForceLimited;
-      ++force_limited;
-    }
-
-    msg.seq(++seq);
+    // Write.
+    std::uint8_t flags = 0;
+    if (out.non_finite_input) flags |= dds::SlaveFlags::kNonFiniteInput;
+    if (out.channel.holding) flags |= dds::SlaveFlags::kHolding;
+    if (out.channel.position_limited) flags |= dds::SlaveFlags::kPositionLimited;
+    if (out.channel.speed_limited) flags |= dds::SlaveFlags::kSpeedLimited;
+    if (out.channel.force_limited) flags |= dds::SlaveFlags::kForceLimited;
+    const core::SlaveSupervisorCounters& n = supervisor.counters;
+    msg.seq(n.cycles);
     msg.stamp_ns(now);
     msg.source_id(source_id);
-    msg.proxy_seq(proxy_seq);
+    msg.proxy_seq(out.proxy_seq);
     dds::FromVec3(plant.position, msg.position());
     dds::FromVec3(plant.velocity, msg.velocity());
     dds::FromVec3(plant.contact_force, msg.contact_force());
-    dds::FromVec3(out.target, msg.target());
-    dds::FromVec3(out.coupling_force, msg.coupling_force());
-    dds::FromVec3(out.force_on_proxy, msg.force_on_proxy());
-    dds::FromVec3(scale, msg.scale());
-    msg.status(static_cast<std::uint8_t>(status));
+    dds::FromVec3(out.channel.target, msg.target());
+    dds::FromVec3(out.channel.coupling_force, msg.coupling_force());
+    dds::FromVec3(out.channel.force_on_proxy, msg.force_on_proxy());
+    dds::FromVec3(out.scale, msg.scale());
+    msg.status(static_cast<std::uint8_t>(out.mode));  // core::SlaveMode has dds::SlaveStatus' codes.
     msg.flags(flags);
+    msg.proxy_source_id(out.proxy_source);
+    msg.proxy_foreign(n.foreign);
+    msg.proxy_out_of_order(n.out_of_order + n.seq_jumps);
     state_writer_->Write(msg);
 
-    status_.store(static_cast<std::uint8_t>(status), std::memory_order_relaxed);
-    cycles_.store(seq, std::memory_order_relaxed);
-    non_finite_.store(non_finite, std::memory_order_relaxed);
-    proxy_losses_.store(losses, std::memory_order_relaxed);
-    position_limited_.store(position_limited, std::memory_order_relaxed);
-    speed_limited_.store(speed_limited, std::memory_order_relaxed);
-    force_limited_.store(force_limited, std::memory_order_relaxed);
+    status_.store(static_cast<std::uint8_t>(out.mode), std::memory_order_relaxed);
+    proxy_source_.store(out.proxy_source, std::memory_order_relaxed);
+    cycles_.store(n.cycles, std::memory_order_relaxed);
+    non_finite_.store(n.non_finite, std::memory_order_relaxed);
+    proxy_losses_.store(n.proxy_losses, std::memory_order_relaxed);
+    foreign_.store(n.foreign, std::memory_order_relaxed);
+    out_of_order_.store(n.out_of_order + n.seq_jumps, std::memory_order_relaxed);
+    adoptions_.store(n.adoptions, std::memory_order_relaxed);
+    position_limited_.store(n.position_limited, std::memory_order_relaxed);
+    speed_limited_.store(n.speed_limited, std::memory_order_relaxed);
+    force_limited_.store(n.force_limited, std::memory_order_relaxed);
 
     if (dds::WaitForNextPeriod(deadline, period_ns)) {
       overruns_.store(++overruns, std::memory_order_relaxed);
@@ -231,10 +265,12 @@ int SlaveNode::Run() {
   report_cv.notify_all();
   reporter.join();
   spdlog::info(
-      "slave {}: cycles {} overruns {} proxy losses {} non-finite proxy samples {}; "
-      "cycles limited: position {} speed {} force {}; last status {}; position {} m",
+      "slave {}: cycles {} overruns {} proxy losses {} non-finite proxy samples {}; proxy "
+      "sources adopted {}, foreign samples {}, out of order {}; cycles limited: position {} "
+      "speed {} force {}; last status {}; position {} m",
       slave_.id, cycles_.load(), overruns_.load(), proxy_losses_.load(), non_finite_.load(),
-      position_limited_.load(), speed_limited_.load(), force_limited_.load(),
+      adoptions_.load(), foreign_.load(), out_of_order_.load(), position_limited_.load(),
+      speed_limited_.load(), force_limited_.load(),
       dds::ToString(static_cast<dds::SlaveStatus>(status_.load())),
       core::FormatVector(plant.position));
   return 0;
