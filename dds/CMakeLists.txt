@@ -1,9 +1,19 @@
 # DDS plumbing shared by the nodes and the teleop CLI: participant, topics, QoS, typed endpoints,
 # callback -> loop hand-over slots, the common node main.
+
+# The DDS settings (DdsConfig, the namespace rule) without Fast DDS: the configuration loader
+# checks them at load time, also in a build without the nodes.
+add_library(teleop_dds_settings STATIC src/settings.cpp)
+target_include_directories(teleop_dds_settings PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(teleop_dds_settings PUBLIC teleop_core PRIVATE teleop_warnings)
+if(NOT TELEOP_BUILD_DDS)
+  return()
+endif()
+
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 add_library(teleop_dds STATIC src/topics.cpp src/participant.cpp src/convert.cpp src/node_main.cpp)
 target_include_directories(teleop_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(teleop_dds PUBLIC teleop_msgs teleop_config teleop_core fastrtps fastcdr
+target_link_libraries(teleop_dds PUBLIC teleop_msgs teleop_dds_settings teleop_config teleop_core fastrtps fastcdr
                       spdlog::spdlog CLI11::CLI11 Threads::Threads
                       PRIVATE teleop_warnings)

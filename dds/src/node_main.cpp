@@ -85,10 +85,11 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
     if (name_space) context.config.dds.name_space = *name_space;
     if (udp_only) context.config.dds.udp_only = true;
     if (shared_memory) context.config.dds.udp_only = false;
-    const std::string ns_problem = CheckNamespace(context.config.dds.name_space);
-    if (!ns_problem.empty()) {
-      throw config::ConfigError("dds.namespace: expected ROS-style tokens joined by '/', found '" +
-                                context.config.dds.name_space + "' (" + ns_problem + ")");
+    // The command line may have changed them: the rule LoadConfig applies (dds/settings.hpp).
+    core::ProblemList dds_problems;
+    dds_problems.Append("dds", Validate(context.config.dds));
+    if (!dds_problems.empty()) {
+      throw config::ConfigError(core::ParameterError(dds_problems.problems()).what());
     }
     if (options.slave_id) {
       const auto& slaves = context.config.slaves;

@@ -15,15 +15,9 @@ constexpr const char* kParticipantProfile = "teleop_participant";
 
 Participant::Participant(const config::DdsConfig& config, const std::string& node_name)
     : config_(config) {
-  if (config.domain < 0 || config.domain > 232) {
-    throw std::runtime_error("dds.domain: expected an integer in [0, 232], found " +
-                             std::to_string(config.domain));
-  }
-  const std::string ns_problem = CheckNamespace(config.name_space);
-  if (!ns_problem.empty()) {
-    throw std::runtime_error("dds.namespace: expected ROS-style tokens [A-Za-z_][A-Za-z0-9_]* "
-                             "joined by '/', found '" + config.name_space + "' (" + ns_problem + ")");
-  }
+  core::ProblemList problems;  // The rule LoadConfig applies (dds/settings.hpp).
+  problems.Append("dds", Validate(config));
+  problems.ThrowIfAny();
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   // Reads FASTRTPS_DEFAULT_PROFILES_FILE (or ./DEFAULT_FASTRTPS_PROFILES.xml) if present.
   factory->load_profiles();

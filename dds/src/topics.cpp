@@ -1,7 +1,6 @@
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/topics.hpp>
 
-#include <cctype>
 #include <random>
 #include <stdexcept>
 
@@ -59,24 +58,6 @@ std::string TopicName(const std::string& name_space, TopicId id) {
   std::string name = "rt/";
   if (!name_space.empty()) name += name_space + "/";
   return name + "teleop/" + TopicSuffix(id);
-}
-
-std::string CheckNamespace(const std::string& name_space) {
-  if (name_space.empty()) return "";
-  bool token_start = true;
-  for (char c : name_space) {
-    const unsigned char u = static_cast<unsigned char>(c);
-    if (c == '/') {
-      if (token_start) return "empty token (leading, trailing or double '/')";
-      token_start = true;
-      continue;
-    }
-    if (!(std::isalnum(u) || c == '_')) return std::string("character '") + c + "' not allowed";
-    if (token_start && std::isdigit(u)) return "a token starts with a digit";
-    token_start = false;
-  }
-  if (token_start) return "empty token (leading, trailing or double '/')";
-  return "";
 }
 
 namespace {

@@ -4,6 +4,7 @@
 // as teleop_msgs::msg::dds_::X_ (fastddsgen -typeros2).
 
 #include <teleop/core/fixtures.hpp>
+#include <teleop/dds/settings.hpp>  // CheckNamespace
 
 #include <FixtureCommandPubSubTypes.h>
 #include <ForceCommandPubSubTypes.h>
@@ -39,9 +40,6 @@ const char* TopicKey(TopicId id);
 bool ParseTopic(const std::string& text, TopicId& id);
 /// "rt/" + name_space + "/teleop/" + suffix ("rt/teleop/..." for an empty namespace).
 std::string TopicName(const std::string& name_space, TopicId id);
-/// Empty, or ROS-name tokens ([A-Za-z_][A-Za-z0-9_]*) joined by '/'. Returns "" when valid, else
-/// a message saying what is wrong.
-std::string CheckNamespace(const std::string& name_space);
 
 /// The QoS chosen in code for each topic (docs/dds.md). An XML profile named
 /// "<TopicKey>_writer" / "<TopicKey>_reader" replaces them (Participant applies it).
