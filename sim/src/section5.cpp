@@ -55,11 +55,11 @@ std::vector<SimSample> RunSimulation(const config::TeleopConfig& config) {
   return samples;
 }
 
-double PassiveSpeedPerForce(const core::EngineParams& params, double speed_gain, double angle) {
+double PassiveSpeedPerForce(const core::EngineParams& params, double k_S, double angle) {
   const double along = std::cos(angle);
   const double across = std::sin(angle);
   const core::ProxyLaw law =
-      core::PassiveLaw(params.coupling, params.passive, speed_gain, along >= 0.0);
+      core::PassiveLaw(params.coupling, params.passive, k_S, along >= 0.0);
   // xdot = (rate / K_r) f per component (the proxy law is xdot = rate e, f = K_r e).
   const double k = params.coupling.stiffness;
   return std::hypot(law.rate_along / k * along, law.rate_across / k * across);

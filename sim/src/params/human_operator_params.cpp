@@ -1,9 +1,9 @@
-#include <teleop/config/human_operator_params.hpp>
+#include <teleop/sim/human_operator_params.hpp>
 
 #include <cmath>
 #include <string>
 
-namespace teleop::config {
+namespace teleop::sim {
 
 core::ProblemList HumanOperatorParams::Problems() const {
   core::ProblemList p;
@@ -43,4 +43,4 @@ core::ProblemList HumanOperatorParams::Problems() const {
   return p;
 }
 
-}  // namespace teleop::config
+}  // namespace teleop::sim

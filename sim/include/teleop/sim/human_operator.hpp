@@ -20,8 +20,8 @@
 // executed speed (haptic, remembered: use-dependent); docs/operator.md.
 // Everything is sized in BeginTrial(); Step() never allocates.
 
-#include <teleop/config/human_operator_params.hpp>
 #include <teleop/core/guidance_field.hpp>
+#include <teleop/sim/human_operator_params.hpp>
 
 #include <memory>
 #include <random>
@@ -34,10 +34,6 @@ enum class Intention {
   kHapticGuidance,  ///< Explores with haptics only, speed unknown (section VI.B).
   kRememberedPath,  ///< Traces a remembered path at a remembered speed (section VI.C).
 };
-
-/// The parameters (defaults, sources, validation) live with the configuration: key
-/// `human_operator` (config_loader/include/teleop/config/human_operator_params.hpp).
-using HumanOperatorParams = config::HumanOperatorParams;
 
 
 struct OperatorTask {

@@ -1,11 +1,12 @@
 #pragma once
 // Parameters of the simulated human operator (sim/include/teleop/sim/human_operator.hpp) with
 // their defaults; docs/operator.md gives the sources. YAML key `human_operator`, one key per
-// field, read by `teleop sim experiment --config`.
+// field, read by `teleop sim experiment --config`. Built as its own library (teleop_sim_params,
+// core only) so that the configuration loader reads and checks it without depending on sim/.
 
 #include <teleop/core/types.hpp>
 
-namespace teleop::config {
+namespace teleop::sim {
 
 struct HumanOperatorParams {
   // Sensorimotor delays and bandwidth.
@@ -42,4 +43,4 @@ struct HumanOperatorParams {
   void Validate() const { Problems().ThrowIfAny(); }
 };
 
-}  // namespace teleop::config
+}  // namespace teleop::sim

@@ -29,6 +29,6 @@ std::vector<SimSample> RunSimulation(const config::TeleopConfig& config);
 
 /// Figure 1: steady proxy speed per unit force (m/(N s)) of the passive fixture when the coupling
 /// force makes angle `angle` (rad) with delta_d, from the core's own proxy law.
-double PassiveSpeedPerForce(const core::EngineParams& params, double speed_gain, double angle);
+double PassiveSpeedPerForce(const core::EngineParams& params, double k_S, double angle);
 
 }  // namespace teleop::sim
