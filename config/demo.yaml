@@ -7,7 +7,7 @@ engine:
     damping: 0.35        # b, N s/m (table I).
   admittance:
     velocity_scale: 1.0  # k_sv, m/(N s) (table I).
-    speed_gain: 5.0      # k_p, s/m (table I).
+    k_p: 5.0             # k_p, s/m (table I).
     min_speed_factor: 0.001
     max_speed_factor: 1000.0
     speed_filter_cutoff: 20.0

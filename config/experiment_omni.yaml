@@ -8,7 +8,7 @@ engine:
     damping: 0.35        # b, N s/m (table I's value, plausible in SI).
   admittance:
     velocity_scale: 1.0  # k_sv, m/(N s) (table I): 0.1 N moves the freehand proxy at ~0.07 m/s.
-    speed_gain: 50.0     # k_p, s/m: exp(k_p v_e) doubles at v_e = 14 mm/s (20 % of 0.07 m/s).
+    k_p: 50.0            # k_p, s/m: exp(k_p v_e) doubles at v_e = 14 mm/s (20 % of 0.07 m/s).
     min_speed_factor: 0.01
     max_speed_factor: 100.0
     speed_filter_cutoff: 5.0   # Hz: v_p for eq. 22 below physiological tremor (8-12 Hz).

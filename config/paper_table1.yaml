@@ -7,7 +7,7 @@ engine:
     damping: 0.35        # b
   admittance:
     velocity_scale: 1.0  # k_sv
-    speed_gain: 5.0      # k_p
+    k_p: 5.0             # k_p
     min_speed_factor: 0.001
     max_speed_factor: 1000.0
     speed_filter_cutoff: 0.0

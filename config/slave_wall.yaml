@@ -12,7 +12,7 @@
 # table in docs/slave.md. SI units unless a key's name says otherwise.
 engine:
   coupling: {stiffness: 100.0, damping: 0.35}   # K_r N/m, b N s/m.
-  admittance: {velocity_scale: 0.05, speed_gain: 5.0, speed_filter_cutoff: 20.0}  # k_sv m/(N s).
+  admittance: {velocity_scale: 0.05, k_p: 5.0, speed_filter_cutoff: 20.0}  # k_sv m/(N s).
   switch_ramp_time: 0.1
   max_step: 0.01
 master_plant: {mass: 0.06, damping: 0.5}

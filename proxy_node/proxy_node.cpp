@@ -195,7 +195,7 @@ int ProxyNode::Run() {
     out.s(result.guidance.s);
     dds::FromVec3(result.guidance.direction, out.delta_d());
     out.v_d(result.guidance.speed);
-    out.k_s(result.speed_gain);
+    out.k_s(result.k_S);
     dds::FromVec3(last_force, out.force_on_master());
     out.fixture(dds::FixtureCode(selection.kind));
     out.speed_guidance(selection.speed_guidance);

@@ -72,7 +72,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
                 : Vec3(params.active.direction_force * g.direction);
     state.proxy_velocity = input.master_velocity;
     state.proxy_position = x_master;
-    output.speed_gain = k_sv;
+    output.k_S = k_sv;
   } else {
     output.guidance = Match(field, state, state.proxy_position);
     const GuidanceSample& g = output.guidance;
@@ -83,19 +83,19 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
     Vec3 direction = g.direction;
     switch (selection.kind) {
       case FixtureKind::kPassive: {
-        output.speed_gain =
+        output.k_S =
             SpeedGain(params.admittance, selection.speed_guidance, g.speed,
                       state.proxy_speed_estimate);
         output.forward = g.direction.dot(x_pull - state.proxy_position) >= 0.0;
-        law = PassiveLaw(params.coupling, params.passive, output.speed_gain, output.forward);
+        law = PassiveLaw(params.coupling, params.passive, output.k_S, output.forward);
         break;
       }
       case FixtureKind::kActive:
-        output.speed_gain = k_sv;
+        output.k_S = k_sv;
         law = ActiveLaw(params.coupling, params.active, k_sv, selection.speed_guidance, g.speed);
         break;
       default:  // kFreehand
-        output.speed_gain = k_sv;
+        output.k_S = k_sv;
         law = FreehandLaw(params.coupling, k_sv);
         direction.setZero();
         break;

@@ -43,8 +43,8 @@ ProblemList AdmittanceParams::Validate() const {
   ProblemList problems;
   problems.Require(std::isfinite(velocity_scale) && velocity_scale > 0.0, "velocity_scale",
                    "a finite k_sv > 0 in m/(N s)", velocity_scale);
-  problems.Require(std::isfinite(speed_gain) && speed_gain >= 0.0, "speed_gain",
-                   "a finite k_p >= 0 in s/m", speed_gain);
+  problems.Require(std::isfinite(k_p) && k_p >= 0.0, "k_p",
+                   "a finite k_p >= 0 in s/m", k_p);
   problems.Require(std::isfinite(min_speed_factor) && min_speed_factor > 0.0 &&
                        min_speed_factor <= 1.0,
                    "min_speed_factor", "a value in (0, 1]", min_speed_factor);
@@ -79,7 +79,7 @@ double SpeedGain(const AdmittanceParams& params, bool speed_guidance, double des
   if (!speed_guidance) return params.velocity_scale;
   // exp overflows to +inf or underflows to 0 for huge errors; the clamp then bounds it (IEEE
   // arithmetic, no trap), which saves two logarithms per step.
-  const double factor = std::clamp(std::exp(params.speed_gain * (desired_speed - proxy_speed)),
+  const double factor = std::clamp(std::exp(params.k_p * (desired_speed - proxy_speed)),
                                    params.min_speed_factor, params.max_speed_factor);
   return params.velocity_scale * factor;  // eq. 22
 }

@@ -64,12 +64,17 @@ ProblemList TremorFilterParams::Validate() const {
             sample_rate);
   p.Require(std::isfinite(lowpass_cutoff) && lowpass_cutoff > 0 &&
                 lowpass_cutoff < 0.45 * sample_rate,
-            "lowpass_cutoff", "a frequency in (0, 0.45 sample_rate) Hz", lowpass_cutoff);
+            "lowpass_cutoff",
+            "a frequency in (0, " + FormatNumber(0.45 * sample_rate) +
+                ") Hz (below 0.45 of the sample rate)",
+            lowpass_cutoff);
   p.Require(lowpass_order == 2 || lowpass_order == 4, "lowpass_order", "2 or 4",
             std::to_string(lowpass_order));
   p.Require(std::isfinite(notch_frequency) && notch_frequency >= 0 &&
                 notch_frequency < 0.45 * sample_rate,
-            "notch_frequency", "0 (no notch) or a frequency below 0.45 sample_rate Hz",
+            "notch_frequency",
+            "0 (no notch) or a frequency below " + FormatNumber(0.45 * sample_rate) +
+                " Hz (0.45 of the sample rate)",
             notch_frequency);
   p.Require(std::isfinite(notch_bandwidth) && notch_bandwidth > 0, "notch_bandwidth",
             "a bandwidth > 0 Hz", notch_bandwidth);

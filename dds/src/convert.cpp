@@ -98,7 +98,7 @@ teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selecti
     m.coupling_stiffness(gains->coupling.stiffness);
     m.coupling_damping(gains->coupling.damping);
     m.velocity_scale(gains->admittance.velocity_scale);
-    m.speed_gain(gains->admittance.speed_gain);
+    m.speed_gain(gains->admittance.k_p);
     m.velocity_gain(gains->active.velocity_gain);
     m.direction_force(gains->active.direction_force);
     m.preferred_gain(gains->passive.preferred_gain);
@@ -119,7 +119,7 @@ std::string FromMessage(const teleop_msgs::msg::FixtureCommand& m,
     p.coupling.stiffness = m.coupling_stiffness();
     p.coupling.damping = m.coupling_damping();
     p.admittance.velocity_scale = m.velocity_scale();
-    p.admittance.speed_gain = m.speed_gain();
+    p.admittance.k_p = m.speed_gain();
     p.active.velocity_gain = m.velocity_gain();
     p.active.direction_force = m.direction_force();
     p.passive.preferred_gain = m.preferred_gain();

@@ -221,13 +221,13 @@ TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
     ProxyLaw law;
     Vec3 direction = g.direction;
     if (selection.kind == FixtureKind::kPassive) {
-      law = PassiveLaw(params.coupling, params.passive, out.speed_gain, out.forward);
+      law = PassiveLaw(params.coupling, params.passive, out.k_S, out.forward);
       backward_steps += out.forward ? 0 : 1;
     } else if (selection.kind == FixtureKind::kActive) {
-      law = ActiveLaw(params.coupling, params.active, out.speed_gain, selection.speed_guidance,
+      law = ActiveLaw(params.coupling, params.active, out.k_S, selection.speed_guidance,
                       g.speed);
     } else {
-      law = FreehandLaw(params.coupling, out.speed_gain);
+      law = FreehandLaw(params.coupling, out.k_S);
       direction.setZero();
     }
     ASSERT_EQ(state.proxy_position,

@@ -58,7 +58,7 @@ TEST(PassiveFixture, Figure1AttenuationLaw) {
 TEST(PassiveFixture, SpeedGainFollowsEquation22AndIsBounded) {
   AdmittanceParams params;
   params.velocity_scale = 2.0;
-  params.speed_gain = 5.0;
+  params.k_p = 5.0;
   EXPECT_DOUBLE_EQ(SpeedGain(params, true, 0.3, 0.1), 2.0 * std::exp(5.0 * 0.2));
   EXPECT_DOUBLE_EQ(SpeedGain(params, true, 0.1, 0.3), 2.0 * std::exp(-5.0 * 0.2));
   EXPECT_DOUBLE_EQ(SpeedGain(params, false, 0.3, 0.1), 2.0);
@@ -79,9 +79,9 @@ TEST(PassiveFixture, SpeedGuidanceSpeedsUpSlowAndSlowsDownFastMotion) {
     input.master_position = Vec3(0.01, 0, 0);
     const EngineOutput out = StepEngine(params, field, passive, state, input);
     if (current < 0.2) {
-      EXPECT_GT(out.speed_gain, params.admittance.velocity_scale);
+      EXPECT_GT(out.k_S, params.admittance.velocity_scale);
     } else {
-      EXPECT_LT(out.speed_gain, params.admittance.velocity_scale);
+      EXPECT_LT(out.k_S, params.admittance.velocity_scale);
     }
   }
 }

@@ -52,7 +52,7 @@ struct EngineOutput {
   bool valid = false;                   ///< False: input rejected (non-finite), force zero.
   Vec3 force_on_master = Vec3::Zero();  ///< f_cm to render on the master, N.
   GuidanceSample guidance;              ///< Field at the tool (proxy; master for eq. 13).
-  double speed_gain = 0.0;              ///< k_S used, m/(N s).
+  double k_S = 0.0;                     ///< k_S used (eq. 22), m/(N s).
   bool forward = true;                  ///< Passive: delta_d . f_r >= 0 (eq. 20) or eq. 21.
 };
 

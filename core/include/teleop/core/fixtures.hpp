@@ -45,7 +45,7 @@ struct CouplingParams {
 /// Admittance gain k_S of the proxy and its speed controller (eq. 22).
 struct AdmittanceParams {
   double velocity_scale = 1.0;  ///< k_sv, m/(N s) (table I).
-  double speed_gain = 5.0;      ///< k_p of eq. 22, s/m (table I).
+  double k_p = 5.0;             ///< k_p of eq. 22, s/m (table I); key `k_p` (was `speed_gain`).
   /// Bounds of exp(k_p v_e) in eq. 22 so that no input makes k_S overflow or vanish.
   double min_speed_factor = 1e-3;
   double max_speed_factor = 1e3;
