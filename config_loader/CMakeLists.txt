@@ -1,4 +1,6 @@
 # Loads the YAML configuration into the core's parameter structs (kept out of the pure core).
-add_library(teleop_config src/config.cpp src/human_operator_params.cpp)
+# One table per section (src/sections.hpp) drives the reader, the checks and docs/configuration.md.
+add_library(teleop_config src/config.cpp src/schema.cpp)
 target_include_directories(teleop_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(teleop_config PUBLIC teleop_core PRIVATE teleop_recording yaml-cpp teleop_warnings)
+target_link_libraries(teleop_config PUBLIC teleop_core teleop_dds_settings teleop_sim_params
+                      PRIVATE teleop_recording yaml-cpp teleop_warnings)

@@ -19,10 +19,10 @@ using teleop_msgs::msg::SlaveCommand;
 using teleop_msgs::msg::SlaveState;
 
 namespace {
-core::SlaveChannelParams ChannelParams(const config::SlaveConfig& slave, double rate_hz) {
-  core::SlaveChannelParams params = slave.channel;
-  params.tremor.sample_rate = rate_hz;  // The filter runs once per slave cycle.
-  return params;
+// The function LoadConfig checks the slaves with (config.hpp): the filter runs at slave.rate_hz.
+core::SlaveChannelParams ChannelParams(const config::SlaveConfig& slave,
+                                       const config::SlaveNodeConfig& node) {
+  return config::SlaveChannelParamsFor(slave, node);
 }
 }  // namespace
 
@@ -30,7 +30,7 @@ SlaveNode::SlaveNode(const dds::NodeContext& context)
     : context_(context),
       config_(context.config),
       slave_(context.config.slaves.at(static_cast<std::size_t>(context.slave_index))),
-      channel_params_(ChannelParams(slave_, config_.slave.rate_hz)) {
+      channel_params_(ChannelParams(slave_, config_.slave)) {
   try {
     channel_params_.Validate().ThrowIfAny();
     filter_ = core::DesignTremorFilter(channel_params_.tremor);

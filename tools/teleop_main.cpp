@@ -2,9 +2,12 @@
 #include "commands.hpp"
 
 #include <teleop/config/config.hpp>
+#include <teleop/config/schema.hpp>
 #include <teleop/core/types.hpp>
 
+#include <fstream>
 #include <iostream>
+#include <string>
 
 int main(int argc, char** argv) {
   CLI::App app{"teleop: DDS-distributed haptic teleoperation with velocity-guiding virtual "
@@ -19,6 +22,25 @@ int main(int argc, char** argv) {
 #ifdef TELEOP_WITH_BENCH
   teleop::tools::RegisterBenchCommands(app, exit_code);
 #endif
+  // `teleop config-docs [-o docs/configuration.md]`: every key, from the configuration's tables.
+  std::string docs_path;
+  auto* docs = app.add_subcommand("config-docs",
+                                  "Print docs/configuration.md (every configuration key with its "
+                                  "unit, range, default and meaning) from the schema tables");
+  docs->add_option("-o,--output", docs_path, "Write it to this file instead of stdout");
+  docs->callback([&] {
+    const std::string text = teleop::config::schema::ConfigurationMarkdown();
+    if (docs_path.empty()) {
+      std::cout << text;
+      return;
+    }
+    std::ofstream out(docs_path);
+    out << text;
+    if (!out) {
+      std::cerr << "teleop config-docs: cannot write " << docs_path << "\n";
+      exit_code = 1;
+    }
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

@@ -4,10 +4,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "sections.hpp"
+
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
+#include <variant>
 
 namespace teleop::config {
 namespace {
@@ -29,44 +33,42 @@ std::string Describe(const YAML::Node& node) {
   }
 }
 
-/// One YAML mapping being read: remembers which keys were asked for, so the rest are reported as
-/// unknown, and records every type problem with its full key path.
-class Section {
- public:
-  Section(YAML::Node node, std::string path, std::vector<std::string>& problems)
-      : node_(std::move(node)), path_(std::move(path)), problems_(problems) {
-    present_ = node_.IsDefined() && node_.IsMap();
-    if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap()) {
-      problems_.push_back((path_.empty() ? std::string("document") : path_) +
-                          ": expected a mapping, found " + Describe(node_));
-    }
-  }
-  Section(const Section&) = delete;
-  ~Section() {
-    if (!present_) return;
-    for (const auto& item : node_) {
-      const std::string key = item.first.as<std::string>();
-      if (!known_.count(key)) {
-        std::string list;
-        for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-        problems_.push_back(Key(key) + ": unknown key; expected one of: " + list);
-      }
-    }
-  }
+std::string ScalarOr(const YAML::Node& node) {
+  return node.IsScalar() ? node.Scalar() : Describe(node);
+}
 
-  void Get(const std::string& key, double& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+// ---- reading one value: false when the YAML value has the wrong type ---------------------------
+
+bool ReadVec3(const YAML::Node& value, Vec3& out) {
+  if (!value.IsSequence() || value.size() != 3) return false;
+  try {
+    for (int i = 0; i < 3; ++i) out[i] = value[i].as<double>();
+  } catch (const YAML::Exception&) {
+    return false;
+  }
+  return true;
+}
+
+template <class S>
+using Field = schema::Field<S>;
+
+/// Reads `value` into `out` or records "key: expected <type>, found <value>".
+class ValueReader {
+ public:
+  ValueReader(std::vector<std::string>& problems) : problems_(problems) {}
+
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>& f, double& out) {
     try {
       if (!value.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
       out = value.as<double>();
     } catch (const YAML::Exception&) {
       Bad(key, "a number", value);
     }
+    (void)f;
   }
-  void Get(const std::string& key, int& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&, int& out) {
     try {
       if (!value.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
       out = value.as<int>();
@@ -74,9 +76,8 @@ class Section {
       Bad(key, "an integer", value);
     }
   }
-  void Get(const std::string& key, bool& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&, bool& out) {
     try {
       if (!value.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
       out = value.as<bool>();
@@ -84,20 +85,26 @@ class Section {
       Bad(key, "true or false", value);
     }
   }
-  void Get(const std::string& key, std::string& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&, std::string& out) {
     if (!value.IsScalar()) return Bad(key, "a string", value);
     out = value.Scalar();
   }
-  void Get(const std::string& key, Vec3& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>& f, Vec3& out) {
+    if (f.broadcast && value.IsScalar()) {
+      try {
+        out = Vec3::Constant(value.as<double>());
+      } catch (const YAML::Exception&) {
+        Bad(key, "a number or a list of 3 numbers [x, y, z]", value);
+      }
+      return;
+    }
     if (!ReadVec3(value, out)) Bad(key, "a list of 3 numbers [x, y, z]", value);
   }
-  void Get(const std::string& key, std::vector<double>& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&,
+            std::vector<double>& out) {
     try {
       if (!value.IsSequence()) throw YAML::Exception(YAML::Mark(), "");
       out = value.as<std::vector<double>>();
@@ -105,9 +112,9 @@ class Section {
       Bad(key, "a list of numbers", value);
     }
   }
-  void Get(const std::string& key, std::vector<Vec3>& out) {
-    YAML::Node value;
-    if (!Find(key, value)) return;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&,
+            std::vector<Vec3>& out) {
     if (!value.IsSequence()) return Bad(key, "a list of points [x, y, z]", value);
     out.clear();
     for (std::size_t i = 0; i < value.size(); ++i) {
@@ -119,227 +126,204 @@ class Section {
       out.push_back(point);
     }
   }
-  /// The sub-mapping at `key`, or an undefined node when the key is absent.
-  YAML::Node Child(const std::string& key) {
-    YAML::Node value;
-    Find(key, value);
-    return value;
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>& f,
+            core::FixtureKind& out) {
+    if (!value.IsScalar() || !core::ParseFixtureKind(value.Scalar(), out)) {
+      Bad(key, sections::OneOf(f.choices), value);
+    }
   }
-  std::string ChildPath(const std::string& key) const { return Key(key); }
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&,
+            schema::Clutch& out) {
+    if (!value.IsSequence()) {
+      return Bad(key, "a list of [press, release] pairs in s", value);
+    }
+    out.clear();
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      try {
+        const std::vector<double> pair = value[i].as<std::vector<double>>();
+        if (pair.size() != 2) throw YAML::Exception(YAML::Mark(), "");
+        out.push_back({pair[0], pair[1]});
+      } catch (const YAML::Exception&) {
+        Bad(key + "[" + std::to_string(i) + "]", "[press, release] in s", value[i]);
+      }
+    }
+  }
 
  private:
-  static bool ReadVec3(const YAML::Node& value, Vec3& out) {
-    if (!value.IsSequence() || value.size() != 3) return false;
-    try {
-      for (int i = 0; i < 3; ++i) out[i] = value[i].as<double>();
-    } catch (const YAML::Exception&) {
-      return false;
-    }
-    return true;
-  }
-  // True when `key` is present (its value may still be null); never adds the key to the node.
-  bool Find(const std::string& key, YAML::Node& value) {
-    known_.insert(key);
-    if (!present_) return false;
-    const YAML::Node& map = node_;
-    const YAML::Node found = map[key];  // const lookup: never inserts the key.
-    if (!found.IsDefined()) return false;
-    value.reset(found);  // reset: Node::operator= would write into the referenced node.
-    return true;
-  }
-  std::string Key(const std::string& key) const {
-    if (path_.empty()) return key;
-    return key.empty() ? path_ : path_ + "." + key;
-  }
   void Bad(const std::string& key, const std::string& expected, const YAML::Node& value) {
-    problems_.push_back(Key(key) + ": expected " + expected + ", found " + Describe(value));
+    problems_.push_back(key + ": expected " + expected + ", found " + Describe(value));
   }
-
-  YAML::Node node_;
-  bool present_ = false;
-  std::string path_;
   std::vector<std::string>& problems_;
-  std::set<std::string> known_;
 };
 
-void Require(std::vector<std::string>& problems, bool ok, const std::string& key,
-             const std::string& expected, double found) {
-  if (!ok) problems.push_back(key + ": expected " + expected + ", found " + core::FormatNumber(found));
-}
+// ---- reading a tree of sections ---------------------------------------------------------------
 
-void AppendCore(std::vector<std::string>& problems, const std::string& prefix,
-                const core::ProblemList& list) {
-  for (const auto& problem : list.problems()) problems.push_back(prefix + "." + problem);
-}
+/// Reads the sections of one YAML mapping (the document, or one `slaves` entry) by their dotted
+/// paths, remembers which keys each mapping may hold, and reports the others as unknown.
+class TreeReader {
+ public:
+  TreeReader(YAML::Node root, std::string prefix, std::vector<std::string>& problems)
+      : root_(std::move(root)), prefix_(std::move(prefix)), problems_(problems),
+        values_(problems) {}
 
-void ReadEngine(Section& root, const std::string& key, core::EngineParams& engine,
-                std::vector<std::string>& problems) {
-  Section section(root.Child(key), root.ChildPath(key), problems);
-  {
-    Section s(section.Child("coupling"), section.ChildPath("coupling"), problems);
-    s.Get("stiffness", engine.coupling.stiffness);
-    s.Get("damping", engine.coupling.damping);
-  }
-  {
-    Section s(section.Child("admittance"), section.ChildPath("admittance"), problems);
-    s.Get("velocity_scale", engine.admittance.velocity_scale);
-    s.Get("speed_gain", engine.admittance.speed_gain);
-    s.Get("min_speed_factor", engine.admittance.min_speed_factor);
-    s.Get("max_speed_factor", engine.admittance.max_speed_factor);
-    s.Get("speed_filter_cutoff", engine.admittance.speed_filter_cutoff);
-  }
-  {
-    Section s(section.Child("active"), section.ChildPath("active"), problems);
-    s.Get("velocity_gain", engine.active.velocity_gain);
-    s.Get("direction_force", engine.active.direction_force);
-  }
-  {
-    Section s(section.Child("passive"), section.ChildPath("passive"), problems);
-    s.Get("preferred_gain", engine.passive.preferred_gain);
-    s.Get("attenuation", engine.passive.attenuation);
-  }
-  section.Get("switch_ramp_time", engine.switch_ramp_time);
-  section.Get("max_step", engine.max_step);
-}
-
-void ReadTrajectory(Section& root, const std::string& key, TrajectoryConfig& trajectory,
-                    std::vector<std::string>& problems) {
-  Section section(root.Child(key), root.ChildPath(key), problems);
-  {
-    CurveConfig& c = trajectory.curve;
-    Section s(section.Child("curve"), section.ChildPath("curve"), problems);
-    s.Get("type", c.type);
-    s.Get("start", c.start);
-    s.Get("end", c.end);
-    s.Get("centre", c.centre);
-    s.Get("normal", c.normal);
-    s.Get("base", c.base);
-    s.Get("axis", c.axis);
-    s.Get("reference", c.reference);
-    s.Get("radius", c.radius);
-    s.Get("pitch", c.pitch);
-    s.Get("turns", c.turns);
-    s.Get("points", c.points);
-    s.Get("closed", c.closed);
-    s.Get("file", c.file);
-    const std::set<std::string> types = {"line", "circle", "helix", "polyline", "recording"};
-    if (!types.count(c.type)) {
-      problems.push_back(s.ChildPath("type") +
-                         ": expected one of line, circle, helix, polyline, recording, found '" +
-                         c.type + "'");
-    }
-    if (c.type == "recording" && c.file.empty()) {
-      problems.push_back(s.ChildPath("file") +
-                         ": expected the path of a recording (curve type 'recording'), found none");
+  /// Reads every key of `table` present in the mapping at `path` into `out`.
+  template <class S>
+  void operator()(const std::string& path, const schema::Table<S>& table, S& out) {
+    YAML::Node node;
+    const bool present = MapAt(path, node);
+    for (const auto& f : table) {
+      known_[path].insert(f.key);
+      if (!present) continue;
+      const YAML::Node& map = node;
+      const YAML::Node value = map[f.key];  // const lookup: never inserts the key.
+      if (!value.IsDefined()) continue;
+      std::visit([&](auto member) { values_.Read(value, Key(path, f.key), f, out.*member); },
+                 f.member);
     }
   }
-  {
-    SpeedConfig& v = trajectory.speed;
-    Section s(section.Child("speed"), section.ChildPath("speed"), problems);
-    s.Get("type", v.type);
-    s.Get("speed", v.speed);
-    s.Get("mean", v.mean);
-    s.Get("amplitude", v.amplitude);
-    s.Get("cycles", v.cycles);
-    s.Get("phase", v.phase);
-    s.Get("s", v.s);
-    s.Get("values", v.values);
-    s.Get("origin", v.origin);
-    s.Get("axis", v.axis);
-    s.Get("x_start", v.x_start);
-    s.Get("x_end", v.x_end);
-    if (trajectory.curve.type == "recording") {
-      const YAML::Node given = section.Child("speed");
-      if (given.IsDefined() && !given.IsNull() && v.type != "recording") {
-        problems.push_back(s.ChildPath("type") +
-                           ": expected 'recording' (the curve is a recording, its speeds guide), "
-                           "found '" + v.type + "'");
+
+  /// Reads `old_key` of the mapping at `path` as `new_key` of `table` (a renamed key).
+  template <class S>
+  void Alias(const std::string& path, const std::string& old_key, const std::string& new_key,
+             const schema::Table<S>& table, S& out) {
+    known_[path].insert(old_key);
+    YAML::Node node;
+    if (!MapAt(path, node)) return;
+    const YAML::Node& map = node;
+    const YAML::Node value = map[old_key];
+    if (!value.IsDefined()) return;
+    if (map[new_key].IsDefined()) {
+      problems_.push_back(Key(path, old_key) + ": expected only " + new_key + " (its new name), " +
+                          "found both");
+      return;
+    }
+    for (const auto& f : table) {
+      if (f.key != new_key) continue;
+      std::visit([&](auto member) { values_.Read(value, Key(path, old_key), f, out.*member); },
+                 f.member);
+    }
+  }
+
+  /// The value at `key` of the mapping at `path` (undefined when absent); `key` becomes known.
+  YAML::Node Take(const std::string& path, const std::string& key) {
+    known_[path].insert(key);
+    YAML::Node node;
+    if (!MapAt(path, node)) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& map = node;
+    const YAML::Node value = map[key];
+    if (!value.IsDefined()) return YAML::Node(YAML::NodeType::Undefined);
+    YAML::Node result;
+    result.reset(value);
+    return result;
+  }
+
+  /// True when the mapping at `path` is given (and is a mapping).
+  bool Present(const std::string& path) {
+    YAML::Node node;
+    return MapAt(path, node);
+  }
+
+  /// Reports the keys no table asked for.
+  void ReportUnknownKeys() {
+    std::vector<std::string> paths;
+    for (const auto& entry : known_) paths.push_back(entry.first);
+    for (const auto& path : paths) {
+      YAML::Node node;
+      if (!MapAt(path, node)) continue;
+      const std::set<std::string>& known = known_[path];
+      for (const auto& item : node) {
+        const std::string key = ScalarOr(item.first);
+        if (known.count(key)) continue;
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        problems_.push_back(Key(path, key) + ": unknown key; expected one of: " + list);
       }
-      v.type = "recording";
-    }
-    const std::set<std::string> types = {"constant", "cosine", "sampled", "axis_cosine",
-                                         "recording"};
-    if (!types.count(v.type)) {
-      problems.push_back(s.ChildPath("type") +
-                         ": expected one of constant, cosine, sampled, axis_cosine, found '" +
-                         v.type + "'");
     }
   }
-  {
-    Section s(section.Child("guidance"), section.ChildPath("guidance"), problems);
-    s.Get("correction_gain", trajectory.guidance.correction_gain);
-    s.Get("window_length", trajectory.guidance.window_length);
-  }
-  {
-    core::DemonstrationParams& d = trajectory.demonstration;
-    Section s(section.Child("demonstration"), section.ChildPath("demonstration"), problems);
-    s.Get("smoothing_cutoff", d.smoothing_cutoff);
-    s.Get("min_spacing", d.min_spacing);
-    s.Get("bridge_pauses", d.bridge_pauses);
-    s.Get("pause_speed_fraction", d.pause_speed_fraction);
-    s.Get("resume_speed_fraction", d.resume_speed_fraction);
-    s.Get("speed_floor_fraction", d.speed_floor_fraction);
-  }
-}
 
-void ReadSlave(const YAML::Node& node, const std::string& path, SlaveConfig& slave,
-               std::vector<std::string>& problems) {
-  Section root(node, path, problems);
-  root.Get("id", slave.id);
-  core::SlaveChannelParams& c = slave.channel;
-  {
-    Section s(root.Child("coupling"), root.ChildPath("coupling"), problems);
-    s.Get("stiffness", c.coupling.stiffness);
-    s.Get("damping", c.coupling.damping);
-    s.Get("force_scale", c.coupling.force_scale);
+  std::string Key(const std::string& path, const std::string& key = "") const {
+    std::string full = prefix_;
+    for (const std::string& part : {path, key}) {
+      if (part.empty()) continue;
+      full += (full.empty() ? "" : ".") + part;
+    }
+    return full;
   }
-  {
-    Section s(root.Child("scaling"), root.ChildPath("scaling"), problems);
-    // A single number scales every axis alike.
-    YAML::Node scale = s.Child("scale");
-    if (scale.IsDefined() && scale.IsScalar()) {
-      double factor = 1.0;
-      s.Get("scale", factor);
-      c.scaling.scale = core::Vec3::Constant(factor);
+
+ private:
+  // The mapping at `path` into `out`: false when absent, null or not a mapping (reported once).
+  bool MapAt(const std::string& path, YAML::Node& out) {
+    known_[path];
+    YAML::Node found;
+    if (path.empty()) {
+      found.reset(root_);
     } else {
-      s.Get("scale", c.scaling.scale);
+      const std::size_t dot = path.find_last_of('.');
+      const std::string parent = dot == std::string::npos ? "" : path.substr(0, dot);
+      const std::string leaf = dot == std::string::npos ? path : path.substr(dot + 1);
+      known_[parent].insert(leaf);
+      YAML::Node parent_node;
+      if (!MapAt(parent, parent_node)) return false;
+      const YAML::Node& map = parent_node;
+      const YAML::Node child = map[leaf];  // const lookup: never inserts the key.
+      if (!child.IsDefined()) return false;
+      found.reset(child);
     }
+    if (!found.IsDefined() || found.IsNull()) return false;
+    if (!found.IsMap()) {
+      if (reported_.insert(path).second) {
+        const std::string key = Key(path);
+        problems_.push_back((key.empty() ? std::string("document") : key) +
+                            ": expected a mapping, found " + Describe(found));
+      }
+      return false;
+    }
+    out.reset(found);
+    return true;
   }
-  {
-    Section s(root.Child("tremor"), root.ChildPath("tremor"), problems);
-    s.Get("enabled", c.tremor.enabled);
-    s.Get("lowpass_cutoff", c.tremor.lowpass_cutoff);
-    s.Get("lowpass_order", c.tremor.lowpass_order);
-    s.Get("notch_frequency", c.tremor.notch_frequency);
-    s.Get("notch_bandwidth", c.tremor.notch_bandwidth);
+
+  YAML::Node root_;
+  std::string prefix_;
+  std::vector<std::string>& problems_;
+  ValueReader values_;
+  std::map<std::string, std::set<std::string>> known_;  // path -> keys it may hold.
+  std::set<std::string> reported_;
+};
+
+// ---- duplicated keys (yaml-cpp keeps them all in a mapping; a lookup sees the first) -----------
+
+void FindDuplicates(const YAML::Node& node, const std::string& path,
+                    std::vector<std::string>& problems) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      FindDuplicates(node[i], path + "[" + std::to_string(i) + "]", problems);
+    }
+    return;
   }
-  {
-    Section s(root.Child("limits"), root.ChildPath("limits"), problems);
-    s.Get("box_min", c.limits.box_min);
-    s.Get("box_max", c.limits.box_max);
-    s.Get("max_speed", c.limits.max_speed);
-    s.Get("max_force", c.limits.max_force);
+  if (!node.IsMap()) return;
+  std::map<std::string, YAML::Mark> seen;
+  for (const auto& item : node) {
+    const std::string key = ScalarOr(item.first);
+    const std::string full = path.empty() ? key : path + "." + key;
+    const YAML::Mark mark = item.first.Mark();
+    const auto [first, inserted] = seen.emplace(key, mark);
+    if (!inserted) {
+      const bool section = item.second.IsMap();
+      problems.push_back(full + ": line " + std::to_string(mark.line + 1) + ": duplicated " +
+                         (section ? "section" : "key") + " (first at line " +
+                         std::to_string(first->second.line + 1) +
+                         "); expected each key once in a mapping (merge the two)");
+      continue;
+    }
+    FindDuplicates(item.second, full, problems);
   }
-  {
-    Section s(root.Child("plant"), root.ChildPath("plant"), problems);
-    s.Get("mass", slave.plant.mass);
-    s.Get("damping", slave.plant.damping);
-    s.Get("substeps", slave.plant.substeps);
-  }
-  {
-    Section s(root.Child("wall"), root.ChildPath("wall"), problems);
-    s.Get("enabled", slave.wall.enabled);
-    s.Get("point", slave.wall.point);
-    s.Get("normal", slave.wall.normal);
-    s.Get("stiffness", slave.wall.stiffness);
-    s.Get("damping", slave.wall.damping);
-  }
-  root.Get("initial_position", slave.initial_position);
 }
 
-void ReadSlaves(Section& root, std::vector<SlaveConfig>& slaves,
+void ReadSlaves(TreeReader& root, std::vector<SlaveConfig>& slaves,
                 std::vector<std::string>& problems) {
-  const YAML::Node list = root.Child("slaves");
+  const YAML::Node list = root.Take("", "slaves");
   if (!list.IsDefined() || list.IsNull()) return;
   if (!list.IsSequence()) {
     problems.push_back("slaves: expected a list of slave entries, found " + Describe(list));
@@ -349,189 +333,235 @@ void ReadSlaves(Section& root, std::vector<SlaveConfig>& slaves,
   for (std::size_t i = 0; i < list.size(); ++i) {
     SlaveConfig slave;
     slave.id = static_cast<int>(i) + 1;
-    ReadSlave(list[i], "slaves[" + std::to_string(i) + "]", slave, problems);
+    TreeReader entry(list[i], "slaves[" + std::to_string(i) + "]", problems);
+    sections::VisitSlave(slave, entry);
+    entry.ReportUnknownKeys();
     slaves.push_back(slave);
   }
 }
 
 TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problems) {
   TeleopConfig config;
-  Section root(document, "", problems);
-  ReadEngine(root, "engine", config.engine, problems);
-  {
-    Section s(root.Child("master_plant"), "master_plant", problems);
-    s.Get("mass", config.master_plant.mass);
-    s.Get("damping", config.master_plant.damping);
-  }
-  {
-    Section s(root.Child("fixture"), "fixture", problems);
-    std::string kind(core::ToString(config.fixture.kind));
-    s.Get("kind", kind);
-    if (!core::ParseFixtureKind(kind, config.fixture.kind)) {
-      problems.push_back("fixture.kind: expected one of freehand, direct_active, active, "
-                         "passive, found '" + kind + "'");
+  TreeReader root(document, "", problems);
+  sections::VisitSections(config, root);
+  sections::VisitSections(config, [&](const std::string& path, const auto& table, auto& out) {
+    for (const auto& alias : sections::Aliases()) {
+      if (path == alias.section) root.Alias(path, alias.old_key, alias.new_key, table, out);
     }
-    s.Get("speed_guidance", config.fixture.speed_guidance);
-  }
-  ReadTrajectory(root, "trajectory", config.trajectory, problems);
-  {
-    Section s(root.Child("dds"), "dds", problems);
-    s.Get("domain", config.dds.domain);
-    s.Get("namespace", config.dds.name_space);
-    s.Get("udp_only", config.dds.udp_only);
-  }
-  {
-    Section s(root.Child("master"), "master", problems);
-    s.Get("rate_hz", config.master.rate_hz);
-    s.Get("watchdog_ms", config.master.watchdog_ms);
-    s.Get("fade_ms", config.master.fade_ms);
-    s.Get("force_limit", config.master.force_limit);
-    s.Get("stale_ms", config.master.stale_ms);
-    s.Get("device", config.master.device);
-  }
-  {
-    Section s(root.Child("proxy"), "proxy", problems);
-    s.Get("master_timeout_ms", config.proxy.master_timeout_ms);
-    s.Get("slave_timeout_ms", config.proxy.slave_timeout_ms);
-  }
-  {
-    Section s(root.Child("slave"), "slave", problems);
-    s.Get("rate_hz", config.slave.rate_hz);
-    s.Get("proxy_timeout_ms", config.slave.proxy_timeout_ms);
-  }
+  });
   ReadSlaves(root, config.slaves, problems);
-  {
-    Section s(root.Child("operator"), "operator", problems);
-    s.Get("type", config.op.type);
-    s.Get("step_force", config.op.step_force);
-    s.Get("step_at", config.op.step_at);
-    s.Get("release_at", config.op.release_at);
-    s.Get("hand_stiffness", config.op.hand_stiffness);
-    s.Get("hand_damping", config.op.hand_damping);
-    s.Get("lead_time", config.op.lead_time);
-    s.Get("tremor_amplitude", config.op.tremor_amplitude);
-    s.Get("tremor_frequency", config.op.tremor_frequency);
-    s.Get("tremor_direction", config.op.tremor_direction);
-    const YAML::Node clutch = s.Child("clutch");
-    if (clutch.IsDefined() && !clutch.IsNull()) {
-      bool ok = clutch.IsSequence();
-      for (std::size_t i = 0; ok && i < clutch.size(); ++i) {
-        try {
-          const std::vector<double> pair = clutch[i].as<std::vector<double>>();
-          if (pair.size() != 2) throw YAML::Exception(YAML::Mark(), "");
-          config.op.clutch.push_back({pair[0], pair[1]});
-        } catch (const YAML::Exception&) {
-          problems.push_back("operator.clutch[" + std::to_string(i) +
-                             "]: expected [press, release] in s, found " + Describe(clutch[i]));
-        }
-      }
-      if (!ok) {
-        problems.push_back("operator.clutch: expected a list of [press, release] pairs in s, "
-                           "found " + Describe(clutch));
-      }
+  TrajectoryConfig& t = config.trajectory;
+  if (t.curve.type == "recording") {
+    if (root.Present("trajectory.speed") && t.speed.type != "recording") {
+      problems.push_back("trajectory.speed.type: expected 'recording' (the curve is a recording, "
+                         "its speeds guide), found '" + t.speed.type + "'");
+    }
+    t.speed.type = "recording";
+    if (t.curve.file.empty()) {
+      problems.push_back(
+          "trajectory.curve.file: expected the path of a recording (curve type 'recording'), "
+          "found none");
     }
   }
-  {
-    Section s(root.Child("human_operator"), "human_operator", problems);
-    HumanOperatorParams& h = config.human_operator;
-    s.Get("visual_delay", h.visual_delay);
-    s.Get("haptic_delay", h.haptic_delay);
-    s.Get("bandwidth", h.bandwidth);
-    s.Get("hand_mass", h.hand_mass);
-    s.Get("hand_stiffness", h.hand_stiffness);
-    s.Get("hand_damping", h.hand_damping);
-    s.Get("relaxed_stiffness", h.relaxed_stiffness);
-    s.Get("tremor_frequency", h.tremor_frequency);
-    s.Get("tremor_bandwidth", h.tremor_bandwidth);
-    s.Get("tremor_amplitude", h.tremor_amplitude);
-    s.Get("force_noise_floor", h.force_noise_floor);
-    s.Get("force_noise_fraction", h.force_noise_fraction);
-    s.Get("force_noise_cutoff", h.force_noise_cutoff);
-    s.Get("speed_error", h.speed_error);
-    s.Get("speed_error_time", h.speed_error_time);
-    s.Get("guidance_yield", h.guidance_yield);
-    s.Get("path_correction_time", h.path_correction_time);
-    s.Get("learning_rate", h.learning_rate);
-    s.Get("memory_weight", h.memory_weight);
-    s.Get("memory_bins", h.memory_bins);
-    s.Get("comfortable_speed", h.comfortable_speed);
-    s.Get("path_memory_error", h.path_memory_error);
-    s.Get("speed_memory_error", h.speed_memory_error);
-  }
-  {
-    Section s(root.Child("sim"), "sim", problems);
-    s.Get("duration", config.sim.duration);
-    s.Get("rate_hz", config.sim.rate_hz);
-  }
-  root.Get("initial_position", config.initial_master_position);
+  root.ReportUnknownKeys();
   return config;
 }
 
+// ---- validation -------------------------------------------------------------------------------
+
+void Require(std::vector<std::string>& problems, bool ok, const std::string& key,
+             const std::string& expected, const std::string& found) {
+  if (!ok) problems.push_back(key + ": expected " + expected + ", found " + found);
+}
+
+void AppendCore(std::vector<std::string>& problems, const std::string& prefix,
+                const core::ProblemList& list) {
+  for (const auto& problem : list.problems()) problems.push_back(prefix + "." + problem);
+}
+
+bool Reported(const std::vector<std::string>& problems, const std::string& key) {
+  for (const auto& p : problems) {
+    if (p.compare(0, key.size() + 1, key + ":") == 0) return true;
+    if (p.compare(0, key.size() + 1, key + ".") == 0) return true;
+    if (p.compare(0, key.size() + 1, key + "[") == 0) return true;
+  }
+  return false;
+}
+
+/// The schema's range and choices of one key (the core's message, when it gave one, stays alone).
+class RangeChecker {
+ public:
+  explicit RangeChecker(std::vector<std::string>& problems) : problems_(problems) {}
+
+  template <class S>
+  void operator()(const std::string& prefix, const schema::Table<S>& table, const S& value) {
+    for (const auto& f : table) {
+      const std::string key = prefix.empty() ? f.key : prefix + "." + f.key;
+      if (Reported(problems_, key)) continue;
+      std::visit([&](auto member) { Check(key, f, value.*member); }, f.member);
+    }
+  }
+
+ private:
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, double v) {
+    Require(problems_, f.range.Contains(v), key, sections::Expected(false, f.range, f.unit),
+            core::FormatNumber(v));
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, int v) {
+    bool ok = f.range.Contains(v);
+    if (!f.choices.empty()) {
+      ok = false;
+      for (const auto& c : f.choices) ok = ok || c == std::to_string(v);
+      Require(problems_, ok, key, sections::OneOf(f.choices), std::to_string(v));
+      return;
+    }
+    Require(problems_, ok, key, sections::Expected(true, f.range, f.unit), std::to_string(v));
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, const std::string& v) {
+    if (f.choices.empty()) return;
+    bool ok = false;
+    for (const auto& c : f.choices) ok = ok || c == v;
+    Require(problems_, ok, key, sections::OneOf(f.choices), "'" + v + "'");
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, const Vec3& v) {
+    const bool ok = f.range.Contains(v.x()) && f.range.Contains(v.y()) && f.range.Contains(v.z());
+    const std::string bounds = f.range.Text();
+    const std::string unit = f.unit[0] ? std::string(" in ") + f.unit : "";
+    Require(problems_, ok, key,
+            bounds.empty() ? "finite numbers" + unit : "coordinates " + bounds + unit,
+            core::FormatVector(v));
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, const std::vector<double>& v) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      Require(problems_, f.range.Contains(v[i]), key + "[" + std::to_string(i) + "]",
+              sections::Expected(false, f.range, f.unit), core::FormatNumber(v[i]));
+    }
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, const std::vector<Vec3>& v) {
+    for (std::size_t i = 0; i < v.size(); ++i) Check(key + "[" + std::to_string(i) + "]", f, v[i]);
+  }
+  template <class S>
+  void Check(const std::string& key, const Field<S>& f, const schema::Clutch& v) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      for (std::size_t j = 0; j < 2; ++j) {
+        Require(problems_, f.range.Contains(v[i][j]),
+                key + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+                sections::Expected(false, f.range, f.unit), core::FormatNumber(v[i][j]));
+      }
+    }
+  }
+  template <class S>
+  void Check(const std::string&, const Field<S>&, bool) {}
+  template <class S>
+  void Check(const std::string&, const Field<S>&, core::FixtureKind) {}
+
+  std::vector<std::string>& problems_;
+};
+
+/// True when `value` of `key` passed the checks so far (rules built on it can be applied).
+bool Valid(const std::vector<std::string>& problems, const std::string& key) {
+  return !Reported(problems, key);
+}
+
+void ReplaceAll(std::string& text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+}
+
+/// Rules that join two sections, each as the node that depends on them applies it.
+void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems) {
+  const bool master_rate_ok = Valid(problems, "master.rate_hz");
+  const bool slave_rate_ok = Valid(problems, "slave.rate_hz");
+  if (master_rate_ok) {
+    const double period_ms = 1000.0 / c.master.rate_hz;
+    const std::string period = "one period of master.rate_hz (" + core::FormatNumber(period_ms) +
+                               " ms)";
+    auto longer = [&](double v, const char* key) {
+      if (!Valid(problems, key)) return;
+      Require(problems, v > period_ms, key, "more than " + period, core::FormatNumber(v));
+    };
+    longer(c.master.watchdog_ms, "master.watchdog_ms");  // Else it trips between two commands.
+    longer(c.proxy.master_timeout_ms, "proxy.master_timeout_ms");
+    longer(c.slave.proxy_timeout_ms, "slave.proxy_timeout_ms");  // The proxy steps at that rate.
+    if (Valid(problems, "engine.max_step")) {
+      Require(problems, c.engine.max_step * 1000.0 >= period_ms, "engine.max_step",
+              "at least " + period + " in s, or every step of the proxy is cut short",
+              core::FormatNumber(c.engine.max_step));
+    }
+  }
+  if (slave_rate_ok && Valid(problems, "proxy.slave_timeout_ms")) {
+    const double period_ms = 1000.0 / c.slave.rate_hz;
+    Require(problems, c.proxy.slave_timeout_ms > period_ms, "proxy.slave_timeout_ms",
+            "more than one period of slave.rate_hz (" + core::FormatNumber(period_ms) + " ms)",
+            core::FormatNumber(c.proxy.slave_timeout_ms));
+  }
+  if (Valid(problems, "sim.rate_hz") && Valid(problems, "engine.max_step")) {
+    const double period_s = 1.0 / c.sim.rate_hz;
+    Require(problems, c.engine.max_step >= period_s, "engine.max_step",
+            "at least one period of sim.rate_hz (" + core::FormatNumber(period_s) + " s)",
+            core::FormatNumber(c.engine.max_step));
+  }
+}
+
 void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
+  // 1. The core's own rules (their messages name the paper's symbols).
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());
   AppendCore(problems, "human_operator", c.human_operator.Problems());
   AppendCore(problems, "trajectory.guidance", c.trajectory.guidance.Validate());
-  Require(problems, c.dds.domain >= 0 && c.dds.domain <= 232, "dds.domain",
-          "an integer in [0, 232]", c.dds.domain);
-  for (char ch : c.dds.name_space) {
-    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '/')) {
-      problems.push_back("dds.namespace: expected letters, digits, '_' and '/', found '" +
-                         c.dds.name_space + "'");
-      break;
+  AppendCore(problems, "trajectory.demonstration", c.trajectory.demonstration.Validate());
+  AppendCore(problems, "dds", dds::Validate(c.dds));  // The rule the participant applies.
+  // 2. Every slave as slave_node runs it: its tremor filter samples at slave.rate_hz.
+  const schema::Range rates = schema::Closed(schema::kMinRateHz, schema::kMaxRateHz);
+  const bool slave_rate_ok = rates.Contains(c.slave.rate_hz);
+  for (std::size_t i = 0; i < c.slaves.size(); ++i) {
+    const SlaveConfig& slave = c.slaves[i];
+    const std::string key = "slaves[" + std::to_string(i) + "]";
+    // A bad rate is reported as slave.rate_hz; the filter is then checked at the default rate.
+    const core::SlaveChannelParams channel =
+        SlaveChannelParamsFor(slave, slave_rate_ok ? c.slave : SlaveNodeConfig{});
+    const core::ProblemList channel_problems = channel.Validate();
+    for (std::string p : channel_problems.problems()) {
+      if (slave_rate_ok) {
+        ReplaceAll(p, "the sample rate",
+                   "slave.rate_hz = " + core::FormatNumber(c.slave.rate_hz) + " Hz");
+      }
+      problems.push_back(key + "." + p);
+    }
+    AppendCore(problems, key + ".plant", slave.plant.Validate());
+    AppendCore(problems, key + ".wall", slave.wall.Validate());
+  }
+  // 3. The schema's physical ranges and choices, where the core said nothing.
+  RangeChecker ranges(problems);
+  sections::VisitSections(c, ranges);
+  for (std::size_t i = 0; i < c.slaves.size(); ++i) {
+    const std::string key = "slaves[" + std::to_string(i) + "]";
+    sections::VisitSlave(c.slaves[i], [&](const std::string& path, const auto& table,
+                                          const auto& value) {
+      ranges(path.empty() ? key : key + "." + path, table, value);
+    });
+  }
+  // 4. Rules no single key states.
+  if (!c.op.tremor_direction.allFinite() || c.op.tremor_direction.norm() < 1e-9) {
+    if (Valid(problems, "operator.tremor_direction")) {
+      problems.push_back("operator.tremor_direction: expected a finite non-zero direction, found " +
+                         core::FormatVector(c.op.tremor_direction));
     }
   }
-  auto positive = [&](double v, const std::string& key, const std::string& unit) {
-    Require(problems, std::isfinite(v) && v > 0.0, key, "a finite value > 0 " + unit, v);
-  };
-  positive(c.master.rate_hz, "master.rate_hz", "Hz");
-  positive(c.master.watchdog_ms, "master.watchdog_ms", "ms");
-  Require(problems, std::isfinite(c.master.fade_ms) && c.master.fade_ms >= 0.0, "master.fade_ms",
-          "a finite value >= 0 ms", c.master.fade_ms);
-  positive(c.master.force_limit, "master.force_limit", "N");
-  positive(c.master.stale_ms, "master.stale_ms", "ms");
-  if (c.master.device != "simulated") {
-    problems.push_back("master.device: expected 'simulated', found '" + c.master.device + "'");
-  }
-  positive(c.proxy.master_timeout_ms, "proxy.master_timeout_ms", "ms");
-  positive(c.proxy.slave_timeout_ms, "proxy.slave_timeout_ms", "ms");
-  positive(c.slave.rate_hz, "slave.rate_hz", "Hz");
-  positive(c.slave.proxy_timeout_ms, "slave.proxy_timeout_ms", "ms");
-  const std::set<std::string> operators = {"step", "zero", "tracking"};
-  if (!operators.count(c.op.type)) {
-    problems.push_back("operator.type: expected one of step, zero, tracking, found '" + c.op.type +
-                       "'");
-  }
-  if (!c.op.step_force.allFinite()) {
-    problems.push_back("operator.step_force: expected finite numbers in N, found " +
-                       core::FormatVector(c.op.step_force));
-  }
-  Require(problems, std::isfinite(c.op.step_at) && c.op.step_at >= 0.0, "operator.step_at",
-          "a finite time >= 0 s", c.op.step_at);
-  Require(problems, std::isfinite(c.op.release_at), "operator.release_at",
-          "a finite time in s (< 0: never)", c.op.release_at);
-  Require(problems, std::isfinite(c.op.hand_stiffness) && c.op.hand_stiffness >= 0.0,
-          "operator.hand_stiffness", "a finite value >= 0 N/m", c.op.hand_stiffness);
-  Require(problems, std::isfinite(c.op.hand_damping) && c.op.hand_damping >= 0.0,
-          "operator.hand_damping", "a finite value >= 0 N s/m", c.op.hand_damping);
-  Require(problems, std::isfinite(c.op.lead_time) && c.op.lead_time >= 0.0, "operator.lead_time",
-          "a finite value >= 0 s", c.op.lead_time);
   for (std::size_t i = 0; i < c.op.clutch.size(); ++i) {
     const auto& interval = c.op.clutch[i];
-    Require(problems,
-            std::isfinite(interval[0]) && std::isfinite(interval[1]) && interval[0] >= 0.0 &&
-                interval[1] > interval[0],
-            "operator.clutch[" + std::to_string(i) + "][1]",
+    const std::string key = "operator.clutch[" + std::to_string(i) + "]";
+    if (!Valid(problems, key)) continue;
+    Require(problems, interval[1] > interval[0], key + "[1]",
             "a release time after the press time " + core::FormatNumber(interval[0]) + " s",
-            interval[1]);
-  }
-  Require(problems, std::isfinite(c.op.tremor_amplitude) && c.op.tremor_amplitude >= 0.0,
-          "operator.tremor_amplitude", "a finite force >= 0 N", c.op.tremor_amplitude);
-  Require(problems, std::isfinite(c.op.tremor_frequency) && c.op.tremor_frequency > 0.0,
-          "operator.tremor_frequency", "a finite frequency > 0 Hz", c.op.tremor_frequency);
-  if (!c.op.tremor_direction.allFinite() || c.op.tremor_direction.norm() < 1e-9) {
-    problems.push_back("operator.tremor_direction: expected a finite non-zero direction, found " +
-                       core::FormatVector(c.op.tremor_direction));
+            core::FormatNumber(interval[1]));
   }
   if (c.slaves.size() > static_cast<std::size_t>(kMaxSlaves)) {
     problems.push_back("slaves: expected at most " + std::to_string(kMaxSlaves) +
@@ -540,28 +570,13 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   }
   std::set<int> ids;
   for (std::size_t i = 0; i < c.slaves.size(); ++i) {
-    const SlaveConfig& slave = c.slaves[i];
-    const std::string key = "slaves[" + std::to_string(i) + "]";
-    Require(problems, slave.id >= 1, key + ".id", "an integer >= 1", slave.id);
-    if (!ids.insert(slave.id).second) {
-      problems.push_back(key + ".id: expected an id no other slave has, found " +
-                         std::to_string(slave.id) + " again");
-    }
-    AppendCore(problems, key, slave.channel.Validate());
-    AppendCore(problems, key + ".plant", slave.plant.Validate());
-    AppendCore(problems, key + ".wall", slave.wall.Validate());
-    if (!slave.initial_position.allFinite()) {
-      problems.push_back(key + ".initial_position: expected finite numbers in m, found " +
-                         core::FormatVector(slave.initial_position));
+    if (!ids.insert(c.slaves[i].id).second) {
+      problems.push_back("slaves[" + std::to_string(i) + "].id: expected an id no other slave has, "
+                         "found " + std::to_string(c.slaves[i].id) + " again");
     }
   }
-  AppendCore(problems, "trajectory.demonstration", c.trajectory.demonstration.Validate());
-  positive(c.sim.duration, "sim.duration", "s");
-  positive(c.sim.rate_hz, "sim.rate_hz", "Hz");
-  if (!c.initial_master_position.allFinite()) {
-    problems.push_back("initial_position: expected finite numbers in m, found " +
-                       core::FormatVector(c.initial_master_position));
-  }
+  // 5. Rules across sections.
+  CrossSectionRules(c, problems);
 }
 
 std::string JoinProblems(const std::string& origin, const std::vector<std::string>& problems) {
@@ -608,7 +623,12 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
   } catch (const YAML::Exception& error) {
     throw ConfigError(origin + ": not valid YAML: " + error.what());
   }
+  if (document.IsNull()) {
+    throw ConfigError(origin + ": empty configuration (no key at all); expected at least one "
+                      "section, or `{}` for every default");
+  }
   std::vector<std::string> problems;
+  FindDuplicates(document, "", problems);
   TeleopConfig config = Parse(document, problems);
   if (problems.empty()) Validate(config, problems);
   if (problems.empty()) ResolveRecording(config.trajectory, base_dir, problems);
@@ -630,6 +650,13 @@ TeleopConfig LoadConfigFile(const std::string& path) {
   text << file.rdbuf();
   const std::size_t slash = path.find_last_of('/');
   return LoadConfigText(text.str(), path, slash == std::string::npos ? "." : path.substr(0, slash));
+}
+
+core::SlaveChannelParams SlaveChannelParamsFor(const SlaveConfig& slave,
+                                               const SlaveNodeConfig& node) {
+  core::SlaveChannelParams params = slave.channel;
+  params.tremor.sample_rate = node.rate_hz;  // The filter runs once per slave cycle.
+  return params;
 }
 
 std::shared_ptr<const core::GuidanceField> BuildGuidanceField(const TrajectoryConfig& t) {

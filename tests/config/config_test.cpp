@@ -1,9 +1,15 @@
 #include <teleop/config/config.hpp>
+#include <teleop/config/schema.hpp>
+#include <teleop/dds/settings.hpp>
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace teleop::config {
 namespace {
@@ -30,12 +36,12 @@ TEST(Config, ShippedFilesLoad) {
   EXPECT_DOUBLE_EQ(table.engine.coupling.stiffness, 0.2);
   EXPECT_DOUBLE_EQ(table.engine.coupling.damping, 0.35);
   EXPECT_DOUBLE_EQ(table.engine.admittance.velocity_scale, 1.0);
-  EXPECT_DOUBLE_EQ(table.engine.admittance.speed_gain, 5.0);
+  EXPECT_DOUBLE_EQ(table.engine.admittance.k_p, 5.0);
   EXPECT_DOUBLE_EQ(table.op.step_force.x(), 0.4);
   EXPECT_DOUBLE_EQ(table.trajectory.speed.speed, 0.0);
 }
 
-TEST(Config, EmptyFileGivesTheDefaults) {
+TEST(Config, AnEmptyMappingGivesTheDefaults) {
   const TeleopConfig config = LoadConfigText("{}");
   EXPECT_EQ(config.fixture.kind, core::FixtureKind::kPassive);
   EXPECT_EQ(config.trajectory.curve.type, "circle");
@@ -108,7 +114,7 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
               "engine.coupling.stiffness: expected a finite K_r > 0 in N/m, found -1");
   ExpectError("engine: {coupling: {damping: -0.1}}", "engine.coupling.damping");
   ExpectError("engine: {admittance: {velocity_scale: 0}}", "engine.admittance.velocity_scale");
-  ExpectError("engine: {admittance: {speed_gain: -5}}", "engine.admittance.speed_gain");
+  ExpectError("engine: {admittance: {k_p: -5}}", "engine.admittance.k_p: expected a finite k_p >= 0");
   ExpectError("engine: {admittance: {min_speed_factor: 2}}", "engine.admittance.min_speed_factor");
   ExpectError("engine: {admittance: {max_speed_factor: 0.5}}",
               "engine.admittance.max_speed_factor");
@@ -129,8 +135,8 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("trajectory: {guidance: {correction_gain: -3}}",
               "trajectory.guidance.correction_gain: expected a finite k_e >= 0 in 1/m, found -3");
   ExpectError("dds: {domain: 300}", "dds.domain: expected an integer in [0, 232], found 300");
-  ExpectError("dds: {namespace: 'a b'}", "dds.namespace: expected letters, digits");
-  ExpectError("master: {rate_hz: 0}", "master.rate_hz: expected a finite value > 0 Hz, found 0");
+  ExpectError("dds: {namespace: 'a b'}", "dds.namespace: expected ROS-style tokens");
+  ExpectError("master: {rate_hz: 0}", "master.rate_hz: expected a value in [1, 10000] Hz, found 0");
   ExpectError("master: {watchdog_ms: -5}", "master.watchdog_ms");
   ExpectError("master: {fade_ms: -1}", "master.fade_ms");
   ExpectError("master: {force_limit: 0}", "master.force_limit");
@@ -146,7 +152,7 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("operator: {hand_damping: -1}", "operator.hand_damping");
   ExpectError("operator: {lead_time: -1}", "operator.lead_time");
   ExpectError("operator: {release_at: .inf}", "operator.release_at");
-  ExpectError("operator: {step_at: -1}", "operator.step_at: expected a finite time >= 0 s, found -1");
+  ExpectError("operator: {step_at: -1}", "operator.step_at: expected a value in [0, 86400] s, found -1");
   ExpectError("sim: {duration: 0}", "sim.duration");
   ExpectError("sim: {rate_hz: 0}", "sim.rate_hz");
   ExpectError("initial_position: [.nan, 0, 0]", "initial_position: expected finite numbers");
@@ -269,6 +275,244 @@ TEST(Config, BadRecordingsAreRefusedThroughTheConfiguration) {
               "trajectory.curve.file: expected the path of a recording");
   ExpectError("trajectory: {curve: {type: recording, file: x.rec}, speed: {type: constant}}",
               "trajectory.speed.type: expected 'recording'");
+}
+
+}  // namespace
+}  // namespace teleop::config
+
+// ---- every rule a node applies at start is checked at load (issue 10, item 2) ------------------
+
+namespace teleop::config {
+namespace {
+
+TEST(ConfigRules, NamespaceIsCheckedWithTheParticipantsRule) {
+  // proxy_node used to refuse this at start (exit 2) after LoadConfig had accepted it.
+  const std::string message = ErrorOf("dds: {namespace: \"a//b\"}");
+  EXPECT_NE(message.find("dds.namespace: expected ROS-style tokens"), std::string::npos) << message;
+  EXPECT_NE(message.find("empty token"), std::string::npos) << message;
+  ExpectError("dds: {namespace: 7up}", "dds.namespace");
+  // The one function: what the participant applies is what the loader reports.
+  dds::DdsConfig d;
+  d.name_space = "a//b";
+  ASSERT_EQ(dds::Validate(d).problems().size(), 1u);
+  EXPECT_NE(message.find("dds." + dds::Validate(d).problems()[0]), std::string::npos) << message;
+  EXPECT_EQ(LoadConfigText("dds: {namespace: lab_a/bench_2}").dds.name_space, "lab_a/bench_2");
+}
+
+TEST(ConfigRules, SlaveTremorFilterIsCheckedAtSlaveRate) {
+  // slave_node used to die at start naming tremor.sample_rate, which is no key.
+  const std::string message = ErrorOf("slave: {rate_hz: 20}");
+  EXPECT_NE(message.find("slaves[0].tremor.notch_frequency: expected 0 (no notch) or a frequency "
+                         "below 9 Hz (0.45 of slave.rate_hz = 20 Hz), found 10"),
+            std::string::npos)
+      << message;
+  EXPECT_EQ(message.find("sample_rate"), std::string::npos) << message;
+  ExpectError("slave: {rate_hz: 20}\nslaves: [{tremor: {notch_frequency: 0, lowpass_cutoff: 12}}]",
+              "slaves[0].tremor.lowpass_cutoff: expected a frequency in (0, 9) Hz (below 0.45 of "
+              "slave.rate_hz = 20 Hz), found 12");
+  // Without a notch and with a cut-off below 9 Hz, 20 Hz is a valid slave rate.
+  const TeleopConfig c =
+      LoadConfigText("slave: {rate_hz: 20}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
+                     "proxy: {slave_timeout_ms: 100}");
+  const core::SlaveChannelParams params = SlaveChannelParamsFor(c.slaves[0], c.slave);
+  EXPECT_DOUBLE_EQ(params.tremor.sample_rate, 20.0);
+  EXPECT_TRUE(params.Validate().empty());
+}
+
+TEST(ConfigRules, WatchdogIsLongerThanOneMasterPeriod) {
+  ExpectError("master: {rate_hz: 100, watchdog_ms: 5}",
+              "master.watchdog_ms: expected more than one period of master.rate_hz (10 ms), "
+              "found 5");
+  EXPECT_NO_THROW(LoadConfigText("master: {rate_hz: 100, watchdog_ms: 15}\nengine: {max_step: 0.01}"));
+}
+
+TEST(ConfigRules, MasterTimeoutsAreLongerThanOneMasterPeriod) {
+  ExpectError("proxy: {master_timeout_ms: 0.5}",
+              "proxy.master_timeout_ms: expected more than one period of master.rate_hz (1 ms), "
+              "found 0.5");
+  ExpectError("slave: {proxy_timeout_ms: 1}",
+              "slave.proxy_timeout_ms: expected more than one period of master.rate_hz (1 ms), "
+              "found 1");
+}
+
+TEST(ConfigRules, SlaveTimeoutIsLongerThanOneSlavePeriod) {
+  ExpectError("slave: {rate_hz: 100}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
+              "proxy: {slave_timeout_ms: 8}",
+              "proxy.slave_timeout_ms: expected more than one period of slave.rate_hz (10 ms), "
+              "found 8");
+}
+
+TEST(ConfigRules, MaxStepCoversOnePeriodOfTheLoops) {
+  ExpectError("master: {rate_hz: 50, watchdog_ms: 100}\nproxy: {master_timeout_ms: 100}\n"
+              "slave: {proxy_timeout_ms: 100}",
+              "engine.max_step: expected at least one period of master.rate_hz (20 ms) in s");
+  ExpectError("sim: {rate_hz: 50}", "engine.max_step: expected at least one period of sim.rate_hz "
+                                    "(0.02 s), found 0.01");
+}
+
+// ---- issue 11, item 5: empty files, duplicates, physical ranges ------------------------------
+
+TEST(ConfigFile, AnEmptyFileIsAnError) {
+  ExpectError("", "test.yaml: empty configuration");
+  ExpectError("# only a comment\n\n", "test.yaml: empty configuration");
+  const std::string path = ::testing::TempDir() + "/empty.yaml";
+  std::ofstream(path) << "";
+  EXPECT_THROW(LoadConfigFile(path), ConfigError);
+}
+
+TEST(ConfigFile, ADuplicatedKeyIsAnErrorNamingTheLine) {
+  ExpectError("master:\n  rate_hz: 100\n  watchdog_ms: 30\n  rate_hz: 200\n",
+              "master.rate_hz: line 4: duplicated key (first at line 2)");
+  ExpectError("slaves:\n  - {id: 1, id: 2}\n", "slaves[0].id: line 2: duplicated key");
+}
+
+TEST(ConfigFile, ADuplicatedSectionIsAnErrorNamingTheLine) {
+  ExpectError("master: {rate_hz: 100}\nproxy: {master_timeout_ms: 40}\nmaster: {stale_ms: 5}\n",
+              "master: line 3: duplicated section (first at line 1)");
+  ExpectError("engine:\n  coupling: {stiffness: 1}\n  coupling: {damping: 1}\n",
+              "engine.coupling: line 3: duplicated section (first at line 2)");
+}
+
+TEST(ConfigRanges, RatesAreBetween1HzAnd10kHz) {
+  ExpectError("master: {rate_hz: 1e300}", "master.rate_hz: expected a value in [1, 10000] Hz, "
+                                          "found 1e+300");
+  ExpectError("slave: {rate_hz: 20000}", "slave.rate_hz: expected a value in [1, 10000] Hz");
+  ExpectError("sim: {rate_hz: 0.5}", "sim.rate_hz: expected a value in [1, 10000] Hz, found 0.5");
+}
+
+TEST(ConfigRanges, TimesInMsAreAtMost60s) {
+  ExpectError("master: {watchdog_ms: 1e13}",
+              "master.watchdog_ms: expected a value in (0, 60000] ms, found 1e+13");
+  ExpectError("master: {stale_ms: 1e12}",
+              "master.stale_ms: expected a value in (0, 60000] ms, found 1e+12");
+  ExpectError("master: {fade_ms: .inf}", "master.fade_ms: expected a value in [0, 60000] ms");
+  ExpectError("proxy: {slave_timeout_ms: 61000}", "proxy.slave_timeout_ms: expected a value in "
+                                                  "(0, 60000] ms, found 61000");
+}
+
+TEST(ConfigRanges, DurationsAreFiniteAndBounded) {
+  ExpectError("sim: {duration: .nan}", "sim.duration: expected a value in (0, 86400] s, found nan");
+  ExpectError("sim: {duration: 1e9}", "sim.duration: expected a value in (0, 86400] s");
+  ExpectError("engine: {switch_ramp_time: 1e6}",
+              "engine.switch_ramp_time: expected a value in [0, 60] s, found 1e+06");
+  ExpectError("operator: {clutch: [[0, 1e12]]}", "operator.clutch[0][1]: expected a value in");
+}
+
+TEST(ConfigRanges, FrequenciesAreAtMost10kHz) {
+  ExpectError("engine: {admittance: {speed_filter_cutoff: 1e6}}",
+              "engine.admittance.speed_filter_cutoff: expected a value in [0, 10000] Hz");
+  ExpectError("human_operator: {bandwidth: 1e9}", "human_operator.bandwidth: expected a value in "
+                                                  "(0, 10000] Hz");
+}
+
+TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
+  int rates = 0, times_ms = 0, times_s = 0;
+  for (const schema::FieldInfo& f : schema::Fields()) {
+    const std::string name = f.section + "." + f.key;
+    const auto ends_with = [&](const std::string& suffix) {
+      return f.key.size() >= suffix.size() &&
+             f.key.compare(f.key.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends_with("_hz")) {
+      ++rates;
+      EXPECT_EQ(f.range.min, schema::kMinRateHz) << name;
+      EXPECT_EQ(f.range.max, schema::kMaxRateHz) << name;
+    }
+    if (ends_with("_ms")) {
+      ++times_ms;
+      EXPECT_EQ(f.range.max, schema::kMaxTimeMs) << name;
+    }
+    if (f.numeric && (f.unit == "s" || f.unit == "Hz")) {
+      ++times_s;
+      EXPECT_TRUE(std::isfinite(f.range.max)) << name << " has no upper bound";
+    }
+  }
+  EXPECT_EQ(rates, 3);     // master, slave, sim.
+  EXPECT_EQ(times_ms, 6);  // watchdog, fade, stale, master / slave / proxy timeouts.
+  EXPECT_GE(times_s, 20);
+}
+
+// ---- one schema per section (issue 10, item 3) ------------------------------------------------
+
+TEST(ConfigSchema, SchemaNeverAdmitsWhatTheCoreRefuses) {
+  // Probes at and around every bound: where the schema accepts a value, the core's Validate()
+  // must accept it too (the schema may be tighter: physical ranges).
+  int probed = 0;
+  for (const schema::FieldInfo& f : schema::Fields()) {
+    if (!f.core_accepts) continue;
+    ++probed;
+    std::vector<double> probes = {-1e300, -1.0, 0.0, 0.5, 1.0, 2.0, 3.0, 1e300,
+                                  std::numeric_limits<double>::quiet_NaN(),
+                                  std::numeric_limits<double>::infinity()};
+    for (double bound : {f.range.min, f.range.max}) {
+      if (!std::isfinite(bound)) continue;
+      probes.push_back(bound);
+      probes.push_back(std::nextafter(bound, -1e308));
+      probes.push_back(std::nextafter(bound, 1e308));
+    }
+    for (double v : probes) {
+      const bool integer = f.type == "integer";
+      if (integer && (!std::isfinite(v) || std::abs(v) > 1e9 || v != std::floor(v))) continue;
+      bool schema_ok = f.range.Contains(v);
+      if (!f.choices.empty()) {
+        schema_ok = schema_ok && ("," + f.choices + ",").find(
+                                     "," + std::to_string(static_cast<int>(v)) + ",") !=
+                                     std::string::npos;
+      }
+      if (schema_ok) {
+        EXPECT_TRUE(f.core_accepts(v))
+            << f.section << "." << f.key << " = " << v << ": the schema's range "
+            << f.range.Text() << " admits it, the core refuses it";
+      }
+      // Where the core refuses, loading refuses too (the core's message is the one shown).
+    }
+  }
+  EXPECT_GE(probed, 40) << "the core-validated keys are no longer probed";
+}
+
+TEST(ConfigSchema, EveryDocumentedKeyIsReadWithItsDefault) {
+  // docs and reader come from one table: each key, written with its documented default, loads.
+  for (const schema::FieldInfo& f : schema::Fields()) {
+    std::string yaml = f.key + ": " + f.default_text;
+    std::string section = f.section;
+    bool slave = false;
+    if (section.rfind("slaves[]", 0) == 0) {
+      slave = true;
+      section = section.size() > 8 ? section.substr(9) : "";
+    }
+    while (!section.empty()) {
+      const std::size_t dot = section.find_last_of('.');
+      const std::string leaf = dot == std::string::npos ? section : section.substr(dot + 1);
+      yaml = leaf + ": {" + yaml + "}";
+      section = dot == std::string::npos ? "" : section.substr(0, dot);
+    }
+    if (slave) yaml = "slaves: [{" + yaml + "}]";
+    EXPECT_EQ(ErrorOf(yaml), "") << yaml;
+  }
+}
+
+TEST(ConfigSchema, CommittedDocsAreTheGeneratedOnes) {
+  const std::string path = std::string(TELEOP_TEST_SOURCE_DIR) + "/docs/configuration.md";
+  std::ifstream file(path);
+  ASSERT_TRUE(file) << path << " is missing: run `teleop config-docs -o docs/configuration.md`";
+  std::stringstream text;
+  text << file.rdbuf();
+  EXPECT_TRUE(text.str() == schema::ConfigurationMarkdown())
+      << path << " differs from the schema: run `build/bin/teleop config-docs -o "
+      << "docs/configuration.md` and commit the result";
+}
+
+TEST(ConfigSchema, KpAndKsHaveTheirPaperNames) {
+  EXPECT_DOUBLE_EQ(LoadConfigText("engine: {admittance: {k_p: 7}}").engine.admittance.k_p, 7.0);
+  // The old key is read as k_p; giving both is an error.
+  EXPECT_DOUBLE_EQ(LoadConfigText("engine: {admittance: {speed_gain: 6}}").engine.admittance.k_p,
+                   6.0);
+  ExpectError("engine: {admittance: {speed_gain: 6, k_p: 7}}",
+              "engine.admittance.speed_gain: expected only k_p (its new name), found both");
+  ExpectError("engine: {admittance: {speed_gain: fast}}",
+              "engine.admittance.speed_gain: expected a number, found 'fast'");
+  const std::string docs = schema::ConfigurationMarkdown();
+  EXPECT_NE(docs.find("| `k_p` | number | s/m |"), std::string::npos);
 }
 
 }  // namespace

@@ -2,13 +2,17 @@
 // The whole configuration of a teleoperation setup, one YAML file shared by every node and the
 // launcher (config/*.yaml). Plain structs with defaults; LoadConfigFile validates everything at
 // once and reports every problem with its key path, the expected and the found value. Unknown
-// keys are errors. Units are SI unless a key's name says otherwise (`watchdog_ms`, `rate_hz`).
+// keys, duplicated keys and an empty file are errors; every key's type, unit, bounds and default
+// are in one table per section (schema.hpp, docs/configuration.md); every rule a node applies
+// when it starts is checked at load. Units are SI unless a key's name says otherwise
+// (`watchdog_ms`, `rate_hz`).
 
-#include <teleop/config/human_operator_params.hpp>
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
+#include <teleop/dds/settings.hpp>
+#include <teleop/sim/human_operator_params.hpp>
 
 #include <array>
 #include <memory>
@@ -76,14 +80,10 @@ struct TrajectoryConfig {
   std::vector<core::DemonstrationPause> pauses;
 };
 
-/// DDS settings shared by every node.
-struct DdsConfig {
-  int domain = 0;         ///< DDS domain id, 0..232.
-  std::string name_space;  ///< Inserted after "rt/" in every topic name ("" for none); key `namespace`.
-  /// UDPv4 only (the default). false adds Fast DDS's shared-memory transport, which a SIGKILLed
-  /// peer can stall (docs/dds.md, "Transports").
-  bool udp_only = true;
-};
+/// DDS settings shared by every node: they live with dds/ (dds/settings.hpp).
+using DdsConfig = dds::DdsConfig;
+/// The simulated person's parameters: they live with sim/ (sim/human_operator_params.hpp).
+using HumanOperatorParams = sim::HumanOperatorParams;
 
 struct MasterNodeConfig {
   double rate_hz = 1000.0;       ///< Control loop rate.
@@ -166,6 +166,12 @@ TeleopConfig LoadConfigFile(const std::string& path);
 /// taken from `base_dir`.
 TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& origin = "<text>",
                             const std::string& base_dir = ".");
+
+/// The channel parameters slave `slave` runs with at slave.rate_hz (its tremor filter samples at
+/// that rate). The one function both the load-time check and slave_node use; validate the result
+/// with its Validate().
+core::SlaveChannelParams SlaveChannelParamsFor(const SlaveConfig& slave,
+                                               const SlaveNodeConfig& node);
 
 /// Builds the guidance field described by `trajectory` (allocates: not for the control loop).
 /// Throws ConfigError (with the core's ParameterError text) when the geometry is invalid.
