@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -39,6 +40,13 @@ TEST(Config, ShippedFilesLoad) {
   EXPECT_DOUBLE_EQ(table.engine.admittance.k_p, 5.0);
   EXPECT_DOUBLE_EQ(table.op.step_force.x(), 0.4);
   EXPECT_DOUBLE_EQ(table.trajectory.speed.speed, 0.0);
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(LoadConfigFile(entry.path().string())) << entry.path();
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 4);
 }
 
 TEST(Config, AnEmptyMappingGivesTheDefaults) {
