@@ -33,8 +33,8 @@ static_assert(static_cast<int>(core::SlaveMode::kWaitingForProxy) ==
 core::SlaveSupervisorParams SupervisorParams(const config::TeleopConfig& config,
                                              const config::SlaveConfig& slave) {
   core::SlaveSupervisorParams params;
-  params.channel = slave.channel;
-  params.channel.tremor.sample_rate = config.slave.rate_hz;  // The filter runs once per cycle.
+  // The function LoadConfig checks the slaves with (config.hpp): the filter runs at slave.rate_hz.
+  params.channel = config::SlaveChannelParamsFor(slave, config.slave);
   params.slave_id = static_cast<std::uint32_t>(slave.id);
   params.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
   return params;
