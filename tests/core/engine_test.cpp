@@ -297,7 +297,7 @@ TEST(Engine, ResultsDoNotDependOnTheWorkspace) {
         ASSERT_EQ(a.guidance.s, other->guidance.s) << "step " << i;
         ASSERT_EQ(a.guidance.direction, other->guidance.direction) << "step " << i;
         ASSERT_EQ(a.guidance.speed, other->guidance.speed) << "step " << i;
-        ASSERT_EQ(a.speed_gain, other->speed_gain) << "step " << i;
+        ASSERT_EQ(a.k_S, other->k_S) << "step " << i;
         ASSERT_EQ(a.forward, other->forward) << "step " << i;
       }
       ExpectSameState(reused, fresh, i);
