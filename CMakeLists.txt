@@ -34,6 +34,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 
+add_subdirectory(rt)
 add_subdirectory(core)
 add_subdirectory(recording)
 add_subdirectory(config_loader)

@@ -18,6 +18,11 @@ foreach(test ${core_tests})
   teleop_add_gtest(${test} teleop_core)
 endforeach()
 
+file(GLOB rt_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rt/*_test.cpp)
+foreach(test ${rt_tests})
+  teleop_add_gtest(${test} teleop_rt)
+endforeach()
+
 file(GLOB config_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/config/*_test.cpp)
 foreach(test ${config_tests})
   teleop_add_gtest(${test} teleop_config)
@@ -27,6 +32,20 @@ file(GLOB sim_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp
 foreach(test ${sim_tests})
   teleop_add_gtest(${test} teleop_sim teleop_config)
 endforeach()
+
+# `teleop bench`'s configuration overrides (tools/bench_runs.cpp), without running a benchmark.
+if(TELEOP_BUILD_DDS AND TELEOP_BUILD_BENCH)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(bench_config_test tools/bench_config_test.cpp ${CMAKE_SOURCE_DIR}/tools/bench_runs.cpp
+                 ${CMAKE_SOURCE_DIR}/tools/bench_report.cpp)
+  target_link_libraries(bench_config_test PRIVATE teleop_config teleop_rt teleop_alloc_counter_format
+                        nlohmann_json::nlohmann_json yaml-cpp GTest::gtest_main teleop_warnings)
+  set_target_properties(bench_config_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(bench_config_test PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    TELEOP_BENCH_DIR="${CMAKE_BINARY_DIR}/bench" TELEOP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+    TELEOP_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config")
+  gtest_discover_tests(bench_config_test DISCOVERY_TIMEOUT 60)
+endif()
 
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)

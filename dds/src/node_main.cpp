@@ -1,37 +1,21 @@
-#include <teleop/dds/clock.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/topics.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/rt/signals.hpp>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <optional>
 
 namespace teleop::dds {
 
-namespace {
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
-
-extern "C" void OnStopSignal(int) { g_stop.store(true, std::memory_order_relaxed); }
-
-void InstallSignalHandlers() {
-  struct sigaction action {};
-  action.sa_handler = OnStopSignal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
-}  // namespace
-
-void RequestStop() noexcept { g_stop.store(true, std::memory_order_relaxed); }
+void RequestStop() noexcept { rt::RequestStop(); }
 
 bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
-  if (g_stop.load(std::memory_order_relaxed)) return true;
+  if (rt::StopRequested()) return true;
   return duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= duration_s;
 }
 
@@ -120,8 +104,8 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   }
   context.config_path = config_path;
   context.duration_s = duration;
-  context.start_ns = MonotonicNs();
-  InstallSignalHandlers();
+  context.start_ns = rt::MonotonicNs();
+  rt::InstallStopHandlers();
   spdlog::info("starting: domain {}, namespace '{}', transport {}, config {}",
                context.config.dds.domain, context.config.dds.name_space,
                context.config.dds.udp_only ? "udp-only" : "shm+udp",
