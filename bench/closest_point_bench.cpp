@@ -8,6 +8,7 @@
 // at 1e6 samples jump across ~80 MB of samples and hierarchy and pay cache misses; the walk
 // variant shows the search's own growth with warm caches.
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/curve.hpp>
 
 #include <benchmark/benchmark.h>
@@ -49,7 +50,7 @@ struct SpiralCase {
   explicit SpiralCase(std::size_t sample_count)
       : helix(Vec3::Zero(), Vec3::UnitX(), kSpiralRadius, kSpiralPitch,
               (sample_count - 1) * kSampleSpacing /
-                  std::hypot(2.0 * 3.14159265358979323846 * kSpiralRadius, kSpiralPitch)),
+                  std::hypot(teleop::core::kTwoPi * kSpiralRadius, kSpiralPitch)),
         polyline(Samples(helix, sample_count)) {
     std::mt19937 rng(kSeed);
     std::uniform_real_distribution<double> unit(0.0, 1.0);

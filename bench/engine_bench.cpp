@@ -1,6 +1,7 @@
 // The fixture engine's step in nanoseconds, and the lockstep simulator's real-time factor.
 // Run: build/bench/engine_bench (Release). Goals (docs/benchmarks.md): a fixture step on an
 // analytic curve <= 200 ns; the lockstep simulator >= 5,000x real time.
+#include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/sim/lockstep.hpp>
@@ -16,7 +17,7 @@ namespace {
 using teleop::core::Vec3;
 namespace core = teleop::core;
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 const core::FixtureSelection kSelections[] = {
     {core::FixtureKind::kFreehand, false}, {core::FixtureKind::kDirectActive, true},

@@ -1,10 +1,13 @@
 // `teleop sim ...`: deterministic in-process simulations of section V.
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
+#include <teleop/core/constants.hpp>
 #include <teleop/sim/section5.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -21,7 +24,7 @@
 namespace teleop::tools {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 struct StepOptions {
   std::string config = std::string(TELEOP_CONFIG_DIR) + "/paper_table1.yaml";
@@ -96,9 +99,9 @@ StepSummary Summarise(const std::vector<sim::SimSample>& samples, double release
 }
 
 void RunFigures(const FiguresOptions& options) {
-  if (std::system(("mkdir -p '" + options.out + "'").c_str()) != 0) {
-    throw std::runtime_error("--out: cannot create '" + options.out + "'");
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(options.out, ec);
+  if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   const config::TeleopConfig base = config::LoadConfigFile(options.config);
   std::ofstream report(options.out + "/report.md");
   report << "# Section V reproduced\n\nParameters: `" << options.config
@@ -179,12 +182,12 @@ void RegisterSimCommands(CLI::App& app, int& exit_code) {
   step->add_option("--speed-guidance", step_options->speed_guidance, "on|off")
       ->check(CLI::IsMember({"on", "off"}));
   step->add_option("--duration", step_options->duration, "simulated time, s")
-      ->check(CLI::PositiveNumber);
+      ->check(Duration(true));
   step->add_option("--release-at", step_options->release_at,
                    "hand force zero from this time on, s (zero-input response)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(Duration());
   step->add_option("--rate", step_options->rate, "simulation rate, Hz (one row per period)")
-      ->check(CLI::Range(10.0, 1e6));
+      ->check(Finite(10.0, 1e6, "Hz"));
   step->add_option("--csv", step_options->csv, "output CSV: t,x_m,v_m,x_p,v_p,f_h,f_cm")
       ->required();
   step->callback([step_options, &exit_code] {
@@ -199,9 +202,9 @@ void RegisterSimCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   figures->add_option("--out", figures_options->out, "output folder");
   figures->add_option("--duration", figures_options->duration, "simulated time, s")
-      ->check(CLI::PositiveNumber);
+      ->check(Duration(true));
   figures->add_option("--release-at", figures_options->release_at, "release time, s")
-      ->check(CLI::NonNegativeNumber);
+      ->check(Duration());
   figures->add_flag("!--no-plot", figures_options->plot, "write CSVs and report only");
   figures->callback([figures_options, &exit_code] {
     RunFigures(*figures_options);

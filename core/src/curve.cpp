@@ -1,5 +1,6 @@
 #include <teleop/core/curve.hpp>
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/small_rotation.hpp>
 #include <teleop/core/sorted_search.hpp>
 
@@ -16,8 +17,8 @@
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
+using teleop::core::kPi;
+using teleop::core::kTwoPi;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kNoHint = std::numeric_limits<double>::quiet_NaN();
 

@@ -1,12 +1,14 @@
 #include <teleop/core/demonstration.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
 
 namespace teleop::core {
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
+using teleop::core::kTwoPi;
 
 double Median(std::vector<double> values) {
   const std::size_t middle = values.size() / 2;

@@ -1,5 +1,7 @@
 #include <teleop/core/engine.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -112,7 +114,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   const double cutoff = params.admittance.speed_filter_cutoff;  // Hz.
   if (cutoff > 0.0) {
     if (cutoff != state.speed_filter_blend_cutoff || dt != state.speed_filter_blend_dt) {
-      state.speed_filter_blend = -std::expm1(-6.283185307179586 * cutoff * dt);
+      state.speed_filter_blend = -std::expm1(-kTwoPi * cutoff * dt);
       state.speed_filter_blend_cutoff = cutoff;
       state.speed_filter_blend_dt = dt;
     }

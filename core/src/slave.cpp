@@ -1,12 +1,14 @@
 #include <teleop/core/slave.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
 
 namespace teleop::core {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 bool FiniteVec(const Vec3& v) { return v.allFinite(); }
 

@@ -1,5 +1,6 @@
 #include <teleop/core/speed_profile.hpp>
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/sorted_search.hpp>
 
 #include <algorithm>
@@ -7,7 +8,7 @@
 
 namespace teleop::core {
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
+using teleop::core::kTwoPi;
 
 template <class... Ts>
 struct Overloaded : Ts... {

@@ -1,17 +1,19 @@
 #include <teleop/sim/experiments.hpp>
 
+#include <teleop/core/constants.hpp>
 #include <teleop/recording/recording.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <stdexcept>
 
 namespace teleop::sim {
 namespace {
-constexpr double kTwoPi = 6.283185307179586;
+using teleop::core::kTwoPi;
 
 // splitmix64: independent seeds for conditions and trials from one experiment seed.
 std::uint64_t Mix(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0) {
@@ -90,9 +92,9 @@ std::vector<MotionSample> Motion(const std::vector<TraceRow>& trace) {
 }
 
 void MakeDirectory(const std::string& dir) {
-  if (std::system(("mkdir -p '" + dir + "'").c_str()) != 0) {
-    throw std::runtime_error("cannot create folder '" + dir + "'");
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create folder '" + dir + "': " + ec.message());
 }
 
 std::ofstream OpenOut(const std::string& path) {

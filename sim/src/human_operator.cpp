@@ -1,12 +1,14 @@
 #include <teleop/sim/human_operator.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <algorithm>
 #include <cmath>
 
 namespace teleop::sim {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kTwoPi = 2.0 * kPi;
+using teleop::core::kPi;
+using teleop::core::kTwoPi;
 constexpr int kPathSamples = 600;
 constexpr double kMatchWindow = 0.05;  // m of arc length: the operator's own sliding window.
 

@@ -1,5 +1,6 @@
 #include <teleop/sim/operator.hpp>
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/small_rotation.hpp>
 
 #include <algorithm>
@@ -9,7 +10,7 @@
 namespace teleop::sim {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
+using teleop::core::kTwoPi;
 // Rotations of a circle's cos/sin pair drift by ~1e-16 per step; recompute after this many.
 constexpr int kExactEvery = 64;
 
@@ -66,7 +67,7 @@ core::Vec3 ScriptedOperator::HandForce(const OperatorInput& input) noexcept {
   core::Vec3 tremor = core::Vec3::Zero();
   if (params_.tremor_amplitude > 0.0) {
     tremor = params_.tremor_amplitude *
-             std::sin(6.283185307179586 * params_.tremor_frequency * input.time) *
+             std::sin(kTwoPi * params_.tremor_frequency * input.time) *
              tremor_direction_;
   }
   return IntendedForce(input) + tremor;

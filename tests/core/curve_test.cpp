@@ -2,6 +2,7 @@
 // analytic geometry, finite differences, brute force against the fast searches (global and
 // windowed, section VI.C), every construction error, and a no-allocation check of the queries.
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/curve.hpp>
 
 #include <gtest/gtest.h>
@@ -88,7 +89,7 @@ void operator delete[](void* pointer, std::align_val_t, const std::nothrow_t&) n
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr unsigned kSeed = 20240611u;

@@ -1,3 +1,4 @@
+#include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 
@@ -21,7 +22,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 std::vector<Vec3> FigureEight(int n) {
   std::vector<Vec3> points;

@@ -1,3 +1,4 @@
+#include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 
@@ -8,7 +9,7 @@
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 GuidanceField StraightLine(double speed) {
   GuidanceParams guidance;

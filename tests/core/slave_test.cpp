@@ -1,3 +1,4 @@
+#include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
@@ -9,7 +10,7 @@
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 double Decibels(double magnitude) { return 20.0 * std::log10(magnitude); }
 

@@ -1,5 +1,7 @@
 #include <teleop/core/speed_profile.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,7 @@
 namespace teleop::core {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using teleop::core::kPi;
 
 TEST(SpeedProfile, CosineIsThePapersCircleProfile) {
   // Section VI.B: v(theta) = 0.21 + 0.2 cos(theta), theta = 2 pi s on a circle.
