@@ -1,9 +1,11 @@
 // `teleop sim experiment NAME ...`: the section VI experiments and the pause demonstration.
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
 #include <teleop/sim/experiments.hpp>
 
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -54,9 +56,9 @@ void Run(const ExperimentOptions& o) {
     if (o.plot) Plot("speed-discovery", dir);
     std::cout << "speed discovery: wrote " << dir << "/table.md\n";
   } else if (o.name == "trajectory-matching") {
-    if (std::system(("mkdir -p '" + dir + "'").c_str()) != 0) {
-      throw std::runtime_error("--out: cannot create '" + dir + "'");
-    }
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw std::runtime_error("--out: cannot create '" + dir + "': " + ec.message());
     const sim::TrajectoryTask task;
     sim::WriteTrajectoryMatching(
         sim::RunTrajectoryMatching(setup, task, dir + "/demonstration.rec"), dir);
@@ -89,7 +91,7 @@ void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
   experiment->add_option("--seed", options->seed, "random seed (std::mt19937_64)");
   experiment->add_option("--out", options->out, "output folder (a sub-folder per experiment)");
   experiment->add_option("--duration", options->duration, "speed-discovery trial length, s")
-      ->check(CLI::PositiveNumber);
+      ->check(Duration(true));
   experiment->add_flag("!--no-plot", options->plot, "CSVs and tables only");
   experiment->callback([options, &exit_code] {
     Run(*options);

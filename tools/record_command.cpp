@@ -1,17 +1,21 @@
 // `teleop record FILE`: records the master's motion from DDS (section VI.C: an expert demonstrates
 // with no guidance) into a demonstration file (docs/recording.md).
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "dds_options.hpp"
 
-#include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/recording/recording.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/rt/signals.hpp>
+
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -22,9 +26,6 @@ namespace teleop::tools {
 namespace {
 
 using namespace teleop_msgs::msg;
-
-std::atomic<bool> g_record_stop{false};
-extern "C" void OnRecordStop(int) { g_record_stop.store(true); }
 
 struct RecordOptions {
   std::string path;
@@ -85,10 +86,25 @@ class MasterRecorder {
   std::vector<core::DemonstrationSample> pending_;
 };
 
+/// Refuses, before anything starts, an output whose folder is missing or not writable.
+void CheckOutputFolder(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path folder = fs::absolute(fs::path(path)).parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    throw config::ConfigError("record: the folder of " + path + " (" + folder.string() +
+                              ") does not exist: expected an existing folder (mkdir -p it first)");
+  }
+  if (access(folder.c_str(), W_OK) != 0) {
+    throw config::ConfigError("record: the folder " + folder.string() + " of " + path +
+                              " is not writable");
+  }
+}
+
 int Record(const RecordOptions& options) {
+  CheckOutputFolder(options.path);
   const config::DdsConfig dds_cfg = options.dds.Resolve();
-  std::signal(SIGINT, OnRecordStop);
-  std::signal(SIGTERM, OnRecordStop);
+  rt::InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_record");
   MasterRecorder recorder(options.rate_hz);
   std::atomic<int> guided{-1};  // Fixture code seen on the proxy state (-1: none seen).
@@ -99,10 +115,10 @@ int Record(const RecordOptions& options) {
 
   std::cerr << "teleop record: waiting for rt/.../teleop/master/state on " << Describe(dds_cfg)
             << "\n";
-  const std::int64_t start = dds::MonotonicNs();
+  const std::int64_t start = rt::MonotonicNs();
   while (recorder.source() == 0) {
-    if (g_record_stop.load() ||
-        static_cast<double>(dds::MonotonicNs() - start) * 1e-9 > options.wait) {
+    if (rt::StopRequested() ||
+        static_cast<double>(rt::MonotonicNs() - start) * 1e-9 > options.wait) {
       std::cerr << "teleop record: no master state within " << options.wait << " s on "
                 << Describe(dds_cfg) << "; nothing recorded\n";
       return 1;
@@ -121,7 +137,7 @@ int Record(const RecordOptions& options) {
             << (options.duration > 0 ? "" : " until Ctrl-C") << "\n";
   bool warned = false;
   std::size_t count = 0;
-  const std::int64_t recording_start = dds::MonotonicNs();
+  const std::int64_t recording_start = rt::MonotonicNs();
   for (;;) {
     for (const auto& sample : recorder.Take()) {
       writer.Append(sample);
@@ -135,8 +151,8 @@ int Record(const RecordOptions& options) {
                 << " fixture; a demonstration is recorded freehand (teleop fixture freehand)\n";
       warned = true;
     }
-    const double elapsed = static_cast<double>(dds::MonotonicNs() - recording_start) * 1e-9;
-    if (g_record_stop.load() || (options.duration > 0 && elapsed >= options.duration)) break;
+    const double elapsed = static_cast<double>(rt::MonotonicNs() - recording_start) * 1e-9;
+    if (rt::StopRequested() || (options.duration > 0 && elapsed >= options.duration)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   for (const auto& sample : recorder.Take()) {
@@ -163,11 +179,11 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("file", options->path, "Output file (written as FILE.partial, renamed when done)")
       ->required();
   cmd->add_option("--rate", options->rate_hz, "Sampling rate, Hz (the paper: ~100)")
-      ->check(CLI::Range(1.0, 1000.0));
+      ->check(Finite(1.0, 1000.0, "Hz"));
   cmd->add_option("--duration", options->duration, "Stop after this many seconds (default: Ctrl-C)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(Duration());
   cmd->add_option("--wait", options->wait, "Give up if no master state arrives within, s")
-      ->check(CLI::PositiveNumber);
+      ->check(Duration(true));
   cmd->add_option("--source", options->source, "Who demonstrates (stored in the file)");
   options->dds.Add(cmd, true);
   cmd->callback([options, &exit_code] { exit_code = Record(*options); });

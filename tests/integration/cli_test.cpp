@@ -1,0 +1,72 @@
+// The command line of build/bin/teleop refuses bad numbers and a missing output folder up front:
+// every floating-point option is finite and in its range (CLI11's own range checks let NaN
+// through: `teleop launch --duration nan` never ended), the message names the option, what was
+// expected and what was found; `teleop record` into a missing folder is refused before it waits
+// for a master. None of these starts a DDS participant.
+#include "process.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace teleop::testing {
+namespace {
+
+struct BadOption {
+  std::vector<std::string> args;
+  std::string option;  // Named in the message.
+  std::string found;   // The value echoed back.
+};
+
+class CommandLine : public ::testing::TestWithParam<BadOption> {};
+
+TEST_P(CommandLine, RefusesANonFiniteOrOutOfRangeNumberNamingTheOption) {
+  const BadOption& bad = GetParam();
+  const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli.log";
+  Process teleop(BinDir() + "/teleop", bad.args, log);
+  // A refused command line ends at once; the bound only catches a command that started running.
+  ASSERT_TRUE(teleop.Wait(10.0)) << "still running:\n" << teleop.Log();
+  EXPECT_NE(teleop.ExitCode(), 0) << teleop.Log();
+  const std::string text = teleop.Log();
+  EXPECT_NE(text.find(bad.option + ": expected a finite number in "), std::string::npos) << text;
+  EXPECT_NE(text.find("found " + bad.found), std::string::npos) << text;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EverySubcommand, CommandLine,
+    ::testing::Values(BadOption{{"launch", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"launch", "--duration", "inf"}, "--duration", "inf"},
+                      BadOption{{"launch", "--duration", "-1"}, "--duration", "-1"},
+                      BadOption{{"record", "x.rec", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"record", "x.rec", "--wait", "inf"}, "--wait", "inf"},
+                      BadOption{{"record", "x.rec", "--rate", "nan"}, "--rate", "nan"},
+                      BadOption{{"echo", "master_state", "--timeout", "nan"}, "--timeout", "nan"},
+                      BadOption{{"status", "--listen", "inf"}, "--listen", "inf"},
+                      BadOption{{"slave-scale", "nan"}, "scale", "nan"},
+                      BadOption{{"sim", "step", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"sim", "step", "--release-at", "inf"}, "--release-at", "inf"},
+                      BadOption{{"sim", "figures", "--duration", "inf"}, "--duration", "inf"},
+                      BadOption{{"sim", "experiment", "pause", "--duration", "nan"}, "--duration",
+                                "nan"}));
+
+TEST(Record, RefusesAMissingFolderBeforeItWaitsForAMaster) {
+  const std::string dir = "/tmp/teleop_it_" + std::to_string(getpid()) + "_missing/sub";
+  std::filesystem::remove_all(dir);
+  const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli_record.log";
+  // With a folder it would wait up to 60 s for a master (none runs on this domain).
+  Process record(BinDir() + "/teleop",
+                 {"record", dir + "/demo.rec", "--wait", "60", "--domain", "231", "--namespace",
+                  "cli" + std::to_string(getpid())},
+                 log);
+  ASSERT_TRUE(record.Wait(10.0)) << "teleop record waited instead of refusing:\n" << record.Log();
+  EXPECT_EQ(record.ExitCode(), 2) << record.Log();
+  EXPECT_NE(record.Log().find(dir), std::string::npos) << record.Log();
+  EXPECT_EQ(record.Log().find("waiting for"), std::string::npos) << record.Log();
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+}  // namespace
+}  // namespace teleop::testing
