@@ -1,20 +1,22 @@
 // `teleop launch|fixture|trajectory|echo|status`: run and steer the distributed system over DDS.
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "dds_options.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/rt/process.hpp>
+#include <teleop/rt/signals.hpp>
 
-#include <spawn.h>
-#include <sys/wait.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <csignal>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -27,30 +29,12 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace teleop::tools {
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace teleop_msgs::msg;
-
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int) { g_stop.store(true); }
-void InstallStopHandlers() {
-  struct sigaction action {};
-  action.sa_handler = OnStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
-
-fs::path ExecutableDir() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path(".") : self.parent_path();
-}
 
 std::string Vec(const std::array<double, 3>& a);
 
@@ -299,66 +283,95 @@ class Monitor {
 
 /// Keeps the newest fixture command and trajectory alive (transient-local) for late-joining or
 /// restarted proxies, after the `teleop fixture|trajectory` process that issued them has exited.
+///
+/// The listeners never write: Fast DDS delivers a write in-process, synchronously, to the readers
+/// of the same participant, this relay's own reader included, so a write from inside a listener
+/// re-enters that reader while its listener holds it (it deadlocked: docs/dds.md, "The launcher's
+/// relay"). A listener only keeps the newest revision in a one-slot mailbox per topic and wakes
+/// the relay's own thread, which writes with no lock held.
 class Relay {
  public:
   explicit Relay(dds::Participant& p) {
     fixture_writer_ = p.MakeWriter<FixtureCommand>();
     trajectory_writer_ = p.MakeWriter<Trajectory>();
+    thread_ = std::thread([this] { Run(); });
     fixture_reader_ = p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (m.revision() > fixture_revision_) {
-        fixture_revision_ = m.revision();
-        fixture_writer_->Write(m);
-      }
+      Offer(fixture_, m);
     });
     trajectory_reader_ = p.MakeReader<Trajectory>([this](const Trajectory& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (m.revision() > trajectory_revision_) {
-        trajectory_revision_ = m.revision();
-        trajectory_writer_->Write(m);
-      }
+      Offer(trajectory_, m);
     });
   }
   ~Relay() {
     trajectory_reader_.reset();
     fixture_reader_.reset();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
     trajectory_writer_.reset();
     fixture_writer_.reset();
   }
+  Relay(const Relay&) = delete;
+  Relay& operator=(const Relay&) = delete;
 
  private:
+  /// The newest revision seen of one topic and, until the thread writes it, the sample.
+  template <typename Msg>
+  struct Mailbox {
+    std::uint64_t revision = 0;
+    std::optional<Msg> pending;
+  };
+
+  /// Listener side: copies a newer revision into the mailbox (the relay's own re-publication
+  /// comes back here with the same revision and is dropped).
+  template <typename Msg>
+  void Offer(Mailbox<Msg>& box, const Msg& m) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (m.revision() <= box.revision) return;
+      box.revision = m.revision();
+      box.pending = m;
+    }
+    wake_.notify_one();
+  }
+
+  void Run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return stop_ || fixture_.pending || trajectory_.pending; });
+      if (stop_) return;
+      std::optional<FixtureCommand> fixture;
+      std::optional<Trajectory> trajectory;
+      fixture.swap(fixture_.pending);
+      trajectory.swap(trajectory_.pending);
+      lock.unlock();
+      if (fixture) fixture_writer_->Write(*fixture);
+      if (trajectory) trajectory_writer_->Write(*trajectory);
+      lock.lock();
+    }
+  }
+
   std::mutex mutex_;
-  std::uint64_t fixture_revision_ = 0, trajectory_revision_ = 0;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  Mailbox<FixtureCommand> fixture_;
+  Mailbox<Trajectory> trajectory_;
   std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
   std::unique_ptr<dds::Writer<Trajectory>> trajectory_writer_;
+  std::thread thread_;
   std::unique_ptr<dds::Reader<FixtureCommand>> fixture_reader_;
   std::unique_ptr<dds::Reader<Trajectory>> trajectory_reader_;
 };
 
 // ---------------------------------------------------------------------------------------------
-struct Child {
-  std::string name;
-  pid_t pid = -1;
-  bool exited = false;
-  int status = 0;
+/// A node started by `teleop launch` (its output is the launcher's).
+struct Node {
+  std::string name;  // "slave_node 1", "proxy_node", "master_node".
+  std::unique_ptr<rt::ChildProcess> process;
 };
-
-pid_t Spawn(const std::string& program, const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(program.c_str()));
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error("cannot start " + program + ": " + std::strerror(rc));
-  return pid;
-}
-
-std::string DescribeExit(int status) {
-  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
-  return "status " + std::to_string(status);
-}
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
            const std::string& record_csv) {
@@ -377,7 +390,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   std::vector<std::string> args = {"--config", config_path.string(), "--domain",
                                    std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
   args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
-  const fs::path bin = ExecutableDir();
+  const fs::path bin = rt::ExecutableDir();
   if (cfg.slaves.empty()) {
     throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
   }
@@ -387,23 +400,21 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     }
   }
 
-  InstallStopHandlers();
+  rt::InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_launch");
   auto monitor = std::make_unique<Monitor>(participant, !record_csv.empty());
   auto relay = std::make_unique<Relay>(participant);
 
   std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
             << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
-  std::vector<Child> children;
+  std::vector<Node> children;
   // One slave_node per `slaves` entry, then the proxy, then the master.
   for (const config::SlaveConfig& slave : cfg.slaves) {
-    Child child;
-    child.name = "slave_node " + std::to_string(slave.id);
     std::vector<std::string> slave_args = args;
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
-    child.pid = Spawn((bin / "slave_node").string(), slave_args);
-    children.push_back(child);
+    children.push_back({"slave_node " + std::to_string(slave.id),
+                        std::make_unique<rt::ChildProcess>((bin / "slave_node").string(), slave_args)});
   }
   std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -413,16 +424,13 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   std::cerr << "\n";
   auto spawn = [&](const char* node) {
-    Child child;
-    child.name = node;
-    child.pid = Spawn((bin / node).string(), args);
-    children.push_back(child);
+    children.push_back({node, std::make_unique<rt::ChildProcess>((bin / node).string(), args)});
   };
   spawn("proxy_node");
   // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
   // anchor where the proxy starts: the simulated master holds still until its loop closes.
-  const std::int64_t wait_until = dds::MonotonicNs() + 5'000'000'000LL;
-  while (!monitor->SlavesHearProxy(cfg.slaves) && dds::MonotonicNs() < wait_until && !g_stop.load()) {
+  const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
+  while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until && !rt::StopRequested()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (!monitor->SlavesHearProxy(cfg.slaves)) {
@@ -431,24 +439,22 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   spawn("master_node");
 
   const bool tty = isatty(STDERR_FILENO) != 0;
-  const std::int64_t start = dds::MonotonicNs();
+  const std::int64_t start = rt::MonotonicNs();
   std::int64_t last_status = start;
   int exit_code = 0;
   bool stopping = false;
   std::string failure;
   while (!stopping) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    for (Child& child : children) {
-      if (child.exited) continue;
-      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
-        child.exited = true;
-        failure = child.name + " died unexpectedly (" + DescribeExit(child.status) + ")";
+    for (Node& child : children) {
+      if (failure.empty() && !child.process->Running()) {
+        failure = child.name + " died unexpectedly (" + child.process->DescribeExit() + ")";
         exit_code = 1;
         stopping = true;
       }
     }
-    const std::int64_t now = dds::MonotonicNs();
-    if (g_stop.load()) stopping = true;
+    const std::int64_t now = rt::MonotonicNs();
+    if (rt::StopRequested()) stopping = true;
     if (duration > 0 && static_cast<double>(now - start) * 1e-9 >= duration) stopping = true;
     const double since = static_cast<double>(now - last_status) * 1e-9;
     if (since >= (tty ? 0.5 : 1.0)) {
@@ -465,42 +471,31 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   if (!failure.empty()) std::cerr << "teleop launch: " << failure << "\n";
 
   // Stop the children: SIGTERM, then SIGKILL after 3 s.
-  for (Child& child : children) {
-    if (!child.exited) kill(child.pid, SIGTERM);
+  std::vector<bool> was_running;
+  for (Node& child : children) {
+    was_running.push_back(child.process->Running());
+    child.process->Signal(SIGTERM);
   }
-  const std::int64_t term_sent = dds::MonotonicNs();
-  while (true) {
-    bool all = true;
-    for (Child& child : children) {
-      if (child.exited) continue;
-      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
-        child.exited = true;
-        if (!(WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0)) {
-          std::cerr << "teleop launch: " << child.name << " ended badly (" << DescribeExit(child.status) << ")\n";
-          exit_code = 1;
-        }
-      } else {
-        all = false;
-      }
+  const std::int64_t term_sent = rt::MonotonicNs();
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    Node& child = children[i];
+    const double left_s = 3.0 - static_cast<double>(rt::MonotonicNs() - term_sent) * 1e-9;
+    if (!child.process->Wait(std::max(left_s, 0.0))) {
+      std::cerr << "teleop launch: " << child.name << " ignored SIGTERM for 3 s: SIGKILL\n";
+      child.process->Stop(SIGKILL, 1.0);
+      exit_code = 1;
+    } else if (was_running[i] && child.process->ExitCode() != 0) {
+      std::cerr << "teleop launch: " << child.name << " ended badly ("
+                << child.process->DescribeExit() << ")\n";
+      exit_code = 1;
     }
-    if (all) break;
-    if (dds::MonotonicNs() - term_sent > 3'000'000'000LL) {
-      for (Child& child : children) {
-        if (child.exited) continue;
-        std::cerr << "teleop launch: " << child.name << " ignored SIGTERM for 3 s: SIGKILL\n";
-        kill(child.pid, SIGKILL);
-        waitpid(child.pid, &child.status, 0);
-        child.exited = true;
-        exit_code = 1;
-      }
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  const double elapsed = static_cast<double>(dds::MonotonicNs() - start) * 1e-9;
+  const double elapsed = static_cast<double>(rt::MonotonicNs() - start) * 1e-9;
   std::cerr << monitor->Report(elapsed);
   std::cerr << "  children:";
-  for (const Child& child : children) std::cerr << " " << child.name << " " << DescribeExit(child.status) << ";";
+  for (const Node& child : children) {
+    std::cerr << " " << child.name << " " << child.process->DescribeExit() << ";";
+  }
   std::cerr << "\n";
   if (monitor->MasterCount() == 0) {
     std::cerr << "teleop launch: no master state was received: DDS discovery failed?\n";
@@ -529,8 +524,8 @@ template <typename Msg>
 int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* what, double wait_s) {
   dds::Participant participant(dds_cfg, "teleop_cli");
   auto writer = participant.MakeWriter<Msg>();
-  const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
-  while (writer->MatchedReaders() == 0 && dds::MonotonicNs() < until) {
+  const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
+  while (writer->MatchedReaders() == 0 && rt::MonotonicNs() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   // Give the other subscribers (the proxy and the launcher's relay) time to match too.
@@ -614,7 +609,7 @@ std::string Format(const Trajectory& t) {
 
 template <typename Msg>
 int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
-  InstallStopHandlers();
+  rt::InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_echo");
   std::mutex mutex;
   std::vector<std::string> lines;
@@ -623,8 +618,8 @@ int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
     lines.push_back(Format(m));
   });
   int printed = 0;
-  const std::int64_t start = dds::MonotonicNs();
-  while (!g_stop.load() && (count <= 0 || printed < count)) {
+  const std::int64_t start = rt::MonotonicNs();
+  while (!rt::StopRequested() && (count <= 0 || printed < count)) {
     std::vector<std::string> batch;
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -636,7 +631,7 @@ int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
       ++printed;
     }
     std::cout << std::flush;
-    if (timeout_s > 0 && static_cast<double>(dds::MonotonicNs() - start) * 1e-9 > timeout_s) break;
+    if (timeout_s > 0 && static_cast<double>(rt::MonotonicNs() - start) * 1e-9 > timeout_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   reader.reset();
@@ -673,7 +668,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->add_option("config", *config, "Configuration file (default config/demo.yaml)");
     options->Add(cmd, false);
     cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(Duration());
     cmd->add_option("--record-csv", *record_csv,
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
@@ -695,7 +690,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                                   *kind + "'");
       }
       selection.speed_guidance = *speed == "on";
-      const auto msg = dds::ToMessage(selection, nullptr, static_cast<unsigned long long>(dds::MonotonicNs()));
+      const auto msg = dds::ToMessage(selection, nullptr, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "fixture command", 5.0);
     });
   }
@@ -709,7 +704,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->callback([=, &exit_code] {
       const config::TeleopConfig loaded = config::LoadConfigFile(*file);
       config::BuildGuidanceField(loaded.trajectory);  // Validate before publishing.
-      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(dds::MonotonicNs()));
+      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "trajectory", 5.0);
     });
   }
@@ -722,7 +717,8 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("scale", *factors, "One factor for every axis, or three (x y z); each > 0")
         ->required()
-        ->expected(1, 3);
+        ->expected(1, 3)
+        ->check(Finite(0.0, 100.0, "", true));
     cmd->add_option("--slave-id", *slave_id, "The slave addressed (default 0: every slave)")
         ->check(CLI::NonNegativeNumber);
     options->Add(cmd, true);
@@ -747,8 +743,8 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         }
       }
       SlaveCommand msg;
-      msg.revision(static_cast<unsigned long long>(dds::MonotonicNs()));
-      msg.stamp_ns(dds::MonotonicNs());
+      msg.revision(static_cast<unsigned long long>(rt::MonotonicNs()));
+      msg.stamp_ns(rt::MonotonicNs());
       msg.slave_id(static_cast<std::uint32_t>(*slave_id));
       dds::FromVec3(scale, msg.scale());
       exit_code = PublishOnce(options->Resolve(), msg, "slave command", 5.0);
@@ -767,7 +763,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         ->required();
     cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--timeout", *timeout, "Give up after this many seconds (0: never)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(Duration());
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       dds::TopicId id;
@@ -789,7 +785,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto* cmd = app.add_subcommand("status", "Which nodes are present and their rates");
     auto listen = std::make_shared<double>(1.0);
     auto options = std::make_shared<DdsOptions>();
-    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(CLI::PositiveNumber);
+    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(Finite(0.0, 3600.0, "s", true));
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] { exit_code = Status(options->Resolve(), *listen); });
   }

@@ -4,7 +4,7 @@
 # cores: with two DDS loops in parallel its error grew from 0.1 % to 6-13 % of the travel.
 function(teleop_add_integration_test name source)
   add_executable(${name} ${source} process.cpp)
-  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main teleop_warnings)
+  target_link_libraries(${name} PRIVATE ${ARGN} teleop_rt GTest::gtest_main teleop_warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(${name} PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
@@ -25,7 +25,7 @@ teleop_add_integration_test(record_integration_test record_test.cpp teleop_confi
 if(TELEOP_BUILD_BENCH)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(bench_stats_test bench_stats_test.cpp process.cpp)
-  target_link_libraries(bench_stats_test PRIVATE teleop_loop_stats nlohmann_json::nlohmann_json
+  target_link_libraries(bench_stats_test PRIVATE teleop_loop_stats teleop_rt nlohmann_json::nlohmann_json
                         GTest::gtest_main teleop_warnings)
   set_target_properties(bench_stats_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(bench_stats_test PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -37,3 +37,7 @@ if(TELEOP_BUILD_BENCH)
     PROPERTIES TIMEOUT 60 LABELS integration RUN_SERIAL TRUE
                ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
+# Steering a running `teleop launch` with fixture, trajectory and slave-scale.
+teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_dds)
+# The command line refuses non-finite numbers and a missing output folder (no DDS started).
+teleop_add_integration_test(cli_integration_test cli_test.cpp)

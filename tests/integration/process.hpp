@@ -1,35 +1,23 @@
 #pragma once
-// A child process for the integration tests: started with posix_spawn, output to a log file,
-// killed (SIGKILL) by the destructor if still running.
+// A child process for the integration tests (rt::ChildProcess): output to a log file, killed
+// (SIGKILL) by the destructor if still running.
 
-#include <sys/types.h>
+#include <teleop/rt/process.hpp>
 
 #include <string>
 #include <vector>
 
 namespace teleop::testing {
 
-class Process {
+class Process : public rt::ChildProcess {
  public:
-  Process(const std::string& program, const std::vector<std::string>& args, const std::string& log_path);
-  ~Process();
-  Process(const Process&) = delete;
-  Process& operator=(const Process&) = delete;
+  Process(const std::string& program, const std::vector<std::string>& args, const std::string& log_path)
+      : rt::ChildProcess(program, args, log_path), log_path_(log_path) {}
 
-  void Signal(int sig);
-  /// Waits at most `timeout_s`; true when it exited (status in status()).
-  bool Wait(double timeout_s);
-  bool running();
-  int status() const { return status_; }
-  /// Exit code, or -signal when killed.
-  int ExitCode() const;
+  bool running() { return Running(); }
   std::string Log() const;
-  pid_t pid() const { return pid_; }
 
  private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
   std::string log_path_;
 };
 
