@@ -9,19 +9,13 @@ endforeach()
 
 find_package(Threads REQUIRED)
 
-# Heap-allocation counter (LD_PRELOAD) and the probe that proves it counts (bench_stats_test).
-add_library(teleop_alloc_counter SHARED alloc_counter.cpp)
-set_target_properties(teleop_alloc_counter PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
-target_link_libraries(teleop_alloc_counter PRIVATE teleop_warnings)
-add_executable(alloc_counter_probe alloc_counter_probe.cpp)
-target_link_libraries(alloc_counter_probe PRIVATE Threads::Threads teleop_warnings)
-set_target_properties(alloc_counter_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+# Heap-allocation counter (LD_PRELOAD), its file format and the probe that proves it counts.
+add_subdirectory(alloc_counter)
 
 # A bare clock_nanosleep loop at 1 kHz: the machine's own wake-up lateness (no DDS).
 add_executable(bare_loop bare_loop.cpp)
-target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node  # loop_stats.hpp
-                                           ${CMAKE_SOURCE_DIR}/dds/include)  # clock.hpp only
-target_link_libraries(bare_loop PRIVATE teleop_warnings)
+target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node)  # loop_stats.hpp
+target_link_libraries(bare_loop PRIVATE teleop_rt teleop_warnings)
 set_target_properties(bare_loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 if(TELEOP_BUILD_DDS)

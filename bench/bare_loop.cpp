@@ -4,7 +4,7 @@
 //   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]
 #include "loop_stats.hpp"
 
-#include <teleop/dds/clock.hpp>  // Header-only: the nodes' deadline logic, no DDS.
+#include <teleop/rt/clock.hpp>  // The nodes' deadline logic.
 
 #include <cmath>
 #include <cstdio>
@@ -12,14 +12,6 @@
 #include <cstring>
 #include <ctime>
 #include <string>
-
-namespace {
-std::int64_t ThreadCpuNs() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   unsigned long long cycles = 10000;
@@ -49,18 +41,18 @@ int main(int argc, char** argv) {
   teleop::bench::LoopReport report;
   report.program = "bare_loop";
   report.rate_hz = rate_hz;
-  const std::int64_t start = teleop::dds::MonotonicNs();
-  const std::int64_t cpu_start = ThreadCpuNs();
+  const std::int64_t start = teleop::rt::MonotonicNs();
+  const std::int64_t cpu_start = teleop::rt::ThreadCpuNs();
   std::int64_t deadline = start + period_ns;
-  teleop::dds::SleepUntilNs(deadline);
+  teleop::rt::SleepUntilNs(deadline);
   for (unsigned long long k = 0; k < cycles; ++k) {
-    wakeups.Add(teleop::dds::MonotonicNs() - deadline, period_ns);
-    if (teleop::dds::WaitForNextPeriod(deadline, period_ns)) ++report.overruns;
+    wakeups.Add(teleop::rt::MonotonicNs() - deadline, period_ns);
+    if (teleop::rt::WaitForNextPeriod(deadline, period_ns)) ++report.overruns;
   }
   report.cycles = cycles;
   report.complete = true;
-  report.wall_ns = teleop::dds::MonotonicNs() - start;
-  report.cpu_ns = ThreadCpuNs() - cpu_start;
+  report.wall_ns = teleop::rt::MonotonicNs() - start;
+  report.cpu_ns = teleop::rt::ThreadCpuNs() - cpu_start;
   const auto s = wakeups.lateness().Summarise();
   std::fprintf(stderr, "bare_loop: %llu cycles, lateness p50 %lld us p99 %lld us max %lld us, %llu late\n",
                cycles, static_cast<long long>(s.p50 / 1000), static_cast<long long>(s.p99 / 1000),

@@ -11,7 +11,7 @@
 //    can read them at any time (teleop bench reads the proxy's over a steady window).
 // Checked by bench/alloc_counter_probe (tests/integration/bench_stats_test.cpp): an exact number
 // of allocations of each kind must be counted exactly, a loop without allocation must count zero.
-#include "alloc_counter.hpp"
+#include <teleop/bench/alloc_counter.hpp>
 
 #include <fcntl.h>
 #include <sys/mman.h>

@@ -2,7 +2,7 @@
 // Run with LD_PRELOAD=build/bench/libteleop_alloc_counter.so (and TELEOP_ALLOC_COUNTER_DIR for
 // the shared-file view). Makes a known number of allocations of every kind and checks the
 // counts exactly; exit 0 when all agree, 1 when one does not, 3 when the shim is not loaded.
-#include "alloc_counter.hpp"
+#include <teleop/bench/alloc_counter.hpp>
 
 #include <fcntl.h>
 #include <unistd.h>

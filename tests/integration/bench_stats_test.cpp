@@ -12,6 +12,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -105,7 +106,7 @@ TEST(WakeupTracker, CountsCyclesThatMissedTheirPeriod) {
 
 TEST(AllocCounter, CountsEveryAllocationExactlyAndNothingElse) {
   const std::string dir = "/tmp/teleop_bench_test_" + std::to_string(getpid());
-  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  ASSERT_TRUE(std::filesystem::create_directories(dir) || std::filesystem::is_directory(dir));
   const std::string log = dir + "/probe.log";
   {
     setenv("LD_PRELOAD", (BenchDir() + "/libteleop_alloc_counter.so").c_str(), 1);

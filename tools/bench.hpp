@@ -1,0 +1,89 @@
+#pragma once
+// `teleop bench` (docs/benchmarks.md), in three parts: bench_command.cpp runs the sections and
+// registers the subcommand; bench_runs.cpp starts and measures the processes of one run;
+// bench_report.cpp turns runs into spreads, goals and bench.md.
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace teleop::tools::benchmarks {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// What one `teleop bench` invocation runs, and where it writes.
+struct Settings {
+  bool quick = false;
+  fs::path out;
+  fs::path raw;  // out/raw
+  std::string bench_dir = TELEOP_BENCH_DIR;
+  std::string bin_dir = TELEOP_BIN_DIR;
+  std::string config_dir = TELEOP_CONFIG_DIR;
+  int core_repetitions = 0;
+  double core_min_time = 0.0;
+  int dds_repetitions = 0;
+  unsigned cycles = 0;         // Round-trip cycles per run.
+  unsigned load_cycles = 0;    // Cycles of the loaded / bare regularity runs.
+  unsigned scaling_cycles = 0;
+  std::vector<std::string> sections;
+  int domain = 0;
+  int run_counter = 0;
+  bool Has(const std::string& s) const;
+};
+
+/// One distributed run.
+struct RunSpec {
+  std::string kind = "nodes";  // nodes | raw
+  bool udp_only = false;
+  bool load = false;
+  int slaves = 0;
+  unsigned cycles = 10000;
+};
+
+/// A goal of docs/benchmarks.md and the value measured.
+struct Goal {
+  std::string what;
+  double value;
+  std::string comparison;  // "<=" or ">="
+  double limit;
+  std::string unit;
+};
+
+// bench_runs.cpp: processes.
+double NowS();
+std::string ReadText(const fs::path& path);
+std::string LoadAverage();
+/// build/bench/NAME (Google Benchmark) with JSON output: medians, stddev of each benchmark.
+json RunGoogleBenchmark(const Settings& s, const std::string& name);
+/// config/demo.yaml's text with the `dds` section replaced (domain, namespace, transport) and
+/// `slaves` slaves with ids 1..slaves (none: the text's own); validated by LoadConfigText.
+std::string BenchConfigYaml(const std::string& base_yaml, const std::string& origin, int domain,
+                            const std::string& name_space, bool udp_only, int slaves);
+/// One measured run: (master_node + proxy_node [+ slaves]) or (raw ping + pong).
+json RunLoop(Settings& s, const RunSpec& spec);
+/// build/bench/bare_loop, with or without a busy-loop process.
+json RunBareLoop(Settings& s, bool with_load);
+/// False (and why) when slave_node is missing or has no --slave-id.
+bool SlavesReady(const Settings& s, std::string& why);
+
+// bench_report.cpp: statistics and the report.
+/// Median, min and max of the finite values.
+json Spread(std::vector<double> v);
+/// The number at a JSON pointer, NaN if absent.
+double Num(const json& j, const std::string& pointer);
+/// Spread of `pointer` over the runs.
+json SpreadOf(const std::vector<json>& runs, const std::string& pointer, double scale = 1.0);
+/// Summary of runs of one kind: spreads of the round trip and lateness percentiles, losses.
+json SummariseRuns(const std::vector<json>& runs);
+/// Ratio ours / raw of a percentile, paired by repetition.
+json Ratio(const std::vector<json>& ours, const std::vector<json>& raw, const std::string& p);
+std::string Fmt(const json& v, int precision = 1);
+json GoalsJson(const std::vector<Goal>& goals);
+void WriteMarkdown(const fs::path& path, const json& doc);
+
+}  // namespace teleop::tools::benchmarks
