@@ -1,6 +1,6 @@
 set(teleop_cli_sources teleop_main.cpp sim_commands.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
-  list(APPEND teleop_cli_sources dds_commands.cpp record_command.cpp)
+  list(APPEND teleop_cli_sources dds_commands.cpp launch_command.cpp record_command.cpp)
   set(teleop_cli_dds ON)
 endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).

@@ -1,0 +1,16 @@
+#pragma once
+// `teleop launch`: starts one slave_node per `slaves` entry, the proxy and the master from one
+// configuration, monitors them, relays steering commands, stops them (launch_command.cpp).
+
+#include "dds_options.hpp"
+
+#include <string>
+
+namespace teleop::tools {
+
+/// Runs the setup of `config_path` (empty: config/demo.yaml) for `duration_s` (0: until SIGINT
+/// or SIGTERM); `record_csv` non-empty: every sample received is written there. Exit code.
+int Launch(const std::string& config_path, const DdsOptions& options, double duration_s,
+           const std::string& record_csv);
+
+}  // namespace teleop::tools

@@ -1,0 +1,273 @@
+// `teleop launch`: the nodes of one configuration as child processes, the monitor's status line
+// and report, and the relay that keeps steering commands alive for a restarted proxy.
+#include "launch.hpp"
+#include "monitor.hpp"
+
+#include <teleop/config/config.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/rt/process.hpp>
+#include <teleop/rt/signals.hpp>
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace teleop::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace teleop_msgs::msg;
+
+/// Keeps the newest fixture command and trajectory alive (transient-local) for late-joining or
+/// restarted proxies, after the `teleop fixture|trajectory` process that issued them has exited.
+///
+/// The listeners never write: Fast DDS delivers a write in-process, synchronously, to the readers
+/// of the same participant, this relay's own reader included, so a write from inside a listener
+/// re-enters that reader while its listener holds it (it deadlocked: docs/dds.md, "The launcher's
+/// relay"). A listener only keeps the newest revision in a one-slot mailbox per topic and wakes
+/// the relay's own thread, which writes with no lock held.
+class Relay {
+ public:
+  explicit Relay(dds::Participant& p) {
+    fixture_writer_ = p.MakeWriter<FixtureCommand>();
+    trajectory_writer_ = p.MakeWriter<Trajectory>();
+    thread_ = std::thread([this] { Run(); });
+    fixture_reader_ = p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) {
+      Offer(fixture_, m);
+    });
+    trajectory_reader_ = p.MakeReader<Trajectory>([this](const Trajectory& m) {
+      Offer(trajectory_, m);
+    });
+  }
+  ~Relay() {
+    trajectory_reader_.reset();
+    fixture_reader_.reset();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+    trajectory_writer_.reset();
+    fixture_writer_.reset();
+  }
+  Relay(const Relay&) = delete;
+  Relay& operator=(const Relay&) = delete;
+
+ private:
+  /// The newest revision seen of one topic and, until the thread writes it, the sample.
+  template <typename Msg>
+  struct Mailbox {
+    std::uint64_t revision = 0;
+    std::optional<Msg> pending;
+  };
+
+  /// Listener side: copies a newer revision into the mailbox (the relay's own re-publication
+  /// comes back here with the same revision and is dropped).
+  template <typename Msg>
+  void Offer(Mailbox<Msg>& box, const Msg& m) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (m.revision() <= box.revision) return;
+      box.revision = m.revision();
+      box.pending = m;
+    }
+    wake_.notify_one();
+  }
+
+  void Run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return stop_ || fixture_.pending || trajectory_.pending; });
+      if (stop_) return;
+      std::optional<FixtureCommand> fixture;
+      std::optional<Trajectory> trajectory;
+      fixture.swap(fixture_.pending);
+      trajectory.swap(trajectory_.pending);
+      lock.unlock();
+      if (fixture) fixture_writer_->Write(*fixture);
+      if (trajectory) trajectory_writer_->Write(*trajectory);
+      lock.lock();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  Mailbox<FixtureCommand> fixture_;
+  Mailbox<Trajectory> trajectory_;
+  std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
+  std::unique_ptr<dds::Writer<Trajectory>> trajectory_writer_;
+  std::thread thread_;
+  std::unique_ptr<dds::Reader<FixtureCommand>> fixture_reader_;
+  std::unique_ptr<dds::Reader<Trajectory>> trajectory_reader_;
+};
+
+/// A node started by `teleop launch` (its output is the launcher's).
+struct Node {
+  std::string name;  // "slave_node 1", "proxy_node", "master_node".
+  std::unique_ptr<rt::ChildProcess> process;
+};
+
+}  // namespace
+
+int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
+           const std::string& record_csv) {
+  fs::path config_path = config_arg;
+  if (config_arg.empty()) {
+    config_path = "config/demo.yaml";
+    if (!fs::exists(config_path)) config_path = std::string(TELEOP_CONFIG_DIR) + "/demo.yaml";
+  }
+  if (!fs::exists(config_path)) {
+    throw config::ConfigError("configuration file " + config_path.string() + " not found");
+  }
+  config_path = fs::absolute(config_path);
+  const config::TeleopConfig cfg = config::LoadConfigFile(config_path.string());
+  const config::DdsConfig dds_cfg = options.Resolve(cfg);
+
+  std::vector<std::string> args = {"--config", config_path.string(), "--domain",
+                                   std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
+  args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
+  const fs::path bin = rt::ExecutableDir();
+  if (cfg.slaves.empty()) {
+    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
+  }
+  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+    if (!fs::exists(bin / node)) {
+      throw std::runtime_error((bin / node).string() + " not found: build all targets first");
+    }
+  }
+
+  rt::InstallStopHandlers();
+  dds::Participant participant(dds_cfg, "teleop_launch");
+  auto monitor = std::make_unique<Monitor>(participant, !record_csv.empty());
+  auto relay = std::make_unique<Relay>(participant);
+
+  std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
+            << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
+  std::vector<Node> children;
+  // One slave_node per `slaves` entry, then the proxy, then the master.
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    std::vector<std::string> slave_args = args;
+    slave_args.push_back("--slave-id");
+    slave_args.push_back(std::to_string(slave.id));
+    children.push_back({"slave_node " + std::to_string(slave.id),
+                        std::make_unique<rt::ChildProcess>((bin / "slave_node").string(), slave_args)});
+  }
+  std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    std::cerr << " id " << slave.id << " scale " << core::FormatVector(slave.channel.scaling.scale)
+              << " force scale " << slave.channel.coupling.force_scale
+              << (slave.wall.enabled ? " (wall)" : "") << ";";
+  }
+  std::cerr << "\n";
+  auto spawn = [&](const char* node) {
+    children.push_back({node, std::make_unique<rt::ChildProcess>((bin / node).string(), args)});
+  };
+  spawn("proxy_node");
+  // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
+  // anchor where the proxy starts: the simulated master holds still until its loop closes.
+  const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
+  while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until && !rt::StopRequested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!monitor->SlavesHearProxy(cfg.slaves)) {
+    std::cerr << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
+  }
+  spawn("master_node");
+
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const std::int64_t start = rt::MonotonicNs();
+  std::int64_t last_status = start;
+  int exit_code = 0;
+  bool stopping = false;
+  std::string failure;
+  while (!stopping) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    for (Node& child : children) {
+      if (failure.empty() && !child.process->Running()) {
+        failure = child.name + " died unexpectedly (" + child.process->DescribeExit() + ")";
+        exit_code = 1;
+        stopping = true;
+      }
+    }
+    const std::int64_t now = rt::MonotonicNs();
+    if (rt::StopRequested()) stopping = true;
+    if (duration > 0 && static_cast<double>(now - start) * 1e-9 >= duration) stopping = true;
+    const double since = static_cast<double>(now - last_status) * 1e-9;
+    if (since >= (tty ? 0.5 : 1.0)) {
+      last_status = now;
+      const std::string line = monitor->StatusLine(since);
+      if (tty) {
+        std::cerr << "\r\033[K" << line << std::flush;
+      } else {
+        std::cerr << "[" << static_cast<int>(static_cast<double>(now - start) * 1e-9) << " s] " << line << "\n";
+      }
+    }
+  }
+  if (tty) std::cerr << "\n";
+  if (!failure.empty()) std::cerr << "teleop launch: " << failure << "\n";
+
+  // Stop the children: SIGTERM, then SIGKILL after 3 s.
+  std::vector<bool> was_running;
+  for (Node& child : children) {
+    was_running.push_back(child.process->Running());
+    child.process->Signal(SIGTERM);
+  }
+  const std::int64_t term_sent = rt::MonotonicNs();
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    Node& child = children[i];
+    const double left_s = 3.0 - static_cast<double>(rt::MonotonicNs() - term_sent) * 1e-9;
+    if (!child.process->Wait(std::max(left_s, 0.0))) {
+      std::cerr << "teleop launch: " << child.name << " ignored SIGTERM for 3 s: SIGKILL\n";
+      child.process->Stop(SIGKILL, 1.0);
+      exit_code = 1;
+    } else if (was_running[i] && child.process->ExitCode() != 0) {
+      std::cerr << "teleop launch: " << child.name << " ended badly ("
+                << child.process->DescribeExit() << ")\n";
+      exit_code = 1;
+    }
+  }
+  const double elapsed = static_cast<double>(rt::MonotonicNs() - start) * 1e-9;
+  std::cerr << monitor->Report(elapsed);
+  std::cerr << "  children:";
+  for (const Node& child : children) {
+    std::cerr << " " << child.name << " " << child.process->DescribeExit() << ";";
+  }
+  std::cerr << "\n";
+  if (monitor->MasterCount() == 0) {
+    std::cerr << "teleop launch: no master state was received: DDS discovery failed?\n";
+    exit_code = 1;
+  }
+  const std::vector<std::uint32_t> heard = monitor->SlaveIds();
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    if (std::find(heard.begin(), heard.end(), static_cast<std::uint32_t>(slave.id)) == heard.end()) {
+      std::cerr << "teleop launch: no state of slave " << slave.id << " was received\n";
+      exit_code = 1;
+    }
+  }
+  if (!record_csv.empty()) {
+    const fs::path csv = record_csv;
+    if (csv.has_parent_path()) fs::create_directories(csv.parent_path());
+    const std::size_t rows = monitor->WriteCsv(record_csv, start);
+    std::cerr << "teleop launch: " << rows << " samples written to " << record_csv << "\n";
+  }
+  relay.reset();
+  monitor.reset();
+  return exit_code;
+}
+
+}  // namespace teleop::tools
