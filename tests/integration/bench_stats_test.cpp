@@ -1,6 +1,7 @@
 // The measuring instruments of `teleop bench`: the loop statistics (master_node/loop_stats.hpp),
-// the heap-allocation counter (bench/alloc_counter.cpp, LD_PRELOAD), master_node --stats-json and
-// raw_pingpong. Checks that they count what they must; no benchmark figure is a pass condition.
+// the heap-allocation counter (bench/alloc_counter/alloc_counter.cpp, LD_PRELOAD), master_node
+// --stats-json and raw_pingpong. Checks that they count what they must; no benchmark figure is a
+// pass condition.
 #include "process.hpp"
 
 #include "loop_stats.hpp"

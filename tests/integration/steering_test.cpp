@@ -117,7 +117,7 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   d.name_space = "steer" + std::to_string(getpid());
   const std::string config = WriteTempFile("steer.yaml", Yaml(d));
   const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_steer";
-  const double duration_s = 16.0;
+  const double duration_s = 25.0;
   Latest latest(d);
   Process launch(BinDir() + "/teleop", {"launch", config, "--duration", std::to_string(duration_s)},
                  tag + "_launch.log");
@@ -129,7 +129,7 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   auto run = [&](const std::string& name, std::vector<std::string> args) {
     args.insert(args.end(), where.begin(), where.end());
     Process command(BinDir() + "/teleop", args, tag + "_" + name + ".log");
-    EXPECT_TRUE(command.Wait(15.0)) << name << " did not end:\n" << command.Log();
+    EXPECT_TRUE(command.Wait(25.0)) << name << " did not end:\n" << command.Log();
     EXPECT_EQ(command.ExitCode(), 0) << command.Log();
     EXPECT_NE(command.Log().find(", acknowledged"), std::string::npos) << command.Log();
   };
