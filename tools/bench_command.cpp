@@ -16,6 +16,7 @@
 #include "commands.hpp"
 
 #include <sys/utsname.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <ctime>

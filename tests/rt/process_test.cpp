@@ -41,7 +41,7 @@ TEST(ChildProcess, StopSendsTheSignalThenKillsWhatIgnoresIt) {
   polite.Stop(SIGTERM, 5.0);
   EXPECT_EQ(polite.ExitCode(), -SIGTERM);
 
-  ChildProcess stubborn("/bin/sh", {"-c", "trap '' TERM; sleep 30"}, LogPath("stubborn"));
+  ChildProcess stubborn("/bin/sh", {"-c", "trap '' TERM; exec sleep 30"}, LogPath("stubborn"));
   ASSERT_TRUE(stubborn.Running());
   // Give the shell time to install its trap; a TERM before it would end it politely.
   ::usleep(200'000);
