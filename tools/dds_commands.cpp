@@ -1,536 +1,42 @@
-// `teleop launch|fixture|trajectory|echo|status`: run and steer the distributed system over DDS.
+// `teleop launch|fixture|trajectory|slave-scale|echo|status`: run (launch_command.cpp) and steer
+// the distributed system over DDS.
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "launch.hpp"
+#include "monitor.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/rt/signals.hpp>
 
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <map>
 #include <mutex>
-#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-extern char** environ;
-
 namespace teleop::tools {
 
 namespace {
 
-namespace fs = std::filesystem;
 using namespace teleop_msgs::msg;
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int) { g_stop.store(true); }
-void InstallStopHandlers() {
-  struct sigaction action {};
-  action.sa_handler = OnStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
-
-fs::path ExecutableDir() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path(".") : self.parent_path();
-}
-
-std::string Vec(const std::array<double, 3>& a);
-
-// ---------------------------------------------------------------------------------------------
-// Monitor: subscribes to every stream, counts rates, latency, speed error. Not real-time.
-struct TopicStats {
-  std::uint64_t count = 0, window = 0;
-  std::uint32_t sources = 0;  // Last source id seen.
-};
-
-/// Per slave id (the launch starts one slave_node per `slaves` entry).
-struct SlaveStats {
-  std::uint64_t count = 0, window = 0;
-  SlaveState last;
-  double max_contact = 0.0;  // Largest |contact force|, N.
-  std::uint64_t limited = 0;  // Samples with a limit flag.
-};
-
-/// Samples kept for --record-csv (teleop launch): one row per sample received.
-struct CsvRow {
-  std::int64_t stamp_ns;
-  char node;  // 'm' master, 'p' proxy, 's' slave.
-  std::uint32_t id;
-  std::array<double, 3> p, f, g;
-  int status;
-  unsigned flags;
-};
-
-class Monitor {
- public:
-  explicit Monitor(dds::Participant& p, bool record = false) : record_(record) {
-    master_ = p.MakeReader<MasterState>([this](const MasterState& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      Count(master_stats_, m.source_id());
-      last_master_ = m;
-      have_master_ = true;
-      if (m.round_trip_ns() > 0 && m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded)) {
-        const double rt = static_cast<double>(m.round_trip_ns()) * 1e-6;
-        latency_sum_ms_ += rt;
-        ++latency_n_;
-        latency_max_ms_ = std::max(latency_max_ms_, rt);
-        window_latency_sum_ += rt;
-        ++window_latency_n_;
-      }
-      max_applied_ = std::max(max_applied_, dds::ToVec3(m.applied_force()).norm());
-      if (record_) {
-        rows_.push_back({m.stamp_ns(), 'm', 0, m.position(), m.applied_force(), m.velocity(),
-                         m.status(), m.buttons()});
-      }
-    });
-    command_ = p.MakeReader<ForceCommand>([this](const ForceCommand& c) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      Count(command_stats_, c.source_id());
-    });
-    proxy_ = p.MakeReader<ProxyState>([this](const ProxyState& s) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      Count(proxy_stats_, s.source_id());
-      last_proxy_ = s;
-      have_proxy_ = true;
-      if (s.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking)) {
-        const double error = dds::ToVec3(s.velocity()).norm() - s.v_d();
-        speed_error_sum_ += std::abs(error);
-        ++speed_error_n_;
-        window_speed_error_ = error;
-      }
-      if (record_) {
-        rows_.push_back({s.stamp_ns(), 'p', 0, s.position(), s.force_on_master(), s.slave_force(),
-                         s.status(), s.master_buttons()});
-      }
-    });
-    slave_ = p.MakeReader<SlaveState>([this](const SlaveState& s) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      Count(slave_stats_, s.source_id());
-      SlaveStats& stats = slaves_[s.slave_id()];
-      ++stats.count;
-      ++stats.window;
-      stats.last = s;
-      stats.max_contact = std::max(stats.max_contact, dds::ToVec3(s.contact_force()).norm());
-      const unsigned limits = dds::SlaveFlags::kPositionLimited | dds::SlaveFlags::kSpeedLimited |
-                              dds::SlaveFlags::kForceLimited;
-      if ((s.flags() & limits) != 0) ++stats.limited;
-      if (record_) {
-        rows_.push_back({s.stamp_ns(), 's', s.slave_id(), s.position(), s.contact_force(),
-                         s.target(), s.status(), s.flags()});
-      }
-    });
-  }
-  ~Monitor() {
-    slave_.reset();
-    proxy_.reset();
-    command_.reset();
-    master_.reset();
-  }
-
-  /// One status line; resets the window counters. `window_s`: time since the previous call.
-  std::string StatusLine(double window_s) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    char line[512];
-    const double rate_m = master_stats_.window / window_s, rate_c = command_stats_.window / window_s;
-    const double rate_p = proxy_stats_.window / window_s, rate_s = slave_stats_.window / window_s;
-    const double rt = window_latency_n_ > 0 ? window_latency_sum_ / window_latency_n_ : NAN;
-    core::FixtureKind kind = core::FixtureKind::kPassive;
-    const bool known = have_proxy_ && dds::FixtureFromCode(last_proxy_.fixture(), kind);
-    std::snprintf(line, sizeof line,
-                  "master %4.0f Hz  cmd %4.0f Hz  proxy %4.0f Hz  slave %4.0f Hz | rtt %5.2f ms | "
-                  "%s%s | %s | speed err %+6.3f m/s | |f| %.3f N",
-                  rate_m, rate_c, rate_p, rate_s, rt,
-                  known ? std::string(core::ToString(kind)).c_str() : "-",
-                  known ? (last_proxy_.speed_guidance() ? "+speed" : "") : "",
-                  have_master_ ? dds::ToString(static_cast<dds::MasterStatus>(last_master_.status())) : "no master",
-                  window_speed_error_,
-                  have_master_ ? dds::ToVec3(last_master_.applied_force()).norm() : 0.0);
-    std::string text = line;
-    if (!slaves_.empty()) {
-      text += " | slaves";
-      for (auto& [id, stats] : slaves_) {
-        std::snprintf(line, sizeof line, " %u:%s %.0f Hz |fc| %.2f N", id,
-                      dds::ToString(static_cast<dds::SlaveStatus>(stats.last.status())),
-                      stats.window / window_s, dds::ToVec3(stats.last.contact_force()).norm());
-        text += line;
-        stats.window = 0;
-      }
-    }
-    if (have_proxy_ && last_proxy_.slaves_lost() > 0) {
-      text += " | " + std::to_string(last_proxy_.slaves_lost()) + " slave(s) LOST";
-    }
-    master_stats_.window = command_stats_.window = proxy_stats_.window = slave_stats_.window = 0;
-    window_latency_sum_ = 0.0;
-    window_latency_n_ = 0;
-    return text;
-  }
-
-  std::string Report(double elapsed_s) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::ostringstream out;
-    auto rate = [&](const TopicStats& s) { return elapsed_s > 0 ? s.count / elapsed_s : 0.0; };
-    out << "report over " << elapsed_s << " s:\n";
-    out << "  samples (mean rate): master/state " << master_stats_.count << " (" << rate(master_stats_)
-        << " Hz), master/force_command " << command_stats_.count << " (" << rate(command_stats_)
-        << " Hz), proxy/state " << proxy_stats_.count << " (" << rate(proxy_stats_)
-        << " Hz), slave/state " << slave_stats_.count << " (" << rate(slave_stats_) << " Hz)\n";
-    out << "  round trip master->proxy->master: mean "
-        << (latency_n_ ? latency_sum_ms_ / latency_n_ : NAN) << " ms, max " << latency_max_ms_ << " ms\n";
-    out << "  mean |speed error| " << (speed_error_n_ ? speed_error_sum_ / speed_error_n_ : NAN)
-        << " m/s, max |applied force| " << max_applied_ << " N\n";
-    if (have_master_) {
-      out << "  master: accepted " << last_master_.commands_accepted() << ", rejected non-finite "
-          << last_master_.rejected_non_finite() << " out-of-order " << last_master_.rejected_out_of_order()
-          << " stale " << last_master_.rejected_stale() << " foreign " << last_master_.rejected_foreign()
-          << ", watchdog trips " << last_master_.watchdog_trips() << "\n";
-    }
-    if (have_proxy_) {
-      out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "
-          << last_proxy_.fixture_revision() << ", trajectory revision " << last_proxy_.trajectory_revision()
-          << ", slaves active " << static_cast<int>(last_proxy_.slaves_active()) << " lost "
-          << static_cast<int>(last_proxy_.slaves_lost()) << " (losses " << last_proxy_.slave_losses()
-          << ", rejected samples " << last_proxy_.slaves_rejected() << "), force of the slaves on the proxy "
-          << Vec(last_proxy_.slave_force()) << " N\n";
-    }
-    for (const auto& [id, stats] : slaves_) {
-      const SlaveState& l = stats.last;
-      out << "  slave " << id << ": " << stats.count << " samples (" << rate(SlaveAsTopic(stats))
-          << " Hz), status " << dds::ToString(static_cast<dds::SlaveStatus>(l.status())) << ", scale "
-          << Vec(l.scale()) << ", position " << Vec(l.position()) << " m, contact " << Vec(l.contact_force())
-          << " N (max |f| " << stats.max_contact << " N), force on proxy " << Vec(l.force_on_proxy())
-          << " N, samples at a limit " << stats.limited << "\n";
-    }
-    return out.str();
-  }
-
-  std::uint64_t MasterCount() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return master_stats_.count;
-  }
-  /// True once every slave in `ids` published a state saying it hears the proxy.
-  bool SlavesHearProxy(const std::vector<config::SlaveConfig>& ids) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (const config::SlaveConfig& slave : ids) {
-      auto it = slaves_.find(static_cast<std::uint32_t>(slave.id));
-      if (it == slaves_.end() || it->second.last.proxy_seq() == 0) return false;
-    }
-    return true;
-  }
-  /// Slave ids heard so far.
-  std::vector<std::uint32_t> SlaveIds() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<std::uint32_t> ids;
-    for (const auto& entry : slaves_) ids.push_back(entry.first);
-    return ids;
-  }
-
-  /// Writes the recorded samples (--record-csv), times relative to `start_ns`. Columns:
-  /// t_s, node (master | proxy | slave), id (slave id, 0 otherwise), then three vectors whose
-  /// meaning depends on the node (docs/slave.md): master: position, applied force, velocity;
-  /// proxy: x_p, force on the master f_cm, slaves' force on the proxy; slave: position, contact
-  /// force, target. Then status and flags (master: buttons; proxy: forwarded buttons).
-  std::size_t WriteCsv(const std::string& path, std::int64_t start_ns) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<CsvRow> rows = rows_;
-    std::stable_sort(rows.begin(), rows.end(),
-                     [](const CsvRow& a, const CsvRow& b) { return a.stamp_ns < b.stamp_ns; });
-    std::ofstream file(path);
-    if (!file) throw std::runtime_error("--record-csv: cannot write " + path);
-    file << "t_s,node,id,px,py,pz,fx,fy,fz,gx,gy,gz,status,flags\n";
-    char line[512];
-    for (const CsvRow& r : rows) {
-      const char* node = r.node == 'm' ? "master" : r.node == 'p' ? "proxy" : "slave";
-      std::snprintf(line, sizeof line,
-                    "%.6f,%s,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%u\n",
-                    static_cast<double>(r.stamp_ns - start_ns) * 1e-9, node, r.id, r.p[0], r.p[1],
-                    r.p[2], r.f[0], r.f[1], r.f[2], r.g[0], r.g[1], r.g[2], r.status, r.flags);
-      file << line;
-    }
-    if (!file) throw std::runtime_error("--record-csv: writing " + path + " failed");
-    return rows.size();
-  }
-
- private:
-  static TopicStats SlaveAsTopic(const SlaveStats& s) {
-    TopicStats t;
-    t.count = s.count;
-    return t;
-  }
-  static void Count(TopicStats& s, std::uint32_t source) {
-    ++s.count;
-    ++s.window;
-    s.sources = source;
-  }
-  std::mutex mutex_;
-  TopicStats master_stats_, command_stats_, proxy_stats_, slave_stats_;
-  MasterState last_master_;
-  ProxyState last_proxy_;
-  bool have_master_ = false, have_proxy_ = false;
-  double latency_sum_ms_ = 0.0, latency_max_ms_ = 0.0, window_latency_sum_ = 0.0;
-  std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
-  double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
-  std::uint64_t speed_error_n_ = 0;
-  bool record_ = false;
-  std::vector<CsvRow> rows_;
-  std::map<std::uint32_t, SlaveStats> slaves_;
-  std::unique_ptr<dds::Reader<MasterState>> master_;
-  std::unique_ptr<dds::Reader<ForceCommand>> command_;
-  std::unique_ptr<dds::Reader<ProxyState>> proxy_;
-  std::unique_ptr<dds::Reader<SlaveState>> slave_;
-};
-
-/// Keeps the newest fixture command and trajectory alive (transient-local) for late-joining or
-/// restarted proxies, after the `teleop fixture|trajectory` process that issued them has exited.
-class Relay {
- public:
-  explicit Relay(dds::Participant& p) {
-    fixture_writer_ = p.MakeWriter<FixtureCommand>();
-    trajectory_writer_ = p.MakeWriter<Trajectory>();
-    fixture_reader_ = p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (m.revision() > fixture_revision_) {
-        fixture_revision_ = m.revision();
-        fixture_writer_->Write(m);
-      }
-    });
-    trajectory_reader_ = p.MakeReader<Trajectory>([this](const Trajectory& m) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (m.revision() > trajectory_revision_) {
-        trajectory_revision_ = m.revision();
-        trajectory_writer_->Write(m);
-      }
-    });
-  }
-  ~Relay() {
-    trajectory_reader_.reset();
-    fixture_reader_.reset();
-    trajectory_writer_.reset();
-    fixture_writer_.reset();
-  }
-
- private:
-  std::mutex mutex_;
-  std::uint64_t fixture_revision_ = 0, trajectory_revision_ = 0;
-  std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
-  std::unique_ptr<dds::Writer<Trajectory>> trajectory_writer_;
-  std::unique_ptr<dds::Reader<FixtureCommand>> fixture_reader_;
-  std::unique_ptr<dds::Reader<Trajectory>> trajectory_reader_;
-};
-
-// ---------------------------------------------------------------------------------------------
-struct Child {
-  std::string name;
-  pid_t pid = -1;
-  bool exited = false;
-  int status = 0;
-};
-
-pid_t Spawn(const std::string& program, const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(program.c_str()));
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error("cannot start " + program + ": " + std::strerror(rc));
-  return pid;
-}
-
-std::string DescribeExit(int status) {
-  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + strsignal(WTERMSIG(status));
-  return "status " + std::to_string(status);
-}
-
-int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
-           const std::string& record_csv) {
-  fs::path config_path = config_arg;
-  if (config_arg.empty()) {
-    config_path = "config/demo.yaml";
-    if (!fs::exists(config_path)) config_path = std::string(TELEOP_CONFIG_DIR) + "/demo.yaml";
-  }
-  if (!fs::exists(config_path)) {
-    throw config::ConfigError("configuration file " + config_path.string() + " not found");
-  }
-  config_path = fs::absolute(config_path);
-  const config::TeleopConfig cfg = config::LoadConfigFile(config_path.string());
-  const config::DdsConfig dds_cfg = options.Resolve(cfg);
-
-  std::vector<std::string> args = {"--config", config_path.string(), "--domain",
-                                   std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
-  args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
-  const fs::path bin = ExecutableDir();
-  if (cfg.slaves.empty()) {
-    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
-  }
-  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
-    if (!fs::exists(bin / node)) {
-      throw std::runtime_error((bin / node).string() + " not found: build all targets first");
-    }
-  }
-
-  InstallStopHandlers();
-  dds::Participant participant(dds_cfg, "teleop_launch");
-  auto monitor = std::make_unique<Monitor>(participant, !record_csv.empty());
-  auto relay = std::make_unique<Relay>(participant);
-
-  std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
-            << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
-  std::vector<Child> children;
-  // One slave_node per `slaves` entry, then the proxy, then the master.
-  for (const config::SlaveConfig& slave : cfg.slaves) {
-    Child child;
-    child.name = "slave_node " + std::to_string(slave.id);
-    std::vector<std::string> slave_args = args;
-    slave_args.push_back("--slave-id");
-    slave_args.push_back(std::to_string(slave.id));
-    child.pid = Spawn((bin / "slave_node").string(), slave_args);
-    children.push_back(child);
-  }
-  std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
-  for (const config::SlaveConfig& slave : cfg.slaves) {
-    std::cerr << " id " << slave.id << " scale " << core::FormatVector(slave.channel.scaling.scale)
-              << " force scale " << slave.channel.coupling.force_scale
-              << (slave.wall.enabled ? " (wall)" : "") << ";";
-  }
-  std::cerr << "\n";
-  auto spawn = [&](const char* node) {
-    Child child;
-    child.name = node;
-    child.pid = Spawn((bin / node).string(), args);
-    children.push_back(child);
-  };
-  spawn("proxy_node");
-  // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
-  // anchor where the proxy starts: the simulated master holds still until its loop closes.
-  const std::int64_t wait_until = dds::MonotonicNs() + 5'000'000'000LL;
-  while (!monitor->SlavesHearProxy(cfg.slaves) && dds::MonotonicNs() < wait_until && !g_stop.load()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  if (!monitor->SlavesHearProxy(cfg.slaves)) {
-    std::cerr << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
-  }
-  spawn("master_node");
-
-  const bool tty = isatty(STDERR_FILENO) != 0;
-  const std::int64_t start = dds::MonotonicNs();
-  std::int64_t last_status = start;
-  int exit_code = 0;
-  bool stopping = false;
-  std::string failure;
-  while (!stopping) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    for (Child& child : children) {
-      if (child.exited) continue;
-      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
-        child.exited = true;
-        failure = child.name + " died unexpectedly (" + DescribeExit(child.status) + ")";
-        exit_code = 1;
-        stopping = true;
-      }
-    }
-    const std::int64_t now = dds::MonotonicNs();
-    if (g_stop.load()) stopping = true;
-    if (duration > 0 && static_cast<double>(now - start) * 1e-9 >= duration) stopping = true;
-    const double since = static_cast<double>(now - last_status) * 1e-9;
-    if (since >= (tty ? 0.5 : 1.0)) {
-      last_status = now;
-      const std::string line = monitor->StatusLine(since);
-      if (tty) {
-        std::cerr << "\r\033[K" << line << std::flush;
-      } else {
-        std::cerr << "[" << static_cast<int>(static_cast<double>(now - start) * 1e-9) << " s] " << line << "\n";
-      }
-    }
-  }
-  if (tty) std::cerr << "\n";
-  if (!failure.empty()) std::cerr << "teleop launch: " << failure << "\n";
-
-  // Stop the children: SIGTERM, then SIGKILL after 3 s.
-  for (Child& child : children) {
-    if (!child.exited) kill(child.pid, SIGTERM);
-  }
-  const std::int64_t term_sent = dds::MonotonicNs();
-  while (true) {
-    bool all = true;
-    for (Child& child : children) {
-      if (child.exited) continue;
-      if (waitpid(child.pid, &child.status, WNOHANG) == child.pid) {
-        child.exited = true;
-        if (!(WIFEXITED(child.status) && WEXITSTATUS(child.status) == 0)) {
-          std::cerr << "teleop launch: " << child.name << " ended badly (" << DescribeExit(child.status) << ")\n";
-          exit_code = 1;
-        }
-      } else {
-        all = false;
-      }
-    }
-    if (all) break;
-    if (dds::MonotonicNs() - term_sent > 3'000'000'000LL) {
-      for (Child& child : children) {
-        if (child.exited) continue;
-        std::cerr << "teleop launch: " << child.name << " ignored SIGTERM for 3 s: SIGKILL\n";
-        kill(child.pid, SIGKILL);
-        waitpid(child.pid, &child.status, 0);
-        child.exited = true;
-        exit_code = 1;
-      }
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  const double elapsed = static_cast<double>(dds::MonotonicNs() - start) * 1e-9;
-  std::cerr << monitor->Report(elapsed);
-  std::cerr << "  children:";
-  for (const Child& child : children) std::cerr << " " << child.name << " " << DescribeExit(child.status) << ";";
-  std::cerr << "\n";
-  if (monitor->MasterCount() == 0) {
-    std::cerr << "teleop launch: no master state was received: DDS discovery failed?\n";
-    exit_code = 1;
-  }
-  const std::vector<std::uint32_t> heard = monitor->SlaveIds();
-  for (const config::SlaveConfig& slave : cfg.slaves) {
-    if (std::find(heard.begin(), heard.end(), static_cast<std::uint32_t>(slave.id)) == heard.end()) {
-      std::cerr << "teleop launch: no state of slave " << slave.id << " was received\n";
-      exit_code = 1;
-    }
-  }
-  if (!record_csv.empty()) {
-    const fs::path csv = record_csv;
-    if (csv.has_parent_path()) fs::create_directories(csv.parent_path());
-    const std::size_t rows = monitor->WriteCsv(record_csv, start);
-    std::cerr << "teleop launch: " << rows << " samples written to " << record_csv << "\n";
-  }
-  relay.reset();
-  monitor.reset();
-  return exit_code;
-}
-
-// ---------------------------------------------------------------------------------------------
 template <typename Msg>
 int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* what, double wait_s) {
   dds::Participant participant(dds_cfg, "teleop_cli");
   auto writer = participant.MakeWriter<Msg>();
-  const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
-  while (writer->MatchedReaders() == 0 && dds::MonotonicNs() < until) {
+  const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
+  while (writer->MatchedReaders() == 0 && rt::MonotonicNs() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   // Give the other subscribers (the proxy and the launcher's relay) time to match too.
@@ -542,17 +48,14 @@ int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* wh
     return 1;
   }
   writer->Write(msg);
-  const bool acked = writer->WaitForAcknowledgments(3.0);
+  // A reliable sample lost before the reader matched is resent at the writer's next heartbeat
+  // (Fast DDS: every 3 s), so the wait covers more than one heartbeat period; it ends at the ack.
+  constexpr double kAckTimeoutS = 10.0;
+  const bool acked = writer->WaitForAcknowledgments(kAckTimeoutS);
   std::cerr << "teleop: " << what << " published to " << readers << " subscriber(s) on "
-            << Describe(dds_cfg) << (acked ? ", acknowledged" : ", NOT acknowledged within 3 s") << "\n";
+            << Describe(dds_cfg) << (acked ? ", acknowledged" : ", NOT acknowledged within 10 s") << "\n";
   writer.reset();
   return acked ? 0 : 1;
-}
-
-std::string Vec(const std::array<double, 3>& a) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "[%.5f, %.5f, %.5f]", a[0], a[1], a[2]);
-  return buf;
 }
 
 std::string Format(const MasterState& m) {
@@ -614,7 +117,7 @@ std::string Format(const Trajectory& t) {
 
 template <typename Msg>
 int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
-  InstallStopHandlers();
+  rt::InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_echo");
   std::mutex mutex;
   std::vector<std::string> lines;
@@ -623,8 +126,8 @@ int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
     lines.push_back(Format(m));
   });
   int printed = 0;
-  const std::int64_t start = dds::MonotonicNs();
-  while (!g_stop.load() && (count <= 0 || printed < count)) {
+  const std::int64_t start = rt::MonotonicNs();
+  while (!rt::StopRequested() && (count <= 0 || printed < count)) {
     std::vector<std::string> batch;
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -636,7 +139,7 @@ int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
       ++printed;
     }
     std::cout << std::flush;
-    if (timeout_s > 0 && static_cast<double>(dds::MonotonicNs() - start) * 1e-9 > timeout_s) break;
+    if (timeout_s > 0 && static_cast<double>(rt::MonotonicNs() - start) * 1e-9 > timeout_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   reader.reset();
@@ -673,7 +176,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->add_option("config", *config, "Configuration file (default config/demo.yaml)");
     options->Add(cmd, false);
     cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(Duration());
     cmd->add_option("--record-csv", *record_csv,
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
@@ -695,7 +198,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                                   *kind + "'");
       }
       selection.speed_guidance = *speed == "on";
-      const auto msg = dds::ToMessage(selection, static_cast<unsigned long long>(dds::MonotonicNs()));
+      const auto msg = dds::ToMessage(selection, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "fixture command", 5.0);
     });
   }
@@ -709,7 +212,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->callback([=, &exit_code] {
       const config::TeleopConfig loaded = config::LoadConfigFile(*file);
       config::BuildGuidanceField(loaded.trajectory);  // Validate before publishing.
-      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(dds::MonotonicNs()));
+      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "trajectory", 5.0);
     });
   }
@@ -722,7 +225,8 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("scale", *factors, "One factor for every axis, or three (x y z); each > 0")
         ->required()
-        ->expected(1, 3);
+        ->expected(1, 3)
+        ->check(Finite(0.0, 100.0, "", true));
     cmd->add_option("--slave-id", *slave_id, "The slave addressed (default 0: every slave)")
         ->check(CLI::NonNegativeNumber);
     options->Add(cmd, true);
@@ -747,8 +251,8 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         }
       }
       SlaveCommand msg;
-      msg.revision(static_cast<unsigned long long>(dds::MonotonicNs()));
-      msg.stamp_ns(dds::MonotonicNs());
+      msg.revision(static_cast<unsigned long long>(rt::MonotonicNs()));
+      msg.stamp_ns(rt::MonotonicNs());
       msg.slave_id(static_cast<std::uint32_t>(*slave_id));
       dds::FromVec3(scale, msg.scale());
       exit_code = PublishOnce(options->Resolve(), msg, "slave command", 5.0);
@@ -767,7 +271,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         ->required();
     cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--timeout", *timeout, "Give up after this many seconds (0: never)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(Duration());
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       dds::TopicId id;
@@ -789,10 +293,11 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto* cmd = app.add_subcommand("status", "Which nodes are present and their rates");
     auto listen = std::make_shared<double>(1.0);
     auto options = std::make_shared<DdsOptions>();
-    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(CLI::PositiveNumber);
+    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(Finite(0.0, 3600.0, "s", true));
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] { exit_code = Status(options->Resolve(), *listen); });
   }
 }
 
 }  // namespace teleop::tools
+

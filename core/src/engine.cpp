@@ -1,5 +1,7 @@
 #include <teleop/core/engine.hpp>
 
+#include <teleop/core/constants.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -125,7 +127,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   const double cutoff = params.admittance.speed_filter_cutoff;  // Hz.
   if (cutoff > 0.0) {
     if (cutoff != workspace.speed_filter_cutoff || dt != workspace.speed_filter_dt) {
-      workspace.speed_filter_blend = -std::expm1(-6.283185307179586 * cutoff * dt);
+      workspace.speed_filter_blend = -std::expm1(-kTwoPi * cutoff * dt);
       workspace.speed_filter_cutoff = cutoff;
       workspace.speed_filter_dt = dt;
     }

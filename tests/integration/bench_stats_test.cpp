@@ -1,6 +1,7 @@
 // The measuring instruments of `teleop bench`: the loop statistics (master_node/loop_stats.hpp),
-// the heap-allocation counter (bench/alloc_counter.cpp, LD_PRELOAD), master_node --stats-json and
-// raw_pingpong. Checks that they count what they must; no benchmark figure is a pass condition.
+// the heap-allocation counter (bench/alloc_counter/alloc_counter.cpp, LD_PRELOAD), master_node
+// --stats-json and raw_pingpong. Checks that they count what they must; no benchmark figure is a
+// pass condition.
 #include "process.hpp"
 
 #include "loop_stats.hpp"
@@ -12,6 +13,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -105,7 +107,7 @@ TEST(WakeupTracker, CountsCyclesThatMissedTheirPeriod) {
 
 TEST(AllocCounter, CountsEveryAllocationExactlyAndNothingElse) {
   const std::string dir = "/tmp/teleop_bench_test_" + std::to_string(getpid());
-  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  ASSERT_TRUE(std::filesystem::create_directories(dir) || std::filesystem::is_directory(dir));
   const std::string log = dir + "/probe.log";
   {
     setenv("LD_PRELOAD", (BenchDir() + "/libteleop_alloc_counter.so").c_str(), 1);
