@@ -1,0 +1,270 @@
+#include <teleop/core/passivity.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::core {
+
+ProblemList PassivityParams::Validate() const {
+  ProblemList p;
+  p.Require(std::isfinite(max_damping) && max_damping >= 0.0, "max_damping",
+            "a finite damping >= 0 N s/m (the device's limit)", max_damping);
+  p.Require(std::isfinite(min_speed) && min_speed > 0.0, "min_speed", "a speed > 0 m/s",
+            min_speed);
+  p.Require(std::isfinite(reserve_fraction) && reserve_fraction >= 0.0 && reserve_fraction <= 1.0,
+            "reserve_fraction", "a share in [0, 1]", reserve_fraction);
+  p.Require(std::isfinite(reserve_capacity) && reserve_capacity >= 0.0, "reserve_capacity",
+            "an energy >= 0 J", reserve_capacity);
+  p.Require(std::isfinite(drift_gain) && drift_gain >= 0.0, "drift_gain", "a rate >= 0 1/s",
+            drift_gain);
+  p.Require(std::isfinite(max_drift_speed) && max_drift_speed >= 0.0, "max_drift_speed",
+            "a speed >= 0 m/s", max_drift_speed);
+  return p;
+}
+
+ProblemList GuidanceTankParams::Validate() const {
+  ProblemList p;
+  p.Require(std::isfinite(capacity) && capacity > 0.0, "capacity", "an energy > 0 J", capacity);
+  p.Require(std::isfinite(refill_power) && refill_power >= 0.0, "refill_power",
+            "a power >= 0 W", refill_power);
+  p.Require(std::isfinite(reserve) && reserve > 0.0 && reserve <= capacity, "reserve",
+            "an energy in (0, capacity = " + FormatNumber(capacity) + "] J", reserve);
+  return p;
+}
+
+// ---- Energy packets and epochs ----------------------------------------------------------------
+
+void StartEpoch(EnergyLink& link) noexcept {
+  link.epoch = std::max(link.epoch, link.max_peer_epoch) + 1;
+  link.own = PortEnergy{};
+  link.withheld = 0.0;
+  link.peer_in = 0.0;
+  link.peer_out = 0.0;
+  link.awaiting_ack = true;
+  ++link.epochs_started;
+}
+
+EnergyPacket MakePacket(const EnergyLink& link) noexcept {
+  EnergyPacket p;
+  p.epoch = link.epoch;
+  p.ack_epoch = link.last_peer_epoch;
+  p.energy_in = link.own.in - link.withheld;
+  p.energy_out = link.own.out;
+  return p;
+}
+
+PacketVerdict ReceivePacket(EnergyLink& link, const EnergyPacket& packet) noexcept {
+  if (!std::isfinite(packet.energy_in) || !std::isfinite(packet.energy_out) ||
+      packet.energy_in < 0.0 || packet.energy_out < 0.0) {
+    ++link.rejected_invalid;
+    return PacketVerdict::kRejectedInvalid;
+  }
+  link.last_peer_epoch = packet.epoch;
+  link.max_peer_epoch = std::max(link.max_peer_epoch, packet.epoch);
+  if (packet.epoch == 0) {
+    // A fresh peer (started or restarted): it waits for a proposal. Ours may be in flight.
+    if (link.epoch != 0 && link.awaiting_ack) {
+      ++link.ignored_epoch;
+      return PacketVerdict::kIgnored;
+    }
+    StartEpoch(link);
+    return PacketVerdict::kProposed;
+  }
+  if (packet.epoch == link.epoch) {
+    link.awaiting_ack = false;
+    const bool decreasing = packet.energy_in < link.peer_in || packet.energy_out < link.peer_out;
+    link.peer_in = std::max(link.peer_in, packet.energy_in);
+    link.peer_out = std::max(link.peer_out, packet.energy_out);
+    if (decreasing) {
+      ++link.rejected_decreasing;
+      return PacketVerdict::kRejectedDecreasing;
+    }
+    return PacketVerdict::kCredited;
+  }
+  if (packet.epoch > link.epoch && packet.ack_epoch == link.epoch) {
+    // The peer reset its energies when it proposed this epoch, after seeing ours: adopt it.
+    link.epoch = packet.epoch;
+    link.own = PortEnergy{};
+    link.withheld = 0.0;
+    link.peer_in = packet.energy_in;
+    link.peer_out = packet.energy_out;
+    link.awaiting_ack = false;
+    ++link.epochs_started;
+    return PacketVerdict::kAdopted;
+  }
+  ++link.ignored_epoch;
+  return PacketVerdict::kIgnored;
+}
+
+double Budget(const EnergyLink& link) noexcept {
+  return link.peer_in + link.withheld - link.own.out;
+}
+
+void BookPortEnergy(const PassivityParams& params, EnergyLink& link,
+                    double work_on_channel) noexcept {
+  if (work_on_channel > 0.0) {
+    if (params.enabled) {
+      const double room = std::max(0.0, params.reserve_capacity - Budget(link));
+      link.withheld += std::min(params.reserve_fraction * work_on_channel, room);
+    }
+    link.own.in += work_on_channel;
+  } else {
+    link.own.out -= work_on_channel;
+  }
+}
+
+// ---- Impedance port ----------------------------------------------------------------------------
+
+ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink& link,
+                                      const ImpedancePortInput& input) noexcept {
+  ImpedancePortOutput out;
+  if (!input.force.allFinite() || !input.velocity.allFinite() || !std::isfinite(input.dt) ||
+      std::isnan(input.force_limit)) {
+    out.budget = Budget(link);
+    return out;  // valid = false, zero force, nothing booked.
+  }
+  const double dt = std::max(0.0, input.dt);
+  const Vec3& v = input.velocity;
+  const double v2 = v.squaredNorm();
+  Vec3 f = input.force;
+  if (params.enabled && dt > 0.0 && v2 > 0.0) {
+    const double budget = Budget(link);
+    const double excess = dt * f.dot(v) - budget;  // J the step would output beyond W.
+    if (excess > 0.0) {
+      const double floor2 = params.min_speed * params.min_speed;
+      out.damping = std::min(excess / (dt * std::max(v2, floor2)), params.max_damping);
+      f -= out.damping * v;
+      const double remaining = dt * f.dot(v) - budget;
+      if (remaining > 0.0 && params.cut_force) {
+        const double speed = std::sqrt(v2);
+        const double along = f.dot(v) / speed;  // > 0 here whenever W >= 0.
+        out.force_cut = std::clamp(remaining / (dt * speed), 0.0, std::max(0.0, along));
+        f -= (out.force_cut / speed) * v;
+      }
+      out.active = out.damping > 0.0 || out.force_cut > 0.0;
+    }
+  }
+  const double norm = f.norm();
+  if (norm > input.force_limit) {
+    f *= input.force_limit / norm;
+    out.saturated = true;
+  }
+  // Energy the controller took out: the output it prevented (saturation not counted).
+  out.dissipated = out.active ? dt * (input.force - f).dot(v) : 0.0;
+  BookPortEnergy(params, link, -dt * f.dot(v));
+  out.force = f;
+  out.budget = Budget(link);
+  out.valid = true;
+  return out;
+}
+
+// ---- Admittance port ---------------------------------------------------------------------------
+
+namespace {
+
+/// Largest t in [0, 1] with base + slope t <= w, given base <= w: the share of a step affordable.
+double AffordableShare(double base, double slope, double w) {
+  if (base + slope <= w) return 1.0;  // Here slope > 0.
+  // Below the exact share by a rounding margin: the booked cost never exceeds w.
+  return std::clamp((w - base) / slope * (1.0 - 1e-12), 0.0, 1.0);
+}
+
+// Energy the admittance port outputs by moving x_r by dx against the held force, J.
+double StepCost(const Vec3& force, const Vec3& dx) { return -force.dot(dx); }
+
+}  // namespace
+
+void ResetAdmittancePort(AdmittancePortState& state, const Vec3& position) noexcept {
+  state.initialised = true;
+  state.position = position;
+  state.target = position;
+}
+
+AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLink& link,
+                                        AdmittancePortState& state,
+                                        const AdmittancePortInput& input) noexcept {
+  AdmittancePortOutput out;
+  if (!input.target.allFinite() || !input.port_force.allFinite() ||
+      !std::isfinite(input.dt)) {
+    out.position = state.position;
+    out.offset = state.target - state.position;
+    out.drift = out.offset.norm();
+    out.budget = Budget(link);
+    return out;  // valid = false: x_r held, nothing booked.
+  }
+  if (!state.initialised) ResetAdmittancePort(state, input.target);
+  const Vec3& F = input.port_force;
+  const double dt = std::max(0.0, input.dt);
+  const Vec3 peer_step = input.target - state.target;
+  state.target = input.target;
+
+  Vec3 step = peer_step;
+  if (!params.enabled) {
+    step = input.target - state.position;  // The plain channel: x_r = x_md.
+  } else {
+    const double budget = Budget(link);
+    const double cost = StepCost(F, peer_step);
+    if (cost > 0.0 && cost > budget) {
+      // Only the component along F costs energy (F . across = 0): shrink it. cost > 0: F != 0.
+      const double f2 = F.squaredNorm();
+      const Vec3 along = (peer_step.dot(F) / f2) * F;
+      const Vec3 across = peer_step - along;
+      out.kept = budget > 0.0 ? AffordableShare(0.0, -F.dot(along), budget) : 0.0;
+      step = across + out.kept * along;
+      out.active = true;
+    }
+    // Drift compensation from the surplus left after the step.
+    const Vec3 gap = input.target - (state.position + step);
+    const double gap_norm = gap.norm();
+    if (gap_norm > 0.0 && params.drift_gain > 0.0 && params.max_drift_speed > 0.0 && dt > 0.0) {
+      const double length = std::min({gap_norm, params.drift_gain * dt * gap_norm,
+                                      params.max_drift_speed * dt});
+      const Vec3 drift = gap * (length / gap_norm);
+      const double base = StepCost(F, step);
+      if (base <= budget) {
+        const double share = AffordableShare(base, -F.dot(drift), budget);
+        step += share * drift;
+        out.drift_step = share * length;
+      }
+    }
+  }
+  BookPortEnergy(params, link, -StepCost(F, step));
+  state.position += step;
+  out.position = state.position;
+  out.offset = state.target - state.position;
+  out.drift = out.offset.norm();
+  out.budget = Budget(link);
+  out.valid = true;
+  return out;
+}
+
+// ---- Guidance energy tank ----------------------------------------------------------------------
+
+double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& state, double work,
+                        double dt) noexcept {
+  if (!state.initialised) {
+    state.initialised = true;
+    state.level = params.capacity;
+  }
+  if (!std::isfinite(work) || !std::isfinite(dt)) {
+    ++state.empty_steps;
+    return 0.0;
+  }
+  if (work > 0.0) {
+    state.injected += work;
+    state.level -= work;
+  } else {
+    const double taken = std::min(-work, std::max(0.0, params.capacity - state.level));
+    state.absorbed += taken;
+    state.level += taken;
+  }
+  const double refill =
+      std::min(params.refill_power * std::max(0.0, dt), std::max(0.0, params.capacity - state.level));
+  state.refilled += refill;
+  state.level += refill;
+  const double authority = std::clamp(state.level / params.reserve, 0.0, 1.0);
+  if (authority <= 0.0) ++state.empty_steps;
+  return authority;
+}
+
+}  // namespace teleop::core
