@@ -151,7 +151,17 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
   }
   // Energy the controller took out: the output it prevented (saturation not counted).
   out.dissipated = out.active ? dt * (input.force - f).dot(v) : 0.0;
-  BookPortEnergy(params, link, -dt * f.dot(v));
+  const double work = -dt * f.dot(v);
+  if (work > 0.0 && out.active) {
+    // What the damping took from the device beyond the output it cancelled stays here: it
+    // clears this port's debt (Ryu & Preusche's E_PC added to W) and is not advertised.
+    const double local = std::min(work, out.dissipated);
+    link.own.in += local;
+    link.withheld += local;
+    BookPortEnergy(params, link, work - local);
+  } else {
+    BookPortEnergy(params, link, work);
+  }
   out.force = f;
   out.budget = Budget(link);
   out.valid = true;

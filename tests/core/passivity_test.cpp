@@ -1,0 +1,377 @@
+// Time-domain passivity core (core/passivity.hpp): packets, epochs, the two controllers and the
+// guidance tank, against analytic values and the passivity invariants.
+#include <teleop/core/passivity.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace teleop::core {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool Mentions(const ProblemList& p, const std::string& key) {
+  for (const std::string& s : p.problems()) {
+    if (s.rfind(key + ":", 0) == 0) return true;
+  }
+  return false;
+}
+
+TEST(PassivityParams, EachBadValueIsNamed) {
+  EXPECT_TRUE(PassivityParams{}.Validate().empty());
+  PassivityParams p;
+  p.max_damping = -1.0;
+  p.min_speed = 0.0;
+  p.drift_gain = kNaN;
+  p.max_drift_speed = -0.1;
+  p.reserve_fraction = 1.5;
+  p.reserve_capacity = -1.0;
+  const ProblemList problems = p.Validate();
+  for (const char* key : {"max_damping", "min_speed", "drift_gain", "max_drift_speed",
+                          "reserve_fraction", "reserve_capacity"}) {
+    EXPECT_TRUE(Mentions(problems, key)) << key;
+  }
+  GuidanceTankParams t;
+  t.reserve = 2.0 * t.capacity;
+  EXPECT_TRUE(Mentions(t.Validate(), "reserve"));
+}
+
+// Two links joined by a perfect exchange until both are in the same epoch.
+void Handshake(EnergyLink& a, EnergyLink& b) {
+  for (int i = 0; i < 4; ++i) {
+    ReceivePacket(b, MakePacket(a));
+    ReceivePacket(a, MakePacket(b));
+  }
+}
+
+TEST(EnergyLink, FreshSidesAgreeOnAnEpochWithZeroBudget) {
+  EnergyLink a, b;
+  Handshake(a, b);
+  EXPECT_NE(a.epoch, 0u);
+  EXPECT_EQ(a.epoch, b.epoch);
+  EXPECT_EQ(Budget(a), 0.0);
+  EXPECT_EQ(Budget(b), 0.0);
+}
+
+TEST(EnergyLink, KeepsTheLargestEnergyAndRejectsDecreasingAndInvalidOnes) {
+  EnergyLink a, b;
+  Handshake(a, b);
+  EnergyPacket p = MakePacket(b);
+  p.energy_in = 2.0;
+  EXPECT_EQ(ReceivePacket(a, p), PacketVerdict::kCredited);
+  EXPECT_EQ(Budget(a), 2.0);
+  p.energy_in = 1.5;  // Reordered: an older, smaller value.
+  EXPECT_EQ(ReceivePacket(a, p), PacketVerdict::kRejectedDecreasing);
+  EXPECT_EQ(Budget(a), 2.0);
+  EXPECT_EQ(a.rejected_decreasing, 1u);
+  for (double bad : {kNaN, std::numeric_limits<double>::infinity(), -1.0}) {
+    p.energy_in = bad;
+    EXPECT_EQ(ReceivePacket(a, p), PacketVerdict::kRejectedInvalid);
+  }
+  p.energy_in = 3.0;
+  p.energy_out = kNaN;
+  EXPECT_EQ(ReceivePacket(a, p), PacketVerdict::kRejectedInvalid);
+  EXPECT_EQ(a.rejected_invalid, 4u);
+  EXPECT_EQ(Budget(a), 2.0);
+}
+
+TEST(EnergyLink, AReorderedStreamOnlyUnderestimates) {
+  EnergyLink a, b;
+  Handshake(a, b);
+  // b's E_in grows 0.01 J per packet; a receives them in a scrambled order.
+  const int order[] = {3, 1, 2, 7, 5, 4, 6, 9, 8, 10};
+  double seen_max = 0.0;
+  for (int k : order) {
+    EnergyPacket p = MakePacket(b);
+    p.energy_in = 0.01 * k;
+    ReceivePacket(a, p);
+    seen_max = std::max(seen_max, p.energy_in);
+    EXPECT_DOUBLE_EQ(Budget(a), seen_max);  // Never above the truth, never decreasing.
+  }
+}
+
+TEST(EnergyLink, AResetGivesNoBudgetUntilThePeerAcknowledges) {
+  EnergyLink a, b;
+  Handshake(a, b);
+  BookPortEnergy(PassivityParams{}, b, 5.0);  // b received 5 J at its port ...
+  ReceivePacket(a, MakePacket(b));
+  const double before = Budget(a);
+  EXPECT_GT(before, 0.0);
+  StartEpoch(a);  // ... then a resets (clutch, fixture switch).
+  EXPECT_EQ(Budget(a), 0.0);
+  EXPECT_TRUE(a.awaiting_ack);
+  // b's packets of the old epoch, still in flight, are not credited.
+  EXPECT_EQ(ReceivePacket(a, MakePacket(b)), PacketVerdict::kIgnored);
+  EXPECT_EQ(Budget(a), 0.0);
+  // b adopts the new epoch (it acknowledges b's epoch) and resets its own energies.
+  EXPECT_EQ(ReceivePacket(b, MakePacket(a)), PacketVerdict::kAdopted);
+  EXPECT_EQ(b.epoch, a.epoch);
+  EXPECT_EQ(b.own.in, 0.0);
+  EXPECT_EQ(ReceivePacket(a, MakePacket(b)), PacketVerdict::kCredited);
+  EXPECT_FALSE(a.awaiting_ack);
+  EXPECT_EQ(Budget(a), 0.0);  // Nothing of the old 5 J.
+}
+
+TEST(EnergyLink, ARestartedPeerNeverCreditsTheOldEpoch) {
+  EnergyLink a, b;
+  Handshake(a, b);
+  BookPortEnergy(PassivityParams{}, a, 10.0);
+  ReceivePacket(b, MakePacket(a));
+  EXPECT_GT(Budget(b), 0.0);
+  const std::uint32_t old_epoch = a.epoch;
+  EnergyLink fresh;  // b restarts: nothing survives.
+  // a's packets of the established epoch reach the fresh b first: ignored.
+  EXPECT_EQ(ReceivePacket(fresh, MakePacket(a)), PacketVerdict::kIgnored);
+  EXPECT_EQ(Budget(fresh), 0.0);
+  // a sees the fresh peer and proposes a new epoch; the fresh b adopts it.
+  EXPECT_EQ(ReceivePacket(a, MakePacket(fresh)), PacketVerdict::kProposed);
+  EXPECT_GT(a.epoch, old_epoch);
+  EXPECT_EQ(Budget(a), 0.0);
+  EXPECT_EQ(ReceivePacket(fresh, MakePacket(a)), PacketVerdict::kAdopted);
+  EXPECT_EQ(Budget(fresh), 0.0);  // Not the old 10 J.
+  // While a waits for the acknowledgement, more epoch-0 packets do not start more epochs.
+  EnergyLink stale_copy;
+  EXPECT_EQ(ReceivePacket(a, MakePacket(stale_copy)), PacketVerdict::kIgnored);
+}
+
+// ---- Impedance port ---------------------------------------------------------------------------
+
+TEST(ImpedancePort, WithoutBudgetTheOutputIsCutToZeroNeverReversed) {
+  PassivityParams p;
+  EnergyLink link;  // W = 0.
+  ImpedancePortInput in;
+  in.force = Vec3(1.0, 0.5, 0.0);   // N, pushing along +x ...
+  in.velocity = Vec3(0.1, 0.0, 0.0);  // ... while the device moves along +x: output.
+  const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+  ASSERT_TRUE(out.valid);
+  EXPECT_TRUE(out.active);
+  EXPECT_NEAR(out.force.dot(in.velocity), 0.0, 1e-15);  // Exactly the budget: nothing out.
+  EXPECT_NEAR(out.force.y(), 0.5, 1e-15);               // Across v: untouched.
+  EXPECT_LE(out.damping, p.max_damping);
+  EXPECT_GE(out.budget, -1e-15);
+  EXPECT_NEAR(out.dissipated, 1e-3 * 0.1, 1e-15);  // T f_c . v.
+}
+
+TEST(ImpedancePort, DampingMatchesTheAnalyticAlphaWhenWithinTheLimit) {
+  PassivityParams p;
+  EnergyLink link;
+  link.peer_in = 1e-5;  // J of budget.
+  ImpedancePortInput in;
+  in.force = Vec3(0.5, 0.0, 0.0);
+  in.velocity = Vec3(0.2, 0.0, 0.0);
+  in.dt = 1e-3;
+  // alpha = (T f.v - W) / (T v^2) = (1e-4 - 1e-5) / (1e-3 0.04) = 2.25 N s/m.
+  const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+  EXPECT_NEAR(out.damping, 2.25, 1e-12);
+  EXPECT_LT(out.force_cut, 1e-12);
+  EXPECT_NEAR(out.budget, 0.0, 1e-18);
+  EXPECT_NEAR(out.force.x(), 0.5 - 2.25 * 0.2, 1e-12);
+}
+
+TEST(ImpedancePort, EnergyIntoTheChannelNeedsNoControl) {
+  EnergyLink link;
+  ImpedancePortInput in;
+  in.force = Vec3(-1.0, 0.0, 0.0);  // Opposes the motion: the device feeds the channel.
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  const ImpedancePortOutput out = StepImpedancePort(PassivityParams{}, link, in);
+  EXPECT_FALSE(out.active);
+  EXPECT_EQ(out.force, in.force);
+  EXPECT_NEAR(link.own.in, 1e-4, 1e-15);  // -T f . v.
+}
+
+TEST(ImpedancePort, AtRestWithDebtNothingBlowsUp) {
+  PassivityParams p;
+  p.cut_force = false;
+  EnergyLink link;
+  link.own.out = 1e-3;  // 1 mJ of debt.
+  ImpedancePortInput in;
+  in.force = Vec3(1.0, 0.0, 0.0);
+  in.velocity = Vec3::Zero();
+  const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+  EXPECT_TRUE(out.valid);
+  EXPECT_EQ(out.damping, 0.0);
+  EXPECT_EQ(out.force, in.force);  // Nothing flows at v = 0.
+  EXPECT_DOUBLE_EQ(out.budget, -1e-3);
+  // Creeping along the force: the damping stays at its bound (no blow-up as v -> 0) and what it
+  // cannot dissipate stays as debt.
+  in.velocity = Vec3(1e-6, 0.0, 0.0);
+  const ImpedancePortOutput slow = StepImpedancePort(p, link, in);
+  EXPECT_DOUBLE_EQ(slow.damping, p.max_damping);
+  EXPECT_NEAR(slow.budget, -1e-3 - 1e-3 * (1.0 - p.max_damping * 1e-6) * 1e-6, 1e-18);
+}
+
+TEST(ImpedancePort, DebtIsDissipatedByLaterMotion) {
+  PassivityParams p;
+  p.cut_force = false;
+  EnergyLink link;
+  link.own.out = 1e-4;  // J.
+  ImpedancePortInput in;
+  in.force = Vec3::Zero();
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  int steps = 0;
+  while (Budget(link) < -1e-12 && steps < 1000) {
+    const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+    EXPECT_LE(out.damping, p.max_damping);
+    ++steps;
+  }
+  // alpha_max v^2 T = 20 * 0.01 * 1e-3 = 2e-4 J per step at most: a single step here.
+  EXPECT_EQ(steps, 1);
+}
+
+TEST(ImpedancePort, NonFiniteInputGivesZeroForceAndBooksNothing) {
+  EnergyLink link;
+  ImpedancePortInput in;
+  in.force = Vec3(kNaN, 0.0, 0.0);
+  const ImpedancePortOutput out = StepImpedancePort(PassivityParams{}, link, in);
+  EXPECT_FALSE(out.valid);
+  EXPECT_EQ(out.force, Vec3::Zero());
+  EXPECT_EQ(link.own.in + link.own.out, 0.0);
+}
+
+TEST(ImpedancePort, DisabledObservesOnly) {
+  PassivityParams p;
+  p.enabled = false;
+  EnergyLink link;
+  ImpedancePortInput in;
+  in.force = Vec3(1.0, 0.0, 0.0);
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+  EXPECT_EQ(out.force, in.force);
+  EXPECT_NEAR(out.budget, -1e-4, 1e-15);  // The observer shows the channel went active.
+}
+
+TEST(ImpedancePort, TheForceLimitIsAppliedAndBooked) {
+  EnergyLink link;
+  ImpedancePortInput in;
+  in.force = Vec3(-10.0, 0.0, 0.0);
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  in.force_limit = 3.3;
+  const ImpedancePortOutput out = StepImpedancePort(PassivityParams{}, link, in);
+  EXPECT_TRUE(out.saturated);
+  EXPECT_NEAR(out.force.norm(), 3.3, 1e-12);
+  EXPECT_NEAR(link.own.in, 3.3e-4, 1e-15);
+}
+
+// ---- Admittance port --------------------------------------------------------------------------
+
+TEST(AdmittancePort, ShrinksOnlyTheStepAlongTheForce) {
+  PassivityParams p;
+  p.drift_gain = 0.0;
+  EnergyLink link;
+  link.peer_in = 1e-4;  // J.
+  AdmittancePortState state;
+  ResetAdmittancePort(state, Vec3::Zero());
+  AdmittancePortInput in;
+  in.target = Vec3(-0.01, 0.01, 0.0);  // Against F along x (costs 1 N * 0.01 m = 10 mJ), across in y.
+  in.port_force = Vec3(1.0, 0.0, 0.0);
+  const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
+  ASSERT_TRUE(out.valid);
+  EXPECT_TRUE(out.active);
+  EXPECT_NEAR(out.position.y(), 0.01, 1e-15);   // Across F: free.
+  EXPECT_NEAR(out.position.x(), -1e-4, 1e-12);  // Along F: what 0.1 mJ pays for.
+  EXPECT_NEAR(out.kept, 0.01, 1e-9);
+  EXPECT_GE(out.budget, 0.0);
+  EXPECT_LT(out.budget, 1e-15);
+}
+
+TEST(AdmittancePort, DriftIsCompensatedFromSurplusOnly) {
+  PassivityParams p;
+  EnergyLink link;  // No budget.
+  AdmittancePortState state;
+  ResetAdmittancePort(state, Vec3::Zero());
+  AdmittancePortInput in;
+  in.target = Vec3(-0.01, 0.0, 0.0);
+  in.port_force = Vec3(1.0, 0.0, 0.0);
+  AdmittancePortOutput out;
+  for (int i = 0; i < 100; ++i) out = StepAdmittancePort(p, link, state, in);
+  EXPECT_NEAR(out.drift, 0.01, 1e-12);  // Stuck: no surplus, no compensation.
+  EXPECT_GE(out.budget, 0.0);
+  // With surplus the copy closes in at most max_drift_speed.
+  link.peer_in = 1.0;
+  out = StepAdmittancePort(p, link, state, in);
+  EXPECT_NEAR(out.drift_step, std::min(p.drift_gain * 1e-3 * 0.01, p.max_drift_speed * 1e-3),
+              1e-15);
+  for (int i = 0; i < 5000; ++i) out = StepAdmittancePort(p, link, state, in);
+  EXPECT_LT(out.drift, 1e-4);
+  EXPECT_GE(out.budget, 0.0);
+}
+
+TEST(AdmittancePort, DisabledFollowsThePeerAndObserves) {
+  PassivityParams p;
+  p.enabled = false;
+  EnergyLink link;
+  AdmittancePortState state;
+  ResetAdmittancePort(state, Vec3::Zero());
+  AdmittancePortInput in;
+  in.target = Vec3(-0.01, 0.0, 0.0);
+  in.port_force = Vec3(1.0, 0.0, 0.0);
+  const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
+  EXPECT_EQ(out.position, in.target);
+  EXPECT_NEAR(out.budget, -0.01, 1e-15);
+}
+
+TEST(AdmittancePort, NonFiniteInputHoldsTheCopy) {
+  EnergyLink link;
+  AdmittancePortState state;
+  ResetAdmittancePort(state, Vec3(0.1, 0.0, 0.0));
+  AdmittancePortInput in;
+  in.target = Vec3(kNaN, 0.0, 0.0);
+  const AdmittancePortOutput out = StepAdmittancePort(PassivityParams{}, link, state, in);
+  EXPECT_FALSE(out.valid);
+  EXPECT_EQ(out.position, Vec3(0.1, 0.0, 0.0));
+}
+
+// ---- Local reserve ----------------------------------------------------------------------------
+
+TEST(LocalReserve, WithheldEnergyIsSpentOnlyHereAndTheSumStaysPassive) {
+  PassivityParams p;  // reserve_fraction 0.5, capacity 1 mJ.
+  EnergyLink a, b;
+  Handshake(a, b);
+  BookPortEnergy(p, a, 1e-3);  // 1 mJ in at a.
+  EXPECT_NEAR(a.withheld, 5e-4, 1e-18);
+  EXPECT_NEAR(MakePacket(a).energy_in, 5e-4, 1e-18);  // Only the rest is advertised.
+  EXPECT_NEAR(Budget(a), 5e-4, 1e-18);
+  ReceivePacket(b, MakePacket(a));
+  // Both spend all they may: the total out equals the total in.
+  EXPECT_NEAR(Budget(a) + Budget(b), 1e-3, 1e-18);
+  // The reserve stops growing at its capacity.
+  BookPortEnergy(p, a, 1.0);
+  EXPECT_NEAR(Budget(a), p.reserve_capacity, 1e-15);
+}
+
+// ---- Guidance tank ----------------------------------------------------------------------------
+
+TEST(GuidanceTank, InjectionIsBoundedByCapacityPlusRefill) {
+  GuidanceTankParams p;
+  GuidanceTankState s;
+  const double dt = 1e-3;
+  double injected = 0.0, authority = StepGuidanceTank(p, s, 0.0, dt);
+  // A greedy guidance: injects 1 W whenever it has authority.
+  for (int i = 0; i < 10000; ++i) {
+    const double work = authority * 1.0 * dt;
+    injected += work;
+    authority = StepGuidanceTank(p, s, work, dt);
+    EXPECT_GE(s.level, -1e-3);  // An overdraft of at most one step.
+  }
+  EXPECT_LE(injected, p.capacity + p.refill_power * 10.0 + 1e-9);
+  EXPECT_GT(injected, p.refill_power * 10.0 * 0.9);  // The refill is really spent.
+  EXPECT_LT(s.level, p.reserve);  // Settled where the authority lets in just the refill.
+}
+
+TEST(GuidanceTank, AbsorbedEnergyRefillsUpToCapacityAndNaNStopsTheGuidance) {
+  GuidanceTankParams p;
+  GuidanceTankState s;
+  StepGuidanceTank(p, s, 0.4, 1e-3);
+  EXPECT_NEAR(s.level, p.capacity - 0.4 + p.refill_power * 1e-3, 1e-12);
+  StepGuidanceTank(p, s, -10.0, 1e-3);  // The guidance braked the proxy.
+  EXPECT_NEAR(s.level, p.capacity, 1e-12);
+  EXPECT_EQ(StepGuidanceTank(p, s, kNaN, 1e-3), 0.0);
+  EXPECT_NEAR(s.level, p.capacity, 1e-12);
+  EXPECT_EQ(StepGuidanceTank(p, s, 0.0, 1e-3), 1.0);
+}
+
+}  // namespace
+}  // namespace teleop::core
