@@ -1,6 +1,7 @@
 // `teleop sim ...`: deterministic in-process simulations of section V.
 #include "commands.hpp"
 
+#include <teleop/sim/delay_sweep.hpp>
 #include <teleop/sim/section5.hpp>
 
 #include <cmath>
@@ -161,6 +162,32 @@ void RunFigures(const FiguresOptions& options) {
   std::cout << "section V: wrote " << options.out << "/report.md, CSVs and figures\n";
 }
 
+struct DelaySweepCommandOptions {
+  std::string config = std::string(TELEOP_CONFIG_DIR) + "/slave_wall.yaml";
+  std::string out = "out/delay_sweep";
+  double wall_stiffness = 20000.0;
+  bool plot = true;
+};
+
+// `teleop sim delay-sweep` (issue 13, docs/passivity.md).
+void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
+  if (std::system(("mkdir -p '" + options.out + "'").c_str()) != 0) {
+    throw std::runtime_error("--out: cannot create '" + options.out + "'");
+  }
+  sim::DelaySweepOptions sweep;
+  sweep.wall_stiffness = options.wall_stiffness;
+  sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
+  if (options.plot) {
+    const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
+                                "/plot_delay_sweep.py' '" + options.out + "'";
+    if (std::system(command.c_str()) != 0) {
+      throw std::runtime_error("plotting failed: " + command +
+                               " (needs python3-matplotlib; --no-plot skips it)");
+    }
+  }
+  std::cout << "delay sweep: wrote " << options.out << "/delay_sweep.md, CSVs and figures\n";
+}
+
 }  // namespace
 
 void RegisterSimCommands(CLI::App& app, int& exit_code) {
@@ -205,6 +232,20 @@ void RegisterSimCommands(CLI::App& app, int& exit_code) {
   figures->add_flag("!--no-plot", figures_options->plot, "write CSVs and report only");
   figures->callback([figures_options, &exit_code] {
     RunFigures(*figures_options);
+    exit_code = 0;
+  });
+
+  auto sweep_options = std::make_shared<DelaySweepCommandOptions>();
+  CLI::App* sweep = sim->add_subcommand(
+      "delay-sweep", "stiff wall through a delayed channel, 1-200 ms, TDPA on and off");
+  sweep->add_option("--config", sweep_options->config, "configuration with a slave")
+      ->check(CLI::ExistingFile);
+  sweep->add_option("--out", sweep_options->out, "output folder");
+  sweep->add_option("--wall-stiffness", sweep_options->wall_stiffness, "N/m")
+      ->check(CLI::PositiveNumber);
+  sweep->add_flag("!--no-plot", sweep_options->plot, "write CSVs and the table only");
+  sweep->callback([sweep_options, &exit_code] {
+    RunDelaySweepCommand(*sweep_options);
     exit_code = 0;
   });
 }
