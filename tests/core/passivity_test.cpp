@@ -4,9 +4,24 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <string>
+
+// Counts heap allocations, to show that the steps allocate nothing.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace teleop::core {
 namespace {
@@ -371,6 +386,30 @@ TEST(GuidanceTank, AbsorbedEnergyRefillsUpToCapacityAndNaNStopsTheGuidance) {
   EXPECT_EQ(StepGuidanceTank(p, s, kNaN, 1e-3), 0.0);
   EXPECT_NEAR(s.level, p.capacity, 1e-12);
   EXPECT_EQ(StepGuidanceTank(p, s, 0.0, 1e-3), 1.0);
+}
+
+TEST(PassivitySteps, AllocateNothing) {
+  PassivityParams p;
+  GuidanceTankParams tank_params;
+  EnergyLink a, b;
+  AdmittancePortState port;
+  GuidanceTankState tank;
+  ImpedancePortInput imp;
+  AdmittancePortInput adm;
+  const long before = g_allocations.load();
+  for (int i = 0; i < 1000; ++i) {
+    imp.force = Vec3(std::sin(0.01 * i), 0.2, 0.0);
+    imp.velocity = Vec3(std::cos(0.013 * i), 0.0, 0.1);
+    StepImpedancePort(p, a, imp);
+    adm.target = Vec3(0.01 * std::sin(0.02 * i), 0.0, 0.0);
+    adm.port_force = Vec3(-std::sin(0.02 * i), 0.1, 0.0);
+    StepAdmittancePort(p, b, port, adm);
+    ReceivePacket(a, MakePacket(b));
+    ReceivePacket(b, MakePacket(a));
+    StepGuidanceTank(tank_params, tank, 1e-4, 1e-3);
+    if (i % 300 == 0) StartEpoch(a);
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 }  // namespace

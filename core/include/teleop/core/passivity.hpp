@@ -61,7 +61,9 @@ struct PassivityParams {
 struct EnergyPacket {
   std::uint32_t epoch = 0;      ///< Sender's energy epoch; 0: none yet (a fresh node).
   std::uint32_t ack_epoch = 0;  ///< Epoch of the last packet the sender received from its peer.
-  double energy_in = 0.0;       ///< J, into the channel at the sender's port since the epoch began.
+  /// J, into the channel at the sender's port since the epoch began, less what the sender keeps
+  /// as its local reserve (PassivityParams::reserve_fraction).
+  double energy_in = 0.0;
   double energy_out = 0.0;      ///< J, out of the channel at the sender's port since then.
 };
 
