@@ -1,6 +1,6 @@
 set(teleop_cli_sources teleop_main.cpp sim_commands.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
-  list(APPEND teleop_cli_sources dds_commands.cpp record_command.cpp)
+  list(APPEND teleop_cli_sources dds_commands.cpp record_command.cpp keys_command.cpp)
   set(teleop_cli_dds ON)
 endif()
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_command.cpp)

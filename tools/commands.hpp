@@ -16,5 +16,7 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code);
 void RegisterBenchCommands(CLI::App& app, int& exit_code);
 /// `teleop launch|fixture|trajectory|echo|status ...`: the distributed system (dds_commands.cpp).
 void RegisterDdsCommands(CLI::App& app, int& exit_code);
+/// `teleop keys create|check DIR`: the DDS Security keystore (keys_command.cpp).
+void RegisterKeysCommand(CLI::App& app, int& exit_code);
 
 }  // namespace teleop::tools

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
 #ifdef TELEOP_WITH_DDS
   teleop::tools::RegisterDdsCommands(app, exit_code);
   teleop::tools::RegisterRecordCommand(app, exit_code);
+  teleop::tools::RegisterKeysCommand(app, exit_code);
 #endif
 #ifdef TELEOP_WITH_BENCH
   teleop::tools::RegisterBenchCommands(app, exit_code);

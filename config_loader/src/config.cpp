@@ -379,6 +379,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     s.Get("domain", config.dds.domain);
     s.Get("namespace", config.dds.name_space);
     s.Get("udp_only", config.dds.udp_only);
+    s.Get("security_dir", config.dds.security_dir);
   }
   {
     Section s(root.Child("master"), "master", problems);

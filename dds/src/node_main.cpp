@@ -1,5 +1,6 @@
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/node_main.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <CLI/CLI.hpp>
@@ -9,6 +10,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <optional>
 
 namespace teleop::dds {
@@ -48,6 +50,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   double duration = 0.0;
   std::string log_level = "info";
   std::optional<int> slave_id;
+  std::optional<std::string> secure_dir;
   app.add_option("-c,--config", config_path, "YAML configuration file (config/*.yaml)")
       ->check(CLI::ExistingFile);
   app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
@@ -58,6 +61,9 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   app.add_flag("--shared-memory", shared_memory,
                "add the shared-memory transport (sets dds.udp_only: false)")
       ->excludes(udp_flag);
+  app.add_option("--secure", secure_dir,
+                 "DDS Security with the keystore DIR of `teleop keys create` (sets "
+                 "dds.security_dir; docs/security.md)");
   app.add_option("--duration", duration, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
@@ -85,6 +91,20 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
     if (name_space) context.config.dds.name_space = *name_space;
     if (udp_only) context.config.dds.udp_only = true;
     if (shared_memory) context.config.dds.udp_only = false;
+    std::string& security_dir = context.config.dds.security_dir;
+    if (!security_dir.empty() && !config_path.empty() && security_dir[0] != '/') {
+      // From the file: relative to the file's directory.
+      security_dir = (std::filesystem::absolute(config_path).parent_path() / security_dir).string();
+    }
+    if (secure_dir) {
+      if (secure_dir->empty()) throw config::ConfigError("--secure: expected a directory, found ''");
+      security_dir = std::filesystem::absolute(*secure_dir).lexically_normal().string();
+    }
+    if (!security_dir.empty() && !std::filesystem::is_directory(security_dir)) {
+      throw config::ConfigError("dds.security_dir (--secure): expected a keystore directory of "
+                                "`teleop keys create`, found '" + security_dir +
+                                "' (not a directory)");
+    }
     const std::string ns_problem = CheckNamespace(context.config.dds.name_space);
     if (!ns_problem.empty()) {
       throw config::ConfigError("dds.namespace: expected ROS-style tokens joined by '/', found '" +
@@ -122,16 +142,21 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
   context.duration_s = duration;
   context.start_ns = MonotonicNs();
   InstallSignalHandlers();
-  spdlog::info("starting: domain {}, namespace '{}', transport {}, config {}",
+  spdlog::info("starting: domain {}, namespace '{}', transport {}, config {}, security {}",
                context.config.dds.domain, context.config.dds.name_space,
                context.config.dds.udp_only ? "udp-only" : "shm+udp",
-               config_path.empty() ? "<defaults>" : config_path);
+               config_path.empty() ? "<defaults>" : config_path,
+               context.config.dds.security_dir.empty() ? "off"
+                                                       : "on (" + context.config.dds.security_dir + ")");
   try {
     const int code = body(context);
     spdlog::info("stopped");
     return code;
   } catch (const config::ConfigError& e) {
     spdlog::error("bad configuration: {}", e.what());
+    return 2;
+  } catch (const SecurityError& e) {
+    spdlog::error("refusing to start: DDS Security: {}", e.what());
     return 2;
   } catch (const std::exception& e) {
     spdlog::error("fatal: {}", e.what());

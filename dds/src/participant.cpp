@@ -46,6 +46,28 @@ void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
 
 Participant::Participant(const config::DdsConfig& config, const std::string& node_name)
     : config_(config) {
+  if (!config.security_dir.empty()) {
+    SecurityRole role;
+    if (!RoleForParticipant(node_name, role)) {
+      throw SecurityError("participant '" + node_name + "' has no security role (known: " +
+                          "teleop_master, teleop_proxy, teleop_slave_<id>, teleop_cli, " +
+                          "teleop_launch, teleop_echo, teleop_status, teleop_record); run it "
+                          "without a keystore or give it a role");
+    }
+    role_ = role;
+  }
+  Create(node_name);
+}
+
+Participant::Participant(const config::DdsConfig& config, const std::string& node_name,
+                         const SecurityRole& role)
+    : config_(config) {
+  if (!config.security_dir.empty()) role_ = role;
+  Create(node_name);
+}
+
+void Participant::Create(const std::string& node_name) {
+  const config::DdsConfig& config = config_;
   if (config.domain < 0 || config.domain > 232) {
     throw std::runtime_error("dds.domain: expected an integer in [0, 232], found " +
                              std::to_string(config.domain));
@@ -70,10 +92,20 @@ Participant::Participant(const config::DdsConfig& config, const std::string& nod
   // UDPv4 on loopback only, plus shared memory unless udp_only (data sharing is off on every
   // endpoint anyway).
   StayOnLoopback(qos, !config.udp_only);
+  if (role_) {
+    // Checked here because Fast DDS refuses a bad keystore without saying which file is wrong.
+    CheckKeystore(config.security_dir, *role_, config.domain);
+    for (const auto& [name, value] : SecurityProperties(config.security_dir, *role_)) {
+      qos.properties().properties().emplace_back(name, value);
+    }
+  }
   participant_ = factory->create_participant(config.domain, qos);
   if (participant_ == nullptr) {
     throw std::runtime_error("cannot create the DDS participant '" + node_name + "' on domain " +
-                             std::to_string(config.domain));
+                             std::to_string(config.domain) +
+                             (role_ ? " (secure, role " + role_->Name() + ", keystore " +
+                                          config.security_dir + ")"
+                                    : std::string()));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

@@ -83,6 +83,9 @@ struct DdsConfig {
   /// UDPv4 only (the default). false adds Fast DDS's shared-memory transport, which a SIGKILLed
   /// peer can stall (docs/dds.md, "Transports").
   bool udp_only = true;
+  /// Keystore of `teleop keys create` (docs/security.md); "" runs without DDS Security. A
+  /// relative path is taken from the configuration file's directory. Key `security_dir`.
+  std::string security_dir;
 };
 
 struct MasterNodeConfig {

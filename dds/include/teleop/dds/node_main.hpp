@@ -1,8 +1,9 @@
 #pragma once
 // The common `main` of the nodes: command line (--config, --domain, --namespace, --udp-only,
-// --duration, --log-level, --help; --slave-id for the slave node), configuration loading, logging
-// to stderr, SIGINT/SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad command line or
-// configuration.
+// --secure DIR, --duration, --log-level, --help; --slave-id for the slave node), configuration
+// loading, logging to stderr, SIGINT/SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad
+// command line or configuration, or a keystore refused (SecurityError: missing, tampered or
+// expired file, named in the message).
 
 #include <teleop/config/config.hpp>
 

@@ -6,6 +6,7 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/dds/guarded_type.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -23,6 +24,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -122,7 +124,13 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
 class Participant {
  public:
   /// Validates `config` (domain 0..232, namespace), creates the participant named `node_name`.
+  /// With `config.security_dir` set, the participant is secure (docs/security.md) with the role
+  /// RoleForParticipant(node_name); a name without a role, or a keystore CheckKeystore refuses,
+  /// throws SecurityError.
   Participant(const config::DdsConfig& config, const std::string& node_name);
+  /// The same with an explicit security role (used when `config.security_dir` is set).
+  Participant(const config::DdsConfig& config, const std::string& node_name,
+              const SecurityRole& role);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -149,6 +157,8 @@ class Participant {
   }
 
   const config::DdsConfig& config() const { return config_; }
+  /// The role this participant authenticated as; empty when it is not secure.
+  const std::optional<SecurityRole>& security_role() const { return role_; }
   eprosima::fastdds::dds::DomainParticipant* raw() { return participant_; }
 
  private:
@@ -156,7 +166,10 @@ class Participant {
   eprosima::fastdds::dds::DataWriterQos WriterQos(TopicId id) const;
   eprosima::fastdds::dds::DataReaderQos ReaderQos(TopicId id) const;
 
+  void Create(const std::string& node_name);
+
   config::DdsConfig config_;
+  std::optional<SecurityRole> role_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
