@@ -39,3 +39,5 @@ if(TELEOP_BUILD_BENCH)
 endif()
 # Malformed payloads on every topic (issue "Safe on a shared network", item 1).
 teleop_add_integration_test(malformed_integration_test malformed_test.cpp teleop_dds)
+# DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
+teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
