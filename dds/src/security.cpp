@@ -409,7 +409,8 @@ bool RoleForParticipant(const std::string& name, SecurityRole& role) {
       {"teleop_master", RoleKind::kMaster}, {"teleop_proxy", RoleKind::kProxy},
       {"teleop_cli", RoleKind::kCli},       {"teleop_launch", RoleKind::kLaunch},
       {"teleop_echo", RoleKind::kMonitor},  {"teleop_status", RoleKind::kMonitor},
-      {"teleop_record", RoleKind::kMonitor}, {"raw_ping", RoleKind::kProxy},
+      {"teleop_record", RoleKind::kMonitor}, {"teleop_monitor", RoleKind::kMonitor},
+      {"raw_ping", RoleKind::kProxy},
       {"raw_pong", RoleKind::kMaster},
   };
   for (const auto& [node, kind] : kTable) {

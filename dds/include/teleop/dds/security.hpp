@@ -47,7 +47,8 @@ struct SecurityRole {
 
 /// The role of a participant created under `participant_name` (Participant's node names):
 /// teleop_master, teleop_proxy, teleop_slave_<id>, teleop_cli, teleop_launch, teleop_echo,
-/// teleop_status, teleop_record, raw_ping (proxy), raw_pong (master). False for any other name.
+/// teleop_status, teleop_record, teleop_monitor, raw_ping (proxy), raw_pong (master). False for
+/// any other name.
 bool RoleForParticipant(const std::string& participant_name, SecurityRole& role);
 
 /// The topics a role may write and read (the permissions document is generated from this).
