@@ -183,6 +183,9 @@ inline const Table<DdsConfig>& DdsTable() {
        "by '/', or empty."},
       {"udp_only", &DdsConfig::udp_only, "", AnyFinite(),
        "UDPv4 only; false adds Fast DDS's shared-memory transport (docs/dds.md)."},
+      {"security_dir", &DdsConfig::security_dir, "", AnyFinite(),
+       "Keystore of `teleop keys create` (docs/security.md), relative to this file; empty: "
+       "no DDS Security."},
   };
   return t;
 }

@@ -43,3 +43,5 @@ teleop_add_integration_test(malformed_integration_test malformed_test.cpp teleop
 teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_dds)
 # The command line refuses non-finite numbers and a missing output folder (no DDS started).
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
+# DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
+teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
