@@ -170,8 +170,9 @@ TEST(ProxySupervisor, ASeqFarAheadLocksTheMasterOutForOneTimeoutAtMost) {
   ProxySupervisorState state;
   int i = 0;
   for (; i < 100; ++i) Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i)));
-  Cycle(params, field, state,
-        Master(kMasterA, ~std::uint64_t{0}, std::int64_t{1} << 62, Path(i)));  // Spoofed.
+  ProxyMasterSample spoofed = Master(kMasterA, ~std::uint64_t{0}, std::int64_t{1} << 62, Path(i));
+  spoofed.arrival_ns = i * kMs + kMs / 5;  // Taken now, by the proxy's clock.
+  Cycle(params, field, state, spoofed);
   const std::int64_t spoofed_at = i * kMs;
   std::int64_t followed_again = -1;
   for (++i; i < 300 && followed_again < 0; ++i) {
