@@ -153,7 +153,7 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
               "master.device: expected one of simulated, replay, plugin, found 'phantom'");
   ExpectError("master: {device: plugin}", "master.device_plugin: expected the path");
   ExpectError("master: {device: replay}", "master.replay_file: expected a recording");
-  ExpectError("master: {adoption_ms: -1}", "master.adoption_ms: expected a time in [0, 10000]");
+  ExpectError("master: {adoption_ms: -1}", "master.adoption_ms: expected a value in [0, 60000] ms, found -1");
   ExpectError("master: {resume_ramp_ms: 1e9}", "master.resume_ramp_ms");
   ExpectError("proxy: {master_timeout_ms: 0}", "proxy.master_timeout_ms");
   ExpectError("slave: {rate_hz: -1}", "slave.rate_hz");
@@ -441,7 +441,8 @@ TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
     }
   }
   EXPECT_EQ(rates, 3);     // master, slave, sim.
-  EXPECT_EQ(times_ms, 6);  // watchdog, fade, stale, master / slave / proxy timeouts.
+  // watchdog, fade, stale, adoption, resume ramp, master / slave / proxy timeouts.
+  EXPECT_EQ(times_ms, 8);
   EXPECT_GE(times_s, 20);
 }
 

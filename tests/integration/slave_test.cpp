@@ -1070,7 +1070,8 @@ TEST(SlaveToolErrors, BadSlaveIdsAndParametersAreRejectedClearly) {
   // teleop slave-scale: bad factors and unknown ids, before anything is published.
   const RunResult zero = RunTool("teleop", {"slave-scale", "0", "--domain", "231"});
   EXPECT_NE(zero.code, 0) << zero.log;
-  EXPECT_NE(zero.log.find("expected finite factors > 0"), std::string::npos) << zero.log;
+  EXPECT_NE(zero.log.find("scale: expected a finite number in (0, 100], found 0"), std::string::npos)
+      << zero.log;
   const RunResult two_factors = RunTool("teleop", {"slave-scale", "1", "2", "--domain", "231"});
   EXPECT_NE(two_factors.code, 0) << two_factors.log;
   EXPECT_NE(two_factors.log.find("expected 1 or 3 factors, found 2"), std::string::npos)
