@@ -121,6 +121,21 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
     }
     const bool alive = s.locked && now - s.last_accepted_ns <= watchdog;
     const bool from_locked = s.locked && c.source_id == s.source_id;
+    // The source of `c` takes the device: it is locked and `c` is its first command.
+    auto adopt = [&] {
+      s.locked = true;
+      s.source_id = c.source_id;
+      s.last_seq = c.seq;
+      s.last_accepted_ns = now;
+      s.commanded = c.force;
+      s.adopting = false;
+      ++s.counters.adoptions;
+      ++s.counters.accepted;
+      ++accepted_now;
+      adopted = true;
+      out.accepted_index = static_cast<int>(i);
+      v = MasterCommandVerdict::kAccepted;
+    };
     if (v == MasterCommandVerdict::kAccepted && from_locked) {
       v = CheckSeq(c.seq, s.last_seq, params.seq_window);
     }
@@ -154,18 +169,7 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
           s.candidate_last_ns = now;
           v = MasterCommandVerdict::kAdopting;
           if (now - s.candidate_since_ns >= Ns(params.adoption_ms)) {
-            s.locked = true;
-            s.source_id = c.source_id;
-            s.last_seq = c.seq;
-            s.last_accepted_ns = now;
-            s.commanded = c.force;
-            s.adopting = false;
-            ++s.counters.adoptions;
-            ++s.counters.accepted;
-            ++accepted_now;
-            adopted = true;
-            out.accepted_index = static_cast<int>(i);
-            v = MasterCommandVerdict::kAccepted;
+            adopt();
           }
         }
       } else if (!s.adopting && (v == MasterCommandVerdict::kAccepted ||
@@ -173,18 +177,7 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
         StartCandidate(s, c, now);
         v = MasterCommandVerdict::kAdopting;
         if (params.adoption_ms <= 0.0) {  // No trial asked for: adopt at once.
-          s.locked = true;
-          s.source_id = c.source_id;
-          s.last_seq = c.seq;
-          s.last_accepted_ns = now;
-          s.commanded = c.force;
-          s.adopting = false;
-          ++s.counters.adoptions;
-          ++s.counters.accepted;
-          ++accepted_now;
-          adopted = true;
-          out.accepted_index = static_cast<int>(i);
-          v = MasterCommandVerdict::kAccepted;
+          adopt();
         }
       } else if (v == MasterCommandVerdict::kAccepted) {
         v = MasterCommandVerdict::kForeign;  // Another candidate is on trial.
