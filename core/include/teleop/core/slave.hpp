@@ -79,7 +79,10 @@ struct TremorFilterDesign {
 TremorFilterDesign DesignTremorFilter(const TremorFilterParams& params);
 
 struct TremorFilterState {
-  std::array<Vec3, 3> s1{}, s2{};
+  // Eigen leaves a default-constructed vector uninitialised: zero them, so a copy of a fresh
+  // state reads defined values (FilterSample sets them on its first call anyway).
+  std::array<Vec3, 3> s1{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  std::array<Vec3, 3> s2{Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
   bool initialised = false;
 };
 /// Filters one sample; on the first call the state starts at steady state on `input` (no
