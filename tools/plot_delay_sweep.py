@@ -4,23 +4,13 @@
 DIR/delay_sweep.png: max force, energy pumped into the hand and settling time against the one-way
 delay, TDPA on and off. DIR/delay_run.png: one run (force, velocity, observed energy, controller
 damping over time), TDPA on and off."""
-import csv
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {key: [float(r[key]) for r in rows] for key in rows[0]}
+from plotting import plt, read_columns, save
 
 
 def main(out):
-    rows = read(f"{out}/delay_sweep.csv")
+    rows = read_columns(f"{out}/delay_sweep.csv")
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for tdpa, style, label in ((0.0, "o--", "TDPA off"), (1.0, "s-", "TDPA on")):
         idx = [i for i, t in enumerate(rows["tdpa"]) if t == tdpa]
@@ -43,13 +33,11 @@ def main(out):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Stiff wall through a delayed channel (teleop sim delay-sweep)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{out}/delay_sweep.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{out}/delay_sweep.png", dpi=110)
 
     fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
     for name, style in (("off", "-"), ("on", "-")):
-        run = read(f"{out}/run_{name}.csv")
+        run = read_columns(f"{out}/run_{name}.csv")
         label = f"TDPA {name}"
         axes[0].plot(run["t"], run["f"], style, lw=0.8, label=label)
         axes[1].plot(run["t"], run["v"], style, lw=0.8, label=label)
@@ -67,9 +55,7 @@ def main(out):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     fig.suptitle("One run of the sweep: 100 ms one-way, wall pushed then released", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{out}/delay_run.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{out}/delay_run.png", dpi=110)
 
 
 if __name__ == "__main__":

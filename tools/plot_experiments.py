@@ -3,32 +3,15 @@
 
 Usage: plot_experiments.py speed-matching|speed-discovery|trajectory-matching|pause DIR
 """
-import csv
 import glob
-import math
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from plotting import plt, read_columns, save
 
 CONDITIONS = [("freehand", "Freehand"), ("passive_sg", "Passive, speed guidance"),
               ("passive", "Passive, no speed guidance"), ("active_sg", "Active, speed guidance"),
               ("active", "Active, no speed guidance")]
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = {}
-    for key in rows[0]:
-        try:
-            out[key] = [float(r[key]) for r in rows]
-        except ValueError:
-            out[key] = [r[key] for r in rows]
-    return out
 
 
 def smooth(values, n):
@@ -56,7 +39,7 @@ def speed_matching(d):
     fig, axes = plt.subplots(1, len(CONDITIONS), figsize=(18, 3.6), sharey=True)
     for ax, (name, label) in zip(axes, CONDITIONS):
         files = sorted(glob.glob(f"{d}/{name}_trial*.csv"), key=lambda p: int(p.split("trial")[-1][:-4]))
-        t = read(files[-1])
+        t = read_columns(files[-1])
         ax.plot(t["x"], t["v_d"], "-", color="goldenrod", lw=2, label="v_d(x)")
         ax.plot(t["x"], t["vx"], "--", color="purple", label="v_u(x)")
         ax.set_title(f"{label}\n(trial {len(files)})", fontsize=9)
@@ -66,20 +49,16 @@ def speed_matching(d):
     axes[0].set_ylabel("speed (m/s)")
     axes[0].legend(fontsize=8)
     fig.suptitle("Fig. 4 style: speed matching, desired v_d(x) and user v_u(x)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{d}/fig4_speed_matching.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/fig4_speed_matching.png", dpi=110)
     fig, ax = plt.subplots(figsize=(7, 4))
-    trend(ax, read(f"{d}/errors.csv"), 1e4, "error_m2_per_s")
+    trend(ax, read_columns(f"{d}/errors.csv"), 1e4, "error_m2_per_s")
     ax.set_ylabel("Err (eq. 23), cm^2/s")
     ax.set_title("Speed matching: error over consecutive trials", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{d}/trend_speed_matching.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/trend_speed_matching.png", dpi=110)
 
 
 def speed_discovery(d):
-    errors = read(f"{d}/errors.csv")
+    errors = read_columns(f"{d}/errors.csv")
     picks = []
     for sinusoidal in (1, 0):
         for k, s in enumerate(errors["sinusoidal"]):
@@ -88,7 +67,7 @@ def speed_discovery(d):
                 break
     fig, axes = plt.subplots(len(picks), 2, figsize=(11, 3.3 * len(picks)), squeeze=False)
     for row, (trial, profile) in enumerate(picks):
-        t = read(f"{d}/trial{trial}_{profile}.csv")
+        t = read_columns(f"{d}/trial{trial}_{profile}.csv")
         axes[row][0].plot(t["t"], t["v_d"], color="goldenrod", lw=1.5, label="desired speed v_d")
         axes[row][0].plot(t["t"], t["speed"], color="purple", lw=0.8, label="user speed")
         axes[row][0].set_ylabel("m/s")
@@ -102,9 +81,7 @@ def speed_discovery(d):
             ax.legend(fontsize=7)
             ax.set_xlabel("t (s)")
     fig.suptitle("Fig. 5 style: passive fixture, haptics only, unknown speed profile", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{d}/fig5_speed_discovery.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/fig5_speed_discovery.png", dpi=110)
     fig, ax = plt.subplots(figsize=(6, 4))
     for k in range(len(errors["trial"])):
         color = "tab:blue" if int(errors["sinusoidal"][k]) else "tab:orange"
@@ -114,16 +91,14 @@ def speed_discovery(d):
     ax.set_ylabel("mean |v_d - v| (mm/s)")
     ax.set_title("Speed discovery: blue sinusoidal, orange constant", fontsize=10)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(f"{d}/trend_speed_discovery.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/trend_speed_discovery.png", dpi=110)
 
 
 def trajectory_matching(d):
-    ref = read(f"{d}/reference.csv")
+    ref = read_columns(f"{d}/reference.csv")
     fig = plt.figure(figsize=(11, 3.2 * len(CONDITIONS)))
     for row, (name, label) in enumerate(CONDITIONS):
-        t = read(f"{d}/{name}_trial1.csv")
+        t = read_columns(f"{d}/{name}_trial1.csv")
         ax = fig.add_subplot(len(CONDITIONS), 2, 2 * row + 1, projection="3d")
         ax.plot(ref["x"], ref["y"], ref["z"], color="goldenrod", lw=1.5, label="demonstration")
         ax.plot(t["x"], t["y"], t["z"], "--", color="purple", lw=0.8, label="user")
@@ -140,23 +115,19 @@ def trajectory_matching(d):
         if row == 0:
             ax2.legend(fontsize=7)
     fig.suptitle("Fig. 6 style: following a demonstrated spiral about x (trial 1)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{d}/fig6_trajectory_matching.png", dpi=100)
-    plt.close(fig)
-    errors = read(f"{d}/errors.csv")
+    save(fig, f"{d}/fig6_trajectory_matching.png", dpi=100)
+    errors = read_columns(f"{d}/errors.csv")
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     trend(axes[0], errors, 1e3, "err_p_m")
     axes[0].set_ylabel("Err_p (mm)")
     trend(axes[1], errors, 1e3, "err_s_m")
     axes[1].set_ylabel("Err_s (mm)")
     fig.suptitle("Trajectory matching: errors per trial (independent students)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(f"{d}/trend_trajectory_matching.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/trend_trajectory_matching.png", dpi=110)
 
 
 def pause(d):
-    p = read(f"{d}/profiles.csv")
+    p = read_columns(f"{d}/profiles.csv")
     fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     axes[0].plot(p["s"], p["v_paper"], color="tab:red", label="paper: demonstrated speed")
     axes[0].plot(p["s"], p["v_ours"], color="tab:green", label="ours: pause bridged, floor")
@@ -166,7 +137,7 @@ def pause(d):
     for name, color, style in (("paper_zero_input", "tab:red", "-"), ("ours_zero_input", "tab:green", "-"),
                                ("paper_student", "tab:red", "--"), ("ours_student", "tab:green", "--")):
         if os.path.exists(f"{d}/{name}.csv"):
-            t = read(f"{d}/{name}.csv")
+            t = read_columns(f"{d}/{name}.csv")
             axes[1].plot(t["t"], t["s"], style, color=color, label=name.replace("_", " "))
     axes[1].set_xlabel("t (s)")
     axes[1].set_ylabel("matched s")
@@ -174,9 +145,7 @@ def pause(d):
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(f"{d}/fig_pause.png", dpi=110)
-    plt.close(fig)
+    save(fig, f"{d}/fig_pause.png", dpi=110)
 
 
 if __name__ == "__main__":

@@ -1,37 +1,24 @@
 #!/usr/bin/python3
 """Figures 1-3 of the paper from the CSVs that `teleop sim figures` writes. Usage: plot_section5.py DIR"""
-import csv
-import math
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-
-def read(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    return {key: [float(r[key]) for r in rows] for key in rows[0]}
+from plotting import plt, read_columns, save
 
 
 def main(out):
-    polar = read(f"{out}/passive_attenuation.csv")
+    polar = read_columns(f"{out}/passive_attenuation.csv")
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="polar")
     ax.plot(polar["angle"], polar["speed_per_force"], lw=2)
     ax.set_title("Fig. 1: passive fixture, proxy speed per unit force\n"
                  "by direction of the force (delta_d at 0 deg)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(f"{out}/fig1_passive_attenuation.png", dpi=120)
-    plt.close(fig)
+    save(fig, f"{out}/fig1_passive_attenuation.png", dpi=120)
 
-    analytic = read(f"{out}/active_analytic.csv")
+    analytic = read_columns(f"{out}/active_analytic.csv")
     for number, fixture in ((2, "active"), (3, "passive")):
         fig, ax = plt.subplots(figsize=(7, 4))
         for guidance, style in (("off", "-"), ("on", "--")):
-            trace = read(f"{out}/step_{fixture}_sg_{guidance}.csv")
+            trace = read_columns(f"{out}/step_{fixture}_sg_{guidance}.csv")
             ax.plot(trace["t"], trace["v_m"], style, label=f"master velocity, speed guidance {guidance}")
         released = max(t for t, f in zip(trace["t"], trace["f_h"]) if f != 0.0)
         if fixture == "active":
@@ -44,9 +31,7 @@ def main(out):
         ax.set_title(f"Fig. {number}: {fixture} fixture, master response to a step of 0.4 (table I)")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(f"{out}/fig{number}_{fixture}_step.png", dpi=120)
-        plt.close(fig)
+        save(fig, f"{out}/fig{number}_{fixture}_step.png", dpi=120)
 
 
 if __name__ == "__main__":
