@@ -14,13 +14,12 @@ add_subdirectory(alloc_counter)
 
 # A bare clock_nanosleep loop at 1 kHz: the machine's own wake-up lateness (no DDS).
 add_executable(bare_loop bare_loop.cpp)
-target_include_directories(bare_loop PRIVATE ${CMAKE_SOURCE_DIR}/master_node)  # loop_stats.hpp
 target_link_libraries(bare_loop PRIVATE teleop_rt teleop_warnings)
 set_target_properties(bare_loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 if(TELEOP_BUILD_DDS)
   # The transport's own round trip with the nodes' types, QoS and transports.
   add_executable(raw_pingpong raw_pingpong.cpp)
-  target_link_libraries(raw_pingpong PRIVATE teleop_dds teleop_loop_stats teleop_warnings)
+  target_link_libraries(raw_pingpong PRIVATE teleop_dds teleop_rt teleop_warnings)
   set_target_properties(raw_pingpong PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endif()

@@ -2,7 +2,7 @@
 // machine's own wake-up lateness, the floor under every node loop. Same deadline logic and
 // statistics as master_node (loop_stats.hpp).
 //   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]
-#include "loop_stats.hpp"
+#include <teleop/rt/loop_stats.hpp>
 
 #include <teleop/rt/clock.hpp>  // The nodes' deadline logic.
 

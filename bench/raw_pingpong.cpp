@@ -7,9 +7,9 @@
 //   raw_pingpong --role ping ...  publishes MasterState at --rate-hz on absolute deadlines like
 //                                 master_node's loop, stamps each answer's arrival in the DDS
 //                                 callback, and writes the same statistics as
-//                                 master_node --stats-json (the LoopProbe of master_node/loop_probe.hpp).
+//                                 master_node --stats-json (the LoopProbe of rt/include/teleop/rt/loop_probe.hpp).
 // teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
-#include "loop_probe.hpp"
+#include <teleop/rt/loop_probe.hpp>
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>

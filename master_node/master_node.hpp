@@ -8,9 +8,9 @@
 // nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
 // and logged by the reporter thread. The DDS callback pre-filters commands (non-finite, stale,
 // foreign source) before they take ring space, so a flood cannot crowd out the live source.
-// Measurement (--stats-json) is an optional LoopProbe (loop_probe.hpp), null when off.
+// Measurement (--stats-json) is an optional LoopProbe (teleop/rt/loop_probe.hpp), null when off.
 
-#include "loop_probe.hpp"
+#include <teleop/rt/loop_probe.hpp>
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/master_safety.hpp>

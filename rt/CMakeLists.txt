@@ -1,6 +1,7 @@
 # The small real-time library shared by the nodes, the benchmarks, the teleop CLI and the tests:
 # the monotonic clock and the periodic wait (clock.hpp), the callback -> loop hand-over slots
-# (slots.hpp), the SIGINT/SIGTERM stop request (signals.hpp), child processes (process.hpp).
+# (slots.hpp), the SIGINT/SIGTERM stop request (signals.hpp), child processes (process.hpp), the
+# loop statistics and the optional LoopProbe of a measured loop (loop_stats.hpp, loop_probe.hpp).
 # No DDS, no YAML, no Eigen.
 find_package(Threads REQUIRED)
 add_library(teleop_rt STATIC src/signals.cpp src/process.cpp)

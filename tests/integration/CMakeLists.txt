@@ -25,7 +25,7 @@ teleop_add_integration_test(record_integration_test record_test.cpp teleop_confi
 if(TELEOP_BUILD_BENCH)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(bench_stats_test bench_stats_test.cpp process.cpp)
-  target_link_libraries(bench_stats_test PRIVATE teleop_loop_stats teleop_rt nlohmann_json::nlohmann_json
+  target_link_libraries(bench_stats_test PRIVATE teleop_rt teleop_rt nlohmann_json::nlohmann_json
                         GTest::gtest_main teleop_warnings)
   set_target_properties(bench_stats_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(bench_stats_test PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -1,10 +1,10 @@
-// The measuring instruments of `teleop bench`: the loop statistics (master_node/loop_stats.hpp),
+// The measuring instruments of `teleop bench`: the loop statistics (rt/include/teleop/rt/loop_stats.hpp),
 // the heap-allocation counter (bench/alloc_counter/alloc_counter.cpp, LD_PRELOAD), master_node
 // --stats-json and raw_pingpong. Checks that they count what they must; no benchmark figure is a
 // pass condition.
 #include "process.hpp"
 
-#include "loop_stats.hpp"
+#include <teleop/rt/loop_stats.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -10,7 +10,7 @@
 // Done(). Everything is sized in the constructor; the calls in the loop are O(1), allocation-free
 // and lock-free. Finish() writes the JSON report after the loop.
 
-#include "loop_stats.hpp"
+#include <teleop/rt/loop_stats.hpp>
 
 #include <time.h>
 
