@@ -76,3 +76,8 @@ endif()
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+
+# Wire fuzzing and the corpus of known bad payloads (in process, no DDS participant).
+if(TELEOP_BUILD_DDS)
+  add_subdirectory(fuzz)
+endif()
