@@ -22,7 +22,10 @@ ProblemList ProxySupervisorParams::Validate() const {
 }
 
 bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept {
-  if (!sample.position.allFinite() || !sample.velocity.allFinite()) {
+  // NaN/Inf, or finite but beyond any device (1e300 overflowed the engine to NaN: wire fuzzing).
+  if (!sample.position.allFinite() || !sample.velocity.allFinite() ||
+      sample.position.lpNorm<Eigen::Infinity>() > kMaxMasterPosition ||
+      sample.velocity.lpNorm<Eigen::Infinity>() > kMaxMasterSpeed) {
     ++state.master_non_finite;
     return false;
   }
@@ -69,7 +72,8 @@ bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sa
 
 bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
                        const ProxySlaveSample& sample) noexcept {
-  if (!sample.force_on_proxy.allFinite()) {
+  if (!sample.force_on_proxy.allFinite() ||
+      sample.force_on_proxy.lpNorm<Eigen::Infinity>() > kMaxSlaveForce) {
     ++state.slaves_rejected;
     return false;
   }

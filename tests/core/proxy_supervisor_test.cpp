@@ -210,6 +210,26 @@ TEST(ProxySupervisor, NonFiniteMasterSamplesAreRejectedAndCounted) {
   EXPECT_EQ(state.master_foreign, 0u);
 }
 
+// Finite but implausible (found by tests/fuzz: 1e300 overflowed the engine to NaN): rejected
+// like NaN, under the same counter; values at the bound are still taken.
+TEST(ProxySupervisor, ImplausibleMasterSamplesAreRejectedLikeNonFiniteOnes) {
+  const ProxySupervisorParams params = Params();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  Cycle(params, field, state, Master(kMasterA, 1, kMs, Path(0)));
+  EXPECT_FALSE(AcceptMasterSample(state, Master(kMasterA, 2, 2 * kMs, Vec3(1e300, 0, 0))));
+  EXPECT_FALSE(AcceptMasterSample(
+      state, Master(kMasterA, 3, 3 * kMs, Path(1), Vec3(0, 0, -1.001 * kMaxMasterSpeed))));
+  EXPECT_EQ(state.master_non_finite, 2u);
+  const ProxySupervisorOutput out = StepProxySupervisor(params, field, kActive, state, 3 * kMs);
+  EXPECT_FALSE(out.command);
+  EXPECT_TRUE(AcceptMasterSample(state, Master(kMasterA, 4, 4 * kMs, Vec3(kMaxMasterPosition, 0, 0))));
+  const ProxySupervisorOutput at_bound = StepProxySupervisor(params, field, kActive, state, 4 * kMs);
+  EXPECT_TRUE(at_bound.command);
+  EXPECT_TRUE(at_bound.force_on_master.allFinite());
+  EXPECT_TRUE(state.engine.proxy_position.allFinite());
+}
+
 TEST(ProxySupervisor, MasterLossZeroesTheForceAndReappearanceReinitialisesAtTheMaster) {
   const ProxySupervisorParams params = Params();
   const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
@@ -489,6 +509,12 @@ TEST(ProxySupervisor, NonFiniteSlaveForceIsRejected) {
   EXPECT_EQ(state.slave_force, Vec3(0.2, 0, 0));
   EXPECT_EQ(state.slaves_rejected, 2u);
   EXPECT_EQ(state.slaves_used, 1);  // The rejected id took no slot.
+  // Finite but implausible (1e300 overflowed the engine: tests/fuzz) is rejected alike.
+  EXPECT_FALSE(AcceptSlaveSample(params, state, Slave(1, 1, 3 * kMs, Vec3(0, 0, 1e300))));
+  EXPECT_FALSE(AcceptSlaveSample(params, state,
+                                 Slave(1, 1, 3 * kMs, Vec3(-1.001 * kMaxSlaveForce, 0, 0))));
+  EXPECT_EQ(state.slaves_rejected, 4u);
+  EXPECT_TRUE(AcceptSlaveSample(params, state, Slave(1, 1, 3 * kMs, Vec3(kMaxSlaveForce, 0, 0))));
 }
 
 // A trajectory change moves the desired force (eq. 13 acts at once); the engine's continuity ramp

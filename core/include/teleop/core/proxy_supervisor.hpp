@@ -19,6 +19,13 @@ namespace teleop::core {
 
 /// Slots of the slave table (one per slave id).
 constexpr int kProxySlaveCapacity = 16;
+/// A master sample with a position component beyond this (m) or a velocity component beyond
+/// kMaxMasterSpeed (m/s) is implausible for any device: rejected like a non-finite one (finite
+/// values near 1e300 overflowed the engine to NaN).
+constexpr double kMaxMasterPosition = 1e3;
+constexpr double kMaxMasterSpeed = 1e3;
+/// A slave force component beyond this (N) is rejected like a non-finite one.
+constexpr double kMaxSlaveForce = 1e3;
 
 /// One master sample as the proxy received it.
 struct ProxyMasterSample {
@@ -102,11 +109,11 @@ struct ProxySupervisorState {
   std::uint64_t steps = 0;
   std::uint32_t master_resets = 0;         ///< (Re)initialisations at a master's position.
   std::uint32_t master_losses = 0;
-  std::uint32_t master_non_finite = 0;     ///< Samples with a non-finite position or velocity.
+  std::uint32_t master_non_finite = 0;     ///< Samples with a non-finite or implausible position or velocity.
   std::uint32_t master_foreign = 0;        ///< Samples of another source, ignored.
   std::uint32_t master_duplicates = 0;     ///< Repeated, reordered or unstamped-forward samples.
   std::uint32_t master_backlog_dropped = 0;  ///< Superseded by a newer one in the same cycle.
-  std::uint32_t slaves_rejected = 0;  ///< Non-finite force, table full, second process per id.
+  std::uint32_t slaves_rejected = 0;  ///< Non-finite or implausible force, table full, second process per id.
   std::uint32_t slave_losses = 0;     ///< Times a live slave went silent.
 };
 
@@ -120,12 +127,14 @@ struct ProxySupervisorOutput {
   bool master_lost = false;    ///< The followed master was declared lost in this step.
 };
 
-/// Classifies one master sample: rejected (non-finite), ignored (another source while the
+/// Classifies one master sample: rejected (non-finite or beyond kMaxMasterPosition /
+/// kMaxMasterSpeed, counted in master_non_finite), ignored (another source while the
 /// followed master is tracked; a repeated or older seq of it), or kept as the cycle's newest
 /// (a sample it supersedes counts as backlog dropped). Returns true if kept.
 bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept;
 
-/// Enters one slave sample into the table: rejected if its force is non-finite, if the table is
+/// Enters one slave sample into the table: rejected if its force is non-finite or a component
+/// exceeds kMaxSlaveForce, if the table is
 /// full, or if another process with the same id was heard within slave_timeout (a restarted slave
 /// is adopted once the old process is silent). Returns true if accepted.
 bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
