@@ -1,5 +1,9 @@
 #include <teleop/dds/convert.hpp>
 
+#include <cmath>
+#include <utility>
+#include <vector>
+
 namespace teleop::dds {
 
 teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& t,
@@ -45,7 +49,55 @@ teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& t,
   return m;
 }
 
+namespace {
+// "" or "trajectory.<field>: expected ..., found <value>" for the first number of `values` that is
+// not finite or beyond kMaxTrajectoryValue (finite values near 1e300 overflowed the guidance
+// field to Inf/NaN: wire fuzzing, tests/fuzz).
+template <typename Values>
+std::string CheckRange(const char* field, const Values& values) {
+  for (const double v : values) {
+    if (!(std::isfinite(v) && std::abs(v) <= kMaxTrajectoryValue)) {
+      return std::string("trajectory.") + field + ": expected finite numbers within +-" +
+             core::FormatNumber(kMaxTrajectoryValue) + ", found " + core::FormatNumber(v);
+    }
+  }
+  return "";
+}
+}  // namespace
+
 std::string FromMessage(const teleop_msgs::msg::Trajectory& m, config::TrajectoryConfig& out) {
+  const std::pair<const char*, std::vector<double>> numbers[] = {
+      {"start", {m.start().begin(), m.start().end()}},
+      {"end", {m.end().begin(), m.end().end()}},
+      {"centre", {m.centre().begin(), m.centre().end()}},
+      {"normal", {m.normal().begin(), m.normal().end()}},
+      {"base", {m.base().begin(), m.base().end()}},
+      {"axis", {m.axis().begin(), m.axis().end()}},
+      {"reference", {m.reference().begin(), m.reference().end()}},
+      {"radius", {m.radius()}},
+      {"pitch", {m.pitch()}},
+      {"turns", {m.turns()}},
+      {"speed", {m.speed()}},
+      {"mean", {m.mean()}},
+      {"amplitude", {m.amplitude()}},
+      {"cycles", {m.cycles()}},
+      {"phase", {m.phase()}},
+      {"speed_origin", {m.speed_origin().begin(), m.speed_origin().end()}},
+      {"speed_axis", {m.speed_axis().begin(), m.speed_axis().end()}},
+      {"x_start", {m.x_start()}},
+      {"x_end", {m.x_end()}},
+      {"correction_gain", {m.correction_gain()}},
+      {"window_length", {m.window_length()}},
+  };
+  for (const auto& [field, values] : numbers) {
+    if (std::string problem = CheckRange(field, values); !problem.empty()) return problem;
+  }
+  for (const auto& [field, values] :
+       {std::pair<const char*, const std::vector<double>*>{"points", &m.points()},
+        {"speed_s", &m.speed_s()},
+        {"speed_values", &m.speed_values()}}) {
+    if (std::string problem = CheckRange(field, *values); !problem.empty()) return problem;
+  }
   if (m.points().size() % 3 != 0) {
     return "trajectory.points: expected x y z triples, found " +
            std::to_string(m.points().size()) + " numbers";

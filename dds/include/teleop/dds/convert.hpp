@@ -26,8 +26,10 @@ inline bool AllFinite(const std::array<double, 3>& a) noexcept {
 /// polyline / sampled profile they were loaded into: not supported yet, throws ConfigError).
 teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& trajectory,
                                        unsigned long long revision);
-/// Message -> trajectory configuration (validated later by BuildGuidanceField).
-/// Returns "" or a message naming the malformed field.
+/// Largest magnitude of any number in a Trajectory message (m, m/s, 1/m, turns, cycles, rad).
+constexpr double kMaxTrajectoryValue = 1e6;
+/// Message -> trajectory configuration (validated later by BuildGuidanceField). Every number must
+/// be finite and within kMaxTrajectoryValue. Returns "" or a message naming the malformed field.
 std::string FromMessage(const teleop_msgs::msg::Trajectory& msg, config::TrajectoryConfig& out);
 
 /// Fixture selection -> message.
