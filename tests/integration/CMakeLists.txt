@@ -39,9 +39,14 @@ if(TELEOP_BUILD_BENCH)
 endif()
 # Malformed payloads on every topic (issue "Safe on a shared network", item 1).
 teleop_add_integration_test(malformed_integration_test malformed_test.cpp teleop_dds)
+# ... and the corpus of tests/fuzz (issue 11's payloads made from valid samples of each type).
+target_link_libraries(malformed_integration_test PRIVATE teleop_wire_harness)
 # Steering a running `teleop launch` with fixture, trajectory and slave-scale.
 teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_dds)
 # The command line refuses non-finite numbers and a missing output folder (no DDS started).
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
 # DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
 teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
+# The fault suite (issue "Safe on a shared network", item 7): flood, spoof, stalls, a foreign and
+# a second master, a large trajectory, against config/demo.yaml (docs/safety.md has the figures).
+teleop_add_integration_test(fault_integration_test fault_test.cpp teleop_dds)

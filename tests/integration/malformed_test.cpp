@@ -1,8 +1,11 @@
 // No bytes from the wire can crash a node (issue "Safe on a shared network", item 1): a raw
 // writer publishes, under each topic's real name and type name, payloads that do not decode (a
-// wrong encapsulation header, 0xFF fill, truncation, seeded random bytes); master_node,
-// proxy_node and slave_node must go on running, and their streams must go on flowing.
+// wrong encapsulation header, 0xFF fill, truncation, seeded random bytes) and the issue's corpus
+// made from a valid sample of each type (tests/fuzz: header `00 07 00 00` over a valid body,
+// every boolean 0x02 and 0xFF); master_node, proxy_node and slave_node must go on running, and
+// their streams must go on flowing. The same corpus is checked in process by wire_corpus_test.
 #include "process.hpp"
+#include "../fuzz/wire_harness.hpp"
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
@@ -177,16 +180,18 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
   struct Target {
     dds::TopicId id;
     std::string type_name;
+    std::string wire_type;  // fuzz::WireTarget::name()
   };
   const std::vector<Target> targets = {
-      {dds::TopicId::kMasterState, TypeName<MasterStatePubSubType>()},
-      {dds::TopicId::kForceCommand, TypeName<ForceCommandPubSubType>()},
-      {dds::TopicId::kProxyState, TypeName<ProxyStatePubSubType>()},
-      {dds::TopicId::kSlaveState, TypeName<SlaveStatePubSubType>()},
-      {dds::TopicId::kFixtureCommand, TypeName<FixtureCommandPubSubType>()},
-      {dds::TopicId::kTrajectory, TypeName<TrajectoryPubSubType>()},
-      {dds::TopicId::kSlaveCommand, TypeName<SlaveCommandPubSubType>()},
+      {dds::TopicId::kMasterState, TypeName<MasterStatePubSubType>(), "MasterState"},
+      {dds::TopicId::kForceCommand, TypeName<ForceCommandPubSubType>(), "ForceCommand"},
+      {dds::TopicId::kProxyState, TypeName<ProxyStatePubSubType>(), "ProxyState"},
+      {dds::TopicId::kSlaveState, TypeName<SlaveStatePubSubType>(), "SlaveState"},
+      {dds::TopicId::kFixtureCommand, TypeName<FixtureCommandPubSubType>(), "FixtureCommand"},
+      {dds::TopicId::kTrajectory, TypeName<TrajectoryPubSubType>(), "Trajectory"},
+      {dds::TopicId::kSlaveCommand, TypeName<SlaveCommandPubSubType>(), "SlaveCommand"},
   };
+  const auto wire_targets = fuzz::MakeTargets();
   unsigned seed = 1;
   for (const Target& target : targets) {
     RawWriter writer(attacker, target.id, target.type_name, d.name_space);
@@ -194,7 +199,17 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
     const std::int64_t match_until = dds::MonotonicNs() + 5'000'000'000LL;
     while (writer.matched() == 0 && dds::MonotonicNs() < match_until) SleepS(0.01);
     ASSERT_GT(writer.matched(), 0) << "nobody reads " << target.type_name;
-    for (const Bytes& payload : BadPayloads(256, seed++)) {
+    std::vector<Bytes> payloads = BadPayloads(256, seed++);
+    std::size_t corpus = 0;
+    for (const auto& wire : wire_targets) {
+      if (wire->name() != target.wire_type) continue;
+      for (const fuzz::Bytes& b : fuzz::KnownBadPayloads(*wire)) {
+        if (!b.empty()) payloads.push_back(b);  // An empty sample is not sent by Fast DDS.
+        corpus += !b.empty();
+      }
+    }
+    ASSERT_GE(corpus, 4u) << target.wire_type;
+    for (const Bytes& payload : payloads) {
       for (int repeat = 0; repeat < 3; ++repeat) writer.Write(payload);
     }
     SleepS(0.3);
