@@ -40,6 +40,7 @@ core::MasterCommand ToCore(const ForceCommand& cmd, std::int64_t rx_ns) noexcept
   c.stamp_ns = cmd.stamp_ns();
   c.source_id = cmd.source_id();
   c.arrival_ns = rx_ns;
+  c.answers_seq = cmd.master_seq();
   return c;
 }
 }  // namespace
@@ -103,6 +104,16 @@ void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
       counters_.pre_foreign.fetch_add(1, std::memory_order_relaxed);
       return;
     default: break;
+  }
+  // It must answer one of this master's recent states: a proxy locked to another master (a
+  // second master_node on the domain and namespace) commands that one, not this device.
+  const std::uint64_t published = published_seq_.load(std::memory_order_acquire);
+  const std::uint64_t answered = cmd.master_seq();
+  if (answered == 0 || answered > published || published - answered >= kEchoes ||
+      published_stamps_[answered % kEchoes].load(std::memory_order_relaxed) !=
+          cmd.master_stamp_ns()) {
+    counters_.pre_foreign.fetch_add(1, std::memory_order_relaxed);
+    return;
   }
   commands_.Push({cmd, rx});
 }
@@ -252,6 +263,8 @@ int MasterNode::Run() {
     msg.commands_superseded(static_cast<std::uint32_t>(c.superseded));
     msg.device_errors(device_errors);
     if (probe) probe->OnPublish(seq, engaged, counters_.overruns.load(std::memory_order_relaxed));
+    published_stamps_[seq % kEchoes].store(now, std::memory_order_relaxed);
+    published_seq_.store(seq, std::memory_order_release);
     state_writer_->Write(msg);
 
     counters_.cycles.store(k + 1, std::memory_order_relaxed);

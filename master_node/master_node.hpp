@@ -19,6 +19,7 @@
 #include <teleop/dds/slots.hpp>
 #include <teleop/device/device.hpp>
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -59,6 +60,8 @@ class MasterNode {
     std::int64_t rx_ns = 0;
   };
   static constexpr std::size_t kRing = 64;
+  /// Stamps of this master's last published states, by seq % kEchoes (about 1 s at 1 kHz).
+  static constexpr std::size_t kEchoes = 1024;
   void OnCommand(const teleop_msgs::msg::ForceCommand& cmd) noexcept;
   void PublishAdmission(const core::MasterAdmission& admission) noexcept;
   void Report(bool final_report);
@@ -73,6 +76,10 @@ class MasterNode {
   dds::SpscRing<ArrivedCommand, kRing> commands_;
   // Who the callback admits (core::MasterAdmission, written by the loop): ids and flags.
   std::atomic<std::uint64_t> admitted_ids_{0};
+  // A command must answer one of these states (master_seq, master_stamp_ns): commands computed
+  // for another master on the same topic (a second master_node) are not rendered here.
+  std::array<std::atomic<std::int64_t>, kEchoes> published_stamps_{};
+  std::atomic<std::uint64_t> published_seq_{0};
   std::atomic<std::uint8_t> admission_flags_{1};
   StatsOptions stats_options_;
   Counters counters_;
