@@ -51,6 +51,7 @@ void StartCandidate(MasterSafetyState& s, const MasterCommand& c, std::int64_t n
   s.adopting = true;
   s.candidate_id = c.source_id;
   s.candidate_seq = c.seq;
+  s.candidate_answers = c.answers_seq;
   s.candidate_since_ns = now;
   s.candidate_last_ns = now;
 }
@@ -158,6 +159,12 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
         if (v == MasterCommandVerdict::kAccepted || v == MasterCommandVerdict::kSeqJump) {
           v = CheckSeq(c.seq, s.candidate_seq, params.seq_window);
         }
+        // A proxy answers each master state once, in order: a stream that answers one twice (a
+        // flooder sending many commands per cycle) or an older one is not a proxy.
+        if (v == MasterCommandVerdict::kAccepted && c.answers_seq != 0 &&
+            c.answers_seq <= s.candidate_answers) {
+          v = MasterCommandVerdict::kOutOfOrder;
+        }
         if (v != MasterCommandVerdict::kAccepted) {
           AbortCandidate(s);  // An inconsistent stream starts its trial again.
         } else if (now - s.candidate_last_ns > watchdog) {
@@ -166,6 +173,7 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
           v = MasterCommandVerdict::kAdopting;
         } else {
           s.candidate_seq = c.seq;
+          s.candidate_answers = c.answers_seq;
           s.candidate_last_ns = now;
           v = MasterCommandVerdict::kAdopting;
           if (now - s.candidate_since_ns >= Ns(params.adoption_ms)) {

@@ -344,6 +344,46 @@ TEST(MasterSafetyAttack, ALoudStreamIsAdoptedNoFasterThanAQuietOne) {
   EXPECT_EQ(m.out.force, Vec3::Zero());
 }
 
+// Commands that say which master state they answer (master_node's commands do): a flooder that
+// answers each state 26 times is never adopted; a proxy answering each once, in ~100 ms.
+TEST(MasterSafetyAttack, AStreamAnsweringAMasterStateTwiceIsNeverAdopted) {
+  Master m;
+  Stream flood{kFlooder};
+  std::uint64_t state_seq = 0;
+  for (int k = 0; k < 1000; ++k) {
+    ++state_seq;
+    for (int j = 0; j < 26; ++j) {
+      MasterCommand c = m.Make(kFlooder, ++flood.seq, Vec3(2.0, 0, 0));
+      c.answers_seq = state_seq;
+      m.Send(c);
+    }
+    m.Cycle();
+    ASSERT_EQ(m.out.source_id, 0u) << k;
+    ASSERT_EQ(m.out.force, Vec3::Zero());
+  }
+  EXPECT_EQ(m.state.counters.adoptions, 0u);
+  EXPECT_GT(m.state.counters.adoption_aborts, 900u);
+  // An older answer ends a trial too; a stream answering each state once is adopted.
+  Stream proxy{kProxy};
+  int cycles = 0;
+  for (; cycles < 1000 && m.out.source_id != kProxy; ++cycles) {
+    MasterCommand c = m.Make(kProxy, ++proxy.seq, Vec3(0.4, 0, 0));
+    c.answers_seq = ++state_seq;
+    m.Send(c);
+    m.Cycle();
+  }
+  EXPECT_EQ(cycles, 101);
+  Master n;
+  for (std::uint64_t k = 1; k <= 50; ++k) {
+    MasterCommand c = n.Make(kProxy, k, Vec3(0.4, 0, 0));
+    c.answers_seq = k % 10 == 0 ? k - 5 : k;  // Every tenth answers an older state.
+    n.Send(c);
+    n.Cycle();
+  }
+  EXPECT_EQ(n.state.counters.adoptions, 0u);
+  EXPECT_EQ(n.state.counters.adoption_aborts, 5u);
+}
+
 // Issue 11: one command with the proxy's own id and seq 2^64-1.
 TEST(MasterSafetyAttack, SpoofedMaximalSeqDoesNotLockTheLiveStreamOut) {
   Master m;

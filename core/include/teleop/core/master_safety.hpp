@@ -23,6 +23,9 @@ struct MasterCommand {
   std::int64_t stamp_ns = 0;     ///< Sender's time stamp, ns (same host clock as the master).
   std::uint32_t source_id = 0;   ///< Random per sending process: a restart is a new source.
   std::int64_t arrival_ns = 0;   ///< When it arrived (DDS callback), ns; measurement only.
+  /// The master state (MasterState.seq) this command answers; 0: not known (in-process callers;
+  /// master_node drops commands that answer none of its states before they get here).
+  std::uint64_t answers_seq = 0;
 };
 
 struct MasterSafetyParams {
@@ -93,6 +96,7 @@ struct MasterSafetyState {
   bool adopting = false;
   std::uint32_t candidate_id = 0;
   std::uint64_t candidate_seq = 0;
+  std::uint64_t candidate_answers = 0;  ///< answers_seq of its last command.
   std::int64_t candidate_since_ns = 0, candidate_last_ns = 0;
   // Output.
   MasterSafetyStatus status = MasterSafetyStatus::kWaitingForCommand;
