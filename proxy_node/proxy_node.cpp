@@ -115,7 +115,8 @@ ProxyNode::ProxyNode(const dds::NodeContext& context)
       [this](const SlaveState& msg) { OnSlaveState(msg); });
   fixture_reader_ = participant_->MakeReader<FixtureCommand>(
       [this](const FixtureCommand& msg) { OnFixtureCommand(msg); });
-  trajectory_reader_ = participant_->MakeReader<Trajectory>(
+  bulk_participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_proxy");
+  trajectory_reader_ = bulk_participant_->MakeReader<Trajectory>(
       [this](const Trajectory& msg) { OnTrajectory(msg); });
   // Last (nothing throws after it): a trajectory queued before it starts is built at once.
   trajectory_worker_ = std::thread([this] { BuildTrajectories(); });
@@ -131,6 +132,7 @@ ProxyNode::~ProxyNode() {
     trajectory_cv_.notify_one();
     trajectory_worker_.join();
   }
+  bulk_participant_.reset();
   fixture_reader_.reset();
   slave_reader_.reset();
   master_reader_.reset();

@@ -62,6 +62,10 @@ class ProxyNode {
   const config::TeleopConfig& config_;
   const core::ProxySupervisorParams params_;
   std::unique_ptr<dds::Participant> participant_;
+  // Trajectories (up to 24 MB) arrive on a participant of their own, so their fragments never
+  // queue in front of the master's samples (one socket and receive thread per participant): a
+  // 200,000-point trajectory on the main participant tripped the master's watchdog.
+  std::unique_ptr<dds::Participant> bulk_participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::ForceCommand>> command_writer_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::ProxyState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::MasterState>> master_reader_;
