@@ -67,7 +67,7 @@ TEST(WireCorpus, ATrajectoryWithANumberBeyondTheBoundIsRejectedNamingTheField) {
   config::TrajectoryConfig t;
   teleop_msgs::msg::Trajectory m = dds::ToMessage(t, 1);
   m.centre()[1] = 1e236;
-  EXPECT_EQ(dds::FromMessage(m, t), "trajectory.centre: expected finite numbers within +-1000000, "
+  EXPECT_EQ(dds::FromMessage(m, t), "trajectory.centre: expected finite numbers within +-1e+06, "
                                     "found 1e+236");
   m = dds::ToMessage(t, 1);
   m.points() = {0.0, 0.0, 0.0, 1.0, std::numeric_limits<double>::infinity(), 0.0};

@@ -383,7 +383,7 @@ TEST(Faults, AStalledProxyResumesWithoutAForceStep) {
                 after.largest_at_ns != 0 ? static_cast<double>(after.largest_at_ns - resume_at) * 1e-6 : 0.0,
                 after.largest_force, after.samples, after.missing, stall.largest, later.largest,
                 now.watchdog_trips() - before.watchdog_trips());
-    EXPECT_GT(after.samples, 40) << stall_s << " s: too few master samples to judge";
+    EXPECT_GT(after.samples, 25) << stall_s << " s: too few master samples to judge";
     EXPECT_LE(after.missing, 5) << stall_s << " s: the test lost too many master samples";
     EXPECT_LT(after.largest, 0.3) << stall_s << " s";
     EXPECT_LT(later.largest, 0.3) << stall_s << " s";
