@@ -32,7 +32,7 @@ void MovePair(double s_old, double s_new, bool exact, double& c, double& s) {
 }  // namespace
 
 
-ScriptedOperator::ScriptedOperator(const config::OperatorConfig& params,
+ScriptedOperator::ScriptedOperator(const OperatorParams& params,
                                    std::shared_ptr<const core::GuidanceField> path)
     : params_(params), path_(std::move(path)) {
   if (params_.type == "tracking") {
@@ -42,11 +42,11 @@ ScriptedOperator::ScriptedOperator(const config::OperatorConfig& params,
   } else if (params_.type == "zero") {
     kind_ = Kind::kZero;
   } else {
-    throw config::ConfigError("operator.type: expected one of zero, step, tracking, found '" +
-                              params_.type + "'");
+    throw core::ParameterError(
+        {"operator.type: expected one of zero, step, tracking, found '" + params_.type + "'"});
   }
   if (kind_ == Kind::kTracking && !path_) {
-    throw config::ConfigError("operator.type: 'tracking' needs a trajectory to follow");
+    throw core::ParameterError({"operator.type: 'tracking' needs a trajectory to follow"});
   }
   if (params_.tremor_direction.norm() > 0.0) {
     tremor_direction_ = params_.tremor_direction.normalized();

@@ -13,6 +13,7 @@
 #include <teleop/core/slave.hpp>
 #include <teleop/dds/settings.hpp>
 #include <teleop/sim/human_operator_params.hpp>
+#include <teleop/sim/operator_params.hpp>
 
 #include <array>
 #include <memory>
@@ -124,22 +125,8 @@ struct SlaveConfig {
   core::Vec3 initial_position = core::Vec3::Zero();  ///< m; the slave's anchor at start.
 };
 
-/// Scripted operator of the simulated master (sim/): what the hand does.
-struct OperatorConfig {
-  std::string type = "tracking";  ///< step | zero | tracking
-  core::Vec3 step_force = core::Vec3(0.4, 0.0, 0.0);  ///< step, N.
-  double step_at = 0.0;      ///< step: force zero before this time, s.
-  double release_at = -1.0;  ///< step: force zero from this time on, s (< 0: never).
-  double hand_stiffness = 50.0;  ///< tracking: spring to the intended point, N/m.
-  double hand_damping = 2.0;     ///< tracking: N s/m.
-  double lead_time = 0.05;       ///< tracking: how far ahead along the guidance the hand aims, s.
-  /// Clutch (indexing) button held during each [press, release] interval, s (MasterState bit 0).
-  std::vector<std::array<double, 2>> clutch;
-  /// A sinusoidal tremor added to the hand force: amplitude (N) along `tremor_direction`.
-  double tremor_amplitude = 0.0;
-  double tremor_frequency = 10.0;  ///< Hz.
-  core::Vec3 tremor_direction = core::Vec3::UnitX();  ///< Normalised at use.
-};
+/// Scripted operator of the simulated master: it lives with sim/ (sim/operator_params.hpp).
+using OperatorConfig = sim::OperatorParams;
 
 struct SimConfig {
   double duration = 10.0;  ///< s.

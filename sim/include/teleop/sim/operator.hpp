@@ -1,8 +1,8 @@
 #pragma once
 // Scripted operators for headless runs: the hand that pushes the simulated master.
 
-#include <teleop/config/config.hpp>
 #include <teleop/core/guidance_field.hpp>
+#include <teleop/sim/operator_params.hpp>
 
 #include <cstdint>
 #include <memory>
@@ -19,8 +19,9 @@ struct OperatorInput {
 /// follows the guidance curve at its speed profile through a spring-damper (a simple intention).
 class ScriptedOperator {
  public:
-  /// `path` is needed by `tracking` only (may be null otherwise). Throws ConfigError if missing.
-  ScriptedOperator(const config::OperatorConfig& params,
+  /// `path` is needed by `tracking` only (may be null otherwise). Throws core::ParameterError if
+  /// it is missing or the type is unknown.
+  ScriptedOperator(const OperatorParams& params,
                    std::shared_ptr<const core::GuidanceField> path);
   /// Force of the hand on the master, N, tremor included. Never allocates.
   core::Vec3 HandForce(const OperatorInput& input) noexcept;
@@ -32,7 +33,7 @@ class ScriptedOperator {
   /// Tracking on a circle: the curve's points from cos/sin pairs advanced by rotations.
   core::Vec3 TrackCircle(const OperatorInput& input, double dt) noexcept;
   enum class Kind { kZero, kStep, kTracking };
-  config::OperatorConfig params_;
+  OperatorParams params_;
   Kind kind_ = Kind::kZero;  // params_.type, parsed once (the step runs at 1 kHz).
   core::Vec3 tremor_direction_ = core::Vec3::Zero();  // Unit vector.
   bool speed_reads_point_ = false;  // The profile is v_d(x): it needs the curve's point.
