@@ -127,6 +127,14 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
                                           const GuidanceField& field, FixtureSelection selection,
                                           ProxySupervisorState& state,
                                           std::int64_t now_ns) noexcept {
+  EngineWorkspace workspace;
+  return StepProxySupervisor(params, field, selection, state, now_ns, workspace);
+}
+
+ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
+                                          const GuidanceField& field, FixtureSelection selection,
+                                          ProxySupervisorState& state, std::int64_t now_ns,
+                                          EngineWorkspace& workspace) noexcept {
   ProxySupervisorOutput output;
   const std::int64_t master_timeout_ns = ToNs(params.master_timeout);
   CombineSlaves(params, state, now_ns);
@@ -177,7 +185,7 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   state.master_arrival_ns = m.arrival_ns;
   state.master_buttons = m.buttons;
 
-  state.last_output = StepEngine(params.engine, field, selection, state.engine, input);
+  state.last_output = StepEngine(params.engine, field, selection, state.engine, input, workspace);
   ++state.steps;
   state.force_on_master =
       state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();

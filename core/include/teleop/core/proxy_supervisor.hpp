@@ -140,6 +140,12 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
                                           const GuidanceField& field, FixtureSelection selection,
                                           ProxySupervisorState& state,
                                           std::int64_t now_ns) noexcept;
+/// The same, reusing `workspace` (core::EngineWorkspace) for the engine step: identical results,
+/// without the saved work redone each step. Keep one workspace per supervisor.
+ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
+                                          const GuidanceField& field, FixtureSelection selection,
+                                          ProxySupervisorState& state, std::int64_t now_ns,
+                                          EngineWorkspace& workspace) noexcept;
 
 /// After the guidance field was replaced: global re-match, and the force step it causes is faded
 /// out by the engine over switch_ramp_time (core::OnGuidanceChanged).
