@@ -1,6 +1,7 @@
 // The fixture engine's step in nanoseconds, and the lockstep simulator's real-time factor.
 // Run: build/bench/engine_bench (Release). Goals (docs/benchmarks.md): a fixture step on an
 // analytic curve <= 200 ns; the lockstep simulator >= 5,000x real time.
+#include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
@@ -115,8 +116,10 @@ void BM_LockstepSimulator(benchmark::State& bench) {
   teleop::config::TeleopConfig config;
   config.engine.coupling.stiffness = 200.0;
   config.initial_master_position = Vec3(0.05, 0, 0);
+  teleop::sim::SimParams params = teleop::config::SimParamsFor(config);
+  params.slaves.clear();  // Master and proxy, as before the slaves joined the simulator.
   teleop::sim::LockstepSimulation simulation(
-      config, teleop::config::BuildGuidanceField(config.trajectory));
+      params, teleop::config::BuildGuidanceField(config.trajectory));
   for (auto _ : bench) {
     const teleop::sim::SimSample sample = simulation.Step();
     benchmark::DoNotOptimize(sample.coupling_force);

@@ -2,6 +2,7 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
 #include <teleop/sim/delay_sweep.hpp>
 #include <teleop/sim/section5.hpp>
@@ -71,12 +72,13 @@ void WriteTrace(const std::string& path, const std::vector<sim::SimSample>& samp
 }
 
 void RunStep(const StepOptions& options) {
-  const config::TeleopConfig base = config::LoadConfigFile(options.config);
-  config::TeleopConfig config = sim::Section5Config(
-      base, ParseSelection(options.fixture, options.speed_guidance), options.duration,
-      options.release_at);
-  config.sim.rate_hz = options.rate;
-  WriteTrace(options.csv, sim::RunSimulation(config));
+  config::TeleopConfig base = config::LoadConfigFile(options.config);
+  base.sim.rate_hz = options.rate;
+  const sim::SimParams params = sim::Section5Params(
+      config::SimParamsFor(base), ParseSelection(options.fixture, options.speed_guidance),
+      options.duration, options.release_at);
+  WriteTrace(options.csv,
+             sim::RunSimulation(params, config::BuildGuidanceField(base.trajectory)));
 }
 
 struct StepSummary {
@@ -104,6 +106,7 @@ void RunFigures(const FiguresOptions& options) {
   std::filesystem::create_directories(options.out, ec);
   if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   const config::TeleopConfig base = config::LoadConfigFile(options.config);
+  const auto field = config::BuildGuidanceField(base.trajectory);
   std::ofstream report(options.out + "/report.md");
   report << "# Section V reproduced\n\nParameters: `" << options.config
          << "` (table I). Step of " << base.op.step_force.x() << " from rest at t = 0";
@@ -113,9 +116,10 @@ void RunFigures(const FiguresOptions& options) {
             "| v_p at end |\n|---|---|---|---|---|---|---|\n";
   for (const char* fixture : {"active", "passive"}) {
     for (const char* guidance : {"off", "on"}) {
-      const config::TeleopConfig config = sim::Section5Config(
-          base, ParseSelection(fixture, guidance), options.duration, options.release_at);
-      const auto samples = sim::RunSimulation(config);
+      const sim::SimParams params =
+          sim::Section5Params(config::SimParamsFor(base), ParseSelection(fixture, guidance),
+                              options.duration, options.release_at);
+      const auto samples = sim::RunSimulation(params, field);
       WriteTrace(options.out + "/step_" + fixture + "_sg_" + guidance + ".csv", samples);
       const StepSummary s = Summarise(samples, options.release_at);
       char row[256];

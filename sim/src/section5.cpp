@@ -36,19 +36,24 @@ double ActiveRate(const core::EngineParams& params) {
       .rate_along;
 }
 
-config::TeleopConfig Section5Config(config::TeleopConfig base, core::FixtureSelection fixture,
-                                    double duration, double release_at) {
+SimParams Section5Params(SimParams base, core::FixtureSelection fixture, double duration,
+                         double release_at) {
   base.fixture = fixture;
-  base.sim.duration = duration;
+  base.duration = duration;
   base.op.type = "step";
   base.op.release_at = release_at;
   base.initial_master_position = core::Vec3::Zero();
+  base.slaves.clear();
+  base.master.adoption_ms = 0.0;
+  base.master.resume_ramp_ms = 0.0;
+  base.links = SimLinks{};
   return base;
 }
 
-std::vector<SimSample> RunSimulation(const config::TeleopConfig& config) {
-  LockstepSimulation simulation(config, config::BuildGuidanceField(config.trajectory));
-  const long steps = std::lround(config.sim.duration * config.sim.rate_hz);
+std::vector<SimSample> RunSimulation(const SimParams& params,
+                                     std::shared_ptr<const core::GuidanceField> field) {
+  LockstepSimulation simulation(params, std::move(field));
+  const long steps = std::lround(params.duration / params.period);
   std::vector<SimSample> samples;
   samples.reserve(static_cast<std::size_t>(steps) + 1);
   for (long i = 0; i <= steps; ++i) samples.push_back(simulation.Step());

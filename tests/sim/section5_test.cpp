@@ -1,5 +1,7 @@
 #include <teleop/sim/section5.hpp>
 
+#include <teleop/config/sim_params.hpp>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,8 +14,17 @@ config::TeleopConfig TableOne() {
                                 "/config/paper_table1.yaml");
 }
 
+/// The section V run of `config` (at its sim.rate_hz) in the lockstep simulator.
+std::vector<SimSample> RunSection5(const config::TeleopConfig& config,
+                                   core::FixtureSelection fixture, double duration,
+                                   double release_at) {
+  return RunSimulation(
+      Section5Params(config::SimParamsFor(config), fixture, duration, release_at),
+      config::BuildGuidanceField(config.trajectory));
+}
+
 double RelativeErrorToClosedForm(const config::TeleopConfig& config) {
-  const auto samples = RunSimulation(config);
+  const auto samples = RunSection5(config, {core::FixtureKind::kActive, true}, 20.0, -1.0);
   const double rate = ActiveRate(config.engine);
   double worst = 0.0, peak = 0.0;
   for (const auto& s : samples) {
@@ -31,8 +42,7 @@ TEST(SectionV, ActiveStepResponseConvergesToTheClosedFormOfG) {
   // which differs from the continuous G(s) by O(dt) (docs/results.md). So: first-order convergence
   // as the rate grows, and 1e-3 relative to the peak once sampling is negligible.
   for (double k_pf : {0.0, 1.0}) {
-    config::TeleopConfig config =
-        Section5Config(TableOne(), {core::FixtureKind::kActive, true}, 20.0, -1.0);
+    config::TeleopConfig config = TableOne();
     config.engine.active.velocity_gain = k_pf;
     // Table I as it stands (k_pf = 0) gives the paper's own a = k_r / (1 + b).
     EXPECT_NEAR(ActiveRate(config.engine), 0.2 / (1.35 + k_pf), 1e-15);
@@ -80,9 +90,7 @@ TEST(SectionV, ClosedFormIsTheInverseLaplaceTransformOfG) {
 }
 
 TEST(SectionV, PassiveStepResponseOvershootsThenSettles) {
-  const config::TeleopConfig config =
-      Section5Config(TableOne(), {core::FixtureKind::kPassive, false}, 120.0, -1.0);
-  const auto samples = RunSimulation(config);
+  const auto samples = RunSection5(TableOne(), {core::FixtureKind::kPassive, false}, 120.0, -1.0);
   double peak = 0.0;
   for (const auto& s : samples) peak = std::max(peak, s.master_velocity.x());
   // Steady state: f_h k_sv / (1 + k_sv b) along delta_d with k_delta = 1.
@@ -110,9 +118,7 @@ TEST(SectionV, PassiveWithSpeedGuidanceIsStableAndHoldsTheGuidedSpeed) {
   // v_d = 0 (table I): eq. 22 lowers k_S as the proxy speeds up. Steady proxy speed v* solves
   // v = k_S(v) f_h / (1 + b k_S(v)) with k_S(v) = k_sv exp(-k_p v); the master swings about it
   // on the coupling spring with a slowly decaying envelope (figure 3 "appears underdamped").
-  const config::TeleopConfig config =
-      Section5Config(TableOne(), {core::FixtureKind::kPassive, true}, 400.0, -1.0);
-  const auto samples = RunSimulation(config);
+  const auto samples = RunSection5(TableOne(), {core::FixtureKind::kPassive, true}, 400.0, -1.0);
   double low = 0.0, high = 1.0;
   for (int i = 0; i < 100; ++i) {
     const double v = 0.5 * (low + high);
@@ -133,16 +139,12 @@ TEST(SectionV, PassiveStopsWhenReleasedActiveKeepsDragging) {
   config::TeleopConfig base = TableOne();
   base.trajectory.speed.speed = 0.2;  // v_d > 0
   base.engine.active.velocity_gain = 1.0;
-  const config::TeleopConfig passive =
-      Section5Config(base, {core::FixtureKind::kPassive, true}, 200.0, 10.0);
-  const auto p = RunSimulation(passive);
+  const auto p = RunSection5(base, {core::FixtureKind::kPassive, true}, 200.0, 10.0);
   EXPECT_GT(std::abs(p[10000].master_velocity.x()), 0.05);  // moving when let go
   EXPECT_LT(std::abs(p.back().master_velocity.x()), 1e-3);
   EXPECT_LT(std::abs(p.back().proxy_velocity.x()), 1e-3);
 
-  const config::TeleopConfig active =
-      Section5Config(base, {core::FixtureKind::kActive, true}, 200.0, 10.0);
-  const auto a = RunSimulation(active);
+  const auto a = RunSection5(base, {core::FixtureKind::kActive, true}, 200.0, 10.0);
   EXPECT_GT(a.back().master_velocity.x(), 0.01);
   EXPECT_LT(a.back().master_velocity.x(), 0.2);
 }

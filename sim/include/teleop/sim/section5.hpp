@@ -1,8 +1,10 @@
 #pragma once
 // Section V of the paper: the 1-DOF step responses of the active and passive controllers.
 
-#include <teleop/config/config.hpp>
 #include <teleop/sim/lockstep.hpp>
+#include <teleop/sim/sim_params.hpp>
+
+#include <memory>
 
 #include <vector>
 
@@ -19,13 +21,15 @@ double ActiveStepVelocity(double mass, double stiffness, double rate, double for
 /// The rate a of the active fixture with speed guidance along the curve, 1/s.
 double ActiveRate(const core::EngineParams& params);
 
-/// Configuration of the section V run: the 1-DOF case as motion along x on a long straight curve
-/// with v_d = 0 (table I), a step of operator.step_force from rest, `release_at` < 0 for none.
-config::TeleopConfig Section5Config(config::TeleopConfig base, core::FixtureSelection fixture,
-                                    double duration, double release_at);
+/// Parameters of the section V run: the 1-DOF case as motion along x on a long straight curve
+/// with v_d = 0 (table I), a step of op.step_force from rest, `release_at` < 0 for none. The
+/// paper's model has no slave, and the loop is closed from t = 0: no adoption trial, no ramp.
+SimParams Section5Params(SimParams base, core::FixtureSelection fixture, double duration,
+                         double release_at);
 
-/// Runs the simulation for config.sim.duration and returns one sample per period.
-std::vector<SimSample> RunSimulation(const config::TeleopConfig& config);
+/// Runs the simulation for params.duration and returns one sample per period.
+std::vector<SimSample> RunSimulation(const SimParams& params,
+                                     std::shared_ptr<const core::GuidanceField> field);
 
 /// Figure 1: steady proxy speed per unit force (m/(N s)) of the passive fixture when the coupling
 /// force makes angle `angle` (rad) with delta_d, from the core's own proxy law.
