@@ -13,13 +13,13 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-// The proxy engine step, called through one wrapper so that a change of StepEngine's signature
-// (a workspace argument) is one line here.
+// The proxy engine step, called through one wrapper: the engine's workspace is reused every step.
 core::EngineOutput StepProxyEngine(const core::EngineParams& params,
                                    const core::GuidanceField& field,
                                    core::FixtureSelection selection, core::EngineState& state,
-                                   const core::EngineInput& input) {
-  return core::StepEngine(params, field, selection, state, input);
+                                   const core::EngineInput& input,
+                                   core::EngineWorkspace& workspace) {
+  return core::StepEngine(params, field, selection, state, input, workspace);
 }
 
 struct MasterMessage {
@@ -97,6 +97,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config,
   core::EnergyLink& proxy_link = result.proxy_link;
   core::EnergyLink& proxy_slave_link = result.proxy_slave_link;
   core::EngineState engine;
+  core::EngineWorkspace workspace;  // A restarted proxy keeps it: it only saves work.
   core::AdmittancePortState proxy_port;
   std::uint32_t proxy_source = 1;
   std::uint64_t proxy_seq = 0;
@@ -236,7 +237,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config,
         sample.slave_pc_active = slave_out.active;
       }
       const core::EngineOutput engine_out =
-          StepProxyEngine(config.engine, *field, config.fixture, engine, engine_in);
+          StepProxyEngine(config.engine, *field, config.fixture, engine, engine_in, workspace);
       if (engine_out.valid) force_on_master = engine_out.force_on_master;
       ForceMessage reply;
       reply.source = proxy_source;

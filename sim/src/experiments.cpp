@@ -49,6 +49,7 @@ Loop RunLoop(const config::TeleopConfig& device, const core::GuidanceField& fiel
   core::MasterPlantState state;
   state.position = start;
   core::EngineState engine;
+  core::EngineWorkspace workspace;  // Reused every step (identical results, less work).
   const double dt = 1.0 / device.sim.rate_hz;
   if (human) human->BeginTrial(start, dt);
   const long steps = static_cast<long>(std::ceil(max_time / dt));
@@ -59,7 +60,8 @@ Loop RunLoop(const config::TeleopConfig& device, const core::GuidanceField& fiel
     input.master_position = state.position;
     input.master_velocity = state.velocity;
     input.dt = dt;
-    const core::EngineOutput out = core::StepEngine(device.engine, field, selection, engine, input);
+    const core::EngineOutput out =
+        core::StepEngine(device.engine, field, selection, engine, input, workspace);
     const core::Vec3 hand =
         human ? human->Step(state.position, state.velocity) : core::Vec3::Zero();
     TraceRow row;
