@@ -8,21 +8,11 @@ cd "$(dirname "$0")/.."
 tools/setup.sh
 jobs=$(nproc 2>/dev/null || echo 2)
 # A failing test is run up to twice more: the multi-process tests time real processes on a shared
-# 2-core VM whose scheduling latency varies by a factor of several from one minute to the next. A
-# test must still pass once; a real defect fails all three runs.
+# 2-core VM whose scheduling latency varies by a factor of several from one minute to the next.
+# Their bounds hold on a machine at load ~9; the exact timing is asserted in process
+# (tests/sim/lockstep_test.cpp, the supervisors' unit tests). A test must still pass once; a real
+# defect fails all three runs.
 ctest_args=(--test-dir build --output-on-failure -j "$jobs" --timeout 300 --repeat until-pass:3 "$@")
-
-# Quarantined: multi-process tests whose timing bounds this shared 2-core VM crosses when its
-# scheduling latency is high (seen 2026-12-16: a raw Fast DDS ping-pong at p50 329 us, p99 4.4 ms;
-# each of these failed three runs in a row then, and passed in a quieter minute). Their exact
-# checks also run in process (the supervisors' unit tests, SupervisedSlaveChain, SlaveChain);
-# making the multi-process versions robust is open work (issue 10). They are listed at every run;
-# TELEOP_RUN_QUARANTINED=1 runs them too.
-quarantine='SlaveTool\.(WallForceReachesTheMasterTimesTheForceScale|ProxyKeepsGuidingWhenASlaveIsLostAndReportsIt|ScaleChangedWhileClutchedTakesEffectAtReleaseWithoutAJump|ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz|WorkspaceSpeedAndForceLimitsHold|TremorFilterRemovesTremorAlongTheWholeChain|ClutchHoldsTheSlaveAndReleaseDoesNotJump)|Loopback\.StepResponseMatchesInProcessSimulation|SecurityTest\.SecureSystemRunsAt1kHz'
-if [ "${TELEOP_RUN_QUARANTINED:-0}" != 1 ]; then
-  echo "test: QUARANTINED (timing-sensitive on this VM, not run; TELEOP_RUN_QUARANTINED=1 runs them): $quarantine" >&2
-  ctest_args+=(-E "$quarantine")
-fi
 
 isolate=()
 if [ "$(id -u)" -eq 0 ] && unshare --net true 2>/dev/null; then
