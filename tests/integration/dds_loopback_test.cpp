@@ -289,8 +289,10 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   // (Lockstep.StepResponse* in tests/sim/lockstep_test.cpp). Here, the effect of a machine's
   // timing: within 50 % of the travel, while a broken loop (no coupling, wrong sign) is off by
   // more than the travel itself. Measured: 0.2-0.7 % on this VM busy with builds (up to 5 % of
-  // the cycles rendering a late command), 6-13 % with two DDS loops in parallel, MEASURED at
-  // load ~9.
+  // the cycles rendering a late command), 6-13 % with two DDS loops in parallel, 14 % at load ~14
+  // (39 % of the cycles late). At load ~17 the loop went unstable (error 6x the travel): the
+  // simulated device integrates a stall of up to 0.1 s in one step with the force held, beyond
+  // the coupling's stability limit (omega dt > 2 for K_r 100 N/m, m 0.06 kg from dt ~ 50 ms).
   // Both runs are aligned at the cycle where the hand's step starts (the first one 0.5 s after the
   // loop closed); before it everything rests.
   const int n = 1500;  // 1.5 s after the loop closed, the step at 0.5 s.
