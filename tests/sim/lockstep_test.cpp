@@ -307,7 +307,8 @@ ClutchTrace RunClutch(Scene& scene, double end, double command_at, double new_sc
       c.master_travel = m.master_position.x() - master_at_press;
       // From 0.1 s after the press: the slave, moving when clutched, comes to rest at the target.
       if (m.time < c.clutched_from + 0.1) slave_at_press = s.position.x();
-      c.slave_motion_held = std::max(c.slave_motion_held, std::abs(s.position.x() - slave_at_press));
+      c.slave_motion_held =
+          std::max(c.slave_motion_held, std::abs(s.position.x() - slave_at_press));
     } else if (was_clutched && !released) {
       released = true;
       anchor_proxy = scene.sim.slave_supervisor(0).channel.anchor_proxy;
