@@ -47,7 +47,7 @@ struct SecurityRole {
 
 /// The role of a participant created under `participant_name` (Participant's node names):
 /// teleop_master, teleop_proxy, teleop_slave_<id>, teleop_cli, teleop_launch, teleop_echo,
-/// teleop_status, teleop_record, teleop_monitor, raw_ping (proxy), raw_pong (master). False for
+/// teleop_status, teleop_record, teleop_monitor, raw_ping (master), raw_pong (proxy). False for
 /// any other name.
 bool RoleForParticipant(const std::string& participant_name, SecurityRole& role);
 
@@ -69,6 +69,33 @@ struct KeystoreOptions {
 
 /// Creates the keystore `dir` (built in `dir`.partial, then renamed). Throws SecurityError.
 void CreateKeystore(const std::string& dir, const KeystoreOptions& options);
+
+/// The keystore `teleop launch` keeps for the setup on `domain` and `name_space`, which the
+/// steering and inspection commands use when given neither --secure nor --insecure:
+/// $XDG_STATE_HOME/teleop/keys/<domain>-<namespace> ('/' of the namespace written '.'; an empty
+/// namespace: .../keys/<domain>); XDG_STATE_HOME unset or relative: ~/.local/state. Throws
+/// SecurityError when neither XDG_STATE_HOME nor HOME is set.
+std::string DefaultKeystoreDir(int domain, const std::string& name_space);
+
+/// True when `dir` holds a keystore (its ca_cert.pem).
+bool IsKeystore(const std::string& dir);
+
+/// The roles whose sub-directory keystore `dir` has (master, proxy, slave_<id>, ...).
+std::vector<SecurityRole> KeystoreRoles(const std::string& dir);
+
+/// What PrepareKeystore found and did.
+struct PreparedKeystore {
+  enum class Action { kKept, kCreated, kRecreated } action = Action::kKept;
+  std::string reason;  ///< kRecreated: the roles that were missing ("no slave_3").
+};
+
+/// `teleop launch`'s keystore for a setup: creates `dir` with `options` when it is missing or
+/// empty; re-creates it (a new CA; the slave identities it had plus options.slave_ids) when it is
+/// a keystore that lacks one of the roles master, proxy, cli, launch, monitor, slave_<id> of
+/// options.slave_ids; then checks each of these roles with CheckKeystore on options.domain
+/// (required in [0, 232]). A keystore that fails the check (tampered, expired, foreign files) is
+/// reported, never replaced. Throws SecurityError naming the file.
+PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& options);
 
 /// Absolute paths of what a participant of `role` loads from keystore `dir`.
 struct RoleFiles {
