@@ -44,7 +44,10 @@ int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* wh
   const int readers = writer->MatchedReaders();
   if (readers == 0) {
     std::cerr << "teleop: no subscriber of " << what << " on " << Describe(dds_cfg)
-              << " within " << wait_s << " s: is the system running (teleop launch)?\n";
+              << " within " << wait_s << " s: is the system running (teleop launch)?"
+              << (dds_cfg.security_dir.empty() ? " (a secure system needs --secure DIR)"
+                                               : " (one launched with --insecure needs --insecure)")
+              << "\n";
     return 1;
   }
   writer->Write(msg);
@@ -168,7 +171,8 @@ int Status(const config::DdsConfig& dds_cfg, double listen_s) {
 void RegisterDdsCommands(CLI::App& app, int& exit_code) {
   // launch
   {
-    auto* cmd = app.add_subcommand("launch", "Start master, proxy and slave nodes from one YAML file");
+    auto* cmd = app.add_subcommand("launch", "Start master, proxy and slave nodes from one YAML file (DDS Security on, with the "
+                                  "keystore kept for the domain and namespace, unless --insecure)");
     auto config = std::make_shared<std::string>();
     auto options = std::make_shared<DdsOptions>();
     auto duration = std::make_shared<double>(0.0);

@@ -7,7 +7,9 @@ cd "$(dirname "$0")/.."
 tools/setup.sh
 mkdir -p out
 if [ -x build/bin/master_node ] && build/bin/teleop launch --help >/dev/null 2>&1; then
-  echo "== The distributed system: build/bin/teleop launch --duration 10 (config/demo.yaml)"
+  # Secure by default (docs/security.md): the first launch creates the keystore of the setup in
+  # ${XDG_STATE_HOME:-~/.local/state}/teleop/keys/, later ones reuse it.
+  echo "== The distributed system: build/bin/teleop launch --duration 10 (config/demo.yaml, DDS Security on)"
   build/bin/teleop launch --duration 10
 fi
 echo

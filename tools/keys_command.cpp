@@ -58,18 +58,8 @@ int RunCreate(const KeysArgs& args) {
 }
 
 int RunCheck(const std::string& dir, int domain) {
-  namespace fs = std::filesystem;
-  std::vector<dds::SecurityRole> roles;
-  std::error_code error;
-  for (const auto& entry : fs::directory_iterator(dir, error)) {
-    if (!entry.is_directory()) continue;
-    dds::SecurityRole role;
-    const std::string name = entry.path().filename().string();
-    if (dds::RoleForParticipant("teleop_" + name, role) && role.Name() == name) {
-      roles.push_back(role);
-    }
-  }
-  if (error || roles.empty()) {
+  const std::vector<dds::SecurityRole> roles = dds::KeystoreRoles(dir);
+  if (roles.empty()) {
     std::cerr << dir << ": no role directory of a keystore found (create one with `teleop keys "
                         "create DIR`)\n";
     return 2;

@@ -5,6 +5,7 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/process.hpp>
 #include <teleop/rt/signals.hpp>
@@ -122,6 +123,57 @@ struct Node {
   std::unique_ptr<rt::ChildProcess> process;
 };
 
+/// Decides the security of a launch (docs/security.md) and returns the line that says it.
+/// --insecure: off (refused when the file sets dds.security_dir: the nodes would read it); an
+/// explicit keystore (--secure DIR, dds.security_dir): used as it is, every role of the setup
+/// checked; else the keystore kept for the domain and namespace, created or re-created as needed
+/// (dds::PrepareKeystore), and `dds_cfg.security_dir` set to it.
+std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& options,
+                            config::DdsConfig& dds_cfg) {
+  if (options.insecure) {
+    if (!cfg.dds.security_dir.empty()) {
+      throw config::ConfigError("--insecure: the configuration sets dds.security_dir: '" +
+                                cfg.dds.security_dir + "', which the nodes would use; remove "
+                                "the key from the file, or launch without --insecure");
+    }
+    return "security OFF (--insecure): any participant on domain " +
+           std::to_string(dds_cfg.domain) + ", namespace '" + dds_cfg.name_space +
+           "' can read every topic and command the nodes";
+  }
+  std::vector<dds::SecurityRole> roles = {{dds::RoleKind::kMaster, 0}, {dds::RoleKind::kProxy, 0},
+                                          {dds::RoleKind::kLaunch, 0}};
+  for (const config::SlaveConfig& slave : cfg.slaves) {
+    roles.push_back({dds::RoleKind::kSlave, slave.id});
+  }
+  if (!dds_cfg.security_dir.empty()) {
+    for (const dds::SecurityRole& role : roles) {
+      dds::CheckKeystore(dds_cfg.security_dir, role, dds_cfg.domain);
+    }
+    return "security on: keystore " + dds_cfg.security_dir + " (given; every role checked)";
+  }
+  const std::string dir = dds::DefaultKeystoreDir(dds_cfg.domain, dds_cfg.name_space);
+  dds::KeystoreOptions keys;
+  keys.slave_ids.clear();
+  for (const config::SlaveConfig& slave : cfg.slaves) keys.slave_ids.push_back(slave.id);
+  keys.domain = dds_cfg.domain;
+  keys.name_space = dds_cfg.name_space;
+  dds::PreparedKeystore prepared;
+  try {
+    prepared = dds::PrepareKeystore(dir, keys);
+  } catch (const dds::SecurityError& error) {
+    throw dds::SecurityError(std::string(error.what()) + "\n(the keystore teleop launch keeps "
+                             "for this domain and namespace: remove " + dir + " and launch "
+                             "again to create a new one, or give --secure DIR or --insecure)");
+  }
+  dds_cfg.security_dir = dir;
+  using Action = dds::PreparedKeystore::Action;
+  const std::string what = prepared.action == Action::kCreated     ? "created now"
+                           : prepared.action == Action::kRecreated ? "re-created: it had " +
+                                                                         prepared.reason
+                                                                   : "found";
+  return "security on: keystore " + dir + " (" + what + ")";
+}
+
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
@@ -136,15 +188,21 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   config_path = fs::absolute(config_path);
   const config::TeleopConfig cfg = config::LoadConfigFile(config_path.string());
-  const config::DdsConfig dds_cfg = options.Resolve(cfg);
+  config::DdsConfig dds_cfg = options.Resolve(cfg, config_path.string(), false);
+  if (cfg.slaves.empty()) {
+    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
+  }
+  const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
   std::vector<std::string> args = {"--config", config_path.string(), "--domain",
                                    std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
   args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
-  const fs::path bin = rt::ExecutableDir();
-  if (cfg.slaves.empty()) {
-    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
+  if (!dds_cfg.security_dir.empty()) {
+    args.push_back("--secure");
+    args.push_back(dds_cfg.security_dir);
   }
+  const bool secure = !dds_cfg.security_dir.empty();
+  const fs::path bin = rt::ExecutableDir();
   for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
@@ -158,6 +216,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
 
   std::cerr << "teleop launch: " << config_path.string() << " (" << Describe(dds_cfg)
             << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
+  std::cerr << "teleop launch: " << security << "\n";
   std::vector<Node> children;
   // One slave_node per `slaves` entry, then the proxy, then the master.
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -210,7 +269,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     const double since = static_cast<double>(now - last_status) * 1e-9;
     if (since >= (tty ? 0.5 : 1.0)) {
       last_status = now;
-      const std::string line = monitor->StatusLine(since);
+      const std::string line = monitor->StatusLine(since) + (secure ? " | secure" : " | INSECURE");
       if (tty) {
         std::cerr << "\r\033[K" << line << std::flush;
       } else {
@@ -243,6 +302,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   const double elapsed = static_cast<double>(rt::MonotonicNs() - start) * 1e-9;
   std::cerr << monitor->Report(elapsed);
+  std::cerr << "  " << security << "\n";
   std::cerr << "  children:";
   for (const Node& child : children) {
     std::cerr << " " << child.name << " " << child.process->DescribeExit() << ";";
