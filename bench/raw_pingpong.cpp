@@ -144,12 +144,23 @@ int main(int argc, char** argv) {
   // Accepted for old scripts: UDPv4 only is the default.
   app.add_flag("--udp-only", o.dds.udp_only, "UDPv4 over loopback only (the default)")
       ->excludes("--shared-memory");
-  app.add_option("--rate-hz", o.rate_hz, "Ping rate, Hz")->check(CLI::PositiveNumber);
+  // A finite number in (min, max] (CLI11's PositiveNumber and NonNegativeNumber let NaN through).
+  auto finite = [](double min, double max, bool min_open) {
+    return CLI::Validator(
+        [=](std::string& input) -> std::string {
+          double value = 0.0;
+          const bool ok = CLI::detail::lexical_cast(input, value) && std::isfinite(value) &&
+                          (min_open ? value > min : value >= min) && value <= max;
+          return ok ? std::string() : "expected a finite number in range, found " + input;
+        },
+        "FINITE");
+  };
+  app.add_option("--rate-hz", o.rate_hz, "Ping rate, Hz")->check(finite(0.0, 10000.0, true));
   app.add_option("--cycles", o.cycles, "Measured cycles")->check(CLI::PositiveNumber);
   app.add_option("--warmup", o.warmup, "Cycles after the first answer before measuring");
   app.add_option("--drain", o.drain, "Cycles after the measured ones to collect answers");
   app.add_option("--duration", o.duration_s, "Give up after this many seconds (0: never)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite(0.0, 1e6, false));
   app.add_option("--stats-json", o.stats_json, "Ping: write the statistics here");
   CLI11_PARSE(app, argc, argv);
   o.dds.udp_only = !shared_memory;

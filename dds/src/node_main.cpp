@@ -8,6 +8,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -49,7 +50,15 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
                  "DDS Security with the keystore DIR of `teleop keys create` (sets "
                  "dds.security_dir; docs/security.md)");
   app.add_option("--duration", duration, "Stop after this many seconds (0: until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Validator(
+          [](std::string& input) -> std::string {
+            // CLI11's NonNegativeNumber lets NaN through (a node that never ends).
+            double value = 0.0;
+            const bool ok = CLI::detail::lexical_cast(input, value) && std::isfinite(value) &&
+                            value >= 0.0 && value <= 1e6;
+            return ok ? std::string() : "expected a finite number in [0, 1e+06] s, found " + input;
+          },
+          "FINITE in [0, 1e+06] s"));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
   if (options.slave_id) {
