@@ -43,6 +43,7 @@ struct RunSpec {
   bool load = false;
   int slaves = 0;
   unsigned cycles = 10000;
+  std::string keystore;  // nodes only; non-empty: every node runs with --secure keystore.
 };
 
 /// A goal of docs/benchmarks.md and the value measured.

@@ -8,12 +8,16 @@
 //  4. 1 kHz regularity: the master loop and build/bench/bare_loop, with and without a busy-loop
 //     process on the other core;
 //  5. scaling with 1, 2, 4, 8 slave_node processes on one proxy;
+//  5b. DDS Security: the round trip of 3. with every node secure vs insecure, alternating in
+//     the same run (a keystore of `teleop keys create` in DIR/raw/keys);
 //  6. heap allocations per cycle of each loop thread (build/bench/libteleop_alloc_counter.so,
 //     LD_PRELOAD) and each process's VmRSS / VmHWM.
 // Writes DIR/bench.json and DIR/bench.md; the processes' logs and raw JSON go to DIR/raw/.
 #include "bench.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
+
+#include <teleop/dds/security.hpp>
 
 #include <sys/utsname.h>
 #include <unistd.h>
@@ -127,7 +131,7 @@ int RunBench(Settings& s, const std::string& command_line) {
       for (bool udp : {false, true}) {
         const std::string t = udp ? "udp_only" : "shared_memory";
         // Alternate the order so that a drift of the machine does not favour one side.
-        RunSpec a{"nodes", udp, false, 0, s.cycles}, b{"raw", udp, false, 0, s.cycles};
+        RunSpec a{"nodes", udp, false, 0, s.cycles, ""}, b{"raw", udp, false, 0, s.cycles, ""};
         if (rep % 2 == 1) std::swap(a, b);
         for (const RunSpec& spec : {a, b}) {
           json run = RunLoop(s, spec);
@@ -161,7 +165,7 @@ int RunBench(Settings& s, const std::string& command_line) {
     std::cout << "1 kHz regularity\n";
     std::vector<json> loaded, bare, bare_loaded;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      loaded.push_back(RunLoop(s, RunSpec{"nodes", true, true, 0, s.load_cycles}));
+      loaded.push_back(RunLoop(s, RunSpec{"nodes", true, true, 0, s.load_cycles, ""}));
       bare.push_back(RunBareLoop(s, false));
       bare_loaded.push_back(RunBareLoop(s, true));
     }
@@ -212,6 +216,39 @@ int RunBench(Settings& s, const std::string& command_line) {
     }
   }
 
+  // 5b. Security: secure vs insecure round trip, UDP only, alternating.
+  if (s.Has("security")) {
+    std::cout << "round trip: secure vs insecure nodes, " << s.dds_repetitions
+              << " repetition(s)\n";
+    const fs::path keystore = s.raw / "keys";
+    dds::KeystoreOptions keys;
+    keys.domain = s.domain;
+    keys.force = true;
+    keys.valid_days = 1.0;
+    dds::CreateKeystore(keystore.string(), keys);
+    std::vector<json> secure, insecure;
+    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
+      RunSpec b{"nodes", true, false, 0, s.cycles, keystore.string()};
+      if (rep % 2 == 1) std::swap(a, b);
+      for (const RunSpec& spec : {a, b}) {
+        (spec.keystore.empty() ? insecure : secure).push_back(RunLoop(s, spec));
+      }
+    }
+    json sec;
+    sec["transport"] = "udp_only";
+    sec["secure"] = SummariseRuns(secure);
+    sec["insecure"] = SummariseRuns(insecure);
+    sec["ratio"]["p50"] = Ratio(secure, insecure, "p50");
+    sec["ratio"]["p99"] = Ratio(secure, insecure, "p99");
+    doc["security"] = sec;
+    doc["raw_runs"]["security"] = {{"secure", secure}, {"insecure", insecure}};
+    goals.push_back({"round trip secure / insecure at p50, UDP only",
+                     Num(sec, "/ratio/p50/median"), "<=", 1.3, "x"});
+    std::cout << "  secure / insecure at p50: " << Fmt(sec["ratio"]["p50"].value("median", json(nullptr)), 2)
+              << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2) << "x\n";
+  }
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -226,7 +263,7 @@ int RunBench(Settings& s, const std::string& command_line) {
       for (int n : {1, 2, 4, 8}) {
         std::vector<json> reps;
         for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-          reps.push_back(RunLoop(s, RunSpec{"nodes", true, false, n, s.scaling_cycles}));
+          reps.push_back(RunLoop(s, RunSpec{"nodes", true, false, n, s.scaling_cycles, ""}));
         }
         json summary = SummariseRuns(reps);
         p99[n] = Num(summary, "/round_trip_us/p99/median");
@@ -285,8 +322,8 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   cmd->add_flag("--quick", settings->quick, "shorter runs (under two minutes)");
   cmd->add_option("-o,--out", settings->out, "output directory (bench.json, bench.md, raw/)")->required();
   cmd->add_option("--sections", *sections,
-                  "what to run: core, roundtrip, regularity, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "scaling"}))
+                  "what to run: core, roundtrip, regularity, security, scaling (default: all)")
+      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "scaling"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions, "repetitions of each distributed run (default 1 quick, 3 full)")
       ->check(CLI::Range(1, 20));
@@ -294,7 +331,7 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity", "scaling"}
+    s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity", "security", "scaling"}
                                    : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;

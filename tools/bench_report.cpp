@@ -195,6 +195,24 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
     md << "\n";
   }
 
+  if (doc.contains("security")) {
+    const json& sec = doc["security"];
+    md << "## DDS Security: round trip secure vs insecure, UDP only (us)\n\n"
+       << "master_node + proxy_node with `--secure` (PKI-DH, Access-Permissions, AES-GCM-GMAC; "
+          "docs/security.md) and without, alternating in the same run.\n\n"
+       << "| Nodes | p50 | p90 | p99 | p99.9 | max | lost | proxy CPU/cycle (us) |\n"
+       << "|---|---|---|---|---|---|---|---|\n";
+    for (const char* who : {"insecure", "secure"}) {
+      const json& r = sec[who];
+      md << "| " << who;
+      for (const char* p : {"p50", "p90", "p99", "p999", "max"}) md << " | " << FmtSpread(r["round_trip_us"][p], 0);
+      md << " | " << FmtSpread(r["lost_samples"], 0) << " | "
+         << Fmt(json(Num(r, "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";
+    }
+    md << "| **ratio secure/insecure** | " << FmtSpread(sec["ratio"]["p50"], 2) << " | | "
+       << FmtSpread(sec["ratio"]["p99"], 2) << " | | | | |\n\n";
+  }
+
   if (doc.contains("regularity")) {
     md << "## 1 kHz regularity: wake-up lateness (us) and missed periods\n\n"
        << "| Loop | CPU load | p50 | p90 | p99 | p99.9 | max | late >= 1 period / 10k | missed periods / 10k |\n"

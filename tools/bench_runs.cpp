@@ -91,6 +91,7 @@ std::string Tag(const RunSpec& r, int counter) {
   std::string t = r.kind + (r.udp_only ? "_udp" : "_shm");
   if (r.load) t += "_load";
   if (r.slaves > 0) t += "_" + std::to_string(r.slaves) + "slaves";
+  if (!r.keystore.empty()) t += "_secure";
   return t + "_" + std::to_string(counter);
 }
 
@@ -222,7 +223,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   std::unique_ptr<Child> measurer;
   if (spec.kind == "nodes") {
     const fs::path config = WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
-    const std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
+    std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
+    if (!spec.keystore.empty()) common.insert(common.end(), {"--secure", spec.keystore});
     responders.push_back(std::make_unique<Child>(s.bin_dir + "/proxy_node", common,
                                                  s.raw / (tag + "_proxy.log"), env));
     for (int i = 1; i <= spec.slaves; ++i) {
@@ -285,6 +287,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   run["udp_only"] = spec.udp_only;
   run["load"] = spec.load;
   run["slaves"] = spec.slaves;
+  run["secure"] = !spec.keystore.empty();
   run["memory_kb"] = memory;
   if (fs::exists(stats)) {
     run["stats"] = json::parse(ReadText(stats));
