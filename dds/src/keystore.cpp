@@ -131,10 +131,34 @@ std::string TopicPatterns(TopicId id, const std::string& name_space, const std::
          TopicSuffix(id) + "</topic>\n";
 }
 
+/// One topic rule: access control on both sides, discovery and liveliness protected, payload
+/// ENCRYPT, submessages `metadata` (SIGN or NONE).
+std::string TopicRule(const std::string& expression, const char* metadata) {
+  return "        <topic_rule>\n"
+         "          <topic_expression>" + expression + "</topic_expression>\n"
+         "          <enable_discovery_protection>true</enable_discovery_protection>\n"
+         "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
+         "          <enable_read_access_control>true</enable_read_access_control>\n"
+         "          <enable_write_access_control>true</enable_write_access_control>\n"
+         "          <metadata_protection_kind>" + metadata + "</metadata_protection_kind>\n"
+         "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
+         "        </topic_rule>\n";
+}
+
 std::string GovernanceXml(int domain) {
   // Authenticated, encrypted discovery and liveliness; every topic access-controlled on both
-  // sides; payloads encrypted (AES-GCM: confidentiality and integrity) and submessages signed
-  // (GMAC: the sender is a known writer); no unauthenticated participant.
+  // sides; every payload encrypted (AES-GCM: confidentiality and integrity, the writer's key);
+  // no unauthenticated participant. Submessages signed (GMAC) on the reliable command topics,
+  // whose HEARTBEAT / GAP / ACKNACK an outsider could otherwise forge to suppress a command; not
+  // on the 1 kHz streams (best effort, DATA only): Fast DDS 2.9 derives a session key with
+  // OpenSSL 3's slow HMAC set-up for every protected part of every received sample, and a
+  // replayed stream sample is rejected by the nodes' own sequence and stamp checks
+  // (docs/security.md, "Governance"). The first matching rule applies.
+  std::string rules;
+  for (TopicId id : {TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand}) {
+    rules += TopicRule(std::string("*teleop/") + TopicSuffix(id), "SIGN");
+  }
+  rules += TopicRule("*", "NONE");
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
          "<dds xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" "
          "xsi:noNamespaceSchemaLocation=\"http://www.omg.org/spec/DDS-SECURITY/20170801/"
@@ -147,16 +171,7 @@ std::string GovernanceXml(int domain) {
          "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
          "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
          "      <rtps_protection_kind>NONE</rtps_protection_kind>\n"
-         "      <topic_access_rules>\n"
-         "        <topic_rule>\n"
-         "          <topic_expression>*</topic_expression>\n"
-         "          <enable_discovery_protection>true</enable_discovery_protection>\n"
-         "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
-         "          <enable_read_access_control>true</enable_read_access_control>\n"
-         "          <enable_write_access_control>true</enable_write_access_control>\n"
-         "          <metadata_protection_kind>SIGN</metadata_protection_kind>\n"
-         "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
-         "        </topic_rule>\n"
+         "      <topic_access_rules>\n" + rules +
          "      </topic_access_rules>\n"
          "    </domain_rule>\n"
          "  </domain_access_rules>\n"
