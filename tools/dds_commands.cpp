@@ -39,8 +39,21 @@ int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* wh
   while (writer->MatchedReaders() == 0 && rt::MonotonicNs() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  // Give the other subscribers (the proxy and the launcher's relay) time to match too.
-  if (writer->MatchedReaders() > 0) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Give the other subscribers (the proxy and the launcher's relay) time to match too: until no
+  // new one matched for 0.5 s (with DDS Security each is a handshake of its own), at most until
+  // `wait_s` after the first.
+  if (writer->MatchedReaders() > 0) {
+    const std::int64_t last = rt::MonotonicNs() + static_cast<std::int64_t>(wait_s * 1e9);
+    int seen = writer->MatchedReaders();
+    std::int64_t changed = rt::MonotonicNs();
+    while (rt::MonotonicNs() - changed < 500'000'000 && rt::MonotonicNs() < last) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (writer->MatchedReaders() != seen) {
+        seen = writer->MatchedReaders();
+        changed = rt::MonotonicNs();
+      }
+    }
+  }
   const int readers = writer->MatchedReaders();
   if (readers == 0) {
     std::cerr << "teleop: no subscriber of " << what << " on " << Describe(dds_cfg)
@@ -157,12 +170,20 @@ int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
 int Status(const config::DdsConfig& dds_cfg, double listen_s) {
   dds::Participant participant(dds_cfg, "teleop_status");
   Monitor monitor(participant);
+  // The rates are measured from the first master sample on: discovery, and with DDS Security the
+  // handshake with every node, take from tens of ms to seconds before anything arrives.
+  const std::int64_t start = rt::MonotonicNs();
+  const std::int64_t until = start + static_cast<std::int64_t>((listen_s + 10.0) * 1e9);
+  while (monitor.MasterCount() == 0 && rt::MonotonicNs() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  monitor.StatusLine(listen_s);  // Starts the measured window.
   std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(listen_s * 1000)));
   std::string line = monitor.StatusLine(listen_s);
   std::cout << Describe(dds_cfg) << ":\n" << line << "\n";
   // Nodes present = their stream arrives.
   const bool any = monitor.MasterCount() > 0;
-  std::cout << monitor.Report(listen_s);
+  std::cout << monitor.Report(static_cast<double>(rt::MonotonicNs() - start) * 1e-9);
   return any ? 0 : 1;
 }
 
@@ -297,7 +318,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto* cmd = app.add_subcommand("status", "Which nodes are present and their rates");
     auto listen = std::make_shared<double>(1.0);
     auto options = std::make_shared<DdsOptions>();
-    cmd->add_option("--listen", *listen, "Listen this many seconds")->check(Finite(0.0, 3600.0, "s", true));
+    cmd->add_option("--listen", *listen,
+                    "Listen this many seconds from the first master sample (waited for at most "
+                    "10 s more)")->check(Finite(0.0, 3600.0, "s", true));
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] { exit_code = Status(options->Resolve(), *listen); });
   }
