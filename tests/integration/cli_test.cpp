@@ -2,7 +2,8 @@
 // every floating-point option is finite and in its range (CLI11's own range checks let NaN
 // through: `teleop launch --duration nan` never ended), the message names the option, what was
 // expected and what was found; `teleop record` into a missing folder is refused before it waits
-// for a master. None of these starts a DDS participant.
+// for a master; the security options are refused where they contradict each other or name no
+// keystore. None of these starts a DDS participant.
 #include "process.hpp"
 
 #include <gtest/gtest.h>
@@ -66,6 +67,47 @@ TEST(Record, RefusesAMissingFolderBeforeItWaitsForAMaster) {
   EXPECT_NE(record.Log().find(dir), std::string::npos) << record.Log();
   EXPECT_EQ(record.Log().find("waiting for"), std::string::npos) << record.Log();
   EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+TEST(NodeCommandLine, RefusesANonFiniteDurationNamingTheOption) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+    for (const char* bad : {"nan", "inf", "-1"}) {
+      const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_node_cli.log";
+      Process p(BinDir() + "/" + node, {"--duration", bad}, log);
+      ASSERT_TRUE(p.Wait(10.0)) << node << " --duration " << bad << " started:\n" << p.Log();
+      EXPECT_EQ(p.ExitCode(), 2) << p.Log();
+      EXPECT_NE(p.Log().find("--duration: expected a finite number in [0, 1e+06] s, found " +
+                             std::string(bad)),
+                std::string::npos)
+          << p.Log();
+    }
+  }
+}
+
+/// Runs `teleop args`, expects a refusal (non-zero exit, at once) whose text holds `message`.
+void ExpectRefused(const std::vector<std::string>& args, const std::string& message) {
+  const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli_security.log";
+  Process teleop(BinDir() + "/teleop", args, log);
+  ASSERT_TRUE(teleop.Wait(10.0)) << "still running:\n" << teleop.Log();
+  EXPECT_NE(teleop.ExitCode(), 0) << teleop.Log();
+  EXPECT_NE(teleop.Log().find(message), std::string::npos) << teleop.Log();
+}
+
+TEST(SecurityOptions, AreRefusedWhereTheyContradictOrNameNoKeystore) {
+  const std::string where = "cli" + std::to_string(getpid());
+  ExpectRefused({"fixture", "active", "--secure", "/tmp", "--insecure", "--namespace", where},
+                "--secure excludes --insecure");
+  ExpectRefused({"status", "--secure", "/nonexistent/keys", "--namespace", where},
+                "expected a keystore directory of `teleop keys create`, found "
+                "'/nonexistent/keys' (not a directory)");
+  ExpectRefused({"launch", "--secure", "/nonexistent/keys", "--namespace", where},
+                "found '/nonexistent/keys' (not a directory)");
+  // A file that sets dds.security_dir: --insecure cannot switch the nodes' security off.
+  const std::string config = WriteTempFile(
+      "cli_secure_" + std::to_string(getpid()) + ".yaml",
+      "dds: {domain: 231, namespace: " + where + ", security_dir: keys}\nslaves:\n  - {id: 1}\n");
+  ExpectRefused({"launch", config, "--insecure", "--duration", "1"},
+                "--insecure: the configuration sets dds.security_dir: 'keys'");
 }
 
 }  // namespace

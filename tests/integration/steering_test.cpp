@@ -6,12 +6,18 @@
 // listener re-published the fixture command from inside Fast DDS's delivery and deadlocked:
 // "NOT acknowledged within 3 s", 0 Hz, no exit at --duration.
 //
+// The launch runs secure by default (docs/security.md): it creates the keystore of its domain
+// and namespace under $XDG_STATE_HOME (a private one per test here), and every command, the
+// inspection ones (`status`, `echo`, `record`) included, finds that keystore without being told.
+// `--insecure` runs and steers the system without DDS Security, and says so.
+//
 // The bounds are on what only processes can show (acknowledgement, exit codes, revisions, a rate
 // above 10 Hz where the loops run at 1 kHz); nothing here is timing-sensitive at the ms scale.
 #include "process.hpp"
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <gtest/gtest.h>
@@ -19,12 +25,15 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace teleop::testing {
@@ -34,9 +43,33 @@ using namespace teleop_msgs::msg;
 
 void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
-/// Latest proxy and slave states seen by the test's participant.
+namespace fs = std::filesystem;
+
+/// $XDG_STATE_HOME of this test process and of every process it starts (they inherit it): where
+/// `teleop launch` keeps its keystores, removed at the end.
+class StateHome {
+ public:
+  explicit StateHome(const std::string& tag)
+      : dir_("/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + "_state") {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    setenv("XDG_STATE_HOME", dir_.c_str(), 1);
+  }
+  ~StateHome() {
+    unsetenv("XDG_STATE_HOME");
+    fs::remove_all(dir_);
+  }
+  StateHome(const StateHome&) = delete;
+  StateHome& operator=(const StateHome&) = delete;
+
+ private:
+  std::string dir_;
+};
+
+/// Latest proxy and slave states seen by the test's participant (a monitor when secure).
 struct Latest {
-  explicit Latest(const config::DdsConfig& d) : participant(d, "teleop_steering_test") {
+  explicit Latest(const config::DdsConfig& d)
+      : participant(d, "teleop_steering_test", dds::SecurityRole{dds::RoleKind::kMonitor, 0}) {
     proxy_reader = participant.MakeReader<ProxyState>([this](const ProxyState& p) {
       std::lock_guard<std::mutex> lock(mutex);
       proxy = p;
@@ -94,6 +127,26 @@ std::vector<StatusRates> StatusLines(const std::string& log) {
   return lines;
 }
 
+/// The number of status lines of the launcher, and whether every one ends with `mode`.
+std::pair<int, bool> StatusLinesEndWith(const std::string& log, const std::string& mode) {
+  std::istringstream in(log);
+  std::string line;
+  int lines = 0;
+  bool all = true;
+  while (std::getline(in, line)) {
+    // "[12 s] master ...", not the nodes' log lines ("[09:52:37.865] [proxy_node] ...").
+    const std::size_t digits = line.find_first_not_of("0123456789", 1);
+    if (line.rfind("[", 0) != 0 || digits == 1 || digits == std::string::npos ||
+        line.compare(digits, 10, " s] master") != 0) {
+      continue;
+    }
+    ++lines;
+    all = all && line.size() >= mode.size() &&
+          line.compare(line.size() - mode.size(), mode.size(), mode) == 0;
+  }
+  return {lines, all};
+}
+
 std::string Yaml(const config::DdsConfig& d) {
   return "engine: {coupling: {stiffness: 100.0, damping: 0.35}}\n"
          "master_plant: {mass: 0.06, damping: 0.5}\n"
@@ -110,28 +163,45 @@ std::string Yaml(const config::DdsConfig& d) {
          "  - {id: 2}\n";
 }
 
+/// Runs `teleop args... --domain D --namespace NS`, expects exit 0 within 25 s; its output.
+std::string RunTool(const std::string& log_path, std::vector<std::string> args,
+                    const config::DdsConfig& d) {
+  args.insert(args.end(), {"--domain", std::to_string(d.domain), "--namespace", d.name_space});
+  Process command(BinDir() + "/teleop", args, log_path);
+  EXPECT_TRUE(command.Wait(25.0)) << args[0] << " did not end:\n" << command.Log();
+  EXPECT_EQ(command.ExitCode(), 0) << command.Log();
+  return command.Log();
+}
+
 TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonitoring) {
   CleanSharedMemory();
+  StateHome state("steer");
   config::DdsConfig d;
   d.domain = 40 + static_cast<int>(getpid() % 180);
   d.name_space = "steer" + std::to_string(getpid());
   const std::string config = WriteTempFile("steer.yaml", Yaml(d));
   const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_steer";
-  const double duration_s = 25.0;
-  Latest latest(d);
+  const double duration_s = 30.0;
+  // The default: secure, with the keystore the launch creates for its domain and namespace.
+  const std::string keystore = dds::DefaultKeystoreDir(d.domain, d.name_space);
+  ASSERT_FALSE(fs::exists(keystore));
   Process launch(BinDir() + "/teleop", {"launch", config, "--duration", std::to_string(duration_s)},
                  tag + "_launch.log");
   const std::int64_t launched = dds::MonotonicNs();
-  ASSERT_TRUE(latest.Wait([&] { return latest.proxies > 0 && latest.slaves.size() == 2; }, 10.0))
+  const std::int64_t keys_until = launched + 20'000'000'000LL;
+  while (!dds::IsKeystore(keystore) && dds::MonotonicNs() < keys_until && launch.running()) {
+    SleepS(0.05);
+  }
+  ASSERT_TRUE(dds::IsKeystore(keystore)) << launch.Log();
+  config::DdsConfig secure = d;
+  secure.security_dir = keystore;
+  Latest latest(secure);
+  ASSERT_TRUE(latest.Wait([&] { return latest.proxies > 0 && latest.slaves.size() == 2; }, 15.0))
       << launch.Log();
-  const std::vector<std::string> where = {"--domain", std::to_string(d.domain), "--namespace",
-                                          d.name_space};
   auto run = [&](const std::string& name, std::vector<std::string> args) {
-    args.insert(args.end(), where.begin(), where.end());
-    Process command(BinDir() + "/teleop", args, tag + "_" + name + ".log");
-    EXPECT_TRUE(command.Wait(25.0)) << name << " did not end:\n" << command.Log();
-    EXPECT_EQ(command.ExitCode(), 0) << command.Log();
-    EXPECT_NE(command.Log().find(", acknowledged"), std::string::npos) << command.Log();
+    const std::string log = RunTool(tag + "_" + name + ".log", std::move(args), d);
+    EXPECT_NE(log.find(", acknowledged"), std::string::npos) << log;
+    EXPECT_NE(log.find("secure (keystore " + keystore + ")"), std::string::npos) << log;
   };
 
   // 1. teleop fixture active --speed-guidance on.
@@ -175,6 +245,20 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
     EXPECT_EQ(latest.slaves[1].scale()[0], 1.0);
   }
 
+  // The inspection commands find the launch's keystore too: status, echo, record.
+  const std::string status = RunTool(tag + "_status.log", {"status", "--listen", "1"}, d);
+  EXPECT_NE(status.find("secure (keystore " + keystore + ")"), std::string::npos) << status;
+  EXPECT_NE(status.find("master/state"), std::string::npos) << status;
+  const std::string echo =
+      RunTool(tag + "_echo.log", {"echo", "proxy_state", "--count", "3", "--timeout", "10"}, d);
+  EXPECT_NE(echo.find("traj_rev"), std::string::npos) << echo;
+  const std::string demo = tag + "_demo.rec";
+  fs::remove(demo);
+  const std::string record =
+      RunTool(tag + "_record.log", {"record", demo, "--duration", "1", "--wait", "10"}, d);
+  EXPECT_TRUE(fs::exists(demo)) << record;
+  fs::remove(demo);
+
   // The launcher still monitors: status lines after the commands show every stream.
   const std::size_t lines_before = StatusLines(launch.Log()).size();
   const double left_s = duration_s - static_cast<double>(dds::MonotonicNs() - launched) * 1e-9;
@@ -198,6 +282,49 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   EXPECT_NE(launch.Log().find("fixture revision " + std::to_string(fixture_revision)),
             std::string::npos)
       << launch.Log();
+  // It said it ran secure: at the start, on every status line and in the report.
+  EXPECT_NE(launch.Log().find("teleop launch: security on: keystore " + keystore + " (created now)"),
+            std::string::npos)
+      << launch.Log();
+  const auto [secure_lines, all_secure] = StatusLinesEndWith(launch.Log(), " | secure");
+  EXPECT_GT(secure_lines, 10) << launch.Log();
+  EXPECT_TRUE(all_secure) << launch.Log();
+  EXPECT_NE(launch.Log().find("\n  security on: keystore " + keystore), std::string::npos)
+      << launch.Log();
+}
+
+TEST(Steering, AnInsecureLaunchSaysSoAndIsSteeredWithInsecure) {
+  CleanSharedMemory();
+  StateHome state("insecure");
+  config::DdsConfig d;
+  d.domain = 40 + static_cast<int>((getpid() + 7) % 180);
+  d.name_space = "insecure" + std::to_string(getpid());
+  const std::string config = WriteTempFile("insecure.yaml", Yaml(d));
+  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_insecure";
+  const double duration_s = 12.0;
+  Latest latest(d);
+  Process launch(BinDir() + "/teleop",
+                 {"launch", config, "--insecure", "--duration", std::to_string(duration_s)},
+                 tag + "_launch.log");
+  ASSERT_TRUE(latest.Wait([&] { return latest.proxies > 0 && latest.slaves.size() == 2; }, 10.0))
+      << launch.Log();
+  const std::string fixture =
+      RunTool(tag + "_fixture.log", {"fixture", "active", "--insecure"}, d);
+  EXPECT_NE(fixture.find(", insecure, acknowledged"), std::string::npos) << fixture;
+  EXPECT_TRUE(latest.Wait(
+      [&] { return latest.proxy.fixture() == dds::FixtureCode(core::FixtureKind::kActive); }, 3.0));
+  // Without --insecure, a command finds no keystore for the domain and namespace and says it
+  // joins insecure.
+  const std::string status = RunTool(tag + "_status.log", {"status", "--listen", "1"}, d);
+  EXPECT_NE(status.find("joining insecure"), std::string::npos) << status;
+  ASSERT_TRUE(launch.Wait(duration_s + 10.0)) << launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();
+  EXPECT_NE(launch.Log().find("teleop launch: security OFF (--insecure)"), std::string::npos)
+      << launch.Log();
+  const auto [insecure_lines, all_insecure] = StatusLinesEndWith(launch.Log(), " | INSECURE");
+  EXPECT_GT(insecure_lines, 5) << launch.Log();
+  EXPECT_TRUE(all_insecure) << launch.Log();
+  EXPECT_FALSE(fs::exists(dds::DefaultKeystoreDir(d.domain, d.name_space)));
 }
 
 }  // namespace
