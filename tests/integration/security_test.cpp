@@ -1,20 +1,29 @@
 // DDS Security with per-role permissions (issue "Safe on a shared network", item 6;
 // docs/security.md), with the real node binaries: a secure master + proxy + slave runs at 1 kHz;
-// a participant from a foreign CA, an unsecured participant and a valid identity without the
-// permission deliver nothing (what arrives is checked, since refused peers log nothing); a
-// tampered, expired or missing keystore file makes a node exit 2 naming the file.
+// a participant from a foreign CA, an unsecured participant, and a valid identity writing a topic
+// its permissions do not grant deliver nothing (what arrives at the nodes is checked, since
+// refused peers log nothing); a tampered, expired or missing keystore file makes a node exit 2
+// naming the file; the keystore `teleop launch` keeps for a setup is created, completed and
+// checked, never silently replaced.
 #include "process.hpp"
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -122,6 +131,7 @@ struct Watch {
   explicit Watch(dds::Participant& p, bool intruder = false) {
     master = p.MakeReader<MasterState>([this](const MasterState& m) {
       std::lock_guard<std::mutex> lock(mutex);
+      if (m.source_id() != last_master.source_id() && master_states > 0) ++master_source_changes;
       last_master = m;
       ++master_states;
     });
@@ -147,6 +157,7 @@ struct Watch {
   }
   std::mutex mutex;
   MasterState last_master;
+  std::uint64_t master_source_changes = 0;  ///< Master states from another source than before.
   std::vector<std::uint32_t> sources;
   std::atomic<std::uint64_t> master_states{0}, proxy_states{0}, slave_states{0}, commands{0};
   std::unique_ptr<dds::Reader<MasterState>> master;
@@ -179,6 +190,79 @@ ForceCommand Command(std::uint32_t source, std::uint64_t seq, const MasterState&
   c.force({0.0, 0.0, 2.0});
   return c;
 }
+
+namespace fdds = eprosima::fastdds::dds;
+
+/// A participant made with Fast DDS directly, so that its identity CA and its permissions CA can
+/// differ (the project's Participant takes both from one keystore): what an attacker holding a
+/// valid identity does when it signs itself permissions with a CA of its own. Locally its
+/// permissions verify (against its own CA), so Fast DDS lets it create any writer; the nodes
+/// verify them against the keystore's CA.
+class ForgedParticipant {
+ public:
+  /// `with_state`: also a master/state writer (besides the force_command one).
+  ForgedParticipant(const config::DdsConfig& d,
+                    const std::vector<std::pair<std::string, std::string>>& properties,
+                    bool with_state = true) {
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
+    qos.name("teleop_forged");
+    // Where the nodes listen (dds/src/participant.cpp): UDPv4 on loopback, unicast discovery.
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList = {"127.0.0.1"};
+    udp->maxInitialPeersRange = 48;
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.push_back(udp);
+    eprosima::fastrtps::rtps::Locator_t peer;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+    qos.wire_protocol().builtin.initialPeersList.push_back(peer);
+    for (const auto& [name, value] : properties) qos.properties().properties().emplace_back(name, value);
+    participant_ = factory->create_participant(d.domain, qos);
+    if (participant_ == nullptr) throw std::runtime_error("the forged participant was refused locally");
+    publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    command_ = MakeWriter(new teleop_msgs::msg::ForceCommandPubSubType(), d, dds::TopicId::kForceCommand);
+    if (with_state) {
+      state_ = MakeWriter(new teleop_msgs::msg::MasterStatePubSubType(), d, dds::TopicId::kMasterState);
+    }
+  }
+  ~ForgedParticipant() {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+  ForgedParticipant(const ForgedParticipant&) = delete;
+  ForgedParticipant& operator=(const ForgedParticipant&) = delete;
+
+  void Write(ForceCommand c) { command_->write(&c); }
+  void Write(MasterState m) {
+    if (state_ != nullptr) state_->write(&m);
+  }
+  int MatchedReaders() const {
+    int n = 0;
+    for (fdds::DataWriter* w : {command_, state_}) {
+      if (w == nullptr) continue;
+      fdds::PublicationMatchedStatus status;
+      w->get_publication_matched_status(status);
+      n += status.current_count;
+    }
+    return n;
+  }
+
+ private:
+  fdds::DataWriter* MakeWriter(fdds::TopicDataType* type, const config::DdsConfig& d, dds::TopicId id) {
+    fdds::TypeSupport support(type);
+    support.register_type(participant_);
+    fdds::Topic* topic = participant_->create_topic(dds::TopicName(d.name_space, id),
+                                                    support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::DataWriter* writer =
+        topic ? publisher_->create_datawriter(topic, dds::DefaultWriterQos(id)) : nullptr;
+    if (writer == nullptr) throw std::runtime_error("the forged writer was refused locally");
+    return writer;
+  }
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::DataWriter* command_ = nullptr;
+  fdds::DataWriter* state_ = nullptr;
+};
 
 TEST_F(SecurityTest, SecureSystemRunsAt1kHz) {
   StartSecureSystem();
@@ -274,6 +358,129 @@ TEST_F(SecurityTest, ForeignUnsecuredAndUnpermittedParticipantsDeliverNothing) {
   for (auto& n : nodes_) EXPECT_TRUE(n->running()) << n->Log();
 }
 
+TEST_F(SecurityTest, AValidIdentityWritingTopicsItHasNoPermissionForDeliversNothing) {
+  StartSecureSystem();
+  dds::Participant monitor(Secure(keys_), "teleop_test_monitor",
+                           dds::SecurityRole{dds::RoleKind::kMonitor, 0});
+  Watch watch(monitor);
+  ASSERT_TRUE(WaitCommanded(watch, 20.0)) << Logs();
+
+  // Through the project's Participant, the cli's own permissions refuse the writers locally.
+  {
+    dds::Participant cli(Secure(keys_), "teleop_cli");
+    EXPECT_THROW(cli.MakeWriter<ForceCommand>(), std::runtime_error);
+    EXPECT_THROW(cli.MakeWriter<MasterState>(), std::runtime_error);
+  }
+  // An attacker with the cli's identity (certificate and key of the keystore's CA) skips that
+  // local check: it grants itself every topic in permissions signed by a CA of its own.
+  const fs::path forged = root_ / "forged";
+  fs::create_directories(forged);
+  std::string grant = Slurp(fs::path(keys_) / "cli" / "permissions.xml");
+  const std::size_t publish = grant.find("<publish>");
+  ASSERT_NE(publish, std::string::npos) << grant;
+  const std::size_t publish_end = grant.find("</publish>", publish);
+  grant.replace(publish, publish_end - publish, "<publish><topics><topic>*</topic></topics>");
+  ASSERT_NE(grant.find("CN=cli,O=teleop"), std::string::npos) << grant;
+  dds::SignDocument((root_ / "foreign").string(), grant, (forged / "permissions.p7s").string());
+  const dds::RoleFiles real = dds::KeystoreFiles(keys_, {dds::RoleKind::kCli, 0});
+  const dds::RoleFiles other = dds::KeystoreFiles((root_ / "foreign").string(), {dds::RoleKind::kCli, 0});
+  auto uri = [](const std::string& path) { return "file://" + path; };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  std::unique_ptr<ForgedParticipant> intruder;
+  ASSERT_NO_THROW(intruder = std::make_unique<ForgedParticipant>(
+                      dds_, std::vector<std::pair<std::string, std::string>>{
+                                {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+                                {auth + "identity_ca", uri(real.ca_certificate)},
+                                {auth + "identity_certificate", uri(real.certificate)},
+                                {auth + "private_key", uri(real.private_key)},
+                                {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+                                {access + "permissions_ca", uri(other.ca_certificate)},
+                                {access + "governance", uri(other.governance)},
+                                {access + "permissions", uri((forged / "permissions.p7s").string())},
+                                {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
+                            }))
+      << "a forged grant the attacker signed itself is accepted locally";
+
+  // For 2 s it writes force commands to the master and master states to the proxy, with fresh
+  // stamps and a source id of its own.
+  const std::uint32_t kForgedSource = 0x0C0C0C0Cu;
+  const MasterState before = watch.Master();
+  std::uint64_t source_changes_before = 0;
+  {
+    std::lock_guard<std::mutex> lock(watch.mutex);
+    source_changes_before = watch.master_source_changes;
+  }
+  const std::int64_t until = dds::MonotonicNs() + 2'000'000'000LL;
+  for (std::uint64_t seq = 1; dds::MonotonicNs() < until; ++seq) {
+    const MasterState m = watch.Master();
+    intruder->Write(Command(kForgedSource, seq, m));
+    MasterState fake = m;
+    fake.source_id(kForgedSource);
+    fake.seq(seq);
+    fake.stamp_ns(dds::MonotonicNs());
+    intruder->Write(fake);
+    SleepS(0.001);
+  }
+  SleepS(0.2);
+  const MasterState after = watch.Master();
+  EXPECT_EQ(intruder->MatchedReaders(), 0);
+  EXPECT_FALSE(watch.SawSource(kForgedSource));
+  {
+    std::lock_guard<std::mutex> lock(watch.mutex);
+    EXPECT_EQ(watch.master_source_changes, source_changes_before);
+  }
+  EXPECT_NE(after.source_id(), kForgedSource);
+  // The master counted no foreign command and kept rendering the proxy's.
+  EXPECT_EQ(after.rejected_foreign(), before.rejected_foreign());
+  EXPECT_GT(after.commands_accepted(), before.commands_accepted() + 200);
+  EXPECT_EQ(after.status(), static_cast<std::uint8_t>(dds::MasterStatus::kCommanded));
+  intruder.reset();
+
+  // Control: the same hand-made participant with the proxy's genuine identity and permissions
+  // (both CAs the keystore's) is matched and its commands arrive, counted as foreign by the
+  // master. Without this, a participant that never discovered anyone would pass the above.
+  const dds::RoleFiles proxy = dds::KeystoreFiles(keys_, {dds::RoleKind::kProxy, 0});
+  auto control = std::make_unique<ForgedParticipant>(
+      dds_,
+      std::vector<std::pair<std::string, std::string>>{
+          {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+          {auth + "identity_ca", uri(proxy.ca_certificate)},
+          {auth + "identity_certificate", uri(proxy.certificate)},
+          {auth + "private_key", uri(proxy.private_key)},
+          {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+          {access + "permissions_ca", uri(proxy.ca_certificate)},
+          {access + "governance", uri(proxy.governance)},
+          {access + "permissions", uri(proxy.permissions)},
+          {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
+      },
+      false);
+  const std::int64_t match_until = dds::MonotonicNs() + 10'000'000'000LL;
+  while (control->MatchedReaders() < 2 && dds::MonotonicNs() < match_until) SleepS(0.01);
+  EXPECT_GE(control->MatchedReaders(), 2);  // The master and the monitor.
+  const std::uint32_t kControlSource = 0x0D0D0D0Du;
+  const std::int64_t control_until = dds::MonotonicNs() + 1'000'000'000LL;
+  for (std::uint64_t seq = 1; dds::MonotonicNs() < control_until; ++seq) {
+    control->Write(Command(kControlSource, seq, watch.Master()));
+    SleepS(0.001);
+  }
+  SleepS(0.2);
+  EXPECT_TRUE(watch.SawSource(kControlSource));
+  EXPECT_GT(watch.Master().rejected_foreign(), after.rejected_foreign()) << Logs();
+  for (auto& n : nodes_) EXPECT_TRUE(n->running()) << n->Log();
+}
+
+TEST_F(SecurityTest, TamperedGovernanceRefusesToStart) {
+  const fs::path file = fs::path(keys_) / "governance.p7s";
+  std::string text = Slurp(file);
+  const std::string from = "<allow_unauthenticated_participants>false";
+  const std::size_t at = text.find(from);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, from.size(), "<allow_unauthenticated_participants>true ");
+  std::ofstream(file, std::ios::trunc) << text;
+  ExpectRefused("proxy_node", keys_, file.string(), "signature does not verify");
+}
+
 TEST_F(SecurityTest, TamperedPermissionsRefuseToStart) {
   const fs::path file = fs::path(keys_) / "master" / "permissions.p7s";
   std::string text = Slurp(file);
@@ -350,6 +557,123 @@ TEST_F(SecurityTest, KeysCreateRefusesAnExistingDirectoryUnlessForced) {
   EXPECT_EQ(bad.ExitCode(), 2);
   EXPECT_NE(bad.Log().find("--days: expected a number of days in (0, 36500], found 0"),
             std::string::npos) << bad.Log();
+}
+
+// ---- the keystore `teleop launch` keeps for a setup --------------------------------------------
+
+TEST(DefaultKeystore, LivesUnderXdgStateHomeByDomainAndNamespace) {
+  const char* saved = std::getenv("XDG_STATE_HOME");
+  const std::string restore = saved ? saved : "";
+  setenv("XDG_STATE_HOME", "/tmp/state", 1);
+  EXPECT_EQ(dds::DefaultKeystoreDir(7, "lab/arm1"), "/tmp/state/teleop/keys/7-lab.arm1");
+  EXPECT_EQ(dds::DefaultKeystoreDir(0, ""), "/tmp/state/teleop/keys/0");
+  setenv("XDG_STATE_HOME", "relative/ignored", 1);  // The XDG rule: only an absolute path.
+  const std::string home = std::getenv("HOME") ? std::getenv("HOME") : "";
+  if (!home.empty()) {
+    EXPECT_EQ(dds::DefaultKeystoreDir(3, "x"),
+              (fs::path(home) / ".local/state/teleop/keys/3-x").lexically_normal().string());
+  }
+  if (saved) {
+    setenv("XDG_STATE_HOME", restore.c_str(), 1);
+  } else {
+    unsetenv("XDG_STATE_HOME");
+  }
+}
+
+TEST(DefaultKeystore, IsCreatedThenKeptThenCompletedWhenASlaveIsAdded) {
+  const fs::path root = fs::path("/tmp") / ("teleop_prepare_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const std::string dir = (root / "keys").string();
+  dds::KeystoreOptions options;
+  options.slave_ids = {1, 2};
+  options.domain = 12;
+  options.name_space = "lab";
+  using Action = dds::PreparedKeystore::Action;
+  EXPECT_EQ(dds::PrepareKeystore(dir, options).action, Action::kCreated);
+  const std::string ca = Slurp(fs::path(dir) / "ca_cert.pem");
+  // The permissions are those of this setup only: its domain and its namespace.
+  const std::string grant = Slurp(fs::path(dir) / "master" / "permissions.xml");
+  EXPECT_NE(grant.find("<id>12</id>"), std::string::npos) << grant;
+  EXPECT_NE(grant.find("<topic>rt/lab/teleop/master/state</topic>"), std::string::npos) << grant;
+  EXPECT_EQ(grant.find("rt/*/teleop"), std::string::npos) << grant;
+
+  EXPECT_EQ(dds::PrepareKeystore(dir, options).action, Action::kKept);
+  EXPECT_EQ(Slurp(fs::path(dir) / "ca_cert.pem"), ca);
+
+  options.slave_ids = {3};
+  const dds::PreparedKeystore again = dds::PrepareKeystore(dir, options);
+  EXPECT_EQ(again.action, Action::kRecreated);
+  EXPECT_EQ(again.reason, "no slave_3");
+  EXPECT_NE(Slurp(fs::path(dir) / "ca_cert.pem"), ca);
+  for (const char* role : {"slave_1", "slave_2", "slave_3"}) {  // The slaves it had are kept.
+    EXPECT_TRUE(fs::exists(fs::path(dir) / role / "permissions.p7s")) << role;
+  }
+  fs::remove_all(root);
+}
+
+TEST(DefaultKeystore, ATamperedOrForeignDirectoryIsReportedNeverReplaced) {
+  const fs::path root = fs::path("/tmp") / ("teleop_prepare_bad_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const std::string dir = (root / "keys").string();
+  dds::KeystoreOptions options;
+  options.domain = 5;
+  dds::PrepareKeystore(dir, options);
+  const fs::path file = fs::path(dir) / "proxy" / "permissions.p7s";
+  std::string text = Slurp(file);
+  const std::size_t at = text.find("force_command");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 5, "FORCE");
+  std::ofstream(file, std::ios::trunc) << text;
+  const std::string ca = Slurp(fs::path(dir) / "ca_cert.pem");
+  try {
+    dds::PrepareKeystore(dir, options);
+    ADD_FAILURE() << "a tampered keystore was accepted";
+  } catch (const dds::SecurityError& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string() + ": signature does not verify"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_EQ(Slurp(fs::path(dir) / "ca_cert.pem"), ca);
+  EXPECT_NE(Slurp(file).find("FORCE"), std::string::npos);
+
+  const fs::path other = root / "other";
+  fs::create_directories(other);
+  std::ofstream(other / "notes.txt") << "x";
+  EXPECT_THROW(dds::PrepareKeystore(other.string(), options), dds::SecurityError);
+  EXPECT_TRUE(fs::exists(other / "notes.txt"));
+  fs::remove_all(root);
+}
+
+TEST(DefaultKeystore, ALaunchRefusesItsTamperedKeystoreNamingTheFile) {
+  const fs::path root = fs::path("/tmp") / ("teleop_launch_bad_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  setenv("XDG_STATE_HOME", root.c_str(), 1);
+  const int domain = 30 + static_cast<int>(getpid() % 190);
+  const std::string name_space = "bad" + std::to_string(getpid());
+  const std::string dir = dds::DefaultKeystoreDir(domain, name_space);
+  dds::KeystoreOptions options;
+  options.domain = domain;
+  options.name_space = name_space;
+  dds::PrepareKeystore(dir, options);
+  const fs::path file = fs::path(dir) / "master" / "permissions.p7s";
+  std::string text = Slurp(file);
+  text.replace(text.find("master/state"), 6, "MASTER");
+  std::ofstream(file, std::ios::trunc) << text;
+  const std::string config = WriteTempFile(
+      "launch_bad_" + std::to_string(getpid()) + ".yaml",
+      "dds: {domain: " + std::to_string(domain) + ", namespace: " + name_space + "}\n"
+      "slaves:\n  - {id: 1}\n");
+  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "5"},
+                 (root / "launch.log").string());
+  ASSERT_TRUE(launch.Wait(20.0)) << launch.Log();
+  EXPECT_NE(launch.ExitCode(), 0) << launch.Log();
+  EXPECT_NE(launch.Log().find(file.string() + ": signature does not verify"), std::string::npos)
+      << launch.Log();
+  EXPECT_NE(launch.Log().find("remove " + dir), std::string::npos) << launch.Log();
+  EXPECT_EQ(launch.Log().find("slave_node"), std::string::npos) << "nodes were started\n"
+                                                               << launch.Log();
+  unsetenv("XDG_STATE_HOME");
+  fs::remove_all(root);
 }
 
 }  // namespace
