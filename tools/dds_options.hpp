@@ -90,6 +90,9 @@ struct DdsOptions {
     }
     return dds;
   }
+  /// The same for settings not read from a file (a relative dds.security_dir: from the working
+  /// directory).
+  config::DdsConfig Resolve(const config::TeleopConfig& base) const { return Resolve(base, ""); }
   config::DdsConfig Resolve() const {
     return Resolve(config_path.empty() ? config::TeleopConfig{}
                                        : config::LoadConfigFile(config_path),
