@@ -106,4 +106,36 @@ std::string FromMessage(const teleop_msgs::msg::FixtureCommand& m,
   return "";
 }
 
+namespace {
+template <typename Msg>
+core::EnergyPacket PacketOf(const Msg& m) noexcept {
+  core::EnergyPacket p;
+  p.epoch = m.energy_epoch();
+  p.ack_epoch = m.energy_ack_epoch();
+  p.energy_in = m.energy_in();
+  p.energy_out = m.energy_out();
+  return p;
+}
+template <typename Msg>
+void SetPacket(const core::EnergyPacket& p, Msg& m) noexcept {
+  m.energy_epoch(p.epoch);
+  m.energy_ack_epoch(p.ack_epoch);
+  m.energy_in(p.energy_in);
+  m.energy_out(p.energy_out);
+}
+}  // namespace
+
+core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::MasterState& m) noexcept {
+  return PacketOf(m);
+}
+core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::ForceCommand& m) noexcept {
+  return PacketOf(m);
+}
+void FromEnergyPacket(const core::EnergyPacket& p, teleop_msgs::msg::MasterState& m) noexcept {
+  SetPacket(p, m);
+}
+void FromEnergyPacket(const core::EnergyPacket& p, teleop_msgs::msg::ForceCommand& m) noexcept {
+  SetPacket(p, m);
+}
+
 }  // namespace teleop::dds

@@ -2,6 +2,7 @@
 // Conversions between messages and core/config types: the only place where both meet.
 
 #include <teleop/config/config.hpp>
+#include <teleop/core/passivity.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <array>
@@ -37,5 +38,13 @@ teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selecti
 /// untouched then.
 std::string FromMessage(const teleop_msgs::msg::FixtureCommand& msg,
                         core::FixtureSelection& selection);
+
+/// Energy packet (time-domain passivity, docs/passivity.md) of a message -> core. Copied as is:
+/// core::ReceivePacket rejects and counts non-finite, negative and decreasing energies.
+core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::MasterState& msg) noexcept;
+core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::ForceCommand& msg) noexcept;
+/// core -> the message's energy fields.
+void FromEnergyPacket(const core::EnergyPacket& packet, teleop_msgs::msg::MasterState& msg) noexcept;
+void FromEnergyPacket(const core::EnergyPacket& packet, teleop_msgs::msg::ForceCommand& msg) noexcept;
 
 }  // namespace teleop::dds
