@@ -22,6 +22,40 @@ ProblemList PassivityParams::Validate() const {
   return p;
 }
 
+ProblemList InstabilityMonitorParams::Validate() const {
+  ProblemList p;
+  p.Require(std::isfinite(window) && window > 0.0 && window <= 60.0, "window",
+            "a time in (0, 60] s", window);
+  p.Require(std::isfinite(max_dissipation_rate) && max_dissipation_rate > 0.0,
+            "max_dissipation_rate", "a power > 0 W", max_dissipation_rate);
+  p.Require(std::isfinite(max_duty) && max_duty > 0.0 && max_duty <= 1.0, "max_duty",
+            "a share in (0, 1]", max_duty);
+  return p;
+}
+
+ProblemList ChannelPassivityParams::Validate() const {
+  ProblemList p = controller.Validate();
+  p.Append("alarm", alarm.Validate());
+  return p;
+}
+
+bool StepInstabilityMonitor(const InstabilityMonitorParams& params, InstabilityMonitorState& state,
+                            double dissipated, bool active, double dt) noexcept {
+  if (!std::isfinite(dt) || dt <= 0.0 || !std::isfinite(dissipated)) return state.alarm;
+  const double a = std::min(1.0, dt / params.window);
+  state.dissipation_rate += a * (std::max(0.0, dissipated) / dt - state.dissipation_rate);
+  state.duty += a * ((active ? 1.0 : 0.0) - state.duty);
+  if (!state.alarm && (state.dissipation_rate > params.max_dissipation_rate ||
+                       state.duty > params.max_duty)) {
+    state.alarm = true;
+    ++state.alarms;
+  } else if (state.alarm && state.dissipation_rate < 0.5 * params.max_dissipation_rate &&
+             state.duty < 0.5 * params.max_duty) {
+    state.alarm = false;
+  }
+  return state.alarm;
+}
+
 ProblemList GuidanceTankParams::Validate() const {
   ProblemList p;
   p.Require(std::isfinite(capacity) && capacity > 0.0, "capacity", "an energy > 0 J", capacity);
@@ -275,6 +309,49 @@ double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& sta
   const double authority = std::clamp(state.level / params.reserve, 0.0, 1.0);
   if (authority <= 0.0) ++state.empty_steps;
   return authority;
+}
+
+// ---- Master side ------------------------------------------------------------------------------
+
+MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
+                                          MasterPassivityState& state,
+                                          const MasterPassivityInput& input) noexcept {
+  MasterPassivityOutput out;
+  if (input.source_id != state.peer_source) {
+    // Another proxy commands the device: nothing it sent before counts, nothing of the old one.
+    state.peer_source = input.source_id;
+    if (input.source_id != 0) StartEpoch(state.link);
+  }
+  if (state.peer_source != 0 && input.packets != nullptr) {
+    for (std::size_t i = 0; i < input.packet_count; ++i) {
+      if (input.packets[i].source_id == state.peer_source) {
+        ReceivePacket(state.link, input.packets[i].packet);
+      }
+    }
+  }
+  ImpedancePortInput port_in;
+  port_in.force = input.force;
+  port_in.velocity = input.velocity;
+  port_in.dt = input.dt;
+  port_in.force_limit = input.force_limit;
+  // What the step would output beyond the budget: the controller's work when it is on, what it
+  // would have to dissipate (the channel being active) when it is off.
+  const double would_output = input.dt * input.force.dot(input.velocity);
+  const double needed =
+      std::isfinite(would_output)
+          ? std::clamp(would_output - std::max(0.0, Budget(state.link)), 0.0,
+                       std::max(0.0, would_output))
+          : 0.0;
+  out.port = StepImpedancePort(params.controller, state.link, port_in);
+  ++state.steps;
+  if (out.port.active) ++state.active_steps;
+  const double dissipated = std::max(0.0, out.port.dissipated);
+  state.dissipated += dissipated;
+  const bool on = params.controller.enabled;
+  out.alarm = StepInstabilityMonitor(params.alarm, state.monitor, on ? dissipated : needed,
+                                     on ? out.port.active : needed > 0.0, input.dt);
+  out.packet = MakePacket(state.link);
+  return out;
 }
 
 }  // namespace teleop::core

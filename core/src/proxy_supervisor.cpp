@@ -1,5 +1,6 @@
 #include <teleop/core/proxy_supervisor.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace teleop::core {
@@ -18,6 +19,7 @@ ProblemList ProxySupervisorParams::Validate() const {
                    slave_timeout);
   problems.Require(std::isfinite(nominal_dt) && nominal_dt > 0.0 && nominal_dt <= 1.0,
                    "nominal_dt", "a time in (0, 1] s", nominal_dt);
+  problems.Append("passivity", passivity.Validate());
   return problems;
 }
 
@@ -62,6 +64,7 @@ bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sa
     return false;
   }
   if (state.pending) ++state.master_backlog_dropped;  // Newest only: stale samples not replayed.
+  ReceivePacket(state.energy, sample.energy);
   state.pending_sample = sample;
   state.pending = true;
   return true;
@@ -159,6 +162,9 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   input.external_force = state.slave_force;
   if (reinitialise) {
     ResetEngine(state.engine, m.position, selection);
+    ResetAdmittancePort(state.port, m.position);
+    StartEpoch(state.energy);  // No budget of the channel before this re-initialisation.
+    state.port_force.setZero();
     ++state.master_resets;
     state.tracking = ProxyTracking::kTracking;
     if (m.source_id == state.second_master_source) {
@@ -177,10 +183,44 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   state.master_arrival_ns = m.arrival_ns;
   state.master_buttons = m.buttons;
 
+  // The proxy's side of the channel: x_r follows x_md as far as the budget pays.
+  const Vec3 copy_before = state.port.position;
+  const Vec3 target_before = state.port.target;
+  AdmittancePortInput port_in;
+  port_in.target = m.position;
+  port_in.port_force = state.port_force;
+  port_in.dt = input.dt;
+  // Off: what the step would output beyond the budget (the monitor reports an active channel).
+  const double would_cost = -state.port_force.dot(m.position - target_before);
+  const double needed = std::isfinite(would_cost)
+                            ? std::max(0.0, would_cost - std::max(0.0, Budget(state.energy)))
+                            : 0.0;
+  state.port_output = StepAdmittancePort(params.passivity.controller, state.energy, state.port,
+                                         port_in);
+  const AdmittancePortOutput& port = state.port_output;
+  double withheld = 0.0;
+  if (port.valid) {
+    const Vec3 taken = port.position - copy_before;
+    withheld = std::max(0.0, state.port_force.dot(taken - (m.position - target_before)));
+    input.master_position = port.position;
+    if ((port.active || port.drift_step > 0.0) && input.dt > 0.0) {
+      input.master_velocity = taken / input.dt;  // The copy's own motion.
+    }
+  }
+  state.withheld_energy += withheld;
+  const bool on = params.passivity.controller.enabled;
+  StepInstabilityMonitor(params.passivity.alarm, state.monitor, on ? withheld : needed,
+                         on ? port.active : needed > 0.0, input.dt);
+
   state.last_output = StepEngine(params.engine, field, selection, state.engine, input);
   ++state.steps;
-  state.force_on_master =
-      state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();
+  state.port_force = state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();
+  // The coupling force at x_md: the operator feels the drift (core/passivity.hpp).
+  state.force_on_master = state.port_force;
+  if (state.last_output.valid && port.valid) {
+    state.force_on_master -= params.engine.coupling.stiffness * port.offset;
+  }
+  output.energy = MakePacket(state.energy);
   output.command = true;
   output.force_on_master = state.force_on_master;
   output.master_seq = m.seq;

@@ -29,6 +29,7 @@
 
 #include <teleop/core/types.hpp>
 
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -56,6 +57,29 @@ struct PassivityParams {
   double max_drift_speed = 0.02;
   ProblemList Validate() const;
 };
+
+/// The instability monitor of a port (issue 13): the controller's dissipated power and the share
+/// of cycles it acts, both averaged by a first-order filter of time constant `window`. The alarm
+/// rises when either exceeds its limit and falls when both are below half of it: the channel
+/// would be active (unstable) without the controller, e.g. a stiff contact behind a long delay.
+struct InstabilityMonitorParams {
+  double window = 0.5;                ///< s.
+  double max_dissipation_rate = 0.5;  ///< W.
+  double max_duty = 0.5;              ///< Share of cycles, (0, 1].
+  ProblemList Validate() const;
+};
+
+struct InstabilityMonitorState {
+  double dissipation_rate = 0.0;  ///< W, averaged.
+  double duty = 0.0;              ///< Share of cycles with the controller active, averaged.
+  bool alarm = false;
+  std::uint32_t alarms = 0;       ///< Times raised.
+};
+
+/// Books one cycle of `dt` s in which the controller dissipated `dissipated` J (>= 0) and acted
+/// (`active`); returns the alarm. Non-finite or non-positive dt: nothing booked.
+bool StepInstabilityMonitor(const InstabilityMonitorParams& params, InstabilityMonitorState& state,
+                            double dissipated, bool active, double dt) noexcept;
 
 /// What each side sends with its data, each direction (the message fields of issue 13).
 struct EnergyPacket {
@@ -221,5 +245,56 @@ struct GuidanceTankState {
 /// force (k_pf, f_dir) by it. Non-finite work: authority 0, nothing booked.
 double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& state, double work,
                         double dt) noexcept;
+
+// ---- The master's side of the master-proxy channel, one cycle ------------------------------
+
+/// An energy packet with the command source that sent it.
+struct SourcedPacket {
+  std::uint32_t source_id = 0;
+  EnergyPacket packet;
+};
+
+/// Everything of one side of a channel (config section `passivity`, `passivity.alarm`).
+struct ChannelPassivityParams {
+  PassivityParams controller;
+  InstabilityMonitorParams alarm;
+  ProblemList Validate() const;
+};
+
+struct MasterPassivityState {
+  EnergyLink link;
+  std::uint32_t peer_source = 0;  ///< The command source whose packets are credited (0: none).
+  InstabilityMonitorState monitor;
+  double dissipated = 0.0;        ///< J taken out by the controller since start.
+  std::uint64_t steps = 0, active_steps = 0;
+};
+
+struct MasterPassivityInput {
+  /// The packets of the commands taken this cycle, any source, in arrival order.
+  const SourcedPacket* packets = nullptr;
+  std::size_t packet_count = 0;
+  /// The source MasterSafety renders this cycle (0: none): only its packets are credited, and a
+  /// change of source starts a new epoch (no budget of the old proxy carried over).
+  std::uint32_t source_id = 0;
+  Vec3 force = Vec3::Zero();     ///< MasterSafety's force (watchdog fade and limit applied), N.
+  Vec3 velocity = Vec3::Zero();  ///< v_m, m/s.
+  double dt = 0.001;             ///< Period, s.
+  double force_limit = std::numeric_limits<double>::infinity();  ///< N.
+};
+
+struct MasterPassivityOutput {
+  ImpedancePortOutput port;  ///< port.force: render this (zero when !port.valid).
+  EnergyPacket packet;       ///< Send with this cycle's MasterState.
+  bool alarm = false;
+};
+
+/// One master cycle, after StepMasterSafety: credit the adopted source's packets, then the
+/// impedance port (StepImpedancePort: alpha_M = -W_M/(T v^2) bounded by max_damping, the debt
+/// kept), then the monitor. The node renders output.port.force and sends output.packet. With the
+/// controller disabled the monitor books what it would have had to dissipate (the energy output
+/// beyond the budget), so the alarm also reports an active channel in observer-only runs.
+MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
+                                          MasterPassivityState& state,
+                                          const MasterPassivityInput& input) noexcept;
 
 }  // namespace teleop::core

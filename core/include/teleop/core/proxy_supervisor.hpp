@@ -11,6 +11,7 @@
 // replayed).
 
 #include <teleop/core/engine.hpp>
+#include <teleop/core/passivity.hpp>
 
 #include <array>
 #include <cstdint>
@@ -29,6 +30,7 @@ struct ProxyMasterSample {
   std::uint32_t source_id = 0;   ///< Random per master process.
   std::uint32_t buttons = 0;     ///< Bit 0: clutch.
   std::int64_t arrival_ns = 0;   ///< When the proxy took it, ns (same clock).
+  EnergyPacket energy;           ///< The master's energy packet (time-domain passivity).
 };
 
 /// One slave sample as the proxy received it.
@@ -49,6 +51,9 @@ struct ProxySupervisorParams {
   double slave_timeout = 0.05;
   /// dt of the first step after a (re)initialisation: the master's nominal period, s.
   double nominal_dt = 0.001;
+  /// The proxy's side of the master-proxy channel (docs/passivity.md): the admittance-type
+  /// controller between the master's position and the engine, and its instability monitor.
+  ChannelPassivityParams passivity;
   ProblemList Validate() const;
 };
 
@@ -94,9 +99,18 @@ struct ProxySupervisorState {
   std::uint8_t slaves_active = 0;   ///< Heard within slave_timeout.
   std::uint8_t slaves_lost = 0;     ///< Heard before, silent longer.
 
+  // Time-domain passivity of the master channel (docs/passivity.md).
+  EnergyLink energy;                  ///< The proxy's port: its energies, the master's received.
+  AdmittancePortState port;           ///< x_r, the controlled copy of the master's position.
+  AdmittancePortOutput port_output;   ///< Of the last step.
+  Vec3 port_force = Vec3::Zero();     ///< f_cm of the last step (the force on x_r), N.
+  InstabilityMonitorState monitor;
+  double withheld_energy = 0.0;       ///< J of master steps not passed on, since start.
+
   // Last step, for reports between steps.
   EngineOutput last_output;
-  Vec3 force_on_master = Vec3::Zero();  ///< Last force commanded, N; zero once the master is lost.
+  /// Last force commanded, N (f_cm - K_r (x_md - x_r): the drift is felt); zero once lost.
+  Vec3 force_on_master = Vec3::Zero();
 
   // Counters since start.
   std::uint64_t steps = 0;
@@ -116,13 +130,15 @@ struct ProxySupervisorOutput {
   Vec3 force_on_master = Vec3::Zero();  ///< f_cm, N.
   std::uint64_t master_seq = 0;         ///< The sample answered.
   std::int64_t master_stamp_ns = 0;
+  EnergyPacket energy;         ///< The proxy's energy packet: send with the command.
   bool reinitialised = false;  ///< This step re-initialised the proxy at the master.
   bool master_lost = false;    ///< The followed master was declared lost in this step.
 };
 
 /// Classifies one master sample: rejected (non-finite), ignored (another source while the
 /// followed master is tracked; a repeated or older seq of it), or kept as the cycle's newest
-/// (a sample it supersedes counts as backlog dropped). Returns true if kept.
+/// (a sample it supersedes counts as backlog dropped). Returns true if kept; the energy packet of
+/// a kept sample is credited (core::ReceivePacket: the largest energies kept, bad ones counted).
 bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept;
 
 /// Enters one slave sample into the table: rejected if its force is non-finite, if the table is
@@ -136,6 +152,9 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
 /// from a newly adopted source, or follows a gap > master_timeout (a stall); dt is the stamp
 /// difference (clamped once, by the engine's max_step). Without a pending sample: declares the
 /// master lost after master_timeout (force zero, no command).
+/// Passivity: the master's position goes through the admittance port (StepAdmittancePort: the
+/// step along f_cm shrunk when the budget is spent, drift compensated from surplus) before the
+/// engine; a re-initialisation resets the port at the master and starts a new energy epoch.
 ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
                                           const GuidanceField& field, FixtureSelection selection,
                                           ProxySupervisorState& state,
