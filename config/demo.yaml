@@ -47,7 +47,7 @@ master:
   watchdog_ms: 20.0
   fade_ms: 10.0
   force_limit: 3.3
-  stale_ms: 50.0
+  stale_ms: 1000.0
   device: simulated
 proxy:
   master_timeout_ms: 50.0

@@ -26,7 +26,7 @@ operator:
   step_force: [0.4, 0.0, 0.0]   # N, toward the wall.
   release_at: 5.0               # s.
 dds: {domain: 0, namespace: "", udp_only: true}
-master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, stale_ms: 50.0}
+master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, stale_ms: 1000.0}
 proxy:
   master_timeout_ms: 50.0
   slave_timeout_ms: 50.0       # A silent slave's force leaves the sum after this long.

@@ -225,6 +225,7 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   // 1. The core's own rules (their messages name the paper's symbols).
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());
+  AppendCore(problems, "passivity", c.passivity.Validate());
   AppendCore(problems, "human_operator", c.human_operator.Problems());
   AppendCore(problems, "trajectory.guidance", c.trajectory.guidance.Validate());
   AppendCore(problems, "trajectory.demonstration", c.trajectory.demonstration.Validate());

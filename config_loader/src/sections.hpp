@@ -201,7 +201,9 @@ inline const Table<MasterNodeConfig>& MasterTable() {
       {"force_limit", &MasterNodeConfig::force_limit, "N", Above(0.0),
        "Largest force norm rendered (PHANToM Omni peak ~3.3 N)."},
       {"stale_ms", &MasterNodeConfig::stale_ms, "ms", LeftOpen(0.0, kMaxTimeMs),
-       "A command stamped older than this is rejected."},
+       "A command stamped older than this is rejected: a deployment choice, above the largest "
+       "one-way delay of the network (time-domain passivity keeps the loop stable at any "
+       "delay; docs/passivity.md). The default does not open the loop at 200 ms one-way."},
       {"adoption_ms", &MasterNodeConfig::adoption_ms, "ms", Closed(0.0, kMaxTimeMs),
        "A new command source must stream consistently (fresh, in order, finite) this long "
        "before it commands the device (docs/safety.md)."},
@@ -405,6 +407,49 @@ inline const Table<HumanOperatorParams>& HumanOperatorTable() {
   return t;
 }
 
+// ---- passivity (core/include/teleop/core/passivity.hpp, docs/passivity.md) ---------------------
+
+inline const Table<core::PassivityParams>& PassivityTable() {
+  using P = core::PassivityParams;
+  static const Table<P> t = {
+      {"enabled", &P::enabled, "", AnyFinite(),
+       "Time-domain passivity controllers on the master-proxy channel. false: observers only "
+       "(energies, budgets and alarms still reported), for experiments."},
+      {"max_damping", &P::max_damping, "N s/m", AtLeast(0.0),
+       "alpha_max: the largest damping the master device renders stably (the device's damping "
+       "limit); what it cannot dissipate stays as debt."},
+      {"min_speed", &P::min_speed, "m/s", Above(0.0),
+       "v_min: alpha = W / (T max(|v|^2, v_min^2)), bounded as v -> 0."},
+      {"cut_force", &P::cut_force, "", AnyFinite(),
+       "Beyond max_damping, cut the force's component along v (never reversing it); false: keep "
+       "the rest as debt for later cycles."},
+      {"reserve_fraction", &P::reserve_fraction, "", Closed(0.0, 1.0),
+       "Share of the energy entering at a port kept there as a local reserve (not advertised) "
+       "until its budget reaches reserve_capacity."},
+      {"reserve_capacity", &P::reserve_capacity, "J", AtLeast(0.0), "See reserve_fraction."},
+      {"drift_gain", &P::drift_gain, "1/s", AtLeast(0.0),
+       "Drift compensation at the proxy: x_r moves toward x_m at this rate, from surplus energy "
+       "only."},
+      {"max_drift_speed", &P::max_drift_speed, "m/s", AtLeast(0.0),
+       "Fastest drift compensation."},
+  };
+  return t;
+}
+
+inline const Table<core::InstabilityMonitorParams>& PassivityAlarmTable() {
+  using P = core::InstabilityMonitorParams;
+  static const Table<P> t = {
+      {"window", &P::window, "s", LeftOpen(0.0, 60.0),
+       "Time constant of the averaged dissipated power and controller duty."},
+      {"max_dissipation_rate", &P::max_dissipation_rate, "W", Above(0.0),
+       "Alarm when a controller dissipates more than this on average (the channel would be "
+       "active without it); cleared below half."},
+      {"max_duty", &P::max_duty, "", LeftOpen(0.0, 1.0),
+       "Alarm when a controller acts in more than this share of the cycles; cleared below half."},
+  };
+  return t;
+}
+
 inline const Table<SimConfig>& SimTable() {
   static const Table<SimConfig> t = {
       {"duration", &SimConfig::duration, "s", LeftOpen(0.0, kMaxDurationS),
@@ -475,6 +520,8 @@ void VisitSections(C& c, V&& v) {
   v("operator", OperatorTable(), c.op);
   v("human_operator", HumanOperatorTable(), c.human_operator);
   v("sim", SimTable(), c.sim);
+  v("passivity", PassivityTable(), c.passivity.controller);
+  v("passivity.alarm", PassivityAlarmTable(), c.passivity.alarm);
   v("", TopTable(), c);
 }
 

@@ -10,6 +10,7 @@
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
+#include <teleop/core/passivity.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/dds/settings.hpp>
 #include <teleop/sim/human_operator_params.hpp>
@@ -90,7 +91,9 @@ struct MasterNodeConfig {
   double watchdog_ms = 20.0;     ///< No valid command for this long: force fades to zero.
   double fade_ms = 10.0;         ///< Duration of that fade.
   double force_limit = 3.3;      ///< Largest force norm rendered, N (PHANToM Omni peak ~3.3 N).
-  double stale_ms = 50.0;        ///< A command stamped older than this is rejected.
+  /// A command stamped older than this is rejected. A deployment choice: above the largest
+  /// one-way delay of the network (the passivity layer keeps the loop stable at any delay).
+  double stale_ms = 1000.0;
   double adoption_ms = 100.0;    ///< A new command source must stream consistently this long.
   double resume_ramp_ms = 30.0;  ///< Force comes back through a ramp this long after a stall.
   std::string device = "simulated";  ///< simulated | replay | plugin (docs/devices.md).
@@ -160,6 +163,9 @@ struct TeleopConfig {
   /// key `human_operator`: the simulated person of `teleop sim experiment` (docs/operator.md).
   HumanOperatorParams human_operator;
   SimConfig sim;
+  /// key `passivity` (and `passivity.alarm`): time-domain passivity of the master-proxy channel
+  /// (docs/passivity.md); on by default.
+  core::ChannelPassivityParams passivity;
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
 };
 
