@@ -67,6 +67,11 @@ MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
     : context_(context), config_(context.config), stats_options_(std::move(stats)) {
   device_ = device::MakeDevice(config_, context.config_path);
   safety_params_ = SafetyParams(config_.master, device_->Limits().max_force);
+  passivity_params_ = config_.passivity;
+  passivity_params_.Validate().ThrowIfAny();
+  spdlog::info("passivity: {} (max damping {} N s/m)",
+               passivity_params_.controller.enabled ? "on" : "OFF (observers only)",
+               passivity_params_.controller.max_damping);
   spdlog::info("device: {} (force limit {} N)", device_->Name(), safety_params_.force_limit);
   participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_master");
   state_writer_ = participant_->MakeWriter<MasterState>();
@@ -135,6 +140,9 @@ int MasterNode::Run() {
 
   // Everything the loop uses is built here, before the first deadline.
   core::MasterSafetyState safety;
+  core::MasterPassivityState passivity;
+  std::array<core::SourcedPacket, kRing> packets;
+  const double period_s = 1.0 / m.rate_hz;
   std::unique_ptr<bench::LoopProbe> probe;
   if (!stats_options_.json_path.empty()) {
     probe = std::make_unique<bench::LoopProbe>(stats_options_, "master_node", m.rate_hz);
@@ -147,6 +155,8 @@ int MasterNode::Run() {
   bool report_done = false;
   std::thread reporter([&] {
     std::uint8_t status_seen = 255;
+    bool alarm_seen = false;
+    std::uint32_t epochs_seen = 0;
     std::uint32_t source_seen = 0, candidate_seen = 0;
     int ticks = 0;
     std::unique_lock<std::mutex> lock(report_mutex);
@@ -171,6 +181,20 @@ int MasterNode::Run() {
       if (source != source_seen) {
         spdlog::info("command source {:#010x} adopted", source);
         source_seen = source;
+      }
+      if (const bool alarm = counters_.passivity_alarm.load(); alarm != alarm_seen) {
+        if (alarm) {
+          spdlog::warn("passivity alarm: the master's passivity controller dissipates or acts "
+                       "above passivity.alarm limits (delay too long for this stiffness?); "
+                       "MasterState.passivity_alarm is set");
+        } else {
+          spdlog::info("passivity alarm cleared");
+        }
+        alarm_seen = alarm;
+      }
+      if (const std::uint32_t epochs = counters_.energy_epochs.load(); epochs != epochs_seen) {
+        spdlog::debug("energy epochs with the proxy: {}", epochs);
+        epochs_seen = epochs;
       }
       if (++ticks % 50 == 0) Report(false);
     }
@@ -198,6 +222,8 @@ int MasterNode::Run() {
     while (commands_.Pop(arrived)) {
       if (probe) probe->OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
       echoed_stamp[n] = arrived.cmd.master_stamp_ns();
+      packets[n].source_id = arrived.cmd.source_id();
+      packets[n].packet = dds::ToEnergyPacket(arrived.cmd);
       batch[n++] = ToCore(arrived.cmd, arrived.rx_ns);
     }
 
@@ -210,10 +236,20 @@ int MasterNode::Run() {
       round_trip_ns = batch[i].arrival_ns - echoed_stamp[i];
     }
     engaged = engaged || out.source_id != 0;
+    core::MasterPassivityInput passivity_in;
+    passivity_in.packets = packets.data();
+    passivity_in.packet_count = n;
+    passivity_in.source_id = out.source_id;
+    passivity_in.force = out.force;
+    passivity_in.velocity = state.velocity;
+    passivity_in.dt = period_s;
+    passivity_in.force_limit = safety_params_.force_limit;
+    const core::MasterPassivityOutput tdpa =
+        core::StepMasterPassivity(passivity_params_, passivity, passivity_in);
 
     // Write: the force to the device (zero while the device reports an error).
     const bool device_ok = read == device::DeviceResult::kOk;
-    const core::Vec3 force = device_ok ? out.force : core::Vec3::Zero();
+    const core::Vec3 force = device_ok ? tdpa.port.force : core::Vec3::Zero();
     if (!device_ok ||
         device_->WriteForce(force, engaged ? device::kEngaged : 0u) != device::DeviceResult::kOk) {
       ++device_errors;
@@ -233,7 +269,7 @@ int MasterNode::Run() {
     dds::FromVec3(state.hand_force, msg.hand_force());
     msg.status(static_cast<std::uint8_t>(out.status));
     msg.buttons(state.buttons);
-    msg.force_saturated(out.saturated);
+    msg.force_saturated(out.saturated || tdpa.port.saturated);
     msg.last_command_seq(out.last_command_seq);
     msg.round_trip_ns(round_trip_ns);
     msg.commands_accepted(static_cast<std::uint32_t>(c.accepted));
@@ -251,6 +287,20 @@ int MasterNode::Run() {
     msg.adoption_aborts(c.adoption_aborts);
     msg.commands_superseded(static_cast<std::uint32_t>(c.superseded));
     msg.device_errors(device_errors);
+    dds::FromEnergyPacket(tdpa.packet, msg);
+    msg.energy_reserve(passivity.link.withheld);
+    msg.passivity_budget(tdpa.port.budget);
+    msg.passivity_damping(tdpa.port.damping);
+    msg.passivity_force_cut(tdpa.port.force_cut);
+    msg.passivity_active(tdpa.port.active);
+    msg.passivity_dissipated(passivity.dissipated);
+    msg.passivity_dissipation_rate(passivity.monitor.dissipation_rate);
+    msg.passivity_active_duty(passivity.monitor.duty);
+    msg.passivity_alarm(tdpa.alarm);
+    msg.passivity_alarms(passivity.monitor.alarms);
+    msg.energy_epochs(passivity.link.epochs_started);
+    msg.energy_rejected_invalid(static_cast<std::uint32_t>(passivity.link.rejected_invalid));
+    msg.energy_rejected_decreasing(static_cast<std::uint32_t>(passivity.link.rejected_decreasing));
     if (probe) probe->OnPublish(seq, engaged, counters_.overruns.load(std::memory_order_relaxed));
     state_writer_->Write(msg);
 
@@ -267,6 +317,9 @@ int MasterNode::Run() {
     counters_.source.store(out.source_id, std::memory_order_relaxed);
     counters_.candidate.store(out.candidate_id, std::memory_order_relaxed);
     counters_.status.store(static_cast<std::uint8_t>(out.status), std::memory_order_relaxed);
+    counters_.passivity_alarm.store(tdpa.alarm, std::memory_order_relaxed);
+    counters_.passivity_alarms.store(passivity.monitor.alarms, std::memory_order_relaxed);
+    counters_.energy_epochs.store(passivity.link.epochs_started, std::memory_order_relaxed);
 
     if (dds::WaitForNextPeriod(deadline, period_ns)) {
       counters_.overruns.fetch_add(1, std::memory_order_relaxed);
@@ -281,6 +334,12 @@ int MasterNode::Run() {
   report_cv.notify_all();
   reporter.join();
   Report(true);
+  spdlog::info("passivity: {} of {} cycles with the controller active, {:.6f} J dissipated, "
+               "budget {:.6f} J, {} alarm(s), {} epoch(s), energy packets rejected: {} invalid, "
+               "{} decreasing", passivity.active_steps, passivity.steps, passivity.dissipated,
+               core::Budget(passivity.link), passivity.monitor.alarms,
+               passivity.link.epochs_started, passivity.link.rejected_invalid,
+               passivity.link.rejected_decreasing);
   if (device_errors > 0) {
     spdlog::error("device {}: {} failed calls, last: {}", device_->Name(), device_errors,
                   device_->LastError());

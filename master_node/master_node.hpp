@@ -2,7 +2,9 @@
 // The master node: a haptic device (device/: simulated, replay or a plugin, chosen by
 // master.device) run at master.rate_hz on absolute deadlines. Run() is take -> Step -> write:
 // read the device, take the commands that arrived, step MasterSafety (core/master_safety.hpp:
-// every decision about commands), write the force to the device, publish MasterState.
+// every decision about commands), then the master's side of the passivity layer
+// (core::StepMasterPassivity: observer, impedance-type controller, instability alarm), write the
+// force to the device, publish MasterState with the master's energy packet.
 //
 // Real-time contract of one cycle (budget: the period, 1 ms at 1 kHz; measured use ~20 us):
 // nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
@@ -14,6 +16,7 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/master_safety.hpp>
+#include <teleop/core/passivity.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/slots.hpp>
@@ -49,6 +52,8 @@ class MasterNode {
     std::atomic<std::uint32_t> non_finite{0}, out_of_order{0}, stale{0}, foreign{0}, seq_jumps{0};
     std::atomic<std::uint32_t> watchdog_trips{0}, saturations{0}, device_errors{0};
     std::atomic<std::uint8_t> status{0};
+    std::atomic<bool> passivity_alarm{false};
+    std::atomic<std::uint32_t> passivity_alarms{0}, energy_epochs{0};
     std::atomic<std::uint32_t> source{0}, candidate{0};
     // Dropped by the DDS callback's pre-filter (added to the published counters).
     std::atomic<std::uint32_t> pre_non_finite{0}, pre_stale{0}, pre_foreign{0};
@@ -67,6 +72,7 @@ class MasterNode {
   const config::TeleopConfig& config_;
   std::unique_ptr<device::Device> device_;
   core::MasterSafetyParams safety_params_;
+  core::ChannelPassivityParams passivity_params_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::MasterState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ForceCommand>> command_reader_;

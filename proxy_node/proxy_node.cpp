@@ -41,6 +41,7 @@ core::ProxySupervisorParams MakeParams(const config::TeleopConfig& config) {
   p.master_timeout = config.proxy.master_timeout_ms * 1e-3;
   p.slave_timeout = config.proxy.slave_timeout_ms * 1e-3;
   p.nominal_dt = 1.0 / config.master.rate_hz;
+  p.passivity = config.passivity;
   p.Validate().ThrowIfAny();
   return p;
 }
@@ -54,6 +55,7 @@ core::ProxyMasterSample ToSample(const MasterState& m, std::int64_t arrival_ns) 
   s.source_id = m.source_id();
   s.buttons = m.buttons();
   s.arrival_ns = arrival_ns;
+  s.energy = dds::ToEnergyPacket(m);
   return s;
 }
 
@@ -87,6 +89,7 @@ struct LoopReport {
   std::atomic<std::uint32_t> master_non_finite{0};
   std::atomic<std::uint32_t> slave_losses{0};
   std::atomic<std::uint32_t> slaves_active{0};
+  std::atomic<bool> passivity_alarm{false};
 
   void Store(const core::ProxySupervisorState& s) noexcept {
     constexpr auto r = std::memory_order_relaxed;
@@ -100,6 +103,7 @@ struct LoopReport {
     master_non_finite.store(s.master_non_finite, r);
     slave_losses.store(s.slave_losses, r);
     slaves_active.store(s.slaves_active, r);
+    passivity_alarm.store(s.monitor.alarm, r);
   }
 };
 
@@ -268,6 +272,20 @@ int ProxyNode::Run() {
     out.master_backlog_dropped(state.master_backlog_dropped);
     out.master_losses(state.master_losses);
     out.slave_samples_dropped(static_cast<std::uint32_t>(slave_ring_.dropped()));
+    out.energy_epoch(state.energy.epoch);
+    out.energy_in(state.energy.own.in);
+    out.energy_out(state.energy.own.out);
+    out.passivity_budget(core::Budget(state.energy));
+    out.passivity_kept(state.port_output.kept);
+    out.passivity_active(state.port_output.active);
+    out.passivity_drift(state.port_output.drift);
+    out.passivity_active_duty(state.monitor.duty);
+    out.passivity_dissipation_rate(state.monitor.dissipation_rate);
+    out.passivity_alarm(state.monitor.alarm);
+    out.passivity_alarms(state.monitor.alarms);
+    out.energy_epochs(state.energy.epochs_started);
+    out.energy_rejected_invalid(static_cast<std::uint32_t>(state.energy.rejected_invalid));
+    out.energy_rejected_decreasing(static_cast<std::uint32_t>(state.energy.rejected_decreasing));
     state_writer_->Write(out);
   };
 
@@ -290,7 +308,7 @@ int ProxyNode::Run() {
     constexpr auto r = std::memory_order_relaxed;
     std::uint32_t resets_seen = 0, losses_seen = 0, slave_losses_seen = 0, active_seen = 0;
     std::uint32_t foreign_seen = 0, non_finite_seen = 0;
-    bool second_seen = false;
+    bool second_seen = false, alarm_seen = false;
     std::int64_t last_counts_log = 0;
     while (!housekeeping_stop.load()) {
       fixture_mailbox_.Collect();
@@ -328,6 +346,15 @@ int ProxyNode::Run() {
           non_finite_seen = non_finite;
           last_counts_log = now;
         }
+      }
+      if (const bool alarm = report.passivity_alarm.load(r); alarm != alarm_seen) {
+        if (alarm) {
+          spdlog::warn("passivity alarm: the proxy's passivity controller holds back the master's "
+                       "motion above passivity.alarm limits; ProxyState.passivity_alarm is set");
+        } else {
+          spdlog::info("passivity alarm cleared");
+        }
+        alarm_seen = alarm;
       }
       const std::uint32_t slave_losses = report.slave_losses.load(r);
       const std::uint32_t active = report.slaves_active.load(r);
@@ -374,6 +401,7 @@ int ProxyNode::Run() {
       cmd.master_seq(step.master_seq);
       cmd.master_stamp_ns(step.master_stamp_ns);
       dds::FromVec3(step.force_on_master, cmd.force());
+      dds::FromEnergyPacket(step.energy, cmd);
       command_writer_->Write(cmd);
       publish_state(cmd.stamp_ns());
     } else if (now - last_idle_publish > 100'000'000) {  // 10 Hz so monitors see the proxy.
@@ -388,6 +416,11 @@ int ProxyNode::Run() {
                state.steps, state.master_resets, state.master_non_finite, state.master_foreign,
                state.master_duplicates, state.master_backlog_dropped, fixture_revision,
                trajectory_revision);
+  spdlog::info("passivity: budget {:.6f} J, {:.6f} J of master steps withheld, {} alarm(s), {} "
+               "epoch(s), energy packets rejected: {} invalid, {} decreasing",
+               core::Budget(state.energy), state.withheld_energy, state.monitor.alarms,
+               state.energy.epochs_started, state.energy.rejected_invalid,
+               state.energy.rejected_decreasing);
   return 0;
 }
 
