@@ -64,13 +64,17 @@ std::string Format(const MasterState& m) {
     << Vec(m.velocity()) << " force " << Vec(m.applied_force()) << " status "
     << dds::ToString(static_cast<dds::MasterStatus>(m.status())) << " rtt_ms " << m.round_trip_ns() * 1e-6
     << " accepted " << m.commands_accepted() << " rejected nf/ooo/stale/foreign " << m.rejected_non_finite()
-    << "/" << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign();
+    << "/" << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign()
+    << " energy epoch " << m.energy_epoch() << " in/out " << m.energy_in() << "/" << m.energy_out()
+    << " W_M " << m.passivity_budget() << " alpha " << m.passivity_damping()
+    << (m.passivity_alarm() ? " PASSIVITY ALARM" : "");
   return o.str();
 }
 std::string Format(const ForceCommand& c) {
   std::ostringstream o;
   o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " master_seq " << c.master_seq() << " force "
-    << Vec(c.force());
+    << Vec(c.force()) << " energy epoch " << c.energy_epoch() << " ack " << c.energy_ack_epoch()
+    << " in/out " << c.energy_in() << "/" << c.energy_out();
   return o.str();
 }
 std::string Format(const ProxyState& s) {
@@ -83,7 +87,9 @@ std::string Format(const ProxyState& s) {
     << " status " << dds::ToString(static_cast<dds::ProxyStatus>(s.status())) << " traj_rev "
     << s.trajectory_revision() << " resets " << s.master_resets() << " buttons " << s.master_buttons()
     << " slave_force " << Vec(s.slave_force()) << " slaves active/lost "
-    << static_cast<int>(s.slaves_active()) << "/" << static_cast<int>(s.slaves_lost());
+    << static_cast<int>(s.slaves_active()) << "/" << static_cast<int>(s.slaves_lost())
+    << " energy epoch " << s.energy_epoch() << " W_P " << s.passivity_budget() << " drift "
+    << s.passivity_drift() << (s.passivity_alarm() ? " PASSIVITY ALARM" : "");
   return o.str();
 }
 std::string Format(const SlaveState& s) {

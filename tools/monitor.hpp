@@ -71,6 +71,7 @@ class Monitor {
         ++window_latency_n_;
       }
       max_applied_ = std::max(max_applied_, dds::ToVec3(m.applied_force()).norm());
+      max_master_damping_ = std::max(max_master_damping_, m.passivity_damping());
       if (record_) {
         rows_.push_back({m.stamp_ns(), 'm', 0, m.position(), m.applied_force(), m.velocity(),
                          m.status(), m.buttons()});
@@ -149,6 +150,19 @@ class Monitor {
         stats.window = 0;
       }
     }
+    if (have_master_) {
+      // Time-domain passivity of the master channel (docs/passivity.md).
+      std::snprintf(line, sizeof line, " | W_M %.3f mJ alpha %.1f PC %.0f%%%s", 1e3 * last_master_.passivity_budget(),
+                    last_master_.passivity_damping(), 100.0 * last_master_.passivity_active_duty(),
+                    last_master_.passivity_alarm() ? " PASSIVITY ALARM (master)" : "");
+      text += line;
+    }
+    if (have_proxy_) {
+      std::snprintf(line, sizeof line, " | W_P %.3f mJ drift %.2f mm%s", 1e3 * last_proxy_.passivity_budget(),
+                    1e3 * last_proxy_.passivity_drift(),
+                    last_proxy_.passivity_alarm() ? " PASSIVITY ALARM (proxy)" : "");
+      text += line;
+    }
     if (have_proxy_ && last_proxy_.slaves_lost() > 0) {
       text += " | " + std::to_string(last_proxy_.slaves_lost()) + " slave(s) LOST";
     }
@@ -176,6 +190,24 @@ class Monitor {
           << last_master_.rejected_non_finite() << " out-of-order " << last_master_.rejected_out_of_order()
           << " stale " << last_master_.rejected_stale() << " foreign " << last_master_.rejected_foreign()
           << ", watchdog trips " << last_master_.watchdog_trips() << "\n";
+      out << "  master passivity: budget W_M " << last_master_.passivity_budget() << " J, energy in "
+          << last_master_.energy_in() + last_master_.energy_reserve() << " J out " << last_master_.energy_out()
+          << " J (epoch " << last_master_.energy_epoch() << ", " << last_master_.energy_epochs()
+          << " started), dissipated by the controller " << last_master_.passivity_dissipated()
+          << " J, controller duty " << last_master_.passivity_active_duty() << ", max damping "
+          << max_master_damping_ << " N s/m, alarm " << (last_master_.passivity_alarm() ? "ON" : "off")
+          << " (raised " << last_master_.passivity_alarms() << "x), packets rejected "
+          << last_master_.energy_rejected_invalid() << " invalid " << last_master_.energy_rejected_decreasing()
+          << " decreasing\n";
+    }
+    if (have_proxy_) {
+      out << "  proxy passivity: budget W_P " << last_proxy_.passivity_budget() << " J, energy in "
+          << last_proxy_.energy_in() << " J out " << last_proxy_.energy_out() << " J (epoch "
+          << last_proxy_.energy_epoch() << ", " << last_proxy_.energy_epochs() << " started), drift "
+          << last_proxy_.passivity_drift() << " m, controller duty " << last_proxy_.passivity_active_duty()
+          << ", alarm " << (last_proxy_.passivity_alarm() ? "ON" : "off") << " (raised "
+          << last_proxy_.passivity_alarms() << "x), packets rejected " << last_proxy_.energy_rejected_invalid()
+          << " invalid " << last_proxy_.energy_rejected_decreasing() << " decreasing\n";
     }
     if (have_proxy_) {
       out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "
@@ -262,6 +294,7 @@ class Monitor {
   double latency_sum_ms_ = 0.0, latency_max_ms_ = 0.0, window_latency_sum_ = 0.0;
   std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
   double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
+  double max_master_damping_ = 0.0;  // N s/m, largest passivity damping seen.
   std::uint64_t speed_error_n_ = 0;
   bool record_ = false;
   std::vector<CsvRow> rows_;

@@ -55,6 +55,21 @@ TEST(Config, AnEmptyMappingGivesTheDefaults) {
   EXPECT_EQ(config.trajectory.curve.type, "circle");
 }
 
+TEST(Config, PassivityIsOnByDefaultAndItsKeysAreReadAndChecked) {
+  const TeleopConfig defaults = LoadConfigText("{}");
+  EXPECT_TRUE(defaults.passivity.controller.enabled);
+  EXPECT_GE(defaults.master.stale_ms, 400.0);  // Does not open the loop at 200 ms one-way.
+  const TeleopConfig c = LoadConfigText(
+      "passivity: {enabled: false, max_damping: 7.5, alarm: {window: 0.25, max_duty: 0.3}}");
+  EXPECT_FALSE(c.passivity.controller.enabled);
+  EXPECT_EQ(c.passivity.controller.max_damping, 7.5);
+  EXPECT_EQ(c.passivity.alarm.window, 0.25);
+  EXPECT_EQ(c.passivity.alarm.max_duty, 0.3);
+  ExpectError("passivity: {max_damping: -1}", "passivity.max_damping");
+  ExpectError("passivity: {alarm: {max_duty: 2}}", "passivity.alarm.max_duty");
+  ExpectError("passivity: {dampin: 1}", "dampin");
+}
+
 TEST(Config, ValuesAreRead) {
   const TeleopConfig c = LoadConfigText(R"(
 engine: {coupling: {stiffness: 150, damping: 0.5}, passive: {attenuation: 0.3}}

@@ -1,6 +1,9 @@
 // Time-domain passivity core (core/passivity.hpp): packets, epochs, the two controllers and the
 // guidance tank, against analytic values and the passivity invariants.
 #include <teleop/core/passivity.hpp>
+#include <teleop/core/proxy_supervisor.hpp>
+
+#include <array>
 
 #include <gtest/gtest.h>
 
@@ -410,6 +413,241 @@ TEST(PassivitySteps, AllocateNothing) {
     if (i % 300 == 0) StartEpoch(a);
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+// ---- Instability monitor -------------------------------------------------------------------
+
+TEST(InstabilityMonitor, DutyFollowsAFirstOrderFilterAndTheAlarmHasHysteresis) {
+  InstabilityMonitorParams p;  // window 0.5 s, max_duty 0.5.
+  InstabilityMonitorState s;
+  const double dt = 1e-3;
+  int n = 0;
+  for (; n < 500; ++n) StepInstabilityMonitor(p, s, 0.0, true, dt);  // One time constant.
+  EXPECT_NEAR(s.duty, 1.0 - std::pow(1.0 - dt / p.window, 500), 1e-12);
+  EXPECT_NEAR(s.duty, 1.0 - std::exp(-1.0), 2e-3);
+  EXPECT_TRUE(s.alarm);  // 0.632 > 0.5.
+  EXPECT_EQ(s.alarms, 1u);
+  // Idle: the alarm stays until the duty is below half the limit (0.25), then clears once.
+  bool cleared_above = false;
+  while (s.alarm) {
+    StepInstabilityMonitor(p, s, 0.0, false, dt);
+    if (!s.alarm && s.duty >= 0.25) cleared_above = true;
+  }
+  EXPECT_FALSE(cleared_above);
+  EXPECT_LT(s.duty, 0.25);
+  EXPECT_EQ(s.alarms, 1u);
+}
+
+TEST(InstabilityMonitor, DissipatedPowerRaisesTheAlarmAndBadInputIsIgnored) {
+  InstabilityMonitorParams p;
+  p.max_dissipation_rate = 0.1;  // W.
+  InstabilityMonitorState s;
+  // 1 mJ per ms is 1 W; the rate passes 0.1 W after ln(1/0.9) window = 53 ms.
+  int n = 0;
+  while (!StepInstabilityMonitor(p, s, 1e-3, false, 1e-3)) ++n;
+  EXPECT_NEAR(n, 0.5 * std::log(1.0 / 0.9) / 1e-3, 2.0);
+  const InstabilityMonitorState before = s;
+  StepInstabilityMonitor(p, s, kNaN, true, 1e-3);
+  StepInstabilityMonitor(p, s, 1.0, true, 0.0);
+  EXPECT_EQ(s.duty, before.duty);
+  EXPECT_EQ(s.dissipation_rate, before.dissipation_rate);
+  InstabilityMonitorParams bad;
+  bad.window = 0.0;
+  bad.max_dissipation_rate = kNaN;
+  bad.max_duty = 1.5;
+  for (const char* key : {"window", "max_dissipation_rate", "max_duty"}) {
+    EXPECT_TRUE(Mentions(bad.Validate(), key)) << key;
+  }
+  ChannelPassivityParams channel;
+  channel.alarm = bad;
+  EXPECT_TRUE(Mentions(channel.Validate(), "alarm.window"));
+}
+
+// ---- The master's cycle --------------------------------------------------------------------
+
+constexpr std::uint32_t kProxyA = 0xA1u, kProxyB = 0xB2u;
+
+// A proxy link that proposed epoch `epoch` to a master and got its acknowledgement.
+SourcedPacket ProxyPacket(std::uint32_t source, const EnergyLink& proxy) {
+  SourcedPacket p;
+  p.source_id = source;
+  p.packet = MakePacket(proxy);
+  return p;
+}
+
+TEST(MasterPassivity, OnlyTheRenderedSourceIsCreditedAndTheDampingStaysBounded) {
+  ChannelPassivityParams params;
+  params.controller.max_damping = 5.0;  // N s/m.
+  params.controller.cut_force = false;  // Keep the debt visible.
+  MasterPassivityState master;
+  EnergyLink proxy;
+  MasterPassivityInput in;
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  in.dt = 1e-3;
+  // The handshake with proxy A (zero force meanwhile).
+  for (int i = 0; i < 4; ++i) {
+    const SourcedPacket p = ProxyPacket(kProxyA, proxy);
+    in.packets = &p;
+    in.packet_count = 1;
+    in.source_id = kProxyA;
+    const MasterPassivityOutput out = StepMasterPassivity(params, master, in);
+    ReceivePacket(proxy, out.packet);
+  }
+  ASSERT_EQ(master.link.epoch, proxy.epoch);
+  ASSERT_NE(proxy.epoch, 0u);
+  // The proxy took 1 mJ in at its port; a foreign source claims 1 kJ in the same epoch.
+  proxy.own.in = 1e-3;
+  std::array<SourcedPacket, 2> packets = {ProxyPacket(kProxyB, proxy), ProxyPacket(kProxyA, proxy)};
+  packets[0].packet.energy_in = 1e3;
+  in.packets = packets.data();
+  in.packet_count = packets.size();
+  // A force pushing the device along v: it would output T f.v = 1e-3 * 2 * 0.1 = 0.2 mJ a cycle.
+  in.force = Vec3(2.0, 0.0, 0.0);
+  double output = 0.0;
+  for (int i = 0; i < 20; ++i) {
+    const MasterPassivityOutput out = StepMasterPassivity(params, master, in);
+    ASSERT_TRUE(out.port.valid);
+    EXPECT_LE(out.port.damping, params.controller.max_damping);
+    output += in.dt * out.port.force.dot(in.velocity);
+  }
+  // Credited: proxy A's 1 mJ only (B's claim ignored). The first 5 cycles are free (1 mJ), then
+  // the damping at its bound takes 5 * 0.1 = 0.5 N of the 2 N: 0.15 mJ a cycle more.
+  EXPECT_DOUBLE_EQ(master.link.peer_in, 1e-3);
+  EXPECT_GT(master.active_steps, 0u);
+  EXPECT_NEAR(output, 1e-3 + 15 * 1e-3 * 1.5 * 0.1, 1e-9);
+  EXPECT_LT(Budget(master.link), 0.0);  // The debt is kept.
+  // NaN energies: rejected and counted, the budget unchanged.
+  const double budget = Budget(master.link);
+  packets[1].packet.energy_in = kNaN;
+  in.force = Vec3::Zero();
+  in.velocity = Vec3::Zero();  // Nothing flows, so the budget can only change by a credit.
+  StepMasterPassivity(params, master, in);
+  EXPECT_EQ(master.link.rejected_invalid, 1u);
+  EXPECT_DOUBLE_EQ(Budget(master.link), budget);
+}
+
+TEST(MasterPassivity, ANewSourceStartsAnEpochWithNoBudget) {
+  ChannelPassivityParams params;
+  MasterPassivityState master;
+  EnergyLink proxy;
+  MasterPassivityInput in;
+  in.dt = 1e-3;
+  in.source_id = kProxyA;
+  for (int i = 0; i < 4; ++i) {
+    const SourcedPacket p = ProxyPacket(kProxyA, proxy);
+    in.packets = &p;
+    in.packet_count = 1;
+    ReceivePacket(proxy, StepMasterPassivity(params, master, in).packet);
+  }
+  proxy.own.in = 0.5;
+  const SourcedPacket rich = ProxyPacket(kProxyA, proxy);
+  in.packets = &rich;
+  StepMasterPassivity(params, master, in);
+  ASSERT_GE(Budget(master.link), 0.5);
+  const std::uint32_t old_epoch = master.link.epoch;
+  // Proxy B is adopted by MasterSafety: A's budget must not carry over, even if A's packets of
+  // the old epoch are still in flight.
+  in.source_id = kProxyB;
+  const MasterPassivityOutput out = StepMasterPassivity(params, master, in);
+  EXPECT_GT(master.link.epoch, old_epoch);
+  EXPECT_LE(Budget(master.link), 0.0 + 1e-15);
+  EXPECT_EQ(out.packet.epoch, master.link.epoch);
+  // Zero velocity with a force: nothing flows, nothing is booked, no damping.
+  in.force = Vec3(1.0, 0.0, 0.0);
+  in.packet_count = 0;
+  const MasterPassivityOutput still = StepMasterPassivity(params, master, in);
+  EXPECT_EQ(still.port.damping, 0.0);
+  EXPECT_EQ(still.port.force, in.force);
+}
+
+// ---- The proxy's side, inside ProxySupervisor ---------------------------------------------
+
+ProxyMasterSample MasterAt(std::uint64_t seq, const Vec3& x, const EnergyLink& master) {
+  ProxyMasterSample m;
+  m.source_id = 0x77u;
+  m.seq = seq;
+  m.stamp_ns = static_cast<std::int64_t>(seq) * 1'000'000;
+  m.arrival_ns = m.stamp_ns + 100'000;
+  m.position = x;
+  m.energy = MakePacket(master);
+  return m;
+}
+
+TEST(ProxyPassivity, TheMastersStepIntoTheSpringWaitsForItsEnergyAndTheDriftIsFelt) {
+  ProxySupervisorParams params;
+  params.engine.coupling.stiffness = 100.0;
+  params.passivity.controller.reserve_fraction = 0.0;  // Exact bookkeeping.
+  params.passivity.controller.drift_gain = 0.0;
+  const GuidanceField field(LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.05},
+                            GuidanceParams{});
+  const FixtureSelection passive{FixtureKind::kPassive, false};
+  ProxySupervisorState proxy;
+  EnergyLink master;  // The master's link, driven by hand here.
+  std::uint64_t seq = 0;
+  Vec3 x = Vec3::Zero();
+  auto cycle = [&](const Vec3& position) {
+    AcceptMasterSample(proxy, MasterAt(++seq, position, master));
+    const ProxySupervisorOutput out =
+        StepProxySupervisor(params, field, passive, proxy, proxy.pending_sample.arrival_ns);
+    ReceivePacket(master, out.energy);
+    return out;
+  };
+  for (int i = 0; i < 4; ++i) cycle(x);  // Handshake at rest.
+  ASSERT_EQ(master.epoch, proxy.energy.epoch);
+  // The master moves 1 mm a cycle along x; the proxy lags (admittance), so the spring pulls
+  // x_r back and each step costs energy the master has not sent: x_r stops.
+  double out_energy = 0.0;
+  for (int i = 0; i < 50; ++i) {
+    x.x() += 1e-3;
+    const Vec3 before = proxy.port.position;
+    const Vec3 f = proxy.port_force;
+    const ProxySupervisorOutput out = cycle(x);
+    out_energy += -f.dot(proxy.port.position - before);
+    EXPECT_LE(out_energy, master.own.in + 1e-12);  // Never more than the master's (zero) input.
+    // The force sent includes the drift: f_cm - K (x_md - x_r).
+    EXPECT_TRUE(out.force_on_master.isApprox(
+        proxy.last_output.force_on_master - 100.0 * (x - proxy.port.position), 1e-9));
+  }
+  EXPECT_GT(proxy.port_output.drift, 1e-3);
+  EXPECT_TRUE(proxy.port_output.active);
+  EXPECT_LT(proxy.port_output.kept, 1.0);
+  // The master's port takes energy in (the operator pushed against that force): the proxy now
+  // follows, spending no more than it received.
+  master.own.in = 1.0;
+  cycle(x);
+  const Vec3 held = proxy.port.position;
+  for (int i = 0; i < 20; ++i) {
+    x.x() += 1e-3;
+    cycle(x);
+    EXPECT_FALSE(proxy.port_output.active);
+  }
+  EXPECT_NEAR(proxy.port.position.x() - held.x(), 0.02, 1e-12);  // Every step taken.
+  EXPECT_LE(proxy.energy.own.out, 1.0 + 1e-12);
+  // A re-initialisation (master lost, back): a new epoch, the old budget gone.
+  const std::uint32_t epoch = proxy.energy.epoch;
+  seq += 200;  // 200 ms of silence.
+  cycle(x);
+  EXPECT_GT(proxy.energy.epoch, epoch);
+  EXPECT_LE(Budget(proxy.energy), 1e-15);
+  EXPECT_EQ(proxy.port.position, x);
+}
+
+TEST(ProxyPassivity, DisabledTheCopyIsTheMastersPosition) {
+  ProxySupervisorParams params;
+  params.passivity.controller.enabled = false;
+  const GuidanceField field(LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.05},
+                            GuidanceParams{});
+  ProxySupervisorState proxy;
+  EnergyLink master;
+  Vec3 x = Vec3::Zero();
+  for (std::uint64_t seq = 1; seq < 100; ++seq) {
+    x.x() += 1e-3;
+    AcceptMasterSample(proxy, MasterAt(seq, x, master));
+    StepProxySupervisor(params, field, FixtureSelection{FixtureKind::kPassive, false}, proxy,
+                        proxy.pending_sample.arrival_ns);
+    ASSERT_EQ(proxy.port.position, x);
+  }
+  EXPECT_GT(proxy.energy.own.out, 0.0);  // The observer still runs.
 }
 
 }  // namespace

@@ -40,6 +40,8 @@ ProxySupervisorParams Params() {
   p.master_timeout = 0.05;
   p.slave_timeout = 0.05;
   p.nominal_dt = 0.001;
+  // Supervision only: the passivity of the channel is tested in passivity_test.cpp.
+  p.passivity.controller.enabled = false;
   return p;
 }
 

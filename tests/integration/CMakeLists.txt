@@ -45,3 +45,6 @@ teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_d
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
 # DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
 teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
+# Time-domain passivity over a delayed network: a relay in the test delays the master's streams
+# between two DDS domains (issue 13, docs/passivity.md).
+teleop_add_integration_test(delay_integration_test delay_test.cpp teleop_dds)
