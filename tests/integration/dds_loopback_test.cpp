@@ -183,9 +183,12 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   // The step comes 0.5 s after the loop closes: until then the device rests at its initial
   // position, so the proxy's engine is in its reset state and the replay below can start from any
   // command the recorder caught in that time, however late it matched.
+  // Parts 1 and 2 replay the plant and the engine alone, exactly: the passivity layer between
+  // them (docs/passivity.md) is left out here and tested over a delayed network in delay_test.
   const std::string path = WriteTempFile(
       "step.yaml",
-      Yaml(d, "operator: {type: step, step_force: [0.4, 0.0, 0.0], step_at: 0.5}\n", kLine));
+      Yaml(d, "operator: {type: step, step_force: [0.4, 0.0, 0.0], step_at: 0.5}\n", kLine,
+           "passivity: {enabled: false}\n"));
   const config::TeleopConfig cfg = config::LoadConfigFile(path);
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "step_proxy");
@@ -355,7 +358,11 @@ TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {
 // why UDP is the default and killing tests run on it.
 TEST(LoopbackUdp, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
   const config::DdsConfig d = UniqueDds(true);
-  const std::string path = WriteTempFile("kill.yaml", Yaml(d, kTrackingOperator, kCircle));
+  // Passivity off: with it, the restarted proxy's zero energy budget holds its copy of the
+  // master while the hand moves on, and the drift spring K_r (x_m - x_r) is felt (0.5 N measured
+  // in 0.5 s), which is not the reset spike this test is about (docs/passivity.md, not met).
+  const std::string path = WriteTempFile(
+      "kill.yaml", Yaml(d, kTrackingOperator, kCircle, "passivity: {enabled: false}\n"));
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "kill_proxy1");
   auto master = StartNode("master_node", path, "kill_master");

@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <fstream>
 #include <functional>
@@ -297,7 +298,10 @@ void Print(const char* name, double delay_ms, const RunResult& r) {
 
 TEST(DelayedTdpa, StiffContactPumpsEnergyWithoutTdpaAndStaysPassiveWithIt) {
   CleanSharedMemory();
-  constexpr double kDelayMs = 30.0;  // One-way: the 60 ms round trip of a long network.
+  // One-way: the 60 ms round trip of a long network. TELEOP_DELAY_MS measures another delay
+  // by hand (the same bounds held at 5, 30 and 200 ms on 2026-12-16).
+  const char* env = std::getenv("TELEOP_DELAY_MS");
+  const double kDelayMs = env != nullptr ? std::atof(env) : 30.0;
   const RunResult off = RunScene(false, kDelayMs, 0);
   ASSERT_TRUE(off.ok) << off.logs;
   Print("TDPA off", kDelayMs, off);
