@@ -342,7 +342,14 @@ MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
           ? std::clamp(would_output - std::max(0.0, Budget(state.link)), 0.0,
                        std::max(0.0, would_output))
           : 0.0;
-  out.port = StepImpedancePort(params.controller, state.link, port_in);
+  if (input.force.allFinite() && input.force.isZero(0.0)) {
+    // No command (waiting, watchdog zero): exactly zero, as MasterSafety decided. Nothing flows
+    // out of the channel; a debt waits for the next command's damping.
+    out.port.valid = true;
+    out.port.budget = Budget(state.link);
+  } else {
+    out.port = StepImpedancePort(params.controller, state.link, port_in);
+  }
   ++state.steps;
   if (out.port.active) ++state.active_steps;
   const double dissipated = std::max(0.0, out.port.dissipated);

@@ -524,6 +524,19 @@ TEST(MasterPassivity, OnlyTheRenderedSourceIsCreditedAndTheDampingStaysBounded) 
   StepMasterPassivity(params, master, in);
   EXPECT_EQ(master.link.rejected_invalid, 1u);
   EXPECT_DOUBLE_EQ(Budget(master.link), budget);
+  // No command (MasterSafety's zero force) while moving with a debt: exactly zero, no damping.
+  in.velocity = Vec3(0.1, 0.0, 0.0);
+  in.packet_count = 0;
+  const MasterPassivityOutput idle = StepMasterPassivity(params, master, in);
+  EXPECT_TRUE(idle.port.valid);
+  EXPECT_EQ(idle.port.force, Vec3::Zero());
+  EXPECT_EQ(idle.port.damping, 0.0);
+  EXPECT_DOUBLE_EQ(Budget(master.link), budget);
+  // The next command's damping clears the debt: with f = 0.1 N along v, alpha takes it all.
+  in.force = Vec3(1e-3, 0.0, 0.0);
+  const MasterPassivityOutput next = StepMasterPassivity(params, master, in);
+  EXPECT_GT(next.port.damping, 0.0);
+  EXPECT_GT(Budget(master.link), budget);
 }
 
 TEST(MasterPassivity, ANewSourceStartsAnEpochWithNoBudget) {

@@ -292,7 +292,8 @@ struct MasterPassivityOutput {
 /// impedance port (StepImpedancePort: alpha_M = -W_M/(T v^2) bounded by max_damping, the debt
 /// kept), then the monitor. The node renders output.port.force and sends output.packet. With the
 /// controller disabled the monitor books what it would have had to dissipate (the energy output
-/// beyond the budget), so the alarm also reports an active channel in observer-only runs.
+/// beyond the budget), so the alarm also reports an active channel in observer-only runs. A zero
+/// force (no command, watchdog zero) is rendered as exactly zero: no damping from a debt then.
 MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
                                           MasterPassivityState& state,
                                           const MasterPassivityInput& input) noexcept;
