@@ -50,3 +50,6 @@ teleop_add_integration_test(security_integration_test security_test.cpp teleop_d
 # The fault suite (issue "Safe on a shared network", item 7): flood, spoof, stalls, a foreign and
 # a second master, a large trajectory, against config/demo.yaml (docs/safety.md has the figures).
 teleop_add_integration_test(fault_integration_test fault_test.cpp teleop_dds)
+# Time-domain passivity over a delayed network: a relay in the test delays the master's streams
+# between two DDS domains (issue 13, docs/passivity.md).
+teleop_add_integration_test(delay_integration_test delay_test.cpp teleop_dds)
