@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace teleop::core {
 namespace {
@@ -32,56 +33,67 @@ void RequireCosine(ProblemList& problems, double mean, double amplitude, double 
 }
 }  // namespace
 
-void SpeedProfile::Validate() {
+ProblemList CheckSpeed(const ConstantSpeed& p) {
   ProblemList problems;
-  std::visit(Overloaded{
-                 [&](const ConstantSpeed& p) {
-                   problems.Require(std::isfinite(p.speed) && p.speed >= 0.0, "speed",
-                                    "a finite speed >= 0 m/s", p.speed);
-                 },
-                 [&](const CosineSpeed& p) {
-                   RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
-                 },
-                 [&](const SampledSpeed& p) {
-                   problems.Require(!p.s.empty(), "s", "at least one sample", "none");
-                   problems.Require(p.s.size() == p.speed.size(), "speed",
-                                    std::to_string(p.s.size()) + " values (one per s)",
-                                    std::to_string(p.speed.size()) + " values");
-                   for (std::size_t i = 0; i < p.s.size(); ++i) {
-                     const std::string key = "s[" + std::to_string(i) + "]";
-                     problems.Require(std::isfinite(p.s[i]) && p.s[i] >= 0.0 && p.s[i] <= 1.0,
-                                      key, "a value in [0, 1]", p.s[i]);
-                     if (i > 0 && std::isfinite(p.s[i])) {
-                       problems.Require(p.s[i] > p.s[i - 1], key,
-                                        "> s[" + std::to_string(i - 1) +
-                                            "] = " + FormatNumber(p.s[i - 1]) +
-                                            " (strictly increasing)",
-                                        p.s[i]);
-                     }
-                   }
-                   for (std::size_t i = 0; i < p.speed.size(); ++i) {
-                     problems.Require(std::isfinite(p.speed[i]) && p.speed[i] >= 0.0,
-                                      "speed[" + std::to_string(i) + "]",
-                                      "a finite speed >= 0 m/s", p.speed[i]);
-                   }
-                 },
-                 [&](AxisCosineSpeed& p) {
-                   problems.Require(p.axis.allFinite() && p.axis.norm() > 1e-12, "axis",
-                                    "a finite non-zero direction", FormatVector(p.axis));
-                   problems.Require(p.origin.allFinite(), "origin", "a finite point in m",
-                                    FormatVector(p.origin));
-                   problems.Require(std::isfinite(p.x_start), "x_start", "a finite position in m",
-                                    p.x_start);
-                   problems.Require(std::isfinite(p.x_end) && p.x_end != p.x_start, "x_end",
-                                    "a finite position in m different from x_start = " +
-                                        FormatNumber(p.x_start),
-                                    p.x_end);
-                   RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
-                   if (problems.empty()) p.axis.normalize();
-                 },
-             },
-             profile_);
+  problems.Require(std::isfinite(p.speed) && p.speed >= 0.0, "speed", "a finite speed >= 0 m/s",
+                   p.speed);
+  return problems;
+}
+
+ProblemList CheckSpeed(const CosineSpeed& p) {
+  ProblemList problems;
+  RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
+  return problems;
+}
+
+ProblemList CheckSampledSpeed(const std::vector<double>& s, const std::vector<double>& speed,
+                              const std::string& speed_key) {
+  ProblemList problems;
+  problems.Require(!s.empty(), "s", "at least one sample", "none");
+  problems.Require(s.size() == speed.size(), speed_key,
+                   std::to_string(s.size()) + " values (one per s)",
+                   std::to_string(speed.size()) + " values");
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const std::string key = "s[" + std::to_string(i) + "]";
+    problems.Require(std::isfinite(s[i]) && s[i] >= 0.0 && s[i] <= 1.0, key, "a value in [0, 1]",
+                     s[i]);
+    if (i > 0 && std::isfinite(s[i])) {
+      problems.Require(s[i] > s[i - 1], key,
+                       "> s[" + std::to_string(i - 1) + "] = " + FormatNumber(s[i - 1]) +
+                           " (strictly increasing)",
+                       s[i]);
+    }
+  }
+  for (std::size_t i = 0; i < speed.size(); ++i) {
+    problems.Require(std::isfinite(speed[i]) && speed[i] >= 0.0,
+                     speed_key + "[" + std::to_string(i) + "]", "a finite speed >= 0 m/s",
+                     speed[i]);
+  }
+  return problems;
+}
+
+ProblemList CheckSpeed(const AxisCosineSpeed& p) {
+  ProblemList problems;
+  problems.Require(p.axis.allFinite() && p.axis.norm() > 1e-12, "axis",
+                   "a finite non-zero direction", FormatVector(p.axis));
+  problems.Require(p.origin.allFinite(), "origin", "a finite point in m", FormatVector(p.origin));
+  problems.Require(std::isfinite(p.x_start), "x_start", "a finite position in m", p.x_start);
+  problems.Require(std::isfinite(p.x_end) && p.x_end != p.x_start, "x_end",
+                   "a finite position in m different from x_start = " + FormatNumber(p.x_start),
+                   p.x_end);
+  RequireCosine(problems, p.mean, p.amplitude, p.cycles, p.phase);
+  return problems;
+}
+
+void SpeedProfile::Validate() {
+  const ProblemList problems = std::visit(
+      Overloaded{
+          [](const SampledSpeed& p) { return CheckSampledSpeed(p.s, p.speed); },
+          [](const auto& p) { return CheckSpeed(p); },
+      },
+      profile_);
   problems.ThrowIfAny();
+  if (auto* axis_cosine = std::get_if<AxisCosineSpeed>(&profile_)) axis_cosine->axis.normalize();
 }
 
 double SpeedProfile::At(double s, const Vec3& point) const {

@@ -9,6 +9,7 @@
 #include <teleop/core/types.hpp>
 
 #include <cstdint>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct CurvePoint {
 class LineSegment {
  public:
   LineSegment(const Vec3& start, const Vec3& end);
+  /// The constructor's checks (keys "start", "end"), without building.
+  static ProblemList Check(const Vec3& start, const Vec3& end);
   Vec3 Position(double s) const;
   Vec3 Tangent(double s) const;
   double Length() const { return length_; }
@@ -48,6 +51,9 @@ class Circle {
  public:
   Circle(const Vec3& centre, const Vec3& normal, double radius,
          const Vec3& reference = Vec3::Zero());
+  /// The constructor's checks (keys named after its arguments), without building.
+  static ProblemList Check(const Vec3& centre, const Vec3& normal, double radius,
+                           const Vec3& reference);
   Vec3 Position(double s) const;
   Vec3 Tangent(double s) const;
   double Length() const;
@@ -75,6 +81,9 @@ class Helix {
  public:
   Helix(const Vec3& base, const Vec3& axis, double radius, double pitch, double turns,
         const Vec3& reference = Vec3::Zero());
+  /// The constructor's checks (keys named after its arguments), without building.
+  static ProblemList Check(const Vec3& base, const Vec3& axis, double radius, double pitch,
+                           double turns, const Vec3& reference);
   Vec3 Position(double s) const;
   Vec3 Tangent(double s) const;
   double Length() const { return length_; }
@@ -110,6 +119,10 @@ class Polyline {
   /// whose last sample equals its first (a recorded loop) is accepted: that repeated last sample
   /// is dropped, and at least three samples must remain.
   explicit Polyline(std::vector<Vec3> samples, bool closed = false);
+  /// The constructor's checks, without building; the samples are named `key`[i] ("samples" in
+  /// the constructor's messages).
+  static ProblemList Check(const std::vector<Vec3>& samples, bool closed,
+                           const std::string& key = "samples");
   /// s outside [0, 1] is clamped (open) or wrapped (closed).
   Vec3 Position(double s) const;
   /// Direction of the segment holding s; at a sample, the segment that starts there (the last

@@ -4,6 +4,7 @@
 
 #include <teleop/core/types.hpp>
 
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -44,6 +45,15 @@ struct AxisCosineSpeed {
   double cycles = 1.0;
   double phase = 0.0;  ///< rad.
 };
+
+/// The checks SpeedProfile's construction applies to each kind (keys named after the members),
+/// without building one.
+ProblemList CheckSpeed(const ConstantSpeed& profile);
+ProblemList CheckSpeed(const CosineSpeed& profile);
+ProblemList CheckSpeed(const AxisCosineSpeed& profile);
+/// Sampled speeds: parameters `s`, speeds `speed` named `speed_key`[i] in the messages.
+ProblemList CheckSampledSpeed(const std::vector<double>& s, const std::vector<double>& speed,
+                              const std::string& speed_key = "speed");
 
 class SpeedProfile {
  public:
