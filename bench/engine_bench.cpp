@@ -4,6 +4,7 @@
 #include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/lockstep.hpp>
 
 #include <benchmark/benchmark.h>
@@ -116,7 +117,7 @@ void BM_LockstepSimulator(benchmark::State& bench) {
   config.engine.coupling.stiffness = 200.0;
   config.initial_master_position = Vec3(0.05, 0, 0);
   teleop::sim::LockstepSimulation simulation(
-      config, teleop::config::BuildGuidanceField(config.trajectory));
+      config, teleop::recording::BuildGuidanceField(config.trajectory));
   for (auto _ : bench) {
     const teleop::sim::SimSample sample = simulation.Step();
     benchmark::DoNotOptimize(sample.coupling_force);

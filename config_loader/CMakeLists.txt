@@ -3,4 +3,4 @@
 add_library(teleop_config src/config.cpp src/schema.cpp)
 target_include_directories(teleop_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_config PUBLIC teleop_core teleop_dds_settings teleop_sim_params
-                      PRIVATE teleop_recording yaml-cpp teleop_warnings)
+                      PRIVATE yaml-cpp teleop_warnings)

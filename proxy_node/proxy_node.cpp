@@ -3,6 +3,7 @@
 #include <teleop/core/engine.hpp>
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
+#include <teleop/recording/trajectory.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -73,6 +74,16 @@ std::string CheckTrajectorySize(const Trajectory& msg) {
     return too_many("speed_values", "samples", msg.speed_values().size());
   }
   return "";
+}
+
+// The field of the configuration's trajectory (a recording is read here, once, at start); a bad
+// one is a bad configuration (exit 2).
+std::shared_ptr<const core::GuidanceField> StartField(const dds::NodeContext& context) {
+  try {
+    return recording::BuildGuidanceField(context.config.trajectory);
+  } catch (const core::ParameterError& error) {
+    throw config::ConfigError(context.config_path + ": " + error.what());
+  }
 }
 
 // What the loop publishes for the housekeeping thread to log (the loop never logs).
@@ -197,12 +208,13 @@ void ProxyNode::BuildTrajectories() {
       if (trajectory_stop_) return;
       msg = std::move(trajectory_pending_);
     }
-    config::TrajectoryConfig trajectory = config_.trajectory;
+    core::TrajectorySpec trajectory = config_.trajectory;
     std::string problem = dds::FromMessage(*msg, trajectory);
     auto update = std::make_unique<TrajectoryUpdate>();
     if (problem.empty()) {
       try {
-        update->field = config::BuildGuidanceField(trajectory);
+        update->field = std::make_shared<const core::GuidanceField>(
+            core::BuildGuidanceField(trajectory));
       } catch (const std::exception& e) {
         problem = e.what();
       }
@@ -220,7 +232,7 @@ void ProxyNode::BuildTrajectories() {
 
 int ProxyNode::Run() {
   core::FixtureSelection selection = config_.fixture;
-  std::shared_ptr<const core::GuidanceField> field = config::BuildGuidanceField(config_.trajectory);
+  std::shared_ptr<const core::GuidanceField> field = StartField(context_);
   std::unique_ptr<FixtureUpdate> fixture_update;  // Loop-owned; swapped through the mailbox.
   std::unique_ptr<TrajectoryUpdate> trajectory_update;
   unsigned long long fixture_revision = 0, trajectory_revision = 0;

@@ -9,6 +9,7 @@
 #include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
 
@@ -211,8 +212,12 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       const config::TeleopConfig loaded = config::LoadConfigFile(*file);
-      config::BuildGuidanceField(loaded.trajectory);  // Validate before publishing.
-      const auto msg = dds::ToMessage(loaded.trajectory, static_cast<unsigned long long>(rt::MonotonicNs()));
+      // A recording is read and converted here (the wire carries its polyline and sampled speed);
+      // the field is built as the proxy will build it, so a bad trajectory is refused before it
+      // is published.
+      const core::TrajectorySpec spec = recording::ResolveRecording(loaded.trajectory);
+      core::BuildGuidanceField(spec);
+      const auto msg = dds::ToMessage(spec, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "trajectory", 5.0);
     });
   }

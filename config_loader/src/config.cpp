@@ -1,7 +1,5 @@
 #include <teleop/config/config.hpp>
 
-#include <teleop/recording/recording.hpp>
-
 #include <yaml-cpp/yaml.h>
 
 #include "sections.hpp"
@@ -53,18 +51,10 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     }
   });
   ReadSlaves(root, config.slaves, problems);
+  // A recording curve takes its speeds from the recording: an absent speed section means that.
   TrajectoryConfig& t = config.trajectory;
-  if (t.curve.type == "recording") {
-    if (root.Present("trajectory.speed") && t.speed.type != "recording") {
-      problems.push_back("trajectory.speed.type: expected 'recording' (the curve is a recording, "
-                         "its speeds guide), found '" + t.speed.type + "'");
-    }
-    t.speed.type = "recording";
-    if (t.curve.file.empty()) {
-      problems.push_back(
-          "trajectory.curve.file: expected the path of a recording (curve type 'recording'), "
-          "found none");
-    }
+  if (t.curve.kind == core::CurveKind::kRecording && !root.Present("trajectory.speed")) {
+    t.speed.kind = core::SpeedKind::kRecording;
   }
   root.ReportUnknownKeys();
   return config;
@@ -163,6 +153,10 @@ class RangeChecker {
   void Check(const std::string&, const Field<S>&, bool) {}
   template <class S>
   void Check(const std::string&, const Field<S>&, core::FixtureKind) {}
+  template <class S>
+  void Check(const std::string&, const Field<S>&, core::CurveKind) {}
+  template <class S>
+  void Check(const std::string&, const Field<S>&, core::SpeedKind) {}
 
   std::vector<std::string>& problems_;
 };
@@ -226,8 +220,8 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());
   AppendCore(problems, "human_operator", c.human_operator.Problems());
-  AppendCore(problems, "trajectory.guidance", c.trajectory.guidance.Validate());
-  AppendCore(problems, "trajectory.demonstration", c.trajectory.demonstration.Validate());
+  // The trajectory description: curve, speed, guidance, demonstration (a recording is not read).
+  AppendCore(problems, "trajectory", c.trajectory.Validate());
   AppendCore(problems, "dds", dds::Validate(c.dds));  // The rule the participant applies.
   // 2. Every slave as slave_node runs it: its tremor filter samples at slave.rate_hz.
   const schema::Range rates = schema::Closed(schema::kMinRateHz, schema::kMaxRateHz);
@@ -300,29 +294,11 @@ std::string JoinProblems(const std::string& origin, const std::vector<std::strin
 }  // namespace
 
 namespace {
-// Replaces a `recording` curve by the polyline and sampled speed of its demonstration.
-void ResolveRecording(TrajectoryConfig& t, const std::string& base_dir,
-                      std::vector<std::string>& problems) {
-  if (t.curve.type != "recording") return;
-  std::string path = t.curve.file;
-  if (!path.empty() && path[0] != '/' && !base_dir.empty()) path = base_dir + "/" + path;
-  try {
-    const recording::Recording rec = recording::ReadRecording(path);
-    const core::Demonstration demo = core::BuildDemonstration(rec.samples, t.demonstration);
-    t.curve.type = "polyline";
-    t.curve.closed = false;
-    t.curve.points = demo.path.samples();
-    t.speed = SpeedConfig{};
-    t.speed.type = "sampled";
-    t.speed.s = demo.speed.s;
-    t.speed.values = demo.speed.speed;
-    t.pauses = demo.pauses;
-  } catch (const recording::RecordingError& error) {
-    problems.push_back("trajectory.curve.file: " + std::string(error.what()));
-  } catch (const core::ParameterError& error) {
-    for (const auto& p : error.problems())
-      problems.push_back("trajectory.curve.file: " + path + ": " + p);
-  }
+// A recording's path, relative to the configuration file, made usable from anywhere (no I/O).
+void ResolveRecordingPath(TrajectoryConfig& t, const std::string& base_dir) {
+  std::string& file = t.curve.file;
+  if (t.curve.kind != core::CurveKind::kRecording || file.empty()) return;
+  if (file[0] != '/' && !base_dir.empty()) file = base_dir + "/" + file;
 }
 }  // namespace
 
@@ -342,14 +318,7 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
   FindDuplicates(document, "", problems);
   TeleopConfig config = Parse(document, problems);
   if (problems.empty()) Validate(config, problems);
-  if (problems.empty()) ResolveRecording(config.trajectory, base_dir, problems);
-  if (problems.empty()) {
-    try {
-      BuildGuidanceField(config.trajectory);
-    } catch (const ConfigError& error) {
-      problems.push_back(error.what());
-    }
-  }
+  if (problems.empty()) ResolveRecordingPath(config.trajectory, base_dir);
   if (!problems.empty()) throw ConfigError(JoinProblems(origin, problems));
   return config;
 }
@@ -368,44 +337,6 @@ core::SlaveChannelParams SlaveChannelParamsFor(const SlaveConfig& slave,
   core::SlaveChannelParams params = slave.channel;
   params.tremor.sample_rate = node.rate_hz;  // The filter runs once per slave cycle.
   return params;
-}
-
-std::shared_ptr<const core::GuidanceField> BuildGuidanceField(const TrajectoryConfig& t) {
-  std::string part = "trajectory.curve";
-  try {
-    const CurveConfig& c = t.curve;
-    auto make_curve = [&]() -> core::Curve {
-      if (c.type == "line") return core::LineSegment(c.start, c.end);
-      if (c.type == "circle") return core::Circle(c.centre, c.normal, c.radius, c.reference);
-      if (c.type == "helix")
-        return core::Helix(c.base, c.axis, c.radius, c.pitch, c.turns, c.reference);
-      if (c.type == "polyline") return core::Polyline(c.points, c.closed);
-      throw core::ParameterError({"type: expected one of line, circle, helix, polyline, found '" +
-                                  c.type + "'"});
-    };
-    core::Curve curve = make_curve();
-    part = "trajectory.speed";
-    const SpeedConfig& v = t.speed;
-    auto make_speed = [&]() -> core::SpeedProfile {
-      if (v.type == "constant") return core::ConstantSpeed{v.speed};
-      if (v.type == "cosine") return core::CosineSpeed{v.mean, v.amplitude, v.cycles, v.phase};
-      if (v.type == "sampled") return core::SampledSpeed{v.s, v.values};
-      if (v.type == "axis_cosine")
-        return core::AxisCosineSpeed{v.origin, v.axis,      v.x_start, v.x_end,
-                                     v.mean,   v.amplitude, v.cycles,  v.phase};
-      throw core::ParameterError(
-          {"type: expected one of constant, cosine, sampled, axis_cosine, found '" + v.type +
-           "'"});
-    };
-    core::SpeedProfile speed = make_speed();
-    part = "trajectory.guidance";
-    return std::make_shared<const core::GuidanceField>(std::move(curve), std::move(speed),
-                                                       t.guidance);
-  } catch (const core::ParameterError& error) {
-    std::string message;
-    for (const auto& p : error.problems()) message += (message.empty() ? "" : "\n  ") + part + "." + p;
-    throw ConfigError(message);
-  }
 }
 
 }  // namespace teleop::config

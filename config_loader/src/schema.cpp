@@ -60,6 +60,12 @@ core::ProblemList CoreProblems(const S& s) {
 core::ProblemList CoreProblems(const DdsConfig& d) { return dds::Validate(d); }
 template <>
 constexpr bool kCoreValidated<DdsConfig> = true;
+// A curve's or a speed's rules join its members (a helix's pitch != 0, mean >= |amplitude|) and
+// depend on its kind: one member probed against the defaults says nothing about them.
+template <>
+constexpr bool kCoreValidated<core::CurveSpec> = false;
+template <>
+constexpr bool kCoreValidated<core::SpeedSpec> = false;
 
 // The struct a probe changes one member of: the defaults, with the partners of a bound that
 // depends on another member set to the most permissive value the configuration allows.
@@ -86,6 +92,8 @@ std::string Text(bool v) { return v ? "true" : "false"; }
 std::string Text(const std::string& v) { return "'" + v + "'"; }
 std::string Text(const Vec3& v) { return core::FormatVector(v); }
 std::string Text(core::FixtureKind v) { return std::string(core::ToString(v)); }
+std::string Text(core::CurveKind v) { return std::string(core::ToString(v)); }
+std::string Text(core::SpeedKind v) { return std::string(core::ToString(v)); }
 std::string Text(const std::vector<double>& v) {
   std::string text = "[";
   for (std::size_t i = 0; i < v.size(); ++i) text += (i ? ", " : "") + core::FormatNumber(v[i]);
@@ -111,6 +119,8 @@ const char* TypeName(bool) { return "true/false"; }
 const char* TypeName(const std::string&) { return "string"; }
 const char* TypeName(const Vec3&) { return "[x, y, z]"; }
 const char* TypeName(core::FixtureKind) { return "string"; }
+const char* TypeName(core::CurveKind) { return "string"; }
+const char* TypeName(core::SpeedKind) { return "string"; }
 const char* TypeName(const std::vector<double>&) { return "list of numbers"; }
 const char* TypeName(const std::vector<Vec3>&) { return "list of [x, y, z]"; }
 const char* TypeName(const Clutch&) { return "list of [press, release]"; }

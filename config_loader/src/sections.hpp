@@ -95,48 +95,53 @@ inline const Table<core::FixtureSelection>& FixtureTable() {
 
 // ---- trajectory -------------------------------------------------------------------------------
 
-inline const Table<CurveConfig>& CurveTable() {
-  // The geometry's bounds are the core's (checked when the guidance field is built).
-  static const Table<CurveConfig> t = {
-      {"type", &CurveConfig::type, "", AnyFinite(), "The guidance curve.",
+inline const Table<core::CurveSpec>& CurveTable() {
+  // The YAML edge of the trajectory description (core/trajectory_spec.hpp): one row per member.
+  // The geometry's bounds are the core's (CurveSpec::Validate, checked at load).
+  using C = core::CurveSpec;
+  static const Table<C> t = {
+      {"type", &C::kind, "", AnyFinite(), "The guidance curve.",
        {"line", "circle", "helix", "polyline", "recording"}},
-      {"start", &CurveConfig::start, "m", AnyFinite(), "line: first end."},
-      {"end", &CurveConfig::end, "m", AnyFinite(), "line: second end."},
-      {"centre", &CurveConfig::centre, "m", AnyFinite(), "circle: centre."},
-      {"normal", &CurveConfig::normal, "", AnyFinite(), "circle: normal of its plane."},
-      {"base", &CurveConfig::base, "m", AnyFinite(), "helix: a point of its axis (s = 0)."},
-      {"axis", &CurveConfig::axis, "", AnyFinite(), "helix: direction of its axis."},
-      {"reference", &CurveConfig::reference, "", AnyFinite(),
+      {"start", &C::start, "m", AnyFinite(), "line: first end."},
+      {"end", &C::end, "m", AnyFinite(), "line: second end."},
+      {"centre", &C::centre, "m", AnyFinite(), "circle: centre."},
+      {"normal", &C::normal, "", AnyFinite(), "circle: normal of its plane."},
+      {"base", &C::base, "m", AnyFinite(), "helix: a point of its axis (s = 0)."},
+      {"axis", &C::axis, "", AnyFinite(), "helix: direction of its axis."},
+      {"reference", &C::reference, "", AnyFinite(),
        "circle, helix: direction of s = 0 from the axis (zero: any)."},
-      {"radius", &CurveConfig::radius, "m", AnyFinite(), "circle, helix: radius (> 0)."},
-      {"pitch", &CurveConfig::pitch, "m", AnyFinite(), "helix: advance per turn."},
-      {"turns", &CurveConfig::turns, "", AnyFinite(), "helix: number of turns."},
-      {"points", &CurveConfig::points, "m", AnyFinite(), "polyline: the vertices."},
-      {"closed", &CurveConfig::closed, "", AnyFinite(), "polyline: joins the last to the first."},
-      {"file", &CurveConfig::file, "", AnyFinite(),
-       "recording: a demonstration file (docs/recording.md), relative to the configuration."},
+      {"radius", &C::radius, "m", AnyFinite(), "circle, helix: radius (> 0)."},
+      {"pitch", &C::pitch, "m", AnyFinite(), "helix: advance per turn."},
+      {"turns", &C::turns, "", AnyFinite(), "helix: number of turns."},
+      {"points", &C::points, "m", AnyFinite(), "polyline: the vertices."},
+      {"closed", &C::closed, "", AnyFinite(), "polyline: joins the last to the first."},
+      {"file", &C::file, "", AnyFinite(),
+       "recording: a demonstration file (docs/recording.md), relative to the configuration; "
+       "read where the guidance field is built, not at load."},
   };
   return t;
 }
 
-inline const Table<SpeedConfig>& SpeedTable() {
-  static const Table<SpeedConfig> t = {
-      {"type", &SpeedConfig::type, "", AnyFinite(),
+inline const Table<core::SpeedSpec>& SpeedTable() {
+  using V = core::SpeedSpec;
+  static const Table<V> t = {
+      {"type", &V::kind, "", AnyFinite(),
        "The desired speed v_d(s) (eq. 1); `recording` with a recording curve.",
        {"constant", "cosine", "sampled", "axis_cosine", "recording"}},
-      {"speed", &SpeedConfig::speed, "m/s", AnyFinite(), "constant: v_d."},
-      {"mean", &SpeedConfig::mean, "m/s", AnyFinite(), "cosine, axis_cosine: mean speed."},
-      {"amplitude", &SpeedConfig::amplitude, "m/s", AnyFinite(),
+      {"speed", &V::speed, "m/s", AnyFinite(), "constant: v_d."},
+      {"mean", &V::mean, "m/s", AnyFinite(), "cosine, axis_cosine: mean speed."},
+      {"amplitude", &V::amplitude, "m/s", AnyFinite(),
        "cosine, axis_cosine: amplitude (<= mean)."},
-      {"cycles", &SpeedConfig::cycles, "", AnyFinite(),
+      {"cycles", &V::cycles, "", AnyFinite(),
        "cosine, axis_cosine: periods over the curve (or the axis span)."},
-      {"phase", &SpeedConfig::phase, "rad", AnyFinite(), "cosine, axis_cosine: phase."},
-      {"s", &SpeedConfig::s, "m", AnyFinite(), "sampled: arc lengths of the samples."},
-      {"values", &SpeedConfig::values, "m/s", AnyFinite(), "sampled: v_d at those s."},
-      {"origin", &SpeedConfig::origin, "m", AnyFinite(), "axis_cosine: origin of the axis."},
-      {"axis", &SpeedConfig::axis, "", AnyFinite(), "axis_cosine: direction of the axis."},
-      {"x_start", &SpeedConfig::x_start, "m", AnyFinite(), "axis_cosine: start of the span."},
-      {"x_end", &SpeedConfig::x_end, "m", AnyFinite(), "axis_cosine: end of the span."},
+      {"phase", &V::phase, "rad", AnyFinite(), "cosine, axis_cosine: phase."},
+      {"s", &V::s, "", AnyFinite(),
+       "sampled: curve parameters of the samples, increasing in [0, 1]."},
+      {"values", &V::values, "m/s", AnyFinite(), "sampled: v_d at those s."},
+      {"origin", &V::origin, "m", AnyFinite(), "axis_cosine: origin of the axis."},
+      {"axis", &V::axis, "", AnyFinite(), "axis_cosine: direction of the axis."},
+      {"x_start", &V::x_start, "m", AnyFinite(), "axis_cosine: start of the span."},
+      {"x_end", &V::x_end, "m", AnyFinite(), "axis_cosine: end of the span."},
   };
   return t;
 }

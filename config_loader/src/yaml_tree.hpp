@@ -134,6 +134,20 @@ class ValueReader {
     }
   }
   template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>& f,
+            core::CurveKind& out) {
+    if (!value.IsScalar() || !core::ParseCurveKind(value.Scalar(), out)) {
+      Bad(key, sections::OneOf(f.choices), value);
+    }
+  }
+  template <class S>
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>& f,
+            core::SpeedKind& out) {
+    if (!value.IsScalar() || !core::ParseSpeedKind(value.Scalar(), out)) {
+      Bad(key, sections::OneOf(f.choices), value);
+    }
+  }
+  template <class S>
   void Read(const YAML::Node& value, const std::string& key, const Field<S>&,
             schema::Clutch& out) {
     if (!value.IsSequence()) {

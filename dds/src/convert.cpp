@@ -1,85 +1,110 @@
 #include <teleop/dds/convert.hpp>
 
+#include <string>
+#include <string_view>
+
 namespace teleop::dds {
 
-teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& t,
+namespace {
+std::string Quoted(std::string_view text) { return "'" + std::string(text) + "'"; }
+}  // namespace
+
+teleop_msgs::msg::Trajectory ToMessage(const core::TrajectorySpec& t,
                                        unsigned long long revision) {
-  if (t.curve.type == "recording" || t.speed.type == "recording") {
-    throw config::ConfigError("trajectory: 'recording' curves and speeds cannot be published "
-                              "yet; convert the recording to a polyline / sampled profile");
+  if (t.curve.kind == core::CurveKind::kRecording || t.speed.kind == core::SpeedKind::kRecording) {
+    throw core::ParameterError(
+        {"trajectory.curve.type: expected a curve the wire carries (line, circle, helix, "
+         "polyline; recording::ResolveRecording converts a recording), found 'recording'"});
   }
   teleop_msgs::msg::Trajectory m;
   m.revision(revision);
-  m.curve_type(t.curve.type);
-  FromVec3(t.curve.start, m.start());
-  FromVec3(t.curve.end, m.end());
-  FromVec3(t.curve.centre, m.centre());
-  FromVec3(t.curve.normal, m.normal());
-  FromVec3(t.curve.base, m.base());
-  FromVec3(t.curve.axis, m.axis());
-  FromVec3(t.curve.reference, m.reference());
-  m.radius(t.curve.radius);
-  m.pitch(t.curve.pitch);
-  m.turns(t.curve.turns);
-  m.points().reserve(3 * t.curve.points.size());
-  for (const core::Vec3& p : t.curve.points) {
+  const core::CurveSpec& c = t.curve;
+  m.curve_type(std::string(core::ToString(c.kind)));
+  FromVec3(c.start, m.start());
+  FromVec3(c.end, m.end());
+  FromVec3(c.centre, m.centre());
+  FromVec3(c.normal, m.normal());
+  FromVec3(c.base, m.base());
+  FromVec3(c.axis, m.axis());
+  FromVec3(c.reference, m.reference());
+  m.radius(c.radius);
+  m.pitch(c.pitch);
+  m.turns(c.turns);
+  m.points().reserve(3 * c.points.size());
+  for (const core::Vec3& p : c.points) {
     m.points().push_back(p.x());
     m.points().push_back(p.y());
     m.points().push_back(p.z());
   }
-  m.closed(t.curve.closed);
-  m.speed_type(t.speed.type);
-  m.speed(t.speed.speed);
-  m.mean(t.speed.mean);
-  m.amplitude(t.speed.amplitude);
-  m.cycles(t.speed.cycles);
-  m.phase(t.speed.phase);
-  m.speed_s(t.speed.s);
-  m.speed_values(t.speed.values);
-  FromVec3(t.speed.origin, m.speed_origin());
-  FromVec3(t.speed.axis, m.speed_axis());
-  m.x_start(t.speed.x_start);
-  m.x_end(t.speed.x_end);
+  m.closed(c.closed);
+  const core::SpeedSpec& v = t.speed;
+  m.speed_type(std::string(core::ToString(v.kind)));
+  m.speed(v.speed);
+  m.mean(v.mean);
+  m.amplitude(v.amplitude);
+  m.cycles(v.cycles);
+  m.phase(v.phase);
+  m.speed_s(v.s);
+  m.speed_values(v.values);
+  FromVec3(v.origin, m.speed_origin());
+  FromVec3(v.axis, m.speed_axis());
+  m.x_start(v.x_start);
+  m.x_end(v.x_end);
   m.correction_gain(t.guidance.correction_gain);
   m.window_length(t.guidance.window_length);
   return m;
 }
 
-std::string FromMessage(const teleop_msgs::msg::Trajectory& m, config::TrajectoryConfig& out) {
+std::string FromMessage(const teleop_msgs::msg::Trajectory& m, core::TrajectorySpec& out) {
+  core::CurveKind curve_kind = core::CurveKind::kCircle;
+  if (!core::ParseCurveKind(m.curve_type(), curve_kind) ||
+      curve_kind == core::CurveKind::kRecording) {
+    return "trajectory.curve_type: expected one of line, circle, helix, polyline, found " +
+           Quoted(m.curve_type());
+  }
+  core::SpeedKind speed_kind = core::SpeedKind::kCosine;
+  if (!core::ParseSpeedKind(m.speed_type(), speed_kind) ||
+      speed_kind == core::SpeedKind::kRecording) {
+    return "trajectory.speed_type: expected one of constant, cosine, sampled, axis_cosine, "
+           "found " + Quoted(m.speed_type());
+  }
   if (m.points().size() % 3 != 0) {
     return "trajectory.points: expected x y z triples, found " +
            std::to_string(m.points().size()) + " numbers";
   }
-  config::TrajectoryConfig t = out;
-  t.curve.type = m.curve_type();
-  t.curve.start = ToVec3(m.start());
-  t.curve.end = ToVec3(m.end());
-  t.curve.centre = ToVec3(m.centre());
-  t.curve.normal = ToVec3(m.normal());
-  t.curve.base = ToVec3(m.base());
-  t.curve.axis = ToVec3(m.axis());
-  t.curve.reference = ToVec3(m.reference());
-  t.curve.radius = m.radius();
-  t.curve.pitch = m.pitch();
-  t.curve.turns = m.turns();
-  t.curve.points.clear();
+  core::TrajectorySpec t = out;
+  core::CurveSpec& c = t.curve;
+  c = core::CurveSpec{};
+  c.kind = curve_kind;
+  c.start = ToVec3(m.start());
+  c.end = ToVec3(m.end());
+  c.centre = ToVec3(m.centre());
+  c.normal = ToVec3(m.normal());
+  c.base = ToVec3(m.base());
+  c.axis = ToVec3(m.axis());
+  c.reference = ToVec3(m.reference());
+  c.radius = m.radius();
+  c.pitch = m.pitch();
+  c.turns = m.turns();
+  c.points.reserve(m.points().size() / 3);
   for (std::size_t i = 0; i + 2 < m.points().size(); i += 3) {
-    t.curve.points.emplace_back(m.points()[i], m.points()[i + 1], m.points()[i + 2]);
+    c.points.emplace_back(m.points()[i], m.points()[i + 1], m.points()[i + 2]);
   }
-  t.curve.closed = m.closed();
-  t.curve.file.clear();
-  t.speed.type = m.speed_type();
-  t.speed.speed = m.speed();
-  t.speed.mean = m.mean();
-  t.speed.amplitude = m.amplitude();
-  t.speed.cycles = m.cycles();
-  t.speed.phase = m.phase();
-  t.speed.s = m.speed_s();
-  t.speed.values = m.speed_values();
-  t.speed.origin = ToVec3(m.speed_origin());
-  t.speed.axis = ToVec3(m.speed_axis());
-  t.speed.x_start = m.x_start();
-  t.speed.x_end = m.x_end();
+  c.closed = m.closed();
+  core::SpeedSpec& v = t.speed;
+  v = core::SpeedSpec{};
+  v.kind = speed_kind;
+  v.speed = m.speed();
+  v.mean = m.mean();
+  v.amplitude = m.amplitude();
+  v.cycles = m.cycles();
+  v.phase = m.phase();
+  v.s = m.speed_s();
+  v.values = m.speed_values();
+  v.origin = ToVec3(m.speed_origin());
+  v.axis = ToVec3(m.speed_axis());
+  v.x_start = m.x_start();
+  v.x_end = m.x_end();
   t.guidance.correction_gain = m.correction_gain();
   t.guidance.window_length = m.window_length();
   out = std::move(t);

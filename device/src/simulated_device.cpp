@@ -1,5 +1,7 @@
 #include <teleop/device/simulated_device.hpp>
 
+#include <teleop/recording/trajectory.hpp>
+
 #include <algorithm>
 #include <cmath>
 
@@ -8,7 +10,7 @@ namespace teleop::device {
 namespace {
 std::shared_ptr<const core::GuidanceField> OperatorPath(const config::TeleopConfig& config) {
   if (config.op.type != "tracking") return nullptr;
-  return config::BuildGuidanceField(config.trajectory);
+  return recording::BuildGuidanceField(config.trajectory);
 }
 }  // namespace
 

@@ -2,6 +2,7 @@
 
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
+#include <teleop/recording/trajectory.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -65,7 +66,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config,
     throw std::invalid_argument("with_slave: the configuration has no slave");
   }
   const double T = options.period;
-  const auto field = config::BuildGuidanceField(config.trajectory);
+  const auto field = recording::BuildGuidanceField(config.trajectory);
   const core::PassivityParams& pc = options.passivity;
   const double force_limit = config.master.force_limit;
   const double watchdog = config.master.watchdog_ms * 1e-3;

@@ -1,5 +1,7 @@
 #include <teleop/sim/section5.hpp>
 
+#include <teleop/recording/trajectory.hpp>
+
 #include <cmath>
 
 namespace teleop::sim {
@@ -47,7 +49,7 @@ config::TeleopConfig Section5Config(config::TeleopConfig base, core::FixtureSele
 }
 
 std::vector<SimSample> RunSimulation(const config::TeleopConfig& config) {
-  LockstepSimulation simulation(config, config::BuildGuidanceField(config.trajectory));
+  LockstepSimulation simulation(config, recording::BuildGuidanceField(config.trajectory));
   const long steps = std::lround(config.sim.duration * config.sim.rate_hz);
   std::vector<SimSample> samples;
   samples.reserve(static_cast<std::size_t>(steps) + 1);

@@ -11,6 +11,7 @@
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
+#include <teleop/core/trajectory_spec.hpp>
 #include <teleop/dds/settings.hpp>
 #include <teleop/sim/human_operator_params.hpp>
 
@@ -32,53 +33,12 @@ class ConfigError : public std::runtime_error {
   explicit ConfigError(const std::string& message) : std::runtime_error(message) {}
 };
 
-/// The guidance curve as described in the configuration (and on the `trajectory` topic).
-struct CurveConfig {
-  std::string type = "circle";  ///< line | circle | helix | polyline | recording
-  core::Vec3 start = core::Vec3::Zero();   ///< line, m.
-  core::Vec3 end = core::Vec3::UnitX();    ///< line, m.
-  core::Vec3 centre = core::Vec3::Zero();  ///< circle, m.
-  core::Vec3 normal = core::Vec3::UnitZ();  ///< circle.
-  core::Vec3 base = core::Vec3::Zero();    ///< helix, m.
-  core::Vec3 axis = core::Vec3::UnitX();   ///< helix.
-  core::Vec3 reference = core::Vec3::Zero();  ///< circle, helix: direction of s = 0.
-  double radius = 0.05;                    ///< circle, helix, m.
-  double pitch = 0.02;                     ///< helix, m per turn.
-  double turns = 3.0;                      ///< helix.
-  std::vector<core::Vec3> points;          ///< polyline, m.
-  bool closed = false;                     ///< polyline.
-  /// recording: path of a demonstration file (docs/recording.md), relative to the configuration
-  /// file. At load it is read, converted (core::BuildDemonstration with `demonstration`) and
-  /// replaced by the polyline and sampled speed it gives, so the rest of the system, the
-  /// trajectory topic included, sees `polyline` + `sampled`.
-  std::string file;
-};
-
-struct SpeedConfig {
-  /// constant | cosine | sampled | axis_cosine; with a `recording` curve the speed comes from the
-  /// recording and this section must be absent or `recording`.
-  std::string type = "cosine";
-  double speed = 0.0;           ///< constant, m/s.
-  double mean = 0.21;           ///< cosine, axis_cosine, m/s.
-  double amplitude = 0.2;       ///< cosine, axis_cosine, m/s.
-  double cycles = 1.0;
-  double phase = 0.0;  ///< rad.
-  std::vector<double> s;       ///< sampled.
-  std::vector<double> values;  ///< sampled, m/s.
-  core::Vec3 origin = core::Vec3::Zero();  ///< axis_cosine, m.
-  core::Vec3 axis = core::Vec3::UnitX();   ///< axis_cosine.
-  double x_start = 0.0;                    ///< axis_cosine, m.
-  double x_end = 0.1;                      ///< axis_cosine, m.
-};
-
-struct TrajectoryConfig {
-  CurveConfig curve;
-  SpeedConfig speed;
-  core::GuidanceParams guidance;
-  core::DemonstrationParams demonstration;  ///< For curve type `recording`.
-  /// Pauses found in the demonstration (curve type `recording`), for reports.
-  std::vector<core::DemonstrationPause> pauses;
-};
+/// The trajectory section (keys curve, speed, guidance, demonstration): the core's one
+/// description (core/trajectory_spec.hpp), read by the tables of sections.hpp. A `recording`
+/// curve stays a description (its file resolved against the configuration's directory, and the
+/// demonstration options): loading never reads it; recording::BuildGuidanceField
+/// (recording/trajectory.hpp) reads, converts and builds it where the field is needed.
+using TrajectoryConfig = core::TrajectorySpec;
 
 /// DDS settings shared by every node: they live with dds/ (dds/settings.hpp).
 using DdsConfig = dds::DdsConfig;
@@ -176,9 +136,5 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
 /// with its Validate().
 core::SlaveChannelParams SlaveChannelParamsFor(const SlaveConfig& slave,
                                                const SlaveNodeConfig& node);
-
-/// Builds the guidance field described by `trajectory` (allocates: not for the control loop).
-/// Throws ConfigError (with the core's ParameterError text) when the geometry is invalid.
-std::shared_ptr<const core::GuidanceField> BuildGuidanceField(const TrajectoryConfig& trajectory);
 
 }  // namespace teleop::config

@@ -15,6 +15,7 @@
 // schema's bound never admits a value the core refuses (tests/config/config_test.cpp checks it).
 
 #include <teleop/core/fixtures.hpp>
+#include <teleop/core/trajectory_spec.hpp>
 #include <teleop/core/types.hpp>
 
 #include <array>
@@ -59,7 +60,8 @@ using Clutch = std::vector<std::array<double, 2>>;
 template <class S>
 using Member = std::variant<double S::*, int S::*, bool S::*, std::string S::*, core::Vec3 S::*,
                             std::vector<double> S::*, std::vector<core::Vec3> S::*,
-                            core::FixtureKind S::*, Clutch S::*>;
+                            core::FixtureKind S::*, Clutch S::*, core::CurveKind S::*,
+                            core::SpeedKind S::*>;
 
 /// One key of a section.
 template <class S>

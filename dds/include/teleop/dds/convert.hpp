@@ -2,6 +2,7 @@
 // Conversions between messages and core/config types: the only place where both meet.
 
 #include <teleop/config/config.hpp>
+#include <teleop/core/trajectory_spec.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <array>
@@ -22,13 +23,19 @@ inline bool AllFinite(const std::array<double, 3>& a) noexcept {
   return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
 }
 
-/// Trajectory section of the configuration -> message (`recording` curves/speeds are sent as the
-/// polyline / sampled profile they were loaded into: not supported yet, throws ConfigError).
-teleop_msgs::msg::Trajectory ToMessage(const config::TrajectoryConfig& trajectory,
+/// The IDL edge of the trajectory description (core/trajectory_spec.hpp), the only place where
+/// it meets teleop_msgs::msg::Trajectory. Description -> message; a `recording` curve is not
+/// sent (a path means nothing on another machine): recording::ResolveRecording turns it into the
+/// polyline and sampled speed first, else core::ParameterError naming trajectory.curve.type.
+/// The demonstration options and guidance.min_direction_norm are not on the wire.
+teleop_msgs::msg::Trajectory ToMessage(const core::TrajectorySpec& trajectory,
                                        unsigned long long revision);
-/// Message -> trajectory configuration (validated later by BuildGuidanceField).
-/// Returns "" or a message naming the malformed field.
-std::string FromMessage(const teleop_msgs::msg::Trajectory& msg, config::TrajectoryConfig& out);
+/// Message -> description: the wire's members of `out` are replaced, the others kept (the
+/// receiver's own demonstration options and min_direction_norm). Returns "" or a message naming
+/// the malformed field (`out` untouched then); the geometry is validated by whoever builds the
+/// field (core::BuildGuidanceField). A `recording` kind is refused: a path from the network is
+/// never read.
+std::string FromMessage(const teleop_msgs::msg::Trajectory& msg, core::TrajectorySpec& out);
 
 /// Fixture selection -> message.
 teleop_msgs::msg::FixtureCommand ToMessage(const core::FixtureSelection& selection,
