@@ -52,7 +52,7 @@ TEST(Config, ShippedFilesLoad) {
 TEST(Config, AnEmptyMappingGivesTheDefaults) {
   const TeleopConfig config = LoadConfigText("{}");
   EXPECT_EQ(config.fixture.kind, core::FixtureKind::kPassive);
-  EXPECT_EQ(config.trajectory.curve.type, "circle");
+  EXPECT_EQ(config.trajectory.curve.kind, core::CurveKind::kCircle);
 }
 
 TEST(Config, ValuesAreRead) {
@@ -69,7 +69,7 @@ initial_position: [0.02, 0, 0]
   EXPECT_DOUBLE_EQ(c.engine.passive.attenuation, 0.3);
   EXPECT_EQ(c.fixture.kind, core::FixtureKind::kActive);
   EXPECT_FALSE(c.fixture.speed_guidance);
-  EXPECT_EQ(c.trajectory.curve.type, "helix");
+  EXPECT_EQ(c.trajectory.curve.kind, core::CurveKind::kHelix);
   EXPECT_EQ(c.dds.domain, 7);
   EXPECT_EQ(c.dds.name_space, "bench_a");
   EXPECT_TRUE(c.dds.udp_only) << "UDP only is the default transport (docs/dds.md)";
@@ -252,7 +252,10 @@ std::string WriteFile(const std::string& name, const std::string& text) {
   return path;
 }
 
-TEST(Config, RecordingCurvesBecomeAPolylineAndSampledSpeed) {
+// Loading keeps a recording a description (its path, relative to the file, and its options):
+// recording::BuildGuidanceField reads and converts it (tests/sim/trajectory_recording_test.cpp
+// shows it gives the field loading gave before, and refuses bad files with the same messages).
+TEST(Config, RecordingCurvesStayADescriptionAtLoad) {
   std::string text =
       "# teleop-recording 1\n# rate_hz: 100\n# units: time=s position=m\n# source: test\nt,x,y,z\n";
   for (int i = 0; i <= 100; ++i) {
@@ -262,28 +265,20 @@ TEST(Config, RecordingCurvesBecomeAPolylineAndSampledSpeed) {
   const std::string config_path = WriteFile(
       "recorded.yaml", "trajectory: {curve: {type: recording, file: line.rec}}\n");
   const TeleopConfig c = LoadConfigFile(config_path);  // The path is relative to the file.
-  EXPECT_EQ(c.trajectory.curve.type, "polyline");
-  EXPECT_GT(c.trajectory.curve.points.size(), 10u);
-  EXPECT_EQ(c.trajectory.speed.type, "sampled");
-  // 0.1 m/s demonstrated (the smoothing pulls the ends in: compare in the middle).
-  const auto& v = c.trajectory.speed.values;
-  EXPECT_NEAR(v[v.size() / 2], 0.1, 0.01);
-  EXPECT_NE(BuildGuidanceField(c.trajectory), nullptr);
+  EXPECT_EQ(c.trajectory.curve.kind, core::CurveKind::kRecording);
+  EXPECT_EQ(c.trajectory.speed.kind, core::SpeedKind::kRecording);
+  EXPECT_EQ(c.trajectory.curve.file, ::testing::TempDir() + "/line.rec");
+  EXPECT_TRUE(c.trajectory.curve.points.empty()) << "the recording was read at load";
+  EXPECT_TRUE(c.trajectory.speed.values.empty()) << "the recording was read at load";
+  // A bad file, or none, is not read at load either (the builder refuses it).
+  WriteFile("bad.rec", "t,x,y,z\n0,0,0,0\n");
+  EXPECT_NO_THROW(LoadConfigFile(
+      WriteFile("bad.yaml", "trajectory: {curve: {type: recording, file: bad.rec}}\n")));
+  EXPECT_NO_THROW(LoadConfigFile(
+      WriteFile("none.yaml", "trajectory: {curve: {type: recording, file: none.rec}}\n")));
 }
 
-TEST(Config, BadRecordingsAreRefusedThroughTheConfiguration) {
-  WriteFile("bad.rec", "t,x,y,z\n0,0,0,0\n");
-  const std::string config_path =
-      WriteFile("bad.yaml", "trajectory: {curve: {type: recording, file: bad.rec}}\n");
-  try {
-    LoadConfigFile(config_path);
-    FAIL();
-  } catch (const ConfigError& error) {
-    EXPECT_NE(std::string(error.what()).find("trajectory.curve.file: "), std::string::npos)
-        << error.what();
-    EXPECT_NE(std::string(error.what()).find("# teleop-recording 1"), std::string::npos)
-        << error.what();
-  }
+TEST(Config, BadRecordingDescriptionsAreRefusedAtLoad) {
   ExpectError("trajectory: {curve: {type: recording}}",
               "trajectory.curve.file: expected the path of a recording");
   ExpectError("trajectory: {curve: {type: recording, file: x.rec}, speed: {type: constant}}",

@@ -45,3 +45,5 @@ teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_d
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
 # DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
 teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
+# The trajectory description across its edges: YAML -> spec -> IDL -> spec (no DDS traffic).
+teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp teleop_dds)

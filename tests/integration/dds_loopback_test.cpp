@@ -9,6 +9,7 @@
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/operator.hpp>
 
 #include <gtest/gtest.h>
@@ -152,7 +153,7 @@ class Loopback : public ::testing::TestWithParam<bool> {
 /// The same scenario in one process with ideal timing: every command is rendered on the very next
 /// master cycle, every period exactly 1/rate_hz.
 std::vector<core::Vec3> ReferenceRun(const config::TeleopConfig& cfg, int samples) {
-  auto field = config::BuildGuidanceField(cfg.trajectory);
+  auto field = recording::BuildGuidanceField(cfg.trajectory);
   sim::ScriptedOperator hand(cfg.op, field);
   core::MasterPlantState plant;
   plant.position = cfg.initial_master_position;
@@ -242,7 +243,7 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   // 2. The proxy side, replayed exactly: the core's engine stepped on the recorded master states
   // the proxy answered, with dt from their stamps as the proxy does, gives the recorded commands.
   {
-    auto field = config::BuildGuidanceField(cfg.trajectory);
+    auto field = recording::BuildGuidanceField(cfg.trajectory);
     core::EngineState engine;
     double worst = 0.0;
     int replayed = 0;

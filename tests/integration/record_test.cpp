@@ -4,6 +4,7 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/recording/recording.hpp>
+#include <teleop/recording/trajectory.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -66,13 +67,18 @@ TEST(Record, RecordsTheMastersMotionAt100HzAndItBecomesGuidance) {
     EXPECT_NEAR(std::hypot(s.position.x(), s.position.y()), 0.1, 0.01);
     EXPECT_NEAR(s.position.z(), 0.0, 1e-9);
   }
-  // ... and it guides: a configuration pointing at the file loads into a polyline.
+  // ... and it guides: a configuration pointing at the file describes it, and the builder turns
+  // it into a polyline.
   const std::string guided =
       WriteTempFile("guided.yaml", "trajectory: {curve: {type: recording, file: " + file + "}}\n");
   const config::TeleopConfig cfg = config::LoadConfigFile(guided);
-  EXPECT_EQ(cfg.trajectory.curve.type, "polyline");
-  EXPECT_GT(cfg.trajectory.curve.points.size(), 50u);
-  EXPECT_TRUE(cfg.trajectory.pauses.empty());
+  EXPECT_EQ(cfg.trajectory.curve.kind, core::CurveKind::kRecording);
+  std::vector<core::DemonstrationPause> pauses;
+  const core::TrajectorySpec resolved = recording::ResolveRecording(cfg.trajectory, &pauses);
+  EXPECT_EQ(resolved.curve.kind, core::CurveKind::kPolyline);
+  EXPECT_GT(resolved.curve.points.size(), 50u);
+  EXPECT_TRUE(pauses.empty());
+  EXPECT_NE(recording::BuildGuidanceField(cfg.trajectory), nullptr);
 }
 
 TEST(Record, WithoutAMasterNothingIsWrittenAndTheExitIsNonZero) {

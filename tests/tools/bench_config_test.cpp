@@ -31,7 +31,7 @@ TEST(BenchConfig, ReplacesTheDdsSectionAndTheSlavesAndKeepsTheRest) {
   EXPECT_EQ(run.fixture.speed_guidance, demo.fixture.speed_guidance);
   EXPECT_EQ(run.engine.coupling.stiffness, demo.engine.coupling.stiffness);
   EXPECT_EQ(run.master.rate_hz, demo.master.rate_hz);
-  EXPECT_EQ(run.trajectory.curve.type, demo.trajectory.curve.type);
+  EXPECT_EQ(run.trajectory.curve.kind, demo.trajectory.curve.kind);
 }
 
 TEST(BenchConfig, WithoutSlavesTheFileKeepsItsOwn) {
