@@ -5,6 +5,7 @@
 #include <teleop/core/constants.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/lockstep.hpp>
 
 #include <benchmark/benchmark.h>
@@ -119,7 +120,7 @@ void BM_LockstepSimulator(benchmark::State& bench) {
   teleop::sim::SimParams params = teleop::config::SimParamsFor(config);
   params.slaves.clear();  // Master and proxy, as before the slaves joined the simulator.
   teleop::sim::LockstepSimulation simulation(
-      params, teleop::config::BuildGuidanceField(config.trajectory));
+      params, teleop::recording::BuildGuidanceField(config.trajectory));
   for (auto _ : bench) {
     const teleop::sim::SimSample sample = simulation.Step();
     benchmark::DoNotOptimize(sample.coupling_force);

@@ -2,6 +2,7 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
 #include <teleop/sim/delay_sweep.hpp>
@@ -78,7 +79,7 @@ void RunStep(const StepOptions& options) {
       config::SimParamsFor(base), ParseSelection(options.fixture, options.speed_guidance),
       options.duration, options.release_at);
   WriteTrace(options.csv,
-             sim::RunSimulation(params, config::BuildGuidanceField(base.trajectory)));
+             sim::RunSimulation(params, recording::BuildGuidanceField(base.trajectory)));
 }
 
 struct StepSummary {
@@ -106,7 +107,7 @@ void RunFigures(const FiguresOptions& options) {
   std::filesystem::create_directories(options.out, ec);
   if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   const config::TeleopConfig base = config::LoadConfigFile(options.config);
-  const auto field = config::BuildGuidanceField(base.trajectory);
+  const auto field = recording::BuildGuidanceField(base.trajectory);
   std::ofstream report(options.out + "/report.md");
   report << "# Section V reproduced\n\nParameters: `" << options.config
          << "` (table I). Step of " << base.op.step_force.x() << " from rest at t = 0";

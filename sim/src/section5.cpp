@@ -1,5 +1,7 @@
 #include <teleop/sim/section5.hpp>
 
+#include <teleop/recording/trajectory.hpp>
+
 #include <cmath>
 
 namespace teleop::sim {

@@ -1,7 +1,7 @@
 # Wire fuzzing (issue "Safe on a shared network", item 1): the seven wire types through
 # GuardedType, the nodes' conversion and validation, without DDS participants (no network).
 add_library(teleop_wire_harness STATIC wire_harness.cpp)
-target_link_libraries(teleop_wire_harness PUBLIC teleop_dds teleop_config teleop_core
+target_link_libraries(teleop_wire_harness PUBLIC teleop_dds teleop_config teleop_recording teleop_core
                       PRIVATE teleop_warnings)
 
 add_executable(wire_fuzz wire_fuzz.cpp)

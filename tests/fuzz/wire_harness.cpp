@@ -1,6 +1,7 @@
 #include "wire_harness.hpp"
 
 #include <teleop/config/config.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/core/master_safety.hpp>
 #include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/core/slave_supervisor.hpp>
@@ -161,7 +162,7 @@ class ForceCommandTarget final : public TypedTarget<ForceCommand> {
 // ---------------------------------------------------------------------------------------------
 // The proxy as it runs: the configuration's engine and field, tracking master kSource.
 struct ProxyRig {
-  ProxyRig() : config(), field(config::BuildGuidanceField(config.trajectory)) {
+  ProxyRig() : config(), field(recording::BuildGuidanceField(config.trajectory)) {
     params.engine = config.engine;
     params.master_timeout = config.proxy.master_timeout_ms * 1e-3;
     params.slave_timeout = config.proxy.slave_timeout_ms * 1e-3;
@@ -525,7 +526,7 @@ class FixtureCommandTarget final : public TypedTarget<FixtureCommand> {
   }
 };
 
-// Trajectory -> proxy_node's worker: dds::FromMessage, then config::BuildGuidanceField.
+// Trajectory -> proxy_node's worker: dds::FromMessage, then core::BuildGuidanceField.
 class TrajectoryTarget final : public TypedTarget<Trajectory> {
  public:
   TrajectoryTarget() {
@@ -535,37 +536,37 @@ class TrajectoryTarget final : public TypedTarget<Trajectory> {
 
  protected:
   std::vector<Trajectory> SeedMessages() const override {
-    config::TrajectoryConfig t = base_;
-    t.curve.type = "polyline";
+    core::TrajectorySpec t = base_;
+    t.curve.kind = core::CurveKind::kPolyline;
     t.curve.points.clear();
     for (int i = 0; i < 12; ++i) {
       const double a = 2.0 * M_PI * i / 12.0;
       t.curve.points.emplace_back(0.1 * std::cos(a), 0.1 * std::sin(a), 0.0);
     }
     t.curve.closed = true;
-    t.speed.type = "sampled";
+    t.speed.kind = core::SpeedKind::kSampled;
     t.speed.s = {0.0, 0.5, 1.0};
     t.speed.values = {0.1, 0.3, 0.1};
     Trajectory polyline = dds::ToMessage(t, 7);
     polyline.stamp_ns(kNow);
     Trajectory circle = dds::ToMessage(base_, 8);  // The configuration's circle, cosine speed.
     circle.stamp_ns(kNow);
-    config::TrajectoryConfig h = base_;
-    h.curve.type = "helix";
+    core::TrajectorySpec h = base_;
+    h.curve.kind = core::CurveKind::kHelix;
     h.curve.radius = 0.05;
     h.curve.pitch = 0.01;
     h.curve.turns = 2.0;
-    h.speed.type = "constant";
+    h.speed.kind = core::SpeedKind::kConstant;
     h.speed.speed = 0.1;
     Trajectory helix = dds::ToMessage(h, 9);
     return {polyline, circle, helix};
   }
   Result Check(const Trajectory& m) override {
-    config::TrajectoryConfig t = base_;
+    core::TrajectorySpec t = base_;
     if (!dds::FromMessage(m, t).empty()) return Rejected();
     std::shared_ptr<const core::GuidanceField> field;
     try {
-      field = config::BuildGuidanceField(t);
+      field = std::make_shared<const core::GuidanceField>(core::BuildGuidanceField(t));
     } catch (const std::exception&) {
       return Rejected();
     }
@@ -584,7 +585,7 @@ class TrajectoryTarget final : public TypedTarget<Trajectory> {
   }
 
  private:
-  config::TrajectoryConfig base_ = config::TeleopConfig().trajectory;
+  core::TrajectorySpec base_ = config::TeleopConfig().trajectory;
 };
 
 }  // namespace

@@ -53,3 +53,5 @@ teleop_add_integration_test(fault_integration_test fault_test.cpp teleop_dds)
 # Time-domain passivity over a delayed network: a relay in the test delays the master's streams
 # between two DDS domains (issue 13, docs/passivity.md).
 teleop_add_integration_test(delay_integration_test delay_test.cpp teleop_dds)
+# The trajectory description across its edges: YAML -> spec -> IDL -> spec (no DDS traffic).
+teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp teleop_dds)

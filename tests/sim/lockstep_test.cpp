@@ -2,6 +2,7 @@
 // multi-process tests (tests/integration/slave_test.cpp, dds_loopback_test.cpp,
 // security_test.cpp) from the same configuration text, with the exact timing those tests cannot
 // assert on a loaded machine. Deterministic: fixed period, seeded links.
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/lockstep.hpp>
 
 #include <teleop/config/config.hpp>
@@ -48,7 +49,7 @@ std::string SlaveYaml(const std::string& slaves_yaml, const std::string& operato
 struct Scene {
   explicit Scene(const std::string& yaml)
       : config(config::LoadConfigText(yaml)),
-        sim(config::SimParamsFor(config), config::BuildGuidanceField(config.trajectory)) {}
+        sim(config::SimParamsFor(config), recording::BuildGuidanceField(config.trajectory)) {}
   /// Runs until operator time `until` s; `each` sees every master row.
   template <typename Each>
   void RunUntil(double until, Each each) {
@@ -454,7 +455,7 @@ std::string LoopbackYaml() {
 /// Engine and plant alone, every command rendered on the next master cycle (the integration
 /// test's ReferenceRun).
 std::vector<Vec3> ReferenceRun(const config::TeleopConfig& cfg, int samples) {
-  auto field = config::BuildGuidanceField(cfg.trajectory);
+  auto field = recording::BuildGuidanceField(cfg.trajectory);
   ScriptedOperator hand(cfg.op, field);
   core::MasterPlantState plant;
   plant.position = cfg.initial_master_position;
@@ -481,7 +482,7 @@ std::vector<Vec3> SupervisedRun(const config::TeleopConfig& cfg, const SimLinks&
                                 int samples) {
   SimParams params = config::SimParamsFor(cfg);
   params.links = links;
-  LockstepSimulation sim(params, config::BuildGuidanceField(cfg.trajectory));
+  LockstepSimulation sim(params, recording::BuildGuidanceField(cfg.trajectory));
   std::vector<Vec3> x;
   for (int j = 0; j < samples; ++j) x.push_back(sim.Step().master_position);
   return x;

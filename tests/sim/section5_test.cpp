@@ -1,3 +1,4 @@
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/section5.hpp>
 
 #include <teleop/config/sim_params.hpp>
@@ -20,7 +21,7 @@ std::vector<SimSample> RunSection5(const config::TeleopConfig& config,
                                    double release_at) {
   return RunSimulation(
       Section5Params(config::SimParamsFor(config), fixture, duration, release_at),
-      config::BuildGuidanceField(config.trajectory));
+      recording::BuildGuidanceField(config.trajectory));
 }
 
 double RelativeErrorToClosedForm(const config::TeleopConfig& config) {
