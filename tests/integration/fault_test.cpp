@@ -508,7 +508,7 @@ TEST(Faults, ALargeTrajectoryDoesNotStarveTheLoops) {
   ASSERT_TRUE(rig.WaitRunning(2.0)) << rig.Logs();
   config::TrajectoryConfig t = config::LoadConfigFile(SourceDir() + "/config/demo.yaml").trajectory;
   // The configuration's circle as a closed polyline of 200,000 points.
-  t.curve.type = "polyline";
+  t.curve.kind = core::CurveKind::kPolyline;
   t.curve.closed = true;
   constexpr int kPoints = 200'000;
   for (int i = 0; i < kPoints; ++i) {
