@@ -23,6 +23,7 @@ core::ProxySupervisorParams ProxySupervisorParamsFor(const TeleopConfig& config,
   p.master_timeout = config.proxy.master_timeout_ms * 1e-3;
   p.slave_timeout = config.proxy.slave_timeout_ms * 1e-3;
   p.nominal_dt = 1.0 / master_rate_hz;
+  p.passivity = config.passivity;
   return p;
 }
 
@@ -46,6 +47,7 @@ sim::SimParams SimParamsFor(const TeleopConfig& config) {
   // The simulated device's limit is master.force_limit itself (device/simulated_device.cpp).
   p.master = MasterSafetyParamsFor(config.master, config.master.force_limit);
   p.proxy = ProxySupervisorParamsFor(config, config.sim.rate_hz);
+  p.master_passivity = config.passivity;
   p.fixture = config.fixture;
   p.op = config.op;
   p.initial_master_position = config.initial_master_position;

@@ -29,6 +29,7 @@ core::ProblemList SimParams::Validate() const {
   p.Append("master_plant", master_plant.Validate());
   p.Append("master", master.Validate());
   p.Append("proxy", proxy.Validate());
+  p.Append("master_passivity", master_passivity.Validate());
   p.Require(initial_master_position.allFinite(), "initial_position", "a finite position (m)",
             core::FormatVector(initial_master_position));
   p.Require(static_cast<int>(slaves.size()) <= kMaxSimSlaves, "slaves",
@@ -105,6 +106,7 @@ LockstepSimulation::LockstepSimulation(const SimParams& params,
   if (!field_) throw core::ParameterError({"trajectory: no guidance field given"});
   plant_.position = params_.initial_master_position;
   batch_.reserve(256);
+  packets_.reserve(256);
   arrived_.reserve(256);
   slaves_.reserve(params_.slaves.size());
   for (std::size_t i = 0; i < params_.slaves.size(); ++i) {
@@ -164,6 +166,7 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
   state.seq = ++master_seq_;
   state.stamp_ns = now;
   state.source_id = kMasterSource;
+  state.energy = master_packet_;
   state.buttons = engaged_ ? operator_.Buttons(op_time) : 0u;
   master_to_proxy_.Send(t, state);
 
@@ -175,17 +178,33 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
 
   // 4. Master: take the commands (the DDS callback's pre-filter, then the ring), step, render.
   batch_.clear();
-  for (core::MasterCommand c : proxy_to_master_.Deliver(t)) {
+  packets_.clear();
+  for (const Command& arrived : proxy_to_master_.Deliver(t)) {
+    core::MasterCommand c = arrived.command;
     c.arrival_ns = now;
     const core::MasterCommandVerdict v =
         core::PrefilterMasterCommand(params_.master, admission_, c, now);
     if (v == core::MasterCommandVerdict::kAccepted && batch_.size() < batch_.capacity()) {
       batch_.push_back(c);
+      packets_.push_back({c.source_id, arrived.energy});
     }
   }
   const core::MasterSafetyOutput out =
       core::StepMasterSafety(params_.master, safety_, batch_.data(), batch_.size(), now);
   admission_ = out.admission;
+  // The master's passivity port after MasterSafety, as master_node runs it.
+  core::MasterPassivityInput passivity_in;
+  passivity_in.packets = packets_.data();
+  passivity_in.packet_count = packets_.size();
+  passivity_in.source_id = out.source_id;
+  passivity_in.force = out.force;
+  passivity_in.velocity = plant_.velocity;
+  passivity_in.dt = T;
+  passivity_in.force_limit = params_.master.force_limit;
+  const core::MasterPassivityOutput tdpa =
+      core::StepMasterPassivity(params_.master_passivity, master_passivity_, passivity_in);
+  master_packet_ = tdpa.packet;
+  const core::Vec3 rendered = tdpa.port.valid ? tdpa.port.force : core::Vec3::Zero();
   if (!engaged_ && out.source_id != 0) {
     engaged_ = true;  // The operator's clock starts in the period the loop closed.
     engaged_tick_ = tick_;
@@ -198,7 +217,7 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
   sample.master_velocity = plant_.velocity;
   sample.proxy_position = proxy_.engine.proxy_position;
   sample.proxy_velocity = proxy_.engine.proxy_velocity;
-  sample.coupling_force = out.force;
+  sample.coupling_force = rendered;
   sample.engine = proxy_.last_output;
   sample.master_status = out.status;
   sample.saturated = out.saturated;
@@ -206,7 +225,7 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
   sample.buttons = state.buttons;
   // The device renders the force over the period; it holds still until the loop closed.
   if (engaged_) {
-    core::StepMasterPlant(params_.master_plant, plant_, out.force + sample.hand_force, T);
+    core::StepMasterPlant(params_.master_plant, plant_, rendered + sample.hand_force, T);
   }
   ++tick_;
   return sample;
@@ -231,7 +250,8 @@ void LockstepSimulation::StepProxy(double t, std::int64_t now) noexcept {
     c.seq = ++command_seq_;
     c.stamp_ns = now;
     c.source_id = kProxySource;
-    proxy_to_master_.Send(t, c);
+    c.answers_seq = step.master_seq;  // As proxy_node echoes master_seq.
+    proxy_to_master_.Send(t, Command{c, step.energy});
   } else if (now - last_idle_publish_ns_ <= kIdlePublishNs) {
     return;  // No command, and the idle state went out less than 100 ms ago.
   } else {

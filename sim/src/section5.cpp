@@ -49,6 +49,10 @@ SimParams Section5Params(SimParams base, core::FixtureSelection fixture, double 
   base.master.adoption_ms = 0.0;
   base.master.resume_ramp_ms = 0.0;
   base.links = SimLinks{};
+  // The paper's model has no passivity layer: its controllers stay off (the observers still
+  // run); passivity under delay is the delayed run's and the delay tests' subject.
+  base.proxy.passivity.controller.enabled = false;
+  base.master_passivity.controller.enabled = false;
   return base;
 }
 

@@ -442,7 +442,9 @@ TEST(Faults, AForeignMasterStateStreamDoesNotMoveTheProxy) {
   // of its samples longer than the timeout (the loaded machine) is rule 5 working; every state
   // above shows the proxy on the real master.
   EXPECT_LT(after.master_resets() - before.master_resets(), 20u) << "a reset storm";
-  EXPECT_GT(after.master_foreign() - before.master_foreign(), 500u);
+  // The stream arrived and was classified foreign (358-406 of it at load ~12 during a full
+  // ctest run, against > 1,000 on an idle machine): a lower bound the load cannot cross.
+  EXPECT_GT(after.master_foreign() - before.master_foreign(), 100u);
   EXPECT_LT(steps.largest, 0.3);
   // Once the foreign stream is silent, the report clears.
   EXPECT_FALSE(after.second_master());

@@ -449,7 +449,10 @@ std::string LoopbackYaml() {
          "master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, "
          "stale_ms: 50.0}\n"
          "proxy: {master_timeout_ms: 50.0}\n"
-         "slaves: []\n";
+         "slaves: []\n"
+         // As dds_loopback_test: the reference is the plant and the engine alone, with no passivity
+         // layer between them (tested over delay in delay_test and delayed_passivity_test).
+         "passivity: {enabled: false}\n";
 }
 
 /// Engine and plant alone, every command rendered on the next master cycle (the integration

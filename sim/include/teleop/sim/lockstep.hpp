@@ -137,9 +137,17 @@ class LockstepSimulation {
   bool engaged_ = false;
   long engaged_tick_ = 0;
   std::uint64_t master_seq_ = 0;
+  core::MasterPassivityState master_passivity_;
+  core::EnergyPacket master_packet_;  ///< Of the last master cycle: sent with the next state.
+  /// A ForceCommand: the command and the proxy's energy packet it carries.
+  struct Command {
+    core::MasterCommand command;
+    core::EnergyPacket energy;
+  };
   std::vector<core::MasterCommand> batch_;
+  std::vector<core::SourcedPacket> packets_;
   Link<core::ProxyMasterSample> master_to_proxy_;
-  Link<core::MasterCommand> proxy_to_master_;
+  Link<Command> proxy_to_master_;
 
   // Proxy node.
   core::ProxySupervisorState proxy_;

@@ -48,6 +48,9 @@ struct SimParams {
   core::MasterPlantParams master_plant;
   core::MasterSafetyParams master;  ///< What master_node runs (force_limit: the device's too).
   core::ProxySupervisorParams proxy;  ///< What proxy_node runs (nominal_dt: the master's period).
+  /// The master's side of the master-proxy channel's passivity (what master_node runs after
+  /// MasterSafety; its packets travel with the master state and the commands).
+  core::ChannelPassivityParams master_passivity;
   core::FixtureSelection fixture;
   OperatorParams op;
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< m.
