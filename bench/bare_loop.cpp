@@ -54,10 +54,10 @@ int main(int argc, char** argv) {
   report.wall_ns = teleop::rt::MonotonicNs() - start;
   report.cpu_ns = teleop::rt::ThreadCpuNs() - cpu_start;
   const auto s = wakeups.lateness().Summarise();
-  std::fprintf(stderr, "bare_loop: %llu cycles, lateness p50 %lld us p99 %lld us max %lld us, %llu late\n",
-               cycles, static_cast<long long>(s.p50 / 1000), static_cast<long long>(s.p99 / 1000),
-               static_cast<long long>(s.max / 1000),
-               static_cast<unsigned long long>(wakeups.late_cycles()));
+  std::fprintf(
+      stderr, "bare_loop: %llu cycles, lateness p50 %lld us p99 %lld us max %lld us, %llu late\n",
+      cycles, static_cast<long long>(s.p50 / 1000), static_cast<long long>(s.p99 / 1000),
+      static_cast<long long>(s.max / 1000), static_cast<unsigned long long>(wakeups.late_cycles()));
   if (!json.empty() && !teleop::bench::WriteJson(json, report, none, wakeups)) {
     std::fprintf(stderr, "bare_loop: cannot write %s\n", json.c_str());
     return 1;

@@ -32,12 +32,11 @@ std::shared_ptr<core::GuidanceField> MakeField(int curve, int samples) {
   guidance.window_length = 0.01;
   switch (curve) {
     case 0:
-      return std::make_shared<core::GuidanceField>(
-          core::LineSegment(Vec3::Zero(), Vec3(0.2, 0, 0)), core::ConstantSpeed{0.1}, guidance);
+      return std::make_shared<core::GuidanceField>(core::LineSegment(Vec3::Zero(), Vec3(0.2, 0, 0)),
+                                                   core::ConstantSpeed{0.1}, guidance);
     case 1:
-      return std::make_shared<core::GuidanceField>(
-          core::Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05), core::CosineSpeed{0.21, 0.2},
-          guidance);
+      return std::make_shared<core::GuidanceField>(core::Circle(Vec3::Zero(), Vec3::UnitZ(), 0.05),
+                                                   core::CosineSpeed{0.21, 0.2}, guidance);
     case 2:
       return std::make_shared<core::GuidanceField>(
           core::Helix(Vec3::Zero(), Vec3::UnitX(), 0.03, 0.01, 5.0), core::ConstantSpeed{0.1},

@@ -7,7 +7,8 @@
 //   raw_pingpong --role ping ...  publishes MasterState at --rate-hz on absolute deadlines like
 //                                 master_node's loop, stamps each answer's arrival in the DDS
 //                                 callback, and writes the same statistics as
-//                                 master_node --stats-json (the LoopProbe of rt/include/teleop/rt/loop_probe.hpp).
+//                                 master_node --stats-json (the LoopProbe of
+//                                 rt/include/teleop/rt/loop_probe.hpp).
 // teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
 #include <teleop/rt/loop_probe.hpp>
 
@@ -78,8 +79,9 @@ int RunPing(const Options& o) {
   dds::SpscRing<Arrived, 64> ring;
   dds::Participant participant(o.dds, "raw_ping");
   auto writer = participant.MakeWriter<MasterState>();
-  auto reader = participant.MakeReader<ForceCommand>(
-      [&ring](const ForceCommand& c) { ring.Push({c, dds::MonotonicNs()}); });
+  auto reader = participant.MakeReader<ForceCommand>([&ring](const ForceCommand& c) {
+    ring.Push({c, dds::MonotonicNs()});
+  });
 
   // The same probe as master_node --stats-json, at the same two points of the cycle.
   bench::ProbeOptions options;
@@ -116,7 +118,8 @@ int RunPing(const Options& o) {
   std::string summary;
   const bool written = probe.Finish(overruns, summary);
   const auto rt = probe.round_trips().round_trips().Summarise();
-  std::fprintf(stderr, "raw_pingpong ping: %llu cycles, round trip p50 %lld us p99 %lld us, %llu lost\n",
+  std::fprintf(stderr,
+               "raw_pingpong ping: %llu cycles, round trip p50 %lld us p99 %lld us, %llu lost\n",
                static_cast<unsigned long long>(probe.report().cycles),
                static_cast<long long>(rt.p50 / 1000), static_cast<long long>(rt.p99 / 1000),
                static_cast<unsigned long long>(probe.round_trips().lost()));

@@ -14,8 +14,10 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s PLUGIN.so [--config FILE] [--cycles N] [--expect-name NAME] "
-                         "[--expect-max-force N]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s PLUGIN.so [--config FILE] [--cycles N] [--expect-name NAME] "
+                 "[--expect-max-force N]\n",
+                 argv[0]);
     return 2;
   }
   std::string plugin = argv[1], config, expect_name;
@@ -23,10 +25,14 @@ int main(int argc, char** argv) {
   double expect_max_force = 0.0;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
-    if (key == "--config") config = argv[i + 1];
-    else if (key == "--cycles") cycles = std::atol(argv[i + 1]);
-    else if (key == "--expect-name") expect_name = argv[i + 1];
-    else if (key == "--expect-max-force") expect_max_force = std::atof(argv[i + 1]);
+    if (key == "--config")
+      config = argv[i + 1];
+    else if (key == "--cycles")
+      cycles = std::atol(argv[i + 1]);
+    else if (key == "--expect-name")
+      expect_name = argv[i + 1];
+    else if (key == "--expect-max-force")
+      expect_max_force = std::atof(argv[i + 1]);
     else {
       std::fprintf(stderr, "teleop_device_check: unknown option %s\n", key.c_str());
       return 2;
@@ -45,7 +51,8 @@ int main(int argc, char** argv) {
       ++failures;
     }
     if (expect_max_force > 0.0 && limits.max_force != expect_max_force) {
-      std::printf("FAIL max_force: expected %g N, found %g N\n", expect_max_force, limits.max_force);
+      std::printf("FAIL max_force: expected %g N, found %g N\n", expect_max_force,
+                  limits.max_force);
       ++failures;
     }
     dev::DeviceState state, first;

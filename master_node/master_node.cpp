@@ -76,8 +76,8 @@ MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
   spdlog::info("device: {} (force limit {} N)", device_->Name(), safety_params_.force_limit);
   participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_master");
   state_writer_ = participant_->MakeWriter<MasterState>();
-  command_reader_ = participant_->MakeReader<ForceCommand>(
-      [this](const ForceCommand& cmd) { OnCommand(cmd); });
+  command_reader_ =
+      participant_->MakeReader<ForceCommand>([this](const ForceCommand& cmd) { OnCommand(cmd); });
 }
 
 MasterNode::~MasterNode() {
@@ -108,7 +108,8 @@ void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
     case core::MasterCommandVerdict::kForeign:
       counters_.pre_foreign.fetch_add(1, std::memory_order_relaxed);
       return;
-    default: break;
+    default:
+      break;
   }
   // It must answer one of this master's recent states: a proxy locked to another master (a
   // second master_node on the domain and namespace) commands that one, not this device.
@@ -124,9 +125,9 @@ void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
 }
 
 void MasterNode::PublishAdmission(const core::MasterAdmission& a) noexcept {
-  const std::uint8_t flags = static_cast<std::uint8_t>((a.all ? kAdmitAll : 0u) |
-                                                       (a.has_source ? kAdmitSource : 0u) |
-                                                       (a.has_candidate ? kAdmitCandidate : 0u));
+  const std::uint8_t flags =
+      static_cast<std::uint8_t>((a.all ? kAdmitAll : 0u) | (a.has_source ? kAdmitSource : 0u) |
+                                (a.has_candidate ? kAdmitCandidate : 0u));
   admitted_ids_.store((static_cast<std::uint64_t>(a.source_id) << 32) | a.candidate_id,
                       std::memory_order_release);
   admission_flags_.store(flags, std::memory_order_release);
@@ -176,16 +177,19 @@ int MasterNode::Run() {
       if (static_cast<std::uint8_t>(status) != status_seen) {
         status_seen = static_cast<std::uint8_t>(status);
         if (status == dds::MasterStatus::kWatchdogFading) {
-          spdlog::warn("watchdog: no valid force command for {} ms, force fading to zero over {} ms",
-                       m.watchdog_ms, m.fade_ms);
+          spdlog::warn(
+              "watchdog: no valid force command for {} ms, force fading to zero over {} ms",
+              m.watchdog_ms, m.fade_ms);
         } else {
           spdlog::info("status: {}", dds::ToString(status));
         }
       }
       const std::uint32_t candidate = counters_.candidate.load();
       if (candidate != candidate_seen && candidate != 0) {
-        spdlog::warn("command source {:#010x} on adoption trial ({} ms of consistent commands "
-                     "needed)", candidate, m.adoption_ms);
+        spdlog::warn(
+            "command source {:#010x} on adoption trial ({} ms of consistent commands "
+            "needed)",
+            candidate, m.adoption_ms);
       }
       candidate_seen = candidate;
       const std::uint32_t source = counters_.source.load();
@@ -195,9 +199,10 @@ int MasterNode::Run() {
       }
       if (const bool alarm = counters_.passivity_alarm.load(); alarm != alarm_seen) {
         if (alarm) {
-          spdlog::warn("passivity alarm: the master's passivity controller dissipates or acts "
-                       "above passivity.alarm limits (delay too long for this stiffness?); "
-                       "MasterState.passivity_alarm is set");
+          spdlog::warn(
+              "passivity alarm: the master's passivity controller dissipates or acts "
+              "above passivity.alarm limits (delay too long for this stiffness?); "
+              "MasterState.passivity_alarm is set");
         } else {
           spdlog::info("passivity alarm cleared");
         }
@@ -268,7 +273,8 @@ int MasterNode::Run() {
 
     // Publish the state at t_k; the device renders `force` until the next cycle.
     const core::MasterSafetyCounters& c = safety.counters;
-    const std::uint32_t non_finite = c.non_finite + counters_.pre_non_finite.load(std::memory_order_relaxed);
+    const std::uint32_t non_finite =
+        c.non_finite + counters_.pre_non_finite.load(std::memory_order_relaxed);
     const std::uint32_t stale = c.stale + counters_.pre_stale.load(std::memory_order_relaxed);
     const std::uint32_t foreign = c.foreign + counters_.pre_foreign.load(std::memory_order_relaxed);
     msg.seq(++seq);
@@ -347,12 +353,13 @@ int MasterNode::Run() {
   report_cv.notify_all();
   reporter.join();
   Report(true);
-  spdlog::info("passivity: {} of {} cycles with the controller active, {:.6f} J dissipated, "
-               "budget {:.6f} J, {} alarm(s), {} epoch(s), energy packets rejected: {} invalid, "
-               "{} decreasing", passivity.active_steps, passivity.steps, passivity.dissipated,
-               core::Budget(passivity.link), passivity.monitor.alarms,
-               passivity.link.epochs_started, passivity.link.rejected_invalid,
-               passivity.link.rejected_decreasing);
+  spdlog::info(
+      "passivity: {} of {} cycles with the controller active, {:.6f} J dissipated, "
+      "budget {:.6f} J, {} alarm(s), {} epoch(s), energy packets rejected: {} invalid, "
+      "{} decreasing",
+      passivity.active_steps, passivity.steps, passivity.dissipated, core::Budget(passivity.link),
+      passivity.monitor.alarms, passivity.link.epochs_started, passivity.link.rejected_invalid,
+      passivity.link.rejected_decreasing);
   if (device_errors > 0) {
     spdlog::error("device {}: {} failed calls, last: {}", device_->Name(), device_errors,
                   device_->LastError());

@@ -25,11 +25,11 @@ using teleop_msgs::msg::SlaveState;
 using teleop_msgs::msg::Trajectory;
 
 static_assert(static_cast<int>(core::ProxyTracking::kWaitingForMaster) ==
-                  static_cast<int>(dds::ProxyStatus::kWaitingForMaster) &&
-              static_cast<int>(core::ProxyTracking::kTracking) ==
-                  static_cast<int>(dds::ProxyStatus::kTracking) &&
-              static_cast<int>(core::ProxyTracking::kMasterLost) ==
-                  static_cast<int>(dds::ProxyStatus::kMasterLost),
+                      static_cast<int>(dds::ProxyStatus::kWaitingForMaster) &&
+                  static_cast<int>(core::ProxyTracking::kTracking) ==
+                      static_cast<int>(dds::ProxyStatus::kTracking) &&
+                  static_cast<int>(core::ProxyTracking::kMasterLost) ==
+                      static_cast<int>(dds::ProxyStatus::kMasterLost),
               "core::ProxyTracking and dds::ProxyStatus must share their codes");
 static_assert(config::kMaxSlaves <= core::kProxySlaveCapacity,
               "the supervisor's slave table must hold every configured slave");
@@ -126,8 +126,8 @@ ProxyNode::ProxyNode(const dds::NodeContext& context)
   command_writer_ = participant_->MakeWriter<ForceCommand>();
   state_writer_ = participant_->MakeWriter<ProxyState>();
   master_reader_ = participant_->MakeReader<MasterState>();  // Polled by the loop.
-  slave_reader_ = participant_->MakeReader<SlaveState>(
-      [this](const SlaveState& msg) { OnSlaveState(msg); });
+  slave_reader_ =
+      participant_->MakeReader<SlaveState>([this](const SlaveState& msg) { OnSlaveState(msg); });
   fixture_reader_ = participant_->MakeReader<FixtureCommand>(
       [this](const FixtureCommand& msg) { OnFixtureCommand(msg); });
   bulk_participant_ = std::make_unique<dds::Participant>(config_.dds, "teleop_proxy");
@@ -203,8 +203,10 @@ void ProxyNode::BuildTrajectories() {
   // Below the loops (nice 19, SCHED_OTHER): a large field takes only CPU time they leave. Not
   // SCHED_IDLE: on a busy machine that could postpone a trajectory indefinitely.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 19) != 0) {
-    spdlog::warn("trajectory worker: cannot lower its priority (setpriority: {}); it runs at the "
-                 "loop's priority", std::strerror(errno));
+    spdlog::warn(
+        "trajectory worker: cannot lower its priority (setpriority: {}); it runs at the "
+        "loop's priority",
+        std::strerror(errno));
   }
   while (true) {
     std::unique_ptr<Trajectory> msg;
@@ -219,8 +221,8 @@ void ProxyNode::BuildTrajectories() {
     auto update = std::make_unique<TrajectoryUpdate>();
     if (problem.empty()) {
       try {
-        update->field = std::make_shared<const core::GuidanceField>(
-            core::BuildGuidanceField(trajectory));
+        update->field =
+            std::make_shared<const core::GuidanceField>(core::BuildGuidanceField(trajectory));
       } catch (const std::exception& e) {
         problem = e.what();
       }
@@ -328,9 +330,10 @@ int ProxyNode::Run() {
       fixture_mailbox_.Collect();
       trajectory_mailbox_.Collect();
       if (const std::uint32_t resets = report.master_resets.load(r); resets != resets_seen) {
-        spdlog::info("master {:08x} (re)appeared at seq {}: proxy re-initialised at its position "
-                     "({} re-initialisation(s) so far)",
-                     report.master_source.load(r), report.master_seq.load(r), resets);
+        spdlog::info(
+            "master {:08x} (re)appeared at seq {}: proxy re-initialised at its position "
+            "({} re-initialisation(s) so far)",
+            report.master_source.load(r), report.master_seq.load(r), resets);
         resets_seen = resets;
       }
       if (const std::uint32_t losses = report.master_losses.load(r); losses != losses_seen) {
@@ -340,10 +343,11 @@ int ProxyNode::Run() {
       }
       if (const bool second = report.second_master.load(r); second != second_seen) {
         if (second) {
-          spdlog::warn("a second master {:08x} publishes on master/state: ignored while master "
-                       "{:08x} is alive (two master_node on one domain and namespace, or a "
-                       "foreign writer); ProxyState.second_master reports it",
-                       report.second_master_source.load(r), report.master_source.load(r));
+          spdlog::warn(
+              "a second master {:08x} publishes on master/state: ignored while master "
+              "{:08x} is alive (two master_node on one domain and namespace, or a "
+              "foreign writer); ProxyState.second_master reports it",
+              report.second_master_source.load(r), report.master_source.load(r));
         } else {
           spdlog::info("the second master {:08x} is silent", report.second_master_source.load(r));
         }
@@ -363,8 +367,9 @@ int ProxyNode::Run() {
       }
       if (const bool alarm = report.passivity_alarm.load(r); alarm != alarm_seen) {
         if (alarm) {
-          spdlog::warn("passivity alarm: the proxy's passivity controller holds back the master's "
-                       "motion above passivity.alarm limits; ProxyState.passivity_alarm is set");
+          spdlog::warn(
+              "passivity alarm: the proxy's passivity controller holds back the master's "
+              "motion above passivity.alarm limits; ProxyState.passivity_alarm is set");
         } else {
           spdlog::info("passivity alarm cleared");
         }
@@ -373,8 +378,10 @@ int ProxyNode::Run() {
       const std::uint32_t slave_losses = report.slave_losses.load(r);
       const std::uint32_t active = report.slaves_active.load(r);
       if (slave_losses != slave_losses_seen) {
-        spdlog::warn("slave lost: no slave state for {} ms ({} loss(es) so far); its force is "
-                     "left out, guidance goes on", config_.proxy.slave_timeout_ms, slave_losses);
+        spdlog::warn(
+            "slave lost: no slave state for {} ms ({} loss(es) so far); its force is "
+            "left out, guidance goes on",
+            config_.proxy.slave_timeout_ms, slave_losses);
         slave_losses_seen = slave_losses;
       }
       if (active != active_seen) {
@@ -425,16 +432,16 @@ int ProxyNode::Run() {
   }
   housekeeping_stop.store(true);
   housekeeping.join();
-  spdlog::info("steps {} master resets {} master samples ignored: {} non-finite, {} of another "
-               "source, {} repeated, {} backlog; fixture rev {} trajectory rev {}",
-               state.steps, state.master_resets, state.master_non_finite, state.master_foreign,
-               state.master_duplicates, state.master_backlog_dropped, fixture_revision,
-               trajectory_revision);
-  spdlog::info("passivity: budget {:.6f} J, {:.6f} J of master steps withheld, {} alarm(s), {} "
-               "epoch(s), energy packets rejected: {} invalid, {} decreasing",
-               core::Budget(state.energy), state.withheld_energy, state.monitor.alarms,
-               state.energy.epochs_started, state.energy.rejected_invalid,
-               state.energy.rejected_decreasing);
+  spdlog::info(
+      "steps {} master resets {} master samples ignored: {} non-finite, {} of another "
+      "source, {} repeated, {} backlog; fixture rev {} trajectory rev {}",
+      state.steps, state.master_resets, state.master_non_finite, state.master_foreign,
+      state.master_duplicates, state.master_backlog_dropped, fixture_revision, trajectory_revision);
+  spdlog::info(
+      "passivity: budget {:.6f} J, {:.6f} J of master steps withheld, {} alarm(s), {} "
+      "epoch(s), energy packets rejected: {} invalid, {} decreasing",
+      core::Budget(state.energy), state.withheld_energy, state.monitor.alarms,
+      state.energy.epochs_started, state.energy.rejected_invalid, state.energy.rejected_decreasing);
   return 0;
 }
 

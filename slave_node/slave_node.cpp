@@ -21,13 +21,13 @@ using teleop_msgs::msg::SlaveState;
 
 namespace {
 static_assert(static_cast<int>(core::SlaveMode::kWaitingForProxy) ==
-                  static_cast<int>(dds::SlaveStatus::kWaitingForProxy) &&
-              static_cast<int>(core::SlaveMode::kFollowing) ==
-                  static_cast<int>(dds::SlaveStatus::kFollowing) &&
-              static_cast<int>(core::SlaveMode::kProxyLost) ==
-                  static_cast<int>(dds::SlaveStatus::kProxyLost) &&
-              static_cast<int>(core::SlaveMode::kClutched) ==
-                  static_cast<int>(dds::SlaveStatus::kClutched),
+                      static_cast<int>(dds::SlaveStatus::kWaitingForProxy) &&
+                  static_cast<int>(core::SlaveMode::kFollowing) ==
+                      static_cast<int>(dds::SlaveStatus::kFollowing) &&
+                  static_cast<int>(core::SlaveMode::kProxyLost) ==
+                      static_cast<int>(dds::SlaveStatus::kProxyLost) &&
+                  static_cast<int>(core::SlaveMode::kClutched) ==
+                      static_cast<int>(dds::SlaveStatus::kClutched),
               "core::SlaveMode is written as dds::SlaveStatus");
 
 core::SlaveSupervisorParams SupervisorParams(const config::TeleopConfig& config,
@@ -107,9 +107,8 @@ int SlaveNode::Run() {
       "slave {}: scale {}, K_2 {} N/m, B_2 {} N s/m, force scale {}, tremor filter {}, "
       "wall {}, force ramp {} ms",
       slave_.id, core::FormatVector(channel.scaling.scale), channel.coupling.stiffness,
-      channel.coupling.damping, channel.coupling.force_scale,
-      channel.tremor.enabled ? "on" : "off", slave_.wall.enabled ? "on" : "off",
-      params_.force_ramp * 1e3);
+      channel.coupling.damping, channel.coupling.force_scale, channel.tremor.enabled ? "on" : "off",
+      slave_.wall.enabled ? "on" : "off", params_.force_ramp * 1e3);
 
   // Reporter: logs what the loop counted and decided, so the loop never logs.
   std::mutex report_mutex;
@@ -235,7 +234,8 @@ int SlaveNode::Run() {
     dds::FromVec3(out.channel.coupling_force, msg.coupling_force());
     dds::FromVec3(out.channel.force_on_proxy, msg.force_on_proxy());
     dds::FromVec3(out.scale, msg.scale());
-    msg.status(static_cast<std::uint8_t>(out.mode));  // core::SlaveMode has dds::SlaveStatus' codes.
+    msg.status(
+        static_cast<std::uint8_t>(out.mode));  // core::SlaveMode has dds::SlaveStatus' codes.
     msg.flags(flags);
     msg.proxy_source_id(out.proxy_source);
     msg.proxy_foreign(n.foreign);

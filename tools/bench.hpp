@@ -27,8 +27,8 @@ struct Settings {
   int core_repetitions = 0;
   double core_min_time = 0.0;
   int dds_repetitions = 0;
-  unsigned cycles = 0;         // Round-trip cycles per run.
-  unsigned load_cycles = 0;    // Cycles of the loaded / bare regularity runs.
+  unsigned cycles = 0;       // Round-trip cycles per run.
+  unsigned load_cycles = 0;  // Cycles of the loaded / bare regularity runs.
   unsigned scaling_cycles = 0;
   std::vector<std::string> sections;
   int domain = 0;

@@ -66,9 +66,10 @@ int RunBench(Settings& s, const std::string& command_line) {
                     {"cpu", cpu},
                     {"kernel", std::string(u.sysname) + " " + u.release},
                     {"load_start", LoadAverage()}};
-  doc["settings"] = {{"core_repetitions", s.core_repetitions}, {"core_min_time_s", s.core_min_time},
-                     {"dds_repetitions", s.dds_repetitions}, {"round_trip_cycles", s.cycles},
-                     {"regularity_cycles", s.load_cycles}, {"scaling_cycles", s.scaling_cycles}};
+  doc["settings"] = {
+      {"core_repetitions", s.core_repetitions}, {"core_min_time_s", s.core_min_time},
+      {"dds_repetitions", s.dds_repetitions},   {"round_trip_cycles", s.cycles},
+      {"regularity_cycles", s.load_cycles},     {"scaling_cycles", s.scaling_cycles}};
   std::vector<Goal> goals;
 
   // 1. Core.
@@ -100,13 +101,20 @@ int RunBench(Settings& s, const std::string& command_line) {
     }
     core["closest_point_growth"] = {
         {"global", closest("PolylineClosestGlobal/1000000") / closest("PolylineClosestGlobal/100")},
-        {"global_walk", closest("PolylineClosestGlobalWalk/1000000") / closest("PolylineClosestGlobalWalk/100")},
-        {"windowed", closest("PolylineClosestInWindow/1000000") / closest("PolylineClosestInWindow/100")}};
-    goals.push_back({"fixture step, analytic curves, worst (" + worst_label + ")", worst_analytic, "<=", 200, "ns"});
-    goals.push_back({"fixture step, polylines up to 1e6 samples, worst", worst_polyline, "<=", 200, "ns"});
-    goals.push_back({"windowed closest point, polyline, worst of 1e2..1e6", worst_window, "<=", 300, "ns"});
-    goals.push_back({"global closest point, polyline of 1e6 samples", closest("PolylineClosestGlobal/1000000"), "<=", 5000, "ns"});
-    goals.push_back({"lockstep simulator real-time factor", Num(core, "/lockstep_real_time_factor"), ">=", 5000, "x"});
+        {"global_walk",
+         closest("PolylineClosestGlobalWalk/1000000") / closest("PolylineClosestGlobalWalk/100")},
+        {"windowed",
+         closest("PolylineClosestInWindow/1000000") / closest("PolylineClosestInWindow/100")}};
+    goals.push_back({"fixture step, analytic curves, worst (" + worst_label + ")", worst_analytic,
+                     "<=", 200, "ns"});
+    goals.push_back(
+        {"fixture step, polylines up to 1e6 samples, worst", worst_polyline, "<=", 200, "ns"});
+    goals.push_back(
+        {"windowed closest point, polyline, worst of 1e2..1e6", worst_window, "<=", 300, "ns"});
+    goals.push_back({"global closest point, polyline of 1e6 samples",
+                     closest("PolylineClosestGlobal/1000000"), "<=", 5000, "ns"});
+    goals.push_back({"lockstep simulator real-time factor", Num(core, "/lockstep_real_time_factor"),
+                     ">=", 5000, "x"});
     core["engine_bench"].erase("_context");
     core["closest_point_bench"].erase("_context");
     doc["core"] = core;
@@ -122,7 +130,9 @@ int RunBench(Settings& s, const std::string& command_line) {
         per[it.key() + suffix].push_back(it.value());
       }
     }
-    for (auto& [who, v] : per) memory[who] = {{"vm_rss_kb", SpreadOf(v, "/vm_rss_kb")}, {"vm_hwm_kb", SpreadOf(v, "/vm_hwm_kb")}};
+    for (auto& [who, v] : per)
+      memory[who] = {{"vm_rss_kb", SpreadOf(v, "/vm_rss_kb")},
+                     {"vm_hwm_kb", SpreadOf(v, "/vm_hwm_kb")}};
   };
   if (s.Has("roundtrip")) {
     std::cout << "round trip: nodes vs raw Fast DDS, " << s.dds_repetitions << " repetition(s)\n";
@@ -183,7 +193,8 @@ int RunBench(Settings& s, const std::string& command_line) {
     bl["loop"] = "bare clock_nanosleep";
     bl["load"] = true;
     reg["bare_loaded"] = bl;
-    doc["raw_runs"]["regularity"] = {{"master_loaded", loaded}, {"bare", bare}, {"bare_loaded", bare_loaded}};
+    doc["raw_runs"]["regularity"] = {
+        {"master_loaded", loaded}, {"bare", bare}, {"bare_loaded", bare_loaded}};
   }
   if (!all_node_runs.empty()) {
     collect_memory(all_node_runs, "");
@@ -195,7 +206,8 @@ int RunBench(Settings& s, const std::string& command_line) {
         if (r.value("udp_only", false) == udp) nodes_runs.push_back(r);
       }
       if (doc.contains("raw_runs") && doc["raw_runs"].contains("raw")) {
-        for (const json& r : doc["raw_runs"]["raw"].value(udp ? "udp_only" : "shared_memory", json::array())) {
+        for (const json& r :
+             doc["raw_runs"]["raw"].value(udp ? "udp_only" : "shared_memory", json::array())) {
           raw_runs.push_back(r);
         }
       }
@@ -243,10 +255,12 @@ int RunBench(Settings& s, const std::string& command_line) {
     sec["ratio"]["p99"] = Ratio(secure, insecure, "p99");
     doc["security"] = sec;
     doc["raw_runs"]["security"] = {{"secure", secure}, {"insecure", insecure}};
-    goals.push_back({"round trip secure / insecure at p50, UDP only",
-                     Num(sec, "/ratio/p50/median"), "<=", 1.3, "x"});
-    std::cout << "  secure / insecure at p50: " << Fmt(sec["ratio"]["p50"].value("median", json(nullptr)), 2)
-              << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2) << "x\n";
+    goals.push_back({"round trip secure / insecure at p50, UDP only", Num(sec, "/ratio/p50/median"),
+                     "<=", 1.3, "x"});
+    std::cout << "  secure / insecure at p50: "
+              << Fmt(sec["ratio"]["p50"].value("median", json(nullptr)), 2)
+              << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2)
+              << "x\n";
   }
 
   // 5. Scaling (last).
@@ -277,12 +291,15 @@ int RunBench(Settings& s, const std::string& command_line) {
       std::vector<double> slave_allocs;
       for (const json& r : slave_runs) {
         for (std::size_t i = 1; i < r["responders"].size(); ++i) {
-          slave_allocs.push_back(r["responders"][i].value("main_thread_allocations_per_cycle", kNaN));
+          slave_allocs.push_back(
+              r["responders"][i].value("main_thread_allocations_per_cycle", kNaN));
         }
       }
       allocations["slave_node loop"] = Spread(slave_allocs);
       goals.push_back({"heap allocations per cycle, slave_node loop (worst run)",
-                       Spread(slave_allocs).value("max", json(kNaN)).is_number() ? Spread(slave_allocs)["max"].get<double>() : kNaN,
+                       Spread(slave_allocs).value("max", json(kNaN)).is_number()
+                           ? Spread(slave_allocs)["max"].get<double>()
+                           : kNaN,
                        "<=", 0.0, ""});
       collect_memory(slave_runs, " (with slaves)");
     }
@@ -295,8 +312,9 @@ int RunBench(Settings& s, const std::string& command_line) {
 
   std::ofstream(s.out / "bench.json") << doc.dump(2) << "\n";
   WriteMarkdown(s.out / "bench.md", doc);
-  std::cout << "wrote " << (s.out / "bench.json").string() << " and " << (s.out / "bench.md").string()
-            << " in " << std::fixed << std::setprecision(0) << NowS() - start << " s\n";
+  std::cout << "wrote " << (s.out / "bench.json").string() << " and "
+            << (s.out / "bench.md").string() << " in " << std::fixed << std::setprecision(0)
+            << NowS() - start << " s\n";
   int failed = 0;
   for (const json& g : doc["goals"]) {
     if (g["met"].is_boolean() && !g["met"].get<bool>()) {
@@ -317,21 +335,25 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   auto repetitions = std::make_shared<int>(0);
   auto cycles = std::make_shared<unsigned>(0);
   CLI::App* cmd = app.add_subcommand(
-      "bench", "benchmarks: the core in ns, the round trip of our nodes vs raw Fast DDS, 1 kHz "
-               "regularity, allocations, memory and scaling with slaves (docs/benchmarks.md)");
+      "bench",
+      "benchmarks: the core in ns, the round trip of our nodes vs raw Fast DDS, 1 kHz "
+      "regularity, allocations, memory and scaling with slaves (docs/benchmarks.md)");
   cmd->add_flag("--quick", settings->quick, "shorter runs (under two minutes)");
-  cmd->add_option("-o,--out", settings->out, "output directory (bench.json, bench.md, raw/)")->required();
+  cmd->add_option("-o,--out", settings->out, "output directory (bench.json, bench.md, raw/)")
+      ->required();
   cmd->add_option("--sections", *sections,
                   "what to run: core, roundtrip, regularity, security, scaling (default: all)")
       ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "scaling"}))
       ->delimiter(',');
-  cmd->add_option("--repetitions", *repetitions, "repetitions of each distributed run (default 1 quick, 3 full)")
+  cmd->add_option("--repetitions", *repetitions,
+                  "repetitions of each distributed run (default 1 quick, 3 full)")
       ->check(CLI::Range(1, 20));
   cmd->add_option("--cycles", *cycles, "round-trip cycles per run (default 10000)")
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity", "security", "scaling"}
+    s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity",
+                                                              "security", "scaling"}
                                    : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;

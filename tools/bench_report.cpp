@@ -48,7 +48,8 @@ json SummariseRuns(const std::vector<json>& runs) {
   j["ok_runs"] = ok.size();
   for (const char* p : {"p50", "p90", "p99", "p999", "max"}) {
     j["round_trip_us"][p] = SpreadOf(ok, std::string("/stats/round_trip/") + p + "_ns", 1e-3);
-    j["wakeup_lateness_us"][p] = SpreadOf(ok, std::string("/stats/wakeup_lateness/") + p + "_ns", 1e-3);
+    j["wakeup_lateness_us"][p] =
+        SpreadOf(ok, std::string("/stats/wakeup_lateness/") + p + "_ns", 1e-3);
   }
   std::vector<double> lost, late, missed, loop_alloc, loop_cpu, resp_cpu, resp_alloc, cycles;
   for (const json& r : ok) {
@@ -105,7 +106,6 @@ std::string FmtSpread(const json& s, int precision = 1) {
 }
 }  // namespace
 
-
 json GoalsJson(const std::vector<Goal>& goals) {
   json a = json::array();
   for (const Goal& g : goals) {
@@ -126,8 +126,8 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
      << (doc["quick"].get<bool>() ? "quick" : "full") << "), " << doc["date"].get<std::string>()
      << ", " << Fmt(doc["duration_s"], 0) << " s.\n\n"
      << "Machine: " << m["cores"] << " cores (" << m["cpu"].get<std::string>() << "), kernel "
-     << m["kernel"].get<std::string>() << "; load average at start " << m["load_start"].get<std::string>()
-     << ", at end " << m["load_end"].get<std::string>()
+     << m["kernel"].get<std::string>() << "; load average at start "
+     << m["load_start"].get<std::string>() << ", at end " << m["load_end"].get<std::string>()
      << ". Figures: median [min-max] over the repetitions.\n\n";
 
   md << "## Goals\n\n| Goal | Value | Limit | Met |\n|---|---|---|---|\n";
@@ -160,9 +160,11 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
     }
     if (core.contains("engine_bench") && core["engine_bench"].contains("BM_MachineReferenceLibm")) {
       md << "\nMachine reference in the same run (no project code): "
-         << Fmt(core["engine_bench"]["BM_MachineReferenceLibm"].value("median_cpu_ns", json(nullptr)))
+         << Fmt(core["engine_bench"]["BM_MachineReferenceLibm"].value("median_cpu_ns",
+                                                                      json(nullptr)))
          << " ns per exp + sin, "
-         << Fmt(core["engine_bench"]["BM_MachineReferenceChain"].value("median_cpu_ns", json(nullptr)))
+         << Fmt(core["engine_bench"]["BM_MachineReferenceChain"].value("median_cpu_ns",
+                                                                       json(nullptr)))
          << " ns per 16 dependent multiply-adds. When the first rises and the second does not, the "
             "machine's shared core is contended and the rows above are slow with it "
             "(docs/benchmarks.md, \"The machine's two states\").\n";
@@ -183,14 +185,23 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
     for (auto it = doc["round_trip"].begin(); it != doc["round_trip"].end(); ++it) {
       for (const char* who : {"nodes", "raw"}) {
         const json& s = it.value()[who];
-        md << "| " << it.key() << " | " << (std::string(who) == "nodes" ? "master+proxy" : "raw ping-pong");
-        for (const char* p : {"p50", "p90", "p99", "p999", "max"}) md << " | " << FmtSpread(s["round_trip_us"][p], 0);
+        md << "| " << it.key() << " | "
+           << (std::string(who) == "nodes" ? "master+proxy" : "raw ping-pong");
+        for (const char* p : {"p50", "p90", "p99", "p999", "max"})
+          md << " | " << FmtSpread(s["round_trip_us"][p], 0);
         md << " | " << FmtSpread(s["lost_samples"], 0) << " | "
-           << FmtSpread(s["responder_cpu_ns_per_cycle"].is_object() ? json{{"median", Num(s, "/responder_cpu_ns_per_cycle/median") / 1e3}, {"min", Num(s, "/responder_cpu_ns_per_cycle/min") / 1e3}, {"max", Num(s, "/responder_cpu_ns_per_cycle/max") / 1e3}, {"n", s["responder_cpu_ns_per_cycle"].value("n", 0)}} : json(nullptr), 1)
+           << FmtSpread(s["responder_cpu_ns_per_cycle"].is_object()
+                            ? json{{"median", Num(s, "/responder_cpu_ns_per_cycle/median") / 1e3},
+                                   {"min", Num(s, "/responder_cpu_ns_per_cycle/min") / 1e3},
+                                   {"max", Num(s, "/responder_cpu_ns_per_cycle/max") / 1e3},
+                                   {"n", s["responder_cpu_ns_per_cycle"].value("n", 0)}}
+                            : json(nullptr),
+                        1)
            << " |\n";
       }
-      md << "| " << it.key() << " | **ratio ours/raw** | " << FmtSpread(it.value()["ratio"]["p50"], 2)
-         << " | | " << FmtSpread(it.value()["ratio"]["p99"], 2) << " | | | | |\n";
+      md << "| " << it.key() << " | **ratio ours/raw** | "
+         << FmtSpread(it.value()["ratio"]["p50"], 2) << " | | "
+         << FmtSpread(it.value()["ratio"]["p99"], 2) << " | | | | |\n";
     }
     md << "\n";
   }
@@ -205,7 +216,8 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
     for (const char* who : {"insecure", "secure"}) {
       const json& r = sec[who];
       md << "| " << who;
-      for (const char* p : {"p50", "p90", "p99", "p999", "max"}) md << " | " << FmtSpread(r["round_trip_us"][p], 0);
+      for (const char* p : {"p50", "p90", "p99", "p999", "max"})
+        md << " | " << FmtSpread(r["round_trip_us"][p], 0);
       md << " | " << FmtSpread(r["lost_samples"], 0) << " | "
          << Fmt(json(Num(r, "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";
     }
@@ -215,26 +227,32 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
 
   if (doc.contains("regularity")) {
     md << "## 1 kHz regularity: wake-up lateness (us) and missed periods\n\n"
-       << "| Loop | CPU load | p50 | p90 | p99 | p99.9 | max | late >= 1 period / 10k | missed periods / 10k |\n"
+       << "| Loop | CPU load | p50 | p90 | p99 | p99.9 | max | late >= 1 period / 10k | missed "
+          "periods / 10k |\n"
        << "|---|---|---|---|---|---|---|---|---|\n";
     for (auto it = doc["regularity"].begin(); it != doc["regularity"].end(); ++it) {
       const json& s = it.value();
-      md << "| " << s["loop"].get<std::string>() << " | " << (s["load"].get<bool>() ? "busy loop" : "none");
-      for (const char* p : {"p50", "p90", "p99", "p999", "max"}) md << " | " << FmtSpread(s["wakeup_lateness_us"][p], 0);
-      md << " | " << FmtSpread(s["late_cycles_per_10k"], 1) << " | " << FmtSpread(s["missed_periods_per_10k"], 1) << " |\n";
+      md << "| " << s["loop"].get<std::string>() << " | "
+         << (s["load"].get<bool>() ? "busy loop" : "none");
+      for (const char* p : {"p50", "p90", "p99", "p999", "max"})
+        md << " | " << FmtSpread(s["wakeup_lateness_us"][p], 0);
+      md << " | " << FmtSpread(s["late_cycles_per_10k"], 1) << " | "
+         << FmtSpread(s["missed_periods_per_10k"], 1) << " |\n";
     }
     md << "\n";
   }
 
   if (doc.contains("allocations")) {
-    md << "## Heap allocations per cycle in the loop threads (steady state)\n\n| Process | Allocations / cycle |\n|---|---|\n";
+    md << "## Heap allocations per cycle in the loop threads (steady state)\n\n| Process | "
+          "Allocations / cycle |\n|---|---|\n";
     for (auto it = doc["allocations"].begin(); it != doc["allocations"].end(); ++it) {
       md << "| " << it.key() << " | " << FmtSpread(it.value(), 3) << " |\n";
     }
     md << "\n";
   }
   if (doc.contains("memory_kb")) {
-    md << "## Resident memory (kB, at the end of the steady window)\n\n| Process | VmRSS | VmHWM |\n|---|---|---|\n";
+    md << "## Resident memory (kB, at the end of the steady window)\n\n| Process | VmRSS | VmHWM "
+          "|\n|---|---|---|\n";
     for (auto it = doc["memory_kb"].begin(); it != doc["memory_kb"].end(); ++it) {
       md << "| " << it.key() << " | " << FmtSpread(it.value()["vm_rss_kb"], 0) << " | "
          << FmtSpread(it.value()["vm_hwm_kb"], 0) << " |\n";
@@ -246,10 +264,11 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
     if (doc["scaling"].contains("missing")) {
       md << "Missing: " << doc["scaling"]["missing"].get<std::string>() << "\n\n";
     } else {
-      md << "| Slaves | RT p50 (us) | RT p99 (us) | RT max (us) | lost | proxy CPU/cycle (us) |\n|---|---|---|---|---|---|\n";
+      md << "| Slaves | RT p50 (us) | RT p99 (us) | RT max (us) | lost | proxy CPU/cycle (us) "
+            "|\n|---|---|---|---|---|---|\n";
       for (const json& r : doc["scaling"]["runs"]) {
-        md << "| " << r["slaves"] << " | " << FmtSpread(r["summary"]["round_trip_us"]["p50"], 0) << " | "
-           << FmtSpread(r["summary"]["round_trip_us"]["p99"], 0) << " | "
+        md << "| " << r["slaves"] << " | " << FmtSpread(r["summary"]["round_trip_us"]["p50"], 0)
+           << " | " << FmtSpread(r["summary"]["round_trip_us"]["p99"], 0) << " | "
            << FmtSpread(r["summary"]["round_trip_us"]["max"], 0) << " | "
            << FmtSpread(r["summary"]["lost_samples"], 0) << " | "
            << Fmt(json(Num(r["summary"], "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";

@@ -102,15 +102,14 @@ fs::path WriteConfig(const Settings& s, const std::string& tag, const std::strin
   const std::string base = ReadText(demo);
   if (base.empty()) throw std::runtime_error(demo.string() + " not found");
   const fs::path path = s.raw / (tag + ".yaml");
-  std::ofstream(path) << BenchConfigYaml(base, demo.string(), s.domain, name_space, udp_only, slaves);
+  std::ofstream(path) << BenchConfigYaml(base, demo.string(), s.domain, name_space, udp_only,
+                                         slaves);
   return path;
 }
 
 }  // namespace
 
-double NowS() {
-  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-}
+double NowS() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path);
@@ -153,19 +152,20 @@ std::string BenchConfigYaml(const std::string& base_yaml, const std::string& ori
 json RunGoogleBenchmark(const Settings& s, const std::string& name) {
   const fs::path program = fs::path(s.bench_dir) / name;
   const fs::path out = s.raw / (name + ".json");
-  if (!fs::exists(program)) throw std::runtime_error(program.string() + " not found (build it first)");
+  if (!fs::exists(program))
+    throw std::runtime_error(program.string() + " not found (build it first)");
   std::ostringstream min_time;
   min_time << s.core_min_time;
   std::cout << "  " << name << " (" << s.core_repetitions << " repetitions)..." << std::flush;
   const double t0 = NowS();
   {
-    Child child(program.string(),
-                {"--benchmark_format=json", "--benchmark_out=" + out.string(),
-                 "--benchmark_out_format=json",
-                 "--benchmark_repetitions=" + std::to_string(s.core_repetitions),
-                 "--benchmark_min_time=" + min_time.str(),
-                 "--benchmark_report_aggregates_only=true"},
-                s.raw / (name + ".log"), {});
+    Child child(
+        program.string(),
+        {"--benchmark_format=json", "--benchmark_out=" + out.string(),
+         "--benchmark_out_format=json",
+         "--benchmark_repetitions=" + std::to_string(s.core_repetitions),
+         "--benchmark_min_time=" + min_time.str(), "--benchmark_report_aggregates_only=true"},
+        s.raw / (name + ".log"), {});
     if (!child.Wait(600.0)) throw std::runtime_error(name + " did not finish in 10 minutes");
     if (child.ExitCode() != 0) {
       throw std::runtime_error(name + " failed (exit " + std::to_string(child.ExitCode()) +
@@ -179,7 +179,8 @@ json RunGoogleBenchmark(const Settings& s, const std::string& name) {
   for (const json& b : doc.at("benchmarks")) {
     if (b.value("run_type", "") != "aggregate") continue;
     const std::string agg = b.value("aggregate_name", "");
-    if (agg != "median" && agg != "stddev" && agg != "mean" && agg != "min" && agg != "max") continue;
+    if (agg != "median" && agg != "stddev" && agg != "mean" && agg != "min" && agg != "max")
+      continue;
     const std::string run = b.value("run_name", b.value("name", ""));
     const std::string unit = b.value("time_unit", "ns");
     const double to_ns = unit == "ns" ? 1.0 : unit == "us" ? 1e3 : unit == "ms" ? 1e6 : 1e9;
@@ -198,7 +199,8 @@ json RunGoogleBenchmark(const Settings& s, const std::string& name) {
 /// measuring side's statistics plus the responder's CPU time, allocations and memory.
 json RunLoop(Settings& s, const RunSpec& spec) {
   const std::string tag = Tag(spec, ++s.run_counter);
-  const std::string name_space = "bench_" + std::to_string(getpid()) + "_" + std::to_string(s.run_counter);
+  const std::string name_space =
+      "bench_" + std::to_string(getpid()) + "_" + std::to_string(s.run_counter);
   const fs::path alloc_dir = s.raw / "alloc";
   fs::create_directories(alloc_dir);
   const std::string counter_lib = (fs::path(s.bench_dir) / "libteleop_alloc_counter.so").string();
@@ -213,8 +215,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   const double timeout_s = 20.0 + 2.0 * expected_s;
   std::ostringstream timeout;
   timeout << timeout_s;
-  std::cout << "  " << tag << ": " << spec.cycles << " cycles" << (spec.load ? " with CPU load" : "")
-            << "..." << std::flush;
+  std::cout << "  " << tag << ": " << spec.cycles << " cycles"
+            << (spec.load ? " with CPU load" : "") << "..." << std::flush;
   const double t0 = NowS();
 
   std::unique_ptr<BusyLoad> load;
@@ -222,7 +224,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   std::vector<std::unique_ptr<Child>> responders;  // proxy / pong first, then slaves.
   std::unique_ptr<Child> measurer;
   if (spec.kind == "nodes") {
-    const fs::path config = WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
+    const fs::path config =
+        WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
     std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
     if (!spec.keystore.empty()) common.insert(common.end(), {"--secure", spec.keystore});
     responders.push_back(std::make_unique<Child>(s.bin_dir + "/proxy_node", common,
@@ -230,8 +233,9 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     for (int i = 1; i <= spec.slaves; ++i) {
       std::vector<std::string> args = common;
       args.insert(args.end(), {"--slave-id", std::to_string(i)});
-      responders.push_back(std::make_unique<Child>(s.bin_dir + "/slave_node", args,
-                                                   s.raw / (tag + "_slave" + std::to_string(i) + ".log"), env));
+      responders.push_back(
+          std::make_unique<Child>(s.bin_dir + "/slave_node", args,
+                                  s.raw / (tag + "_slave" + std::to_string(i) + ".log"), env));
     }
     std::vector<std::string> args = common;
     args.insert(args.end(), {"--stats-json", stats.string(), "--stats-cycles",
@@ -239,7 +243,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     measurer = std::make_unique<Child>(s.bin_dir + "/master_node", args,
                                        s.raw / (tag + "_master.log"), env);
   } else {
-    std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace", name_space};
+    std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace",
+                                       name_space};
     common.push_back(spec.udp_only ? "--udp-only" : "--shared-memory");
     std::vector<std::string> pong = common;
     pong.insert(pong.end(), {"--role", "pong", "--duration", timeout.str()});
@@ -273,7 +278,9 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   json memory = json::object();
   memory[measurer->name() == "raw_pingpong" ? "ping" : "master_node"] = Memory(measurer->pid());
   for (std::size_t i = 0; i < responders.size(); ++i) {
-    const std::string who = spec.kind == "raw" ? "pong" : i == 0 ? "proxy_node" : "slave_node_" + std::to_string(i);
+    const std::string who = spec.kind == "raw" ? "pong"
+                            : i == 0           ? "proxy_node"
+                                               : "slave_node_" + std::to_string(i);
     memory[who] = Memory(responders[i]->pid());
   }
   const bool finished = measurer->Wait(timeout_s + 5.0 - (NowS() - t0));
@@ -292,8 +299,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   if (fs::exists(stats)) {
     run["stats"] = json::parse(ReadText(stats));
   } else {
-    run["error"] = "no statistics written (exit " + std::to_string(measurer->ExitCode()) + "), see " +
-                   (s.raw / (tag + "_*.log")).string();
+    run["error"] = "no statistics written (exit " + std::to_string(measurer->ExitCode()) +
+                   "), see " + (s.raw / (tag + "_*.log")).string();
   }
   const double window_cycles = (w1 - w0) * rate_hz;
   json resp = json::array();
@@ -316,10 +323,10 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   run["responders"] = resp;
   if (run.contains("stats")) {
     const json& st = run["stats"];
-    std::cout << std::fixed << " p50 " << std::setprecision(0) << Num(st, "/round_trip/p50_ns") / 1e3
-              << " us, p99 " << Num(st, "/round_trip/p99_ns") / 1e3 << " us, lost "
-              << st.value("lost_samples", 0) << " (" << std::setprecision(1) << NowS() - t0
-              << " s)\n";
+    std::cout << std::fixed << " p50 " << std::setprecision(0)
+              << Num(st, "/round_trip/p50_ns") / 1e3 << " us, p99 "
+              << Num(st, "/round_trip/p99_ns") / 1e3 << " us, lost " << st.value("lost_samples", 0)
+              << " (" << std::setprecision(1) << NowS() - t0 << " s)\n";
   } else {
     std::cout << " FAILED: " << run["error"].get<std::string>() << "\n";
   }
@@ -327,8 +334,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
 }
 
 json RunBareLoop(Settings& s, bool with_load) {
-  const std::string tag = std::string("bare_loop") + (with_load ? "_load" : "") + "_" +
-                          std::to_string(++s.run_counter);
+  const std::string tag =
+      std::string("bare_loop") + (with_load ? "_load" : "") + "_" + std::to_string(++s.run_counter);
   const fs::path stats = s.raw / (tag + ".json");
   std::cout << "  " << tag << ": " << s.load_cycles << " cycles..." << std::flush;
   std::unique_ptr<BusyLoad> load;

@@ -20,16 +20,16 @@ constexpr double kMaxDurationS = 1e6;
 inline CLI::Validator Finite(double min, double max, const std::string& unit,
                              bool min_open = false) {
   std::ostringstream range;
-  range << (min_open ? "(" : "[") << min << ", " << max << "]" << (unit.empty() ? "" : " ")
-        << unit;
+  range << (min_open ? "(" : "[") << min << ", " << max << "]" << (unit.empty() ? "" : " ") << unit;
   const std::string expected = range.str();
   return CLI::Validator(
       [min, max, min_open, expected](std::string& input) -> std::string {
         double value = 0.0;
         const bool number = CLI::detail::lexical_cast(input, value);
-        const bool in_range =
-            number && std::isfinite(value) && (min_open ? value > min : value >= min) && value <= max;
-        return in_range ? std::string() : "expected a finite number in " + expected + ", found " + input;
+        const bool in_range = number && std::isfinite(value) &&
+                              (min_open ? value > min : value >= min) && value <= max;
+        return in_range ? std::string()
+                        : "expected a finite number in " + expected + ", found " + input;
       },
       "FINITE in " + expected);
 }

@@ -57,8 +57,8 @@ int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* wh
   }
   const int readers = writer->MatchedReaders();
   if (readers == 0) {
-    std::cerr << "teleop: no subscriber of " << what << " on " << Describe(dds_cfg)
-              << " within " << wait_s << " s: is the system running (teleop launch)?"
+    std::cerr << "teleop: no subscriber of " << what << " on " << Describe(dds_cfg) << " within "
+              << wait_s << " s: is the system running (teleop launch)?"
               << (dds_cfg.security_dir.empty() ? " (a secure system needs --secure DIR)"
                                                : " (one launched with --insecure needs --insecure)")
               << "\n";
@@ -70,7 +70,8 @@ int PublishOnce(const config::DdsConfig& dds_cfg, const Msg& msg, const char* wh
   constexpr double kAckTimeoutS = 10.0;
   const bool acked = writer->WaitForAcknowledgments(kAckTimeoutS);
   std::cerr << "teleop: " << what << " published to " << readers << " subscriber(s) on "
-            << Describe(dds_cfg) << (acked ? ", acknowledged" : ", NOT acknowledged within 10 s") << "\n";
+            << Describe(dds_cfg) << (acked ? ", acknowledged" : ", NOT acknowledged within 10 s")
+            << "\n";
   writer.reset();
   return acked ? 0 : 1;
 }
@@ -79,9 +80,10 @@ std::string Format(const MasterState& m) {
   std::ostringstream o;
   o << "seq " << m.seq() << " stamp " << m.stamp_ns() << " pos " << Vec(m.position()) << " vel "
     << Vec(m.velocity()) << " force " << Vec(m.applied_force()) << " status "
-    << dds::ToString(static_cast<dds::MasterStatus>(m.status())) << " rtt_ms " << m.round_trip_ns() * 1e-6
-    << " accepted " << m.commands_accepted() << " rejected nf/ooo/stale/foreign " << m.rejected_non_finite()
-    << "/" << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign()
+    << dds::ToString(static_cast<dds::MasterStatus>(m.status())) << " rtt_ms "
+    << m.round_trip_ns() * 1e-6 << " accepted " << m.commands_accepted()
+    << " rejected nf/ooo/stale/foreign " << m.rejected_non_finite() << "/"
+    << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign()
     << " energy epoch " << m.energy_epoch() << " in/out " << m.energy_in() << "/" << m.energy_out()
     << " W_M " << m.passivity_budget() << " alpha " << m.passivity_damping()
     << (m.passivity_alarm() ? " PASSIVITY ALARM" : "");
@@ -89,21 +91,22 @@ std::string Format(const MasterState& m) {
 }
 std::string Format(const ForceCommand& c) {
   std::ostringstream o;
-  o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " master_seq " << c.master_seq() << " force "
-    << Vec(c.force()) << " energy epoch " << c.energy_epoch() << " ack " << c.energy_ack_epoch()
-    << " in/out " << c.energy_in() << "/" << c.energy_out();
+  o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " master_seq " << c.master_seq()
+    << " force " << Vec(c.force()) << " energy epoch " << c.energy_epoch() << " ack "
+    << c.energy_ack_epoch() << " in/out " << c.energy_in() << "/" << c.energy_out();
   return o.str();
 }
 std::string Format(const ProxyState& s) {
   std::ostringstream o;
   core::FixtureKind kind = core::FixtureKind::kPassive;
   const bool known = dds::FixtureFromCode(s.fixture(), kind);
-  o << "seq " << s.seq() << " pos " << Vec(s.position()) << " vel " << Vec(s.velocity()) << " s " << s.s()
-    << " delta_d " << Vec(s.delta_d()) << " v_d " << s.v_d() << " k_s " << s.k_s() << " fixture "
-    << (known ? std::string(core::ToString(kind)) : "?") << (s.speed_guidance() ? "+speed" : "")
-    << " status " << dds::ToString(static_cast<dds::ProxyStatus>(s.status())) << " traj_rev "
-    << s.trajectory_revision() << " resets " << s.master_resets() << " buttons " << s.master_buttons()
-    << " slave_force " << Vec(s.slave_force()) << " slaves active/lost "
+  o << "seq " << s.seq() << " pos " << Vec(s.position()) << " vel " << Vec(s.velocity()) << " s "
+    << s.s() << " delta_d " << Vec(s.delta_d()) << " v_d " << s.v_d() << " k_s " << s.k_s()
+    << " fixture " << (known ? std::string(core::ToString(kind)) : "?")
+    << (s.speed_guidance() ? "+speed" : "") << " status "
+    << dds::ToString(static_cast<dds::ProxyStatus>(s.status())) << " traj_rev "
+    << s.trajectory_revision() << " resets " << s.master_resets() << " buttons "
+    << s.master_buttons() << " slave_force " << Vec(s.slave_force()) << " slaves active/lost "
     << static_cast<int>(s.slaves_active()) << "/" << static_cast<int>(s.slaves_lost())
     << " energy epoch " << s.energy_epoch() << " W_P " << s.passivity_budget() << " drift "
     << s.passivity_drift() << (s.passivity_alarm() ? " PASSIVITY ALARM" : "");
@@ -114,7 +117,8 @@ std::string Format(const SlaveState& s) {
   o << "slave " << s.slave_id() << " seq " << s.seq() << " pos " << Vec(s.position()) << " vel "
     << Vec(s.velocity()) << " contact " << Vec(s.contact_force()) << " target " << Vec(s.target())
     << " force_on_proxy " << Vec(s.force_on_proxy()) << " scale " << Vec(s.scale()) << " status "
-    << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags " << static_cast<int>(s.flags());
+    << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags "
+    << static_cast<int>(s.flags());
   return o.str();
 }
 std::string Format(const SlaveCommand& c) {
@@ -126,8 +130,9 @@ std::string Format(const FixtureCommand& f) {
   std::ostringstream o;
   core::FixtureKind kind = core::FixtureKind::kPassive;
   const bool known = dds::FixtureFromCode(f.fixture(), kind);
-  o << "revision " << f.revision() << " fixture " << (known ? std::string(core::ToString(kind)) : "?")
-    << " speed_guidance " << (f.speed_guidance() ? "on" : "off");
+  o << "revision " << f.revision() << " fixture "
+    << (known ? std::string(core::ToString(kind)) : "?") << " speed_guidance "
+    << (f.speed_guidance() ? "on" : "off");
   return o.str();
 }
 std::string Format(const Trajectory& t) {
@@ -199,8 +204,10 @@ int Status(const config::DdsConfig& dds_cfg, double listen_s) {
 void RegisterDdsCommands(CLI::App& app, int& exit_code) {
   // launch
   {
-    auto* cmd = app.add_subcommand("launch", "Start master, proxy and slave nodes from one YAML file (DDS Security on, with the "
-                                  "keystore kept for the domain and namespace, unless --insecure)");
+    auto* cmd = app.add_subcommand(
+        "launch",
+        "Start master, proxy and slave nodes from one YAML file (DDS Security on, with the "
+        "keystore kept for the domain and namespace, unless --insecure)");
     auto config = std::make_shared<std::string>();
     auto options = std::make_shared<DdsOptions>();
     auto duration = std::make_shared<double>(0.0);
@@ -212,7 +219,8 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->add_option("--record-csv", *record_csv,
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
-    cmd->callback([=, &exit_code] { exit_code = Launch(*config, *options, *duration, *record_csv); });
+    cmd->callback(
+        [=, &exit_code] { exit_code = Launch(*config, *options, *duration, *record_csv); });
   }
   // fixture
   {
@@ -226,11 +234,12 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->callback([=, &exit_code] {
       core::FixtureSelection selection;
       if (!core::ParseFixtureKind(*kind, selection.kind)) {
-        throw config::ConfigError("fixture: expected freehand, direct_active, active or passive, found '" +
-                                  *kind + "'");
+        throw config::ConfigError(
+            "fixture: expected freehand, direct_active, active or passive, found '" + *kind + "'");
       }
       selection.speed_guidance = *speed == "on";
-      const auto msg = dds::ToMessage(selection, static_cast<unsigned long long>(rt::MonotonicNs()));
+      const auto msg =
+          dds::ToMessage(selection, static_cast<unsigned long long>(rt::MonotonicNs()));
       exit_code = PublishOnce(options->Resolve(), msg, "fixture command", 5.0);
     });
   }
@@ -239,7 +248,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto* cmd = app.add_subcommand("trajectory", "Publish the trajectory section of a YAML file");
     auto file = std::make_shared<std::string>();
     auto options = std::make_shared<DdsOptions>();
-    cmd->add_option("file", *file, "YAML file with a trajectory section")->required()->check(CLI::ExistingFile);
+    cmd->add_option("file", *file, "YAML file with a trajectory section")
+        ->required()
+        ->check(CLI::ExistingFile);
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       const config::TeleopConfig loaded = config::LoadConfigFile(*file);
@@ -271,19 +282,22 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
         throw config::ConfigError("slave-scale: expected 1 or 3 factors, found " +
                                   std::to_string(factors->size()));
       }
-      core::Vec3 scale = factors->size() == 1 ? core::Vec3::Constant((*factors)[0])
-                                              : core::Vec3((*factors)[0], (*factors)[1], (*factors)[2]);
+      core::Vec3 scale = factors->size() == 1
+                             ? core::Vec3::Constant((*factors)[0])
+                             : core::Vec3((*factors)[0], (*factors)[1], (*factors)[2]);
       if (!scale.allFinite() || scale.minCoeff() <= 0.0) {
         throw config::ConfigError("slave-scale: expected finite factors > 0, found " +
                                   core::FormatVector(scale));
       }
       if (!options->config_path.empty() && *slave_id != 0) {
         const config::TeleopConfig loaded = config::LoadConfigFile(options->config_path);
-        const bool known = std::any_of(loaded.slaves.begin(), loaded.slaves.end(),
-                                       [&](const config::SlaveConfig& s) { return s.id == *slave_id; });
+        const bool known =
+            std::any_of(loaded.slaves.begin(), loaded.slaves.end(),
+                        [&](const config::SlaveConfig& s) { return s.id == *slave_id; });
         if (!known) {
           throw config::ConfigError("slave-scale: --slave-id " + std::to_string(*slave_id) +
-                                    ": no entry with this id in `slaves` of " + options->config_path);
+                                    ": no entry with this id in `slaves` of " +
+                                    options->config_path);
         }
       }
       SlaveCommand msg;
@@ -305,22 +319,38 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                     "master_state | force_command | proxy_state | slave_state | fixture_command | "
                     "trajectory | slave_command (or master/state, ...)")
         ->required();
-    cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")
+        ->check(CLI::NonNegativeNumber);
     cmd->add_option("--timeout", *timeout, "Give up after this many seconds (0: never)")
         ->check(Duration());
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       dds::TopicId id;
-      if (!dds::ParseTopic(*topic, id)) throw config::ConfigError("echo: unknown topic '" + *topic + "'");
+      if (!dds::ParseTopic(*topic, id))
+        throw config::ConfigError("echo: unknown topic '" + *topic + "'");
       const config::DdsConfig d = options->Resolve();
       switch (id) {
-        case dds::TopicId::kMasterState: exit_code = Echo<MasterState>(d, *count, *timeout); break;
-        case dds::TopicId::kForceCommand: exit_code = Echo<ForceCommand>(d, *count, *timeout); break;
-        case dds::TopicId::kProxyState: exit_code = Echo<ProxyState>(d, *count, *timeout); break;
-        case dds::TopicId::kSlaveState: exit_code = Echo<SlaveState>(d, *count, *timeout); break;
-        case dds::TopicId::kFixtureCommand: exit_code = Echo<FixtureCommand>(d, *count, *timeout); break;
-        case dds::TopicId::kTrajectory: exit_code = Echo<Trajectory>(d, *count, *timeout); break;
-        case dds::TopicId::kSlaveCommand: exit_code = Echo<SlaveCommand>(d, *count, *timeout); break;
+        case dds::TopicId::kMasterState:
+          exit_code = Echo<MasterState>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kForceCommand:
+          exit_code = Echo<ForceCommand>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kProxyState:
+          exit_code = Echo<ProxyState>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kSlaveState:
+          exit_code = Echo<SlaveState>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kFixtureCommand:
+          exit_code = Echo<FixtureCommand>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kTrajectory:
+          exit_code = Echo<Trajectory>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kSlaveCommand:
+          exit_code = Echo<SlaveCommand>(d, *count, *timeout);
+          break;
       }
     });
   }
@@ -331,11 +361,11 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("--listen", *listen,
                     "Listen this many seconds from the first master sample (waited for at most "
-                    "10 s more)")->check(Finite(0.0, 3600.0, "s", true));
+                    "10 s more)")
+        ->check(Finite(0.0, 3600.0, "s", true));
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] { exit_code = Status(options->Resolve(), *listen); });
   }
 }
 
 }  // namespace teleop::tools
-

@@ -66,12 +66,13 @@ struct DdsOptions {
     if (insecure) {
       dds.security_dir.clear();
     } else if (secure_dir) {
-      if (secure_dir->empty()) throw config::ConfigError("--secure: expected a directory, found ''");
+      if (secure_dir->empty())
+        throw config::ConfigError("--secure: expected a directory, found ''");
       dds.security_dir = fs::absolute(*secure_dir).lexically_normal().string();
     } else if (!dds.security_dir.empty()) {
       const fs::path dir = dds.security_dir;
-      const fs::path from = base_path.empty() ? fs::current_path()
-                                              : fs::absolute(base_path).parent_path();
+      const fs::path from =
+          base_path.empty() ? fs::current_path() : fs::absolute(base_path).parent_path();
       dds.security_dir = (dir.is_absolute() ? dir : from / dir).lexically_normal().string();
     } else if (use_default_keystore) {
       const std::string keystore = dds::DefaultKeystoreDir(dds.domain, dds.name_space);
@@ -84,9 +85,10 @@ struct DdsOptions {
       }
     }
     if (!dds.security_dir.empty() && !fs::is_directory(dds.security_dir)) {
-      throw config::ConfigError("--secure / dds.security_dir: expected a keystore directory of "
-                                "`teleop keys create`, found '" + dds.security_dir +
-                                "' (not a directory)");
+      throw config::ConfigError(
+          "--secure / dds.security_dir: expected a keystore directory of "
+          "`teleop keys create`, found '" +
+          dds.security_dir + "' (not a directory)");
     }
     return dds;
   }
@@ -94,9 +96,9 @@ struct DdsOptions {
   /// directory).
   config::DdsConfig Resolve(const config::TeleopConfig& base) const { return Resolve(base, ""); }
   config::DdsConfig Resolve() const {
-    return Resolve(config_path.empty() ? config::TeleopConfig{}
-                                       : config::LoadConfigFile(config_path),
-                   config_path);
+    return Resolve(
+        config_path.empty() ? config::TeleopConfig{} : config::LoadConfigFile(config_path),
+        config_path);
   }
 };
 

@@ -69,8 +69,10 @@ void Run(const ExperimentOptions& o) {
     if (o.plot) Plot("pause", dir);
     std::cout << "pause demonstration: wrote " << dir << "/table.md\n";
   } else {
-    throw std::invalid_argument("experiment: expected speed-matching, speed-discovery, "
-                                "trajectory-matching or pause, found '" + o.name + "'");
+    throw std::invalid_argument(
+        "experiment: expected speed-matching, speed-discovery, "
+        "trajectory-matching or pause, found '" +
+        o.name + "'");
   }
 }
 
@@ -79,8 +81,9 @@ void Run(const ExperimentOptions& o) {
 void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
   auto options = std::make_shared<ExperimentOptions>();
   CLI::App* experiment = sim.add_subcommand(
-      "experiment", "section VI experiments: speed-matching (table II), speed-discovery "
-                    "(figure 5), trajectory-matching (table III), pause (a paused demonstration)");
+      "experiment",
+      "section VI experiments: speed-matching (table II), speed-discovery "
+      "(figure 5), trajectory-matching (table III), pause (a paused demonstration)");
   experiment->add_option("name", options->name, "experiment")
       ->required()
       ->check(CLI::IsMember({"speed-matching", "speed-discovery", "trajectory-matching", "pause"}));

@@ -50,8 +50,10 @@ int RunCreate(const KeysArgs& args) {
   std::cout << "keystore " << std::filesystem::absolute(args.dir).lexically_normal().string()
             << ": CA, governance, roles master, proxy, cli, launch, monitor, slaves " << slaves
             << "; valid " << args.days << " days; topics of "
-            << (options.name_space.empty() ? "any namespace" : "namespace '" + options.name_space + "'")
-            << ", " << (options.domain < 0 ? "every domain" : "domain " + std::to_string(options.domain))
+            << (options.name_space.empty() ? "any namespace"
+                                           : "namespace '" + options.name_space + "'")
+            << ", "
+            << (options.domain < 0 ? "every domain" : "domain " + std::to_string(options.domain))
             << ".\nKeep ca_key.pem off the machines that run the nodes (it signs new permissions); "
                "run the nodes with --secure DIR.\n";
   return 0;
@@ -60,8 +62,9 @@ int RunCreate(const KeysArgs& args) {
 int RunCheck(const std::string& dir, int domain) {
   const std::vector<dds::SecurityRole> roles = dds::KeystoreRoles(dir);
   if (roles.empty()) {
-    std::cerr << dir << ": no role directory of a keystore found (create one with `teleop keys "
-                        "create DIR`)\n";
+    std::cerr << dir
+              << ": no role directory of a keystore found (create one with `teleop keys "
+                 "create DIR`)\n";
     return 2;
   }
   int failures = 0;
@@ -85,15 +88,17 @@ void RegisterKeysCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<KeysArgs>();
 
   auto* create = keys->add_subcommand(
-      "create", "Create a CA, one identity per role (master, proxy, slave_<id>, cli, launch, "
-                "monitor), the signed governance and per-role permissions in DIR");
+      "create",
+      "Create a CA, one identity per role (master, proxy, slave_<id>, cli, launch, "
+      "monitor), the signed governance and per-role permissions in DIR");
   create->add_option("dir", args->dir, "Keystore directory (refused if it exists, unless --force)")
       ->required();
   create->add_option("--slaves", args->slave_ids, "Slave ids to make identities for (default 1)")
       ->delimiter(',');
   create->add_option("--slave-count", args->slave_count, "Slave ids 1..N")
       ->check(CLI::Range(1, 1000));
-  create->add_option("--days", args->days, "Validity of certificates and permissions, days (default 365)");
+  create->add_option("--days", args->days,
+                     "Validity of certificates and permissions, days (default 365)");
   create->add_option("--namespace", args->name_space,
                      "Allow only this topic namespace (default: any namespace)");
   create->add_option("--domain", args->domain, "Allow only this domain (default: 0..232)");
@@ -107,9 +112,8 @@ void RegisterKeysCommand(CLI::App& app, int& exit_code) {
   check->add_option("dir", *check_dir, "Keystore directory")->required();
   check->add_option("--domain", *check_domain, "Domain the nodes run on (default 0)")
       ->check(CLI::Range(0, 232));
-  check->callback([check_dir, check_domain, &exit_code] {
-    exit_code = RunCheck(*check_dir, *check_domain);
-  });
+  check->callback(
+      [check_dir, check_domain, &exit_code] { exit_code = RunCheck(*check_dir, *check_domain); });
 }
 
 }  // namespace teleop::tools

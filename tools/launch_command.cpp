@@ -46,12 +46,10 @@ class Relay {
     fixture_writer_ = p.MakeWriter<FixtureCommand>();
     trajectory_writer_ = p.MakeWriter<Trajectory>();
     thread_ = std::thread([this] { Run(); });
-    fixture_reader_ = p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) {
-      Offer(fixture_, m);
-    });
-    trajectory_reader_ = p.MakeReader<Trajectory>([this](const Trajectory& m) {
-      Offer(trajectory_, m);
-    });
+    fixture_reader_ =
+        p.MakeReader<FixtureCommand>([this](const FixtureCommand& m) { Offer(fixture_, m); });
+    trajectory_reader_ =
+        p.MakeReader<Trajectory>([this](const Trajectory& m) { Offer(trajectory_, m); });
   }
   ~Relay() {
     trajectory_reader_.reset();
@@ -133,15 +131,16 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
   if (options.insecure) {
     if (!cfg.dds.security_dir.empty()) {
       throw config::ConfigError("--insecure: the configuration sets dds.security_dir: '" +
-                                cfg.dds.security_dir + "', which the nodes would use; remove "
+                                cfg.dds.security_dir +
+                                "', which the nodes would use; remove "
                                 "the key from the file, or launch without --insecure");
     }
     return "security OFF (--insecure): any participant on domain " +
            std::to_string(dds_cfg.domain) + ", namespace '" + dds_cfg.name_space +
            "' can read every topic and command the nodes";
   }
-  std::vector<dds::SecurityRole> roles = {{dds::RoleKind::kMaster, 0}, {dds::RoleKind::kProxy, 0},
-                                          {dds::RoleKind::kLaunch, 0}};
+  std::vector<dds::SecurityRole> roles = {
+      {dds::RoleKind::kMaster, 0}, {dds::RoleKind::kProxy, 0}, {dds::RoleKind::kLaunch, 0}};
   for (const config::SlaveConfig& slave : cfg.slaves) {
     roles.push_back({dds::RoleKind::kSlave, slave.id});
   }
@@ -161,16 +160,19 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
   try {
     prepared = dds::PrepareKeystore(dir, keys);
   } catch (const dds::SecurityError& error) {
-    throw dds::SecurityError(std::string(error.what()) + "\n(the keystore teleop launch keeps "
-                             "for this domain and namespace: remove " + dir + " and launch "
+    throw dds::SecurityError(std::string(error.what()) +
+                             "\n(the keystore teleop launch keeps "
+                             "for this domain and namespace: remove " +
+                             dir +
+                             " and launch "
                              "again to create a new one, or give --secure DIR or --insecure)");
   }
   dds_cfg.security_dir = dir;
   using Action = dds::PreparedKeystore::Action;
-  const std::string what = prepared.action == Action::kCreated     ? "created now"
-                           : prepared.action == Action::kRecreated ? "re-created: it had " +
-                                                                         prepared.reason
-                                                                   : "found";
+  const std::string what = prepared.action == Action::kCreated ? "created now"
+                           : prepared.action == Action::kRecreated
+                               ? "re-created: it had " + prepared.reason
+                               : "found";
   return "security on: keystore " + dir + " (" + what + ")";
 }
 
@@ -190,12 +192,14 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   const config::TeleopConfig cfg = config::LoadConfigFile(config_path.string());
   config::DdsConfig dds_cfg = options.Resolve(cfg, config_path.string(), false);
   if (cfg.slaves.empty()) {
-    throw config::ConfigError(config_path.string() + ": slaves: expected at least one entry, found none");
+    throw config::ConfigError(config_path.string() +
+                              ": slaves: expected at least one entry, found none");
   }
   const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
-  std::vector<std::string> args = {"--config", config_path.string(), "--domain",
-                                   std::to_string(dds_cfg.domain), "--namespace", dds_cfg.name_space};
+  std::vector<std::string> args = {"--config",    config_path.string(),
+                                   "--domain",    std::to_string(dds_cfg.domain),
+                                   "--namespace", dds_cfg.name_space};
   args.push_back(dds_cfg.udp_only ? "--udp-only" : "--shared-memory");
   if (!dds_cfg.security_dir.empty()) {
     args.push_back("--secure");
@@ -223,8 +227,9 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::vector<std::string> slave_args = args;
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
-    children.push_back({"slave_node " + std::to_string(slave.id),
-                        std::make_unique<rt::ChildProcess>((bin / "slave_node").string(), slave_args)});
+    children.push_back(
+        {"slave_node " + std::to_string(slave.id),
+         std::make_unique<rt::ChildProcess>((bin / "slave_node").string(), slave_args)});
   }
   std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -240,11 +245,13 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
   // anchor where the proxy starts: the simulated master holds still until its loop closes.
   const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
-  while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until && !rt::StopRequested()) {
+  while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until &&
+         !rt::StopRequested()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (!monitor->SlavesHearProxy(cfg.slaves)) {
-    std::cerr << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
+    std::cerr
+        << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
   spawn("master_node");
 
@@ -273,7 +280,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
       if (tty) {
         std::cerr << "\r\033[K" << line << std::flush;
       } else {
-        std::cerr << "[" << static_cast<int>(static_cast<double>(now - start) * 1e-9) << " s] " << line << "\n";
+        std::cerr << "[" << static_cast<int>(static_cast<double>(now - start) * 1e-9) << " s] "
+                  << line << "\n";
       }
     }
   }
@@ -314,7 +322,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   const std::vector<std::uint32_t> heard = monitor->SlaveIds();
   for (const config::SlaveConfig& slave : cfg.slaves) {
-    if (std::find(heard.begin(), heard.end(), static_cast<std::uint32_t>(slave.id)) == heard.end()) {
+    if (std::find(heard.begin(), heard.end(), static_cast<std::uint32_t>(slave.id)) ==
+        heard.end()) {
       std::cerr << "teleop launch: no state of slave " << slave.id << " was received\n";
       exit_code = 1;
     }

@@ -40,7 +40,7 @@ struct TopicStats {
 struct SlaveStats {
   std::uint64_t count = 0, window = 0;
   SlaveState last;
-  double max_contact = 0.0;  // Largest |contact force|, N.
+  double max_contact = 0.0;   // Largest |contact force|, N.
   std::uint64_t limited = 0;  // Samples with a limit flag.
 };
 
@@ -62,7 +62,8 @@ class Monitor {
       Count(master_stats_, m.source_id());
       last_master_ = m;
       have_master_ = true;
-      if (m.round_trip_ns() > 0 && m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded)) {
+      if (m.round_trip_ns() > 0 &&
+          m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded)) {
         const double rt = static_cast<double>(m.round_trip_ns()) * 1e-6;
         latency_sum_ms_ += rt;
         ++latency_n_;
@@ -125,20 +126,21 @@ class Monitor {
   std::string StatusLine(double window_s) {
     std::lock_guard<std::mutex> lock(mutex_);
     char line[512];
-    const double rate_m = master_stats_.window / window_s, rate_c = command_stats_.window / window_s;
+    const double rate_m = master_stats_.window / window_s,
+                 rate_c = command_stats_.window / window_s;
     const double rate_p = proxy_stats_.window / window_s, rate_s = slave_stats_.window / window_s;
     const double rt = window_latency_n_ > 0 ? window_latency_sum_ / window_latency_n_ : NAN;
     core::FixtureKind kind = core::FixtureKind::kPassive;
     const bool known = have_proxy_ && dds::FixtureFromCode(last_proxy_.fixture(), kind);
-    std::snprintf(line, sizeof line,
-                  "master %4.0f Hz  cmd %4.0f Hz  proxy %4.0f Hz  slave %4.0f Hz | rtt %5.2f ms | "
-                  "%s%s | %s | speed err %+6.3f m/s | |f| %.3f N",
-                  rate_m, rate_c, rate_p, rate_s, rt,
-                  known ? std::string(core::ToString(kind)).c_str() : "-",
-                  known ? (last_proxy_.speed_guidance() ? "+speed" : "") : "",
-                  have_master_ ? dds::ToString(static_cast<dds::MasterStatus>(last_master_.status())) : "no master",
-                  window_speed_error_,
-                  have_master_ ? dds::ToVec3(last_master_.applied_force()).norm() : 0.0);
+    std::snprintf(
+        line, sizeof line,
+        "master %4.0f Hz  cmd %4.0f Hz  proxy %4.0f Hz  slave %4.0f Hz | rtt %5.2f ms | "
+        "%s%s | %s | speed err %+6.3f m/s | |f| %.3f N",
+        rate_m, rate_c, rate_p, rate_s, rt, known ? std::string(core::ToString(kind)).c_str() : "-",
+        known ? (last_proxy_.speed_guidance() ? "+speed" : "") : "",
+        have_master_ ? dds::ToString(static_cast<dds::MasterStatus>(last_master_.status()))
+                     : "no master",
+        window_speed_error_, have_master_ ? dds::ToVec3(last_master_.applied_force()).norm() : 0.0);
     std::string text = line;
     if (!slaves_.empty()) {
       text += " | slaves";
@@ -152,14 +154,15 @@ class Monitor {
     }
     if (have_master_) {
       // Time-domain passivity of the master channel (docs/passivity.md).
-      std::snprintf(line, sizeof line, " | W_M %.3f mJ alpha %.1f PC %.0f%%%s", 1e3 * last_master_.passivity_budget(),
-                    last_master_.passivity_damping(), 100.0 * last_master_.passivity_active_duty(),
+      std::snprintf(line, sizeof line, " | W_M %.3f mJ alpha %.1f PC %.0f%%%s",
+                    1e3 * last_master_.passivity_budget(), last_master_.passivity_damping(),
+                    100.0 * last_master_.passivity_active_duty(),
                     last_master_.passivity_alarm() ? " PASSIVITY ALARM (master)" : "");
       text += line;
     }
     if (have_proxy_) {
-      std::snprintf(line, sizeof line, " | W_P %.3f mJ drift %.2f mm%s", 1e3 * last_proxy_.passivity_budget(),
-                    1e3 * last_proxy_.passivity_drift(),
+      std::snprintf(line, sizeof line, " | W_P %.3f mJ drift %.2f mm%s",
+                    1e3 * last_proxy_.passivity_budget(), 1e3 * last_proxy_.passivity_drift(),
                     last_proxy_.passivity_alarm() ? " PASSIVITY ALARM (proxy)" : "");
       text += line;
     }
@@ -177,53 +180,60 @@ class Monitor {
     std::ostringstream out;
     auto rate = [&](const TopicStats& s) { return elapsed_s > 0 ? s.count / elapsed_s : 0.0; };
     out << "report over " << elapsed_s << " s:\n";
-    out << "  samples (mean rate): master/state " << master_stats_.count << " (" << rate(master_stats_)
-        << " Hz), master/force_command " << command_stats_.count << " (" << rate(command_stats_)
-        << " Hz), proxy/state " << proxy_stats_.count << " (" << rate(proxy_stats_)
-        << " Hz), slave/state " << slave_stats_.count << " (" << rate(slave_stats_) << " Hz)\n";
+    out << "  samples (mean rate): master/state " << master_stats_.count << " ("
+        << rate(master_stats_) << " Hz), master/force_command " << command_stats_.count << " ("
+        << rate(command_stats_) << " Hz), proxy/state " << proxy_stats_.count << " ("
+        << rate(proxy_stats_) << " Hz), slave/state " << slave_stats_.count << " ("
+        << rate(slave_stats_) << " Hz)\n";
     out << "  round trip master->proxy->master: mean "
-        << (latency_n_ ? latency_sum_ms_ / latency_n_ : NAN) << " ms, max " << latency_max_ms_ << " ms\n";
+        << (latency_n_ ? latency_sum_ms_ / latency_n_ : NAN) << " ms, max " << latency_max_ms_
+        << " ms\n";
     out << "  mean |speed error| " << (speed_error_n_ ? speed_error_sum_ / speed_error_n_ : NAN)
         << " m/s, max |applied force| " << max_applied_ << " N\n";
     if (have_master_) {
       out << "  master: accepted " << last_master_.commands_accepted() << ", rejected non-finite "
-          << last_master_.rejected_non_finite() << " out-of-order " << last_master_.rejected_out_of_order()
-          << " stale " << last_master_.rejected_stale() << " foreign " << last_master_.rejected_foreign()
-          << ", watchdog trips " << last_master_.watchdog_trips() << "\n";
-      out << "  master passivity: budget W_M " << last_master_.passivity_budget() << " J, energy in "
-          << last_master_.energy_in() + last_master_.energy_reserve() << " J out " << last_master_.energy_out()
-          << " J (epoch " << last_master_.energy_epoch() << ", " << last_master_.energy_epochs()
-          << " started), dissipated by the controller " << last_master_.passivity_dissipated()
-          << " J, controller duty " << last_master_.passivity_active_duty() << ", max damping "
-          << max_master_damping_ << " N s/m, alarm " << (last_master_.passivity_alarm() ? "ON" : "off")
-          << " (raised " << last_master_.passivity_alarms() << "x), packets rejected "
-          << last_master_.energy_rejected_invalid() << " invalid " << last_master_.energy_rejected_decreasing()
-          << " decreasing\n";
+          << last_master_.rejected_non_finite() << " out-of-order "
+          << last_master_.rejected_out_of_order() << " stale " << last_master_.rejected_stale()
+          << " foreign " << last_master_.rejected_foreign() << ", watchdog trips "
+          << last_master_.watchdog_trips() << "\n";
+      out << "  master passivity: budget W_M " << last_master_.passivity_budget()
+          << " J, energy in " << last_master_.energy_in() + last_master_.energy_reserve()
+          << " J out " << last_master_.energy_out() << " J (epoch " << last_master_.energy_epoch()
+          << ", " << last_master_.energy_epochs() << " started), dissipated by the controller "
+          << last_master_.passivity_dissipated() << " J, controller duty "
+          << last_master_.passivity_active_duty() << ", max damping " << max_master_damping_
+          << " N s/m, alarm " << (last_master_.passivity_alarm() ? "ON" : "off") << " (raised "
+          << last_master_.passivity_alarms() << "x), packets rejected "
+          << last_master_.energy_rejected_invalid() << " invalid "
+          << last_master_.energy_rejected_decreasing() << " decreasing\n";
     }
     if (have_proxy_) {
       out << "  proxy passivity: budget W_P " << last_proxy_.passivity_budget() << " J, energy in "
           << last_proxy_.energy_in() << " J out " << last_proxy_.energy_out() << " J (epoch "
-          << last_proxy_.energy_epoch() << ", " << last_proxy_.energy_epochs() << " started), drift "
-          << last_proxy_.passivity_drift() << " m, controller duty " << last_proxy_.passivity_active_duty()
-          << ", alarm " << (last_proxy_.passivity_alarm() ? "ON" : "off") << " (raised "
-          << last_proxy_.passivity_alarms() << "x), packets rejected " << last_proxy_.energy_rejected_invalid()
-          << " invalid " << last_proxy_.energy_rejected_decreasing() << " decreasing\n";
+          << last_proxy_.energy_epoch() << ", " << last_proxy_.energy_epochs()
+          << " started), drift " << last_proxy_.passivity_drift() << " m, controller duty "
+          << last_proxy_.passivity_active_duty() << ", alarm "
+          << (last_proxy_.passivity_alarm() ? "ON" : "off") << " (raised "
+          << last_proxy_.passivity_alarms() << "x), packets rejected "
+          << last_proxy_.energy_rejected_invalid() << " invalid "
+          << last_proxy_.energy_rejected_decreasing() << " decreasing\n";
     }
     if (have_proxy_) {
       out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "
-          << last_proxy_.fixture_revision() << ", trajectory revision " << last_proxy_.trajectory_revision()
-          << ", slaves active " << static_cast<int>(last_proxy_.slaves_active()) << " lost "
-          << static_cast<int>(last_proxy_.slaves_lost()) << " (losses " << last_proxy_.slave_losses()
-          << ", rejected samples " << last_proxy_.slaves_rejected() << "), force of the slaves on the proxy "
-          << Vec(last_proxy_.slave_force()) << " N\n";
+          << last_proxy_.fixture_revision() << ", trajectory revision "
+          << last_proxy_.trajectory_revision() << ", slaves active "
+          << static_cast<int>(last_proxy_.slaves_active()) << " lost "
+          << static_cast<int>(last_proxy_.slaves_lost()) << " (losses "
+          << last_proxy_.slave_losses() << ", rejected samples " << last_proxy_.slaves_rejected()
+          << "), force of the slaves on the proxy " << Vec(last_proxy_.slave_force()) << " N\n";
     }
     for (const auto& [id, stats] : slaves_) {
       const SlaveState& l = stats.last;
       out << "  slave " << id << ": " << stats.count << " samples (" << rate(SlaveAsTopic(stats))
-          << " Hz), status " << dds::ToString(static_cast<dds::SlaveStatus>(l.status())) << ", scale "
-          << Vec(l.scale()) << ", position " << Vec(l.position()) << " m, contact " << Vec(l.contact_force())
-          << " N (max |f| " << stats.max_contact << " N), force on proxy " << Vec(l.force_on_proxy())
-          << " N, samples at a limit " << stats.limited << "\n";
+          << " Hz), status " << dds::ToString(static_cast<dds::SlaveStatus>(l.status()))
+          << ", scale " << Vec(l.scale()) << ", position " << Vec(l.position()) << " m, contact "
+          << Vec(l.contact_force()) << " N (max |f| " << stats.max_contact << " N), force on proxy "
+          << Vec(l.force_on_proxy()) << " N, samples at a limit " << stats.limited << "\n";
     }
     return out.str();
   }

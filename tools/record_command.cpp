@@ -126,8 +126,8 @@ int Record(const RecordOptions& options) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   char source_text[128];
-  std::snprintf(source_text, sizeof source_text, "%s; master source %08x",
-                options.source.c_str(), recorder.source());
+  std::snprintf(source_text, sizeof source_text, "%s; master source %08x", options.source.c_str(),
+                recorder.source());
   recording::RecordingMetadata metadata;
   metadata.rate_hz = options.rate_hz;
   metadata.source = source_text;

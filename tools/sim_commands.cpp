@@ -2,9 +2,9 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 
-#include <teleop/recording/trajectory.hpp>
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
+#include <teleop/recording/trajectory.hpp>
 #include <teleop/sim/delay_sweep.hpp>
 #include <teleop/sim/section5.hpp>
 
@@ -50,8 +50,10 @@ struct FiguresOptions {
 core::FixtureSelection ParseSelection(const std::string& fixture, const std::string& guidance) {
   core::FixtureSelection selection;
   if (!core::ParseFixtureKind(fixture, selection.kind)) {
-    throw std::invalid_argument("--fixture: expected freehand, direct_active, active or passive, "
-                                "found '" + fixture + "'");
+    throw std::invalid_argument(
+        "--fixture: expected freehand, direct_active, active or passive, "
+        "found '" +
+        fixture + "'");
   }
   selection.speed_guidance = guidance == "on";
   return selection;
@@ -109,8 +111,8 @@ void RunFigures(const FiguresOptions& options) {
   const config::TeleopConfig base = config::LoadConfigFile(options.config);
   const auto field = recording::BuildGuidanceField(base.trajectory);
   std::ofstream report(options.out + "/report.md");
-  report << "# Section V reproduced\n\nParameters: `" << options.config
-         << "` (table I). Step of " << base.op.step_force.x() << " from rest at t = 0";
+  report << "# Section V reproduced\n\nParameters: `" << options.config << "` (table I). Step of "
+         << base.op.step_force.x() << " from rest at t = 0";
   if (options.release_at >= 0) report << ", released at t = " << options.release_at << " s";
   report << "; 1 kHz lockstep simulation of the same core the proxy node runs.\n\n"
          << "| fixture | speed guidance | peak v_m | at t (s) | v_m at release | v_m at end "
@@ -125,8 +127,8 @@ void RunFigures(const FiguresOptions& options) {
       const StepSummary s = Summarise(samples, options.release_at);
       char row[256];
       std::snprintf(row, sizeof row, "| %s | %s | %.4g | %.3f | %.4g | %.3g | %.3g |\n", fixture,
-                    guidance, s.peak_velocity, s.peak_time, s.velocity_at_release,
-                    s.final_velocity, s.final_proxy_velocity);
+                    guidance, s.peak_velocity, s.peak_time, s.velocity_at_release, s.final_velocity,
+                    s.final_proxy_velocity);
       report << row;
     }
   }

@@ -10,8 +10,9 @@
 #include <string>
 
 int main(int argc, char** argv) {
-  CLI::App app{"teleop: DDS-distributed haptic teleoperation with velocity-guiding virtual "
-               "fixtures (Dynamic Guidance with Pseudoadmittance Virtual Fixtures)"};
+  CLI::App app{
+      "teleop: DDS-distributed haptic teleoperation with velocity-guiding virtual "
+      "fixtures (Dynamic Guidance with Pseudoadmittance Virtual Fixtures)"};
   app.require_subcommand(1);
   int exit_code = 0;
   teleop::tools::RegisterSimCommands(app, exit_code);

@@ -114,7 +114,8 @@ __attribute__((visibility("default"))) void* memalign(std::size_t alignment, std
   Count(size);
   return __libc_memalign(alignment, size);
 }
-__attribute__((visibility("default"))) void* aligned_alloc(std::size_t alignment, std::size_t size) {
+__attribute__((visibility("default"))) void* aligned_alloc(std::size_t alignment,
+                                                           std::size_t size) {
   Count(size);
   return __libc_memalign(alignment, size);
 }

@@ -131,8 +131,8 @@ int main() {
       ++failures;
     } else {
       // The main thread allocated only for std::thread's state (main_delta), nothing else.
-      Expect("file: main thread during the worker", file_after.main_thread - file_before.main_thread,
-             main_delta);
+      Expect("file: main thread during the worker",
+             file_after.main_thread - file_before.main_thread, main_delta);
       const bool total_ok = file_after.total - file_before.total >= 500 + main_delta;
       std::printf("%-40s counted %llu expected >= %llu%s\n", "file: all threads",
                   static_cast<unsigned long long>(file_after.total - file_before.total),

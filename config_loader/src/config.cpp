@@ -167,7 +167,8 @@ bool Valid(const std::vector<std::string>& problems, const std::string& key) {
 }
 
 void ReplaceAll(std::string& text, const std::string& from, const std::string& to) {
-  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+  for (std::size_t at = text.find(from); at != std::string::npos;
+       at = text.find(from, at + to.size())) {
     text.replace(at, from.size(), to);
   }
 }
@@ -178,8 +179,8 @@ void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems
   const bool slave_rate_ok = Valid(problems, "slave.rate_hz");
   if (master_rate_ok) {
     const double period_ms = 1000.0 / c.master.rate_hz;
-    const std::string period = "one period of master.rate_hz (" + core::FormatNumber(period_ms) +
-                               " ms)";
+    const std::string period =
+        "one period of master.rate_hz (" + core::FormatNumber(period_ms) + " ms)";
     auto longer = [&](double v, const char* key) {
       if (!Valid(problems, key)) return;
       Require(problems, v > period_ms, key, "more than " + period, core::FormatNumber(v));
@@ -200,12 +201,14 @@ void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems
             core::FormatNumber(c.proxy.slave_timeout_ms));
   }
   if (c.master.device == "plugin" && c.master.device_plugin.empty()) {
-    problems.push_back("master.device_plugin: expected the path of a device plugin (.so) for "
-                       "master.device: plugin, found nothing");
+    problems.push_back(
+        "master.device_plugin: expected the path of a device plugin (.so) for "
+        "master.device: plugin, found nothing");
   }
   if (c.master.device == "replay" && c.master.replay_file.empty()) {
-    problems.push_back("master.replay_file: expected a recording or CSV file for "
-                       "master.device: replay, found nothing");
+    problems.push_back(
+        "master.replay_file: expected a recording or CSV file for "
+        "master.device: replay, found nothing");
   }
   if (Valid(problems, "sim.rate_hz") && Valid(problems, "engine.max_step")) {
     const double period_s = 1.0 / c.sim.rate_hz;
@@ -249,10 +252,10 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   sections::VisitSections(c, ranges);
   for (std::size_t i = 0; i < c.slaves.size(); ++i) {
     const std::string key = "slaves[" + std::to_string(i) + "]";
-    sections::VisitSlave(c.slaves[i], [&](const std::string& path, const auto& table,
-                                          const auto& value) {
-      ranges(path.empty() ? key : key + "." + path, table, value);
-    });
+    sections::VisitSlave(c.slaves[i],
+                         [&](const std::string& path, const auto& table, const auto& value) {
+                           ranges(path.empty() ? key : key + "." + path, table, value);
+                         });
   }
   // 4. Rules no single key states.
   if (!c.op.tremor_direction.allFinite() || c.op.tremor_direction.norm() < 1e-9) {
@@ -277,8 +280,10 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   std::set<int> ids;
   for (std::size_t i = 0; i < c.slaves.size(); ++i) {
     if (!ids.insert(c.slaves[i].id).second) {
-      problems.push_back("slaves[" + std::to_string(i) + "].id: expected an id no other slave has, "
-                         "found " + std::to_string(c.slaves[i].id) + " again");
+      problems.push_back("slaves[" + std::to_string(i) +
+                         "].id: expected an id no other slave has, "
+                         "found " +
+                         std::to_string(c.slaves[i].id) + " again");
     }
   }
   // 5. Rules across sections.
@@ -312,7 +317,8 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
     throw ConfigError(origin + ": not valid YAML: " + error.what());
   }
   if (document.IsNull()) {
-    throw ConfigError(origin + ": empty configuration (no key at all); expected at least one "
+    throw ConfigError(origin +
+                      ": empty configuration (no key at all); expected at least one "
                       "section, or `{}` for every default");
   }
   std::vector<std::string> problems;

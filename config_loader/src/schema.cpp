@@ -37,14 +37,13 @@ using core::Vec3;
 template <class S, class = void>
 struct HasValidate : std::false_type {};
 template <class S>
-struct HasValidate<S, std::enable_if_t<std::is_same_v<
-                          decltype(std::declval<const S&>().Validate()), core::ProblemList>>>
-    : std::true_type {};
+struct HasValidate<S, std::enable_if_t<std::is_same_v<decltype(std::declval<const S&>().Validate()),
+                                                      core::ProblemList>>> : std::true_type {};
 template <class S, class = void>
 struct HasProblems : std::false_type {};
 template <class S>
-struct HasProblems<S, std::void_t<decltype(std::declval<const S&>().Problems())>>
-    : std::true_type {};
+struct HasProblems<S, std::void_t<decltype(std::declval<const S&>().Problems())>> : std::true_type {
+};
 
 template <class S>
 constexpr bool kCoreValidated = HasValidate<S>::value || HasProblems<S>::value;
@@ -107,8 +106,8 @@ std::string Text(const std::vector<Vec3>& v) {
 std::string Text(const Clutch& v) {
   std::string text = "[";
   for (std::size_t i = 0; i < v.size(); ++i) {
-    text += (i ? ", [" : "[") + core::FormatNumber(v[i][0]) + ", " + core::FormatNumber(v[i][1]) +
-            "]";
+    text +=
+        (i ? ", [" : "[") + core::FormatNumber(v[i][0]) + ", " + core::FormatNumber(v[i][1]) + "]";
   }
   return text + "]";
 }
@@ -177,8 +176,10 @@ class Collector {
 std::string Cell(std::string text) {
   std::string escaped;
   for (char c : text) {
-    if (c == '|') escaped += "\\|";
-    else escaped += c;
+    if (c == '|')
+      escaped += "\\|";
+    else
+      escaped += c;
   }
   return escaped;
 }
@@ -207,9 +208,11 @@ std::string ConfigurationMarkdown() {
         "was expected and what was found. Every rule a node applies when it starts is checked "
         "when the file is loaded.\n\n"
      << "Units are SI; a key in another unit says so in its name (`watchdog_ms`, `rate_hz`). "
-        "Physical ranges: every rate (`*_hz`) in [" << kMinRateHz << ", " << kMaxRateHz
-     << "] Hz; every time in ms (`*_ms`) up to " << kMaxTimeMs << " ms; other frequencies up "
-        "to " << kMaxFrequencyHz << " Hz; durations and scripted times up to " << kMaxDurationS
+        "Physical ranges: every rate (`*_hz`) in ["
+     << kMinRateHz << ", " << kMaxRateHz << "] Hz; every time in ms (`*_ms`) up to " << kMaxTimeMs
+     << " ms; other frequencies up "
+        "to "
+     << kMaxFrequencyHz << " Hz; durations and scripted times up to " << kMaxDurationS
      << " s; other times (ramps, delays, time constants) up to " << kMaxDelayS << " s.\n\n"
      << "Rules across sections:\n\n"
      << "- `slaves[].tremor.lowpass_cutoff` and `notch_frequency` below 0.45 `slave.rate_hz` "
@@ -231,7 +234,8 @@ std::string ConfigurationMarkdown() {
          << "| key | type | unit | range | default | description |\n"
          << "|---|---|---|---|---|---|\n";
     }
-    std::string range = f.choices.empty() ? (f.numeric ? f.range.Text() : "") : "one of " + f.choices;
+    std::string range =
+        f.choices.empty() ? (f.numeric ? f.range.Text() : "") : "one of " + f.choices;
     if (range.empty() && f.numeric) range = "finite";
     md << "| `" << f.key << "` | " << f.type << " | " << Cell(f.unit) << " | " << Cell(range)
        << " | " << Cell(f.default_text) << " | " << Cell(f.description) << " |\n";

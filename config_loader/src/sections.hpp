@@ -84,7 +84,10 @@ inline const Table<core::MasterPlantParams>& MasterPlantTable() {
 
 inline const Table<core::FixtureSelection>& FixtureTable() {
   static const Table<core::FixtureSelection> t = {
-      {"kind", &core::FixtureSelection::kind, "", AnyFinite(),
+      {"kind",
+       &core::FixtureSelection::kind,
+       "",
+       AnyFinite(),
        "The fixture in force at start (section IV).",
        {"freehand", "direct_active", "active", "passive"}},
       {"speed_guidance", &core::FixtureSelection::speed_guidance, "", AnyFinite(),
@@ -100,7 +103,11 @@ inline const Table<core::CurveSpec>& CurveTable() {
   // The geometry's bounds are the core's (CurveSpec::Validate, checked at load).
   using C = core::CurveSpec;
   static const Table<C> t = {
-      {"type", &C::kind, "", AnyFinite(), "The guidance curve.",
+      {"type",
+       &C::kind,
+       "",
+       AnyFinite(),
+       "The guidance curve.",
        {"line", "circle", "helix", "polyline", "recording"}},
       {"start", &C::start, "m", AnyFinite(), "line: first end."},
       {"end", &C::end, "m", AnyFinite(), "line: second end."},
@@ -125,13 +132,15 @@ inline const Table<core::CurveSpec>& CurveTable() {
 inline const Table<core::SpeedSpec>& SpeedTable() {
   using V = core::SpeedSpec;
   static const Table<V> t = {
-      {"type", &V::kind, "", AnyFinite(),
+      {"type",
+       &V::kind,
+       "",
+       AnyFinite(),
        "The desired speed v_d(s) (eq. 1); `recording` with a recording curve.",
        {"constant", "cosine", "sampled", "axis_cosine", "recording"}},
       {"speed", &V::speed, "m/s", AnyFinite(), "constant: v_d."},
       {"mean", &V::mean, "m/s", AnyFinite(), "cosine, axis_cosine: mean speed."},
-      {"amplitude", &V::amplitude, "m/s", AnyFinite(),
-       "cosine, axis_cosine: amplitude (<= mean)."},
+      {"amplitude", &V::amplitude, "m/s", AnyFinite(), "cosine, axis_cosine: amplitude (<= mean)."},
       {"cycles", &V::cycles, "", AnyFinite(),
        "cosine, axis_cosine: periods over the curve (or the axis span)."},
       {"phase", &V::phase, "rad", AnyFinite(), "cosine, axis_cosine: phase."},
@@ -215,8 +224,12 @@ inline const Table<MasterNodeConfig>& MasterTable() {
       {"resume_ramp_ms", &MasterNodeConfig::resume_ramp_ms, "ms", Closed(0.0, kMaxTimeMs),
        "After a watchdog event, stall or adoption the force comes back through a ramp this "
        "long, never a step."},
-      {"device", &MasterNodeConfig::device, "", AnyFinite(),
-       "The master device (docs/devices.md).", {"simulated", "replay", "plugin"}},
+      {"device",
+       &MasterNodeConfig::device,
+       "",
+       AnyFinite(),
+       "The master device (docs/devices.md).",
+       {"simulated", "replay", "plugin"}},
       {"device_plugin", &MasterNodeConfig::device_plugin, "", AnyFinite(),
        "device: plugin: path of the device plugin (a shared library of the C ABI)."},
       {"replay_file", &MasterNodeConfig::replay_file, "", AnyFinite(),
@@ -272,9 +285,13 @@ inline const Table<core::SlaveCouplingParams>& SlaveCouplingTable() {
 
 inline const Table<core::MotionScalingParams>& ScalingTable() {
   static const Table<core::MotionScalingParams> t = {
-      {"scale", &core::MotionScalingParams::scale, "", Above(0.0),
+      {"scale",
+       &core::MotionScalingParams::scale,
+       "",
+       Above(0.0),
        "Motion scale per axis (0.2: microsurgery, 1: 1:1); one number for every axis.",
-       {}, true},
+       {},
+       true},
   };
   return t;
 }
@@ -287,8 +304,12 @@ inline const Table<core::TremorFilterParams>& TremorTable() {
       {"lowpass_cutoff", &core::TremorFilterParams::lowpass_cutoff, "Hz",
        Range{0.0, 0.45 * kMaxRateHz, true, true},
        "Butterworth low-pass cut-off; below 0.45 slave.rate_hz."},
-      {"lowpass_order", &core::TremorFilterParams::lowpass_order, "", Closed(2.0, 4.0),
-       "Order of the low-pass.", {"2", "4"}},
+      {"lowpass_order",
+       &core::TremorFilterParams::lowpass_order,
+       "",
+       Closed(2.0, 4.0),
+       "Order of the low-pass.",
+       {"2", "4"}},
       {"notch_frequency", &core::TremorFilterParams::notch_frequency, "Hz",
        Range{0.0, 0.45 * kMaxRateHz, false, true},
        "Centre of the notch (physiological tremor 8-12 Hz); 0: no notch; below 0.45 "
@@ -325,7 +346,8 @@ inline const Table<core::SlavePlantParams>& SlavePlantTable() {
 
 inline const Table<core::WallParams>& WallTable() {
   static const Table<core::WallParams> t = {
-      {"enabled", &core::WallParams::enabled, "", AnyFinite(), "A virtual wall in the slave's world."},
+      {"enabled", &core::WallParams::enabled, "", AnyFinite(),
+       "A virtual wall in the slave's world."},
       {"point", &core::WallParams::point, "m", AnyFinite(), "A point of the wall."},
       {"normal", &core::WallParams::normal, "", AnyFinite(), "Unit normal, out of the wall."},
       {"stiffness", &core::WallParams::stiffness, "N/m", Above(0.0), "Wall stiffness."},
@@ -339,7 +361,11 @@ inline const Table<core::WallParams>& WallTable() {
 
 inline const Table<OperatorConfig>& OperatorTable() {
   static const Table<OperatorConfig> t = {
-      {"type", &OperatorConfig::type, "", AnyFinite(), "What the scripted hand does.",
+      {"type",
+       &OperatorConfig::type,
+       "",
+       AnyFinite(),
+       "What the scripted hand does.",
        {"step", "zero", "tracking"}},
       {"step_force", &OperatorConfig::step_force, "N", AnyFinite(), "step: the force."},
       {"step_at", &OperatorConfig::step_at, "s", Closed(0.0, kMaxDurationS),
@@ -355,8 +381,8 @@ inline const Table<OperatorConfig>& OperatorTable() {
        "Clutch button held during each [press, release] interval (MasterState bit 0)."},
       {"tremor_amplitude", &OperatorConfig::tremor_amplitude, "N", AtLeast(0.0),
        "A sinusoidal tremor added to the hand force."},
-      {"tremor_frequency", &OperatorConfig::tremor_frequency, "Hz",
-       LeftOpen(0.0, kMaxFrequencyHz), "Its frequency."},
+      {"tremor_frequency", &OperatorConfig::tremor_frequency, "Hz", LeftOpen(0.0, kMaxFrequencyHz),
+       "Its frequency."},
       {"tremor_direction", &OperatorConfig::tremor_direction, "", AnyFinite(),
        "Its direction (non-zero, normalised at use)."},
   };
@@ -435,8 +461,7 @@ inline const Table<core::PassivityParams>& PassivityTable() {
       {"drift_gain", &P::drift_gain, "1/s", AtLeast(0.0),
        "Drift compensation at the proxy: x_r moves toward x_m at this rate, from surplus energy "
        "only."},
-      {"max_drift_speed", &P::max_drift_speed, "m/s", AtLeast(0.0),
-       "Fastest drift compensation."},
+      {"max_drift_speed", &P::max_drift_speed, "m/s", AtLeast(0.0), "Fastest drift compensation."},
   };
   return t;
 }

@@ -4,8 +4,7 @@
 
 namespace teleop::config {
 
-core::MasterSafetyParams MasterSafetyParamsFor(const MasterNodeConfig& m,
-                                               double device_max_force) {
+core::MasterSafetyParams MasterSafetyParamsFor(const MasterNodeConfig& m, double device_max_force) {
   core::MasterSafetyParams p;
   p.watchdog_ms = m.watchdog_ms;
   p.fade_ms = m.fade_ms;

@@ -148,8 +148,7 @@ class ValueReader {
     }
   }
   template <class S>
-  void Read(const YAML::Node& value, const std::string& key, const Field<S>&,
-            schema::Clutch& out) {
+  void Read(const YAML::Node& value, const std::string& key, const Field<S>&, schema::Clutch& out) {
     if (!value.IsSequence()) {
       return Bad(key, "a list of [press, release] pairs in s", value);
     }
@@ -179,7 +178,9 @@ class ValueReader {
 class TreeReader {
  public:
   TreeReader(YAML::Node root, std::string prefix, std::vector<std::string>& problems)
-      : root_(std::move(root)), prefix_(std::move(prefix)), problems_(problems),
+      : root_(std::move(root)),
+        prefix_(std::move(prefix)),
+        problems_(problems),
         values_(problems) {}
 
   /// Reads every key of `table` present in the mapping at `path` into `out`.
@@ -310,7 +311,7 @@ class TreeReader {
 
 /// Every key given twice in one mapping, anywhere under `node`, with both lines.
 inline void FindDuplicates(const YAML::Node& node, const std::string& path,
-                    std::vector<std::string>& problems) {
+                           std::vector<std::string>& problems) {
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
       FindDuplicates(node[i], path + "[" + std::to_string(i) + "]", problems);

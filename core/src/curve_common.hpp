@@ -57,7 +57,8 @@ inline double TieMargin(double best_distance_squared) {
 
 /// True when a candidate (squared distance d2 in m^2, parameter s) beats the best so far: clearly
 /// closer, or tied and nearer the hint. A NaN hint keeps the first of tied candidates.
-inline bool IsBetter(double d2, double s, double best_d2, double best_s, double s_hint, bool closed) {
+inline bool IsBetter(double d2, double s, double best_d2, double best_s, double s_hint,
+                     bool closed) {
   if (best_d2 == kInfinity) return d2 < kInfinity;
   const double margin = TieMargin(best_d2);
   if (!(d2 <= best_d2 + margin)) return false;  // Also rejects NaN.
@@ -72,7 +73,7 @@ inline bool CannotBeat(double lower_bound, double best_d2) {
 
 /// Squared distance (m^2) from x to an axis-aligned box; 0 inside.
 inline double BoxDistanceSquared(const Eigen::Vector3d& lower, const Eigen::Vector3d& upper,
-                          const Vec3& x) {
+                                 const Vec3& x) {
   const Vec3 outside = (lower - x).cwiseMax(x - upper).cwiseMax(0.0);
   return outside.squaredNorm();
 }

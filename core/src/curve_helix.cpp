@@ -233,7 +233,8 @@ CurvePoint Helix::ClosestInWindow(const Vec3& x, double s_hint, double window_le
     point.s = ClampUnit(angle.theta / total_angle_);
     // Position(s) and Tangent(s) from the sine and cosine of theta (= total_angle s up to
     // rounding, and within [theta_min, theta_max] inside [0, total_angle]).
-    point.position = base_ + radius_ * (cosine * u_ + sine * v_) + (pitch_ * turns_ * point.s) * axis_;
+    point.position =
+        base_ + radius_ * (cosine * u_ + sine * v_) + (pitch_ * turns_ * point.s) * axis_;
     point.tangent = (radius_ * (-sine * u_ + cosine * v_) + rise_per_radian_ * axis_).normalized();
     point.distance = (point.position - x).norm();
     return point;

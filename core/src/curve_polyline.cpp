@@ -23,8 +23,7 @@ struct Polyline::Candidate {
   double fraction = 0.0;  // Position along the segment, in [0, 1].
 };
 
-ProblemList Polyline::Check(const std::vector<Vec3>& samples, bool closed,
-                            const std::string& key) {
+ProblemList Polyline::Check(const std::vector<Vec3>& samples, bool closed, const std::string& key) {
   ProblemList problems;
   const auto name = [&key](std::size_t i) { return key + "[" + std::to_string(i) + "]"; };
   bool all_finite = true;
@@ -51,10 +50,10 @@ ProblemList Polyline::Check(const std::vector<Vec3>& samples, bool closed,
                      "the first is dropped)",
                      static_cast<double>(count));
     if (count >= 3 && all_finite) {
-      problems.Require((samples.front() - samples[count - 1]).norm() > 0.0, name(0),
-                       "a point different from " + name(count - 1) +
-                           " (closing segment, dT/ds != 0, eq. 1)",
-                       FormatVector(samples.front()));
+      problems.Require(
+          (samples.front() - samples[count - 1]).norm() > 0.0, name(0),
+          "a point different from " + name(count - 1) + " (closing segment, dT/ds != 0, eq. 1)",
+          FormatVector(samples.front()));
     }
   }
   if (problems.empty()) {
@@ -177,8 +176,8 @@ inline void Polyline::Consider(std::size_t segment, const Vec3& x, double s_hint
   Accept(segment, d2, along, s_hint, best);
 }
 
-[[gnu::noinline]] void Polyline::Accept(std::size_t segment, double d2, double along,
-                                        double s_hint, Candidate& best) const {
+[[gnu::noinline]] void Polyline::Accept(std::size_t segment, double d2, double along, double s_hint,
+                                        Candidate& best) const {
   const double length = segment_length_[segment];
   const double fraction = along / length;
   double s = segment_start_s_[segment] + along / length_;

@@ -27,12 +27,12 @@ ProblemList DemonstrationParams::Validate() const {
   problems.Require(std::isfinite(pause_speed_fraction) && pause_speed_fraction > 0.0 &&
                        pause_speed_fraction < 1.0,
                    "pause_speed_fraction", "a fraction in (0, 1)", pause_speed_fraction);
-  problems.Require(std::isfinite(resume_speed_fraction) &&
-                       resume_speed_fraction >= pause_speed_fraction && resume_speed_fraction <= 1.0,
-                   "resume_speed_fraction",
-                   "a fraction in [pause_speed_fraction = " + FormatNumber(pause_speed_fraction) +
-                       ", 1]",
-                   resume_speed_fraction);
+  problems.Require(
+      std::isfinite(resume_speed_fraction) && resume_speed_fraction >= pause_speed_fraction &&
+          resume_speed_fraction <= 1.0,
+      "resume_speed_fraction",
+      "a fraction in [pause_speed_fraction = " + FormatNumber(pause_speed_fraction) + ", 1]",
+      resume_speed_fraction);
   problems.Require(std::isfinite(speed_floor_fraction) && speed_floor_fraction >= 0.0 &&
                        speed_floor_fraction <= 1.0,
                    "speed_floor_fraction", "a fraction in [0, 1]", speed_floor_fraction);
@@ -111,12 +111,11 @@ Demonstration BuildDemonstration(const std::vector<DemonstrationSample>& samples
   }
   if (kept.size() < 2) {
     throw ParameterError({"samples: expected a motion longer than min_spacing = " +
-                          FormatNumber(params.min_spacing) + " m, found all " +
-                          std::to_string(n) + " samples within it of the first"});
+                          FormatNumber(params.min_spacing) + " m, found all " + std::to_string(n) +
+                          " samples within it of the first"});
   }
 
-  Demonstration demo{Polyline(kept, false), {}, {}, kept_time, {}, 0.0,
-                     time.back() - time.front()};
+  Demonstration demo{Polyline(kept, false), {}, {}, kept_time, {}, 0.0, time.back() - time.front()};
   const std::size_t k = kept.size();
   std::vector<double> s(k);
   for (std::size_t i = 0; i < k; ++i) s[i] = demo.path.SampleParameter(i);
@@ -137,13 +136,12 @@ Demonstration BuildDemonstration(const std::vector<DemonstrationSample>& samples
     }
     std::size_t last = i;
     while (last + 1 < k && kept_speed[last + 1] < pause_speed) ++last;
-    const bool interior = last + 1 < k &&
-                          std::any_of(kept_speed.begin(), kept_speed.begin() +
-                                          static_cast<std::ptrdiff_t>(i),
-                                      [&](double v) { return v >= resume_speed; }) &&
-                          std::any_of(kept_speed.begin() + static_cast<std::ptrdiff_t>(last + 1),
-                                      kept_speed.end(),
-                                      [&](double v) { return v >= resume_speed; });
+    const bool interior =
+        last + 1 < k &&
+        std::any_of(kept_speed.begin(), kept_speed.begin() + static_cast<std::ptrdiff_t>(i),
+                    [&](double v) { return v >= resume_speed; }) &&
+        std::any_of(kept_speed.begin() + static_cast<std::ptrdiff_t>(last + 1), kept_speed.end(),
+                    [&](double v) { return v >= resume_speed; });
     if (interior) {
       std::size_t begin = i, end = last;
       while (begin > 0 && kept_speed[begin] < resume_speed) --begin;

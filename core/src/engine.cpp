@@ -81,10 +81,10 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
     // Eq. 13: f_cm = k_pf (v_d delta_d - xdot_m), evaluated at the master.
     output.guidance = Match(field, state, x_master);
     const GuidanceSample& g = output.guidance;
-    force = selection.speed_guidance
-                ? Vec3(params.active.velocity_gain *
-                       (g.speed * g.direction - input.master_velocity))
-                : Vec3(params.active.direction_force * g.direction);
+    force =
+        selection.speed_guidance
+            ? Vec3(params.active.velocity_gain * (g.speed * g.direction - input.master_velocity))
+            : Vec3(params.active.direction_force * g.direction);
     state.proxy_velocity = input.master_velocity;
     state.proxy_position = x_master;
     output.k_S = k_sv;
@@ -98,9 +98,8 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
     Vec3 direction = g.direction;
     switch (selection.kind) {
       case FixtureKind::kPassive: {
-        output.k_S =
-            SpeedGain(params.admittance, selection.speed_guidance, g.speed,
-                      state.proxy_speed_estimate);
+        output.k_S = SpeedGain(params.admittance, selection.speed_guidance, g.speed,
+                               state.proxy_speed_estimate);
         output.forward = g.direction.dot(x_pull - state.proxy_position) >= 0.0;
         law = PassiveLaw(params.coupling, params.passive, output.k_S, output.forward);
         break;

@@ -34,8 +34,8 @@ ProblemList CouplingParams::Validate() const {
   ProblemList problems;
   problems.Require(std::isfinite(stiffness) && stiffness > 0.0, "stiffness",
                    "a finite K_r > 0 in N/m", stiffness);
-  problems.Require(std::isfinite(damping) && damping >= 0.0, "damping",
-                   "a finite b >= 0 in N s/m", damping);
+  problems.Require(std::isfinite(damping) && damping >= 0.0, "damping", "a finite b >= 0 in N s/m",
+                   damping);
   return problems;
 }
 
@@ -43,11 +43,10 @@ ProblemList AdmittanceParams::Validate() const {
   ProblemList problems;
   problems.Require(std::isfinite(velocity_scale) && velocity_scale > 0.0, "velocity_scale",
                    "a finite k_sv > 0 in m/(N s)", velocity_scale);
-  problems.Require(std::isfinite(k_p) && k_p >= 0.0, "k_p",
-                   "a finite k_p >= 0 in s/m", k_p);
-  problems.Require(std::isfinite(min_speed_factor) && min_speed_factor > 0.0 &&
-                       min_speed_factor <= 1.0,
-                   "min_speed_factor", "a value in (0, 1]", min_speed_factor);
+  problems.Require(std::isfinite(k_p) && k_p >= 0.0, "k_p", "a finite k_p >= 0 in s/m", k_p);
+  problems.Require(
+      std::isfinite(min_speed_factor) && min_speed_factor > 0.0 && min_speed_factor <= 1.0,
+      "min_speed_factor", "a value in (0, 1]", min_speed_factor);
   problems.Require(std::isfinite(max_speed_factor) && max_speed_factor >= 1.0, "max_speed_factor",
                    "a finite value >= 1", max_speed_factor);
   problems.Require(std::isfinite(speed_filter_cutoff) && speed_filter_cutoff >= 0.0,

@@ -45,8 +45,8 @@ GuidanceSample GuidanceField::FromClosest(const Vec3& x, const CurvePoint& close
   sample.speed = speed_.At(closest.s, closest.position);  // eq. 3
   // Past the end of an open curve the closest point is the end point and x lies beyond the plane
   // normal to the tangent there: the field stops, pulling back to the end with zero speed.
-  sample.past_end = !curve_.IsClosed() && closest.s >= 1.0 &&
-                    closest.tangent.dot(x - closest.position) > 0.0;
+  sample.past_end =
+      !curve_.IsClosed() && closest.s >= 1.0 && closest.tangent.dot(x - closest.position) > 0.0;
   Vec3 along = sample.tangent;
   if (sample.past_end) {
     along.setZero();

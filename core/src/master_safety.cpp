@@ -30,13 +30,24 @@ MasterCommandVerdict CheckSeq(std::uint64_t seq, std::uint64_t last,
 
 void Count(MasterSafetyCounters& c, MasterCommandVerdict v) noexcept {
   switch (v) {
-    case MasterCommandVerdict::kNonFinite: ++c.non_finite; break;
-    case MasterCommandVerdict::kStale: ++c.stale; break;
-    case MasterCommandVerdict::kOutOfOrder: ++c.out_of_order; break;
-    case MasterCommandVerdict::kSeqJump: ++c.seq_jumps; break;
-    case MasterCommandVerdict::kForeign: ++c.foreign; break;
+    case MasterCommandVerdict::kNonFinite:
+      ++c.non_finite;
+      break;
+    case MasterCommandVerdict::kStale:
+      ++c.stale;
+      break;
+    case MasterCommandVerdict::kOutOfOrder:
+      ++c.out_of_order;
+      break;
+    case MasterCommandVerdict::kSeqJump:
+      ++c.seq_jumps;
+      break;
+    case MasterCommandVerdict::kForeign:
+      ++c.foreign;
+      break;
     case MasterCommandVerdict::kAccepted:
-    case MasterCommandVerdict::kAdopting: break;
+    case MasterCommandVerdict::kAdopting:
+      break;
   }
 }
 
@@ -76,8 +87,8 @@ ProblemList MasterSafetyParams::Validate() const {
   time(adoption_ms, "adoption_ms", true);
   time(resume_ramp_ms, "resume_ramp_ms", true);
   time(stall_ms, "stall_ms", false);
-  p.Require(std::isfinite(force_limit) && force_limit > 0.0 && force_limit <= 1000.0,
-            "force_limit", "a force in (0, 1000] N", force_limit);
+  p.Require(std::isfinite(force_limit) && force_limit > 0.0 && force_limit <= 1000.0, "force_limit",
+            "a force in (0, 1000] N", force_limit);
   p.Require(seq_window >= 1, "seq_window", "an integer >= 1", static_cast<double>(seq_window));
   return p;
 }
@@ -201,8 +212,8 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
   const bool alive = s.locked && now - s.last_accepted_ns <= watchdog;
   Vec3 force = Vec3::Zero();
   if (alive) {
-    const bool stalled = accepted_now > 0 && was_alive &&
-                         now - previous_accepted_ns > Ns(params.stall_ms);
+    const bool stalled =
+        accepted_now > 0 && was_alive && now - previous_accepted_ns > Ns(params.stall_ms);
     if (s.status != MasterSafetyStatus::kCommanded || adopted || stalled) StartRamp(s, now);
     s.status = MasterSafetyStatus::kCommanded;
     Vec3 target = s.commanded;
@@ -235,7 +246,8 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
         fade > 0 ? std::clamp(1.0 - static_cast<double>(into) / static_cast<double>(fade), 0.0, 1.0)
                  : 0.0;
     force = factor * s.fade_from;
-    s.status = factor > 0.0 ? MasterSafetyStatus::kWatchdogFading : MasterSafetyStatus::kWatchdogZero;
+    s.status =
+        factor > 0.0 ? MasterSafetyStatus::kWatchdogFading : MasterSafetyStatus::kWatchdogZero;
   } else {
     s.status = MasterSafetyStatus::kWaitingForCommand;
   }

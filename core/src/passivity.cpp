@@ -9,8 +9,7 @@ ProblemList PassivityParams::Validate() const {
   ProblemList p;
   p.Require(std::isfinite(max_damping) && max_damping >= 0.0, "max_damping",
             "a finite damping >= 0 N s/m (the device's limit)", max_damping);
-  p.Require(std::isfinite(min_speed) && min_speed > 0.0, "min_speed", "a speed > 0 m/s",
-            min_speed);
+  p.Require(std::isfinite(min_speed) && min_speed > 0.0, "min_speed", "a speed > 0 m/s", min_speed);
   p.Require(std::isfinite(reserve_fraction) && reserve_fraction >= 0.0 && reserve_fraction <= 1.0,
             "reserve_fraction", "a share in [0, 1]", reserve_fraction);
   p.Require(std::isfinite(reserve_capacity) && reserve_capacity >= 0.0, "reserve_capacity",
@@ -45,8 +44,8 @@ bool StepInstabilityMonitor(const InstabilityMonitorParams& params, InstabilityM
   const double a = std::min(1.0, dt / params.window);
   state.dissipation_rate += a * (std::max(0.0, dissipated) / dt - state.dissipation_rate);
   state.duty += a * ((active ? 1.0 : 0.0) - state.duty);
-  if (!state.alarm && (state.dissipation_rate > params.max_dissipation_rate ||
-                       state.duty > params.max_duty)) {
+  if (!state.alarm &&
+      (state.dissipation_rate > params.max_dissipation_rate || state.duty > params.max_duty)) {
     state.alarm = true;
     ++state.alarms;
   } else if (state.alarm && state.dissipation_rate < 0.5 * params.max_dissipation_rate &&
@@ -59,8 +58,8 @@ bool StepInstabilityMonitor(const InstabilityMonitorParams& params, InstabilityM
 ProblemList GuidanceTankParams::Validate() const {
   ProblemList p;
   p.Require(std::isfinite(capacity) && capacity > 0.0, "capacity", "an energy > 0 J", capacity);
-  p.Require(std::isfinite(refill_power) && refill_power >= 0.0, "refill_power",
-            "a power >= 0 W", refill_power);
+  p.Require(std::isfinite(refill_power) && refill_power >= 0.0, "refill_power", "a power >= 0 W",
+            refill_power);
   p.Require(std::isfinite(reserve) && reserve > 0.0 && reserve <= capacity, "reserve",
             "an energy in (0, capacity = " + FormatNumber(capacity) + "] J", reserve);
   return p;
@@ -228,8 +227,7 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
                                         AdmittancePortState& state,
                                         const AdmittancePortInput& input) noexcept {
   AdmittancePortOutput out;
-  if (!input.target.allFinite() || !input.port_force.allFinite() ||
-      !std::isfinite(input.dt)) {
+  if (!input.target.allFinite() || !input.port_force.allFinite() || !std::isfinite(input.dt)) {
     out.position = state.position;
     out.offset = state.target - state.position;
     out.drift = out.offset.norm();
@@ -261,8 +259,8 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
     const Vec3 gap = input.target - (state.position + step);
     const double gap_norm = gap.norm();
     if (gap_norm > 0.0 && params.drift_gain > 0.0 && params.max_drift_speed > 0.0 && dt > 0.0) {
-      const double length = std::min({gap_norm, params.drift_gain * dt * gap_norm,
-                                      params.max_drift_speed * dt});
+      const double length =
+          std::min({gap_norm, params.drift_gain * dt * gap_norm, params.max_drift_speed * dt});
       const Vec3 drift = gap * (length / gap_norm);
       const double base = StepCost(F, step);
       if (base <= budget) {
@@ -302,8 +300,8 @@ double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& sta
     state.absorbed += taken;
     state.level += taken;
   }
-  const double refill =
-      std::min(params.refill_power * std::max(0.0, dt), std::max(0.0, params.capacity - state.level));
+  const double refill = std::min(params.refill_power * std::max(0.0, dt),
+                                 std::max(0.0, params.capacity - state.level));
   state.refilled += refill;
   state.level += refill;
   const double authority = std::clamp(state.level / params.reserve, 0.0, 1.0);
@@ -337,11 +335,10 @@ MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
   // What the step would output beyond the budget: the controller's work when it is on, what it
   // would have to dissipate (the channel being active) when it is off.
   const double would_output = input.dt * input.force.dot(input.velocity);
-  const double needed =
-      std::isfinite(would_output)
-          ? std::clamp(would_output - std::max(0.0, Budget(state.link)), 0.0,
-                       std::max(0.0, would_output))
-          : 0.0;
+  const double needed = std::isfinite(would_output)
+                            ? std::clamp(would_output - std::max(0.0, Budget(state.link)), 0.0,
+                                         std::max(0.0, would_output))
+                            : 0.0;
   if (input.force.allFinite() && input.force.isZero(0.0)) {
     // No command (waiting, watchdog zero): exactly zero, as MasterSafety decided. Nothing flows
     // out of the channel; a debt waits for the next command's damping.

@@ -17,8 +17,8 @@ ProblemList ProxySupervisorParams::Validate() const {
                    master_timeout);
   problems.Require(FiniteTime(slave_timeout), "slave_timeout", "a time in (0, 10] s",
                    slave_timeout);
-  problems.Require(std::isfinite(nominal_dt) && nominal_dt > 0.0 && nominal_dt <= 1.0,
-                   "nominal_dt", "a time in (0, 1] s", nominal_dt);
+  problems.Require(std::isfinite(nominal_dt) && nominal_dt > 0.0 && nominal_dt <= 1.0, "nominal_dt",
+                   "a time in (0, 1] s", nominal_dt);
   problems.Append("passivity", passivity.Validate());
   return problems;
 }
@@ -207,8 +207,8 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   const double needed = std::isfinite(would_cost)
                             ? std::max(0.0, would_cost - std::max(0.0, Budget(state.energy)))
                             : 0.0;
-  state.port_output = StepAdmittancePort(params.passivity.controller, state.energy, state.port,
-                                         port_in);
+  state.port_output =
+      StepAdmittancePort(params.passivity.controller, state.energy, state.port, port_in);
   const AdmittancePortOutput& port = state.port_output;
   double withheld = 0.0;
   if (port.valid) {

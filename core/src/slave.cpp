@@ -64,12 +64,12 @@ ProblemList TremorFilterParams::Validate() const {
   ProblemList p;
   p.Require(std::isfinite(sample_rate) && sample_rate > 0, "sample_rate", "a rate > 0 Hz",
             sample_rate);
-  p.Require(std::isfinite(lowpass_cutoff) && lowpass_cutoff > 0 &&
-                lowpass_cutoff < 0.45 * sample_rate,
-            "lowpass_cutoff",
-            "a frequency in (0, " + FormatNumber(0.45 * sample_rate) +
-                ") Hz (below 0.45 of the sample rate)",
-            lowpass_cutoff);
+  p.Require(
+      std::isfinite(lowpass_cutoff) && lowpass_cutoff > 0 && lowpass_cutoff < 0.45 * sample_rate,
+      "lowpass_cutoff",
+      "a frequency in (0, " + FormatNumber(0.45 * sample_rate) +
+          ") Hz (below 0.45 of the sample rate)",
+      lowpass_cutoff);
   p.Require(lowpass_order == 2 || lowpass_order == 4, "lowpass_order", "2 or 4",
             std::to_string(lowpass_order));
   p.Require(std::isfinite(notch_frequency) && notch_frequency >= 0 &&
@@ -105,8 +105,8 @@ ProblemList SlaveChannelParams::Validate() const {
 ProblemList WallParams::Validate() const {
   ProblemList p;
   p.Require(FiniteVec(point), "point", "finite coordinates in m", FormatVector(point));
-  p.Require(FiniteVec(normal) && std::abs(normal.norm() - 1.0) < 1e-6, "normal",
-            "a unit vector", FormatVector(normal));
+  p.Require(FiniteVec(normal) && std::abs(normal.norm() - 1.0) < 1e-6, "normal", "a unit vector",
+            FormatVector(normal));
   p.Require(std::isfinite(stiffness) && stiffness > 0, "stiffness", "a stiffness > 0 N/m",
             stiffness);
   p.Require(std::isfinite(damping) && damping >= 0, "damping", "a damping >= 0 N s/m", damping);
@@ -125,8 +125,7 @@ ProblemList SlavePlantParams::Validate() const {
 void Biquad::Response(double frequency, double sample_rate, double& magnitude,
                       double& phase) const {
   const std::complex<double> z = std::polar(1.0, -2 * kPi * frequency / sample_rate);  // z^-1
-  const std::complex<double> h =
-      (b0 + b1 * z + b2 * z * z) / (1.0 + a1 * z + a2 * z * z);
+  const std::complex<double> h = (b0 + b1 * z + b2 * z * z) / (1.0 + a1 * z + a2 * z * z);
   magnitude = std::abs(h);
   phase = std::arg(h);
 }
@@ -157,8 +156,8 @@ TremorFilterDesign DesignTremorFilter(const TremorFilterParams& params) {
   design.sample_rate = params.sample_rate;
   if (!params.enabled) return design;
   if (params.lowpass_order == 2) {
-    design.sections[design.count++] = LowPass(params.lowpass_cutoff, std::sqrt(0.5),
-                                              params.sample_rate);
+    design.sections[design.count++] =
+        LowPass(params.lowpass_cutoff, std::sqrt(0.5), params.sample_rate);
   } else {
     // Fourth-order Butterworth: Q = 1 / (2 cos(pi/8)), 1 / (2 cos(3 pi/8)).
     design.sections[design.count++] =
@@ -199,8 +198,8 @@ SlaveChannelOutput StepSlaveChannel(const SlaveChannelParams& params,
                                     SlaveChannelState& state,
                                     const SlaveChannelInput& input) noexcept {
   SlaveChannelOutput out;
-  const bool inputs_finite = input.proxy_position.allFinite() &&
-                             input.slave_position.allFinite() && input.slave_velocity.allFinite();
+  const bool inputs_finite = input.proxy_position.allFinite() && input.slave_position.allFinite() &&
+                             input.slave_velocity.allFinite();
   const bool hold = !input.proxy_alive || input.clutch || !inputs_finite;
   if (!state.target_valid) {
     state.target = input.slave_position;
@@ -234,8 +233,8 @@ SlaveChannelOutput StepSlaveChannel(const SlaveChannelParams& params,
     out.position_limited = boxed != target;
     target = boxed;
   }
-  state.target_velocity = input.dt > 0 && !hold ? Vec3((target - state.target) / input.dt)
-                                                 : Vec3::Zero();
+  state.target_velocity =
+      input.dt > 0 && !hold ? Vec3((target - state.target) / input.dt) : Vec3::Zero();
   state.target = target;
   out.target = target;
   if (inputs_finite) {
@@ -261,8 +260,8 @@ Vec3 WallForce(const WallParams& wall, const Vec3& position, const Vec3& velocit
   return std::max(0.0, push) * wall.normal;
 }
 
-void StepSlavePlant(const SlavePlantParams& params, const WallParams& wall,
-                    SlavePlantState& state, const Vec3& coupling_force, double dt) noexcept {
+void StepSlavePlant(const SlavePlantParams& params, const WallParams& wall, SlavePlantState& state,
+                    const Vec3& coupling_force, double dt) noexcept {
   const double h = dt / params.substeps;
   for (int i = 0; i < params.substeps; ++i) {
     state.contact_force = WallForce(wall, state.position, state.velocity);

@@ -13,8 +13,8 @@ ProblemList SlaveSupervisorParams::Validate() const {
             "proxy_timeout", "a time in (0, 10] s", proxy_timeout);
   p.Require(std::isfinite(force_ramp) && force_ramp >= 0 && force_ramp <= 1.0, "force_ramp",
             "a time in [0, 1] s", force_ramp);
-  p.Require(std::isfinite(max_seq_rate) && max_seq_rate > 0 && max_seq_rate <= 1e6,
-            "max_seq_rate", "a rate in (0, 1e6] Hz", max_seq_rate);
+  p.Require(std::isfinite(max_seq_rate) && max_seq_rate > 0 && max_seq_rate <= 1e6, "max_seq_rate",
+            "a rate in (0, 1e6] Hz", max_seq_rate);
   return p;
 }
 
@@ -39,8 +39,10 @@ void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_
     out.ignored_input = true;
     return;
   }
-  const double elapsed = std::max(0.0, static_cast<double>(s.arrival_ns - state.last_heard_ns) * 1e-9);
-  const double allowed = static_cast<double>(params.seq_jump_margin) + params.max_seq_rate * elapsed;
+  const double elapsed =
+      std::max(0.0, static_cast<double>(s.arrival_ns - state.last_heard_ns) * 1e-9);
+  const double allowed =
+      static_cast<double>(params.seq_jump_margin) + params.max_seq_rate * elapsed;
   if (static_cast<double>(s.seq - state.last_seq) > allowed) {
     ++state.counters.seq_jumps;
     out.ignored_input = true;
@@ -90,14 +92,16 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
                                           const SlaveSupervisorInput& input) noexcept {
   SlaveSupervisorOutput out;
   ++state.counters.cycles;
-  const std::int64_t timeout_ns = static_cast<std::int64_t>(std::llround(params.proxy_timeout * 1e9));
+  const std::int64_t timeout_ns =
+      static_cast<std::int64_t>(std::llround(params.proxy_timeout * 1e9));
   const int n = input.samples != nullptr ? std::max(0, input.sample_count) : 0;
   // Rule 4, then rule 2 for the locked source first (so that a foreign sample in the same batch
   // cannot take over a source that is still speaking).
   for (int i = 0; i < n; ++i) {
     const ProxySample& s = input.samples[i];
     if (!s.position.allFinite()) continue;
-    if (state.locked && s.source_id == state.source_id) TakeLockedSample(params, timeout_ns, state, s, out);
+    if (state.locked && s.source_id == state.source_id)
+      TakeLockedSample(params, timeout_ns, state, s, out);
   }
   // Rule 1: a locked source silent for the timeout is released.
   if (state.locked && input.now_ns - state.last_heard_ns > timeout_ns) state.locked = false;
@@ -123,9 +127,8 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   }
 
   // Rule 3.
-  const bool lost = state.had_proxy &&
-                    (!state.locked || !state.tracking ||
-                     input.now_ns - state.last_tracking_ns > timeout_ns);
+  const bool lost = state.had_proxy && (!state.locked || !state.tracking ||
+                                        input.now_ns - state.last_tracking_ns > timeout_ns);
   if (lost && !state.was_lost) ++state.counters.proxy_losses;
   state.was_lost = lost;
   if (!state.had_proxy) {

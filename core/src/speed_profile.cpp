@@ -86,12 +86,12 @@ ProblemList CheckSpeed(const AxisCosineSpeed& p) {
 }
 
 void SpeedProfile::Validate() {
-  const ProblemList problems = std::visit(
-      Overloaded{
-          [](const SampledSpeed& p) { return CheckSampledSpeed(p.s, p.speed); },
-          [](const auto& p) { return CheckSpeed(p); },
-      },
-      profile_);
+  const ProblemList problems =
+      std::visit(Overloaded{
+                     [](const SampledSpeed& p) { return CheckSampledSpeed(p.s, p.speed); },
+                     [](const auto& p) { return CheckSpeed(p); },
+                 },
+                 profile_);
   problems.ThrowIfAny();
   if (auto* axis_cosine = std::get_if<AxisCosineSpeed>(&profile_)) axis_cosine->axis.normalize();
 }

@@ -7,9 +7,8 @@ namespace {
 
 constexpr CurveKind kCurveKinds[] = {CurveKind::kLine, CurveKind::kCircle, CurveKind::kHelix,
                                      CurveKind::kPolyline, CurveKind::kRecording};
-constexpr SpeedKind kSpeedKinds[] = {SpeedKind::kConstant, SpeedKind::kCosine,
-                                     SpeedKind::kSampled, SpeedKind::kAxisCosine,
-                                     SpeedKind::kRecording};
+constexpr SpeedKind kSpeedKinds[] = {SpeedKind::kConstant, SpeedKind::kCosine, SpeedKind::kSampled,
+                                     SpeedKind::kAxisCosine, SpeedKind::kRecording};
 
 std::string Quoted(std::string_view name) { return "'" + std::string(name) + "'"; }
 
@@ -91,8 +90,8 @@ ProblemList CurveSpec::Validate() const {
       return Polyline::Check(points, closed, "points");
     case CurveKind::kRecording: {
       ProblemList problems;
-      problems.Require(!file.empty(), "file",
-                       "the path of a recording (curve type 'recording')", "none");
+      problems.Require(!file.empty(), "file", "the path of a recording (curve type 'recording')",
+                       "none");
       return problems;
     }
   }
@@ -179,9 +178,10 @@ Curve MakeCurve(const CurveSpec& c) {
     case CurveKind::kRecording:
       break;
   }
-  throw ParameterError({"type: expected one of line, circle, helix, polyline (a recording is "
-                        "read and converted by recording::BuildGuidanceField), found " +
-                        Quoted(ToString(c.kind))});
+  throw ParameterError(
+      {"type: expected one of line, circle, helix, polyline (a recording is "
+       "read and converted by recording::BuildGuidanceField), found " +
+       Quoted(ToString(c.kind))});
 }
 
 SpeedProfile MakeSpeedProfile(const SpeedSpec& v) {
@@ -198,9 +198,10 @@ SpeedProfile MakeSpeedProfile(const SpeedSpec& v) {
     case SpeedKind::kRecording:
       break;
   }
-  throw ParameterError({"type: expected one of constant, cosine, sampled, axis_cosine (the "
-                        "speeds of a recording come with its curve), found " +
-                        Quoted(ToString(v.kind))});
+  throw ParameterError(
+      {"type: expected one of constant, cosine, sampled, axis_cosine (the "
+       "speeds of a recording come with its curve), found " +
+       Quoted(ToString(v.kind))});
 }
 
 }  // namespace

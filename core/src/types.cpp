@@ -1,7 +1,7 @@
 #include <teleop/core/types.hpp>
 
-#include <cmath>
 #include <charconv>
+#include <cmath>
 
 namespace teleop::core {
 namespace {

@@ -12,8 +12,7 @@ namespace {
 std::string Quoted(std::string_view text) { return "'" + std::string(text) + "'"; }
 }  // namespace
 
-teleop_msgs::msg::Trajectory ToMessage(const core::TrajectorySpec& t,
-                                       unsigned long long revision) {
+teleop_msgs::msg::Trajectory ToMessage(const core::TrajectorySpec& t, unsigned long long revision) {
   if (t.curve.kind == core::CurveKind::kRecording || t.speed.kind == core::SpeedKind::kRecording) {
     throw core::ParameterError(
         {"trajectory.curve.type: expected a curve the wire carries (line, circle, helix, "
@@ -85,7 +84,8 @@ std::string FromMessage(const teleop_msgs::msg::Trajectory& m, core::TrajectoryS
   if (!core::ParseSpeedKind(m.speed_type(), speed_kind) ||
       speed_kind == core::SpeedKind::kRecording) {
     return "trajectory.speed_type: expected one of constant, cosine, sampled, axis_cosine, "
-           "found " + Quoted(m.speed_type());
+           "found " +
+           Quoted(m.speed_type());
   }
   const std::pair<const char*, std::vector<double>> numbers[] = {
       {"start", {m.start().begin(), m.start().end()}},
@@ -120,8 +120,8 @@ std::string FromMessage(const teleop_msgs::msg::Trajectory& m, core::TrajectoryS
     if (std::string problem = CheckRange(field, *values); !problem.empty()) return problem;
   }
   if (m.points().size() % 3 != 0) {
-    return "trajectory.points: expected x y z triples, found " +
-           std::to_string(m.points().size()) + " numbers";
+    return "trajectory.points: expected x y z triples, found " + std::to_string(m.points().size()) +
+           " numbers";
   }
   core::TrajectorySpec t = out;
   core::CurveSpec& c = t.curve;

@@ -101,14 +101,16 @@ Cert NewCertificate(EVP_PKEY* key, const std::string& common_name, X509* issuer,
   X509_NAME_add_entry_by_txt(name, "O", MBSTRING_ASC,
                              reinterpret_cast<const unsigned char*>(kOrganisation), -1, -1, 0);
   X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
-                             reinterpret_cast<const unsigned char*>(common_name.c_str()), -1, -1, 0);
+                             reinterpret_cast<const unsigned char*>(common_name.c_str()), -1, -1,
+                             0);
   X509_set_issuer_name(cert.get(), issuer ? X509_get_subject_name(issuer) : name);
   if (X509_set_pubkey(cert.get(), key) != 1) Fail("cannot set a certificate's key");
   X509* signer = issuer ? issuer : cert.get();
   AddExtension(cert.get(), signer, NID_subject_key_identifier, "hash");
   if (issuer == nullptr) {
     AddExtension(cert.get(), signer, NID_basic_constraints, "critical,CA:TRUE");
-    AddExtension(cert.get(), signer, NID_key_usage, "critical,keyCertSign,cRLSign,digitalSignature");
+    AddExtension(cert.get(), signer, NID_key_usage,
+                 "critical,keyCertSign,cRLSign,digitalSignature");
   } else {
     AddExtension(cert.get(), signer, NID_authority_key_identifier, "keyid:always");
     AddExtension(cert.get(), signer, NID_basic_constraints, "critical,CA:FALSE");
@@ -135,12 +137,16 @@ std::string TopicPatterns(TopicId id, const std::string& name_space, const std::
 /// ENCRYPT, submessages `metadata` (SIGN or NONE).
 std::string TopicRule(const std::string& expression, const char* metadata) {
   return "        <topic_rule>\n"
-         "          <topic_expression>" + expression + "</topic_expression>\n"
+         "          <topic_expression>" +
+         expression +
+         "</topic_expression>\n"
          "          <enable_discovery_protection>true</enable_discovery_protection>\n"
          "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
          "          <enable_read_access_control>true</enable_read_access_control>\n"
          "          <enable_write_access_control>true</enable_write_access_control>\n"
-         "          <metadata_protection_kind>" + metadata + "</metadata_protection_kind>\n"
+         "          <metadata_protection_kind>" +
+         metadata +
+         "</metadata_protection_kind>\n"
          "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
          "        </topic_rule>\n";
 }
@@ -165,13 +171,16 @@ std::string GovernanceXml(int domain) {
          "omg_shared_ca_governance.xsd\">\n"
          "  <domain_access_rules>\n"
          "    <domain_rule>\n"
-         "      " + DomainsXml(domain) + "\n"
+         "      " +
+         DomainsXml(domain) +
+         "\n"
          "      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>\n"
          "      <enable_join_access_control>true</enable_join_access_control>\n"
          "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
          "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
          "      <rtps_protection_kind>NONE</rtps_protection_kind>\n"
-         "      <topic_access_rules>\n" + rules +
+         "      <topic_access_rules>\n" +
+         rules +
          "      </topic_access_rules>\n"
          "    </domain_rule>\n"
          "  </domain_access_rules>\n"
@@ -193,15 +202,24 @@ std::string PermissionsXml(const SecurityRole& role, const std::string& subject,
          "xsi:noNamespaceSchemaLocation=\"http://www.omg.org/spec/DDS-SECURITY/20170801/"
          "omg_shared_ca_permissions.xsd\">\n"
          "  <permissions>\n"
-         "    <grant name=\"" + role.Name() + "\">\n"
-         "      <subject_name>" + subject + "</subject_name>\n"
+         "    <grant name=\"" +
+         role.Name() +
+         "\">\n"
+         "      <subject_name>" +
+         subject +
+         "</subject_name>\n"
          "      <validity>\n"
-         "        <not_before>" + IsoTime(not_before) + "</not_before>\n"
-         "        <not_after>" + IsoTime(not_after) + "</not_after>\n"
+         "        <not_before>" +
+         IsoTime(not_before) +
+         "</not_before>\n"
+         "        <not_after>" +
+         IsoTime(not_after) +
+         "</not_after>\n"
          "      </validity>\n"
          "      <allow_rule>\n"
-         "        " + DomainsXml(options.domain) + "\n" +
-         block("publish", topics.publish) + block("subscribe", topics.subscribe) +
+         "        " +
+         DomainsXml(options.domain) + "\n" + block("publish", topics.publish) +
+         block("subscribe", topics.subscribe) +
          "      </allow_rule>\n"
          "      <default>DENY</default>\n"
          "    </grant>\n"
@@ -225,7 +243,8 @@ void CheckOptions(const KeystoreOptions& o) {
     problems.push_back("--days: expected a number of days in (0, 36500], found " +
                        std::to_string(o.valid_days));
   }
-  if (o.slave_ids.empty()) problems.push_back("--slaves: expected at least one slave id, found none");
+  if (o.slave_ids.empty())
+    problems.push_back("--slaves: expected at least one slave id, found none");
   std::set<int> seen;
   for (int id : o.slave_ids) {
     if (id < 0) problems.push_back("--slaves: expected ids >= 0, found " + std::to_string(id));
@@ -233,7 +252,8 @@ void CheckOptions(const KeystoreOptions& o) {
       problems.push_back("--slaves: expected distinct ids, found " + std::to_string(id) + " twice");
   }
   if (o.domain < -1 || o.domain > 232) {
-    problems.push_back("--domain: expected an integer in [0, 232], found " + std::to_string(o.domain));
+    problems.push_back("--domain: expected an integer in [0, 232], found " +
+                       std::to_string(o.domain));
   }
   const std::string ns_problem = CheckNamespace(o.name_space);
   if (!ns_problem.empty()) {
@@ -260,7 +280,8 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
     const bool keystore = fs::exists(target / "ca_cert.pem", error);
     const bool empty = fs::is_directory(target, error) && fs::is_empty(target, error);
     if (!keystore && !empty) {
-      throw SecurityError(target.string() + ": exists and is not a keystore (no ca_cert.pem); "
+      throw SecurityError(target.string() +
+                          ": exists and is not a keystore (no ca_cert.pem); "
                           "--force replaces only a keystore or an empty directory");
     }
   }
@@ -273,7 +294,8 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
   try {
     const std::time_t now = std::time(nullptr);
     const std::time_t not_before = now - 60;
-    const std::time_t not_after = now + static_cast<std::time_t>(std::lround(options.valid_days * 86400.0));
+    const std::time_t not_after =
+        now + static_cast<std::time_t>(std::lround(options.valid_days * 86400.0));
 
     Key ca_key = NewEcKey();
     Cert ca = NewCertificate(ca_key.get(), "teleop CA", nullptr, ca_key.get(), options.valid_days);
@@ -283,8 +305,10 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
     WriteNewFile(partial / "governance.xml", governance, 0644);
     WriteNewFile(partial / "governance.p7s", SignWith(ca.get(), ca_key.get(), governance), 0644);
 
-    std::vector<SecurityRole> roles = {{RoleKind::kMaster, 0}, {RoleKind::kProxy, 0},
-                                       {RoleKind::kCli, 0},    {RoleKind::kLaunch, 0},
+    std::vector<SecurityRole> roles = {{RoleKind::kMaster, 0},
+                                       {RoleKind::kProxy, 0},
+                                       {RoleKind::kCli, 0},
+                                       {RoleKind::kLaunch, 0},
                                        {RoleKind::kMonitor, 0}};
     for (int id : options.slave_ids) roles.push_back({RoleKind::kSlave, id});
     for (const SecurityRole& role : roles) {
@@ -293,7 +317,8 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
       if (error) throw SecurityError(own.string() + ": cannot create (" + error.message() + ")");
       fs::permissions(own, fs::perms::owner_all, error);
       Key key = NewEcKey();
-      Cert cert = NewCertificate(key.get(), role.Name(), ca.get(), ca_key.get(), options.valid_days);
+      Cert cert =
+          NewCertificate(key.get(), role.Name(), ca.get(), ca_key.get(), options.valid_days);
       WriteNewFile(own / "cert.pem", CertPem(cert.get()), 0644);
       WriteNewFile(own / "key.pem", KeyPem(key.get()), 0600);
       const std::string permissions =
@@ -322,8 +347,9 @@ std::string DefaultKeystoreDir(int domain, const std::string& name_space) {
   } else if (home != nullptr && home[0] != '\0') {
     state = fs::path(home) / ".local" / "state";
   } else {
-    throw SecurityError("no place for the default keystore: neither XDG_STATE_HOME nor HOME is "
-                        "set (give --secure DIR, or --insecure)");
+    throw SecurityError(
+        "no place for the default keystore: neither XDG_STATE_HOME nor HOME is "
+        "set (give --secure DIR, or --insecure)");
   }
   std::string name = std::to_string(domain);
   if (!name_space.empty()) {
@@ -361,8 +387,10 @@ PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& 
     throw SecurityError("PrepareKeystore: expected a domain in [0, 232], found " +
                         std::to_string(options.domain));
   }
-  std::vector<SecurityRole> needed = {{RoleKind::kMaster, 0}, {RoleKind::kProxy, 0},
-                                      {RoleKind::kCli, 0},    {RoleKind::kLaunch, 0},
+  std::vector<SecurityRole> needed = {{RoleKind::kMaster, 0},
+                                      {RoleKind::kProxy, 0},
+                                      {RoleKind::kCli, 0},
+                                      {RoleKind::kLaunch, 0},
                                       {RoleKind::kMonitor, 0}};
   for (int id : options.slave_ids) needed.push_back({RoleKind::kSlave, id});
   PreparedKeystore result;

@@ -4,9 +4,9 @@
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -22,10 +22,8 @@ bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
   return duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= duration_s;
 }
 
-int RunNodeMain(int argc, char** argv, const std::string& node_name,
-                const std::string& description,
-                const std::function<int(const NodeContext&)>& body,
-                const NodeOptions& options) {
+int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::string& description,
+                const std::function<int(const NodeContext&)>& body, const NodeOptions& options) {
   CLI::App app{description, node_name};
   std::string config_path;
   std::optional<int> domain;
@@ -40,7 +38,8 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
       ->check(CLI::ExistingFile);
   app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
       ->check(CLI::Range(0, 232));
-  app.add_option("-n,--namespace", name_space, "Topic namespace after rt/, overrides dds.namespace");
+  app.add_option("-n,--namespace", name_space,
+                 "Topic namespace after rt/, overrides dds.namespace");
   auto* udp_flag =
       app.add_flag("--udp-only", udp_only, "UDPv4 over loopback only (sets dds.udp_only: true)");
   app.add_flag("--shared-memory", shared_memory,
@@ -90,13 +89,15 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
       security_dir = (std::filesystem::absolute(config_path).parent_path() / security_dir).string();
     }
     if (secure_dir) {
-      if (secure_dir->empty()) throw config::ConfigError("--secure: expected a directory, found ''");
+      if (secure_dir->empty())
+        throw config::ConfigError("--secure: expected a directory, found ''");
       security_dir = std::filesystem::absolute(*secure_dir).lexically_normal().string();
     }
     if (!security_dir.empty() && !std::filesystem::is_directory(security_dir)) {
-      throw config::ConfigError("dds.security_dir (--secure): expected a keystore directory of "
-                                "`teleop keys create`, found '" + security_dir +
-                                "' (not a directory)");
+      throw config::ConfigError(
+          "dds.security_dir (--secure): expected a keystore directory of "
+          "`teleop keys create`, found '" +
+          security_dir + "' (not a directory)");
     }
     // The command line may have changed them: the rule LoadConfig applies (dds/settings.hpp).
     core::ProblemList dds_problems;
@@ -140,8 +141,9 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name,
                context.config.dds.domain, context.config.dds.name_space,
                context.config.dds.udp_only ? "udp-only" : "shm+udp",
                config_path.empty() ? "<defaults>" : config_path,
-               context.config.dds.security_dir.empty() ? "off"
-                                                       : "on (" + context.config.dds.security_dir + ")");
+               context.config.dds.security_dir.empty()
+                   ? "off"
+                   : "on (" + context.config.dds.security_dir + ")");
   try {
     const int code = body(context);
     spdlog::info("stopped");

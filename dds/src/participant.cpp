@@ -1,10 +1,10 @@
 #include <teleop/dds/participant.hpp>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -76,9 +76,11 @@ void Participant::Create(const std::string& node_name) {
   factory->load_profiles();
 
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
-  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) != ReturnCode_t::RETCODE_OK) {
+  if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
     // Explicit defaults: a dead peer is forgotten after 3 s instead of 20 s.
-    qos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(3, 0);
+    qos.wire_protocol().builtin.discovery_config.leaseDuration =
+        eprosima::fastrtps::Duration_t(3, 0);
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(1, 0);
   }
@@ -95,11 +97,11 @@ void Participant::Create(const std::string& node_name) {
   }
   participant_ = factory->create_participant(config.domain, qos);
   if (participant_ == nullptr) {
-    throw std::runtime_error("cannot create the DDS participant '" + node_name + "' on domain " +
-                             std::to_string(config.domain) +
-                             (role_ ? " (secure, role " + role_->Name() + ", keystore " +
-                                          config.security_dir + ")"
-                                    : std::string()));
+    throw std::runtime_error(
+        "cannot create the DDS participant '" + node_name + "' on domain " +
+        std::to_string(config.domain) +
+        (role_ ? " (secure, role " + role_->Name() + ", keystore " + config.security_dir + ")"
+               : std::string()));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

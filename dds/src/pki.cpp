@@ -24,9 +24,7 @@ std::string OpenSslError() {
   return text.empty() ? "no OpenSSL detail" : text;
 }
 
-void Fail(const std::string& what) {
-  throw SecurityError(what + " (" + OpenSslError() + ")");
-}
+void Fail(const std::string& what) { throw SecurityError(what + " (" + OpenSslError() + ")"); }
 
 std::string BioText(BIO* bio) {
   BUF_MEM* mem = nullptr;
@@ -37,7 +35,8 @@ std::string BioText(BIO* bio) {
 std::string ReadFile(const std::string& path) {
   std::error_code error;
   if (!fs::is_regular_file(path, error)) {
-    throw SecurityError(path + ": missing (create the keystore with `teleop keys create DIR`, "
+    throw SecurityError(path +
+                        ": missing (create the keystore with `teleop keys create DIR`, "
                         "or give the right DIR to --secure / dds.security_dir)");
   }
   std::ifstream in(path, std::ios::binary);

@@ -52,9 +52,11 @@ std::string VerifySigned(const std::string& path, X509* ca) {
   if (!store || X509_STORE_add_cert(store.get(), ca) != 1) Fail("cannot build a certificate store");
   Bio out(BIO_new(BIO_s_mem()));
   if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
-    throw SecurityError(path + ": signature does not verify against the keystore's CA (the "
+    throw SecurityError(path +
+                        ": signature does not verify against the keystore's CA (the "
                         "document was changed after signing, or signed by another CA; re-sign "
-                        "it or create a new keystore) (" + OpenSslError() + ")");
+                        "it or create a new keystore) (" +
+                        OpenSslError() + ")");
   }
   return BioText(out.get());
 }
@@ -95,21 +97,27 @@ std::string Element(const std::string& xml, const std::string& tag, std::size_t 
 
 std::string SecurityRole::Name() const {
   switch (kind) {
-    case RoleKind::kMaster: return "master";
-    case RoleKind::kProxy: return "proxy";
-    case RoleKind::kSlave: return "slave_" + std::to_string(slave_id);
-    case RoleKind::kCli: return "cli";
-    case RoleKind::kLaunch: return "launch";
-    case RoleKind::kMonitor: return "monitor";
+    case RoleKind::kMaster:
+      return "master";
+    case RoleKind::kProxy:
+      return "proxy";
+    case RoleKind::kSlave:
+      return "slave_" + std::to_string(slave_id);
+    case RoleKind::kCli:
+      return "cli";
+    case RoleKind::kLaunch:
+      return "launch";
+    case RoleKind::kMonitor:
+      return "monitor";
   }
   return "?";
 }
 
 bool RoleForParticipant(const std::string& name, SecurityRole& role) {
   static const std::pair<const char*, RoleKind> kTable[] = {
-      {"teleop_master", RoleKind::kMaster}, {"teleop_proxy", RoleKind::kProxy},
-      {"teleop_cli", RoleKind::kCli},       {"teleop_launch", RoleKind::kLaunch},
-      {"teleop_echo", RoleKind::kMonitor},  {"teleop_status", RoleKind::kMonitor},
+      {"teleop_master", RoleKind::kMaster},  {"teleop_proxy", RoleKind::kProxy},
+      {"teleop_cli", RoleKind::kCli},        {"teleop_launch", RoleKind::kLaunch},
+      {"teleop_echo", RoleKind::kMonitor},   {"teleop_status", RoleKind::kMonitor},
       {"teleop_record", RoleKind::kMonitor}, {"teleop_monitor", RoleKind::kMonitor},
       {"raw_ping", RoleKind::kMaster},  // bench/raw_pingpong: ping writes master/state,
       {"raw_pong", RoleKind::kProxy},   // pong answers with master/force_command.
@@ -121,8 +129,8 @@ bool RoleForParticipant(const std::string& name, SecurityRole& role) {
     }
   }
   const std::string slave_prefix = "teleop_slave_";
-  if (name.compare(0, slave_prefix.size(), slave_prefix) == 0 && name.size() > slave_prefix.size() &&
-      name.size() <= slave_prefix.size() + 9) {
+  if (name.compare(0, slave_prefix.size(), slave_prefix) == 0 &&
+      name.size() > slave_prefix.size() && name.size() <= slave_prefix.size() + 9) {
     int id = 0;
     for (std::size_t i = slave_prefix.size(); i < name.size(); ++i) {
       if (name[i] < '0' || name[i] > '9') return false;
@@ -139,14 +147,19 @@ RoleTopics TopicsOf(RoleKind kind) {
   std::vector<TopicId> all;
   for (int i : kAllTopics) all.push_back(static_cast<TopicId>(i));
   switch (kind) {
-    case RoleKind::kMaster: return {{T::kMasterState}, {T::kForceCommand}};
+    case RoleKind::kMaster:
+      return {{T::kMasterState}, {T::kForceCommand}};
     case RoleKind::kProxy:
       return {{T::kForceCommand, T::kProxyState},
               {T::kMasterState, T::kSlaveState, T::kFixtureCommand, T::kTrajectory}};
-    case RoleKind::kSlave: return {{T::kSlaveState}, {T::kProxyState, T::kSlaveCommand}};
-    case RoleKind::kCli: return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand}, {}};
-    case RoleKind::kLaunch: return {{T::kFixtureCommand, T::kTrajectory}, all};
-    case RoleKind::kMonitor: return {{}, all};
+    case RoleKind::kSlave:
+      return {{T::kSlaveState}, {T::kProxyState, T::kSlaveCommand}};
+    case RoleKind::kCli:
+      return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand}, {}};
+    case RoleKind::kLaunch:
+      return {{T::kFixtureCommand, T::kTrajectory}, all};
+    case RoleKind::kMonitor:
+      return {{}, all};
   }
   return {};
 }
@@ -208,8 +221,10 @@ void CheckKeystore(const std::string& dir, const SecurityRole& role, int domain)
   const std::string validity = Element(grant, "validity");
   if (!ParseIsoTime(Element(validity, "not_before"), not_before) ||
       !ParseIsoTime(Element(validity, "not_after"), not_after)) {
-    throw SecurityError(files.permissions + ": validity: expected not_before and not_after as "
-                        "YYYY-MM-DDTHH:MM:SS, found '" + validity + "'");
+    throw SecurityError(files.permissions +
+                        ": validity: expected not_before and not_after as "
+                        "YYYY-MM-DDTHH:MM:SS, found '" +
+                        validity + "'");
   }
   const std::time_t now = std::time(nullptr);
   if (now < not_before) {

@@ -15,7 +15,9 @@ std::atomic<std::uint64_t> g_malformed_samples{0};
 std::uint64_t MalformedSamples() noexcept {
   return g_malformed_samples.load(std::memory_order_relaxed);
 }
-void CountMalformedSample() noexcept { g_malformed_samples.fetch_add(1, std::memory_order_relaxed); }
+void CountMalformedSample() noexcept {
+  g_malformed_samples.fetch_add(1, std::memory_order_relaxed);
+}
 
 std::uint32_t NewSourceId() {
   std::random_device device;
@@ -26,34 +28,48 @@ std::uint32_t NewSourceId() {
 
 const char* TopicSuffix(TopicId id) {
   switch (id) {
-    case TopicId::kMasterState: return "master/state";
-    case TopicId::kForceCommand: return "master/force_command";
-    case TopicId::kProxyState: return "proxy/state";
-    case TopicId::kSlaveState: return "slave/state";
-    case TopicId::kFixtureCommand: return "fixture/command";
-    case TopicId::kTrajectory: return "trajectory";
-    case TopicId::kSlaveCommand: return "slave/command";
+    case TopicId::kMasterState:
+      return "master/state";
+    case TopicId::kForceCommand:
+      return "master/force_command";
+    case TopicId::kProxyState:
+      return "proxy/state";
+    case TopicId::kSlaveState:
+      return "slave/state";
+    case TopicId::kFixtureCommand:
+      return "fixture/command";
+    case TopicId::kTrajectory:
+      return "trajectory";
+    case TopicId::kSlaveCommand:
+      return "slave/command";
   }
   return "?";
 }
 
 const char* TopicKey(TopicId id) {
   switch (id) {
-    case TopicId::kMasterState: return "master_state";
-    case TopicId::kForceCommand: return "force_command";
-    case TopicId::kProxyState: return "proxy_state";
-    case TopicId::kSlaveState: return "slave_state";
-    case TopicId::kFixtureCommand: return "fixture_command";
-    case TopicId::kTrajectory: return "trajectory";
-    case TopicId::kSlaveCommand: return "slave_command";
+    case TopicId::kMasterState:
+      return "master_state";
+    case TopicId::kForceCommand:
+      return "force_command";
+    case TopicId::kProxyState:
+      return "proxy_state";
+    case TopicId::kSlaveState:
+      return "slave_state";
+    case TopicId::kFixtureCommand:
+      return "fixture_command";
+    case TopicId::kTrajectory:
+      return "trajectory";
+    case TopicId::kSlaveCommand:
+      return "slave_command";
   }
   return "?";
 }
 
 bool ParseTopic(const std::string& text, TopicId& id) {
-  for (TopicId candidate : {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState,
-                            TopicId::kSlaveState, TopicId::kFixtureCommand, TopicId::kTrajectory,
-                            TopicId::kSlaveCommand}) {
+  for (TopicId candidate :
+       {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState, TopicId::kSlaveState,
+        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand}) {
     if (text == TopicKey(candidate) || text == TopicSuffix(candidate) ||
         text == std::string("teleop/") + TopicSuffix(candidate)) {
       id = candidate;
@@ -90,16 +106,14 @@ fdds::DataWriterQos DefaultWriterQos(TopicId id) {
     qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     qos.history().depth = 1;
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE;
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE;
     qos.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
   } else {
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     qos.history().depth = 1;
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     if (id == TopicId::kSlaveCommand) qos.history().depth = kSlaveCommandDepth;
     // A trajectory may exceed one datagram: fragments are sent from a separate thread.
     if (id == TopicId::kTrajectory) qos.publish_mode().kind = fdds::ASYNCHRONOUS_PUBLISH_MODE;
@@ -115,15 +129,13 @@ fdds::DataReaderQos DefaultReaderQos(TopicId id) {
     qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     qos.history().depth = kStreamReaderDepth;
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE;
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_MEMORY_MODE;
   } else {
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     qos.history().depth = id == TopicId::kSlaveCommand ? kSlaveCommandDepth : 1;
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
   }
   return qos;
 }
@@ -133,11 +145,10 @@ void CheckRealtimeTypes() {
   teleop_msgs::msg::ForceCommandPubSubType command;
   teleop_msgs::msg::ProxyStatePubSubType proxy;
   teleop_msgs::msg::SlaveStatePubSubType slave;
-  for (const fdds::TopicDataType* type :
-       {static_cast<const fdds::TopicDataType*>(&master),
-        static_cast<const fdds::TopicDataType*>(&command),
-        static_cast<const fdds::TopicDataType*>(&proxy),
-        static_cast<const fdds::TopicDataType*>(&slave)}) {
+  for (const fdds::TopicDataType* type : {static_cast<const fdds::TopicDataType*>(&master),
+                                          static_cast<const fdds::TopicDataType*>(&command),
+                                          static_cast<const fdds::TopicDataType*>(&proxy),
+                                          static_cast<const fdds::TopicDataType*>(&slave)}) {
     if (!type->is_plain() || !type->is_bounded()) {
       throw std::runtime_error(std::string("message type ") + type->getName() +
                                " must be plain and bounded (fixed-size fields only) for the "
@@ -148,48 +159,72 @@ void CheckRealtimeTypes() {
 
 const char* ToString(MasterStatus s) {
   switch (s) {
-    case MasterStatus::kWaitingForCommand: return "waiting_for_command";
-    case MasterStatus::kCommanded: return "commanded";
-    case MasterStatus::kWatchdogFading: return "watchdog_fading";
-    case MasterStatus::kWatchdogZero: return "watchdog_zero";
+    case MasterStatus::kWaitingForCommand:
+      return "waiting_for_command";
+    case MasterStatus::kCommanded:
+      return "commanded";
+    case MasterStatus::kWatchdogFading:
+      return "watchdog_fading";
+    case MasterStatus::kWatchdogZero:
+      return "watchdog_zero";
   }
   return "unknown";
 }
 const char* ToString(ProxyStatus s) {
   switch (s) {
-    case ProxyStatus::kWaitingForMaster: return "waiting_for_master";
-    case ProxyStatus::kTracking: return "tracking";
-    case ProxyStatus::kMasterLost: return "master_lost";
+    case ProxyStatus::kWaitingForMaster:
+      return "waiting_for_master";
+    case ProxyStatus::kTracking:
+      return "tracking";
+    case ProxyStatus::kMasterLost:
+      return "master_lost";
   }
   return "unknown";
 }
 const char* ToString(SlaveStatus s) {
   switch (s) {
-    case SlaveStatus::kWaitingForProxy: return "waiting_for_proxy";
-    case SlaveStatus::kFollowing: return "following";
-    case SlaveStatus::kProxyLost: return "proxy_lost";
-    case SlaveStatus::kClutched: return "clutched";
+    case SlaveStatus::kWaitingForProxy:
+      return "waiting_for_proxy";
+    case SlaveStatus::kFollowing:
+      return "following";
+    case SlaveStatus::kProxyLost:
+      return "proxy_lost";
+    case SlaveStatus::kClutched:
+      return "clutched";
   }
   return "unknown";
 }
 
 std::uint8_t FixtureCode(core::FixtureKind kind) {
   switch (kind) {
-    case core::FixtureKind::kFreehand: return 0;
-    case core::FixtureKind::kDirectActive: return 1;
-    case core::FixtureKind::kActive: return 2;
-    case core::FixtureKind::kPassive: return 3;
+    case core::FixtureKind::kFreehand:
+      return 0;
+    case core::FixtureKind::kDirectActive:
+      return 1;
+    case core::FixtureKind::kActive:
+      return 2;
+    case core::FixtureKind::kPassive:
+      return 3;
   }
   return 255;
 }
 
 bool FixtureFromCode(std::uint8_t code, core::FixtureKind& kind) {
   switch (code) {
-    case 0: kind = core::FixtureKind::kFreehand; return true;
-    case 1: kind = core::FixtureKind::kDirectActive; return true;
-    case 2: kind = core::FixtureKind::kActive; return true;
-    case 3: kind = core::FixtureKind::kPassive; return true;
-    default: return false;
+    case 0:
+      kind = core::FixtureKind::kFreehand;
+      return true;
+    case 1:
+      kind = core::FixtureKind::kDirectActive;
+      return true;
+    case 2:
+      kind = core::FixtureKind::kActive;
+      return true;
+    case 3:
+      kind = core::FixtureKind::kPassive;
+      return true;
+    default:
+      return false;
   }
 }
 

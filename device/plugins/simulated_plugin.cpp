@@ -1,8 +1,8 @@
 // libteleop_device_simulated.so: the simulated device (SimulatedDevice: the plant of eq. 10 and
 // the scripted operator of the configuration) behind the C ABI of teleop_device_plugin.h, so the
 // ABI path is tested with the same physics as the built-in device.
-#include <teleop/device/simulated_device.hpp>
 #include <teleop/device/teleop_device_plugin.h>
+#include <teleop/device/simulated_device.hpp>
 
 #include <cstdio>
 #include <exception>
@@ -66,9 +66,15 @@ const char* LastError(const teleop_device* device) {
   return device != nullptr ? device->impl->LastError() : "null device";
 }
 
-constexpr teleop_device_plugin kTable = {
-    TELEOP_DEVICE_ABI_VERSION, sizeof(teleop_device_plugin), "simulated", Create, Destroy,
-    GetLimits,                 ReadState,                    WriteForce,  LastError};
+constexpr teleop_device_plugin kTable = {TELEOP_DEVICE_ABI_VERSION,
+                                         sizeof(teleop_device_plugin),
+                                         "simulated",
+                                         Create,
+                                         Destroy,
+                                         GetLimits,
+                                         ReadState,
+                                         WriteForce,
+                                         LastError};
 
 }  // namespace
 

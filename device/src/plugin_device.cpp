@@ -14,8 +14,8 @@ PluginDevice::PluginDevice(const std::string& library_path, const std::string& c
   library_ = dlopen(library_path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (library_ == nullptr) {
     const char* why = dlerror();
-    throw DeviceError("master.device_plugin: cannot load '" + library_path + "': " +
-                      (why != nullptr ? why : "unknown dlopen error"));
+    throw DeviceError("master.device_plugin: cannot load '" + library_path +
+                      "': " + (why != nullptr ? why : "unknown dlopen error"));
   }
   void* symbol = dlsym(library_, TELEOP_DEVICE_ENTRY_POINT);
   if (symbol == nullptr) {
@@ -51,9 +51,9 @@ void PluginDevice::Open(const std::string& config_path, const std::string& origi
                       std::to_string(table_->abi_version));
   }
   if (table_->struct_size < sizeof(teleop_device_plugin)) {
-    throw DeviceError(where + ": table size: expected >= " +
-                      std::to_string(sizeof(teleop_device_plugin)) + " bytes, found " +
-                      std::to_string(table_->struct_size));
+    throw DeviceError(where +
+                      ": table size: expected >= " + std::to_string(sizeof(teleop_device_plugin)) +
+                      " bytes, found " + std::to_string(table_->struct_size));
   }
   if (table_->create == nullptr || table_->destroy == nullptr || table_->get_limits == nullptr ||
       table_->read_state == nullptr || table_->write_force == nullptr ||
@@ -87,9 +87,7 @@ PluginDevice::~PluginDevice() {
   if (library_ != nullptr) dlclose(library_);
 }
 
-std::string PluginDevice::Name() const {
-  return table_->name != nullptr ? table_->name : "plugin";
-}
+std::string PluginDevice::Name() const { return table_->name != nullptr ? table_->name : "plugin"; }
 
 DeviceLimits PluginDevice::Limits() const { return limits_; }
 
@@ -101,8 +99,7 @@ DeviceResult PluginDevice::Read(std::int64_t now_ns, DeviceState& state) noexcep
   state.velocity = ToVec3(s.velocity);
   state.hand_force = ToVec3(s.hand_force);
   state.buttons = s.buttons;
-  if (!state.position.allFinite() || !state.velocity.allFinite() ||
-      !state.hand_force.allFinite()) {
+  if (!state.position.allFinite() || !state.velocity.allFinite() || !state.hand_force.allFinite()) {
     return DeviceResult::kFault;  // A plugin's NaN never reaches the proxy.
   }
   return DeviceResult::kOk;

@@ -1,14 +1,14 @@
 #include <teleop/recording/recording.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
-#include <fcntl.h>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 namespace teleop::recording {
 namespace {
@@ -55,8 +55,7 @@ bool ParseNumber(const std::string& field, double& value) {
 
 }  // namespace
 
-RecordingWriter::RecordingWriter(std::string path, RecordingMetadata metadata,
-                                 double flush_period)
+RecordingWriter::RecordingWriter(std::string path, RecordingMetadata metadata, double flush_period)
     : path_(std::move(path)), flush_period_(flush_period) {
   if (!(std::isfinite(metadata.rate_hz) && metadata.rate_hz > 0.0)) {
     throw RecordingError(path_ + ": metadata rate_hz: expected a finite rate > 0 Hz, found " +
@@ -73,12 +72,14 @@ RecordingWriter::RecordingWriter(std::string path, RecordingMetadata metadata,
             key.find(':') == std::string::npos;
   }
   if (!clean) {
-    throw RecordingError(path_ + ": metadata: expected one-line values (and keys without ':'), "
+    throw RecordingError(path_ +
+                         ": metadata: expected one-line values (and keys without ':'), "
                          "found a line break");
   }
   file_ = std::fopen(partial_path().c_str(), "w");
   if (!file_) throw RecordingError(partial_path() + ": cannot create: " + Errno());
-  std::fprintf(file_, "%s\n# rate_hz: %.17g\n# units: time=s position=m\n# date: %s\n"
+  std::fprintf(file_,
+               "%s\n# rate_hz: %.17g\n# units: time=s position=m\n# date: %s\n"
                "# source: %s\n",
                kMagic, metadata.rate_hz, metadata.date.c_str(), metadata.source.c_str());
   for (const auto& [key, value] : metadata.extra) {
@@ -102,10 +103,9 @@ void RecordingWriter::Flush(bool sync) {
 void RecordingWriter::Append(const core::DemonstrationSample& sample) {
   if (!file_) throw RecordingError(path_ + ": append after Finalise()");
   if (!std::isfinite(sample.time) || !sample.position.allFinite()) {
-    throw RecordingError(path_ + ": sample " + std::to_string(count_) +
-                         ": expected finite t, x, y, z, found t = " +
-                         core::FormatNumber(sample.time) + ", position " +
-                         core::FormatVector(sample.position));
+    throw RecordingError(
+        path_ + ": sample " + std::to_string(count_) + ": expected finite t, x, y, z, found t = " +
+        core::FormatNumber(sample.time) + ", position " + core::FormatVector(sample.position));
   }
   if (count_ > 0 && !(sample.time > last_time_)) {
     throw RecordingError(path_ + ": sample " + std::to_string(count_) + ": t: expected > " +
@@ -226,8 +226,7 @@ Recording ParseRecording(const std::string& text, const std::string& origin) {
       if (last && comma != std::string::npos) {
         fail("expected 4 fields t,x,y,z, found more in '" + line + "'");
       }
-      const std::string item =
-          line.substr(start, last ? std::string::npos : comma - start);
+      const std::string item = line.substr(start, last ? std::string::npos : comma - start);
       if (!ParseNumber(item, values[field]) || !std::isfinite(values[field])) {
         fail(std::string("field ") + kFields[field] + ": expected a finite number (" +
              (field == 0 ? "s" : "m") + "), found '" + Trim(item) + "'");

@@ -41,7 +41,8 @@ DelaySweepRow SummariseDelayRun(const DelayedRunResult& result, double delay, bo
   }
   const double end = result.samples.back().time;
   row.final_work = result.samples.back().device_work;
-  row.settling = last_moving < 0.0 ? 0.0 : (end - last_moving < 0.5 ? -1.0 : last_moving - release_at);
+  row.settling =
+      last_moving < 0.0 ? 0.0 : (end - last_moving < 0.5 ? -1.0 : last_moving - release_at);
   row.master_active /= static_cast<double>(result.samples.size());
   row.proxy_active /= static_cast<double>(result.samples.size());
   return row;
@@ -55,8 +56,8 @@ void WriteRun(const std::string& path, const DelayedRunResult& r) {
   out << "t,f,v,x_m,x_r,W_M,W_P,E_channel,alpha,work\n";
   char line[320];
   for (const DelayedSample& s : r.samples) {
-    std::snprintf(line, sizeof line, "%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
-                  s.time, s.device_force.x(), s.master_velocity.x(), s.master_position.x(),
+    std::snprintf(line, sizeof line, "%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s.time,
+                  s.device_force.x(), s.master_velocity.x(), s.master_position.x(),
                   s.proxy_copy.x(), s.master_budget, s.proxy_budget, s.channel_energy,
                   s.master_damping, s.device_work);
     out << line;
@@ -67,9 +68,9 @@ void WriteRun(const std::string& path, const DelayedRunResult& r) {
 }  // namespace
 
 std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& base,
-                                         const DelaySweepOptions& options,
-                                         const std::string& out) {
-  if (base.slaves.empty()) throw std::invalid_argument("delay-sweep: the configuration has no slave");
+                                         const DelaySweepOptions& options, const std::string& out) {
+  if (base.slaves.empty())
+    throw std::invalid_argument("delay-sweep: the configuration has no slave");
   config::TeleopConfig config = base;
   config.slaves.front().wall.enabled = true;
   config.slaves.front().wall.stiffness = options.wall_stiffness;
@@ -108,7 +109,8 @@ std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& base,
     } else {
       std::snprintf(settling, sizeof settling, "%.2f", r.settling);
     }
-    std::snprintf(line, sizeof line, "| %.0f | %s | %.3g | %.3g | %.3g | %s | %.3g | %.1f %% / %.1f %% |\n",
+    std::snprintf(line, sizeof line,
+                  "| %.0f | %s | %.3g | %.3g | %.3g | %s | %.3g | %.1f %% / %.1f %% |\n",
                   r.delay * 1e3, r.tdpa ? "on" : "off", r.max_force, std::max(0.0, r.energy_pumped),
                   r.final_work, settling, r.min_channel_energy, 100.0 * r.master_active,
                   100.0 * r.proxy_active);

@@ -58,8 +58,7 @@ void HandSetPoint(const HandParams& hand, double time, double& s, double& rate) 
 
 }  // namespace
 
-DelayedRunResult RunDelayed(const config::TeleopConfig& config,
-                            const DelayedRunOptions& options) {
+DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRunOptions& options) {
   options.passivity.Validate().ThrowIfAny();
   config.engine.Validate().ThrowIfAny();
   if (options.with_slave && config.slaves.empty()) {
@@ -323,21 +322,22 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config,
       reply.energy = core::MakePacket(slave_link);
       slave_backward.Send(t, reply);
       sample.slave_position = slave_plant.position;
-      sample.contact_force = core::WallForce(slave->wall, slave_plant.position, slave_plant.velocity);
+      sample.contact_force =
+          core::WallForce(slave->wall, slave_plant.position, slave_plant.velocity);
       core::StepSlavePlant(slave->plant, slave->wall, slave_plant, channel_out.coupling_force, T);
     }
 
     // ---- Energies (undelayed, for the record). ----
     sample.master_budget = core::Budget(master_link);
     sample.proxy_budget = core::Budget(proxy_link);
-    sample.channel_energy = master_link.own.in + proxy_link.own.in - master_link.own.out -
-                            proxy_link.own.out;
+    sample.channel_energy =
+        master_link.own.in + proxy_link.own.in - master_link.own.out - proxy_link.own.out;
     sample.same_epoch = master_link.epoch == proxy_link.epoch;
     sample.slave_same_epoch = slave_link.epoch == proxy_slave_link.epoch;
     sample.proxy_slave_budget = core::Budget(proxy_slave_link);
     sample.slave_budget = core::Budget(slave_link);
-    sample.slave_channel_energy = proxy_slave_link.own.in + slave_link.own.in -
-                                  proxy_slave_link.own.out - slave_link.own.out;
+    sample.slave_channel_energy =
+        proxy_slave_link.own.in + slave_link.own.in - proxy_slave_link.own.out - slave_link.own.out;
 
     // ---- The master device advances under the rendered force and the hand. ----
     const core::Vec3 before = plant.position;

@@ -172,11 +172,10 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
                         DeviceTask(Intention::kVisualProfile, field, setup.device),
                         Mix(setup.seed, 1, c));
     for (int k = 0; k < setup.trials; ++k) {
-      const Loop loop = RunLoop(setup.device, *field, conditions[c].selection, &human,
-                                core::Vec3(task.x0 - task.run_up, 0, 0), 4.0 * nominal,
-                                [&](const TraceRow& r) {
-                                  return r.master_position.x() >= task.xf + 0.005;
-                                });
+      const Loop loop =
+          RunLoop(setup.device, *field, conditions[c].selection, &human,
+                  core::Vec3(task.x0 - task.run_up, 0, 0), 4.0 * nominal,
+                  [&](const TraceRow& r) { return r.master_position.x() >= task.xf + 0.005; });
       std::vector<double> x, v;
       x.reserve(loop.trace.size());
       v.reserve(loop.trace.size());
@@ -223,8 +222,8 @@ std::string Guidance(const Condition& c) { return c.selection.speed_guidance ? "
 std::string Fixture(const Condition& c) { return std::string(core::ToString(c.selection.kind)); }
 }  // namespace
 
-void WriteSpeedMatching(const std::vector<ConditionResult>& results,
-                        const SpeedMatchingTask& task, const std::string& dir) {
+void WriteSpeedMatching(const std::vector<ConditionResult>& results, const SpeedMatchingTask& task,
+                        const std::string& dir) {
   MakeDirectory(dir);
   std::ofstream errors = OpenOut(dir + "/errors.csv");
   errors << "condition,fixture,speed_guidance,trial,error_m2_per_s\n";
@@ -247,9 +246,8 @@ void WriteSpeedMatching(const std::vector<ConditionResult>& results,
     const MeanStd first = Summarise(std::vector<double>(cm.begin(), cm.begin() + n));
     const MeanStd last = Summarise(std::vector<double>(cm.end() - n, cm.end()));
     table << "| " << Fixture(r.condition) << " | " << Guidance(r.condition) << " | "
-          << Format("%.2f | %.2f", s.mean, s.std) << " | " << Format("%.2f | %.2f", first.mean,
-                                                                       last.mean)
-          << " |\n";
+          << Format("%.2f | %.2f", s.mean, s.std) << " | "
+          << Format("%.2f | %.2f", first.mean, last.mean) << " |\n";
     WriteConditionTraces(r, dir);
   }
 }
@@ -262,8 +260,7 @@ std::vector<SpeedDiscoveryProfile> SpeedDiscoveryProfiles() {
           {"cosine_0.09+0.05cos2", core::CosineSpeed{0.09, 0.05, 2.0, 0.0}, true}};
 }
 
-std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
-                                                   double duration) {
+std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup, double duration) {
   const auto profiles = SpeedDiscoveryProfiles();
   std::mt19937_64 draw(Mix(setup.seed, 2));
   std::uniform_int_distribution<int> pick(0, static_cast<int>(profiles.size()) - 1);
@@ -281,8 +278,7 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
                         DeviceTask(Intention::kHapticGuidance, field, setup.device),
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
     Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kPassive, true}, &human,
-                        core::Vec3(radius, 0, 0), duration,
-                        [](const TraceRow&) { return false; });
+                        core::Vec3(radius, 0, 0), duration, [](const TraceRow&) { return false; });
     double early = 0, late = 0;
     int n_early = 0, n_late = 0;
     for (const auto& r : loop.trace) {
@@ -417,8 +413,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     }
     const MeanStd mp = Summarise(p), ms = Summarise(s);
     table << "| " << Fixture(c.condition) << " | " << Guidance(c.condition) << " | "
-          << Format("%.2f | %.2f", mp.mean, mp.std) << " | " << Format("%.1f | %.1f", ms.mean, ms.std)
-          << " |\n";
+          << Format("%.2f | %.2f", mp.mean, mp.std) << " | "
+          << Format("%.1f | %.1f", ms.mean, ms.std) << " |\n";
     WriteConditionTraces(c, dir);
   }
 }
@@ -426,8 +422,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
 // ---------------------------------------------------------------- pause demonstration
 PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_duration) {
   const core::LineSegment line(core::Vec3::Zero(), core::Vec3(0.2, 0, 0));
-  auto expert_field = std::make_shared<const core::GuidanceField>(
-      line, core::ConstantSpeed{0.08}, setup.device.trajectory.guidance);
+  auto expert_field = std::make_shared<const core::GuidanceField>(line, core::ConstantSpeed{0.08},
+                                                                  setup.device.trajectory.guidance);
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
@@ -436,9 +432,9 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
   expert_task.pause_at = 0.5;
   expert_task.pause_duration = pause_duration;
   HumanOperator expert(expert_params, expert_task, Mix(setup.seed, 6));
-  const Loop demo = RunLoop(setup.device, *expert_field, {core::FixtureKind::kFreehand, false},
-                            &expert, line.start(), 20.0,
-                            [](const TraceRow& r) { return r.s >= 0.999; });
+  const Loop demo =
+      RunLoop(setup.device, *expert_field, {core::FixtureKind::kFreehand, false}, &expert,
+              line.start(), 20.0, [](const TraceRow& r) { return r.s >= 0.999; });
   // Recorded from 0.5 s on: the demonstration starts in motion, so the pause is its only stop.
   const auto samples = Record(demo.trace, 100.0, 0.5, "", "");
   core::DemonstrationParams paper_params;
@@ -454,14 +450,13 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
       PauseRun run;
       run.bridged = bridged;
       run.with_operator = with_operator;
-      run.name = std::string(bridged ? "ours" : "paper") +
-                 (with_operator ? "_student" : "_zero_input");
+      run.name =
+          std::string(bridged ? "ours" : "paper") + (with_operator ? "_student" : "_zero_input");
       std::unique_ptr<HumanOperator> student;
       if (with_operator) {
         student = std::make_unique<HumanOperator>(
             setup.device.human_operator,
-            DeviceTask(Intention::kHapticGuidance, field, setup.device),
-            Mix(setup.seed, 7));
+            DeviceTask(Intention::kHapticGuidance, field, setup.device), Mix(setup.seed, 7));
       }
       Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kActive, true}, student.get(),
                           samples.front().position, max_time,
@@ -497,9 +492,8 @@ void WritePauseDemonstration(const PauseResult& result, const std::string& dir) 
   for (const auto& run : result.runs) {
     table << "| " << (run.bridged ? "ours (bridged)" : "paper") << " | "
           << (run.with_operator ? "simulated student" : "none (hand released)") << " | "
-          << (run.reached_end ? "yes" : "no") << " | " << Format("%.2f | %.3f", run.time_to_end,
-                                                                  run.final_s)
-          << " |\n";
+          << (run.reached_end ? "yes" : "no") << " | "
+          << Format("%.2f | %.3f", run.time_to_end, run.final_s) << " |\n";
     if (!run.trace.empty()) WriteTrace(dir + "/" + run.name + ".csv", run.trace, 10);
   }
 }

@@ -55,7 +55,6 @@ core::Curve BuildPathModel(const core::Curve& reference, bool remembered, double
 }
 }  // namespace
 
-
 HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask task,
                              std::uint64_t seed)
     : params_(params),
@@ -67,12 +66,12 @@ HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask tas
     throw core::ParameterError({"task.reference: expected a guidance field, found none"});
   }
   core::ProblemList p;
-  p.Require(std::isfinite(task_.expected_drag) && task_.expected_drag >= 0.0,
-            "task.expected_drag", "a finite drag >= 0 N s/m", task_.expected_drag);
+  p.Require(std::isfinite(task_.expected_drag) && task_.expected_drag >= 0.0, "task.expected_drag",
+            "a finite drag >= 0 N s/m", task_.expected_drag);
   p.ThrowIfAny();
   const bool remembered = task_.intention == Intention::kRememberedPath;
-  path_model_ = BuildPathModel(task_.reference->curve(), remembered, params_.path_memory_error,
-                               random_);
+  path_model_ =
+      BuildPathModel(task_.reference->curve(), remembered, params_.path_memory_error, random_);
   stiffness_across_ = task_.guided ? params_.relaxed_stiffness : params_.hand_stiffness;
   const std::size_t bins = static_cast<std::size_t>(params_.memory_bins);
   memory_.assign(bins, params_.comfortable_speed);
@@ -86,8 +85,8 @@ HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask tas
     for (std::size_t b = 0; b < bins; ++b) {
       const double s = (b + 0.5) / static_cast<double>(bins);
       const double v = task_.reference->speed().At(s, curve.Position(s));
-      memory_[b] = std::max(0.0, v * (1.0 + global + std::sqrt(2.0) * a * std::sin(kTwoPi * s +
-                                                                                      phase)));
+      memory_[b] =
+          std::max(0.0, v * (1.0 + global + std::sqrt(2.0) * a * std::sin(kTwoPi * s + phase)));
     }
   } else if (task_.intention == Intention::kVisualProfile) {
     std::fill(memory_.begin(), memory_.end(), 0.0);
@@ -253,7 +252,8 @@ core::Vec3 HumanOperator::Step(const core::Vec3& master_position,
   // Signal-dependent force noise, band-limited.
   const double keep = std::exp(-kTwoPi * params_.force_noise_cutoff * dt);
   const double fresh = std::sqrt(1.0 - keep * keep);
-  for (int axis = 0; axis < 3; ++axis) noise_[axis] = keep * noise_[axis] + fresh * normal_(random_);
+  for (int axis = 0; axis < 3; ++axis)
+    noise_[axis] = keep * noise_[axis] + fresh * normal_(random_);
   const core::Vec3 stretch = x_eq_ + tremor - master_position;
   const core::Vec3 stretch_along = stretch.dot(tangent) * tangent;
   const core::Vec3 impedance = params_.hand_stiffness * stretch_along +

@@ -24,8 +24,7 @@ core::ProblemList SimParams::Validate() const {
   core::ProblemList p;
   p.Require(std::isfinite(period) && period > 0.0 && period <= 0.1, "period",
             "a period in (0, 0.1] s", period);
-  p.Require(std::isfinite(duration) && duration >= 0.0, "duration", "a duration >= 0 s",
-            duration);
+  p.Require(std::isfinite(duration) && duration >= 0.0, "duration", "a duration >= 0 s", duration);
   p.Append("master_plant", master_plant.Validate());
   p.Append("master", master.Validate());
   p.Append("proxy", proxy.Validate());

@@ -31,7 +31,6 @@ void MovePair(double s_old, double s_new, bool exact, double& c, double& s) {
 
 }  // namespace
 
-
 ScriptedOperator::ScriptedOperator(const OperatorParams& params,
                                    std::shared_ptr<const core::GuidanceField> path)
     : params_(params), path_(std::move(path)) {
@@ -66,8 +65,7 @@ std::uint32_t ScriptedOperator::Buttons(double time) const noexcept {
 core::Vec3 ScriptedOperator::HandForce(const OperatorInput& input) noexcept {
   core::Vec3 tremor = core::Vec3::Zero();
   if (params_.tremor_amplitude > 0.0) {
-    tremor = params_.tremor_amplitude *
-             std::sin(kTwoPi * params_.tremor_frequency * input.time) *
+    tremor = params_.tremor_amplitude * std::sin(kTwoPi * params_.tremor_frequency * input.time) *
              tremor_direction_;
   }
   return IntendedForce(input) + tremor;

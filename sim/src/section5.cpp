@@ -6,8 +6,7 @@
 
 namespace teleop::sim {
 
-double ActiveStepVelocity(double mass, double stiffness, double rate, double force,
-                          double time) {
+double ActiveStepVelocity(double mass, double stiffness, double rate, double force, double time) {
   // V(s) = (F/m) (s + a) / (s (s^2 + a s + w^2)) = (F/m) [A/s + (B s + C)/(s^2 + a s + w^2)],
   // A = a / w^2, B = -A, C = 1 - a A.
   const double omega2 = stiffness / mass;
@@ -69,8 +68,7 @@ std::vector<SimSample> RunSimulation(const SimParams& params,
 double PassiveSpeedPerForce(const core::EngineParams& params, double k_S, double angle) {
   const double along = std::cos(angle);
   const double across = std::sin(angle);
-  const core::ProxyLaw law =
-      core::PassiveLaw(params.coupling, params.passive, k_S, along >= 0.0);
+  const core::ProxyLaw law = core::PassiveLaw(params.coupling, params.passive, k_S, along >= 0.0);
   // xdot = (rate / K_r) f per component (the proxy law is xdot = rate e, f = K_r e).
   const double k = params.coupling.stiffness;
   return std::hypot(law.rate_along / k * along, law.rate_across / k * across);

@@ -137,7 +137,8 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
               "engine.coupling.stiffness: expected a finite K_r > 0 in N/m, found -1");
   ExpectError("engine: {coupling: {damping: -0.1}}", "engine.coupling.damping");
   ExpectError("engine: {admittance: {velocity_scale: 0}}", "engine.admittance.velocity_scale");
-  ExpectError("engine: {admittance: {k_p: -5}}", "engine.admittance.k_p: expected a finite k_p >= 0");
+  ExpectError("engine: {admittance: {k_p: -5}}",
+              "engine.admittance.k_p: expected a finite k_p >= 0");
   ExpectError("engine: {admittance: {min_speed_factor: 2}}", "engine.admittance.min_speed_factor");
   ExpectError("engine: {admittance: {max_speed_factor: 0.5}}",
               "engine.admittance.max_speed_factor");
@@ -150,7 +151,8 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
               "engine.passive.attenuation: expected k_tau in (0, 1], found 0");
   ExpectError("engine: {switch_ramp_time: -1}", "engine.switch_ramp_time");
   ExpectError("engine: {max_step: 0}", "engine.max_step: expected a time in (0, 1] s, found 0");
-  ExpectError("master_plant: {mass: 0}", "master_plant.mass: expected a finite mass > 0 kg, found 0");
+  ExpectError("master_plant: {mass: 0}",
+              "master_plant.mass: expected a finite mass > 0 kg, found 0");
   ExpectError("master_plant: {damping: -1}", "master_plant.damping");
   ExpectError("fixture: {kind: magnet}",
               "fixture.kind: expected one of freehand, direct_active, active, passive, found "
@@ -168,7 +170,8 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
               "master.device: expected one of simulated, replay, plugin, found 'phantom'");
   ExpectError("master: {device: plugin}", "master.device_plugin: expected the path");
   ExpectError("master: {device: replay}", "master.replay_file: expected a recording");
-  ExpectError("master: {adoption_ms: -1}", "master.adoption_ms: expected a value in [0, 60000] ms, found -1");
+  ExpectError("master: {adoption_ms: -1}",
+              "master.adoption_ms: expected a value in [0, 60000] ms, found -1");
   ExpectError("master: {resume_ramp_ms: 1e9}", "master.resume_ramp_ms");
   ExpectError("proxy: {master_timeout_ms: 0}", "proxy.master_timeout_ms");
   ExpectError("slave: {rate_hz: -1}", "slave.rate_hz");
@@ -180,7 +183,8 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
   ExpectError("operator: {hand_damping: -1}", "operator.hand_damping");
   ExpectError("operator: {lead_time: -1}", "operator.lead_time");
   ExpectError("operator: {release_at: .inf}", "operator.release_at");
-  ExpectError("operator: {step_at: -1}", "operator.step_at: expected a value in [0, 86400] s, found -1");
+  ExpectError("operator: {step_at: -1}",
+              "operator.step_at: expected a value in [0, 86400] s, found -1");
   ExpectError("sim: {duration: 0}", "sim.duration");
   ExpectError("sim: {rate_hz: 0}", "sim.rate_hz");
   ExpectError("initial_position: [.nan, 0, 0]", "initial_position: expected finite numbers");
@@ -189,9 +193,10 @@ TEST(Config, OutOfRangeValuesNameKeyExpectedAndFound) {
 TEST(Config, GeometryErrorsComeFromTheCore) {
   ExpectError("trajectory: {curve: {type: circle, radius: 0}}",
               "trajectory.curve.radius: expected > 0, found 0");
-  ExpectError("trajectory: {curve: {type: spline}}",
-              "trajectory.curve.type: expected one of line, circle, helix, polyline, recording, found "
-              "'spline'");
+  ExpectError(
+      "trajectory: {curve: {type: spline}}",
+      "trajectory.curve.type: expected one of line, circle, helix, polyline, recording, found "
+      "'spline'");
   ExpectError("trajectory: {speed: {type: cosine, mean: 0.1, amplitude: 0.2}}",
               "trajectory.speed.mean");
   ExpectError("trajectory: {speed: {type: warp}}", "trajectory.speed.type");
@@ -245,7 +250,8 @@ TEST(Config, BadSlavesNameTheEntryTheKeyAndTheValue) {
   ExpectError("slaves: [{id: 0}]", "slaves[0].id: expected an integer >= 1, found 0");
   ExpectError("slaves: [{coupling: {stiffness: -5}}]",
               "slaves[0].coupling.stiffness: expected a finite K_2 > 0 in N/m, found -5");
-  ExpectError("slaves: [{scaling: {scale: 0}}]", "slaves[0].scaling.scale: expected finite factors");
+  ExpectError("slaves: [{scaling: {scale: 0}}]",
+              "slaves[0].scaling.scale: expected finite factors");
   ExpectError("slaves: [{tremor: {lowpass_order: 3}}]",
               "slaves[0].tremor.lowpass_order: expected 2 or 4, found 3");
   ExpectError("slaves: [{limits: {box_min: [0, 0, 0], box_max: [0, 1, 1]}}]",
@@ -256,8 +262,10 @@ TEST(Config, BadSlavesNameTheEntryTheKeyAndTheValue) {
   ExpectError("slaves: [{colour: red}]", "slaves[0].colour: unknown key");
   {
     std::string many = "slaves: [";
-    for (int i = 1; i <= kMaxSlaves + 1; ++i) many += (i > 1 ? ", {id: " : "{id: ") + std::to_string(i) + "}";
-    ExpectError(many + "]", "slaves: expected at most 16 entries (the proxy's fixed slave table), found 17");
+    for (int i = 1; i <= kMaxSlaves + 1; ++i)
+      many += (i > 1 ? ", {id: " : "{id: ") + std::to_string(i) + "}";
+    ExpectError(many + "]",
+                "slaves: expected at most 16 entries (the proxy's fixed slave table), found 17");
   }
 }
 
@@ -277,8 +285,8 @@ TEST(Config, RecordingCurvesStayADescriptionAtLoad) {
     text += std::to_string(0.01 * i) + "," + std::to_string(0.001 * i) + ",0,0\n";
   }
   WriteFile("line.rec", text);
-  const std::string config_path = WriteFile(
-      "recorded.yaml", "trajectory: {curve: {type: recording, file: line.rec}}\n");
+  const std::string config_path =
+      WriteFile("recorded.yaml", "trajectory: {curve: {type: recording, file: line.rec}}\n");
   const TeleopConfig c = LoadConfigFile(config_path);  // The path is relative to the file.
   EXPECT_EQ(c.trajectory.curve.kind, core::CurveKind::kRecording);
   EXPECT_EQ(c.trajectory.speed.kind, core::SpeedKind::kRecording);
@@ -334,9 +342,9 @@ TEST(ConfigRules, SlaveTremorFilterIsCheckedAtSlaveRate) {
               "slaves[0].tremor.lowpass_cutoff: expected a frequency in (0, 9) Hz (below 0.45 of "
               "slave.rate_hz = 20 Hz), found 12");
   // Without a notch and with a cut-off below 9 Hz, 20 Hz is a valid slave rate.
-  const TeleopConfig c =
-      LoadConfigText("slave: {rate_hz: 20}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
-                     "proxy: {slave_timeout_ms: 100}");
+  const TeleopConfig c = LoadConfigText(
+      "slave: {rate_hz: 20}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
+      "proxy: {slave_timeout_ms: 100}");
   const core::SlaveChannelParams params = SlaveChannelParamsFor(c.slaves[0], c.slave);
   EXPECT_DOUBLE_EQ(params.tremor.sample_rate, 20.0);
   EXPECT_TRUE(params.Validate().empty());
@@ -346,7 +354,8 @@ TEST(ConfigRules, WatchdogIsLongerThanOneMasterPeriod) {
   ExpectError("master: {rate_hz: 100, watchdog_ms: 5}",
               "master.watchdog_ms: expected more than one period of master.rate_hz (10 ms), "
               "found 5");
-  EXPECT_NO_THROW(LoadConfigText("master: {rate_hz: 100, watchdog_ms: 15}\nengine: {max_step: 0.01}"));
+  EXPECT_NO_THROW(
+      LoadConfigText("master: {rate_hz: 100, watchdog_ms: 15}\nengine: {max_step: 0.01}"));
 }
 
 TEST(ConfigRules, MasterTimeoutsAreLongerThanOneMasterPeriod) {
@@ -359,18 +368,21 @@ TEST(ConfigRules, MasterTimeoutsAreLongerThanOneMasterPeriod) {
 }
 
 TEST(ConfigRules, SlaveTimeoutIsLongerThanOneSlavePeriod) {
-  ExpectError("slave: {rate_hz: 100}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
-              "proxy: {slave_timeout_ms: 8}",
-              "proxy.slave_timeout_ms: expected more than one period of slave.rate_hz (10 ms), "
-              "found 8");
+  ExpectError(
+      "slave: {rate_hz: 100}\nslaves: [{tremor: {notch_frequency: 0}}]\n"
+      "proxy: {slave_timeout_ms: 8}",
+      "proxy.slave_timeout_ms: expected more than one period of slave.rate_hz (10 ms), "
+      "found 8");
 }
 
 TEST(ConfigRules, MaxStepCoversOnePeriodOfTheLoops) {
-  ExpectError("master: {rate_hz: 50, watchdog_ms: 100}\nproxy: {master_timeout_ms: 100}\n"
-              "slave: {proxy_timeout_ms: 100}",
-              "engine.max_step: expected at least one period of master.rate_hz (20 ms) in s");
-  ExpectError("sim: {rate_hz: 50}", "engine.max_step: expected at least one period of sim.rate_hz "
-                                    "(0.02 s), found 0.01");
+  ExpectError(
+      "master: {rate_hz: 50, watchdog_ms: 100}\nproxy: {master_timeout_ms: 100}\n"
+      "slave: {proxy_timeout_ms: 100}",
+      "engine.max_step: expected at least one period of master.rate_hz (20 ms) in s");
+  ExpectError("sim: {rate_hz: 50}",
+              "engine.max_step: expected at least one period of sim.rate_hz "
+              "(0.02 s), found 0.01");
 }
 
 // ---- issue 11, item 5: empty files, duplicates, physical ranges ------------------------------
@@ -397,8 +409,9 @@ TEST(ConfigFile, ADuplicatedSectionIsAnErrorNamingTheLine) {
 }
 
 TEST(ConfigRanges, RatesAreBetween1HzAnd10kHz) {
-  ExpectError("master: {rate_hz: 1e300}", "master.rate_hz: expected a value in [1, 10000] Hz, "
-                                          "found 1e+300");
+  ExpectError("master: {rate_hz: 1e300}",
+              "master.rate_hz: expected a value in [1, 10000] Hz, "
+              "found 1e+300");
   ExpectError("slave: {rate_hz: 20000}", "slave.rate_hz: expected a value in [1, 10000] Hz");
   ExpectError("sim: {rate_hz: 0.5}", "sim.rate_hz: expected a value in [1, 10000] Hz, found 0.5");
 }
@@ -409,8 +422,9 @@ TEST(ConfigRanges, TimesInMsAreAtMost60s) {
   ExpectError("master: {stale_ms: 1e12}",
               "master.stale_ms: expected a value in (0, 60000] ms, found 1e+12");
   ExpectError("master: {fade_ms: .inf}", "master.fade_ms: expected a value in [0, 60000] ms");
-  ExpectError("proxy: {slave_timeout_ms: 61000}", "proxy.slave_timeout_ms: expected a value in "
-                                                  "(0, 60000] ms, found 61000");
+  ExpectError("proxy: {slave_timeout_ms: 61000}",
+              "proxy.slave_timeout_ms: expected a value in "
+              "(0, 60000] ms, found 61000");
 }
 
 TEST(ConfigRanges, DurationsAreFiniteAndBounded) {
@@ -424,8 +438,9 @@ TEST(ConfigRanges, DurationsAreFiniteAndBounded) {
 TEST(ConfigRanges, FrequenciesAreAtMost10kHz) {
   ExpectError("engine: {admittance: {speed_filter_cutoff: 1e6}}",
               "engine.admittance.speed_filter_cutoff: expected a value in [0, 10000] Hz");
-  ExpectError("human_operator: {bandwidth: 1e9}", "human_operator.bandwidth: expected a value in "
-                                                  "(0, 10000] Hz");
+  ExpectError("human_operator: {bandwidth: 1e9}",
+              "human_operator.bandwidth: expected a value in "
+              "(0, 10000] Hz");
 }
 
 TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
@@ -450,7 +465,7 @@ TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
       EXPECT_TRUE(std::isfinite(f.range.max)) << name << " has no upper bound";
     }
   }
-  EXPECT_EQ(rates, 3);     // master, slave, sim.
+  EXPECT_EQ(rates, 3);  // master, slave, sim.
   // watchdog, fade, stale, adoption, resume ramp, master / slave / proxy timeouts.
   EXPECT_EQ(times_ms, 8);
   EXPECT_GE(times_s, 20);
@@ -465,7 +480,14 @@ TEST(ConfigSchema, SchemaNeverAdmitsWhatTheCoreRefuses) {
   for (const schema::FieldInfo& f : schema::Fields()) {
     if (!f.core_accepts) continue;
     ++probed;
-    std::vector<double> probes = {-1e300, -1.0, 0.0, 0.5, 1.0, 2.0, 3.0, 1e300,
+    std::vector<double> probes = {-1e300,
+                                  -1.0,
+                                  0.0,
+                                  0.5,
+                                  1.0,
+                                  2.0,
+                                  3.0,
+                                  1e300,
                                   std::numeric_limits<double>::quiet_NaN(),
                                   std::numeric_limits<double>::infinity()};
     for (double bound : {f.range.min, f.range.max}) {
@@ -479,14 +501,14 @@ TEST(ConfigSchema, SchemaNeverAdmitsWhatTheCoreRefuses) {
       if (integer && (!std::isfinite(v) || std::abs(v) > 1e9 || v != std::floor(v))) continue;
       bool schema_ok = f.range.Contains(v);
       if (!f.choices.empty()) {
-        schema_ok = schema_ok && ("," + f.choices + ",").find(
-                                     "," + std::to_string(static_cast<int>(v)) + ",") !=
-                                     std::string::npos;
+        schema_ok = schema_ok &&
+                    ("," + f.choices + ",").find("," + std::to_string(static_cast<int>(v)) + ",") !=
+                        std::string::npos;
       }
       if (schema_ok) {
         EXPECT_TRUE(f.core_accepts(v))
-            << f.section << "." << f.key << " = " << v << ": the schema's range "
-            << f.range.Text() << " admits it, the core refuses it";
+            << f.section << "." << f.key << " = " << v << ": the schema's range " << f.range.Text()
+            << " admits it, the core refuses it";
       }
       // Where the core refuses, loading refuses too (the core's message is the one shown).
     }

@@ -99,8 +99,10 @@ TEST(Engine, SwitchingFixturesDoesNotMakeTheForceJump) {
     const EngineOutput out = StepEngine(params, field, kAll[index], state, input);
     const double change = (out.force_on_master - previous_force).norm();
     if (i > 0) {
-      if (switch_step) largest_change_at_switch = std::max(largest_change_at_switch, change);
-      else largest_change_while_steady = std::max(largest_change_while_steady, change);
+      if (switch_step)
+        largest_change_at_switch = std::max(largest_change_at_switch, change);
+      else
+        largest_change_while_steady = std::max(largest_change_while_steady, change);
     }
     previous_force = out.force_on_master;
     StepMasterPlant(plant, master, out.force_on_master + hand, input.dt);
@@ -184,8 +186,7 @@ TEST(Engine, CachedSpeedFilterBlendEqualsTheRecomputedFilter) {
     input.dt = i % 50 < 25 ? 0.001 : 0.0025;
     const EngineOutput out =
         StepEngine(params, field, {FixtureKind::kPassive, true}, state, input, workspace);
-    const double blend =
-        -std::expm1(-2.0 * kPi * params.admittance.speed_filter_cutoff * input.dt);
+    const double blend = -std::expm1(-2.0 * kPi * params.admittance.speed_filter_cutoff * input.dt);
     reference += blend * (state.proxy_velocity.norm() - reference);
     ASSERT_EQ(state.proxy_speed_estimate, reference) << "step " << i;
     StepMasterPlant(MasterPlantParams{}, master, out.force_on_master + Vec3(0.0, 0.3, 0.0),
@@ -229,8 +230,7 @@ TEST(Engine, CachedProxyLawEqualsTheRecomputedLaw) {
       law = PassiveLaw(params.coupling, params.passive, out.k_S, out.forward);
       backward_steps += out.forward ? 0 : 1;
     } else if (selection.kind == FixtureKind::kActive) {
-      law = ActiveLaw(params.coupling, params.active, out.k_S, selection.speed_guidance,
-                      g.speed);
+      law = ActiveLaw(params.coupling, params.active, out.k_S, selection.speed_guidance, g.speed);
     } else {
       law = FreehandLaw(params.coupling, out.k_S);
       direction.setZero();

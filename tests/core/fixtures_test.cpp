@@ -138,14 +138,15 @@ TEST(ActiveFixture, ProxyLawSolvesEquations14And15) {
   const double k_s = 1.5, v_d = 0.2, e = 0.01;
   const ProxyLaw law = ActiveLaw(coupling, active, k_s, true, v_d);
   const double xdot = law.rate_along * e + law.drift_along;
-  EXPECT_NEAR(xdot, k_s * (coupling.stiffness * e - coupling.damping * xdot +
-                           active.velocity_gain * (v_d - xdot)),
+  EXPECT_NEAR(xdot,
+              k_s * (coupling.stiffness * e - coupling.damping * xdot +
+                     active.velocity_gain * (v_d - xdot)),
               1e-14);
   // Without speed guidance: f_dir = direction_force delta_d.
   const ProxyLaw constant = ActiveLaw(coupling, active, k_s, false, v_d);
   const double xdot_c = constant.rate_along * e + constant.drift_along;
-  EXPECT_NEAR(xdot_c, k_s * (coupling.stiffness * e - coupling.damping * xdot_c +
-                             active.direction_force),
+  EXPECT_NEAR(xdot_c,
+              k_s * (coupling.stiffness * e - coupling.damping * xdot_c + active.direction_force),
               1e-14);
 }
 
@@ -208,8 +209,8 @@ TEST(DirectActiveFixture, Equation13PushesTheMasterTowardTheDesiredVelocity) {
 }
 
 TEST(Fixtures, NamesRoundTrip) {
-  for (FixtureKind kind : {FixtureKind::kFreehand, FixtureKind::kDirectActive,
-                           FixtureKind::kActive, FixtureKind::kPassive}) {
+  for (FixtureKind kind : {FixtureKind::kFreehand, FixtureKind::kDirectActive, FixtureKind::kActive,
+                           FixtureKind::kPassive}) {
     FixtureKind parsed = FixtureKind::kFreehand;
     ASSERT_TRUE(ParseFixtureKind(ToString(kind), parsed));
     EXPECT_EQ(parsed, kind);

@@ -21,7 +21,7 @@ TEST(GuidanceField, OnTheCurveTheDirectionIsTheTangentAndSpeedTheProfile) {
   const GuidanceSample g = field.Evaluate(Vec3(0.0, 0.05, 0.0));  // theta = pi/2, s = 0.25
   EXPECT_NEAR(g.s, 0.25, 1e-12);
   EXPECT_NEAR((g.direction - Vec3(-1, 0, 0)).norm(), 0.0, 1e-12);  // eq. 6 with delta_c = 0
-  EXPECT_NEAR(g.speed, 0.21, 1e-12);                                // cos(pi/2) = 0
+  EXPECT_NEAR(g.speed, 0.21, 1e-12);                               // cos(pi/2) = 0
   EXPECT_NEAR(g.distance, 0.0, 1e-12);
 }
 
@@ -39,12 +39,12 @@ TEST(GuidanceField, OffTheCurveTheDirectionBlendsTangentAndCorrection) {
 }
 
 TEST(GuidanceField, DirectionIsAlwaysUnitNearTheCurve) {
-  const GuidanceField field(Helix(Vec3::Zero(), Vec3::UnitX(), 0.03, 0.02, 3.0),
-                            ConstantSpeed{0.1}, Gains(200.0));
+  const GuidanceField field(Helix(Vec3::Zero(), Vec3::UnitX(), 0.03, 0.02, 3.0), ConstantSpeed{0.1},
+                            Gains(200.0));
   for (int i = 0; i < 200; ++i) {
     const double s = i / 200.0;
-    const Vec3 x = field.curve().Position(s) + 0.004 * Vec3(std::sin(7.0 * i), std::cos(3.0 * i),
-                                                           std::sin(1.3 * i));
+    const Vec3 x = field.curve().Position(s) +
+                   0.004 * Vec3(std::sin(7.0 * i), std::cos(3.0 * i), std::sin(1.3 * i));
     const GuidanceSample g = field.Evaluate(x);
     if (!g.past_end) {
       EXPECT_NEAR(g.direction.norm(), 1.0, 1e-12);
@@ -95,8 +95,9 @@ TEST(GuidanceField, RejectsBadGains) {
     GuidanceField field(LineSegment(Vec3::Zero(), Vec3::UnitX()), ConstantSpeed{0.1}, params);
     FAIL();
   } catch (const ParameterError& error) {
-    EXPECT_NE(std::string(error.what()).find("correction_gain: expected a finite k_e >= 0 in 1/m, "
-                                             "found -1"),
+    EXPECT_NE(std::string(error.what())
+                  .find("correction_gain: expected a finite k_e >= 0 in 1/m, "
+                        "found -1"),
               std::string::npos)
         << error.what();
   }
@@ -129,9 +130,8 @@ TEST(GuidanceField, CircleCosineSpeedIsTheProfileAtTheAngle) {
         const Vec3 radial = std::cos(theta) * circle.u() + std::sin(theta) * circle.v();
         const Vec3 x = circle.centre() + circle.radius() * (1.0 + 0.5 * unit(rng)) * radial +
                        0.1 * unit(rng) * circle.normal();
-        const double expected =
-            std::max(0.0, cosine.mean + cosine.amplitude *
-                                            std::cos(cosine.cycles * theta + cosine.phase));
+        const double expected = std::max(
+            0.0, cosine.mean + cosine.amplitude * std::cos(cosine.cycles * theta + cosine.phase));
         const GuidanceSample g = field.Evaluate(x);
         ASSERT_NEAR(g.speed, expected, 1e-12) << "query " << i;
         const double s = theta / (2.0 * std::acos(-1.0)) + (theta < 0.0 ? 1.0 : 0.0);

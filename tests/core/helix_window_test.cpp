@@ -47,12 +47,13 @@ void ExpectWindowedMatchesBruteForce(const Helix& helix, double window, double s
     const double s_true = unit(rng);
     const Vec3 x = helix.Position(s_true) + Vec3(offset(rng), offset(rng), offset(rng));
     // Hints near the true parameter, and some a window or more away (minimum at a window end).
-    const double hint = std::clamp(s_true + (i % 3 == 0 ? 1.5 : 0.3) * (unit(rng) - 0.5) *
-                                                2.0 * window / helix.Length(),
-                                   0.0, 1.0);
+    const double hint = std::clamp(
+        s_true + (i % 3 == 0 ? 1.5 : 0.3) * (unit(rng) - 0.5) * 2.0 * window / helix.Length(), 0.0,
+        1.0);
     const CurvePoint p = helix.ClosestInWindow(x, hint, window);
     const double half = window / helix.Length();
-    const double s_min = std::clamp(hint - half, 0.0, 1.0), s_max = std::clamp(hint + half, 0.0, 1.0);
+    const double s_min = std::clamp(hint - half, 0.0, 1.0),
+                 s_max = std::clamp(hint + half, 0.0, 1.0);
     ASSERT_GE(p.s, s_min - 1e-12) << i;
     ASSERT_LE(p.s, s_max + 1e-12) << i;
     EXPECT_NEAR(p.distance, BruteForceDistance(helix, x, s_min, s_max), 1e-9) << "query " << i;

@@ -165,7 +165,7 @@ TEST(MasterSafety, NonFiniteStaleAndOutOfOrderAreCountedSeparately) {
   MasterCommand extreme = m.Make(kProxy, proxy.seq + 5, Vec3(1, 0, 0));
   extreme.stamp_ns = std::numeric_limits<std::int64_t>::min();  // No overflow in the age.
   m.Send(extreme);
-  m.Send(m.Make(kProxy, proxy.seq, Vec3(1, 0, 0)));  // Repeated seq.
+  m.Send(m.Make(kProxy, proxy.seq, Vec3(1, 0, 0)));      // Repeated seq.
   m.Send(m.Make(kProxy, proxy.seq - 1, Vec3(1, 0, 0)));  // Older seq.
   m.Cycle();
   const auto& c = m.state.counters;
@@ -288,7 +288,7 @@ TEST(MasterSafetyAttack, StallThenBurstOfQueuedCommandsHasNoStep) {
     previous = m.out.force;
   }
   EXPECT_LT(largest_step, 0.3);
-  EXPECT_LT(largest_step, 2.2 / 30.0 + 0.01);  // The ramp's slope: |f| / resume_ramp_ms.
+  EXPECT_LT(largest_step, 2.2 / 30.0 + 0.01);             // The ramp's slope: |f| / resume_ramp_ms.
   EXPECT_EQ(m.state.counters.stale - before.stale, 14u);  // >= 60 ms old: stale.
   EXPECT_EQ(m.state.counters.superseded - before.superseded, 2u);  // Only the newest counted.
   EXPECT_EQ(m.out.status, MasterSafetyStatus::kCommanded);
@@ -472,9 +472,9 @@ TEST(MasterSafety, TheOldSourceComingBackEndsATrial) {
     m.Cycle();
   }
   ASSERT_TRUE(m.out.adopting);
-  EXPECT_EQ(PrefilterMasterCommand(m.params, m.out.admission, m.Make(kProxy, 1, Vec3::Zero()),
-                                   m.now),
-            MasterCommandVerdict::kAccepted);
+  EXPECT_EQ(
+      PrefilterMasterCommand(m.params, m.out.admission, m.Make(kProxy, 1, Vec3::Zero()), m.now),
+      MasterCommandVerdict::kAccepted);
   EXPECT_EQ(PrefilterMasterCommand(m.params, m.out.admission, m.Make(7u, 1, Vec3::Zero()), m.now),
             MasterCommandVerdict::kForeign);
   proxy.Send(m, Vec3(0.4, 0, 0));
@@ -535,8 +535,8 @@ TEST(MasterSafety, PrefilterDropsNonFiniteStaleAndAdmitsAllWhenNoSourceLives) {
 TEST(MasterSafety, RandomGarbageNeverGivesANonFiniteOrExcessiveForce) {
   Master m;
   std::mt19937_64 rng(20261216);
-  const double specials[] = {std::nan(""), std::numeric_limits<double>::infinity(), -1e308, 1e300,
-                             0.0, 2.0, -3.0, 5e-324};
+  const double specials[] = {
+      std::nan(""), std::numeric_limits<double>::infinity(), -1e308, 1e300, 0.0, 2.0, -3.0, 5e-324};
   for (int k = 0; k < 20000; ++k) {
     const int n = static_cast<int>(rng() % 4);
     for (int j = 0; j < n; ++j) {

@@ -161,7 +161,7 @@ TEST(ImpedancePort, WithoutBudgetTheOutputIsCutToZeroNeverReversed) {
   PassivityParams p;
   EnergyLink link;  // W = 0.
   ImpedancePortInput in;
-  in.force = Vec3(1.0, 0.5, 0.0);   // N, pushing along +x ...
+  in.force = Vec3(1.0, 0.5, 0.0);     // N, pushing along +x ...
   in.velocity = Vec3(0.1, 0.0, 0.0);  // ... while the device moves along +x: output.
   const ImpedancePortOutput out = StepImpedancePort(p, link, in);
   ASSERT_TRUE(out.valid);
@@ -283,7 +283,8 @@ TEST(AdmittancePort, ShrinksOnlyTheStepAlongTheForce) {
   AdmittancePortState state;
   ResetAdmittancePort(state, Vec3::Zero());
   AdmittancePortInput in;
-  in.target = Vec3(-0.01, 0.01, 0.0);  // Against F along x (costs 1 N * 0.01 m = 10 mJ), across in y.
+  in.target =
+      Vec3(-0.01, 0.01, 0.0);  // Against F along x (costs 1 N * 0.01 m = 10 mJ), across in y.
   in.port_force = Vec3(1.0, 0.0, 0.0);
   const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
   ASSERT_TRUE(out.valid);

@@ -123,14 +123,13 @@ TEST(ProxySupervisor, StepsEverySampleWithDtFromTheStampsClampedOnceByTheEngine)
   const std::int64_t gaps_ms[] = {1, 2, 1, 3, 20, 1, 7, 1, 1, 40};  // 20, 40 ms > max_step 10 ms.
   std::int64_t t = 1000 * kMs;
   Vec3 expected = ref.Reset(params, field, Path(0));
-  EXPECT_EQ(Cycle(params, field, state, Master(kMasterA, 1, t, Path(0))).force_on_master,
-            expected);
+  EXPECT_EQ(Cycle(params, field, state, Master(kMasterA, 1, t, Path(0))).force_on_master, expected);
   double largest = 0.0;
   for (int i = 1; i < 300; ++i) {
     const std::int64_t gap = gaps_ms[i % 10] * kMs;
     t += gap;
-    const ProxySupervisorOutput out =
-        Cycle(params, field, state, Master(kMasterA, static_cast<std::uint64_t>(i + 1), t, Path(i)));
+    const ProxySupervisorOutput out = Cycle(
+        params, field, state, Master(kMasterA, static_cast<std::uint64_t>(i + 1), t, Path(i)));
     ASSERT_TRUE(out.command);
     ASSERT_FALSE(out.reinitialised) << i;
     // The engine given the raw stamp difference (it clamps to max_step itself).
@@ -157,7 +156,8 @@ TEST(ProxySupervisor, RepeatedReorderedAndUnadvancedSamplesAreIgnored) {
   EXPECT_EQ(state.master_duplicates, 3u);
   EXPECT_EQ(state.engine.proxy_position, proxy);
   EXPECT_EQ(state.master_seq, 3u);
-  const ProxySupervisorOutput out = Cycle(params, field, state, Master(kMasterA, 5, 6 * kMs, Path(4)));
+  const ProxySupervisorOutput out =
+      Cycle(params, field, state, Master(kMasterA, 5, 6 * kMs, Path(4)));
   EXPECT_TRUE(out.command);
   EXPECT_FALSE(out.reinitialised);
   EXPECT_EQ(state.master_resets, 1u);
@@ -189,7 +189,8 @@ TEST(ProxySupervisor, ASeqFarAheadLocksTheMasterOutForOneTimeoutAtMost) {
   EXPECT_LE(followed_again - spoofed_at, 52 * kMs);
   EXPECT_EQ(state.master_source, kMasterA);
   // And it is tracked normally afterwards.
-  EXPECT_FALSE(Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i))).reinitialised);
+  EXPECT_FALSE(
+      Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i))).reinitialised);
 }
 
 TEST(ProxySupervisor, NonFiniteMasterSamplesAreRejectedAndCounted) {
@@ -201,8 +202,7 @@ TEST(ProxySupervisor, NonFiniteMasterSamplesAreRejectedAndCounted) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(AcceptMasterSample(state, Master(kMasterA, 2, 2 * kMs, Vec3(nan, 0, 0))));
-  EXPECT_FALSE(
-      AcceptMasterSample(state, Master(kMasterA, 3, 3 * kMs, Path(1), Vec3(0, inf, 0))));
+  EXPECT_FALSE(AcceptMasterSample(state, Master(kMasterA, 3, 3 * kMs, Path(1), Vec3(0, inf, 0))));
   EXPECT_FALSE(StepProxySupervisor(params, field, kActive, state, 3 * kMs).command);
   EXPECT_EQ(state.master_non_finite, 2u);
   EXPECT_EQ(state.engine.proxy_position, proxy);
@@ -225,8 +225,10 @@ TEST(ProxySupervisor, ImplausibleMasterSamplesAreRejectedLikeNonFiniteOnes) {
   EXPECT_EQ(state.master_non_finite, 2u);
   const ProxySupervisorOutput out = StepProxySupervisor(params, field, kActive, state, 3 * kMs);
   EXPECT_FALSE(out.command);
-  EXPECT_TRUE(AcceptMasterSample(state, Master(kMasterA, 4, 4 * kMs, Vec3(kMaxMasterPosition, 0, 0))));
-  const ProxySupervisorOutput at_bound = StepProxySupervisor(params, field, kActive, state, 4 * kMs);
+  EXPECT_TRUE(
+      AcceptMasterSample(state, Master(kMasterA, 4, 4 * kMs, Vec3(kMaxMasterPosition, 0, 0))));
+  const ProxySupervisorOutput at_bound =
+      StepProxySupervisor(params, field, kActive, state, 4 * kMs);
   EXPECT_TRUE(at_bound.command);
   EXPECT_TRUE(at_bound.force_on_master.allFinite());
   EXPECT_TRUE(state.engine.proxy_position.allFinite());
@@ -513,8 +515,8 @@ TEST(ProxySupervisor, NonFiniteSlaveForceIsRejected) {
   EXPECT_EQ(state.slaves_used, 1);  // The rejected id took no slot.
   // Finite but implausible (1e300 overflowed the engine: tests/fuzz) is rejected alike.
   EXPECT_FALSE(AcceptSlaveSample(params, state, Slave(1, 1, 3 * kMs, Vec3(0, 0, 1e300))));
-  EXPECT_FALSE(AcceptSlaveSample(params, state,
-                                 Slave(1, 1, 3 * kMs, Vec3(-1.001 * kMaxSlaveForce, 0, 0))));
+  EXPECT_FALSE(
+      AcceptSlaveSample(params, state, Slave(1, 1, 3 * kMs, Vec3(-1.001 * kMaxSlaveForce, 0, 0))));
   EXPECT_EQ(state.slaves_rejected, 4u);
   EXPECT_TRUE(AcceptSlaveSample(params, state, Slave(1, 1, 3 * kMs, Vec3(kMaxSlaveForce, 0, 0))));
 }
@@ -539,21 +541,22 @@ TEST(ProxySupervisor, ATrajectoryChangeIsFadedOutByTheEnginesRamp) {
     for (int i = 0; i < 600; ++i) {
       if (i == 300 && fade) OnProxyGuidanceChanged(state);
       const GuidanceField& field = i < 300 ? along_x : along_y;
-      const Vec3 f =
-          Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i)), direct)
-              .force_on_master;
+      const Vec3 f = Cycle(params, field, state, Master(kMasterA, i + 1, i * kMs, Path(i)), direct)
+                         .force_on_master;
       const double change = (f - previous).norm();
-      if (i == 300) r.at_change = change;
-      else if (i > 0) r.steady = std::max(r.steady, change);
+      if (i == 300)
+        r.at_change = change;
+      else if (i > 0)
+        r.steady = std::max(r.steady, change);
       previous = f;
     }
     r.last = previous;
     return r;
   };
   const Run jump = run(false), faded = run(true);
-  EXPECT_GT(jump.at_change, 0.02);                 // N: the step the ramp must remove,
-  EXPECT_GT(jump.at_change, 10.0 * jump.steady);   // far above the ordinary change.
-  EXPECT_LT(faded.at_change, 1e-12);               // The first step keeps the last force,
+  EXPECT_GT(jump.at_change, 0.02);                // N: the step the ramp must remove,
+  EXPECT_GT(jump.at_change, 10.0 * jump.steady);  // far above the ordinary change.
+  EXPECT_LT(faded.at_change, 1e-12);              // The first step keeps the last force,
   EXPECT_LE(faded.steady, jump.at_change * 0.001 / 0.1 + jump.steady + 1e-12);  // then fades,
   EXPECT_LT((faded.last - jump.last).norm(), 1e-12);  // and is gone after the ramp.
 }
@@ -583,7 +586,8 @@ TEST(ProxySupervisor, ACycleAllocatesNothing) {
   const long before = g_allocations.load();
   for (int i = 0; i < 3000; ++i) {
     const std::int64_t t = i * kMs;
-    for (int id = 1; id <= 4; ++id) AcceptSlaveSample(params, state, Slave(id, id, t, Vec3(0.01, 0, 0)));
+    for (int id = 1; id <= 4; ++id)
+      AcceptSlaveSample(params, state, Slave(id, id, t, Vec3(0.01, 0, 0)));
     AcceptMasterSample(state, Master(kMasterB, i + 1, t, Path(i)));
     AcceptMasterSample(state, Master(kMasterA, i + 1, t, Path(i)));
     if (i % 700 < 100) continue;  // Losses and re-appearances too.

@@ -298,7 +298,8 @@ TEST(SlaveSupervisor, ClutchHoldsWithoutForceAndReleaseReanchors) {
   const Vec3 held = slave.last.channel.target;
   slave.position = held - Vec3(0.001, 0, 0);  // The second spring pulls: a force to the proxy.
   for (int i = 0; i < 50; ++i) {
-    const SlaveSupervisorOutput out = slave.Step({a.Next(Vec3(0.01 + 0.001 * i, 0, 0), true, true)});
+    const SlaveSupervisorOutput out =
+        slave.Step({a.Next(Vec3(0.01 + 0.001 * i, 0, 0), true, true)});
     ASSERT_EQ(out.mode, SlaveMode::kClutched);
     ASSERT_EQ(out.channel.target, held);
     ASSERT_EQ(out.channel.force_on_proxy, Vec3::Zero());
@@ -352,7 +353,7 @@ double LargestForceStepAfterReadoption(double ramp) {
   slave.position = Vec3(-0.002, 0, 0);
   for (int i = 0; i < 100; ++i) slave.Step({a.Next(Vec3::Zero())});
   EXPECT_NEAR(slave.last.channel.force_on_proxy.x(), -0.6, 1e-9);  // -1 x 300 N/m x 2 mm.
-  slave.Idle(100);  // Lost.
+  slave.Idle(100);                                                 // Lost.
   EXPECT_EQ(slave.last.channel.force_on_proxy, Vec3::Zero());
   double largest = 0.0;
   Vec3 previous = Vec3::Zero();
@@ -522,7 +523,8 @@ struct DelayedChain {
       si.dt = 1e-3;
       slave_out = StepSlaveSupervisor(slave_params, filter, slave, si);
       StepSlavePlant(slave_plant, wall, tool, slave_out.channel.coupling_force, 1e-3);
-      if (!Lost()) up.queue.push_back({tick + Delay(), ProxySample{}, slave_out.channel.force_on_proxy});
+      if (!Lost())
+        up.queue.push_back({tick + Delay(), ProxySample{}, slave_out.channel.force_on_proxy});
     }
     StepMasterPlant(master_plant, master, out.force_on_master + hand, 1e-3);
   }

@@ -188,8 +188,7 @@ struct Chain {
     in.master_position = master.position;
     in.master_velocity = master.velocity;
     in.external_force = force_on_proxy;
-    const EngineOutput out =
-        StepEngine(engine, field, {FixtureKind::kFreehand, false}, proxy, in);
+    const EngineOutput out = StepEngine(engine, field, {FixtureKind::kFreehand, false}, proxy, in);
     force_on_master = out.force_on_master;
     SlaveChannelInput ch;
     ch.proxy_position = proxy.proxy_position;
@@ -251,8 +250,8 @@ TEST(SlaveChain, TremorIsRemovedAlongTheWholeChain) {
   const double voluntary_on = SlaveAmplitudeAt(true, 1.0);
   const double tremor_off = SlaveAmplitudeAt(false, 10.0);
   const double tremor_on = SlaveAmplitudeAt(true, 10.0);
-  EXPECT_NEAR(voluntary_on / voluntary_off, 1.0, 0.12);         // within 1 dB
-  EXPECT_LT(Decibels(tremor_on / tremor_off), -20.0);           // the filter's own share
+  EXPECT_NEAR(voluntary_on / voluntary_off, 1.0, 0.12);  // within 1 dB
+  EXPECT_LT(Decibels(tremor_on / tremor_off), -20.0);    // the filter's own share
   EXPECT_LT(tremor_on / voluntary_on, 0.1 * tremor_off / voluntary_off);
 }
 

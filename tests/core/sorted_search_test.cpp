@@ -32,8 +32,8 @@ void ExpectMatchesUpperBound(const std::vector<double>& values, std::mt19937& rn
     ASSERT_EQ(UpperBoundInterpolated(values.data(), values.size(), x), Reference(values, x))
         << "x = " << x << ", " << values.size() << " values";
   }
-  for (double x : {values.front(), values.back(), low, high,
-                   std::numeric_limits<double>::quiet_NaN()}) {
+  for (double x :
+       {values.front(), values.back(), low, high, std::numeric_limits<double>::quiet_NaN()}) {
     EXPECT_EQ(UpperBoundInterpolated(values.data(), values.size(), x), Reference(values, x));
   }
 }

@@ -38,9 +38,9 @@ TEST(SpeedProfile, AxisCosineDependsOnPositionAlongTheAxis) {
   axis.mean = 0.1;
   axis.amplitude = 0.05;
   const SpeedProfile profile = axis;
-  EXPECT_NEAR(profile.At(0.0, Vec3(1.0, 5, 5)), 0.15, 1e-15);   // u = 0
-  EXPECT_NEAR(profile.At(0.0, Vec3(1.1, 0, 0)), 0.05, 1e-15);   // u = 0.5
-  EXPECT_NEAR(profile.At(0.0, Vec3(3.0, 0, 0)), 0.15, 1e-15);   // clamped at u = 1
+  EXPECT_NEAR(profile.At(0.0, Vec3(1.0, 5, 5)), 0.15, 1e-15);  // u = 0
+  EXPECT_NEAR(profile.At(0.0, Vec3(1.1, 0, 0)), 0.05, 1e-15);  // u = 0.5
+  EXPECT_NEAR(profile.At(0.0, Vec3(3.0, 0, 0)), 0.15, 1e-15);  // clamped at u = 1
 }
 
 void ExpectRejected(const SpeedProfile::Variant& v, const std::string& key,

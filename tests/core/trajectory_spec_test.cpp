@@ -118,8 +118,8 @@ SpeedProfile OldSpeed(const SpeedSpec& v) {
     case SpeedKind::kSampled:
       return SampledSpeed{v.s, v.values};
     default:
-      return AxisCosineSpeed{v.origin, v.axis, v.x_start, v.x_end,
-                             v.mean,   v.amplitude, v.cycles, v.phase};
+      return AxisCosineSpeed{v.origin, v.axis,      v.x_start, v.x_end,
+                             v.mean,   v.amplitude, v.cycles,  v.phase};
   }
 }
 
@@ -134,8 +134,8 @@ double BruteForceDistance(const Curve& curve, const Vec3& x, int samples) {
 }
 
 TEST(TrajectorySpec, KindNamesRoundTrip) {
-  for (CurveKind k : {CurveKind::kLine, CurveKind::kCircle, CurveKind::kHelix,
-                      CurveKind::kPolyline, CurveKind::kRecording}) {
+  for (CurveKind k : {CurveKind::kLine, CurveKind::kCircle, CurveKind::kHelix, CurveKind::kPolyline,
+                      CurveKind::kRecording}) {
     CurveKind back = CurveKind::kLine;
     ASSERT_TRUE(ParseCurveKind(ToString(k), back)) << ToString(k);
     EXPECT_EQ(back, k);
@@ -170,8 +170,8 @@ TEST(TrajectorySpec, FieldEqualsTheOldPathForEveryCurveAndSpeedKind) {
       ASSERT_TRUE(spec.Validate().empty()) << Joined(spec.Validate());
       const GuidanceField built = BuildGuidanceField(spec);
       const GuidanceField old(OldCurve(curve), OldSpeed(speed), guidance);
-      const std::string what = std::string(ToString(curve.kind)) + " + " +
-                               std::string(ToString(speed.kind));
+      const std::string what =
+          std::string(ToString(curve.kind)) + " + " + std::string(ToString(speed.kind));
       EXPECT_EQ(built.curve().variant().index(), old.curve().variant().index()) << what;
       EXPECT_EQ(built.speed().variant().index(), old.speed().variant().index()) << what;
       for (int i = 0; i < 200; ++i) {
@@ -229,8 +229,9 @@ TEST(TrajectorySpec, ValidateNamesTheKeyTheExpectedAndTheFoundValue) {
                        "eq. 1), found [0, 0, 0]"))
       << Joined(spec.Validate());
   spec.curve.points = {Vec3::Zero(), Vec3(NAN, 0, 0)};
-  EXPECT_TRUE(Contains(spec.Validate(), "curve.points[1]: expected finite coordinates, found "
-                                        "[nan, 0, 0]"));
+  EXPECT_TRUE(Contains(spec.Validate(),
+                       "curve.points[1]: expected finite coordinates, found "
+                       "[nan, 0, 0]"));
 
   spec = TrajectorySpec{};
   spec.speed.kind = SpeedKind::kSampled;
@@ -239,8 +240,9 @@ TEST(TrajectorySpec, ValidateNamesTheKeyTheExpectedAndTheFoundValue) {
   EXPECT_TRUE(Contains(spec.Validate(), "speed.values: expected 2 values (one per s), found 1"))
       << Joined(spec.Validate());
   spec.speed.values = {0.1, -0.2};
-  EXPECT_TRUE(Contains(spec.Validate(), "speed.values[1]: expected a finite speed >= 0 m/s, "
-                                        "found -0.2"));
+  EXPECT_TRUE(Contains(spec.Validate(),
+                       "speed.values[1]: expected a finite speed >= 0 m/s, "
+                       "found -0.2"));
 
   spec = TrajectorySpec{};
   spec.speed.mean = 0.1;
@@ -259,27 +261,31 @@ TEST(TrajectorySpec, ARecordingIsAPathWithItsOwnSpeedsAndIsNotBuiltByTheCore) {
   TrajectorySpec spec;
   spec.curve.kind = CurveKind::kRecording;
   spec.speed.kind = SpeedKind::kRecording;
-  EXPECT_TRUE(Contains(spec.Validate(), "curve.file: expected the path of a recording (curve "
-                                        "type 'recording'), found none"));
+  EXPECT_TRUE(Contains(spec.Validate(),
+                       "curve.file: expected the path of a recording (curve "
+                       "type 'recording'), found none"));
   spec.curve.file = "demo.rec";
   EXPECT_TRUE(spec.Validate().empty()) << Joined(spec.Validate());
   try {
     BuildGuidanceField(spec);
     FAIL() << "the core built a recording";
   } catch (const ParameterError& error) {
-    EXPECT_NE(std::string(error.what()).find("trajectory.curve.type: expected one of line, "
-                                             "circle, helix, polyline"),
+    EXPECT_NE(std::string(error.what())
+                  .find("trajectory.curve.type: expected one of line, "
+                        "circle, helix, polyline"),
               std::string::npos)
         << error.what();
   }
   spec.speed.kind = SpeedKind::kConstant;
-  EXPECT_TRUE(Contains(spec.Validate(), "speed.type: expected 'recording' (the curve is a "
-                                        "recording, its speeds guide), found 'constant'"));
+  EXPECT_TRUE(Contains(spec.Validate(),
+                       "speed.type: expected 'recording' (the curve is a "
+                       "recording, its speeds guide), found 'constant'"));
   spec = TrajectorySpec{};
   spec.speed.kind = SpeedKind::kRecording;
-  EXPECT_TRUE(Contains(spec.Validate(), "speed.type: expected one of constant, cosine, sampled, "
-                                        "axis_cosine (the curve is 'circle', not a recording), "
-                                        "found 'recording'"));
+  EXPECT_TRUE(Contains(spec.Validate(),
+                       "speed.type: expected one of constant, cosine, sampled, "
+                       "axis_cosine (the curve is 'circle', not a recording), "
+                       "found 'recording'"));
 }
 
 TEST(TrajectorySpec, TheBuilderRefusesWhatValidateRefusesWithTheSameMessages) {

@@ -167,7 +167,7 @@ TEST(ReplayDevice, PlaysACsvBackInterpolatedAndHoldsTheEnd) {
   device.Read(5 * kMs, s);  // Not engaged: the first sample, at rest.
   EXPECT_EQ(s.position, core::Vec3::Zero());
   device.WriteForce(core::Vec3(1, 2, 3), kEngaged);  // Time starts at the last read (5 ms).
-  device.Read(55 * kMs, s);  // 50 ms in: half the first segment.
+  device.Read(55 * kMs, s);                          // 50 ms in: half the first segment.
   EXPECT_NEAR(s.position.x(), 0.005, 1e-12);
   EXPECT_NEAR(s.velocity.x(), 0.1, 1e-12);
   device.Read(205 * kMs, s);  // 200 ms: half the second segment.

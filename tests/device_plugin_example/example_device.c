@@ -16,9 +16,9 @@ struct teleop_device {
   char error[128];
 };
 
-static const double kMass = 0.1;      /* kg */
-static const double kSpring = 20.0;   /* N/m */
-static const double kMaxForce = 2.0;  /* N */
+static const double kMass = 0.1;     /* kg */
+static const double kSpring = 20.0;  /* N/m */
+static const double kMaxForce = 2.0; /* N */
 
 static teleop_device* Create(const char* config_path, char* error, size_t error_size) {
   teleop_device* d = (teleop_device*)calloc(1, sizeof(teleop_device));

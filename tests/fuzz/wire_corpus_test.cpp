@@ -34,7 +34,8 @@ TEST(WireCorpus, SeedsAreAcceptedAndKnownBadPayloadsAreRefusedAndCounted) {
                                                   << Hex(b);
       } else {
         EXPECT_TRUE(r.outcome == Outcome::kMalformed || r.outcome == Outcome::kRejected)
-            << target->name() << ": " << r.problem << "\n" << Hex(b);
+            << target->name() << ": " << r.problem << "\n"
+            << Hex(b);
       }
     }
   }
@@ -44,8 +45,10 @@ TEST(WireCorpus, EveryBooleanOfTheWireTypesIsFound) {
   // The boolean corpus is only as good as the offsets: one per boolean field of the IDL.
   for (const auto& target : MakeTargets()) {
     const std::string name = target->name();
-    const std::size_t expected = name == "MasterState" ? 3 : name == "ProxyState" ? 2
-                                 : name == "FixtureCommand" || name == "Trajectory" ? 1 : 0;
+    const std::size_t expected = name == "MasterState"                              ? 3
+                                 : name == "ProxyState"                             ? 2
+                                 : name == "FixtureCommand" || name == "Trajectory" ? 1
+                                                                                    : 0;
     EXPECT_EQ(target->BoolOffsets().size(), expected) << name;
   }
 }
@@ -67,8 +70,9 @@ TEST(WireCorpus, ATrajectoryWithANumberBeyondTheBoundIsRejectedNamingTheField) {
   config::TrajectoryConfig t;
   teleop_msgs::msg::Trajectory m = dds::ToMessage(t, 1);
   m.centre()[1] = 1e236;
-  EXPECT_EQ(dds::FromMessage(m, t), "trajectory.centre: expected finite numbers within +-1e+06, "
-                                    "found 1e+236");
+  EXPECT_EQ(dds::FromMessage(m, t),
+            "trajectory.centre: expected finite numbers within +-1e+06, "
+            "found 1e+236");
   m = dds::ToMessage(t, 1);
   m.points() = {0.0, 0.0, 0.0, 1.0, std::numeric_limits<double>::infinity(), 0.0};
   EXPECT_NE(dds::FromMessage(m, t).find("trajectory.points: expected finite"), std::string::npos);

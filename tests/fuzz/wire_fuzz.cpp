@@ -84,7 +84,8 @@ int main(int argc, char** argv) {
       if ((n & 63) == 0 && std::chrono::steady_clock::now() >= until) break;
       // Mostly from the seeds, sometimes from an accepted mutant (stacked mutations).
       pick = pick * 6364136223846793005ull + 1442695040888963407ull;
-      const std::size_t from = (pick >> 33) % 4 == 0 ? (pick >> 40) % pool.size() : (pick >> 40) % seeds;
+      const std::size_t from =
+          (pick >> 33) % 4 == 0 ? (pick >> 40) % pool.size() : (pick >> 40) % seeds;
       const Bytes payload = mutator.Mutate(pool[from]);
       const auto t0 = std::chrono::steady_clock::now();
       const Result r = target->Feed(payload);
@@ -98,12 +99,13 @@ int main(int argc, char** argv) {
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("%-15s %9llu payloads in %.1f s: %9llu malformed (counted), %8llu rejected by the "
-                "node, %8llu accepted and valid, %llu violations; slowest %.2f ms\n",
-                target->name(), static_cast<unsigned long long>(n), elapsed,
-                static_cast<unsigned long long>(counts[0]), static_cast<unsigned long long>(counts[1]),
-                static_cast<unsigned long long>(counts[2]), static_cast<unsigned long long>(counts[3]),
-                slowest_ms);
+    std::printf(
+        "%-15s %9llu payloads in %.1f s: %9llu malformed (counted), %8llu rejected by the "
+        "node, %8llu accepted and valid, %llu violations; slowest %.2f ms\n",
+        target->name(), static_cast<unsigned long long>(n), elapsed,
+        static_cast<unsigned long long>(counts[0]), static_cast<unsigned long long>(counts[1]),
+        static_cast<unsigned long long>(counts[2]), static_cast<unsigned long long>(counts[3]),
+        slowest_ms);
     std::fflush(stdout);
     if (failures != failures_before) ++failed_types;
   }

@@ -1,13 +1,13 @@
 #include "wire_harness.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/recording/trajectory.hpp>
 #include <teleop/core/master_safety.hpp>
 #include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/core/slave_supervisor.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/topics.hpp>
+#include <teleop/recording/trajectory.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -141,8 +141,8 @@ class ForceCommandTarget final : public TypedTarget<ForceCommand> {
     if (!Finite(out.force) || out.force.norm() > params_.force_limit * (1 + 1e-12)) {
       return Violation("force to the device " + Vec(out.force));
     }
-    const std::uint64_t verdicts = k.accepted + k.non_finite + k.stale + k.out_of_order +
-                                   k.seq_jumps + k.foreign;
+    const std::uint64_t verdicts =
+        k.accepted + k.non_finite + k.stale + k.out_of_order + k.seq_jumps + k.foreign;
     if (verdicts != 1) return Violation("counted " + std::to_string(verdicts) + " verdicts");
     if (pre != core::MasterCommandVerdict::kAccepted && k.accepted != 0) {
       return Violation("the pre-filter drops what the step accepts");
@@ -352,8 +352,8 @@ struct SlaveRig {
     p.arrival_ns = t;
     return p;
   }
-  core::SlaveSupervisorOutput Step(core::SlaveSupervisorState& s, const core::ProxySample* p,
-                                   int n, std::int64_t t) const {
+  core::SlaveSupervisorOutput Step(core::SlaveSupervisorState& s, const core::ProxySample* p, int n,
+                                   std::int64_t t) const {
     core::SlaveSupervisorInput in;
     in.samples = p;
     in.sample_count = n;
@@ -424,7 +424,8 @@ class ProxyStateTarget final : public TypedTarget<ProxyState> {
     p.arrival_ns = kNow;
     core::SlaveSupervisorState st = rig_.warm;
     const core::SlaveSupervisorOutput out = rig_.Step(st, &p, 1, kNow);
-    if (const std::string problem = rig_.CheckStep(out); !problem.empty()) return Violation(problem);
+    if (const std::string problem = rig_.CheckStep(out); !problem.empty())
+      return Violation(problem);
     const core::SlaveSupervisorCounters& k = st.counters;
     const core::SlaveSupervisorCounters& w = rig_.warm.counters;
     const std::uint64_t ignored = (k.non_finite - w.non_finite) + (k.foreign - w.foreign) +
@@ -466,7 +467,8 @@ class SlaveCommandTarget final : public TypedTarget<SlaveCommand> {
     const core::ScaleCommandVerdict v = core::TakeScaleCommand(rig_.params, st, c);
     core::ProxySample p = SlaveRig::Proxy(11, kNow);
     const core::SlaveSupervisorOutput out = rig_.Step(st, &p, 1, kNow);
-    if (const std::string problem = rig_.CheckStep(out); !problem.empty()) return Violation(problem);
+    if (const std::string problem = rig_.CheckStep(out); !problem.empty())
+      return Violation(problem);
     switch (v) {
       case core::ScaleCommandVerdict::kAccepted:
         if (!core::IsValidMotionScale(c.scale) || !(st.scale == c.scale)) {
@@ -518,8 +520,7 @@ class FixtureCommandTarget final : public TypedTarget<FixtureCommand> {
     std::memcpy(&raw_bool, &const_cast<FixtureCommand&>(m).speed_guidance(), 1);
     if (raw_bool > 1) return Violation("decoded a boolean byte " + std::to_string(raw_bool));
     if (!problem.empty()) {
-      return s.kind == core::FixtureKind::kActive ? Rejected()
-                                                  : Violation("rejected, yet changed");
+      return s.kind == core::FixtureKind::kActive ? Rejected() : Violation("rejected, yet changed");
     }
     if (m.fixture() > 3) return Violation("accepted fixture code " + std::to_string(m.fixture()));
     return Accepted();
@@ -571,8 +572,8 @@ class TrajectoryTarget final : public TypedTarget<Trajectory> {
       return Rejected();
     }
     if (!field) return Violation("no field and no error");
-    for (const core::Vec3& x : {core::Vec3(0.1, 0.0, 0.0), core::Vec3(0.0, 0.0, 0.0),
-                                core::Vec3(-0.3, 0.2, 0.1)}) {
+    for (const core::Vec3& x :
+         {core::Vec3(0.1, 0.0, 0.0), core::Vec3(0.0, 0.0, 0.0), core::Vec3(-0.3, 0.2, 0.1)}) {
       const core::GuidanceSample g = field->Evaluate(x);
       if (!std::isfinite(g.s) || g.s < 0.0 || g.s > 1.0 || !Finite(g.closest) ||
           !Finite(g.direction) || !std::isfinite(g.speed) || !std::isfinite(g.distance)) {
@@ -660,9 +661,9 @@ void Mutator::MutateOnce(Bytes& b) {
       break;
     }
     case 4: {  // Encapsulation header variants (CDR, PL_CDR, CDR2, D_CDR, XML, garbage; options).
-      static const unsigned char kIds[][2] = {{0, 0}, {0, 1}, {0, 2}, {0, 3}, {0, 6}, {0, 7},
-                                              {0, 8}, {0, 9}, {0, 10}, {0, 11}, {0, 4}, {1, 0},
-                                              {0xFF, 0xFF}, {0x80, 0x01}};
+      static const unsigned char kIds[][2] = {{0, 0}, {0, 1}, {0, 2},       {0, 3},      {0, 6},
+                                              {0, 7}, {0, 8}, {0, 9},       {0, 10},     {0, 11},
+                                              {0, 4}, {1, 0}, {0xFF, 0xFF}, {0x80, 0x01}};
       if (b.size() < 4) b.resize(4, 0);
       const auto& id = kIds[Below(sizeof(kIds) / sizeof(kIds[0]))];
       b[0] = id[0];
@@ -690,7 +691,11 @@ void Mutator::MutateOnce(Bytes& b) {
       static const double kValues[] = {std::numeric_limits<double>::quiet_NaN(),
                                        std::numeric_limits<double>::infinity(),
                                        -std::numeric_limits<double>::infinity(),
-                                       1e300, -1e300, 1e-310, -0.0, 1e18,
+                                       1e300,
+                                       -1e300,
+                                       1e-310,
+                                       -0.0,
+                                       1e18,
                                        std::numeric_limits<double>::max()};
       if (b.size() < 12) break;
       const std::size_t at = 4 + 8 * Below((b.size() - 4) / 8);
@@ -699,9 +704,9 @@ void Mutator::MutateOnce(Bytes& b) {
       break;
     }
     case 9: {  // A special 32-bit integer at a 4-aligned body offset (lengths, counts, ids, codes).
-      static const std::uint32_t kValues[] = {0u, 1u, 2u, 3u, 4u, 255u, 0x7FFFFFFFu,
-                                              0x80000000u, 0xFFFFFFFFu, 0xFFFFFFF0u, 1000001u,
-                                              3000000u};
+      static const std::uint32_t kValues[] = {0u,          1u,          2u,          3u,
+                                              4u,          255u,        0x7FFFFFFFu, 0x80000000u,
+                                              0xFFFFFFFFu, 0xFFFFFFF0u, 1000001u,    3000000u};
       if (b.size() < 8) break;
       const std::size_t at = 4 + 4 * Below((b.size() - 4) / 4);
       const std::uint32_t v = kValues[Below(sizeof(kValues) / sizeof(kValues[0]))];
@@ -709,8 +714,8 @@ void Mutator::MutateOnce(Bytes& b) {
       break;
     }
     default: {  // A special 64-bit integer (seq, stamps, revisions) at an 8-aligned body offset.
-      static const std::uint64_t kValues[] = {0ull, 1ull, ~0ull, ~0ull - 1, 1ull << 63,
-                                              (1ull << 63) - 1, 1001ull};
+      static const std::uint64_t kValues[] = {
+          0ull, 1ull, ~0ull, ~0ull - 1, 1ull << 63, (1ull << 63) - 1, 1001ull};
       if (b.size() < 12) break;
       const std::size_t at = 4 + 8 * Below((b.size() - 4) / 8);
       const std::uint64_t v = kValues[Below(sizeof(kValues) / sizeof(kValues[0]))];

@@ -1,5 +1,6 @@
-// The measuring instruments of `teleop bench`: the loop statistics (rt/include/teleop/rt/loop_stats.hpp),
-// the heap-allocation counter (bench/alloc_counter/alloc_counter.cpp, LD_PRELOAD), master_node
+// The measuring instruments of `teleop bench`: the loop statistics
+// (rt/include/teleop/rt/loop_stats.hpp), the heap-allocation counter
+// (bench/alloc_counter/alloc_counter.cpp, LD_PRELOAD), master_node
 // --stats-json and raw_pingpong. Checks that they count what they must; no benchmark figure is a
 // pass condition.
 #include "process.hpp"
@@ -7,8 +8,8 @@
 #include <teleop/rt/loop_stats.hpp>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <csignal>
 #include <cstdio>
@@ -55,7 +56,7 @@ TEST(LatencyRecorder, BeyondCapacityCountsAndKeepsTheMax) {
   const bench::LatencySummary s = r.Summarise();
   EXPECT_EQ(s.count, 6u);
   EXPECT_EQ(s.kept, 4u);
-  EXPECT_EQ(s.p50, 2);   // Of the kept {5, 1, 3, 2}.
+  EXPECT_EQ(s.p50, 2);    // Of the kept {5, 1, 3, 2}.
   EXPECT_EQ(s.max, 100);  // Over all.
   bench::LatencyRecorder empty;
   EXPECT_EQ(empty.Summarise().count, 0u);
@@ -66,12 +67,14 @@ TEST(RoundTripTracker, MatchesBySequenceAndCountsLosses) {
   t.Reserve(100);
   t.OnPublish(1, 1000, false);  // Warm-up: answered but not measured.
   EXPECT_FALSE(t.OnAnswer(1, 1500));
-  for (std::uint64_t seq = 2; seq <= 11; ++seq) t.OnPublish(seq, static_cast<std::int64_t>(seq) * 1000, true);
+  for (std::uint64_t seq = 2; seq <= 11; ++seq)
+    t.OnPublish(seq, static_cast<std::int64_t>(seq) * 1000, true);
   // Answers out of order, one twice, two never.
   EXPECT_TRUE(t.OnAnswer(5, 5000 + 300));
   EXPECT_TRUE(t.OnAnswer(2, 2000 + 100));
   EXPECT_FALSE(t.OnAnswer(2, 2000 + 900));  // Duplicate.
-  for (std::uint64_t seq : {3, 4, 6, 7, 8, 9}) EXPECT_TRUE(t.OnAnswer(seq, static_cast<std::int64_t>(seq) * 1000 + 200));
+  for (std::uint64_t seq : {3, 4, 6, 7, 8, 9})
+    EXPECT_TRUE(t.OnAnswer(seq, static_cast<std::int64_t>(seq) * 1000 + 200));
   EXPECT_FALSE(t.OnAnswer(42, 0));  // Never published.
   t.Finish();
   EXPECT_EQ(t.measured(), 10u);
@@ -99,7 +102,8 @@ TEST(WakeupTracker, CountsCyclesThatMissedTheirPeriod) {
   bench::WakeupTracker w;
   w.Reserve(8);
   const std::int64_t period = 1'000'000;
-  for (std::int64_t lateness : {0LL, 50'000LL, 999'999LL, 1'000'000LL, 2'500'000LL}) w.Add(lateness, period);
+  for (std::int64_t lateness : {0LL, 50'000LL, 999'999LL, 1'000'000LL, 2'500'000LL})
+    w.Add(lateness, period);
   EXPECT_EQ(w.late_cycles(), 2u);
   EXPECT_EQ(w.missed_periods(), 3u);  // 1 + 2.
   EXPECT_EQ(w.lateness().Summarise().max, 2'500'000);
@@ -137,7 +141,8 @@ TEST(MasterStats, WritesTheMeasuredCyclesAndConsistentCounts) {
   const std::string stats = "/tmp/teleop_it_" + std::to_string(getpid()) + "_stats.json";
   std::remove(stats.c_str());
   const std::string prefix = "/tmp/teleop_it_" + std::to_string(getpid());
-  Process proxy(BinDir() + "/proxy_node", {"--config", config, "--duration", "30"}, prefix + "_bst_proxy.log");
+  Process proxy(BinDir() + "/proxy_node", {"--config", config, "--duration", "30"},
+                prefix + "_bst_proxy.log");
   setenv("LD_PRELOAD", (BenchDir() + "/libteleop_alloc_counter.so").c_str(), 1);
   Process master(BinDir() + "/master_node",
                  {"--config", config, "--stats-json", stats, "--stats-cycles", "1500",
@@ -169,10 +174,12 @@ TEST(MasterStats, WritesTheMeasuredCyclesAndConsistentCounts) {
 }
 
 TEST(MasterStats, RejectsBadStatsOptions) {
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"--stats-cycles", "0"}, {"--stats-cycles", "x"}, {"--stats-json"},
-        {"--stats-warmup", "-1"}}) {
-    Process master(BinDir() + "/master_node", args, "/tmp/teleop_it_" + std::to_string(getpid()) + "_bad.log");
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"--stats-cycles", "0"},
+                                               {"--stats-cycles", "x"},
+                                               {"--stats-json"},
+                                               {"--stats-warmup", "-1"}}) {
+    Process master(BinDir() + "/master_node", args,
+                   "/tmp/teleop_it_" + std::to_string(getpid()) + "_bad.log");
     ASSERT_TRUE(master.Wait(10.0));
     EXPECT_EQ(master.ExitCode(), 2) << args[0] << ": " << master.Log();
   }

@@ -18,8 +18,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -50,11 +50,13 @@ std::string Yaml(const config::DdsConfig& d, const std::string& operator_yaml,
          "  max_step: 0.01\n"
          "master_plant: {mass: 0.06, damping: 0.5}\n"
          "fixture: {kind: passive, speed_guidance: true}\n" +
-         trajectory_yaml + operator_yaml +
-         "dds: {domain: " + std::to_string(d.domain) + ", namespace: " + d.name_space +
-         ", udp_only: " + (d.udp_only ? "true" : "false") + "}\n"
-         "master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, stale_ms: 50.0}\n"
-         "proxy: {master_timeout_ms: 50.0}\n" + extra;
+         trajectory_yaml + operator_yaml + "dds: {domain: " + std::to_string(d.domain) +
+         ", namespace: " + d.name_space + ", udp_only: " + (d.udp_only ? "true" : "false") +
+         "}\n"
+         "master: {rate_hz: 1000.0, watchdog_ms: 20.0, fade_ms: 10.0, force_limit: 3.3, stale_ms: "
+         "50.0}\n"
+         "proxy: {master_timeout_ms: 50.0}\n" +
+         extra;
 }
 const char* kLine =
     "trajectory:\n"
@@ -63,19 +65,22 @@ const char* kLine =
     "  guidance: {correction_gain: 200.0, window_length: 0.0}\n";
 const char* kCircle =
     "trajectory:\n"
-    "  curve: {type: circle, centre: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], radius: 0.1, reference: [1.0, 0.0, 0.0]}\n"
+    "  curve: {type: circle, centre: [0.0, 0.0, 0.0], normal: [0.0, 0.0, 1.0], radius: 0.1, "
+    "reference: [1.0, 0.0, 0.0]}\n"
     "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
     "  guidance: {correction_gain: 200.0, window_length: 0.05}\n"
     "initial_position: [0.1, 0.0, 0.0]\n";
 const char* kStepOperator = "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n";
-const char* kTrackingOperator = "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n";
+const char* kTrackingOperator =
+    "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n";
 
 std::vector<std::string> NodeArgs(const std::string& config) { return {"--config", config}; }
 
 std::unique_ptr<Process> StartNode(const std::string& name, const std::string& config,
                                    const std::string& tag) {
-  return std::make_unique<Process>(BinDir() + "/" + name, NodeArgs(config),
-                                   "/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + ".log");
+  return std::make_unique<Process>(
+      BinDir() + "/" + name, NodeArgs(config),
+      "/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + ".log");
 }
 
 /// Records what the test participant receives.
@@ -187,9 +192,8 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   // Parts 1 and 2 replay the plant and the engine alone, exactly: the passivity layer between
   // them (docs/passivity.md) is left out here and tested over a delayed network in delay_test.
   const std::string path = WriteTempFile(
-      "step.yaml",
-      Yaml(d, "operator: {type: step, step_force: [0.4, 0.0, 0.0], step_at: 0.5}\n", kLine,
-           "passivity: {enabled: false}\n"));
+      "step.yaml", Yaml(d, "operator: {type: step, step_force: [0.4, 0.0, 0.0], step_at: 0.5}\n",
+                        kLine, "passivity: {enabled: false}\n"));
   const config::TeleopConfig cfg = config::LoadConfigFile(path);
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "step_proxy");
@@ -335,8 +339,10 @@ TEST_P(Loopback, StepResponseMatchesInProcessSimulation) {
   RecordProperty("max_error_m", std::to_string(max_error));
   EXPECT_GT(max_travel, 0.05);
   EXPECT_LT(max_error, 0.5 * max_travel) << late << " late cycles; max error " << max_error;
-  std::printf("step response: %d of %d cycles rendered a late command; max error %.3g m over "
-              "travel %.3g m\n", late, compared, max_error, max_travel);
+  std::printf(
+      "step response: %d of %d cycles rendered a late command; max error %.3g m over "
+      "travel %.3g m\n",
+      late, compared, max_error, max_travel);
 }
 
 TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {
@@ -384,10 +390,12 @@ TEST(LoopbackUdp, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
   // watchdog 20 ms + fade 10 ms; 150 ms slack for signal delivery and wake-ups (this 2-core VM
   // stalls processes by tens of ms under load).
   const double bound_s = 0.020 + 0.010 + 0.150;
-  ASSERT_TRUE(rec.WaitMaster([](const MasterState& m) {
-    return m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kWatchdogZero) &&
-           dds::ToVec3(m.applied_force()).norm() == 0.0;
-  }, 2.0));
+  ASSERT_TRUE(rec.WaitMaster(
+      [](const MasterState& m) {
+        return m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kWatchdogZero) &&
+               dds::ToVec3(m.applied_force()).norm() == 0.0;
+      },
+      2.0));
   std::int64_t zero_at = 0;
   for (const auto& s : rec.Masters()) {
     if (s.rx_ns > killed && dds::ToVec3(s.msg.applied_force()).norm() == 0.0) {
@@ -491,14 +499,14 @@ TEST_P(Loopback, XmlProfileOverridesTheQosOfTheCode) {
   // without it the loop closes. This shows the FASTRTPS_DEFAULT_PROFILES_FILE override is read.
   const config::DdsConfig d = UniqueDds(udp_only());
   const std::string path = WriteTempFile("xml.yaml", Yaml(d, kStepOperator, kLine));
-  const std::string profile = WriteTempFile(
-      "profiles.xml",
-      "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
-      "<profiles xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">\n"
-      "  <data_reader profile_name=\"force_command_reader\">\n"
-      "    <qos><reliability><kind>RELIABLE</kind></reliability></qos>\n"
-      "  </data_reader>\n"
-      "</profiles>\n");
+  const std::string profile =
+      WriteTempFile("profiles.xml",
+                    "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n"
+                    "<profiles xmlns=\"http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles\">\n"
+                    "  <data_reader profile_name=\"force_command_reader\">\n"
+                    "    <qos><reliability><kind>RELIABLE</kind></reliability></qos>\n"
+                    "  </data_reader>\n"
+                    "</profiles>\n");
   Recorder rec(d);
   auto proxy = StartNode("proxy_node", path, "xml_proxy");
   setenv("FASTRTPS_DEFAULT_PROFILES_FILE", profile.c_str(), 1);
@@ -527,7 +535,8 @@ struct RunResult {
   std::string log;
 };
 RunResult RunTool(const std::string& program, const std::vector<std::string>& args) {
-  Process p(BinDir() + "/" + program, args, "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli.log");
+  Process p(BinDir() + "/" + program, args,
+            "/tmp/teleop_it_" + std::to_string(getpid()) + "_cli.log");
   EXPECT_TRUE(p.Wait(15.0));
   return {p.ExitCode(), p.Log()};
 }
@@ -564,7 +573,7 @@ TEST(BadConfiguration, TeleopCommandsRejectBadInput) {
   EXPECT_NE(RunTool("teleop", {"echo", "no_such_topic", "--count", "1"}).code, 0);
   // Nobody listening: a clear failure, not a silent success.
   const RunResult lonely = RunTool("teleop", {"fixture", "active", "--domain", "231", "--namespace",
-                                          "nobody" + std::to_string(getpid())});
+                                              "nobody" + std::to_string(getpid())});
   EXPECT_EQ(lonely.code, 1) << lonely.log;
 }
 

@@ -108,8 +108,8 @@ std::string SceneYaml(int domain, const std::string& name_space, bool tdpa, doub
   ss << in.rdbuf();
   std::string text = ss.str();
   text = std::regex_replace(text, std::regex(R"(dds: \{[^}]*\})"),
-                            "dds: {domain: " + std::to_string(domain) + ", namespace: " +
-                                name_space + ", udp_only: true}");
+                            "dds: {domain: " + std::to_string(domain) +
+                                ", namespace: " + name_space + ", udp_only: true}");
   text = std::regex_replace(text, std::regex(R"(release_at: [0-9.]+)"),
                             "release_at: " + std::to_string(release_s));
   text += std::string("passivity: {enabled: ") + (tdpa ? "true" : "false") + "}\n";
@@ -134,15 +134,15 @@ struct ProxyRow {
 struct RunResult {
   bool ok = false;
   std::string logs;
-  double device_work = 0.0;       ///< J, integral of F.v at the device while commanded.
-  double min_channel = 1e300;     ///< J, smallest observed channel energy (same epoch).
+  double device_work = 0.0;    ///< J, integral of F.v at the device while commanded.
+  double min_channel = 1e300;  ///< J, smallest observed channel energy (same epoch).
   int channel_samples = 0;
-  double late_force_p2p = 0.0;    ///< N, force x peak-to-peak in the last second after release.
-  double contact_force_p2p = 0.0; ///< N, in [2, release) s.
-  double active_share = 0.0;      ///< Share of commanded samples with the master's PC active.
-  double max_damping = 0.0;       ///< N s/m.
-  std::uint32_t alarms = 0;       ///< MasterState.passivity_alarms at the end.
-  double late_speed = 0.0;        ///< Largest |v| in the last 0.5 s, m/s.
+  double late_force_p2p = 0.0;     ///< N, force x peak-to-peak in the last second after release.
+  double contact_force_p2p = 0.0;  ///< N, in [2, release) s.
+  double active_share = 0.0;       ///< Share of commanded samples with the master's PC active.
+  double max_damping = 0.0;        ///< N s/m.
+  std::uint32_t alarms = 0;        ///< MasterState.passivity_alarms at the end.
+  double late_speed = 0.0;         ///< Largest |v| in the last 0.5 s, m/s.
 };
 
 RunResult RunScene(bool tdpa, double delay_ms, int offset) {
@@ -289,11 +289,12 @@ RunResult RunScene(bool tdpa, double delay_ms, int offset) {
 }
 
 void Print(const char* name, double delay_ms, const RunResult& r) {
-  std::printf("%s at %.0f ms one-way: device work %+.4f J, min channel energy %.3g J (%d "
-              "samples), contact force p-p %.3f N, late force p-p %.3f N, late |v| %.4f m/s, PC "
-              "active %.1f %%, max damping %.2f N s/m, alarms %u\n",
-              name, delay_ms, r.device_work, r.min_channel, r.channel_samples, r.contact_force_p2p,
-              r.late_force_p2p, r.late_speed, 100.0 * r.active_share, r.max_damping, r.alarms);
+  std::printf(
+      "%s at %.0f ms one-way: device work %+.4f J, min channel energy %.3g J (%d "
+      "samples), contact force p-p %.3f N, late force p-p %.3f N, late |v| %.4f m/s, PC "
+      "active %.1f %%, max damping %.2f N s/m, alarms %u\n",
+      name, delay_ms, r.device_work, r.min_channel, r.channel_samples, r.contact_force_p2p,
+      r.late_force_p2p, r.late_speed, 100.0 * r.active_share, r.max_damping, r.alarms);
 }
 
 TEST(DelayedTdpa, StiffContactPumpsEnergyWithoutTdpaAndStaysPassiveWithIt) {

@@ -41,7 +41,9 @@ constexpr std::int64_t kMs = 1'000'000;
 
 void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
-double Norm(const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+double Norm(const std::array<double, 3>& a) {
+  return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+}
 double Distance(const std::array<double, 3>& a, const std::array<double, 3>& b) {
   return Norm({a[0] - b[0], a[1] - b[1], a[2] - b[2]});
 }
@@ -272,17 +274,19 @@ TEST(Faults, AFloodOfForeignCommandsIsNeverAdopted) {
     for (std::uint32_t id : flooder_ids) flooder_on_trial += m.candidate_source_id() == id;
     not_commanded += !Commanded(m);
   }
-  const double rate_khz = static_cast<double>(sent) / (static_cast<double>(flood_end - flood_from) * 1e-6);
-  std::printf("[fault] flood: %llu commands sent at %.1f kHz; master accepted %u of the proxy's, "
-              "rejected %u as foreign; max |f| %.3f N (before %.3f N), largest step %.4f N "
-              "(before %.4f N), %d of %d samples missed by the test; watchdog trips +%u, %d "
-              "cycles not commanded, %d cycles with a flooder on trial, adoption aborts +%u\n",
-              static_cast<unsigned long long>(sent.load()), rate_khz,
-              after.commands_accepted() - before.commands_accepted(),
-              after.rejected_foreign() - before.rejected_foreign(), during.largest_force,
-              baseline.largest_force, during.largest, baseline.largest, during.missing,
-              during.samples, after.watchdog_trips() - before.watchdog_trips(), not_commanded,
-              flooder_on_trial, after.adoption_aborts() - before.adoption_aborts());
+  const double rate_khz =
+      static_cast<double>(sent) / (static_cast<double>(flood_end - flood_from) * 1e-6);
+  std::printf(
+      "[fault] flood: %llu commands sent at %.1f kHz; master accepted %u of the proxy's, "
+      "rejected %u as foreign; max |f| %.3f N (before %.3f N), largest step %.4f N "
+      "(before %.4f N), %d of %d samples missed by the test; watchdog trips +%u, %d "
+      "cycles not commanded, %d cycles with a flooder on trial, adoption aborts +%u\n",
+      static_cast<unsigned long long>(sent.load()), rate_khz,
+      after.commands_accepted() - before.commands_accepted(),
+      after.rejected_foreign() - before.rejected_foreign(), during.largest_force,
+      baseline.largest_force, during.largest, baseline.largest, during.missing, during.samples,
+      after.watchdog_trips() - before.watchdog_trips(), not_commanded, flooder_on_trial,
+      after.adoption_aborts() - before.adoption_aborts());
   EXPECT_GT(rate_khz, 10.0) << "the flood did not reach its rate: the test proves nothing";
   // The flood reached the master and was refused there.
   EXPECT_GT(after.rejected_foreign() - before.rejected_foreign(), sent / 4);
@@ -351,11 +355,12 @@ TEST(Faults, ASpoofedSeqFarAheadDoesNotLockTheProxyOut) {
   }
   ASSERT_NE(next_accepted_ns, 0) << "no command accepted after the spoof\n" << rig.Logs();
   const double lockout_ms = static_cast<double>(next_accepted_ns - seen_at) * 1e-6;
-  std::printf("[fault] spoof: seq 2^64-1 with the proxy's id rejected as a sequence jump; next "
-              "command of the proxy accepted %.1f ms later; %u out-of-order rejections and %u "
-              "watchdog trips in the second after\n",
-              lockout_ms, last.rejected_out_of_order() - before.rejected_out_of_order(),
-              last.watchdog_trips() - before.watchdog_trips());
+  std::printf(
+      "[fault] spoof: seq 2^64-1 with the proxy's id rejected as a sequence jump; next "
+      "command of the proxy accepted %.1f ms later; %u out-of-order rejections and %u "
+      "watchdog trips in the second after\n",
+      lockout_ms, last.rejected_out_of_order() - before.rejected_out_of_order(),
+      last.watchdog_trips() - before.watchdog_trips());
   EXPECT_LT(lockout_ms, 50.0);
   EXPECT_EQ(last.rejected_seq_jump() - before.rejected_seq_jump(), 1u);
   // The issue's lock-out rejected every real command after the spoof as out of order.
@@ -380,13 +385,15 @@ TEST(Faults, AStalledProxyResumesWithoutAForceStep) {
     const Steps stall = rig.StepsBetween(stop_at, resume_at);
     const Steps later = rig.StepsBetween(resume_at + 50 * kMs, resume_at + 1'000 * kMs);
     const MasterState now = rig.LastMaster();
-    std::printf("[fault] stall %.2f s: largest step within 50 ms of the resume %.4f N (at +%.1f "
-                "ms; max |f| %.3f N, %d samples, %d missed); during the stall %.4f N; 50-1000 ms "
-                "after %.4f N; watchdog trips +%u\n",
-                stall_s, after.largest,
-                after.largest_at_ns != 0 ? static_cast<double>(after.largest_at_ns - resume_at) * 1e-6 : 0.0,
-                after.largest_force, after.samples, after.missing, stall.largest, later.largest,
-                now.watchdog_trips() - before.watchdog_trips());
+    std::printf(
+        "[fault] stall %.2f s: largest step within 50 ms of the resume %.4f N (at +%.1f "
+        "ms; max |f| %.3f N, %d samples, %d missed); during the stall %.4f N; 50-1000 ms "
+        "after %.4f N; watchdog trips +%u\n",
+        stall_s, after.largest,
+        after.largest_at_ns != 0 ? static_cast<double>(after.largest_at_ns - resume_at) * 1e-6
+                                 : 0.0,
+        after.largest_force, after.samples, after.missing, stall.largest, later.largest,
+        now.watchdog_trips() - before.watchdog_trips());
     EXPECT_GT(after.samples, 25) << stall_s << " s: too few master samples to judge";
     EXPECT_LE(after.missing, 5) << stall_s << " s: the test lost too many master samples";
     EXPECT_LT(after.largest, 0.3) << stall_s << " s";
@@ -433,10 +440,11 @@ TEST(Faults, AForeignMasterStateStreamDoesNotMoveTheProxy) {
   }
   const Steps steps = rig.StepsBetween(from, to + 500 * kMs);
   const Steps baseline = rig.StepsBetween(from - 1'000 * kMs, from);
-  std::printf("[fault] foreign master state: %u samples ignored by the proxy, %u "
-              "re-initialisations; largest step on the real master %.4f N (before %.4f N)\n",
-              after.master_foreign() - before.master_foreign(),
-              after.master_resets() - before.master_resets(), steps.largest, baseline.largest);
+  std::printf(
+      "[fault] foreign master state: %u samples ignored by the proxy, %u "
+      "re-initialisations; largest step on the real master %.4f N (before %.4f N)\n",
+      after.master_foreign() - before.master_foreign(),
+      after.master_resets() - before.master_resets(), steps.largest, baseline.largest);
   EXPECT_TRUE(reported) << "ProxyState never reported the second master";
   // No reset storm (the issue: 7,723 in 4 s). A re-initialisation at the real master after a gap
   // of its samples longer than the timeout (the loaded machine) is rule 5 working; every state
@@ -481,13 +489,14 @@ TEST(Faults, ASecondMasterNodeDoesNotTakeTheProxy) {
   }
   const Steps steps = rig.StepsBetween(from, to);
   const std::vector<MasterState> second = rig.Masters(second_id);
-  std::printf("[fault] second master_node: %zu of its states seen, %u samples ignored by the "
-              "proxy, %u re-initialisations; largest step on the real master %.4f N; the "
-              "second master rendered the proxy's commands: %s (%u rejected as foreign)\n",
-              second.size(), after.master_foreign() - before.master_foreign(),
-              after.master_resets() - before.master_resets(), steps.largest,
-              !second.empty() && second.back().command_source_id() == rig.proxy_id_ ? "yes" : "no",
-              second.empty() ? 0u : second.back().rejected_foreign());
+  std::printf(
+      "[fault] second master_node: %zu of its states seen, %u samples ignored by the "
+      "proxy, %u re-initialisations; largest step on the real master %.4f N; the "
+      "second master rendered the proxy's commands: %s (%u rejected as foreign)\n",
+      second.size(), after.master_foreign() - before.master_foreign(),
+      after.master_resets() - before.master_resets(), steps.largest,
+      !second.empty() && second.back().command_source_id() == rig.proxy_id_ ? "yes" : "no",
+      second.empty() ? 0u : second.back().rejected_foreign());
   EXPECT_TRUE(reported) << "ProxyState never reported the second master";
   EXPECT_LT(after.master_resets() - before.master_resets(), 20u) << "a reset storm (see case d)";
   EXPECT_GT(after.master_foreign() - before.master_foreign(), 1000u);
@@ -552,13 +561,14 @@ TEST(Faults, ALargeTrajectoryDoesNotStarveTheLoops) {
     }
   }
   const Steps steps = rig.StepsBetween(sent_at, judged_to);
-  std::printf("[fault] trajectory of %d points: adopted %.2f s after it was sent; until 200 ms "
-              "later: watchdog trips +%u, %d master cycles not commanded (first at +%.1f ms), "
-              "largest step %.4f N (%d states missed by the test); in the 2 s before: trips +%u, "
-              "%d cycles not commanded\n",
-              kPoints, static_cast<double>(adopted_at - sent_at) * 1e-9,
-              trips_at_end - trips_at_send, not_commanded, first_gap_ms, steps.largest,
-              steps.missing, trips_at_send - trips_before, not_commanded_before);
+  std::printf(
+      "[fault] trajectory of %d points: adopted %.2f s after it was sent; until 200 ms "
+      "later: watchdog trips +%u, %d master cycles not commanded (first at +%.1f ms), "
+      "largest step %.4f N (%d states missed by the test); in the 2 s before: trips +%u, "
+      "%d cycles not commanded\n",
+      kPoints, static_cast<double>(adopted_at - sent_at) * 1e-9, trips_at_end - trips_at_send,
+      not_commanded, first_gap_ms, steps.largest, steps.missing, trips_at_send - trips_before,
+      not_commanded_before);
   EXPECT_EQ(trips_at_end, trips_at_send) << rig.Logs();
   EXPECT_EQ(not_commanded, 0);
   EXPECT_LT(steps.largest, 0.3);

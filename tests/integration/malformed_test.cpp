@@ -4,8 +4,8 @@
 // made from a valid sample of each type (tests/fuzz: header `00 07 00 00` over a valid body,
 // every boolean 0x02 and 0xFF); master_node, proxy_node and slave_node must go on running, and
 // their streams must go on flowing. The same corpus is checked in process by wire_corpus_test.
-#include "process.hpp"
 #include "../fuzz/wire_harness.hpp"
+#include "process.hpp"
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
@@ -106,8 +106,7 @@ class RawWriter {
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     fdds::DataWriterQos qos = dds::DefaultWriterQos(id);
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-    qos.endpoint().history_memory_policy =
-        eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     writer_ = publisher_->create_datawriter(topic_, qos);
   }
   ~RawWriter() {
@@ -146,16 +145,18 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
       "  curve: {type: line, start: [-10.0, 0.0, 0.0], end: [10.0, 0.0, 0.0]}\n"
       "  speed: {type: constant, speed: 0.05}\n"
       "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-      "dds: {domain: " + std::to_string(d.domain) + ", namespace: " + d.name_space + "}\n"
-      "slaves:\n  - {id: 1}\n");
+      "dds: {domain: " +
+          std::to_string(d.domain) + ", namespace: " + d.name_space +
+          "}\n"
+          "slaves:\n  - {id: 1}\n");
   const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_bad_";
-  auto slave = std::make_unique<Process>(BinDir() + "/slave_node",
-                                         std::vector<std::string>{"--config", path, "--slave-id", "1"},
-                                         log + "slave.log");
-  auto proxy = std::make_unique<Process>(BinDir() + "/proxy_node",
-                                         std::vector<std::string>{"--config", path}, log + "proxy.log");
-  auto master = std::make_unique<Process>(BinDir() + "/master_node",
-                                          std::vector<std::string>{"--config", path}, log + "master.log");
+  auto slave = std::make_unique<Process>(
+      BinDir() + "/slave_node", std::vector<std::string>{"--config", path, "--slave-id", "1"},
+      log + "slave.log");
+  auto proxy = std::make_unique<Process>(
+      BinDir() + "/proxy_node", std::vector<std::string>{"--config", path}, log + "proxy.log");
+  auto master = std::make_unique<Process>(
+      BinDir() + "/master_node", std::vector<std::string>{"--config", path}, log + "master.log");
 
   dds::Participant participant(d, "teleop_test_reader");
   // A participant of its own: a topic name exists once per participant, with one type.

@@ -11,7 +11,8 @@ namespace teleop::testing {
 
 class Process : public rt::ChildProcess {
  public:
-  Process(const std::string& program, const std::vector<std::string>& args, const std::string& log_path)
+  Process(const std::string& program, const std::vector<std::string>& args,
+          const std::string& log_path)
       : rt::ChildProcess(program, args, log_path), log_path_(log_path) {}
 
   bool running() { return Running(); }

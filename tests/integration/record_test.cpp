@@ -28,7 +28,8 @@ std::string Config(int domain, const std::string& name_space) {
          "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
          "initial_position: [0.1, 0, 0]\n"
          "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " + std::to_string(domain) + ", namespace: " + name_space + "}\n";
+         "dds: {domain: " +
+         std::to_string(domain) + ", namespace: " + name_space + "}\n";
 }
 
 TEST(Record, RecordsTheMastersMotionAt100HzAndItBecomesGuidance) {

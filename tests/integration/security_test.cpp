@@ -11,14 +11,14 @@
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
-#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -67,15 +67,17 @@ class SecurityTest : public ::testing::Test {
     dds::CreateKeystore((root_ / "foreign").string(), foreign);
     dds_.domain = 30 + static_cast<int>(getpid() % 190);
     dds_.name_space = "sec" + std::to_string(getpid());
-    config_ = WriteTempFile("security_" + std::to_string(getpid()) + ".yaml",
-                            "trajectory:\n"
-                            "  curve: {type: line, start: [-10.0, 0.0, 0.0], end: [10.0, 0.0, 0.0]}\n"
-                            "  speed: {type: constant, speed: 0.05}\n"
-                            "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, "
-                            "lead_time: 0.05}\n"
-                            "dds: {domain: " + std::to_string(dds_.domain) +
-                                ", namespace: " + dds_.name_space + "}\n"
-                            "slaves:\n  - {id: 1}\n");
+    config_ =
+        WriteTempFile("security_" + std::to_string(getpid()) + ".yaml",
+                      "trajectory:\n"
+                      "  curve: {type: line, start: [-10.0, 0.0, 0.0], end: [10.0, 0.0, 0.0]}\n"
+                      "  speed: {type: constant, speed: 0.05}\n"
+                      "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, "
+                      "lead_time: 0.05}\n"
+                      "dds: {domain: " +
+                          std::to_string(dds_.domain) + ", namespace: " + dds_.name_space +
+                          "}\n"
+                          "slaves:\n  - {id: 1}\n");
   }
   void TearDown() override {
     nodes_.clear();
@@ -216,13 +218,17 @@ class ForgedParticipant {
     eprosima::fastrtps::rtps::Locator_t peer;
     eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
     qos.wire_protocol().builtin.initialPeersList.push_back(peer);
-    for (const auto& [name, value] : properties) qos.properties().properties().emplace_back(name, value);
+    for (const auto& [name, value] : properties)
+      qos.properties().properties().emplace_back(name, value);
     participant_ = factory->create_participant(d.domain, qos);
-    if (participant_ == nullptr) throw std::runtime_error("the forged participant was refused locally");
+    if (participant_ == nullptr)
+      throw std::runtime_error("the forged participant was refused locally");
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    command_ = MakeWriter(new teleop_msgs::msg::ForceCommandPubSubType(), d, dds::TopicId::kForceCommand);
+    command_ =
+        MakeWriter(new teleop_msgs::msg::ForceCommandPubSubType(), d, dds::TopicId::kForceCommand);
     if (with_state) {
-      state_ = MakeWriter(new teleop_msgs::msg::MasterStatePubSubType(), d, dds::TopicId::kMasterState);
+      state_ =
+          MakeWriter(new teleop_msgs::msg::MasterStatePubSubType(), d, dds::TopicId::kMasterState);
     }
   }
   ~ForgedParticipant() {
@@ -248,11 +254,12 @@ class ForgedParticipant {
   }
 
  private:
-  fdds::DataWriter* MakeWriter(fdds::TopicDataType* type, const config::DdsConfig& d, dds::TopicId id) {
+  fdds::DataWriter* MakeWriter(fdds::TopicDataType* type, const config::DdsConfig& d,
+                               dds::TopicId id) {
     fdds::TypeSupport support(type);
     support.register_type(participant_);
-    fdds::Topic* topic = participant_->create_topic(dds::TopicName(d.name_space, id),
-                                                    support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::Topic* topic = participant_->create_topic(
+        dds::TopicName(d.name_space, id), support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     fdds::DataWriter* writer =
         topic ? publisher_->create_datawriter(topic, dds::DefaultWriterQos(id)) : nullptr;
     if (writer == nullptr) throw std::runtime_error("the forged writer was refused locally");
@@ -304,13 +311,18 @@ TEST_F(SecurityTest, SecureSystemRunsAt1kHz) {
   auto mark = [&] {
     const MasterState m = watch.Master();
     std::lock_guard<std::mutex> lock(last.mutex);
-    return Mark{m.seq(),          last.proxy_seq,   last.slave_seq, watch.master_states.load(),
-                m.stamp_ns(),     last.proxy_stamp, last.slave_stamp, dds::MonotonicNs(),
+    return Mark{m.seq(),
+                last.proxy_seq,
+                last.slave_seq,
+                watch.master_states.load(),
+                m.stamp_ns(),
+                last.proxy_stamp,
+                last.slave_stamp,
+                dds::MonotonicNs(),
                 m.commands_accepted()};
   };
   auto rate = [](std::uint64_t seq0, std::uint64_t seq1, std::int64_t t0, std::int64_t t1) {
-    return t1 > t0 ? static_cast<double>(seq1 - seq0) / (static_cast<double>(t1 - t0) * 1e-9)
-                   : 0.0;
+    return t1 > t0 ? static_cast<double>(seq1 - seq0) / (static_cast<double>(t1 - t0) * 1e-9) : 0.0;
   };
   constexpr int kWindows = 10;
   std::vector<double> master_hz, proxy_hz, slave_hz, accepted_hz, received_hz;
@@ -331,11 +343,12 @@ TEST_F(SecurityTest, SecureSystemRunsAt1kHz) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
-  std::printf("secure loop rates, medians of %d windows of 0.2 s: master %.0f Hz, proxy %.0f Hz, "
-              "slave %.0f Hz, commands accepted by the master %.0f Hz; master states received "
-              "by the monitor %.0f Hz\n",
-              kWindows, median(master_hz), median(proxy_hz), median(slave_hz),
-              median(accepted_hz), median(received_hz));
+  std::printf(
+      "secure loop rates, medians of %d windows of 0.2 s: master %.0f Hz, proxy %.0f Hz, "
+      "slave %.0f Hz, commands accepted by the master %.0f Hz; master states received "
+      "by the monitor %.0f Hz\n",
+      kWindows, median(master_hz), median(proxy_hz), median(slave_hz), median(accepted_hz),
+      median(received_hz));
   RecordProperty("master_hz_median", std::to_string(median(master_hz)));
   RecordProperty("proxy_hz_median", std::to_string(median(proxy_hz)));
   RecordProperty("slave_hz_median", std::to_string(median(slave_hz)));
@@ -439,23 +452,25 @@ TEST_F(SecurityTest, AValidIdentityWritingTopicsItHasNoPermissionForDeliversNoth
   ASSERT_NE(grant.find("CN=cli,O=teleop"), std::string::npos) << grant;
   dds::SignDocument((root_ / "foreign").string(), grant, (forged / "permissions.p7s").string());
   const dds::RoleFiles real = dds::KeystoreFiles(keys_, {dds::RoleKind::kCli, 0});
-  const dds::RoleFiles other = dds::KeystoreFiles((root_ / "foreign").string(), {dds::RoleKind::kCli, 0});
+  const dds::RoleFiles other =
+      dds::KeystoreFiles((root_ / "foreign").string(), {dds::RoleKind::kCli, 0});
   auto uri = [](const std::string& path) { return "file://" + path; };
   const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
   const std::string access = "dds.sec.access.builtin.Access-Permissions.";
   std::unique_ptr<ForgedParticipant> intruder;
   ASSERT_NO_THROW(intruder = std::make_unique<ForgedParticipant>(
-                      dds_, std::vector<std::pair<std::string, std::string>>{
-                                {"dds.sec.auth.plugin", "builtin.PKI-DH"},
-                                {auth + "identity_ca", uri(real.ca_certificate)},
-                                {auth + "identity_certificate", uri(real.certificate)},
-                                {auth + "private_key", uri(real.private_key)},
-                                {"dds.sec.access.plugin", "builtin.Access-Permissions"},
-                                {access + "permissions_ca", uri(other.ca_certificate)},
-                                {access + "governance", uri(other.governance)},
-                                {access + "permissions", uri((forged / "permissions.p7s").string())},
-                                {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
-                            }))
+                      dds_,
+                      std::vector<std::pair<std::string, std::string>>{
+                          {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+                          {auth + "identity_ca", uri(real.ca_certificate)},
+                          {auth + "identity_certificate", uri(real.certificate)},
+                          {auth + "private_key", uri(real.private_key)},
+                          {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+                          {access + "permissions_ca", uri(other.ca_certificate)},
+                          {access + "governance", uri(other.governance)},
+                          {access + "permissions", uri((forged / "permissions.p7s").string())},
+                          {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
+                      }))
       << "a forged grant the attacker signed itself is accepted locally";
 
   // For 2 s it writes force commands to the master and master states to the proxy, with fresh
@@ -592,11 +607,12 @@ TEST_F(SecurityTest, KeysCreateRefusesAnExistingDirectoryUnlessForced) {
   ASSERT_TRUE(forced.Wait(30.0));
   EXPECT_EQ(forced.ExitCode(), 0) << forced.Log();
   EXPECT_NE(Slurp(fs::path(keys_) / "ca_cert.pem"), old_ca);
-  for (const char* role : {"master", "proxy", "cli", "launch", "monitor", "slave_1", "slave_2",
-                           "slave_3"}) {
+  for (const char* role :
+       {"master", "proxy", "cli", "launch", "monitor", "slave_1", "slave_2", "slave_3"}) {
     EXPECT_TRUE(fs::exists(fs::path(keys_) / role / "permissions.p7s")) << role;
     EXPECT_EQ(fs::status(fs::path(keys_) / role / "key.pem").permissions() & fs::perms::group_read,
-              fs::perms::none) << role;
+              fs::perms::none)
+        << role;
   }
   // Not a keystore: refused even with --force.
   fs::create_directories(root_ / "other");
@@ -612,7 +628,8 @@ TEST_F(SecurityTest, KeysCreateRefusesAnExistingDirectoryUnlessForced) {
   ASSERT_TRUE(bad.Wait(30.0));
   EXPECT_EQ(bad.ExitCode(), 2);
   EXPECT_NE(bad.Log().find("--days: expected a number of days in (0, 36500], found 0"),
-            std::string::npos) << bad.Log();
+            std::string::npos)
+      << bad.Log();
 }
 
 // ---- the keystore `teleop launch` keeps for a setup --------------------------------------------
@@ -686,7 +703,8 @@ TEST(DefaultKeystore, ATamperedOrForeignDirectoryIsReportedNeverReplaced) {
     ADD_FAILURE() << "a tampered keystore was accepted";
   } catch (const dds::SecurityError& e) {
     EXPECT_NE(std::string(e.what()).find(file.string() + ": signature does not verify"),
-              std::string::npos) << e.what();
+              std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(Slurp(fs::path(dir) / "ca_cert.pem"), ca);
   EXPECT_NE(Slurp(file).find("FORCE"), std::string::npos);
@@ -715,10 +733,11 @@ TEST(DefaultKeystore, ALaunchRefusesItsTamperedKeystoreNamingTheFile) {
   std::string text = Slurp(file);
   text.replace(text.find("master/state"), 6, "MASTER");
   std::ofstream(file, std::ios::trunc) << text;
-  const std::string config = WriteTempFile(
-      "launch_bad_" + std::to_string(getpid()) + ".yaml",
-      "dds: {domain: " + std::to_string(domain) + ", namespace: " + name_space + "}\n"
-      "slaves:\n  - {id: 1}\n");
+  const std::string config =
+      WriteTempFile("launch_bad_" + std::to_string(getpid()) + ".yaml",
+                    "dds: {domain: " + std::to_string(domain) + ", namespace: " + name_space +
+                        "}\n"
+                        "slaves:\n  - {id: 1}\n");
   Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "5"},
                  (root / "launch.log").string());
   ASSERT_TRUE(launch.Wait(20.0)) << launch.Log();
@@ -727,7 +746,7 @@ TEST(DefaultKeystore, ALaunchRefusesItsTamperedKeystoreNamingTheFile) {
       << launch.Log();
   EXPECT_NE(launch.Log().find("remove " + dir), std::string::npos) << launch.Log();
   EXPECT_EQ(launch.Log().find("slave_node"), std::string::npos) << "nodes were started\n"
-                                                               << launch.Log();
+                                                                << launch.Log();
   unsetenv("XDG_STATE_HOME");
   fs::remove_all(root);
 }

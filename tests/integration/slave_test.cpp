@@ -657,8 +657,8 @@ TEST_F(SlaveTool, ProxyKeepsGuidingWhenASlaveIsLostAndReportsIt) {
   EXPECT_GT(masters.back().msg.position()[0] - blocked.position()[0], 0.01)
       << "proxy blocked at " << blocked.position()[0] << " m (status " << int(blocked.status())
       << "), at the end: proxy " << last.position()[0] << " m, master "
-      << masters.back().msg.position()[0] << " m, proxy re-initialisations "
-      << last.master_resets() << ", master losses " << last.master_losses();
+      << masters.back().msg.position()[0] << " m, proxy re-initialisations " << last.master_resets()
+      << ", master losses " << last.master_losses();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1174,7 +1174,8 @@ TEST(SlaveToolErrors, BadSlaveIdsAndParametersAreRejectedClearly) {
   // teleop slave-scale: bad factors and unknown ids, before anything is published.
   const RunResult zero = RunTool("teleop", {"slave-scale", "0", "--domain", "231"});
   EXPECT_NE(zero.code, 0) << zero.log;
-  EXPECT_NE(zero.log.find("scale: expected a finite number in (0, 100], found 0"), std::string::npos)
+  EXPECT_NE(zero.log.find("scale: expected a finite number in (0, 100], found 0"),
+            std::string::npos)
       << zero.log;
   const RunResult two_factors = RunTool("teleop", {"slave-scale", "1", "2", "--domain", "231"});
   EXPECT_NE(two_factors.code, 0) << two_factors.log;

@@ -157,7 +157,9 @@ std::string Yaml(const config::DdsConfig& d) {
          "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
          "initial_position: [0.1, 0, 0]\n"
          "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " + std::to_string(d.domain) + ", namespace: " + d.name_space + "}\n"
+         "dds: {domain: " +
+         std::to_string(d.domain) + ", namespace: " + d.name_space +
+         "}\n"
          "slaves:\n"
          "  - {id: 1}\n"
          "  - {id: 2}\n";
@@ -223,12 +225,12 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
 
   // 2. teleop trajectory FILE: another circle (radius 0.12 m), the proxy's trajectory revision
   // becomes the command's.
-  const std::string trajectory = WriteTempFile(
-      "steer_trajectory.yaml",
-      "trajectory:\n"
-      "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.12, "
-      "reference: [1, 0, 0]}\n"
-      "  speed: {type: constant, speed: 0.1}\n");
+  const std::string trajectory =
+      WriteTempFile("steer_trajectory.yaml",
+                    "trajectory:\n"
+                    "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.12, "
+                    "reference: [1, 0, 0]}\n"
+                    "  speed: {type: constant, speed: 0.1}\n");
   run("trajectory", {"trajectory", trajectory});
   EXPECT_TRUE(latest.Wait([&] { return latest.proxy.trajectory_revision() > 0; }, 3.0));
 
@@ -274,8 +276,8 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   }
 
   // ... and ends at --duration with code 0, its report naming the fixture revision set.
-  ASSERT_TRUE(launch.Wait(duration_s + 10.0 -
-                          static_cast<double>(dds::MonotonicNs() - launched) * 1e-9))
+  ASSERT_TRUE(
+      launch.Wait(duration_s + 10.0 - static_cast<double>(dds::MonotonicNs() - launched) * 1e-9))
       << "teleop launch did not end at --duration:\n"
       << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();
@@ -283,8 +285,9 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
             std::string::npos)
       << launch.Log();
   // It said it ran secure: at the start, on every status line and in the report.
-  EXPECT_NE(launch.Log().find("teleop launch: security on: keystore " + keystore + " (created now)"),
-            std::string::npos)
+  EXPECT_NE(
+      launch.Log().find("teleop launch: security on: keystore " + keystore + " (created now)"),
+      std::string::npos)
       << launch.Log();
   const auto [secure_lines, all_secure] = StatusLinesEndWith(launch.Log(), " | secure");
   EXPECT_GT(secure_lines, 10) << launch.Log();
@@ -308,8 +311,7 @@ TEST(Steering, AnInsecureLaunchSaysSoAndIsSteeredWithInsecure) {
                  tag + "_launch.log");
   ASSERT_TRUE(latest.Wait([&] { return latest.proxies > 0 && latest.slaves.size() == 2; }, 10.0))
       << launch.Log();
-  const std::string fixture =
-      RunTool(tag + "_fixture.log", {"fixture", "active", "--insecure"}, d);
+  const std::string fixture = RunTool(tag + "_fixture.log", {"fixture", "active", "--insecure"}, d);
   EXPECT_NE(fixture.find(", insecure, acknowledged"), std::string::npos) << fixture;
   EXPECT_TRUE(latest.Wait(
       [&] { return latest.proxy.fixture() == dds::FixtureCode(core::FixtureKind::kActive); }, 3.0));

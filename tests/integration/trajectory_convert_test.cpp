@@ -25,15 +25,17 @@ std::vector<Kind> Curves() {
   k[0].expected.curve.kind = core::CurveKind::kLine;
   k[0].expected.curve.start = Vec3(0.01, -0.02, 0.03);
   k[0].expected.curve.end = Vec3(0.12, 0.05, -0.01);
-  k[1].yaml = "{type: circle, centre: [0.01, 0.02, -0.01], normal: [0.2, 0.1, 1], radius: 0.07, "
-              "reference: [1, 1, 0]}";
+  k[1].yaml =
+      "{type: circle, centre: [0.01, 0.02, -0.01], normal: [0.2, 0.1, 1], radius: 0.07, "
+      "reference: [1, 1, 0]}";
   k[1].expected.curve.kind = core::CurveKind::kCircle;
   k[1].expected.curve.centre = Vec3(0.01, 0.02, -0.01);
   k[1].expected.curve.normal = Vec3(0.2, 0.1, 1.0);
   k[1].expected.curve.radius = 0.07;
   k[1].expected.curve.reference = Vec3(1.0, 1.0, 0.0);
-  k[2].yaml = "{type: helix, base: [0, 0.01, 0], axis: [0, 0.3, 1], radius: 0.03, pitch: -0.015, "
-              "turns: 2.5, reference: [0, 0, 1]}";
+  k[2].yaml =
+      "{type: helix, base: [0, 0.01, 0], axis: [0, 0.3, 1], radius: 0.03, pitch: -0.015, "
+      "turns: 2.5, reference: [0, 0, 1]}";
   k[2].expected.curve.kind = core::CurveKind::kHelix;
   k[2].expected.curve.base = Vec3(0.0, 0.01, 0.0);
   k[2].expected.curve.axis = Vec3(0.0, 0.3, 1.0);
@@ -66,8 +68,9 @@ std::vector<Kind> Speeds() {
   k[2].expected.speed.kind = core::SpeedKind::kSampled;
   k[2].expected.speed.s = {0.0, 0.2, 0.55, 1.0};
   k[2].expected.speed.values = {0.05, 0.2, 0.1, 0.0};
-  k[3].yaml = "{type: axis_cosine, origin: [0.01, 0, 0], axis: [2, 1, 0], x_start: -0.02, "
-              "x_end: 0.08, mean: 0.1, amplitude: 0.05, cycles: 1.5, phase: -0.3}";
+  k[3].yaml =
+      "{type: axis_cosine, origin: [0.01, 0, 0], axis: [2, 1, 0], x_start: -0.02, "
+      "x_end: 0.08, mean: 0.1, amplitude: 0.05, cycles: 1.5, phase: -0.3}";
   k[3].expected.speed.kind = core::SpeedKind::kAxisCosine;
   k[3].expected.speed.origin = Vec3(0.01, 0.0, 0.0);
   k[3].expected.speed.axis = Vec3(2.0, 1.0, 0.0);
@@ -123,8 +126,9 @@ TEST(TrajectoryConvert, WhatTheWireCannotCarryIsRefusedByName) {
     dds::ToMessage(recording, 1);
     FAIL() << "a recording path was put on the wire";
   } catch (const core::ParameterError& error) {
-    EXPECT_NE(std::string(error.what()).find("trajectory.curve.type: expected a curve the wire "
-                                             "carries"),
+    EXPECT_NE(std::string(error.what())
+                  .find("trajectory.curve.type: expected a curve the wire "
+                        "carries"),
               std::string::npos)
         << error.what();
   }

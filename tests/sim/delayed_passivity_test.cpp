@@ -43,7 +43,7 @@ struct Summary {
   double min_master_budget = 1e300, min_proxy_budget = 1e300, min_channel = 1e300;
   double min_slave_budgets = 1e300, min_slave_channel = 1e300;
   double max_device_work = -1e300, final_device_work = 0.0, max_force = 0.0;
-  double max_late_speed = 0.0;  // |v_m| from release + 2 s on.
+  double max_late_speed = 0.0;                     // |v_m| from release + 2 s on.
   double master_active = 0.0, proxy_active = 0.0;  // Share of the samples.
   double contact_time = -1.0;
 };
@@ -55,7 +55,8 @@ Summary Summarise(const DelayedRunResult& r, double release) {
     s.min_proxy_budget = std::min(s.min_proxy_budget, x.proxy_budget);
     if (x.same_epoch) s.min_channel = std::min(s.min_channel, x.channel_energy);
     s.min_slave_budgets = std::min({s.min_slave_budgets, x.slave_budget, x.proxy_slave_budget});
-    if (x.slave_same_epoch) s.min_slave_channel = std::min(s.min_slave_channel, x.slave_channel_energy);
+    if (x.slave_same_epoch)
+      s.min_slave_channel = std::min(s.min_slave_channel, x.slave_channel_energy);
     s.max_device_work = std::max(s.max_device_work, x.device_work);
     s.max_force = std::max(s.max_force, x.device_force.norm());
     s.master_active += x.master_pc_active ? 1.0 : 0.0;
@@ -78,14 +79,16 @@ TEST(DelayedPassivity, WithoutTdpaTheDelayedWallIsUnstable) {
   // from 5 ms on the channel generates energy (W < 0) and the device pumps it into the hand, and
   // the master keeps moving after the hand let go (the limit cycle held by the force limit).
   const double release = 3.0;
-  const Summary stable = Summarise(RunDelayed(WallConfig(2000.0), WallPush(0.001, false, release, 5.5)), release);
+  const Summary stable =
+      Summarise(RunDelayed(WallConfig(2000.0), WallPush(0.001, false, release, 5.5)), release);
   EXPECT_LT(stable.max_late_speed, 1e-3);
   for (double delay : {0.005, 0.05}) {
     SCOPED_TRACE(delay);
-    const Summary s = Summarise(RunDelayed(WallConfig(2000.0), WallPush(delay, false, release, 5.5)), release);
-    EXPECT_LT(s.min_channel, -0.1);        // J: the channel created energy.
-    EXPECT_GT(s.final_device_work, 0.1);   // J pumped into the hand.
-    EXPECT_GT(s.max_late_speed, 0.1);      // m/s, 2 s after release: still oscillating.
+    const Summary s =
+        Summarise(RunDelayed(WallConfig(2000.0), WallPush(delay, false, release, 5.5)), release);
+    EXPECT_LT(s.min_channel, -0.1);       // J: the channel created energy.
+    EXPECT_GT(s.final_device_work, 0.1);  // J pumped into the hand.
+    EXPECT_GT(s.max_late_speed, 0.1);     // m/s, 2 s after release: still oscillating.
     EXPECT_GE(s.max_force, config::TeleopConfig{}.master.force_limit - 1e-9);  // Saturated.
   }
 }
@@ -187,10 +190,10 @@ TEST(DelayedPassivity, StiffWallStaysStillAndPassiveAt10And100Ms) {
         ++n;
       }
       const double mean = sum / n;
-      EXPECT_GT(mean, 0.1);                  // N: the wall is felt.
-      EXPECT_LT(hi - lo, 0.1 * mean);        // Peak-to-peak after 1 s of contact.
-      EXPECT_LT(bounce, 1e-3);               // m: no bounce off the wall.
-      EXPECT_LT(s.max_late_speed, 1e-3);     // m/s, from 2 s after release.
+      EXPECT_GT(mean, 0.1);               // N: the wall is felt.
+      EXPECT_LT(hi - lo, 0.1 * mean);     // Peak-to-peak after 1 s of contact.
+      EXPECT_LT(bounce, 1e-3);            // m: no bounce off the wall.
+      EXPECT_LT(s.max_late_speed, 1e-3);  // m/s, from 2 s after release.
       RecordProperty("max_device_work_J", std::to_string(s.max_device_work));
       // Net energy into the hand: <= 0 within 1 mJ (see docs/passivity.md: the observer books
       // the held force times v T, the device does f . dx; the difference is second order).

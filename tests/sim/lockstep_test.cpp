@@ -130,12 +130,13 @@ TEST(Lockstep, ThreeSlavesFollowOneProxyAtTheirScales) {
 // force_scale times the contact force at rest, with MasterSafety in the loop; settled (within
 // 0.3 %) in the window 2.4-3.4 s, exact to 0.1 % in 4.4-5.4 s.
 TEST(Lockstep, WallForceReachesTheMasterTimesTheForceScale) {
-  Scene scene(SlaveYaml("  - id: 1\n"
-                        "    scaling: {scale: 0.2}\n"
-                        "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
-                        "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, "
-                        "0.0], stiffness: 2000.0, damping: 5.0}\n",
-                        "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
+  Scene scene(
+      SlaveYaml("  - id: 1\n"
+                "    scaling: {scale: 0.2}\n"
+                "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
+                "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, "
+                "0.0], stiffness: 2000.0, damping: 5.0}\n",
+                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
   double contact_sum = 0.0, master_sum = 0.0, depth_sum = 0.0, max_depth = -1.0;
   double low = 0.0, high = -1e9, early_contact = 0.0, early_master = 0.0;
   int n = 0, early_n = 0;
@@ -175,13 +176,14 @@ TEST(Lockstep, WallForceReachesTheMasterTimesTheForceScale) {
 // reports it lost exactly slave_timeout after its last sample, its force leaves the sum, and the
 // master is guided on past the wall's position.
 TEST(Lockstep, ProxyReportsALostSlaveAfterItsTimeoutAndKeepsGuiding) {
-  Scene scene(SlaveYaml("  - {id: 1, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
-                        "  - id: 2\n"
-                        "    scaling: {scale: 1.0}\n"
-                        "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
-                        "    wall: {enabled: true, point: [0.01, 0.0, 0.0], normal: [-1.0, 0.0, "
-                        "0.0]}\n",
-                        "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
+  Scene scene(
+      SlaveYaml("  - {id: 1, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
+                "  - id: 2\n"
+                "    scaling: {scale: 1.0}\n"
+                "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
+                "    wall: {enabled: true, point: [0.01, 0.0, 0.0], normal: [-1.0, 0.0, "
+                "0.0]}\n",
+                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
   scene.RunUntil(1.5);
   ASSERT_EQ(scene.sim.proxy().slaves_active, 2);
   ASSERT_LT(scene.sim.proxy().slave_force.x(), -0.3) << "slave 2 presses on the wall";
@@ -211,15 +213,15 @@ TEST(Lockstep, ProxyReportsALostSlaveAfterItsTimeoutAndKeepsGuiding) {
 // ---------------------------------------------------------------------------------------------
 // SlaveTool.WorkspaceSpeedAndForceLimitsHold: the box, the target speed and the coupling force.
 TEST(Lockstep, WorkspaceSpeedAndForceLimitsHold) {
-  Scene scene(SlaveYaml(
-      "  - {id: 1, limits: {box_min: [-1.0, -1.0, -1.0], box_max: [0.01, 1.0, 1.0]}}\n"
-      "  - {id: 2, limits: {max_speed: 0.01}, initial_position: [0.0, 0.1, 0.0]}\n"
-      "  - id: 3\n"
-      "    initial_position: [0.0, -0.1, 0.0]\n"
-      "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
-      "    limits: {max_force: 0.3}\n"
-      "    wall: {enabled: true, point: [0.005, 0.0, 0.0], normal: [-1.0, 0.0, 0.0]}\n",
-      "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
+  Scene scene(
+      SlaveYaml("  - {id: 1, limits: {box_min: [-1.0, -1.0, -1.0], box_max: [0.01, 1.0, 1.0]}}\n"
+                "  - {id: 2, limits: {max_speed: 0.01}, initial_position: [0.0, 0.1, 0.0]}\n"
+                "  - id: 3\n"
+                "    initial_position: [0.0, -0.1, 0.0]\n"
+                "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
+                "    limits: {max_force: 0.3}\n"
+                "    wall: {enabled: true, point: [0.005, 0.0, 0.0], normal: [-1.0, 0.0, 0.0]}\n",
+                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
   const double box_x = 0.01, max_speed = 0.01, max_force = 0.3, T = scene.sim.period();
   double max_target = -1, max_x = -1, max_step = 0, max_coupling = 0, max_on_proxy = 0;
   double contact_sum = 0;
@@ -412,8 +414,7 @@ TEST(Lockstep, TremorFilterRemovesTremorAlongTheWholeChain) {
   const double r10 = std::abs(Phasor(raw, 10.0)), r1 = std::abs(Phasor(raw, 1.0));
   const double reduction_db = 20 * std::log10((f10 / f1) / (r10 / r1));
   const double voluntary_db = 20 * std::log10(f1 / r1);
-  const double filter_delay =
-      std::arg(Phasor(raw, 1.0) / Phasor(filtered, 1.0)) / (2 * kPi * 1.0);
+  const double filter_delay = std::arg(Phasor(raw, 1.0) / Phasor(filtered, 1.0)) / (2 * kPi * 1.0);
   core::TremorFilterParams design;
   const double designed_delay = core::DesignTremorFilter(design).Delay(1.0);
   RecordProperty("proxy_10Hz_m", std::to_string(p10));

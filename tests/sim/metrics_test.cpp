@@ -14,25 +14,33 @@ TEST(SpeedMatchingError, ConstantOffsetIsOffsetTimesLength) {
     x.push_back(-0.01 + 0.0012 * i);
     v.push_back(0.1);
   }
-  EXPECT_NEAR(SpeedMatchingError(x, v, [](double) { return 0.2; }, 0.0, 0.1), 0.01, 1e-12);
+  EXPECT_NEAR(SpeedMatchingError(
+                  x, v, [](double) { return 0.2; }, 0.0, 0.1),
+              0.01, 1e-12);
 }
 
 TEST(SpeedMatchingError, LinearProfileAgainstStandingStillIsTriangle) {
   // v_d(x) = x, the user never moves past x0: Err = integral_0^xf x dx = xf^2 / 2.
   const std::vector<double> x = {0.0, 0.0}, v = {0.0, 0.0};
-  EXPECT_NEAR(SpeedMatchingError(x, v, [](double at) { return at; }, 0.0, 0.3), 0.045, 1e-9);
+  EXPECT_NEAR(SpeedMatchingError(
+                  x, v, [](double at) { return at; }, 0.0, 0.3),
+              0.045, 1e-9);
 }
 
 TEST(SpeedMatchingError, ShortTrialPaysForTheRest) {
   // Exact speed up to x = 0.05, then stops: the rest [0.05, 0.1] counts with v_u = 0.
   const std::vector<double> x = {0.0, 0.05}, v = {0.2, 0.2};
-  EXPECT_NEAR(SpeedMatchingError(x, v, [](double) { return 0.2; }, 0.0, 0.1), 0.01, 1e-12);
+  EXPECT_NEAR(SpeedMatchingError(
+                  x, v, [](double) { return 0.2; }, 0.0, 0.1),
+              0.01, 1e-12);
 }
 
 TEST(SpeedMatchingError, RejectsMismatchedInput) {
-  EXPECT_THROW(SpeedMatchingError({0.0}, {}, [](double) { return 0.0; }, 0.0, 1.0),
+  EXPECT_THROW(SpeedMatchingError(
+                   {0.0}, {}, [](double) { return 0.0; }, 0.0, 1.0),
                std::invalid_argument);
-  EXPECT_THROW(SpeedMatchingError({}, {}, [](double) { return 0.0; }, 1.0, 1.0),
+  EXPECT_THROW(SpeedMatchingError(
+                   {}, {}, [](double) { return 0.0; }, 1.0, 1.0),
                std::invalid_argument);
 }
 
@@ -52,7 +60,8 @@ std::vector<MotionSample> Parallel(double offset, double speed, double duration)
 
 TEST(TrajectoryMatchingErrors, ParallelOffsetAtTheRightSpeed) {
   // 1 cm beside the reference at its speed: Err_p = 0.01 m, Err_s = 0.
-  const TrajectoryErrors e = TrajectoryMatchingErrors(StraightReference(0.1), Parallel(0.01, 0.1, 5));
+  const TrajectoryErrors e =
+      TrajectoryMatchingErrors(StraightReference(0.1), Parallel(0.01, 0.1, 5));
   EXPECT_NEAR(e.position, 0.01, 1e-12);
   EXPECT_NEAR(e.speed, 0.0, 1e-12);
   EXPECT_NEAR(e.duration, 5.0, 1e-12);
@@ -60,7 +69,8 @@ TEST(TrajectoryMatchingErrors, ParallelOffsetAtTheRightSpeed) {
 
 TEST(TrajectoryMatchingErrors, TooFastIntegratesTheSpeedDifferenceOverTime) {
   // Twice the speed for 2 s: Err_s = |0.1 - 0.2| * 2 s = 0.2 m; Err_p does not depend on speed.
-  const TrajectoryErrors e = TrajectoryMatchingErrors(StraightReference(0.1), Parallel(0.02, 0.2, 2));
+  const TrajectoryErrors e =
+      TrajectoryMatchingErrors(StraightReference(0.1), Parallel(0.02, 0.2, 2));
   EXPECT_NEAR(e.speed, 0.2, 1e-12);
   EXPECT_NEAR(e.position, 0.02, 1e-12);
 }

@@ -2,10 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cstdio>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace teleop::recording {
 namespace {
@@ -17,7 +17,8 @@ std::string TempPath(const std::string& name) {
 bool Exists(const std::string& path) { return std::ifstream(path).good(); }
 
 const char* kHeader =
-    "# teleop-recording 1\n# rate_hz: 100\n# units: time=s position=m\n# date: 2024-01-01T00:00:00Z\n"
+    "# teleop-recording 1\n# rate_hz: 100\n# units: time=s position=m\n# date: "
+    "2024-01-01T00:00:00Z\n"
     "# source: test\nt,x,y,z\n";
 
 std::string ErrorOf(const std::string& text) {
@@ -35,7 +36,8 @@ TEST(Recording, RoundTripKeepsSamplesAndMetadata) {
   r.metadata.rate_hz = 100;
   r.metadata.source = "unit test";
   r.metadata.extra["operator"] = "expert";
-  for (int i = 0; i < 50; ++i) r.samples.push_back({0.01 * i, core::Vec3(0.001 * i, -0.5, 1e-6 * i)});
+  for (int i = 0; i < 50; ++i)
+    r.samples.push_back({0.01 * i, core::Vec3(0.001 * i, -0.5, 1e-6 * i)});
   WriteRecording(path, r);
   EXPECT_FALSE(Exists(path + ".partial"));
   const Recording back = ReadRecording(path);
@@ -100,8 +102,9 @@ TEST(Recording, RefusesWrongHeader) {
       << e;
   const std::string units = ErrorOf(
       "# teleop-recording 1\n# rate_hz: 100\n# units: time=s position=mm\nt,x,y,z\n0,0,0,0\n");
-  EXPECT_NE(units.find("demo.rec:3: units: expected 'time=s position=m', found 'time=s position=mm'"),
-            std::string::npos)
+  EXPECT_NE(
+      units.find("demo.rec:3: units: expected 'time=s position=m', found 'time=s position=mm'"),
+      std::string::npos)
       << units;
   const std::string no_rate =
       ErrorOf("# teleop-recording 1\n# units: time=s position=m\nt,x,y,z\n0,0,0,0\n");

@@ -11,17 +11,15 @@ namespace teleop::sim {
 namespace {
 
 config::TeleopConfig TableOne() {
-  return config::LoadConfigFile(std::string(TELEOP_TEST_SOURCE_DIR) +
-                                "/config/paper_table1.yaml");
+  return config::LoadConfigFile(std::string(TELEOP_TEST_SOURCE_DIR) + "/config/paper_table1.yaml");
 }
 
 /// The section V run of `config` (at its sim.rate_hz) in the lockstep simulator.
 std::vector<SimSample> RunSection5(const config::TeleopConfig& config,
                                    core::FixtureSelection fixture, double duration,
                                    double release_at) {
-  return RunSimulation(
-      Section5Params(config::SimParamsFor(config), fixture, duration, release_at),
-      recording::BuildGuidanceField(config.trajectory));
+  return RunSimulation(Section5Params(config::SimParamsFor(config), fixture, duration, release_at),
+                       recording::BuildGuidanceField(config.trajectory));
 }
 
 double RelativeErrorToClosedForm(const config::TeleopConfig& config) {
@@ -29,9 +27,9 @@ double RelativeErrorToClosedForm(const config::TeleopConfig& config) {
   const double rate = ActiveRate(config.engine);
   double worst = 0.0, peak = 0.0;
   for (const auto& s : samples) {
-    const double exact = ActiveStepVelocity(config.master_plant.mass,
-                                            config.engine.coupling.stiffness, rate,
-                                            config.op.step_force.x(), s.time);
+    const double exact =
+        ActiveStepVelocity(config.master_plant.mass, config.engine.coupling.stiffness, rate,
+                           config.op.step_force.x(), s.time);
     worst = std::max(worst, std::abs(s.master_velocity.x() - exact));
     peak = std::max(peak, std::abs(exact));
   }

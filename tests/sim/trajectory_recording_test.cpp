@@ -8,11 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <variant>
 #include <vector>
 
@@ -22,8 +22,8 @@ namespace {
 using core::Vec3;
 
 std::string WriteFile(const std::string& name, const std::string& text) {
-  const std::string path = "/tmp/teleop_trajectory_recording_test_" +
-                           std::to_string(::getpid()) + "_" + name;
+  const std::string path =
+      "/tmp/teleop_trajectory_recording_test_" + std::to_string(::getpid()) + "_" + name;
   std::ofstream(path) << text;
   return path;
 }
@@ -58,9 +58,9 @@ std::string WriteDemonstration(const std::string& name) {
 TEST(TrajectoryRecording, LoadingKeepsTheDescriptionAndReadsNoFile) {
   // The file does not exist: loading still succeeds, the path is taken from the file's folder.
   const std::string missing = "teleop_trajectory_missing_" + std::to_string(::getpid()) + ".rec";
-  const std::string yaml = WriteFile("missing.yaml",
-                                     "trajectory: {curve: {type: recording, file: " + missing +
-                                         "}, demonstration: {min_spacing: 0.001}}\n");
+  const std::string yaml =
+      WriteFile("missing.yaml", "trajectory: {curve: {type: recording, file: " + missing +
+                                    "}, demonstration: {min_spacing: 0.001}}\n");
   const config::TeleopConfig c = config::LoadConfigFile(yaml);
   EXPECT_EQ(c.trajectory.curve.kind, core::CurveKind::kRecording);
   EXPECT_EQ(c.trajectory.speed.kind, core::SpeedKind::kRecording);
@@ -72,8 +72,8 @@ TEST(TrajectoryRecording, LoadingKeepsTheDescriptionAndReadsNoFile) {
     recording::BuildGuidanceField(c.trajectory);
     FAIL() << "built a field from a missing file";
   } catch (const core::ParameterError& error) {
-    EXPECT_NE(std::string(error.what()).find("trajectory.curve.file: " + c.trajectory.curve.file +
-                                             ": cannot open"),
+    EXPECT_NE(std::string(error.what())
+                  .find("trajectory.curve.file: " + c.trajectory.curve.file + ": cannot open"),
               std::string::npos)
         << error.what();
   }
@@ -81,11 +81,10 @@ TEST(TrajectoryRecording, LoadingKeepsTheDescriptionAndReadsNoFile) {
 
 TEST(TrajectoryRecording, BuildsTheFieldTheOldPathBuilt) {
   const std::string file = WriteDemonstration("demo.rec");
-  const std::string yaml = WriteFile(
-      "demo.yaml",
-      "trajectory:\n  curve: {type: recording, file: " + file +
-          "}\n  guidance: {correction_gain: 120, window_length: 0.02}\n"
-          "  demonstration: {smoothing_cutoff: 3}\n");
+  const std::string yaml =
+      WriteFile("demo.yaml", "trajectory:\n  curve: {type: recording, file: " + file +
+                                 "}\n  guidance: {correction_gain: 120, window_length: 0.02}\n"
+                                 "  demonstration: {smoothing_cutoff: 3}\n");
   const config::TeleopConfig c = config::LoadConfigFile(yaml);
   std::vector<core::DemonstrationPause> pauses;
   const auto built = recording::BuildGuidanceField(c.trajectory, &pauses);
@@ -172,8 +171,9 @@ TEST(TrajectoryRecording, BadRecordingsAreRefusedNamingTheKeyAndTheFile) {
     ResolveRecording(spec);
     FAIL();
   } catch (const core::ParameterError& error) {
-    EXPECT_NE(std::string(error.what()).find("trajectory.curve.file: expected the path of a "
-                                             "recording"),
+    EXPECT_NE(std::string(error.what())
+                  .find("trajectory.curve.file: expected the path of a "
+                        "recording"),
               std::string::npos)
         << error.what();
   }

@@ -12,8 +12,8 @@ core::ProblemList HumanOperatorParams::Problems() const {
               value);
   };
   auto non_negative = [&](double value, const char* key, const char* unit) {
-    p.Require(std::isfinite(value) && value >= 0.0, key,
-              std::string("a finite value >= 0 ") + unit, value);
+    p.Require(std::isfinite(value) && value >= 0.0, key, std::string("a finite value >= 0 ") + unit,
+              value);
   };
   non_negative(visual_delay, "visual_delay", "s");
   non_negative(haptic_delay, "haptic_delay", "s");

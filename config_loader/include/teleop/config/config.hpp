@@ -48,18 +48,18 @@ using DdsConfig = dds::DdsConfig;
 using HumanOperatorParams = sim::HumanOperatorParams;
 
 struct MasterNodeConfig {
-  double rate_hz = 1000.0;       ///< Control loop rate.
-  double watchdog_ms = 20.0;     ///< No valid command for this long: force fades to zero.
-  double fade_ms = 10.0;         ///< Duration of that fade.
-  double force_limit = 3.3;      ///< Largest force norm rendered, N (PHANToM Omni peak ~3.3 N).
+  double rate_hz = 1000.0;    ///< Control loop rate.
+  double watchdog_ms = 20.0;  ///< No valid command for this long: force fades to zero.
+  double fade_ms = 10.0;      ///< Duration of that fade.
+  double force_limit = 3.3;   ///< Largest force norm rendered, N (PHANToM Omni peak ~3.3 N).
   /// A command stamped older than this is rejected. A deployment choice: above the largest
   /// one-way delay of the network (the passivity layer keeps the loop stable at any delay).
   double stale_ms = 1000.0;
-  double adoption_ms = 100.0;    ///< A new command source must stream consistently this long.
-  double resume_ramp_ms = 30.0;  ///< Force comes back through a ramp this long after a stall.
+  double adoption_ms = 100.0;        ///< A new command source must stream consistently this long.
+  double resume_ramp_ms = 30.0;      ///< Force comes back through a ramp this long after a stall.
   std::string device = "simulated";  ///< simulated | replay | plugin (docs/devices.md).
-  std::string device_plugin;     ///< device: plugin: path of the shared library.
-  std::string replay_file;       ///< device: replay: recording or CSV of positions.
+  std::string device_plugin;         ///< device: plugin: path of the shared library.
+  std::string replay_file;           ///< device: replay: recording or CSV of positions.
 };
 
 struct ProxyNodeConfig {
@@ -81,10 +81,10 @@ struct SlaveNodeConfig {
 /// One slave tool following the proxy (docs/slave.md); key `slaves`, a list. `slave_node
 /// --slave-id N` runs the entry with that id.
 struct SlaveConfig {
-  int id = 1;                          ///< Unique, >= 1.
-  core::SlaveChannelParams channel;    ///< keys coupling, scaling {scale}, tremor, limits.
-  core::SlavePlantParams plant;        ///< key plant.
-  core::WallParams wall;               ///< key wall.
+  int id = 1;                        ///< Unique, >= 1.
+  core::SlaveChannelParams channel;  ///< keys coupling, scaling {scale}, tremor, limits.
+  core::SlavePlantParams plant;      ///< key plant.
+  core::WallParams wall;             ///< key wall.
   core::Vec3 initial_position = core::Vec3::Zero();  ///< m; the slave's anchor at start.
 };
 
@@ -106,7 +106,7 @@ struct TeleopConfig {
   ProxyNodeConfig proxy;
   SlaveNodeConfig slave;
   std::vector<SlaveConfig> slaves = {SlaveConfig{}};  ///< key `slaves`; default: one, 1:1.
-  OperatorConfig op;  ///< key `operator`.
+  OperatorConfig op;                                  ///< key `operator`.
   /// key `human_operator`: the simulated person of `teleop sim experiment` (docs/operator.md).
   HumanOperatorParams human_operator;
   SimConfig sim;

@@ -28,12 +28,12 @@
 
 namespace teleop::config::schema {
 
-constexpr double kMinRateHz = 1.0;          ///< Lowest loop rate, Hz.
-constexpr double kMaxRateHz = 10000.0;      ///< Highest loop rate, Hz (a faster loop is a busy loop).
-constexpr double kMaxTimeMs = 60000.0;      ///< Longest time given in ms (watchdogs, timeouts), ms.
+constexpr double kMinRateHz = 1.0;      ///< Lowest loop rate, Hz.
+constexpr double kMaxRateHz = 10000.0;  ///< Highest loop rate, Hz (a faster loop is a busy loop).
+constexpr double kMaxTimeMs = 60000.0;  ///< Longest time given in ms (watchdogs, timeouts), ms.
 constexpr double kMaxFrequencyHz = 10000.0;  ///< Highest filter frequency, Hz.
-constexpr double kMaxDurationS = 86400.0;   ///< Longest run or scripted time, s.
-constexpr double kMaxDelayS = 60.0;         ///< Longest ramp, delay or time constant, s.
+constexpr double kMaxDurationS = 86400.0;    ///< Longest run or scripted time, s.
+constexpr double kMaxDelayS = 60.0;          ///< Longest ramp, delay or time constant, s.
 
 /// An interval of accepted numbers; every bound is optional, values must also be finite.
 struct Range {
@@ -58,26 +58,30 @@ using Clutch = std::vector<std::array<double, 2>>;
 
 /// The member a key sets, by type.
 template <class S>
-using Member = std::variant<double S::*, int S::*, bool S::*, std::string S::*, core::Vec3 S::*,
-                            std::vector<double> S::*, std::vector<core::Vec3> S::*,
-                            core::FixtureKind S::*, Clutch S::*, core::CurveKind S::*,
-                            core::SpeedKind S::*>;
+using Member =
+    std::variant<double S::*, int S::*, bool S::*, std::string S::*, core::Vec3 S::*,
+                 std::vector<double> S::*, std::vector<core::Vec3> S::*, core::FixtureKind S::*,
+                 Clutch S::*, core::CurveKind S::*, core::SpeedKind S::*>;
 
 /// One key of a section.
 template <class S>
 struct Field {
   Field(const char* key_, Member<S> member_, const char* unit_, Range range_,
-        const char* description_, std::vector<std::string> choices_ = {},
-        bool broadcast_ = false)
-      : key(key_), member(member_), unit(unit_), range(range_), description(description_),
-        choices(std::move(choices_)), broadcast(broadcast_) {}
+        const char* description_, std::vector<std::string> choices_ = {}, bool broadcast_ = false)
+      : key(key_),
+        member(member_),
+        unit(unit_),
+        range(range_),
+        description(description_),
+        choices(std::move(choices_)),
+        broadcast(broadcast_) {}
   const char* key;
   Member<S> member;
   const char* unit;         ///< SI unit of the value ("" when dimensionless or not a number).
   Range range;              ///< Numbers; for a point or a list, each coordinate.
   const char* description;  ///< One line, with the paper's symbol and equation where there is one.
   std::vector<std::string> choices;  ///< Strings: the accepted values (empty: any).
-  bool broadcast;  ///< [x, y, z]: a single number sets every axis.
+  bool broadcast;                    ///< [x, y, z]: a single number sets every axis.
 };
 
 /// The keys of one section (one struct).

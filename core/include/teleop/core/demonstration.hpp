@@ -19,7 +19,7 @@ namespace teleop::core {
 
 /// One recorded sample of the tool.
 struct DemonstrationSample {
-  double time = 0.0;              ///< s, strictly increasing along a recording.
+  double time = 0.0;             ///< s, strictly increasing along a recording.
   Vec3 position = Vec3::Zero();  ///< m.
 };
 
@@ -52,10 +52,10 @@ struct DemonstrationPause {
 };
 
 struct Demonstration {
-  Polyline path;              ///< T(s) through the smoothed, de-duplicated samples.
-  SampledSpeed speed;         ///< v(s) used for guidance (bridged unless bridge_pauses = false).
-  SampledSpeed raw_speed;     ///< The demonstrated speed at the same s (the paper's v(s)).
-  std::vector<double> time;   ///< Time of each kept sample, s.
+  Polyline path;             ///< T(s) through the smoothed, de-duplicated samples.
+  SampledSpeed speed;        ///< v(s) used for guidance (bridged unless bridge_pauses = false).
+  SampledSpeed raw_speed;    ///< The demonstrated speed at the same s (the paper's v(s)).
+  std::vector<double> time;  ///< Time of each kept sample, s.
   std::vector<DemonstrationPause> pauses;
   double median_speed = 0.0;  ///< m/s.
   double duration = 0.0;      ///< Last minus first time stamp, s.

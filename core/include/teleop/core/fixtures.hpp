@@ -66,8 +66,8 @@ struct ActiveParams {
 
 /// Passive fixture (eq. 16-21).
 struct PassiveParams {
-  double preferred_gain = 1.0;    ///< k_delta, dimensionless, along delta_d (eq. 18).
-  double attenuation = 0.2;       ///< k_tau in (0, 1], across and against delta_d (eq. 19, 21).
+  double preferred_gain = 1.0;  ///< k_delta, dimensionless, along delta_d (eq. 18).
+  double attenuation = 0.2;     ///< k_tau in (0, 1], across and against delta_d (eq. 19, 21).
   ProblemList Validate() const;
 };
 
@@ -104,7 +104,7 @@ struct ClosedFractionCache {
   double rate[2] = {-1.0, -1.0};  ///< 1/s; < 0: empty slot.
   double dt[2] = {-1.0, -1.0};    ///< s.
   double closed[2] = {0.0, 0.0};
-  int next = 0;                   ///< Slot to overwrite on a miss.
+  int next = 0;  ///< Slot to overwrite on a miss.
   double Get(double rate, double dt) noexcept;
 };
 

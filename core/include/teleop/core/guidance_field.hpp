@@ -22,14 +22,14 @@ struct GuidanceParams {
 
 /// The field evaluated at one point.
 struct GuidanceSample {
-  double s = 0.0;                   ///< c(T, x), in [0, 1].
-  Vec3 closest = Vec3::Zero();      ///< T(c(T, x)), m.
-  Vec3 tangent = Vec3::UnitX();     ///< delta_p (eq. 2), unit.
-  Vec3 correction = Vec3::Zero();   ///< delta_c = T(c) - x (eq. 4), m.
-  Vec3 direction = Vec3::UnitX();   ///< delta_d (eq. 6): unit, or zero past the end of the curve.
-  double speed = 0.0;               ///< v_d = v(c(T, x)), m/s (zero past the end).
-  double distance = 0.0;            ///< |delta_c|, m.
-  bool past_end = false;            ///< Beyond the end of an open curve: the field stops there.
+  double s = 0.0;                  ///< c(T, x), in [0, 1].
+  Vec3 closest = Vec3::Zero();     ///< T(c(T, x)), m.
+  Vec3 tangent = Vec3::UnitX();    ///< delta_p (eq. 2), unit.
+  Vec3 correction = Vec3::Zero();  ///< delta_c = T(c) - x (eq. 4), m.
+  Vec3 direction = Vec3::UnitX();  ///< delta_d (eq. 6): unit, or zero past the end of the curve.
+  double speed = 0.0;              ///< v_d = v(c(T, x)), m/s (zero past the end).
+  double distance = 0.0;           ///< |delta_c|, m.
+  bool past_end = false;           ///< Beyond the end of an open curve: the field stops there.
 };
 
 /// Curve + speed profile + gains. Immutable once built; building allocates (polylines), so build

@@ -18,11 +18,11 @@ namespace teleop::core {
 
 /// A force command as the master received it (the node converts the wire type to this).
 struct MasterCommand {
-  Vec3 force = Vec3::Zero();     ///< Force to render on the device, N (any value: validated).
-  std::uint64_t seq = 0;         ///< Sequence number of the sender, +1 per command.
-  std::int64_t stamp_ns = 0;     ///< Sender's time stamp, ns (same host clock as the master).
-  std::uint32_t source_id = 0;   ///< Random per sending process: a restart is a new source.
-  std::int64_t arrival_ns = 0;   ///< When it arrived (DDS callback), ns; measurement only.
+  Vec3 force = Vec3::Zero();    ///< Force to render on the device, N (any value: validated).
+  std::uint64_t seq = 0;        ///< Sequence number of the sender, +1 per command.
+  std::int64_t stamp_ns = 0;    ///< Sender's time stamp, ns (same host clock as the master).
+  std::uint32_t source_id = 0;  ///< Random per sending process: a restart is a new source.
+  std::int64_t arrival_ns = 0;  ///< When it arrived (DDS callback), ns; measurement only.
   /// The master state (MasterState.seq) this command answers; 0: not known (in-process callers;
   /// master_node drops commands that answer none of its states before they get here).
   std::uint64_t answers_seq = 0;
@@ -64,24 +64,25 @@ enum class MasterSafetyStatus : std::uint8_t {
 };
 
 struct MasterSafetyCounters {
-  std::uint64_t accepted = 0;     ///< Commands accepted from the locked source.
-  std::uint64_t superseded = 0;   ///< Accepted, but a newer one came in the same cycle.
+  std::uint64_t accepted = 0;    ///< Commands accepted from the locked source.
+  std::uint64_t superseded = 0;  ///< Accepted, but a newer one came in the same cycle.
   std::uint32_t non_finite = 0, stale = 0, out_of_order = 0, seq_jumps = 0, foreign = 0;
-  std::uint32_t watchdog_trips = 0;   ///< Commanded -> fading transitions.
-  std::uint32_t saturations = 0;      ///< Cycles whose command was clipped to force_limit.
-  std::uint32_t adoptions = 0;        ///< Sources adopted (the first one included).
-  std::uint32_t adoption_aborts = 0;  ///< Candidates dropped (invalid command, gap, old source back).
-  std::uint32_t resumptions = 0;      ///< Ramps started (resume, stall, adoption).
-  std::uint32_t output_guards = 0;    ///< Non-finite outputs replaced by zero (never expected).
+  std::uint32_t watchdog_trips = 0;  ///< Commanded -> fading transitions.
+  std::uint32_t saturations = 0;     ///< Cycles whose command was clipped to force_limit.
+  std::uint32_t adoptions = 0;       ///< Sources adopted (the first one included).
+  std::uint32_t adoption_aborts =
+      0;                            ///< Candidates dropped (invalid command, gap, old source back).
+  std::uint32_t resumptions = 0;    ///< Ramps started (resume, stall, adoption).
+  std::uint32_t output_guards = 0;  ///< Non-finite outputs replaced by zero (never expected).
 };
 
 /// Who the DDS callback may let into the node's command ring (a cheap pre-filter; the step
 /// re-validates everything).
 struct MasterAdmission {
-  bool all = true;                   ///< No source locked or on trial: anyone may start one.
-  std::uint32_t source_id = 0;       ///< The locked source (when `has_source`).
+  bool all = true;              ///< No source locked or on trial: anyone may start one.
+  std::uint32_t source_id = 0;  ///< The locked source (when `has_source`).
   bool has_source = false;
-  std::uint32_t candidate_id = 0;    ///< The candidate on trial (when `has_candidate`).
+  std::uint32_t candidate_id = 0;  ///< The candidate on trial (when `has_candidate`).
   bool has_candidate = false;
 };
 
@@ -111,11 +112,11 @@ struct MasterSafetyState {
 struct MasterSafetyOutput {
   Vec3 force = Vec3::Zero();  ///< Force to render, N: finite, norm <= force_limit, always.
   MasterSafetyStatus status = MasterSafetyStatus::kWaitingForCommand;
-  bool saturated = false;     ///< The command was clipped to force_limit.
-  bool ramping = false;       ///< Coming back through the resume ramp.
-  bool adopting = false;      ///< A candidate source is on trial.
-  std::uint32_t source_id = 0;      ///< Commanding (locked) source, 0: none.
-  std::uint32_t candidate_id = 0;   ///< Candidate on trial, 0: none.
+  bool saturated = false;              ///< The command was clipped to force_limit.
+  bool ramping = false;                ///< Coming back through the resume ramp.
+  bool adopting = false;               ///< A candidate source is on trial.
+  std::uint32_t source_id = 0;         ///< Commanding (locked) source, 0: none.
+  std::uint32_t candidate_id = 0;      ///< Candidate on trial, 0: none.
   std::uint64_t last_command_seq = 0;  ///< seq of the newest accepted command.
   /// Index into this cycle's commands of the one that is now the command, -1: none this cycle.
   int accepted_index = -1;

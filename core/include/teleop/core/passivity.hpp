@@ -73,7 +73,7 @@ struct InstabilityMonitorState {
   double dissipation_rate = 0.0;  ///< W, averaged.
   double duty = 0.0;              ///< Share of cycles with the controller active, averaged.
   bool alarm = false;
-  std::uint32_t alarms = 0;       ///< Times raised.
+  std::uint32_t alarms = 0;  ///< Times raised.
 };
 
 /// Books one cycle of `dt` s in which the controller dissipated `dissipated` J (>= 0) and acted
@@ -88,7 +88,7 @@ struct EnergyPacket {
   /// J, into the channel at the sender's port since the epoch began, less what the sender keeps
   /// as its local reserve (PassivityParams::reserve_fraction).
   double energy_in = 0.0;
-  double energy_out = 0.0;      ///< J, out of the channel at the sender's port since then.
+  double energy_out = 0.0;  ///< J, out of the channel at the sender's port since then.
 };
 
 /// Cumulative energies of one port in the current epoch, J (both >= 0, never decreasing).
@@ -99,12 +99,12 @@ struct PortEnergy {
 
 /// What the receiving side did with a packet.
 enum class PacketVerdict {
-  kCredited,          ///< Same epoch: the peer's energies taken (the largest kept).
-  kAdopted,           ///< The peer proposed a new epoch that acknowledges ours: energies reset.
-  kProposed,          ///< The peer is fresh (epoch 0): we proposed a new epoch.
-  kIgnored,           ///< Another epoch (stale, in flight or not yet acknowledged): not used.
-  kRejectedInvalid,   ///< A non-finite or negative energy: not used.
-  kRejectedDecreasing ///< Same epoch, an energy below one already received (reordered): kept max.
+  kCredited,           ///< Same epoch: the peer's energies taken (the largest kept).
+  kAdopted,            ///< The peer proposed a new epoch that acknowledges ours: energies reset.
+  kProposed,           ///< The peer is fresh (epoch 0): we proposed a new epoch.
+  kIgnored,            ///< Another epoch (stale, in flight or not yet acknowledged): not used.
+  kRejectedInvalid,    ///< A non-finite or negative energy: not used.
+  kRejectedDecreasing  ///< Same epoch, an energy below one already received (reordered): kept max.
 };
 
 /// One side's view of one channel: its epoch, its port's energies, the peer's as received, and
@@ -122,12 +122,12 @@ struct EnergyLink {
   PortEnergy own;                     ///< This side's port since the epoch began, J.
   /// Part of own.in kept as local reserve (not advertised: packets carry own.in - withheld), J.
   double withheld = 0.0;
-  double peer_in = 0.0;               ///< Largest E_in of the peer received in this epoch, J.
-  double peer_out = 0.0;              ///< Largest E_out of the peer received in this epoch, J.
+  double peer_in = 0.0;   ///< Largest E_in of the peer received in this epoch, J.
+  double peer_out = 0.0;  ///< Largest E_out of the peer received in this epoch, J.
   std::uint64_t rejected_invalid = 0;
   std::uint64_t rejected_decreasing = 0;
   std::uint64_t ignored_epoch = 0;
-  std::uint32_t epochs_started = 0;   ///< Resets on this side (proposed or adopted).
+  std::uint32_t epochs_started = 0;  ///< Resets on this side (proposed or adopted).
 };
 
 /// Proposes a new epoch above every epoch seen and resets this side's energies (local cause).
@@ -155,14 +155,14 @@ struct ImpedancePortInput {
 };
 
 struct ImpedancePortOutput {
-  bool valid = false;          ///< False: non-finite input, zero force, nothing booked.
-  Vec3 force = Vec3::Zero();   ///< f = f_c - alpha v - cut v/|v|, limited: render this, N.
-  double damping = 0.0;        ///< alpha, N s/m, in [0, max_damping].
-  double force_cut = 0.0;      ///< N removed along v beyond the damping.
-  bool active = false;         ///< The controller changed the force.
-  bool saturated = false;      ///< The force limit scaled the force.
-  double dissipated = 0.0;     ///< J taken out by the controller this step.
-  double budget = 0.0;         ///< W after this step, J (< 0: debt, only with cut_force off).
+  bool valid = false;         ///< False: non-finite input, zero force, nothing booked.
+  Vec3 force = Vec3::Zero();  ///< f = f_c - alpha v - cut v/|v|, limited: render this, N.
+  double damping = 0.0;       ///< alpha, N s/m, in [0, max_damping].
+  double force_cut = 0.0;     ///< N removed along v beyond the damping.
+  bool active = false;        ///< The controller changed the force.
+  bool saturated = false;     ///< The force limit scaled the force.
+  double dissipated = 0.0;    ///< J taken out by the controller this step.
+  double budget = 0.0;        ///< W after this step, J (< 0: debt, only with cut_force off).
 };
 
 /// One step at an impedance port (Hannaford & Ryu 2002, series PC; the master of Ryu & Preusche
@@ -190,18 +190,18 @@ struct AdmittancePortInput {
 };
 
 struct AdmittancePortOutput {
-  bool valid = false;           ///< False: non-finite input, x_r held, nothing booked.
-  Vec3 position = Vec3::Zero(); ///< x_r to give the environment, m.
-  double kept = 1.0;            ///< Fraction of the peer's step along F that was kept, [0, 1].
-  bool active = false;          ///< The step was shrunk.
-  double drift = 0.0;           ///< |x_md - x_r| after the step, m.
+  bool valid = false;            ///< False: non-finite input, x_r held, nothing booked.
+  Vec3 position = Vec3::Zero();  ///< x_r to give the environment, m.
+  double kept = 1.0;             ///< Fraction of the peer's step along F that was kept, [0, 1].
+  bool active = false;           ///< The step was shrunk.
+  double drift = 0.0;            ///< |x_md - x_r| after the step, m.
   /// x_md - x_r after the step, m. Send the peer the force the environment would exert at x_md,
   /// F - K offset (K: its stiffness at the port; for the proxy f_cm - K_r offset): the operator
   /// then feels the drift and the work done against it pays for its compensation. The peer's
   /// own controller keeps that force passive.
   Vec3 offset = Vec3::Zero();
-  double drift_step = 0.0;      ///< Distance moved by drift compensation this step, m.
-  double budget = 0.0;          ///< W after this step, J.
+  double drift_step = 0.0;  ///< Distance moved by drift compensation this step, m.
+  double budget = 0.0;      ///< W after this step, J.
 };
 
 /// Puts x_r and x_md at `position` (no motion, nothing booked): at start and after a reset of
@@ -232,11 +232,11 @@ struct GuidanceTankParams {
 };
 
 struct GuidanceTankState {
-  bool initialised = false;   ///< False: the first step fills the tank.
-  double level = 0.0;         ///< J; < 0 only after an overdraft (a step injected more).
-  double injected = 0.0;      ///< J put in by the guidance in total (positive work).
-  double absorbed = 0.0;      ///< J taken back from the guidance (negative work).
-  double refilled = 0.0;      ///< J added by refill_power.
+  bool initialised = false;       ///< False: the first step fills the tank.
+  double level = 0.0;             ///< J; < 0 only after an overdraft (a step injected more).
+  double injected = 0.0;          ///< J put in by the guidance in total (positive work).
+  double absorbed = 0.0;          ///< J taken back from the guidance (negative work).
+  double refilled = 0.0;          ///< J added by refill_power.
   std::uint64_t empty_steps = 0;  ///< Steps with zero authority.
 };
 
@@ -265,7 +265,7 @@ struct MasterPassivityState {
   EnergyLink link;
   std::uint32_t peer_source = 0;  ///< The command source whose packets are credited (0: none).
   InstabilityMonitorState monitor;
-  double dissipated = 0.0;        ///< J taken out by the controller since start.
+  double dissipated = 0.0;  ///< J taken out by the controller since start.
   std::uint64_t steps = 0, active_steps = 0;
 };
 

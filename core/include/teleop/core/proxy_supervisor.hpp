@@ -42,10 +42,10 @@ struct ProxyMasterSample {
 
 /// One slave sample as the proxy received it.
 struct ProxySlaveSample {
-  std::uint32_t slave_id = 0;         ///< `slaves[].id`.
-  std::uint32_t source_id = 0;        ///< Random per slave process.
+  std::uint32_t slave_id = 0;          ///< `slaves[].id`.
+  std::uint32_t source_id = 0;         ///< Random per slave process.
   Vec3 force_on_proxy = Vec3::Zero();  ///< -force_scale f_slave, N.
-  std::int64_t arrival_ns = 0;        ///< When the proxy received it, ns.
+  std::int64_t arrival_ns = 0;         ///< When the proxy received it, ns.
 };
 
 struct ProxySupervisorParams {
@@ -74,10 +74,10 @@ enum class ProxyTracking : std::uint8_t {
 /// One slot of the slave table.
 struct ProxySlaveSlot {
   std::uint32_t slave_id = 0;
-  std::uint32_t source_id = 0;       ///< Process currently owning the id.
-  std::int64_t arrival_ns = 0;       ///< Its last accepted sample, ns.
+  std::uint32_t source_id = 0;         ///< Process currently owning the id.
+  std::int64_t arrival_ns = 0;         ///< Its last accepted sample, ns.
   Vec3 force_on_proxy = Vec3::Zero();  ///< N.
-  bool live = false;                 ///< Heard within slave_timeout at the last step.
+  bool live = false;                   ///< Heard within slave_timeout at the last step.
 };
 
 struct ProxySupervisorState {
@@ -95,8 +95,8 @@ struct ProxySupervisorState {
   ProxyMasterSample pending_sample;
 
   // Another source on the master topic while the followed one is alive (ignored).
-  std::uint32_t second_master_source = 0;      ///< The last one heard (0: none ever).
-  std::int64_t second_master_arrival_ns = 0;   ///< Its last sample, ns.
+  std::uint32_t second_master_source = 0;     ///< The last one heard (0: none ever).
+  std::int64_t second_master_arrival_ns = 0;  ///< Its last sample, ns.
   bool second_master = false;  ///< One was heard within master_timeout (as of the last step).
 
   // Slaves.
@@ -107,12 +107,12 @@ struct ProxySupervisorState {
   std::uint8_t slaves_lost = 0;     ///< Heard before, silent longer.
 
   // Time-domain passivity of the master channel (docs/passivity.md).
-  EnergyLink energy;                  ///< The proxy's port: its energies, the master's received.
-  AdmittancePortState port;           ///< x_r, the controlled copy of the master's position.
-  AdmittancePortOutput port_output;   ///< Of the last step.
-  Vec3 port_force = Vec3::Zero();     ///< f_cm of the last step (the force on x_r), N.
+  EnergyLink energy;                 ///< The proxy's port: its energies, the master's received.
+  AdmittancePortState port;          ///< x_r, the controlled copy of the master's position.
+  AdmittancePortOutput port_output;  ///< Of the last step.
+  Vec3 port_force = Vec3::Zero();    ///< f_cm of the last step (the force on x_r), N.
   InstabilityMonitorState monitor;
-  double withheld_energy = 0.0;       ///< J of master steps not passed on, since start.
+  double withheld_energy = 0.0;  ///< J of master steps not passed on, since start.
 
   // Last step, for reports between steps.
   EngineOutput last_output;
@@ -121,14 +121,16 @@ struct ProxySupervisorState {
 
   // Counters since start.
   std::uint64_t steps = 0;
-  std::uint32_t master_resets = 0;         ///< (Re)initialisations at a master's position.
+  std::uint32_t master_resets = 0;  ///< (Re)initialisations at a master's position.
   std::uint32_t master_losses = 0;
-  std::uint32_t master_non_finite = 0;     ///< Samples with a non-finite or implausible position or velocity.
-  std::uint32_t master_foreign = 0;        ///< Samples of another source, ignored.
-  std::uint32_t master_duplicates = 0;     ///< Repeated, reordered or unstamped-forward samples.
+  std::uint32_t master_non_finite =
+      0;  ///< Samples with a non-finite or implausible position or velocity.
+  std::uint32_t master_foreign = 0;          ///< Samples of another source, ignored.
+  std::uint32_t master_duplicates = 0;       ///< Repeated, reordered or unstamped-forward samples.
   std::uint32_t master_backlog_dropped = 0;  ///< Superseded by a newer one in the same cycle.
-  std::uint32_t slaves_rejected = 0;  ///< Non-finite or implausible force, table full, second process per id.
-  std::uint32_t slave_losses = 0;     ///< Times a live slave went silent.
+  std::uint32_t slaves_rejected =
+      0;  ///< Non-finite or implausible force, table full, second process per id.
+  std::uint32_t slave_losses = 0;  ///< Times a live slave went silent.
 };
 
 struct ProxySupervisorOutput {

@@ -96,7 +96,7 @@ struct SlaveChannelState {
   Vec3 anchor_proxy = Vec3::Zero();  ///< m.
   Vec3 anchor_slave = Vec3::Zero();  ///< m.
   Vec3 scale = Vec3::Ones();         ///< Scale the anchor was taken with.
-  bool was_holding = false;  ///< Clutched or proxy lost at the last step.
+  bool was_holding = false;          ///< Clutched or proxy lost at the last step.
   TremorFilterState filter;
   Vec3 target = Vec3::Zero();           ///< Last target, m.
   Vec3 target_velocity = Vec3::Zero();  ///< m/s.
@@ -123,8 +123,8 @@ struct SlaveChannelOutput {
 };
 
 /// One step of the channel: scale about the anchor (re-taken when the clutch is released, when the
-/// proxy comes back, when the scale changes and at the first proxy sample), filter, limit, and the second spring.
-/// `scale` may differ from params.scaling.scale (changed at run time).
+/// proxy comes back, when the scale changes and at the first proxy sample), filter, limit, and the
+/// second spring. `scale` may differ from params.scaling.scale (changed at run time).
 SlaveChannelOutput StepSlaveChannel(const SlaveChannelParams& params,
                                     const TremorFilterDesign& filter, const Vec3& scale,
                                     SlaveChannelState& state,
@@ -133,10 +133,10 @@ SlaveChannelOutput StepSlaveChannel(const SlaveChannelParams& params,
 /// A plane wall in the slave's environment: points with normal . (x - point) < 0 are inside.
 struct WallParams {
   bool enabled = false;
-  Vec3 point = Vec3::Zero();     ///< m.
-  Vec3 normal = Vec3::UnitX();   ///< Unit, out of the wall into free space.
-  double stiffness = 2000.0;     ///< N/m.
-  double damping = 5.0;          ///< N s/m (only while penetrating and moving in).
+  Vec3 point = Vec3::Zero();    ///< m.
+  Vec3 normal = Vec3::UnitX();  ///< Unit, out of the wall into free space.
+  double stiffness = 2000.0;    ///< N/m.
+  double damping = 5.0;         ///< N s/m (only while penetrating and moving in).
   ProblemList Validate() const;
 };
 /// Contact force of the wall on a tool at `position` moving at `velocity`, N (never pulls).
@@ -144,19 +144,19 @@ Vec3 WallForce(const WallParams& wall, const Vec3& position, const Vec3& velocit
 
 /// The simulated slave tool: a mass-damper driven by the second coupling and the wall.
 struct SlavePlantParams {
-  double mass = 0.1;      ///< kg.
-  double damping = 1.0;   ///< N s/m.
-  int substeps = 10;      ///< Semi-implicit Euler substeps per period (stiff wall).
+  double mass = 0.1;     ///< kg.
+  double damping = 1.0;  ///< N s/m.
+  int substeps = 10;     ///< Semi-implicit Euler substeps per period (stiff wall).
   ProblemList Validate() const;
 };
 struct SlavePlantState {
-  Vec3 position = Vec3::Zero();  ///< m.
-  Vec3 velocity = Vec3::Zero();  ///< m/s.
+  Vec3 position = Vec3::Zero();       ///< m.
+  Vec3 velocity = Vec3::Zero();       ///< m/s.
   Vec3 contact_force = Vec3::Zero();  ///< Last wall force, N.
 };
 /// Advances the plant by `dt` under the coupling force (held) and the wall (re-evaluated each
 /// substep).
-void StepSlavePlant(const SlavePlantParams& params, const WallParams& wall,
-                    SlavePlantState& state, const Vec3& coupling_force, double dt) noexcept;
+void StepSlavePlant(const SlavePlantParams& params, const WallParams& wall, SlavePlantState& state,
+                    const Vec3& coupling_force, double dt) noexcept;
 
 }  // namespace teleop::core

@@ -47,9 +47,9 @@ struct ProxySample {
 
 /// A run-time motion scale command (SlaveCommand on the wire).
 struct ScaleCommand {
-  std::uint64_t revision = 0;     ///< Newer revisions replace older ones.
-  std::uint32_t slave_id = 0;     ///< Addressed slave id; 0: every slave.
-  Vec3 scale = Vec3::Ones();      ///< New motion scale S per axis, finite and > 0.
+  std::uint64_t revision = 0;  ///< Newer revisions replace older ones.
+  std::uint32_t slave_id = 0;  ///< Addressed slave id; 0: every slave.
+  Vec3 scale = Vec3::Ones();   ///< New motion scale S per axis, finite and > 0.
 };
 
 enum class ScaleCommandVerdict : std::uint8_t {
@@ -68,8 +68,8 @@ enum class SlaveMode : std::uint8_t {
 };
 
 struct SlaveSupervisorParams {
-  SlaveChannelParams channel;  ///< tremor.sample_rate must be the loop rate.
-  std::uint32_t slave_id = 1;  ///< This slave's `slaves[].id`, >= 1.
+  SlaveChannelParams channel;   ///< tremor.sample_rate must be the loop rate.
+  std::uint32_t slave_id = 1;   ///< This slave's `slaves[].id`, >= 1.
   double proxy_timeout = 0.05;  ///< s (slave.proxy_timeout_ms): loss and release of the lock.
   double force_ramp = 0.03;     ///< s: time of the force ramp after a hold; 0: no ramp.
   /// Fastest rate at which a proxy's seq can rise, Hz (twice the highest loop rate accepted).
@@ -100,10 +100,10 @@ struct SlaveSupervisorState {
   std::uint64_t last_seq = 0;         ///< Last accepted seq of the locked source.
   std::int64_t last_heard_ns = 0;     ///< Arrival of the last accepted sample, ns.
   std::int64_t last_tracking_ns = 0;  ///< Arrival of the last accepted tracking sample, ns.
-  bool had_proxy = false;     ///< A tracking sample was accepted at least once.
-  bool tracking = false;      ///< The last accepted sample said tracking.
-  bool clutch = false;        ///< Clutch of the last accepted tracking sample.
-  bool hold_once = false;     ///< A source was re-adopted: hold this step.
+  bool had_proxy = false;             ///< A tracking sample was accepted at least once.
+  bool tracking = false;              ///< The last accepted sample said tracking.
+  bool clutch = false;                ///< Clutch of the last accepted tracking sample.
+  bool hold_once = false;             ///< A source was re-adopted: hold this step.
   bool was_lost = false;
   Vec3 proxy_position = Vec3::Zero();  ///< Of the last accepted tracking sample, m.
   std::uint64_t proxy_seq = 0;         ///< Of the last accepted sample (any status), 0: none.
@@ -113,7 +113,8 @@ struct SlaveSupervisorState {
 };
 
 /// Start state: the motion scale of the configuration, nothing heard.
-void ResetSlaveSupervisor(const SlaveSupervisorParams& params, SlaveSupervisorState& state) noexcept;
+void ResetSlaveSupervisor(const SlaveSupervisorParams& params,
+                          SlaveSupervisorState& state) noexcept;
 
 struct SlaveSupervisorInput {
   const ProxySample* samples = nullptr;  ///< Samples received since the last step, any order.
@@ -127,9 +128,9 @@ struct SlaveSupervisorInput {
 struct SlaveSupervisorOutput {
   SlaveChannelOutput channel;  ///< force_on_proxy already multiplied by the ramp.
   SlaveMode mode = SlaveMode::kWaitingForProxy;
-  bool non_finite_input = false;  ///< A sample of this step was rejected as non-finite.
-  bool ignored_input = false;     ///< A sample of this step was foreign, out of order or a jump.
-  std::uint64_t proxy_seq = 0;    ///< Last accepted proxy seq (any status), 0: none yet.
+  bool non_finite_input = false;   ///< A sample of this step was rejected as non-finite.
+  bool ignored_input = false;      ///< A sample of this step was foreign, out of order or a jump.
+  std::uint64_t proxy_seq = 0;     ///< Last accepted proxy seq (any status), 0: none yet.
   std::uint32_t proxy_source = 0;  ///< Locked source id, 0: none.
   Vec3 scale = Vec3::Ones();       ///< Motion scale in use.
   double ramp = 0.0;               ///< Force ramp factor applied, [0, 1].

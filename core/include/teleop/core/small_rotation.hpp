@@ -19,15 +19,16 @@ inline void RotateBySmallAngle(double step, double& cosine, double& sine) noexce
     sin_step = step * (1.0 - step2 * (1.0 / 6.0));
     cos_step = 1.0 - step2 * (0.5 - step2 * (1.0 / 24.0));
   } else {
-    sin_step = step * (1.0 - step2 * (1.0 / 6.0) *
-                                 (1.0 - step2 * (1.0 / 20.0) *
-                                            (1.0 - step2 * (1.0 / 42.0) *
-                                                       (1.0 - step2 * (1.0 / 72.0)))));
-    cos_step = 1.0 - step2 * 0.5 *
-                         (1.0 - step2 * (1.0 / 12.0) *
-                                    (1.0 - step2 * (1.0 / 30.0) *
-                                               (1.0 - step2 * (1.0 / 56.0) *
-                                                          (1.0 - step2 * (1.0 / 90.0)))));
+    sin_step =
+        step * (1.0 - step2 * (1.0 / 6.0) *
+                          (1.0 - step2 * (1.0 / 20.0) *
+                                     (1.0 - step2 * (1.0 / 42.0) * (1.0 - step2 * (1.0 / 72.0)))));
+    cos_step =
+        1.0 -
+        step2 * 0.5 *
+            (1.0 - step2 * (1.0 / 12.0) *
+                       (1.0 - step2 * (1.0 / 30.0) *
+                                  (1.0 - step2 * (1.0 / 56.0) * (1.0 - step2 * (1.0 / 90.0)))));
   }
   const double rotated_sine = sine * cos_step + cosine * sin_step;
   cosine = cosine * cos_step - sine * sin_step;

@@ -67,17 +67,17 @@ struct CurveSpec {
 /// The speed profile v(s), m/s. Only the members of `kind` are read.
 struct SpeedSpec {
   SpeedKind kind = SpeedKind::kCosine;
-  double speed = 0.0;                ///< constant, m/s.
-  double mean = 0.21;                ///< cosine, axis_cosine, m/s.
-  double amplitude = 0.2;            ///< cosine, axis_cosine, m/s (|amplitude| <= mean).
-  double cycles = 1.0;               ///< cosine, axis_cosine: periods over s (or the span).
-  double phase = 0.0;                ///< cosine, axis_cosine, rad.
-  std::vector<double> s;             ///< sampled: curve parameters, increasing in [0, 1].
-  std::vector<double> values;        ///< sampled: v at those s, m/s.
-  Vec3 origin = Vec3::Zero();        ///< axis_cosine: origin of the axis, m.
-  Vec3 axis = Vec3::UnitX();         ///< axis_cosine: direction of the axis.
-  double x_start = 0.0;              ///< axis_cosine: start of the span, m.
-  double x_end = 0.1;                ///< axis_cosine: end of the span, m.
+  double speed = 0.0;          ///< constant, m/s.
+  double mean = 0.21;          ///< cosine, axis_cosine, m/s.
+  double amplitude = 0.2;      ///< cosine, axis_cosine, m/s (|amplitude| <= mean).
+  double cycles = 1.0;         ///< cosine, axis_cosine: periods over s (or the span).
+  double phase = 0.0;          ///< cosine, axis_cosine, rad.
+  std::vector<double> s;       ///< sampled: curve parameters, increasing in [0, 1].
+  std::vector<double> values;  ///< sampled: v at those s, m/s.
+  Vec3 origin = Vec3::Zero();  ///< axis_cosine: origin of the axis, m.
+  Vec3 axis = Vec3::UnitX();   ///< axis_cosine: direction of the axis.
+  double x_start = 0.0;        ///< axis_cosine: start of the span, m.
+  double x_end = 0.1;          ///< axis_cosine: end of the span, m.
 
   ProblemList Validate() const;
   bool operator==(const SpeedSpec& other) const;

@@ -53,7 +53,9 @@ std::string FromMessage(const teleop_msgs::msg::FixtureCommand& msg,
 core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::MasterState& msg) noexcept;
 core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::ForceCommand& msg) noexcept;
 /// core -> the message's energy fields.
-void FromEnergyPacket(const core::EnergyPacket& packet, teleop_msgs::msg::MasterState& msg) noexcept;
-void FromEnergyPacket(const core::EnergyPacket& packet, teleop_msgs::msg::ForceCommand& msg) noexcept;
+void FromEnergyPacket(const core::EnergyPacket& packet,
+                      teleop_msgs::msg::MasterState& msg) noexcept;
+void FromEnergyPacket(const core::EnergyPacket& packet,
+                      teleop_msgs::msg::ForceCommand& msg) noexcept;
 
 }  // namespace teleop::dds

@@ -35,8 +35,7 @@ struct NodeOptions {
 
 /// Runs `body` with the parsed context; `body` returns the exit code. Exceptions from `body`:
 /// config::ConfigError -> 2, anything else -> 1, each with a one-line message on stderr.
-int RunNodeMain(int argc, char** argv, const std::string& node_name,
-                const std::string& description,
+int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::string& description,
                 const std::function<int(const NodeContext&)>& body,
                 const NodeOptions& options = {});
 

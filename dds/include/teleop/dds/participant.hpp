@@ -42,9 +42,7 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  bool Write(const Msg& msg) noexcept {
-    return writer_->write(const_cast<Msg*>(&msg));
-  }
+  bool Write(const Msg& msg) noexcept { return writer_->write(const_cast<Msg*>(&msg)); }
   int MatchedReaders() const {
     eprosima::fastdds::dds::PublicationMatchedStatus status;
     writer_->get_publication_matched_status(status);
@@ -88,7 +86,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   }
   bool TakeOne(Msg& out) {
     eprosima::fastdds::dds::SampleInfo info;
-    while (reader_->take_next_sample(&out, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    while (reader_->take_next_sample(&out, &info) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) return true;
     }
     return false;
@@ -106,7 +105,8 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     std::lock_guard<std::mutex> lock(mutex_);  // Listener calls may come from several threads.
     eprosima::fastdds::dds::SampleInfo info;
-    while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    while (reader->take_next_sample(&sample_, &info) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       received_.fetch_add(1, std::memory_order_relaxed);
       callback_(sample_);
@@ -140,7 +140,8 @@ class Participant {
     using Traits = MessageTraits<Msg>;
     auto* topic = GetTopic(Traits::kTopic, new GuardedType<typename Traits::PubSubType>());
     auto* writer = publisher_->create_datawriter(topic, WriterQos(Traits::kTopic));
-    if (writer == nullptr) throw std::runtime_error("cannot create the writer of " + topic->get_name());
+    if (writer == nullptr)
+      throw std::runtime_error("cannot create the writer of " + topic->get_name());
     return std::make_unique<Writer<Msg>>(publisher_, writer);
   }
   /// `callback` empty: polling mode (Reader::WaitTake).
@@ -149,8 +150,8 @@ class Participant {
     using Traits = MessageTraits<Msg>;
     auto* topic = GetTopic(Traits::kTopic, new GuardedType<typename Traits::PubSubType>());
     auto reader = std::make_unique<Reader<Msg>>(subscriber_, std::move(callback));
-    reader->reader_ = subscriber_->create_datareader(topic, ReaderQos(Traits::kTopic),
-                                                      reader->listener());
+    reader->reader_ =
+        subscriber_->create_datareader(topic, ReaderQos(Traits::kTopic), reader->listener());
     if (reader->reader_ == nullptr)
       throw std::runtime_error("cannot create the reader of " + topic->get_name());
     return reader;

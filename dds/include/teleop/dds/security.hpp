@@ -30,11 +30,11 @@ class SecurityError : public std::runtime_error {
 };
 
 enum class RoleKind {
-  kMaster,   ///< Writes master/state; reads master/force_command.
-  kProxy,    ///< Writes master/force_command, proxy/state; reads master, slave, fixture, trajectory.
-  kSlave,    ///< Writes slave/state; reads proxy/state, slave/command.
-  kCli,      ///< Writes fixture/command, trajectory, slave/command; reads nothing.
-  kLaunch,   ///< `teleop launch`: reads every topic, re-publishes fixture/command and trajectory.
+  kMaster,  ///< Writes master/state; reads master/force_command.
+  kProxy,   ///< Writes master/force_command, proxy/state; reads master, slave, fixture, trajectory.
+  kSlave,   ///< Writes slave/state; reads proxy/state, slave/command.
+  kCli,     ///< Writes fixture/command, trajectory, slave/command; reads nothing.
+  kLaunch,  ///< `teleop launch`: reads every topic, re-publishes fixture/command and trajectory.
   kMonitor,  ///< Reads every topic, writes nothing (echo, status, record).
 };
 
@@ -60,10 +60,10 @@ RoleTopics TopicsOf(RoleKind kind);
 
 struct KeystoreOptions {
   std::vector<int> slave_ids = {1};  ///< One identity slave_<id> each; ids >= 0, distinct.
-  double valid_days = 365.0;         ///< Validity of certificates and permissions, days, (0, 36500].
+  double valid_days = 365.0;  ///< Validity of certificates and permissions, days, (0, 36500].
   /// "" : topics of any namespace (rt/teleop/... and rt/*/teleop/...); else only this one.
   std::string name_space;
-  int domain = -1;  ///< -1: every domain 0..232; else only this one.
+  int domain = -1;     ///< -1: every domain 0..232; else only this one.
   bool force = false;  ///< Replace an existing keystore (never a directory that is not one).
 };
 

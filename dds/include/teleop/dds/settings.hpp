@@ -11,8 +11,9 @@ namespace teleop::dds {
 
 /// DDS settings shared by every node.
 struct DdsConfig {
-  int domain = 0;          ///< DDS domain id, 0..232.
-  std::string name_space;  ///< Inserted after "rt/" in every topic name ("" for none); key `namespace`.
+  int domain = 0;  ///< DDS domain id, 0..232.
+  std::string
+      name_space;  ///< Inserted after "rt/" in every topic name ("" for none); key `namespace`.
   /// UDPv4 only (the default). false adds Fast DDS's shared-memory transport, which a SIGKILLed
   /// peer can stall (docs/dds.md, "Transports").
   bool udp_only = true;

@@ -26,8 +26,8 @@ struct DeviceState {
 
 /// Fixed limits of the device.
 struct DeviceLimits {
-  double max_force = 3.3;     ///< Largest force norm rendered, N (> 0).
-  double max_velocity = 0.0;  ///< Largest speed measured, m/s (0: unknown).
+  double max_force = 3.3;                         ///< Largest force norm rendered, N (> 0).
+  double max_velocity = 0.0;                      ///< Largest speed measured, m/s (0: unknown).
   core::Vec3 workspace_min = core::Vec3::Zero();  ///< Workspace box, m (min = max: unknown).
   core::Vec3 workspace_max = core::Vec3::Zero();
 };

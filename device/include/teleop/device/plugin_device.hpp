@@ -2,8 +2,8 @@
 // A device behind the C ABI of teleop_device_plugin.h, loaded from a shared library by path
 // (dlopen), or wrapping a plugin table directly (for plugins linked in, and tests).
 
-#include <teleop/device/device.hpp>
 #include <teleop/device/teleop_device_plugin.h>
+#include <teleop/device/device.hpp>
 
 #include <string>
 

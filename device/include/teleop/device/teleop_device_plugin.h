@@ -92,7 +92,8 @@ typedef const teleop_device_plugin* (*teleop_device_plugin_entry_fn)(uint32_t ho
 #if defined(__GNUC__)
 __attribute__((visibility("default")))
 #endif
-const teleop_device_plugin* teleop_device_plugin_entry(uint32_t host_abi_version);
+const teleop_device_plugin*
+teleop_device_plugin_entry(uint32_t host_abi_version);
 
 #ifdef __cplusplus
 }

@@ -35,8 +35,7 @@ struct ProbeOptions {
 class LoopProbe {
  public:
   LoopProbe(ProbeOptions options, std::string program, double rate_hz)
-      : options_(std::move(options)),
-        period_ns_(static_cast<std::int64_t>(1e9 / rate_hz + 0.5)) {
+      : options_(std::move(options)), period_ns_(static_cast<std::int64_t>(1e9 / rate_hz + 0.5)) {
     report_.program = std::move(program);
     report_.rate_hz = rate_hz;
     round_trips_.Reserve(options_.cycles + 16);
@@ -77,15 +76,17 @@ class LoopProbe {
   bool Done() const noexcept { return phase_ == Phase::kDone; }
 
   /// After the loop, once: writes the report (what was measured if stopped early; no file when
-  /// json_path is empty). Returns false when the file cannot be written; `summary` gets a one-line summary.
+  /// json_path is empty). Returns false when the file cannot be written; `summary` gets a one-line
+  /// summary.
   bool Finish(std::uint64_t overruns, std::string& summary) {
     if (phase_ == Phase::kMeasuring) CloseWindow(overruns);
     round_trips_.Finish();
     const auto rt = round_trips_.round_trips().Summarise();
     summary = std::to_string(report_.cycles) + " cycles, round trip p50 " +
-              std::to_string(rt.p50 / 1000) + " us p99 " + std::to_string(rt.p99 / 1000) +
-              " us, " + std::to_string(round_trips_.lost()) + " lost -> " + options_.json_path;
-    return options_.json_path.empty() || WriteJson(options_.json_path, report_, round_trips_, wakeups_);
+              std::to_string(rt.p50 / 1000) + " us p99 " + std::to_string(rt.p99 / 1000) + " us, " +
+              std::to_string(round_trips_.lost()) + " lost -> " + options_.json_path;
+    return options_.json_path.empty() ||
+           WriteJson(options_.json_path, report_, round_trips_, wakeups_);
   }
   const LoopReport& report() const noexcept { return report_; }
   const RoundTripTracker& round_trips() const noexcept { return round_trips_; }

@@ -169,14 +169,15 @@ inline std::string SummaryJson(const std::string& name, const LatencySummary& s)
 
 /// What a measured loop reports at exit (master_node --stats-json, raw_pingpong).
 struct LoopReport {
-  std::string program;         ///< "master_node" or "raw_pingpong".
-  bool complete = false;       ///< The requested cycles were measured.
-  std::uint64_t cycles = 0;    ///< Measured cycles.
+  std::string program;       ///< "master_node" or "raw_pingpong".
+  bool complete = false;     ///< The requested cycles were measured.
+  std::uint64_t cycles = 0;  ///< Measured cycles.
   double rate_hz = 0.0;
   std::uint64_t overruns = 0;  ///< Deadlines skipped after a stall of > 5 periods.
   std::int64_t cpu_ns = 0;     ///< CLOCK_THREAD_CPUTIME_ID of the loop thread over the window.
   std::int64_t wall_ns = 0;    ///< Wall time of the measured window.
-  long long loop_allocations = -1;  ///< Heap allocations of the loop thread in the window (-1: not counted).
+  long long loop_allocations =
+      -1;  ///< Heap allocations of the loop thread in the window (-1: not counted).
 };
 
 /// Writes the report; false when the file cannot be written.
@@ -184,11 +185,11 @@ inline bool WriteJson(const std::string& path, const LoopReport& r, const RoundT
                       const WakeupTracker& wake) {
   std::ofstream out(path);
   if (!out) return false;
-  out << "{\n  \"program\": \"" << r.program << "\",\n  \"complete\": "
-      << (r.complete ? "true" : "false") << ",\n  \"cycles\": " << r.cycles
-      << ",\n  \"rate_hz\": " << r.rate_hz << ",\n  \"overruns\": " << r.overruns
-      << ",\n  \"measured_samples\": " << rt.measured() << ",\n  \"lost_samples\": " << rt.lost()
-      << ",\n  \"duplicate_answers\": " << rt.duplicates()
+  out << "{\n  \"program\": \"" << r.program
+      << "\",\n  \"complete\": " << (r.complete ? "true" : "false")
+      << ",\n  \"cycles\": " << r.cycles << ",\n  \"rate_hz\": " << r.rate_hz
+      << ",\n  \"overruns\": " << r.overruns << ",\n  \"measured_samples\": " << rt.measured()
+      << ",\n  \"lost_samples\": " << rt.lost() << ",\n  \"duplicate_answers\": " << rt.duplicates()
       << ",\n  \"late_cycles\": " << wake.late_cycles()
       << ",\n  \"missed_periods\": " << wake.missed_periods()
       << ",\n  \"loop_cpu_ns\": " << r.cpu_ns << ",\n  \"wall_ns\": " << r.wall_ns

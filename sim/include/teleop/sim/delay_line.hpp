@@ -76,8 +76,7 @@ class DelayLine {
       ++counters_.lost_independent;
       return;
     }
-    const double delay =
-        std::max(0.0, params_.delay + params_.jitter * (2.0 * draw_jitter - 1.0));
+    const double delay = std::max(0.0, params_.delay + params_.jitter * (2.0 * draw_jitter - 1.0));
     // Never within the same tick: at least one period (half a period of slack for rounding).
     const double arrival = now + std::max(delay, params_.period) - 0.5 * params_.period;
     in_flight_.push_back({arrival, next_order_++, payload});
@@ -87,10 +86,9 @@ class DelayLine {
   /// next call.
   const std::vector<Payload>& Deliver(double now) {
     due_.clear();
-    std::sort(in_flight_.begin(), in_flight_.end(),
-              [](const Entry& a, const Entry& b) {
-                return a.arrival != b.arrival ? a.arrival < b.arrival : a.order < b.order;
-              });
+    std::sort(in_flight_.begin(), in_flight_.end(), [](const Entry& a, const Entry& b) {
+      return a.arrival != b.arrival ? a.arrival < b.arrival : a.order < b.order;
+    });
     std::size_t n = 0;
     while (n < in_flight_.size() && in_flight_[n].arrival <= now) {
       if (in_flight_[n].order < last_order_) ++counters_.reordered;

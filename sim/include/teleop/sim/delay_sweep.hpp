@@ -21,12 +21,12 @@ struct DelaySweepOptions {
 struct DelaySweepRow {
   double delay = 0.0;  ///< s, one-way.
   bool tdpa = false;
-  double max_force = 0.0;         ///< Largest |f| rendered on the master, N.
-  double energy_pumped = 0.0;     ///< Largest net work of the device on the hand, J (<= 0: none).
-  double final_work = 0.0;        ///< Net work of the device on the hand at the end, J.
-  double settling = 0.0;          ///< s after release until |v_m| < 1 mm/s for good; < 0: never.
+  double max_force = 0.0;           ///< Largest |f| rendered on the master, N.
+  double energy_pumped = 0.0;       ///< Largest net work of the device on the hand, J (<= 0: none).
+  double final_work = 0.0;          ///< Net work of the device on the hand at the end, J.
+  double settling = 0.0;            ///< s after release until |v_m| < 1 mm/s for good; < 0: never.
   double min_channel_energy = 0.0;  ///< J (observed, same epoch).
-  double master_active = 0.0;     ///< Share of samples with the master controller active.
+  double master_active = 0.0;       ///< Share of samples with the master controller active.
   double proxy_active = 0.0;
 };
 
@@ -40,7 +40,6 @@ DelaySweepRow SummariseDelayRun(const DelayedRunResult& result, double delay, bo
 /// delay_sweep.md (table), delay_sweep.csv, and run_on.csv / run_off.csv (the figure run:
 /// t, f, v, x_m, x_r, W_M, W_P, E_channel, alpha). Returns the rows. Throws on I/O errors.
 std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& config,
-                                         const DelaySweepOptions& options,
-                                         const std::string& out);
+                                         const DelaySweepOptions& options, const std::string& out);
 
 }  // namespace teleop::sim

@@ -25,13 +25,13 @@ struct ExperimentSetup {
 
 /// One row of a trial trace.
 struct TraceRow {
-  double time = 0.0;                              ///< s.
+  double time = 0.0;                                ///< s.
   core::Vec3 master_position = core::Vec3::Zero();  ///< m.
   core::Vec3 master_velocity = core::Vec3::Zero();  ///< m/s.
   core::Vec3 proxy_position = core::Vec3::Zero();   ///< m.
-  double desired_speed = 0.0;  ///< v_d the fixture aims at now (at the proxy), m/s.
-  double s = 0.0;              ///< Matched curve parameter of the proxy.
-  core::Vec3 hand_force = core::Vec3::Zero();      ///< f_h, N.
+  double desired_speed = 0.0;                  ///< v_d the fixture aims at now (at the proxy), m/s.
+  double s = 0.0;                              ///< Matched curve parameter of the proxy.
+  core::Vec3 hand_force = core::Vec3::Zero();  ///< f_h, N.
   core::Vec3 coupling_force = core::Vec3::Zero();  ///< f_cm, N.
 };
 
@@ -52,20 +52,21 @@ struct ConditionResult {
 
 // --- VI.A speed matching (table II) ---
 struct SpeedMatchingTask {
-  double x0 = 0.0, xf = 0.15;  ///< m.
+  double x0 = 0.0, xf = 0.15;                          ///< m.
   double mean = 0.06, amplitude = 0.03, cycles = 2.0;  ///< v_d(x), m/s.
-  double run_up = 0.02;  ///< Start this far before x0, at rest, m.
+  double run_up = 0.02;                                ///< Start this far before x0, at rest, m.
 };
 std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
                                               const SpeedMatchingTask& task = {});
-void WriteSpeedMatching(const std::vector<ConditionResult>& results,
-                        const SpeedMatchingTask& task, const std::string& dir);
+void WriteSpeedMatching(const std::vector<ConditionResult>& results, const SpeedMatchingTask& task,
+                        const std::string& dir);
 
 // --- VI.B speed discovery (figure 5) ---
 struct SpeedDiscoveryTrial {
   int profile = 0;  ///< Index into SpeedDiscoveryProfiles().
   std::vector<TraceRow> trace;
-  double early_error = 0.0, late_error = 0.0;  ///< Mean |v_d - |xdot_m||, first / last quarter, m/s.
+  double early_error = 0.0,
+         late_error = 0.0;  ///< Mean |v_d - |xdot_m||, first / last quarter, m/s.
 };
 struct SpeedDiscoveryProfile {
   std::string name;
@@ -80,8 +81,8 @@ void WriteSpeedDiscovery(const std::vector<SpeedDiscoveryTrial>& trials, const s
 // --- VI.C trajectory matching (table III) ---
 struct TrajectoryTask {
   double radius = 0.03, pitch = 0.025, turns = 2.5;  ///< Spiral about the x axis, m.
-  double mean = 0.08, amplitude = 0.03;  ///< Expert's speed, m/s, one cycle per turn.
-  double record_rate = 100.0;            ///< Hz.
+  double mean = 0.08, amplitude = 0.03;              ///< Expert's speed, m/s, one cycle per turn.
+  double record_rate = 100.0;                        ///< Hz.
   core::DemonstrationParams demonstration;
 };
 struct TrajectoryResult {
@@ -97,8 +98,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
 
 // --- Pause demonstration (issue: the paper's method fails at a pause) ---
 struct PauseRun {
-  std::string name;        ///< e.g. "paper_zero_input".
-  bool bridged = false;    ///< Our conversion (true) or the paper's (false).
+  std::string name;            ///< e.g. "paper_zero_input".
+  bool bridged = false;        ///< Our conversion (true) or the paper's (false).
   bool with_operator = false;  ///< Simulated student, or the device alone (zero input).
   bool reached_end = false;
   double time_to_end = 0.0;  ///< s (the time-out when not reached).

@@ -35,7 +35,6 @@ enum class Intention {
   kRememberedPath,  ///< Traces a remembered path at a remembered speed (section VI.C).
 };
 
-
 struct OperatorTask {
   Intention intention = Intention::kVisualProfile;
   /// The path and speed shown (visual) or demonstrated (remembered); for haptic guidance only the

@@ -44,18 +44,18 @@ struct SimSample {
   core::Vec3 coupling_force = core::Vec3::Zero();
   core::EngineOutput engine;  ///< The proxy's last engine step.
   core::MasterSafetyStatus master_status = core::MasterSafetyStatus::kWaitingForCommand;
-  bool saturated = false;     ///< The master clipped the command to its force limit.
+  bool saturated = false;  ///< The master clipped the command to its force limit.
   core::ProxyTracking tracking = core::ProxyTracking::kWaitingForMaster;
   std::uint32_t buttons = 0;  ///< The master's buttons (bit 0: clutch).
 };
 
 /// A slave's state after the period (what slave_node writes as SlaveState).
 struct SimSlaveSample {
-  core::Vec3 position = core::Vec3::Zero();        ///< m.
-  core::Vec3 velocity = core::Vec3::Zero();        ///< m/s.
-  core::Vec3 contact_force = core::Vec3::Zero();   ///< Of the wall, N.
-  core::SlaveSupervisorOutput out;                 ///< Mode, target, forces, limits, scale.
-  bool running = true;                             ///< False once stopped (StopSlave).
+  core::Vec3 position = core::Vec3::Zero();       ///< m.
+  core::Vec3 velocity = core::Vec3::Zero();       ///< m/s.
+  core::Vec3 contact_force = core::Vec3::Zero();  ///< Of the wall, N.
+  core::SlaveSupervisorOutput out;                ///< Mode, target, forces, limits, scale.
+  bool running = true;                            ///< False once stopped (StopSlave).
 };
 
 class LockstepSimulation {

@@ -11,7 +11,7 @@ namespace teleop::sim {
 
 /// One sample of the tool's motion.
 struct MotionSample {
-  double time = 0.0;                          ///< s.
+  double time = 0.0;                         ///< s.
   core::Vec3 position = core::Vec3::Zero();  ///< x_m, m.
   core::Vec3 velocity = core::Vec3::Zero();  ///< xdot_m, m/s.
 };
@@ -23,8 +23,7 @@ struct MotionSample {
 /// [x0, xf] beyond the farthest point reached counts with v_u = 0 (a trial that stops short is
 /// not rewarded). Throws std::invalid_argument when sizes differ or x0 >= xf.
 double SpeedMatchingError(const std::vector<double>& x, const std::vector<double>& speed,
-                          const std::function<double(double)>& desired_speed, double x0,
-                          double xf);
+                          const std::function<double(double)>& desired_speed, double x0, double xf);
 
 struct TrajectoryErrors {
   /// Eq. 24: Err_p = (1/l) integral_0^l |R(c(R, x_m(t))) - x_m(t)|_2 dt, m: the time-mean

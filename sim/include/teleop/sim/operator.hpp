@@ -10,7 +10,7 @@
 namespace teleop::sim {
 
 struct OperatorInput {
-  double time = 0.0;                          ///< s since start.
+  double time = 0.0;                                ///< s since start.
   core::Vec3 master_position = core::Vec3::Zero();  ///< m.
   core::Vec3 master_velocity = core::Vec3::Zero();  ///< m/s.
 };
@@ -21,8 +21,7 @@ class ScriptedOperator {
  public:
   /// `path` is needed by `tracking` only (may be null otherwise). Throws core::ParameterError if
   /// it is missing or the type is unknown.
-  ScriptedOperator(const OperatorParams& params,
-                   std::shared_ptr<const core::GuidanceField> path);
+  ScriptedOperator(const OperatorParams& params, std::shared_ptr<const core::GuidanceField> path);
   /// Force of the hand on the master, N, tremor included. Never allocates.
   core::Vec3 HandForce(const OperatorInput& input) noexcept;
   /// Buttons held at `time` s (bit 0: clutch, from operator.clutch).

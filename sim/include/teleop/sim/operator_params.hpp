@@ -12,10 +12,10 @@
 namespace teleop::sim {
 
 struct OperatorParams {
-  std::string type = "tracking";  ///< step | zero | tracking
+  std::string type = "tracking";                      ///< step | zero | tracking
   core::Vec3 step_force = core::Vec3(0.4, 0.0, 0.0);  ///< step, N.
-  double step_at = 0.0;      ///< step: force zero before this time, s.
-  double release_at = -1.0;  ///< step: force zero from this time on, s (< 0: never).
+  double step_at = 0.0;                               ///< step: force zero before this time, s.
+  double release_at = -1.0;      ///< step: force zero from this time on, s (< 0: never).
   double hand_stiffness = 50.0;  ///< tracking: spring to the intended point, N/m.
   double hand_damping = 2.0;     ///< tracking: N s/m.
   double lead_time = 0.05;       ///< tracking: how far ahead along the guidance the hand aims, s.
@@ -23,7 +23,7 @@ struct OperatorParams {
   std::vector<std::array<double, 2>> clutch;
   /// A sinusoidal tremor added to the hand force: amplitude (N) along `tremor_direction`.
   double tremor_amplitude = 0.0;
-  double tremor_frequency = 10.0;  ///< Hz.
+  double tremor_frequency = 10.0;                     ///< Hz.
   core::Vec3 tremor_direction = core::Vec3::UnitX();  ///< Normalised at use.
 };
 

@@ -46,7 +46,7 @@ struct SimParams {
   double period = 0.001;   ///< T of every node, s (lockstep).
   double duration = 10.0;  ///< s of operator time, for runs of a fixed length.
   core::MasterPlantParams master_plant;
-  core::MasterSafetyParams master;  ///< What master_node runs (force_limit: the device's too).
+  core::MasterSafetyParams master;    ///< What master_node runs (force_limit: the device's too).
   core::ProxySupervisorParams proxy;  ///< What proxy_node runs (nominal_dt: the master's period).
   /// The master's side of the master-proxy channel's passivity (what master_node runs after
   /// MasterSafety; its packets travel with the master state and the commands).

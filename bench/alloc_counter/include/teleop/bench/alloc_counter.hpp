@@ -11,7 +11,7 @@ namespace teleop::bench {
 
 struct AllocCounterFile {
   static constexpr std::uint64_t kMagic = 0x54454c4f50414c43ull;  // "TELOPALC"
-  std::uint64_t magic = 0;   ///< kMagic once the file is live.
+  std::uint64_t magic = 0;                                        ///< kMagic once the file is live.
   std::int64_t pid = 0;
   std::atomic<std::uint64_t> total{0};              ///< Allocations by any thread.
   std::atomic<std::uint64_t> main_thread{0};        ///< By the main thread (the nodes' loop).
