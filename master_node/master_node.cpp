@@ -1,5 +1,6 @@
 #include "master_node.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/device/make_device.hpp>
@@ -46,13 +47,8 @@ core::MasterCommand ToCore(const ForceCommand& cmd, std::int64_t rx_ns) noexcept
 }  // namespace
 
 core::MasterSafetyParams SafetyParams(const config::MasterNodeConfig& m, double device_max_force) {
-  core::MasterSafetyParams p;
-  p.watchdog_ms = m.watchdog_ms;
-  p.fade_ms = m.fade_ms;
-  p.force_limit = std::min(m.force_limit, device_max_force);
-  p.stale_ms = m.stale_ms;
-  p.adoption_ms = m.adoption_ms;
-  p.resume_ramp_ms = m.resume_ramp_ms;
+  // The same conversion the lockstep simulator uses (config/sim_params.hpp).
+  const core::MasterSafetyParams p = config::MasterSafetyParamsFor(m, device_max_force);
   const core::ProblemList problems = p.Validate();
   if (!problems.empty()) {
     std::string message;

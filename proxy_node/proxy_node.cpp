@@ -1,5 +1,6 @@
 #include "proxy_node.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
@@ -37,12 +38,9 @@ static_assert(config::kMaxSlaves <= core::kProxySlaveCapacity,
 namespace {
 
 core::ProxySupervisorParams MakeParams(const config::TeleopConfig& config) {
-  core::ProxySupervisorParams p;
-  p.engine = config.engine;
-  p.master_timeout = config.proxy.master_timeout_ms * 1e-3;
-  p.slave_timeout = config.proxy.slave_timeout_ms * 1e-3;
-  p.nominal_dt = 1.0 / config.master.rate_hz;
-  p.passivity = config.passivity;
+  // The same conversion the lockstep simulator uses (config/sim_params.hpp).
+  const core::ProxySupervisorParams p =
+      config::ProxySupervisorParamsFor(config, config.master.rate_hz);
   p.Validate().ThrowIfAny();
   return p;
 }
