@@ -181,9 +181,9 @@ struct DelaySweepCommandOptions {
 
 // `teleop sim delay-sweep` (issue 13, docs/passivity.md).
 void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
-  if (std::system(("mkdir -p '" + options.out + "'").c_str()) != 0) {
-    throw std::runtime_error("--out: cannot create '" + options.out + "'");
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(options.out, ec);
+  if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   sim::DelaySweepOptions sweep;
   sweep.wall_stiffness = options.wall_stiffness;
   sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);

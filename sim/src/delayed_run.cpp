@@ -1,5 +1,6 @@
 #include <teleop/sim/delayed_run.hpp>
 
+#include <teleop/core/constants.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/recording/trajectory.hpp>
@@ -12,7 +13,7 @@
 namespace teleop::sim {
 namespace {
 
-constexpr double kTwoPi = 6.283185307179586;
+constexpr double kTwoPi = 2.0 * core::kPi;
 
 // The proxy engine step, called through one wrapper: the engine's workspace is reused every step.
 core::EngineOutput StepProxyEngine(const core::EngineParams& params,
