@@ -175,7 +175,8 @@ TEST(DelayedPassivity, StiffWallStaysStillAndPassiveAt10And100Ms) {
       const Summary s = Summarise(r, release);
       ASSERT_GT(s.contact_time, 0.0);
       ASSERT_LT(s.contact_time + 1.0, release - 0.5);
-      const core::WallParams& wall = WallConfig(stiffness).slaves.front().wall;
+      const core::WallParams wall =
+          WallConfig(stiffness).slaves.front().wall;  // A copy: the config is a temporary.
       double lo = 1e300, hi = -1e300, sum = 0.0, bounce = 0.0;
       int n = 0;
       for (const DelayedSample& x : r.samples) {
