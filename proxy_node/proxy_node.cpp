@@ -45,19 +45,6 @@ core::ProxySupervisorParams MakeParams(const config::TeleopConfig& config) {
   return p;
 }
 
-core::ProxyMasterSample ToSample(const MasterState& m, std::int64_t arrival_ns) noexcept {
-  core::ProxyMasterSample s;
-  s.position = dds::ToVec3(m.position());
-  s.velocity = dds::ToVec3(m.velocity());
-  s.seq = m.seq();
-  s.stamp_ns = m.stamp_ns();
-  s.source_id = m.source_id();
-  s.buttons = m.buttons();
-  s.arrival_ns = arrival_ns;
-  s.energy = dds::ToEnergyPacket(m);
-  return s;
-}
-
 // "" or the field that exceeds kMaxTrajectoryPoints, the limit and the count.
 std::string CheckTrajectorySize(const Trajectory& msg) {
   const auto too_many = [](const char* field, const char* what, std::size_t count) {
@@ -400,7 +387,7 @@ int ProxyNode::Run() {
     bool got = master_reader_->WaitTake(in, 0.01);
     now = dds::MonotonicNs();
     for (int taken = 0; got;) {
-      core::AcceptMasterSample(state, ToSample(in, now));
+      core::AcceptMasterSample(state, dds::ToProxyMasterSample(in, now));
       if (++taken >= kMaxMasterDrain) break;
       got = master_reader_->TakeOne(in);
     }

@@ -214,4 +214,18 @@ void FromEnergyPacket(const core::EnergyPacket& p, teleop_msgs::msg::ForceComman
   SetPacket(p, m);
 }
 
+core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState& m,
+                                            std::int64_t arrival_ns) noexcept {
+  core::ProxyMasterSample s;
+  s.position = ToVec3(m.position());
+  s.velocity = ToVec3(m.velocity());
+  s.seq = m.seq();
+  s.stamp_ns = m.stamp_ns();
+  s.source_id = m.source_id();
+  s.buttons = m.buttons();
+  s.arrival_ns = arrival_ns;
+  s.energy = ToEnergyPacket(m);
+  return s;
+}
+
 }  // namespace teleop::dds

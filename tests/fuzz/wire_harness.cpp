@@ -250,14 +250,7 @@ class MasterStateTarget final : public TypedTarget<MasterState> {
     return {a, b};
   }
   Result Check(const MasterState& m) override {
-    core::ProxyMasterSample s;  // proxy_node's edge (ToSample).
-    s.position = dds::ToVec3(m.position());
-    s.velocity = dds::ToVec3(m.velocity());
-    s.seq = m.seq();
-    s.stamp_ns = m.stamp_ns();
-    s.source_id = m.source_id();
-    s.buttons = m.buttons();
-    s.arrival_ns = kNow;
+    const core::ProxyMasterSample s = dds::ToProxyMasterSample(m, kNow);  // proxy_node's edge.
     core::ProxySupervisorState st = rig_.warm;
     const bool kept = core::AcceptMasterSample(st, s);
     const core::ProxySupervisorOutput out =

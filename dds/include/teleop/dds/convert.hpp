@@ -3,11 +3,13 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/passivity.hpp>
+#include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/core/trajectory_spec.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace teleop::dds {
@@ -52,6 +54,10 @@ std::string FromMessage(const teleop_msgs::msg::FixtureCommand& msg,
 /// core::ReceivePacket rejects and counts non-finite, negative and decreasing energies.
 core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::MasterState& msg) noexcept;
 core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::ForceCommand& msg) noexcept;
+/// MasterState -> the proxy supervisor's sample (proxy_node's edge; validated by
+/// core::AcceptMasterSample). `arrival_ns`: CLOCK_MONOTONIC of its reception, ns.
+core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState& msg,
+                                            std::int64_t arrival_ns) noexcept;
 /// core -> the message's energy fields.
 void FromEnergyPacket(const core::EnergyPacket& packet,
                       teleop_msgs::msg::MasterState& msg) noexcept;
