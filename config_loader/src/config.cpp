@@ -56,6 +56,18 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
   if (t.curve.kind == core::CurveKind::kRecording && !root.Present("trajectory.speed")) {
     t.speed.kind = core::SpeedKind::kRecording;
   }
+  // The simulated master's damper is physical: the master's passivity observer counts half of
+  // it unless the file says otherwise; the other half is the margin that still brings a released
+  // device to rest (docs/passivity.md, "Transparency"). Other devices: 0 unless given.
+  bool damping_given = false;
+  if (document.IsMap()) {
+    const YAML::Node passivity = document["passivity"];  // const: absent keys are not added.
+    damping_given = passivity.IsDefined() && passivity.IsMap() &&
+                    passivity["device_damping"].IsDefined();
+  }
+  if (!damping_given && config.master.device == "simulated") {
+    config.passivity.controller.device_damping = 0.5 * config.master_plant.damping;
+  }
   root.ReportUnknownKeys();
   return config;
 }
@@ -209,6 +221,14 @@ void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems
     problems.push_back(
         "master.replay_file: expected a recording or CSV file for "
         "master.device: replay, found nothing");
+  }
+  if (c.master.device == "simulated" && Valid(problems, "passivity.device_damping") &&
+      Valid(problems, "master_plant.damping")) {
+    Require(problems, c.passivity.controller.device_damping <= c.master_plant.damping,
+            "passivity.device_damping",
+            "at most master_plant.damping (" + core::FormatNumber(c.master_plant.damping) +
+                " N s/m): the simulated device dissipates no more",
+            core::FormatNumber(c.passivity.controller.device_damping));
   }
   if (Valid(problems, "sim.rate_hz") && Valid(problems, "engine.max_step")) {
     const double period_s = 1.0 / c.sim.rate_hz;

@@ -454,6 +454,11 @@ inline const Table<core::PassivityParams>& PassivityTable() {
       {"cut_force", &P::cut_force, "", AnyFinite(),
        "Beyond max_damping, cut the force's component along v (never reversing it); false: keep "
        "the rest as debt for later cycles."},
+      {"device_damping", &P::device_damping, "N s/m", AtLeast(0.0),
+       "b_d: viscous damping the master device physically has, counted into the master's "
+       "observer (it watches channel + damper from the hand's side). Default: "
+       "half of master_plant.damping with master.device: simulated (the other half brings a "
+       "released device to rest), else 0; at most the device's own."},
       {"reserve_fraction", &P::reserve_fraction, "", Closed(0.0, 1.0),
        "Share of the energy entering at a port kept there as a local reserve (not advertised) "
        "until its budget reaches reserve_capacity."},

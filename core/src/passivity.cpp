@@ -10,6 +10,8 @@ ProblemList PassivityParams::Validate() const {
   p.Require(std::isfinite(max_damping) && max_damping >= 0.0, "max_damping",
             "a finite damping >= 0 N s/m (the device's limit)", max_damping);
   p.Require(std::isfinite(min_speed) && min_speed > 0.0, "min_speed", "a speed > 0 m/s", min_speed);
+  p.Require(std::isfinite(device_damping) && device_damping >= 0.0, "device_damping",
+            "a finite damping >= 0 N s/m (at most the device's own)", device_damping);
   p.Require(std::isfinite(reserve_fraction) && reserve_fraction >= 0.0 && reserve_fraction <= 1.0,
             "reserve_fraction", "a share in [0, 1]", reserve_fraction);
   p.Require(std::isfinite(reserve_capacity) && reserve_capacity >= 0.0, "reserve_capacity",
@@ -152,7 +154,7 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
                                       const ImpedancePortInput& input) noexcept {
   ImpedancePortOutput out;
   if (!input.force.allFinite() || !input.velocity.allFinite() || !std::isfinite(input.dt) ||
-      std::isnan(input.force_limit)) {
+      std::isnan(input.force_limit) || !std::isfinite(input.device_damping)) {
     out.budget = Budget(link);
     return out;  // valid = false, zero force, nothing booked.
   }
@@ -160,8 +162,10 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
   const Vec3& v = input.velocity;
   const double v2 = v.squaredNorm();
   Vec3 f = input.force;
+  // What the device's own damper dissipates this step, counted as input of the observed port.
+  const double credit = dt * std::max(0.0, input.device_damping) * v2;
   if (params.enabled && dt > 0.0 && v2 > 0.0) {
-    const double budget = Budget(link);
+    const double budget = Budget(link) + credit;
     const double excess = dt * f.dot(v) - budget;  // J the step would output beyond W.
     if (excess > 0.0) {
       const double floor2 = params.min_speed * params.min_speed;
@@ -184,7 +188,7 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
   }
   // Energy the controller took out: the output it prevented (saturation not counted).
   out.dissipated = out.active ? dt * (input.force - f).dot(v) : 0.0;
-  const double work = -dt * f.dot(v);
+  const double work = credit - dt * f.dot(v);
   if (work > 0.0 && out.active) {
     // What the damping took from the device beyond the output it cancelled stays here: it
     // clears this port's debt (Ryu & Preusche's E_PC added to W) and is not advertised.
@@ -332,9 +336,12 @@ MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,
   port_in.velocity = input.velocity;
   port_in.dt = input.dt;
   port_in.force_limit = input.force_limit;
+  port_in.device_damping = params.controller.device_damping;
   // What the step would output beyond the budget: the controller's work when it is on, what it
   // would have to dissipate (the channel being active) when it is off.
-  const double would_output = input.dt * input.force.dot(input.velocity);
+  const double would_output =
+      input.dt * (input.force.dot(input.velocity) -
+                  params.controller.device_damping * input.velocity.squaredNorm());
   const double needed = std::isfinite(would_output)
                             ? std::clamp(would_output - std::max(0.0, Budget(state.link)), 0.0,
                                          std::max(0.0, would_output))

@@ -162,6 +162,8 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
     master_in.velocity = plant.velocity;
     master_in.dt = T;
     master_in.force_limit = force_limit;
+    // The master plant's damper is the configuration's (passivity.device_damping).
+    master_in.device_damping = config.passivity.controller.device_damping;
     const core::ImpedancePortOutput master_out =
         core::StepImpedancePort(pc, master_link, master_in);
     double hs = 0.0, hrate = 0.0;

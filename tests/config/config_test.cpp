@@ -70,6 +70,23 @@ TEST(Config, PassivityIsOnByDefaultAndItsKeysAreReadAndChecked) {
   ExpectError("passivity: {dampin: 1}", "dampin");
 }
 
+TEST(Config, TheSimulatedDevicesDamperIsHalfCreditedUnlessGiven) {
+  // Half of the simulated plant's damping by default; what the file says otherwise; nothing for
+  // a device whose damping the configuration does not know; never more than the plant has.
+  const TeleopConfig defaults = LoadConfigText("master_plant: {damping: 0.8}");
+  EXPECT_DOUBLE_EQ(defaults.passivity.controller.device_damping, 0.4);
+  const TeleopConfig given =
+      LoadConfigText("master_plant: {damping: 0.8}\npassivity: {device_damping: 0.7}");
+  EXPECT_DOUBLE_EQ(given.passivity.controller.device_damping, 0.7);
+  const TeleopConfig none = LoadConfigText("passivity: {device_damping: 0}");
+  EXPECT_EQ(none.passivity.controller.device_damping, 0.0);
+  const TeleopConfig replay = LoadConfigText("master: {device: replay, replay_file: x.csv}");
+  EXPECT_EQ(replay.passivity.controller.device_damping, 0.0);
+  ExpectError("master_plant: {damping: 0.5}\npassivity: {device_damping: 0.6}",
+              "passivity.device_damping: expected at most master_plant.damping (0.5 N s/m)");
+  ExpectError("passivity: {device_damping: -1}", "passivity.device_damping");
+}
+
 TEST(Config, ValuesAreRead) {
   const TeleopConfig c = LoadConfigText(R"(
 engine: {coupling: {stiffness: 150, damping: 0.5}, passive: {attenuation: 0.3}}

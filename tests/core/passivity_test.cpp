@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <random>
 #include <string>
 
 // Counts heap allocations, to show that the steps allocate nothing.
@@ -189,6 +190,57 @@ TEST(ImpedancePort, DampingMatchesTheAnalyticAlphaWhenWithinTheLimit) {
   EXPECT_NEAR(out.force.x(), 0.5 - 2.25 * 0.2, 1e-12);
 }
 
+TEST(ImpedancePort, TheDeviceDampingIsCountedIntoTheBudget) {
+  PassivityParams p;
+  EnergyLink link;
+  link.peer_in = 1e-5;  // J of budget.
+  ImpedancePortInput in;
+  in.force = Vec3(0.5, 0.0, 0.0);
+  in.velocity = Vec3(0.2, 0.0, 0.0);
+  in.dt = 1e-3;
+  in.device_damping = 0.5;  // N s/m: the damper dissipates T b v^2 = 2e-5 J this step.
+  // alpha = (T f.v - T b v^2 - W) / (T v^2) = (1e-4 - 2e-5 - 1e-5) / 4e-5 = 1.75 N s/m.
+  const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+  EXPECT_NEAR(out.damping, 1.75, 1e-12);
+  EXPECT_NEAR(out.budget, 0.0, 1e-18);
+  EXPECT_NEAR(out.force.x(), 0.5 - 1.75 * 0.2, 1e-12);
+  // Within the damper's share nothing is controlled: f.v T = 1.6e-5 J <= 2e-5 J.
+  EnergyLink empty;
+  in.force = Vec3(0.08, 0.0, 0.0);
+  const ImpedancePortOutput free = StepImpedancePort(p, empty, in);
+  EXPECT_FALSE(free.active);
+  EXPECT_EQ(free.force, in.force);
+  EXPECT_NEAR(empty.own.in - empty.own.out, 2e-5 - 1.6e-5, 1e-18);
+}
+
+TEST(ImpedancePort, ChannelPlusDamperNeverDeliversNetEnergy) {
+  // Random forces and velocities (fixed seed), no energy from the peer: the composite of the
+  // channel and the device's damper, seen from the hand, delivers sum T (f.v - b |v|^2) <= 0 at
+  // every step, summed here from the rendered forces, independently of the port's books.
+  PassivityParams p;
+  p.reserve_fraction = 0.3;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> force(0.0, 1.0), speed(0.0, 0.05);
+  EnergyLink link;
+  const double b = 0.4, dt = 1e-3;
+  double delivered = 0.0;
+  int active = 0;
+  for (int k = 0; k < 20000; ++k) {
+    ImpedancePortInput in;
+    in.force = Vec3(force(rng), force(rng), force(rng));
+    in.velocity = Vec3(speed(rng), speed(rng), speed(rng));
+    in.dt = dt;
+    in.device_damping = b;
+    const ImpedancePortOutput out = StepImpedancePort(p, link, in);
+    ASSERT_TRUE(out.valid);
+    active += out.active ? 1 : 0;
+    delivered += dt * (out.force.dot(in.velocity) - b * in.velocity.squaredNorm());
+    ASSERT_LE(delivered, 1e-15) << "step " << k;
+    ASSERT_GE(out.budget, -1e-15) << "step " << k;
+  }
+  EXPECT_GT(active, 1000);  // The controller had work to do.
+}
+
 TEST(ImpedancePort, EnergyIntoTheChannelNeedsNoControl) {
   EnergyLink link;
   ImpedancePortInput in;
@@ -346,7 +398,8 @@ TEST(AdmittancePort, NonFiniteInputHoldsTheCopy) {
 // ---- Local reserve ----------------------------------------------------------------------------
 
 TEST(LocalReserve, WithheldEnergyIsSpentOnlyHereAndTheSumStaysPassive) {
-  PassivityParams p;  // reserve_fraction 0.5, capacity 1 mJ.
+  PassivityParams p;
+  p.reserve_fraction = 0.5;  // Capacity 1 mJ (the default).
   EnergyLink a, b;
   Handshake(a, b);
   BookPortEnergy(p, a, 1e-3);  // 1 mJ in at a.

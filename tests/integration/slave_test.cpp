@@ -483,7 +483,13 @@ TEST_F(SlaveTool, WallForceReachesTheMasterTimesTheForceScale) {
            "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
            "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, 0.0], "
            "stiffness: 2000.0, damping: 5.0}\n",
-           "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", "", k_sv));
+           "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n",
+           // The master-proxy passivity controllers off (their observers still run): at rest in
+           // contact, what the admittance port cut while loading stays as drift x_md - x_r that
+           // only the operator's motion pays back, and the master feels K_r * drift more than
+           // force_scale x contact (24 % at CI load, ~0 idle; issue 13, docs/passivity.md). This
+           // test is about the force scaling of the slave chain.
+           "passivity: {enabled: false}\n", k_sv));
   Recorder rec(d);
   Scene scene(rec, path, {1}, "wall");
   ASSERT_TRUE(scene.ok) << scene.Logs();

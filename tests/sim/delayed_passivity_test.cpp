@@ -238,26 +238,31 @@ Transparency MeasureTransparency() {
   return {s.master_active, s.proxy_active, std::sqrt(error2 / std::max(force2, 1e-300))};
 }
 
-TEST(DelayedPassivity, NearlyTransparentAtOneMillisecond) {
-  // Measured (docs/passivity.md): master controller active in 4.4 % of the samples, proxy in
-  // 18.6 %, RMS force error 5.1 % of the force without TDPA. The issue's bounds (1 %, 1 %, 5 %)
-  // are NOT met (DISABLED_ test below): with one tick each way the force that reaches the master
-  // lags the proxy's by 2-3 ms, so each rise of the coupling force is a small deficit that the
-  // controllers remove. These bounds guard the measured values against regressions.
+TEST(DelayedPassivity, TransparentAtOneMillisecond) {
+  // The issue's bounds: each controller active in < 1 % of the samples, RMS force error < 5 % of
+  // the force without TDPA. Measured (docs/passivity.md): master 0 %, proxy 0.70 %, error
+  // 0.24 %. They hold because the master's observer counts half of the simulated device's damper
+  // (passivity.device_damping: each rise of the coupling force, one round trip late at the
+  // master, is a small deficit the damper pays for) and keeps a 10 % local reserve; with the bare
+  // channel (device_damping 0) it was 4.4 %, 18.6 % and 5.1 %.
   const Transparency t = MeasureTransparency();
   RecordProperty("master_active", std::to_string(t.master_active));
   RecordProperty("proxy_active", std::to_string(t.proxy_active));
   RecordProperty("rms_error_ratio", std::to_string(t.rms_error_ratio));
-  EXPECT_LT(t.master_active, 0.05);
-  EXPECT_LT(t.proxy_active, 0.2);
-  EXPECT_LT(t.rms_error_ratio, 0.06);
-}
-
-TEST(DelayedPassivity, DISABLED_TransparentAtOneMillisecondIssueBounds) {
-  const Transparency t = MeasureTransparency();
   EXPECT_LT(t.master_active, 0.01);
   EXPECT_LT(t.proxy_active, 0.01);
   EXPECT_LT(t.rms_error_ratio, 0.05);
+}
+
+TEST(DelayedPassivity, WithoutTheDampingCreditTheBareChannelIsCutMoreOften) {
+  // The same run with device_damping 0: the controllers act much more (the credit is what buys
+  // the transparency above, not a weaker controller).
+  config::TeleopConfig c = LoadShipped("slave_wall.yaml");
+  c.passivity.controller.device_damping = 0.0;
+  const DelayedRunResult on = RunDelayed(c, Sine(0.001, true));
+  const Summary s = Summarise(on, -1.0);
+  EXPECT_GT(s.master_active + s.proxy_active, 0.03);
+  ExpectInvariant(on);
 }
 
 TEST(DelayedPassivity, DriftClosesWithinTwoSecondsOfStopping) {

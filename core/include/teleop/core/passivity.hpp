@@ -45,11 +45,16 @@ struct PassivityParams {
   /// What the damping (bounded by max_damping) cannot dissipate is taken from the force's
   /// component along v (never reversing it). False: it stays as debt (W < 0) for later steps.
   bool cut_force = true;
+  /// b_d, N s/m: viscous damping the master device is known to have physically (at most its
+  /// real damping). The master's observer counts it into the channel: it observes the hand's
+  /// port of channel + damper, dE = -T (f.v - b_d |v|^2), which is passive whenever the device
+  /// does dissipate b_d |v|^2. 0: the bare channel (Ryu & Preusche 2007). Impedance port only.
+  double device_damping = 0.0;
   /// Local reserve (energy reflection): a port keeps this share of the energy entering at it,
   /// instead of advertising it to the peer, until its own budget reaches reserve_capacity. The
   /// channel stays passive (what is withheld is only ever spent at this port) and a port at rest
   /// in contact can absorb the small back-and-forth of its device without cutting the force.
-  double reserve_fraction = 0.5;
+  double reserve_fraction = 0.1;
   double reserve_capacity = 1e-3;  ///< J.
   /// Drift compensation of an admittance port: x_r moves toward x_md at this rate, 1/s ...
   double drift_gain = 5.0;
@@ -149,6 +154,8 @@ struct ImpedancePortInput {
   Vec3 force = Vec3::Zero();     ///< f_c: the channel's force on the device, N (before the PC).
   Vec3 velocity = Vec3::Zero();  ///< v: the device's velocity now, m/s.
   double dt = 0.001;             ///< T: how long the force is held, s.
+  /// b_d, N s/m: the device's own damping counted into the channel (PassivityParams).
+  double device_damping = 0.0;
   /// The device's force limit, N, applied after the controller (the observer books the force
   /// really rendered). Infinity: none.
   double force_limit = std::numeric_limits<double>::infinity();
@@ -166,10 +173,11 @@ struct ImpedancePortOutput {
 };
 
 /// One step at an impedance port (Hannaford & Ryu 2002, series PC; the master of Ryu & Preusche
-/// 2007): with W the budget, the step's output T f.v is kept <= W by the damping
-///   alpha = clip((T f_c.v - W) / (T max(|v|^2, v_min^2)), 0, alpha_max),
+/// 2007): with W the budget and C = T b_d |v|^2 the device damping's share of this step, the
+/// step's output T f.v - C is kept <= W by the damping
+///   alpha = clip((T f_c.v - C - W) / (T max(|v|^2, v_min^2)), 0, alpha_max),
 /// then by cutting f's component along v (cut_force). At v = 0 nothing flows: alpha = 0, any debt
-/// stays. Books dE = -T f.v.
+/// stays. Books dE = -T f.v + C.
 ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink& link,
                                       const ImpedancePortInput& input) noexcept;
 

@@ -43,7 +43,9 @@ struct DelayedRunOptions {
   bool with_slave = false;    ///< The config's first slave, with its wall, behind a second link.
   LinkParams slave_forward;   ///< Proxy -> slave.
   LinkParams slave_backward;  ///< Slave -> proxy.
-  core::PassivityParams passivity;  ///< passivity.enabled = false: observers only.
+  /// passivity.enabled = false: observers only. Its device_damping is not used: the master
+  /// plant's credited damping is the configuration's (passivity.device_damping).
+  core::PassivityParams passivity;
   HandParams hand;
   /// s; >= 0: the proxy restarts then (fresh engine, fresh energy link, new source).
   double proxy_restart_at = -1.0;
