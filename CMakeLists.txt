@@ -42,6 +42,7 @@ find_package(CLI11 REQUIRED)
 add_subdirectory(rt)
 add_subdirectory(core)
 add_subdirectory(recording)
+add_subdirectory(mcap)  # MCAP recordings (docs/recording.md).
 add_subdirectory(config_loader)
 add_subdirectory(sim)
 add_subdirectory(device)

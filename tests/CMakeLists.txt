@@ -28,6 +28,12 @@ foreach(test ${config_tests})
   teleop_add_gtest(${test} teleop_config)
 endforeach()
 
+# MCAP writer, reader and ros2msg schemas (docs/recording.md).
+file(GLOB mcap_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mcap/*_test.cpp)
+foreach(test ${mcap_tests})
+  teleop_add_gtest(${test} teleop_mcap)
+endforeach()
+
 file(GLOB sim_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
 foreach(test ${sim_tests})
   teleop_add_gtest(${test} teleop_sim teleop_config)
