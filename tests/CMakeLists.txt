@@ -30,9 +30,14 @@ endforeach()
 
 # MCAP writer, reader and ros2msg schemas (docs/recording.md).
 file(GLOB mcap_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mcap/*_test.cpp)
+list(FILTER mcap_tests EXCLUDE REGEX "schema_cdr_test")
 foreach(test ${mcap_tests})
   teleop_add_gtest(${test} teleop_mcap)
 endforeach()
+if(TELEOP_BUILD_DDS)
+  # The schemas against the fastddsgen type support (no DDS traffic).
+  teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/mcap/schema_cdr_test.cpp teleop_mcap teleop_dds)
+endif()
 
 file(GLOB sim_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp)
 foreach(test ${sim_tests})
