@@ -1,11 +1,15 @@
 // `teleop record FILE`: records the master's motion from DDS (section VI.C: an expert demonstrates
-// with no guidance) into a demonstration file (docs/recording.md).
+// with no guidance) into a demonstration file (docs/recording.md); `teleop record FILE
+// --from-mcap REC.mcap` cuts it out of an MCAP recording instead; `teleop record --mcap REC.mcap`
+// records every topic into an MCAP file (mcap_commands.cpp).
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "mcap_commands.hpp"
 
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/mcap/mcap.hpp>
 #include <teleop/recording/recording.hpp>
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
@@ -34,6 +38,9 @@ struct RecordOptions {
   double wait = 10.0;     // s to wait for the first master sample.
   std::string source = "teleop record";
   DdsOptions dds;
+  std::string from_mcap;  // Cut the demonstration out of this MCAP file instead of DDS.
+  double start = 0.0;     // s after the first master sample of the MCAP file.
+  McapRecordOptions mcap;  // --mcap: every topic into an MCAP file.
 };
 
 /// Decimates the master stream to `rate_hz` by its stamps: a sample is kept when its stamp has
@@ -170,14 +177,79 @@ int Record(const RecordOptions& options) {
   return 0;
 }
 
+/// `teleop record FILE --from-mcap REC.mcap`: the master's motion of a recording, decimated and
+/// written exactly as a live `teleop record` would (the same MasterRecorder, the samples' own
+/// stamps), from `start` s after its first master sample, for `duration` s (0: to the end).
+int CutDemonstration(const RecordOptions& options) {
+  CheckOutputFolder(options.path);
+  const mcap::McapFile file = mcap::ReadMcap(options.from_mcap);
+  if (!file.complete) {
+    std::cerr << "teleop record: " << options.from_mcap << " was not finished (" << file.stopped
+              << "): using its complete chunks\n";
+  }
+  std::vector<std::uint16_t> channels;
+  for (const auto& [id, channel] : file.channels) {
+    dds::TopicId topic;
+    if (TopicOfChannel(channel.topic, topic) && topic == dds::TopicId::kMasterState) {
+      channels.push_back(id);
+    }
+  }
+  MasterRecorder recorder(options.rate_hz);
+  dds::GuardedType<MasterStatePubSubType> type;
+  MasterState m;
+  std::int64_t first = 0;
+  std::size_t undecodable = 0;
+  for (const mcap::McapMessage& message : file.messages) {
+    if (std::find(channels.begin(), channels.end(), message.channel_id) == channels.end()) continue;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(
+        static_cast<std::uint32_t>(message.data.size()));
+    std::copy(message.data.begin(), message.data.end(), payload.data);
+    payload.length = static_cast<std::uint32_t>(message.data.size());
+    if (!type.deserialize(&payload, &m)) {
+      ++undecodable;
+      continue;
+    }
+    if (first == 0) first = m.stamp_ns();
+    const double t = static_cast<double>(m.stamp_ns() - first) * 1e-9;
+    if (t < options.start) continue;
+    if (options.duration > 0 && t > options.start + options.duration) continue;
+    recorder.OnSample(m);
+  }
+  const std::vector<core::DemonstrationSample> samples = recorder.Take();
+  if (samples.size() < 2) {
+    std::cerr << "teleop record: " << options.from_mcap << " holds " << samples.size()
+              << " master sample(s) in the chosen window (channel .../teleop/master/state): "
+                 "expected at least 2; nothing written\n";
+    return 1;
+  }
+  char source_text[256];
+  std::snprintf(source_text, sizeof source_text, "%s; cut from %s at %.3f s; master source %08x",
+                options.source.c_str(), options.from_mcap.c_str(), options.start,
+                recorder.source());
+  recording::RecordingMetadata metadata;
+  metadata.rate_hz = options.rate_hz;
+  metadata.source = source_text;
+  recording::RecordingWriter writer(options.path, metadata);
+  for (const auto& sample : samples) writer.Append(sample);
+  writer.Finalise();
+  std::cerr << "teleop record: " << samples.size() << " samples cut from " << options.from_mcap
+            << " into " << options.path;
+  if (recorder.foreign() > 0) std::cerr << " (" << recorder.foreign() << " of another master ignored)";
+  if (undecodable > 0) std::cerr << " (" << undecodable << " undecodable skipped)";
+  std::cerr << "\n";
+  return 0;
+}
+
 }  // namespace
 
 void RegisterRecordCommand(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<RecordOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "record", "Record the master's motion from DDS into a demonstration file (section VI.C)");
-  cmd->add_option("file", options->path, "Output file (written as FILE.partial, renamed when done)")
-      ->required();
+      "record",
+      "Record the master's motion from DDS into a demonstration file (section VI.C), cut one out "
+      "of an MCAP recording (--from-mcap), or record every topic into an MCAP file (--mcap)");
+  cmd->add_option("file", options->path,
+                  "Demonstration file (written as FILE.partial, renamed when done)");
   cmd->add_option("--rate", options->rate_hz, "Sampling rate, Hz (the paper: ~100)")
       ->check(Finite(1.0, 1000.0, "Hz"));
   cmd->add_option("--duration", options->duration, "Stop after this many seconds (default: Ctrl-C)")
@@ -185,8 +257,51 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--wait", options->wait, "Give up if no master state arrives within, s")
       ->check(Duration(true));
   cmd->add_option("--source", options->source, "Who demonstrates (stored in the file)");
+  auto* mcap_option = cmd->add_option(
+      "--mcap", options->mcap.path,
+      "Record the topics as they arrive into this MCAP file instead (docs/recording.md)");
+  cmd->add_option("--topics", options->mcap.topics,
+                  "With --mcap: only these topics (master_state, force_command, proxy_state, "
+                  "slave_state, fixture_command, trajectory, slave_command; default: all)")
+      ->needs(mcap_option);
+  cmd->add_option("--compression", options->mcap.compression,
+                  "With --mcap: chunk compression none | zstd | lz4")
+      ->needs(mcap_option);
+  cmd->add_option("--chunk-seconds", options->mcap.chunk_s,
+                  "With --mcap: write a chunk at least this often, s (what a kill may lose)")
+      ->check(Finite(0.01, 60.0, "s"))
+      ->needs(mcap_option);
+  cmd->add_option("--seen-log", options->mcap.seen_log,
+                  "With --mcap: also write a CSV of every sample recorded (for tests)")
+      ->needs(mcap_option);
+  auto* from_option = cmd->add_option(
+      "--from-mcap", options->from_mcap,
+      "Cut the demonstration out of this MCAP recording's master/state instead of DDS")
+      ->check(CLI::ExistingFile)
+      ->excludes(mcap_option);
+  cmd->add_option("--start", options->start,
+                  "With --from-mcap: from this many s after the first master sample")
+      ->check(Duration())
+      ->needs(from_option);
   options->dds.Add(cmd, true);
-  cmd->callback([options, &exit_code] { exit_code = Record(*options); });
+  cmd->callback([options, &exit_code] {
+    if (!options->mcap.path.empty()) {
+      if (!options->path.empty()) {
+        throw config::ConfigError("record --mcap " + options->mcap.path +
+                                  ": expected no demonstration FILE as well, found '" +
+                                  options->path + "'");
+      }
+      CheckOutputFolder(options->mcap.path);
+      options->mcap.duration = options->duration;
+      exit_code = RecordMcap(options->mcap, options->dds);
+      return;
+    }
+    if (options->path.empty()) {
+      throw config::ConfigError("record: expected a demonstration FILE or --mcap FILE, found "
+                                "neither");
+    }
+    exit_code = options->from_mcap.empty() ? Record(*options) : CutDemonstration(*options);
+  });
 }
 
 }  // namespace teleop::tools

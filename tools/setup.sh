@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  zlib1g-dev libzstd-dev liblz4-dev
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
 missing=()

@@ -1,5 +1,8 @@
 // build/bin/teleop: one entry point for simulations, launching and steering the system.
 #include "commands.hpp"
+#ifdef TELEOP_WITH_DDS
+#include "mcap_commands.hpp"
+#endif
 
 #include <teleop/config/config.hpp>
 #include <teleop/config/schema.hpp>
@@ -19,6 +22,7 @@ int main(int argc, char** argv) {
 #ifdef TELEOP_WITH_DDS
   teleop::tools::RegisterDdsCommands(app, exit_code);
   teleop::tools::RegisterRecordCommand(app, exit_code);
+  teleop::tools::RegisterReplayCommand(app, exit_code);
   teleop::tools::RegisterKeysCommand(app, exit_code);
 #endif
 #ifdef TELEOP_WITH_BENCH

@@ -55,3 +55,7 @@ teleop_add_integration_test(fault_integration_test fault_test.cpp teleop_dds)
 teleop_add_integration_test(delay_integration_test delay_test.cpp teleop_dds)
 # The trajectory description across its edges: YAML -> spec -> IDL -> spec (no DDS traffic).
 teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp teleop_dds)
+# MCAP recording of a launch, a SIGKILLed recorder, replay timing, a demonstration cut out
+# (docs/recording.md, "MCAP recordings").
+teleop_add_integration_test(mcap_integration_test mcap_test.cpp teleop_dds teleop_mcap
+                            teleop_recording)

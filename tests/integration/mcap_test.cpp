@@ -1,0 +1,321 @@
+// MCAP recording and replay against real processes (docs/recording.md, "MCAP recordings"):
+// `teleop record --mcap` of a launch holds, sample by sample, what the recorder took; a SIGKILLed
+// recording still reads; `teleop replay` republishes with the recorded timing; a demonstration
+// is cut out of a recording.
+#include "process.hpp"
+
+#include <teleop/config/config.hpp>
+#include <teleop/dds/clock.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/mcap/mcap.hpp>
+#include <teleop/mcap/ros2msg.hpp>
+#include <teleop/recording/recording.hpp>
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace teleop::testing {
+namespace {
+
+using namespace teleop_msgs::msg;
+
+void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+std::string Yaml(int domain, const std::string& ns) {
+  return "fixture: {kind: passive, speed_guidance: true}\n"
+         "engine: {coupling: {stiffness: 100.0}}\n"
+         "master_plant: {mass: 0.06, damping: 0.5}\n"
+         "trajectory:\n"
+         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
+         "reference: [1, 0, 0]}\n"
+         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
+         "initial_position: [0.1, 0, 0]\n"
+         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
+         "dds: {domain: " +
+         std::to_string(domain) + ", namespace: " + ns +
+         "}\n"
+         "slaves:\n"
+         "  - {id: 1}\n";
+}
+
+template <typename PubSubType, typename Msg>
+bool Decode(const std::vector<std::uint8_t>& bytes, Msg& msg) {
+  PubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  return type.deserialize(&payload, &msg);
+}
+
+/// seq, source, stamp of a recorded stream sample.
+template <typename PubSubType, typename Msg>
+bool Key(const std::vector<std::uint8_t>& bytes, std::uint64_t& seq, std::uint32_t& source,
+         std::int64_t& stamp) {
+  Msg m;
+  if (!Decode<PubSubType>(bytes, m)) return false;
+  seq = m.seq();
+  source = m.source_id();
+  stamp = m.stamp_ns();
+  return true;
+}
+
+struct Seen {
+  std::string topic;
+  std::uint32_t source;
+  std::uint64_t seq;
+  std::int64_t stamp, log_time;
+};
+
+std::vector<Seen> ReadSeen(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<Seen> out;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    Seen s;
+    std::string cell;
+    std::getline(fields, s.topic, ',');
+    std::getline(fields, cell, ',');
+    s.source = static_cast<std::uint32_t>(std::stoul(cell));
+    std::getline(fields, cell, ',');
+    s.seq = std::stoull(cell);
+    std::getline(fields, cell, ',');
+    s.stamp = std::stoll(cell);
+    std::getline(fields, cell, ',');
+    s.log_time = std::stoll(cell);
+    out.push_back(s);
+  }
+  return out;
+}
+
+class McapRecording : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    CleanSharedMemory();
+    domain_ = 35 + static_cast<int>(getpid() % 180);
+    ns_ = "mcap" + std::to_string(getpid());
+    tag_ = "/tmp/teleop_it_" + std::to_string(getpid()) + "_mcap";
+    config_ = WriteTempFile("mcap.yaml", Yaml(domain_, ns_));
+  }
+  std::vector<std::string> Dds() const {
+    return {"-d", std::to_string(domain_), "-n", ns_, "--insecure"};
+  }
+  int domain_ = 0;
+  std::string ns_, tag_, config_;
+};
+
+TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
+  Process launch(BinDir() + "/teleop", {"launch", config_, "--insecure", "--duration", "12"},
+                 tag_ + "_launch.log");
+  SleepS(2.0);  // The nodes start.
+  const std::string file = tag_ + "_launch.mcap", seen_log = tag_ + "_seen.csv";
+  std::vector<std::string> args{"record", "--mcap", file, "--duration", "3", "--seen-log",
+                                seen_log, "--compression", "lz4"};
+  for (const auto& a : Dds()) args.push_back(a);
+  Process record(BinDir() + "/teleop", args, tag_ + "_record.log");
+  ASSERT_TRUE(record.Wait(30.0)) << record.Log();
+  ASSERT_EQ(record.ExitCode(), 0) << record.Log();
+  const std::string log = record.Log();
+  EXPECT_NE(log.find("missed"), std::string::npos) << log;
+  launch.Signal(SIGINT);
+  launch.Wait(15.0);
+
+  const mcap::McapFile rec = mcap::ReadMcap(file);
+  ASSERT_TRUE(rec.complete) << rec.stopped;
+  EXPECT_EQ(rec.profile, "ros2");
+  EXPECT_GE(rec.chunks.size(), 2u);  // 3 s in chunks of at most 1 s.
+  std::map<std::uint16_t, std::string> keys;
+  for (const auto& [id, channel] : rec.channels) {
+    const mcap::McapSchema& schema = rec.schemas.at(channel.schema_id);
+    EXPECT_EQ(channel.message_encoding, "cdr");
+    EXPECT_EQ(schema.encoding, "ros2msg");
+    EXPECT_EQ(schema.data, mcap::Ros2MsgSchema(schema.name, mcap::ProjectStructs()));
+    EXPECT_NE(channel.metadata.count("offered_qos_profiles"), 0u);
+    const std::string prefix = "/" + ns_ + "/teleop/";
+    ASSERT_EQ(channel.topic.rfind(prefix, 0), 0u) << channel.topic;
+    std::string suffix = channel.topic.substr(prefix.size());
+    dds::TopicId topic;
+    ASSERT_TRUE(dds::ParseTopic(suffix, topic)) << suffix;
+    keys[id] = dds::TopicKey(topic);
+    EXPECT_EQ(schema.name, "teleop_msgs/msg/" +
+                               std::string(topic == dds::TopicId::kMasterState    ? "MasterState"
+                                           : topic == dds::TopicId::kForceCommand ? "ForceCommand"
+                                           : topic == dds::TopicId::kProxyState   ? "ProxyState"
+                                           : topic == dds::TopicId::kSlaveState   ? "SlaveState"
+                                           : topic == dds::TopicId::kFixtureCommand
+                                               ? "FixtureCommand"
+                                           : topic == dds::TopicId::kTrajectory ? "Trajectory"
+                                                                                : "SlaveCommand"));
+  }
+  EXPECT_EQ(rec.channels.size(), 7u);
+
+  // Sample by sample: the file holds, in order, exactly what the recorder took from its queues.
+  const std::vector<Seen> seen = ReadSeen(seen_log);
+  ASSERT_EQ(rec.messages.size(), seen.size());
+  std::map<std::string, std::size_t> per_topic;
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    const mcap::McapMessage& m = rec.messages[i];
+    const std::string& key = keys.at(m.channel_id);
+    ASSERT_EQ(key, seen[i].topic) << i;
+    ++per_topic[key];
+    EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(seen[i].log_time)) << i;
+    EXPECT_EQ(m.publish_time, static_cast<std::uint64_t>(seen[i].stamp)) << i;
+    ASSERT_GE(m.data.size(), 4u);
+    EXPECT_EQ(m.data[0], 0x00);
+    EXPECT_EQ(m.data[1], 0x01);  // CDR little endian, as Fast DDS sends it.
+    std::uint64_t seq = 0;
+    std::uint32_t source = 0;
+    std::int64_t stamp = 0;
+    bool decoded = true;
+    if (key == "master_state") {
+      decoded = Key<MasterStatePubSubType, MasterState>(m.data, seq, source, stamp);
+    } else if (key == "force_command") {
+      decoded = Key<ForceCommandPubSubType, ForceCommand>(m.data, seq, source, stamp);
+    } else if (key == "proxy_state") {
+      decoded = Key<ProxyStatePubSubType, ProxyState>(m.data, seq, source, stamp);
+    } else if (key == "slave_state") {
+      decoded = Key<SlaveStatePubSubType, SlaveState>(m.data, seq, source, stamp);
+    } else {
+      continue;
+    }
+    ASSERT_TRUE(decoded) << i;
+    ASSERT_EQ(seq, seen[i].seq) << i;
+    ASSERT_EQ(source, seen[i].source) << i;
+    ASSERT_EQ(stamp, seen[i].stamp) << i;
+  }
+  // 3 s of the 1 kHz streams (bounds a loaded 2-core machine keeps: ~700 Hz seen at load 4).
+  EXPECT_GT(per_topic["master_state"], 1000u);
+  EXPECT_GT(per_topic["proxy_state"], 1000u);
+  EXPECT_GT(per_topic["force_command"], 1000u);
+  EXPECT_GT(per_topic["slave_state"], 300u);
+  // Log times are receive times (CLOCK_REALTIME): within the recording's 3 s (+ slack).
+  const auto [lo, hi] = std::minmax_element(
+      rec.messages.begin(), rec.messages.end(),
+      [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
+  EXPECT_LT(static_cast<double>(hi->log_time - lo->log_time) * 1e-9, 4.0);
+
+  // A demonstration cut out of it (section VI.C's format), at 100 Hz.
+  const std::string demo = tag_ + "_cut.rec";
+  Process cut(BinDir() + "/teleop",
+              {"record", demo, "--from-mcap", file, "--rate", "100", "--start", "0.5",
+               "--duration", "1.5"},
+              tag_ + "_cut.log");
+  ASSERT_TRUE(cut.Wait(20.0));
+  ASSERT_EQ(cut.ExitCode(), 0) << cut.Log();
+  const recording::Recording r = recording::ReadRecording(demo);
+  EXPECT_GE(r.samples.size(), 140u);
+  EXPECT_LE(r.samples.size(), 152u);
+  EXPECT_NEAR(r.samples.back().time - r.samples.front().time, 1.5, 0.03);
+  for (const auto& s : r.samples) EXPECT_NEAR(s.position.norm(), 0.1, 0.02);
+}
+
+TEST_F(McapRecording, ASigkilledRecorderLeavesAReadableFile) {
+  Process proxy(BinDir() + "/proxy_node", {"--config", config_}, tag_ + "_k_proxy.log");
+  Process master(BinDir() + "/master_node", {"--config", config_},
+                 tag_ + "_k_master.log");
+  const std::string file = tag_ + "_killed.mcap";
+  std::vector<std::string> args{"record", "--mcap", file, "--chunk-seconds", "0.2"};
+  for (const auto& a : Dds()) args.push_back(a);
+  Process record(BinDir() + "/teleop", args, tag_ + "_k_record.log");
+  SleepS(4.0);
+  ASSERT_TRUE(record.running()) << record.Log();
+  record.Signal(SIGKILL);
+  ASSERT_TRUE(record.Wait(5.0));
+  const mcap::McapFile rec = mcap::ReadMcap(file);  // CRCs checked; no throw.
+  EXPECT_FALSE(rec.complete);
+  EXPECT_GE(rec.chunks.size(), 3u) << rec.stopped;
+  std::size_t master_samples = 0;
+  std::uint64_t last_seq = 0;
+  for (const mcap::McapMessage& m : rec.messages) {
+    if (rec.channels.at(m.channel_id).topic.find("master/state") == std::string::npos) continue;
+    MasterState s;
+    ASSERT_TRUE(Decode<MasterStatePubSubType>(m.data, s));
+    EXPECT_GT(s.seq(), last_seq);
+    last_seq = s.seq();
+    ++master_samples;
+  }
+  EXPECT_GT(master_samples, 500u);
+  master.Signal(SIGTERM);
+  proxy.Signal(SIGTERM);
+  master.Wait(5.0);
+  proxy.Wait(5.0);
+}
+
+TEST_F(McapRecording, ReplayRepublishesWithTheRecordedTiming) {
+  // 120 master states 10 ms apart (log times), then 3 on the proxy's channel.
+  const std::string file = tag_ + "_replay.mcap";
+  {
+    mcap::McapWriter writer(file, mcap::McapWriterOptions{});
+    const std::uint16_t schema = writer.AddSchema(
+        "teleop_msgs/msg/MasterState", "ros2msg",
+        mcap::Ros2MsgSchema("teleop_msgs/msg/MasterState", mcap::ProjectStructs()));
+    const std::uint16_t channel =
+        writer.AddChannel(schema, "/elsewhere/teleop/master/state", "cdr", {});
+    MasterStatePubSubType type;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(type.m_typeSize);
+    for (std::uint64_t i = 1; i <= 120; ++i) {
+      MasterState m;
+      m.seq(i);
+      m.stamp_ns(static_cast<std::int64_t>(i) * 10'000'000);
+      m.source_id(77);
+      m.position({0.1, 0.0, 0.001 * static_cast<double>(i)});
+      payload.length = 0;
+      ASSERT_TRUE(type.serialize(&m, &payload));
+      const std::uint64_t log = 1'700'000'000'000'000'000ull + i * 10'000'000ull;
+      writer.Write(channel, static_cast<std::uint32_t>(i), log, m.stamp_ns(), payload.data,
+                   payload.length);
+    }
+    writer.Close();
+  }
+  config::DdsConfig d;
+  d.domain = domain_;
+  d.name_space = ns_;
+  dds::Participant participant(d, "teleop_mcap_test");
+  std::mutex mutex;
+  std::vector<std::pair<std::uint64_t, std::int64_t>> arrivals;  // seq, CLOCK_MONOTONIC ns.
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    arrivals.emplace_back(m.seq(), dds::MonotonicNs());
+  });
+  std::vector<std::string> args{"replay", file, "--delay", "2"};
+  for (const auto& a : Dds()) args.push_back(a);
+  Process replay(BinDir() + "/teleop", args, tag_ + "_replay.log");
+  ASSERT_TRUE(replay.Wait(30.0)) << replay.Log();
+  ASSERT_EQ(replay.ExitCode(), 0) << replay.Log();
+  SleepS(0.2);
+  reader.reset();
+  std::lock_guard<std::mutex> lock(mutex);
+  // Best effort on loopback: nearly all arrive, in the recorded order.
+  ASSERT_GE(arrivals.size(), 110u) << replay.Log();
+  for (std::size_t i = 1; i < arrivals.size(); ++i) {
+    EXPECT_GT(arrivals[i].first, arrivals[i - 1].first);
+  }
+  // The recorded spacing: first to last 1.19 s of log time; the median gap 10 ms. Loose bounds a
+  // loaded machine keeps (a replay without timing would take a few ms).
+  const double span =
+      static_cast<double>(arrivals.back().second - arrivals.front().second) * 1e-9 /
+      static_cast<double>(arrivals.back().first - arrivals.front().first) * 119.0;
+  EXPECT_NEAR(span, 1.19, 0.25);
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < arrivals.size(); ++i) {
+    if (arrivals[i].first == arrivals[i - 1].first + 1) {
+      gaps.push_back(static_cast<double>(arrivals[i].second - arrivals[i - 1].second) * 1e-9);
+    }
+  }
+  std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
+  EXPECT_NEAR(gaps[gaps.size() / 2], 0.010, 0.004);
+}
+
+}  // namespace
+}  // namespace teleop::testing
