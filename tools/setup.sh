@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  zlib1g-dev libzstd-dev liblz4-dev
+  zlib1g-dev libzstd-dev liblz4-dev nodejs npm
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
 missing=()
@@ -31,6 +31,12 @@ if [ ${#missing[@]} -gt 0 ]; then
   "${sudo_cmd[@]}" apt-get update
   "${sudo_cmd[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
     "${missing[@]}"
+fi
+
+# Node checks of our files with the reference libraries (tools/js/package-lock.json; nothing is
+# fetched when the tests run).
+if [ ! -d tools/js/node_modules ]; then
+  (cd tools/js && npm ci --no-audit --no-fund)
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)

@@ -16,12 +16,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
 #include <cstring>
 #include <fstream>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 namespace teleop::testing {
@@ -99,6 +103,27 @@ std::vector<Seen> ReadSeen(const std::string& path) {
   return out;
 }
 
+/// The reference reader (@mcap/core, tools/js/check_mcap.mjs) on `file`: its JSON line, or ""
+/// when node or tools/js/node_modules is missing (said on stderr).
+std::string ReferenceCheck(const std::string& file, bool truncated) {
+  const std::string js = SourceDir() + "/tools/js";
+  if (system("command -v node >/dev/null 2>&1") != 0 ||
+      access((js + "/node_modules/@mcap/core").c_str(), R_OK) != 0) {
+    std::cerr << "[ SKIPPED ] the @mcap/core check: node or " << js
+              << "/node_modules missing (tools/setup.sh installs them: nodejs, npm ci)\n";
+    return "";
+  }
+  const std::string command =
+      "node " + js + "/check_mcap.mjs " + file + (truncated ? " --truncated" : "") + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (pipe != nullptr && fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  const int status = pipe != nullptr ? pclose(pipe) : -1;
+  EXPECT_EQ(status, 0) << command << "\n" << out;
+  return out;
+}
+
 class McapRecording : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -159,6 +184,15 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
                                                                                 : "SlaveCommand"));
   }
   EXPECT_EQ(rec.channels.size(), 7u);
+  // The reference TypeScript reader agrees: CRCs valid, the same count streamed and indexed.
+  const std::string reference = ReferenceCheck(file, false);
+  if (!reference.empty()) {
+    const std::string n = std::to_string(rec.messages.size());
+    EXPECT_NE(reference.find("\"complete\":true"), std::string::npos) << reference;
+    EXPECT_NE(reference.find("\"messages\":" + n + ","), std::string::npos) << reference;
+    EXPECT_NE(reference.find("\"indexedMessages\":" + n), std::string::npos) << reference;
+    EXPECT_NE(reference.find("\"statisticsMessages\":" + n), std::string::npos) << reference;
+  }
 
   // Sample by sample: the file holds, in order, exactly what the recorder took from its queues.
   const std::vector<Seen> seen = ReadSeen(seen_log);
@@ -194,11 +228,11 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
     ASSERT_EQ(source, seen[i].source) << i;
     ASSERT_EQ(stamp, seen[i].stamp) << i;
   }
-  // 3 s of the 1 kHz streams (bounds a loaded 2-core machine keeps: ~700 Hz seen at load 4).
-  EXPECT_GT(per_topic["master_state"], 1000u);
-  EXPECT_GT(per_topic["proxy_state"], 1000u);
-  EXPECT_GT(per_topic["force_command"], 1000u);
-  EXPECT_GT(per_topic["slave_state"], 300u);
+  // 3 s of the 1 kHz streams (loose: a loaded 2-core machine ran them at 270-700 Hz).
+  EXPECT_GT(per_topic["master_state"], 300u);
+  EXPECT_GT(per_topic["proxy_state"], 300u);
+  EXPECT_GT(per_topic["force_command"], 300u);
+  EXPECT_GT(per_topic["slave_state"], 100u);
   // Log times are receive times (CLOCK_REALTIME): within the recording's 3 s (+ slack).
   const auto [lo, hi] = std::minmax_element(
       rec.messages.begin(), rec.messages.end(),
@@ -246,6 +280,12 @@ TEST_F(McapRecording, ASigkilledRecorderLeavesAReadableFile) {
     ++master_samples;
   }
   EXPECT_GT(master_samples, 500u);
+  const std::string reference = ReferenceCheck(file, true);
+  if (!reference.empty()) {
+    EXPECT_NE(reference.find("\"messages\":" + std::to_string(rec.messages.size()) + ","),
+              std::string::npos)
+        << reference;
+  }
   master.Signal(SIGTERM);
   proxy.Signal(SIGTERM);
   master.Wait(5.0);
@@ -315,6 +355,53 @@ TEST_F(McapRecording, ReplayRepublishesWithTheRecordedTiming) {
   }
   std::nth_element(gaps.begin(), gaps.begin() + gaps.size() / 2, gaps.end());
   EXPECT_NEAR(gaps[gaps.size() / 2], 0.010, 0.004);
+}
+
+/// `teleop args...`: exit code and output; it must end within 10 s (refused before any DDS).
+std::pair<int, std::string> Refused(const std::vector<std::string>& args) {
+  Process p(BinDir() + "/teleop", args,
+            "/tmp/teleop_it_" + std::to_string(getpid()) + "_mcap_cli.log");
+  EXPECT_TRUE(p.Wait(10.0)) << "still running:\n" << p.Log();
+  return {p.ExitCode(), p.Log()};
+}
+
+TEST(McapCommandLine, RefusesBadOptionsNamingThemBeforeJoiningDds) {
+  const std::string dir = "/tmp/teleop_it_" + std::to_string(getpid()) + "_mcap_missing";
+  auto [code, log] = Refused({"record", "--mcap", dir + "/x.mcap"});
+  EXPECT_EQ(code, 2) << log;
+  EXPECT_NE(log.find(dir), std::string::npos) << log;
+  std::tie(code, log) = Refused({"record", "--mcap", "/tmp/x.mcap", "--chunk-seconds", "nan"});
+  EXPECT_NE(log.find("--chunk-seconds: expected a finite number in [0.01, 60] s, found nan"),
+            std::string::npos)
+      << log;
+  std::tie(code, log) = Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--topics", "bogus",
+                                 "--insecure"});
+  EXPECT_EQ(code, 2) << log;
+  EXPECT_NE(log.find("record --topics: expected one of master_state, force_command"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("found 'bogus'"), std::string::npos) << log;
+  std::tie(code, log) = Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--compression",
+                                 "gzip", "--insecure"});
+  EXPECT_NE(log.find("record --compression: expected none, zstd or lz4, found 'gzip'"),
+            std::string::npos)
+      << log;
+  std::tie(code, log) = Refused({"record"});
+  EXPECT_EQ(code, 2) << log;
+  EXPECT_NE(log.find("expected a demonstration FILE or --mcap FILE"), std::string::npos) << log;
+  std::tie(code, log) = Refused({"record", "/tmp/x.rec", "--mcap", "/tmp/x.mcap"});
+  EXPECT_EQ(code, 2) << log;
+  const std::string not_mcap = WriteTempFile("not.mcap", "t,x,y,z\n");
+  std::tie(code, log) = Refused({"record", "/tmp/teleop_it_x.rec", "--from-mcap", not_mcap});
+  EXPECT_NE(code, 0);
+  EXPECT_NE(log.find("not an MCAP file"), std::string::npos) << log;
+  std::tie(code, log) = Refused({"replay", not_mcap, "--rate", "nan"});
+  EXPECT_NE(log.find("--rate: expected a finite number in (0.01, 100] x, found nan"),
+            std::string::npos)
+      << log;
+  std::tie(code, log) = Refused({"replay", not_mcap, "--insecure"});
+  EXPECT_NE(code, 0);
+  EXPECT_NE(log.find("not an MCAP file"), std::string::npos) << log;
 }
 
 }  // namespace
