@@ -105,7 +105,8 @@ std::vector<Seen> ReadSeen(const std::string& path) {
 
 /// The reference reader (@mcap/core, tools/js/check_mcap.mjs) on `file`: its JSON line, or ""
 /// when node or tools/js/node_modules is missing (said on stderr).
-std::string ReferenceCheck(const std::string& file, bool truncated) {
+std::string ReferenceCheck(const std::string& file, bool truncated,
+                           const std::string& seen_log = "") {
   const std::string js = SourceDir() + "/tools/js";
   if (system("command -v node >/dev/null 2>&1") != 0 ||
       access((js + "/node_modules/@mcap/core").c_str(), R_OK) != 0) {
@@ -114,7 +115,8 @@ std::string ReferenceCheck(const std::string& file, bool truncated) {
     return "";
   }
   const std::string command =
-      "node " + js + "/check_mcap.mjs " + file + (truncated ? " --truncated" : "") + " 2>&1";
+      "node " + js + "/check_mcap.mjs " + file + (truncated ? " --truncated" : "") +
+      (seen_log.empty() ? "" : " --seen " + seen_log) + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   std::string out;
   char buf[4096];
@@ -184,10 +186,14 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
                                                                                 : "SlaveCommand"));
   }
   EXPECT_EQ(rec.channels.size(), 7u);
-  // The reference TypeScript reader agrees: CRCs valid, the same count streamed and indexed.
-  const std::string reference = ReferenceCheck(file, false);
+  // The reference TypeScript reader agrees: CRCs valid, the same count streamed and indexed, and
+  // Foxglove's CDR decoder, given only the schema in the file, decodes every message to the
+  // topic, source, seq and stamp the recorder took.
+  const std::string reference = ReferenceCheck(file, false, seen_log);
   if (!reference.empty()) {
     const std::string n = std::to_string(rec.messages.size());
+    EXPECT_NE(reference.find("\"decoded\":" + n + ","), std::string::npos) << reference;
+    EXPECT_NE(reference.find("\"mismatches\":0,"), std::string::npos) << reference;
     EXPECT_NE(reference.find("\"complete\":true"), std::string::npos) << reference;
     EXPECT_NE(reference.find("\"messages\":" + n + ","), std::string::npos) << reference;
     EXPECT_NE(reference.find("\"indexedMessages\":" + n), std::string::npos) << reference;

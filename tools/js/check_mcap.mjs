@@ -1,14 +1,31 @@
 // Reads an MCAP file with the reference TypeScript library (@mcap/core): McapStreamReader with
 // CRC validation over every record, then McapIndexedReader over the summary; prints one JSON
 // line {complete, messages, perTopic, schemas, chunks} or exits 1 with the error.
-// Usage: node tools/js/check_mcap.mjs FILE [--truncated]  (--truncated: no footer expected)
+// With --seen CSV (the recorder's --seen-log), every message is also decoded from its ros2msg
+// schema by Foxglove's CDR decoder (@foxglove/rosmsg2-serialization) and compared, in file
+// order, with the CSV row: topic, source_id, seq (revision for commands), stamp_ns; adds
+// {decoded, mismatches, firstMismatch}.
+// Usage: node tools/js/check_mcap.mjs FILE [--truncated] [--seen CSV]
+//   --truncated: no footer expected (a killed recorder's file)
 import { readFileSync } from "node:fs";
 import { open } from "node:fs/promises";
 import { McapStreamReader, McapIndexedReader } from "@mcap/core";
 import { loadDecompressHandlers } from "@mcap/support";
+import { parse } from "@foxglove/rosmsg";
+import { MessageReader } from "@foxglove/rosmsg2-serialization";
 
 const path = process.argv[2];
 const truncated = process.argv.includes("--truncated");
+const seenAt = process.argv.indexOf("--seen");
+const seen = seenAt > 0
+  ? readFileSync(process.argv[seenAt + 1], "utf8").trim().split("\n").slice(1).map((l) => l.split(","))
+  : null;
+const keys = { "master/state": "master_state", "master/force_command": "force_command",
+               "proxy/state": "proxy_state", "slave/state": "slave_state",
+               "fixture/command": "fixture_command", trajectory: "trajectory",
+               "slave/command": "slave_command" };
+const decoders = new Map();
+let decoded = 0, mismatches = 0, firstMismatch = null;
 const decompressHandlers = await loadDecompressHandlers();
 const reader = new McapStreamReader({ validateCrcs: true, decompressHandlers });
 reader.append(readFileSync(path));
@@ -22,6 +39,22 @@ for (let record; (record = reader.nextRecord()); ) {
   if (record.type === "Message") {
     const topic = channels.get(record.channelId).topic;
     perTopic[topic] = (perTopic[topic] ?? 0) + 1;
+    if (seen) {
+      const channel = channels.get(record.channelId);
+      if (!decoders.has(channel.schemaId)) {
+        const text = new TextDecoder().decode(schemas.get(channel.schemaId).data);
+        decoders.set(channel.schemaId, new MessageReader(parse(text, { ros2: true })));
+      }
+      const m = decoders.get(channel.schemaId).readMessage(record.data);
+      const key = keys[topic.slice(topic.indexOf("teleop/") + 7)];
+      const row = seen[messages] ?? [];
+      const got = [key, String(m.source_id ?? 0), String(m.seq ?? m.revision), String(m.stamp_ns)];
+      decoded++;
+      if (got.join(",") !== row.slice(0, 4).join(",")) {
+        mismatches++;
+        firstMismatch ??= { index: messages, file: got, seen: row };
+      }
+    }
     messages++;
   }
   if (record.type === "DataEnd") dataEnd = true;
@@ -29,6 +62,7 @@ for (let record; (record = reader.nextRecord()); ) {
 }
 const result = { complete: reader.done(), footer, dataEnd, messages, perTopic,
                  schemas: [...schemas.values()].map((s) => `${s.name} ${s.encoding}`) };
+if (seen) Object.assign(result, { decoded, seenRows: seen.length, mismatches, firstMismatch });
 if (!truncated) {
   const handle = await open(path, "r");
   const readable = {
