@@ -36,10 +36,9 @@ using dds::TopicId;
 
 namespace {
 
-constexpr TopicId kAllTopics[] = {TopicId::kMasterState,    TopicId::kForceCommand,
-                                  TopicId::kProxyState,     TopicId::kSlaveState,
-                                  TopicId::kFixtureCommand, TopicId::kTrajectory,
-                                  TopicId::kSlaveCommand};
+constexpr TopicId kAllTopics[] = {
+    TopicId::kMasterState,    TopicId::kForceCommand, TopicId::kProxyState,  TopicId::kSlaveState,
+    TopicId::kFixtureCommand, TopicId::kTrajectory,   TopicId::kSlaveCommand};
 
 std::int64_t RealtimeNs() {
   timespec ts{};
@@ -253,7 +252,8 @@ int RecordMcap(const McapRecordOptions& options, const DdsOptions& dds_options) 
     TopicId id;
     if (!dds::ParseTopic(text, id)) {
       std::string known;
-      for (TopicId t : kAllTopics) known += std::string(known.empty() ? "" : ", ") + dds::TopicKey(t);
+      for (TopicId t : kAllTopics)
+        known += std::string(known.empty() ? "" : ", ") + dds::TopicKey(t);
       throw config::ConfigError("record --topics: expected one of " + known + ", found '" + text +
                                 "'");
     }
@@ -267,12 +267,12 @@ int RecordMcap(const McapRecordOptions& options, const DdsOptions& dds_options) 
   writer_options.chunk_duration_ns = static_cast<std::int64_t>(options.chunk_s * 1e9);
   rt::InstallStopHandlers();
   mcap::McapWriter writer(options.path, writer_options);
-  writer.AddMetadata("teleop", {{"publish_time_clock", "CLOCK_MONOTONIC (the samples' stamp_ns)"},
-                                {"log_time_clock", "CLOCK_REALTIME at receipt"},
-                                {"realtime_minus_monotonic_ns",
-                                 std::to_string(RealtimeNs() - rt::MonotonicNs())},
-                                {"domain", std::to_string(dds_cfg.domain)},
-                                {"namespace", dds_cfg.name_space}});
+  writer.AddMetadata(
+      "teleop", {{"publish_time_clock", "CLOCK_MONOTONIC (the samples' stamp_ns)"},
+                 {"log_time_clock", "CLOCK_REALTIME at receipt"},
+                 {"realtime_minus_monotonic_ns", std::to_string(RealtimeNs() - rt::MonotonicNs())},
+                 {"domain", std::to_string(dds_cfg.domain)},
+                 {"namespace", dds_cfg.name_space}});
   dds::Participant participant(dds_cfg, "teleop_record");
   std::vector<std::unique_ptr<ChannelRecorder>> recorders;
   for (TopicId id : topics) {
@@ -412,8 +412,10 @@ int Replay(const ReplayOptions& options) {
   for (const std::string& text : options.topics) {
     TopicId id;
     if (!dds::ParseTopic(text, id)) {
-      throw config::ConfigError("replay --topics: expected a topic key such as master_state, "
-                                "found '" + text + "'");
+      throw config::ConfigError(
+          "replay --topics: expected a topic key such as master_state, "
+          "found '" +
+          text + "'");
     }
     only.push_back(id);
   }
@@ -421,7 +423,8 @@ int Replay(const ReplayOptions& options) {
   if (!dds_cfg.security_dir.empty()) {
     throw config::ConfigError(
         "replay: it publishes every recorded topic, which no security role may (docs/security.md):"
-        " expected an insecure system (--insecure), found keystore " + dds_cfg.security_dir);
+        " expected an insecure system (--insecure), found keystore " +
+        dds_cfg.security_dir);
   }
   rt::InstallStopHandlers();
   dds::Participant participant(dds_cfg, "teleop_replay");
@@ -443,9 +446,8 @@ int Replay(const ReplayOptions& options) {
   for (const mcap::McapMessage& m : file.messages) {
     if (by_channel.count(m.channel_id)) order.push_back(&m);
   }
-  std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
-    return a->log_time < b->log_time;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto* a, const auto* b) { return a->log_time < b->log_time; });
   if (order.empty()) {
     std::cerr << "teleop replay: no message of a teleop topic in " << options.path << "\n";
     return 1;
@@ -482,8 +484,9 @@ int Replay(const ReplayOptions& options) {
 void RegisterReplayCommand(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<ReplayOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "replay", "Republish an MCAP recording (teleop record --mcap) on its topics with its "
-                "original timing (docs/recording.md)");
+      "replay",
+      "Republish an MCAP recording (teleop record --mcap) on its topics with its "
+      "original timing (docs/recording.md)");
   cmd->add_option("file", options->path, "MCAP file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--rate", options->rate, "Speed factor (2: twice as fast)")
       ->check(Finite(0.01, 100.0, "x", true));

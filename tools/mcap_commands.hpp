@@ -13,9 +13,9 @@ struct McapRecordOptions {
   std::string path;
   std::vector<std::string> topics;  ///< TopicKey or suffix; empty: every topic.
   std::string compression = "zstd";
-  double duration = 0.0;    ///< s; 0: until Ctrl-C / SIGTERM.
-  double chunk_s = 1.0;     ///< A chunk is written at least this often, s.
-  std::string seen_log;     ///< Optional CSV of every sample taken from the queues (tests).
+  double duration = 0.0;  ///< s; 0: until Ctrl-C / SIGTERM.
+  double chunk_s = 1.0;   ///< A chunk is written at least this often, s.
+  std::string seen_log;   ///< Optional CSV of every sample taken from the queues (tests).
 };
 
 /// Records the chosen topics into an MCAP file; returns the exit code.

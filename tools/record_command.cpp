@@ -38,8 +38,8 @@ struct RecordOptions {
   double wait = 10.0;     // s to wait for the first master sample.
   std::string source = "teleop record";
   DdsOptions dds;
-  std::string from_mcap;  // Cut the demonstration out of this MCAP file instead of DDS.
-  double start = 0.0;     // s after the first master sample of the MCAP file.
+  std::string from_mcap;   // Cut the demonstration out of this MCAP file instead of DDS.
+  double start = 0.0;      // s after the first master sample of the MCAP file.
   McapRecordOptions mcap;  // --mcap: every topic into an MCAP file.
 };
 
@@ -234,7 +234,8 @@ int CutDemonstration(const RecordOptions& options) {
   writer.Finalise();
   std::cerr << "teleop record: " << samples.size() << " samples cut from " << options.from_mcap
             << " into " << options.path;
-  if (recorder.foreign() > 0) std::cerr << " (" << recorder.foreign() << " of another master ignored)";
+  if (recorder.foreign() > 0)
+    std::cerr << " (" << recorder.foreign() << " of another master ignored)";
   if (undecodable > 0) std::cerr << " (" << undecodable << " undecodable skipped)";
   std::cerr << "\n";
   return 0;
@@ -274,11 +275,12 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seen-log", options->mcap.seen_log,
                   "With --mcap: also write a CSV of every sample recorded (for tests)")
       ->needs(mcap_option);
-  auto* from_option = cmd->add_option(
-      "--from-mcap", options->from_mcap,
-      "Cut the demonstration out of this MCAP recording's master/state instead of DDS")
-      ->check(CLI::ExistingFile)
-      ->excludes(mcap_option);
+  auto* from_option =
+      cmd->add_option(
+             "--from-mcap", options->from_mcap,
+             "Cut the demonstration out of this MCAP recording's master/state instead of DDS")
+          ->check(CLI::ExistingFile)
+          ->excludes(mcap_option);
   cmd->add_option("--start", options->start,
                   "With --from-mcap: from this many s after the first master sample")
       ->check(Duration())
@@ -297,8 +299,9 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code) {
       return;
     }
     if (options->path.empty()) {
-      throw config::ConfigError("record: expected a demonstration FILE or --mcap FILE, found "
-                                "neither");
+      throw config::ConfigError(
+          "record: expected a demonstration FILE or --mcap FILE, found "
+          "neither");
     }
     exit_code = options->from_mcap.empty() ? Record(*options) : CutDemonstration(*options);
   });

@@ -57,8 +57,10 @@ class Parser {
         case Opcode::kSchema:
         case Opcode::kChannel:
         case Opcode::kMessage:
-          if (!data_end) Record(op, body, pos, false);
-          else SummaryRecord(op, body, pos);
+          if (!data_end)
+            Record(op, body, pos, false);
+          else
+            SummaryRecord(op, body, pos);
           break;
         case Opcode::kChunk:
           if (data_end) throw McapError(At(name_, pos) + ": Chunk in the summary");
@@ -103,14 +105,13 @@ class Parser {
           if (s_start != 0) {
             if (s_start != summary_start) {
               throw McapError(At(name_, pos) + ": footer summary_start expected " +
-                              std::to_string(summary_start) + ", found " +
-                              std::to_string(s_start));
+                              std::to_string(summary_start) + ", found " + std::to_string(s_start));
             }
             if (crc != 0) {
               const std::uint32_t found = Crc32(&b_[s_start], pos + 9 + 16 - s_start);
               if (crc != found) {
-                throw McapError(At(name_, pos) + ": summary CRC expected " + Hex(crc) +
-                                ", found " + Hex(found));
+                throw McapError(At(name_, pos) + ": summary CRC expected " + Hex(crc) + ", found " +
+                                Hex(found));
               }
             }
             if (s_offset != 0 && s_offset != summary_offset_start_) {
@@ -348,9 +349,8 @@ class Parser {
       const McapStatistics& s = file_.statistics;
       if (s.message_count != file_.messages.size() || s.chunk_count != file_.chunks.size() ||
           s.channel_count != file_.channels.size() || s.schema_count != file_.schemas.size()) {
-        throw McapError(name_ + ": statistics (" + std::to_string(s.message_count) +
-                        " messages, " + std::to_string(s.chunk_count) +
-                        " chunks) do not match the file (" +
+        throw McapError(name_ + ": statistics (" + std::to_string(s.message_count) + " messages, " +
+                        std::to_string(s.chunk_count) + " chunks) do not match the file (" +
                         std::to_string(file_.messages.size()) + " messages, " +
                         std::to_string(file_.chunks.size()) + " chunks)");
       }

@@ -222,8 +222,8 @@ void McapWriter::Write(std::uint16_t channel_id, std::uint32_t sequence, std::ui
                        std::uint64_t publish_time_ns, const void* data, std::size_t size) {
   if (closed_) throw McapError("mcap: Write after Close on " + path_);
   if (channel_id >= next_channel_id_) {
-    throw McapError("mcap: channel id expected < " + std::to_string(next_channel_id_) +
-                    ", found " + std::to_string(channel_id));
+    throw McapError("mcap: channel id expected < " + std::to_string(next_channel_id_) + ", found " +
+                    std::to_string(channel_id));
   }
   if (chunk_.empty()) {
     chunk_start_ = chunk_end_ = log_time_ns;

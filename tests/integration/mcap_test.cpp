@@ -18,9 +18,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <iostream>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -114,9 +114,9 @@ std::string ReferenceCheck(const std::string& file, bool truncated,
               << "/node_modules missing (tools/setup.sh installs them: nodejs, npm ci)\n";
     return "";
   }
-  const std::string command =
-      "node " + js + "/check_mcap.mjs " + file + (truncated ? " --truncated" : "") +
-      (seen_log.empty() ? "" : " --seen " + seen_log) + " 2>&1";
+  const std::string command = "node " + js + "/check_mcap.mjs " + file +
+                              (truncated ? " --truncated" : "") +
+                              (seen_log.empty() ? "" : " --seen " + seen_log) + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   std::string out;
   char buf[4096];
@@ -147,7 +147,7 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
                  tag_ + "_launch.log");
   SleepS(2.0);  // The nodes start.
   const std::string file = tag_ + "_launch.mcap", seen_log = tag_ + "_seen.csv";
-  std::vector<std::string> args{"record", "--mcap", file, "--duration", "3", "--seen-log",
+  std::vector<std::string> args{"record", "--mcap",        file, "--duration", "3", "--seen-log",
                                 seen_log, "--compression", "lz4"};
   for (const auto& a : Dds()) args.push_back(a);
   Process record(BinDir() + "/teleop", args, tag_ + "_record.log");
@@ -175,15 +175,15 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
     dds::TopicId topic;
     ASSERT_TRUE(dds::ParseTopic(suffix, topic)) << suffix;
     keys[id] = dds::TopicKey(topic);
-    EXPECT_EQ(schema.name, "teleop_msgs/msg/" +
-                               std::string(topic == dds::TopicId::kMasterState    ? "MasterState"
-                                           : topic == dds::TopicId::kForceCommand ? "ForceCommand"
-                                           : topic == dds::TopicId::kProxyState   ? "ProxyState"
-                                           : topic == dds::TopicId::kSlaveState   ? "SlaveState"
-                                           : topic == dds::TopicId::kFixtureCommand
-                                               ? "FixtureCommand"
-                                           : topic == dds::TopicId::kTrajectory ? "Trajectory"
-                                                                                : "SlaveCommand"));
+    EXPECT_EQ(
+        schema.name,
+        "teleop_msgs/msg/" + std::string(topic == dds::TopicId::kMasterState      ? "MasterState"
+                                         : topic == dds::TopicId::kForceCommand   ? "ForceCommand"
+                                         : topic == dds::TopicId::kProxyState     ? "ProxyState"
+                                         : topic == dds::TopicId::kSlaveState     ? "SlaveState"
+                                         : topic == dds::TopicId::kFixtureCommand ? "FixtureCommand"
+                                         : topic == dds::TopicId::kTrajectory     ? "Trajectory"
+                                                                              : "SlaveCommand"));
   }
   EXPECT_EQ(rec.channels.size(), 7u);
   // The reference TypeScript reader agrees: CRCs valid, the same count streamed and indexed, and
@@ -240,17 +240,17 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
   EXPECT_GT(per_topic["force_command"], 300u);
   EXPECT_GT(per_topic["slave_state"], 100u);
   // Log times are receive times (CLOCK_REALTIME): within the recording's 3 s (+ slack).
-  const auto [lo, hi] = std::minmax_element(
-      rec.messages.begin(), rec.messages.end(),
-      [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
+  const auto [lo, hi] =
+      std::minmax_element(rec.messages.begin(), rec.messages.end(),
+                          [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
   EXPECT_LT(static_cast<double>(hi->log_time - lo->log_time) * 1e-9, 4.0);
 
   // A demonstration cut out of it (section VI.C's format), at 100 Hz.
   const std::string demo = tag_ + "_cut.rec";
-  Process cut(BinDir() + "/teleop",
-              {"record", demo, "--from-mcap", file, "--rate", "100", "--start", "0.5",
-               "--duration", "1.5"},
-              tag_ + "_cut.log");
+  Process cut(
+      BinDir() + "/teleop",
+      {"record", demo, "--from-mcap", file, "--rate", "100", "--start", "0.5", "--duration", "1.5"},
+      tag_ + "_cut.log");
   ASSERT_TRUE(cut.Wait(20.0));
   ASSERT_EQ(cut.ExitCode(), 0) << cut.Log();
   const recording::Recording r = recording::ReadRecording(demo);
@@ -262,8 +262,7 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
 
 TEST_F(McapRecording, ASigkilledRecorderLeavesAReadableFile) {
   Process proxy(BinDir() + "/proxy_node", {"--config", config_}, tag_ + "_k_proxy.log");
-  Process master(BinDir() + "/master_node", {"--config", config_},
-                 tag_ + "_k_master.log");
+  Process master(BinDir() + "/master_node", {"--config", config_}, tag_ + "_k_master.log");
   const std::string file = tag_ + "_killed.mcap";
   std::vector<std::string> args{"record", "--mcap", file, "--chunk-seconds", "0.2"};
   for (const auto& a : Dds()) args.push_back(a);
@@ -349,9 +348,8 @@ TEST_F(McapRecording, ReplayRepublishesWithTheRecordedTiming) {
   }
   // The recorded spacing: first to last 1.19 s of log time; the median gap 10 ms. Loose bounds a
   // loaded machine keeps (a replay without timing would take a few ms).
-  const double span =
-      static_cast<double>(arrivals.back().second - arrivals.front().second) * 1e-9 /
-      static_cast<double>(arrivals.back().first - arrivals.front().first) * 119.0;
+  const double span = static_cast<double>(arrivals.back().second - arrivals.front().second) * 1e-9 /
+                      static_cast<double>(arrivals.back().first - arrivals.front().first) * 119.0;
   EXPECT_NEAR(span, 1.19, 0.25);
   std::vector<double> gaps;
   for (std::size_t i = 1; i < arrivals.size(); ++i) {
@@ -380,15 +378,15 @@ TEST(McapCommandLine, RefusesBadOptionsNamingThemBeforeJoiningDds) {
   EXPECT_NE(log.find("--chunk-seconds: expected a finite number in [0.01, 60] s, found nan"),
             std::string::npos)
       << log;
-  std::tie(code, log) = Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--topics", "bogus",
-                                 "--insecure"});
+  std::tie(code, log) =
+      Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--topics", "bogus", "--insecure"});
   EXPECT_EQ(code, 2) << log;
   EXPECT_NE(log.find("record --topics: expected one of master_state, force_command"),
             std::string::npos)
       << log;
   EXPECT_NE(log.find("found 'bogus'"), std::string::npos) << log;
-  std::tie(code, log) = Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--compression",
-                                 "gzip", "--insecure"});
+  std::tie(code, log) =
+      Refused({"record", "--mcap", "/tmp/teleop_it_x.mcap", "--compression", "gzip", "--insecure"});
   EXPECT_NE(log.find("record --compression: expected none, zstd or lz4, found 'gzip'"),
             std::string::npos)
       << log;

@@ -45,7 +45,8 @@ std::vector<Written> WriteFile(const std::string& path, McapWriterOptions option
   McapWriter writer(path, options);
   const std::uint16_t s1 = writer.AddSchema("teleop_msgs/msg/A", "ros2msg", "float64 x\n");
   const std::uint16_t s2 = writer.AddSchema("teleop_msgs/msg/B", "ros2msg", "uint32 y\n");
-  const std::uint16_t c0 = writer.AddChannel(s1, "rt/teleop/a", "cdr", {{"offered_qos_profiles", ""}});
+  const std::uint16_t c0 =
+      writer.AddChannel(s1, "rt/teleop/a", "cdr", {{"offered_qos_profiles", ""}});
   const std::uint16_t c1 = writer.AddChannel(s2, "rt/teleop/b", "cdr", {});
   writer.AddMetadata("teleop", {{"k", "v"}});
   std::vector<Written> out;
@@ -126,7 +127,8 @@ TEST_P(Compressed, RoundTripsAndShrinks) {
   EXPECT_LT(Slurp(path).size(), Slurp(plain).size() * 3 / 4);
 }
 
-INSTANTIATE_TEST_SUITE_P(Mcap, Compressed, ::testing::Values(Compression::kZstd, Compression::kLz4));
+INSTANTIATE_TEST_SUITE_P(Mcap, Compressed,
+                         ::testing::Values(Compression::kZstd, Compression::kLz4));
 
 TEST(Mcap, AFlippedByteInAChunkFailsItsCrc) {
   const std::string path = TempPath("flip.mcap");

@@ -29,7 +29,8 @@ class CdrBuilder {
     } else if (type == "bool") {
       bytes_.push_back(static_cast<std::uint8_t>(value & 1));
     } else {
-      for (std::size_t i = 0; i < size; ++i) bytes_.push_back(static_cast<std::uint8_t>(value >> (8 * i)));
+      for (std::size_t i = 0; i < size; ++i)
+        bytes_.push_back(static_cast<std::uint8_t>(value >> (8 * i)));
     }
   }
   void String(const std::string& s) {

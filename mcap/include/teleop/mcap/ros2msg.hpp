@@ -23,9 +23,9 @@ class IdlError : public std::runtime_error {
 
 /// One field of a parsed IDL struct, in ros2msg spelling.
 struct MsgField {
-  std::string type;      ///< "float64", "uint32", "string", "pkg/X" (struct), ...
+  std::string type;  ///< "float64", "uint32", "string", "pkg/X" (struct), ...
   std::string name;
-  std::string array;     ///< "" | "[3]" | "[]" | "[<=8]"
+  std::string array;       ///< "" | "[3]" | "[]" | "[<=8]"
   std::string dependency;  ///< "pkg/msg/X" for a struct field, else "".
 };
 struct MsgStruct {
