@@ -35,7 +35,9 @@ fi
 
 # Node checks of our files with the reference libraries (tools/js/package-lock.json; nothing is
 # fetched when the tests run).
-if [ ! -d tools/js/node_modules ]; then
+# Again whenever the lockfile changed since the last install.
+if [ ! -f tools/js/node_modules/.package-lock.json ] ||
+   [ tools/js/package-lock.json -nt tools/js/node_modules/.package-lock.json ]; then
   (cd tools/js && npm ci --no-audit --no-fund)
 fi
 
