@@ -41,6 +41,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(rt)
 add_subdirectory(core)
+add_subdirectory(link)  # The link emulator's impairment model (pure; docs/link.md).
 add_subdirectory(recording)
 add_subdirectory(config_loader)
 add_subdirectory(sim)
@@ -55,6 +56,7 @@ if(TELEOP_BUILD_DDS)
   add_subdirectory(master_node)
   add_subdirectory(proxy_node)
   add_subdirectory(slave_node)
+  add_subdirectory(link_node)  # The link emulator (docs/link.md).
 endif()
 add_subdirectory(tools)
 

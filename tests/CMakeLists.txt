@@ -23,6 +23,11 @@ foreach(test ${rt_tests})
   teleop_add_gtest(${test} teleop_rt)
 endforeach()
 
+file(GLOB link_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/link/*_test.cpp)
+foreach(test ${link_tests})
+  teleop_add_gtest(${test} teleop_link)
+endforeach()
+
 file(GLOB config_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/config/*_test.cpp)
 foreach(test ${config_tests})
   teleop_add_gtest(${test} teleop_config)
