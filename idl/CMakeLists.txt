@@ -3,7 +3,8 @@
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 set(teleop_msgs_types MasterState ForceCommand ProxyState SlaveState FixtureCommand Trajectory
-                      SlaveCommand)
+                      SlaveCommand
+                      LinkState LinkCommand)
 set(teleop_msgs_out ${CMAKE_CURRENT_BINARY_DIR}/generated/teleop_msgs/msg)
 file(MAKE_DIRECTORY ${teleop_msgs_out})
 

@@ -42,6 +42,10 @@ const char* TopicSuffix(TopicId id) {
       return "trajectory";
     case TopicId::kSlaveCommand:
       return "slave/command";
+    case TopicId::kLinkState:
+      return "link/state";
+    case TopicId::kLinkCommand:
+      return "link/command";
   }
   return "?";
 }
@@ -62,6 +66,10 @@ const char* TopicKey(TopicId id) {
       return "trajectory";
     case TopicId::kSlaveCommand:
       return "slave_command";
+    case TopicId::kLinkState:
+      return "link_state";
+    case TopicId::kLinkCommand:
+      return "link_command";
   }
   return "?";
 }
@@ -69,7 +77,8 @@ const char* TopicKey(TopicId id) {
 bool ParseTopic(const std::string& text, TopicId& id) {
   for (TopicId candidate :
        {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState, TopicId::kSlaveState,
-        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand}) {
+        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand,
+        TopicId::kLinkState, TopicId::kLinkCommand}) {
     if (text == TopicKey(candidate) || text == TopicSuffix(candidate) ||
         text == std::string("teleop/") + TopicSuffix(candidate)) {
       id = candidate;

@@ -7,6 +7,8 @@
 #include <teleop/dds/settings.hpp>  // CheckNamespace
 
 #include <FixtureCommandPubSubTypes.h>
+#include <LinkCommandPubSubTypes.h>
+#include <LinkStatePubSubTypes.h>
 #include <ForceCommandPubSubTypes.h>
 #include <MasterStatePubSubTypes.h>
 #include <ProxyStatePubSubTypes.h>
@@ -30,6 +32,8 @@ enum class TopicId {
   kFixtureCommand,  ///< reliable, transient-local.
   kTrajectory,      ///< reliable, transient-local.
   kSlaveCommand,    ///< CLI -> slaves: run-time motion scale; reliable, transient-local (16 kept).
+  kLinkState,       ///< link_node -> monitors, 10 Hz; reliable, transient-local (docs/link.md).
+  kLinkCommand,     ///< CLI -> link_node (`teleop link set`); reliable, transient-local.
 };
 
 /// "master/state", "master/force_command", ...: the part after "teleop/".
@@ -90,6 +94,19 @@ template <>
 struct MessageTraits<teleop_msgs::msg::SlaveCommand> {
   using PubSubType = teleop_msgs::msg::SlaveCommandPubSubType;
   static constexpr TopicId kTopic = TopicId::kSlaveCommand;
+  static constexpr bool kRealtime = false;
+};
+
+template <>
+struct MessageTraits<teleop_msgs::msg::LinkState> {
+  using PubSubType = teleop_msgs::msg::LinkStatePubSubType;
+  static constexpr TopicId kTopic = TopicId::kLinkState;
+  static constexpr bool kRealtime = false;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::LinkCommand> {
+  using PubSubType = teleop_msgs::msg::LinkCommandPubSubType;
+  static constexpr TopicId kTopic = TopicId::kLinkCommand;
   static constexpr bool kRealtime = false;
 };
 
