@@ -222,7 +222,9 @@ std::string ConfigurationMarkdown() {
         "of `slave.rate_hz`;\n"
      << "- `engine.max_step` at least one period of `master.rate_hz` and of `sim.rate_hz`;\n"
      << "- `slaves[].id` unique, at most 16 entries; `dds.namespace` as the participant "
-        "requires.\n\n"
+        "requires;\n"
+     << "- `link.domain` other than `dds.domain` when `link.enabled`; with `loss_model: "
+        "gilbert_elliott`, `loss` at most `burst_length / (1 + burst_length)` (docs/link.md).\n\n"
      << "Renamed keys: `engine.admittance.speed_gain` is read as `engine.admittance.k_p` (giving "
         "both is an error). A `trajectory.curve` of type `recording` takes its speed from the "
         "recording (`trajectory.speed` absent or of type `recording`).\n";

@@ -490,6 +490,57 @@ inline const Table<SimConfig>& SimTable() {
   return t;
 }
 
+// ---- link (config_loader/include/teleop/config/link_config.hpp, docs/link.md) -----------------
+
+inline const Table<LinkConfig>& LinkTable() {
+  static const Table<LinkConfig> t = {
+      {"enabled", &LinkConfig::enabled, "", AnyFinite(),
+       "`teleop launch` starts link_node: the master on dds.domain (A), the proxy and the slaves "
+       "on link.domain (B), every topic forwarded through the emulated link."},
+      {"id", &LinkConfig::id, "", Closed(1.0, 1e9),
+       "This link's id in LinkState; `teleop link set --link-id` addresses it."},
+      {"domain", &LinkConfig::domain, "", Closed(0.0, dds::kMaxDomain),
+       "Domain B (the proxy's and the slaves' side); other than dds.domain when enabled."},
+      {"seed", &LinkConfig::seed, "", Closed(0.0, 2147483647.0),
+       "Seed of the impairment models (B -> A uses seed + 1): a run's losses and jitter repeat."},
+  };
+  return t;
+}
+
+inline const Table<LinkDirectionConfig>& LinkDirectionTable() {
+  using D = LinkDirectionConfig;
+  static const Table<D> t = {
+      {"delay_ms", &D::delay_ms, "ms", Closed(0.0, kMaxTimeMs), "One-way delay d."},
+      {"jitter_ms", &D::jitter_ms, "ms", Closed(0.0, kMaxTimeMs),
+       "Jitter j: half-width of a uniform jitter, or the sigma of a normal one (truncated at "
+       "3 sigma); the delay d + x is clamped at 0."},
+      {"jitter",
+       &D::jitter,
+       "",
+       AnyFinite(),
+       "Distribution of the jitter.",
+       {"uniform", "normal"}},
+      {"loss", &D::loss, "", Closed(0.0, 1.0), "Stationary loss rate of the stream topics."},
+      {"loss_model",
+       &D::loss_model,
+       "",
+       AnyFinite(),
+       "independent: each sample lost with probability loss; gilbert_elliott: bursts (a "
+       "two-state Markov chain whose Bad state loses every sample).",
+       {"independent", "gilbert_elliott"}},
+      {"burst_length", &D::burst_length, "", Closed(1.0, 1e6),
+       "gilbert_elliott: mean length of a loss burst, samples (loss <= b / (1 + b))."},
+      {"reorder", &D::reorder, "", AnyFinite(),
+       "false: a sample is never released before an earlier one (jitter then queues)."},
+      {"duplicate", &D::duplicate, "", Closed(0.0, 1.0), "Probability of a second copy."},
+      {"bandwidth", &D::bandwidth, "bytes/s", Closed(0.0, 1e12),
+       "Serialisation rate of a queue in front of the link; 0: unlimited."},
+      {"queue_bytes", &D::queue_bytes, "bytes", LeftOpen(0.0, 1e12),
+       "With a bandwidth: a sample that finds this many bytes queued is dropped."},
+  };
+  return t;
+}
+
 inline const Table<TeleopConfig>& TopTable() {
   static const Table<TeleopConfig> t = {
       {"initial_position", &TeleopConfig::initial_master_position, "m", AnyFinite(),
@@ -552,6 +603,9 @@ void VisitSections(C& c, V&& v) {
   v("sim", SimTable(), c.sim);
   v("passivity", PassivityTable(), c.passivity.controller);
   v("passivity.alarm", PassivityAlarmTable(), c.passivity.alarm);
+  v("link", LinkTable(), c.link);
+  v("link.a_to_b", LinkDirectionTable(), c.link.a_to_b);
+  v("link.b_to_a", LinkDirectionTable(), c.link.b_to_a);
   v("", TopTable(), c);
 }
 

@@ -13,6 +13,7 @@
 #include <teleop/core/passivity.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/core/trajectory_spec.hpp>
+#include <teleop/config/link_config.hpp>
 #include <teleop/dds/settings.hpp>
 #include <teleop/sim/human_operator_params.hpp>
 #include <teleop/sim/operator_params.hpp>
@@ -113,6 +114,7 @@ struct TeleopConfig {
   /// key `passivity` (and `passivity.alarm`): time-domain passivity of the master-proxy channel
   /// (docs/passivity.md); on by default.
   core::ChannelPassivityParams passivity;
+  LinkConfig link;  ///< key `link`: the link emulator (docs/link.md); off by default.
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
 };
 
