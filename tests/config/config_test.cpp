@@ -466,8 +466,9 @@ TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
     }
   }
   EXPECT_EQ(rates, 3);  // master, slave, sim.
-  // watchdog, fade, stale, adoption, resume ramp, master / slave / proxy timeouts.
-  EXPECT_EQ(times_ms, 8);
+  // watchdog, fade, stale, adoption, resume ramp, master / slave / proxy timeouts; the link's
+  // delay and jitter in each direction.
+  EXPECT_EQ(times_ms, 12);
   EXPECT_GE(times_s, 20);
 }
 
