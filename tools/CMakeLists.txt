@@ -1,7 +1,7 @@
 set(teleop_cli_sources teleop_main.cpp sim_commands.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
   list(APPEND teleop_cli_sources dds_commands.cpp launch_command.cpp record_command.cpp
-       keys_command.cpp)
+       keys_command.cpp link_command.cpp)
   set(teleop_cli_dds ON)
 endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).
@@ -26,7 +26,7 @@ if(teleop_cli_experiments)
 endif()
 target_link_libraries(teleop PRIVATE teleop_sim teleop_config teleop_rt CLI11::CLI11 teleop_warnings)
 if(teleop_cli_dds)
-  target_link_libraries(teleop PRIVATE teleop_dds teleop_recording)
+  target_link_libraries(teleop PRIVATE teleop_dds teleop_recording teleop_link_wire)
   target_compile_definitions(teleop PRIVATE TELEOP_WITH_DDS=1)
 endif()
 target_compile_definitions(teleop PRIVATE

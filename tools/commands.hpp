@@ -16,6 +16,8 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code);
 void RegisterBenchCommands(CLI::App& app, int& exit_code);
 /// `teleop launch|fixture|trajectory|echo|status ...`: the distributed system (dds_commands.cpp).
 void RegisterDdsCommands(CLI::App& app, int& exit_code);
+/// `teleop link set|status`: the link emulator (link_command.cpp, docs/link.md).
+void RegisterLinkCommands(CLI::App& app, int& exit_code);
 /// `teleop keys create|check DIR`: the DDS Security keystore (keys_command.cpp).
 void RegisterKeysCommand(CLI::App& app, int& exit_code);
 

@@ -9,6 +9,7 @@
 #include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/link_node/wire.hpp>
 #include <teleop/recording/trajectory.hpp>
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
@@ -142,6 +143,9 @@ std::string Format(const Trajectory& t) {
     << " amplitude " << t.amplitude();
   return o.str();
 }
+
+std::string Format(const LinkState& s) { return link_node::Describe(s); }
+std::string Format(const LinkCommand& c) { return link_node::Describe(c); }
 
 template <typename Msg>
 int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
@@ -317,7 +321,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("topic", *topic,
                     "master_state | force_command | proxy_state | slave_state | fixture_command | "
-                    "trajectory | slave_command (or master/state, ...)")
+                    "trajectory | slave_command | link_state | link_command (or master/state, ...)")
         ->required();
     cmd->add_option("--count", *count, "Stop after N samples (0: until Ctrl-C)")
         ->check(CLI::NonNegativeNumber);
@@ -350,6 +354,12 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
           break;
         case dds::TopicId::kSlaveCommand:
           exit_code = Echo<SlaveCommand>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kLinkState:
+          exit_code = Echo<LinkState>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kLinkCommand:
+          exit_code = Echo<LinkCommand>(d, *count, *timeout);
           break;
       }
     });

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   teleop::tools::RegisterDdsCommands(app, exit_code);
   teleop::tools::RegisterRecordCommand(app, exit_code);
   teleop::tools::RegisterKeysCommand(app, exit_code);
+  teleop::tools::RegisterLinkCommands(app, exit_code);
 #endif
 #ifdef TELEOP_WITH_BENCH
   teleop::tools::RegisterBenchCommands(app, exit_code);
