@@ -176,6 +176,14 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
   return "security on: keystore " + dir + " (" + what + ")";
 }
 
+/// link.enabled (docs/link.md): `args` with the domain replaced, for the nodes of domain B.
+std::vector<std::string> OnDomain(std::vector<std::string> args, int domain) {
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--domain") args[i + 1] = std::to_string(domain);
+  }
+  return args;
+}
+
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
@@ -195,6 +203,11 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     throw config::ConfigError(config_path.string() +
                               ": slaves: expected at least one entry, found none");
   }
+  if (cfg.link.enabled && !options.insecure) {
+    throw config::ConfigError(
+        "link.enabled: the link emulator has no DDS Security role yet; launch with --insecure "
+        "(docs/link.md)");
+  }
   const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
   std::vector<std::string> args = {"--config",    config_path.string(),
@@ -207,7 +220,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   const bool secure = !dds_cfg.security_dir.empty();
   const fs::path bin = rt::ExecutableDir();
-  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node"}) {
+    if (std::string(node) == "link_node" && !cfg.link.enabled) continue;
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
     }
@@ -222,6 +236,19 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
             << (dds_cfg.udp_only ? ", UDP only" : ", shared memory + UDP") << ")\n";
   std::cerr << "teleop launch: " << security << "\n";
   std::vector<Node> children;
+  // With link.enabled the master stays in domain A (the launcher's, and the CLI's) and the
+  // proxy and the slaves run in domain B, link_node between them (docs/link.md).
+  const std::vector<std::string> master_args = args;
+  if (cfg.link.enabled) {
+    std::vector<std::string> link_args = args;
+    link_args.push_back("--domain-b");
+    link_args.push_back(std::to_string(cfg.link.domain));
+    children.push_back({"link_node", std::make_unique<rt::ChildProcess>(
+                                         (bin / "link_node").string(), link_args)});
+    args = OnDomain(args, cfg.link.domain);
+    std::cerr << "teleop launch: link emulator between domain " << dds_cfg.domain
+              << " (master) and " << cfg.link.domain << " (proxy, slaves)\n";
+  }
   // One slave_node per `slaves` entry, then the proxy, then the master.
   for (const config::SlaveConfig& slave : cfg.slaves) {
     std::vector<std::string> slave_args = args;
@@ -253,7 +280,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::cerr
         << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
-  spawn("master_node");
+  children.push_back({"master_node", std::make_unique<rt::ChildProcess>(
+                                         (bin / "master_node").string(), master_args)});
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = rt::MonotonicNs();
