@@ -263,6 +263,36 @@ int RunBench(Settings& s, const std::string& command_line) {
               << "x\n";
   }
 
+  // 5c. The link emulator's added latency at delay 0 (docs/link.md): the same nodes, UDP only,
+  // in one domain and through link_node (two hops per round trip), alternating.
+  if (s.Has("link")) {
+    std::cout << "round trip: nodes direct vs through link_node at delay 0, " << s.dds_repetitions
+              << " repetition(s)\n";
+    std::vector<json> direct, through;
+    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
+      RunSpec b{"link", true, false, 0, s.cycles, ""};
+      if (rep % 2 == 1) std::swap(a, b);
+      for (const RunSpec& spec : {a, b}) {
+        (spec.kind == "link" ? through : direct).push_back(RunLoop(s, spec));
+      }
+    }
+    json lk;
+    lk["transport"] = "udp_only";
+    lk["direct"] = SummariseRuns(direct);
+    lk["link"] = SummariseRuns(through);
+    for (const char* p : {"p50", "p99"}) {
+      lk["added_us"][p] = Num(lk, std::string("/link/round_trip_us/") + p + "/median") -
+                          Num(lk, std::string("/direct/round_trip_us/") + p + "/median");
+    }
+    doc["link"] = lk;
+    doc["raw_runs"]["link"] = {{"direct", direct}, {"link", through}};
+    goals.push_back({"round trip added by link_node at delay 0, p50, UDP only",
+                     Num(lk, "/added_us/p50"), "<=", 50.0, "us"});
+    std::cout << "  added by the emulator at p50: " << Fmt(lk["added_us"]["p50"])
+              << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
+  }
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -342,8 +372,8 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   cmd->add_option("-o,--out", settings->out, "output directory (bench.json, bench.md, raw/)")
       ->required();
   cmd->add_option("--sections", *sections,
-                  "what to run: core, roundtrip, regularity, security, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "scaling"}))
+                  "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
+      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
                   "repetitions of each distributed run (default 1 quick, 3 full)")
@@ -353,7 +383,7 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
     s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity",
-                                                              "security", "scaling"}
+                                                              "security", "link", "scaling"}
                                    : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;

@@ -223,15 +223,27 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   if (spec.load) load = std::make_unique<BusyLoad>(timeout_s + 5.0);
   std::vector<std::unique_ptr<Child>> responders;  // proxy / pong first, then slaves.
   std::unique_ptr<Child> measurer;
-  if (spec.kind == "nodes") {
+  std::unique_ptr<Child> emulator;  // kind "link": link_node at delay 0 (docs/link.md).
+  if (spec.kind == "nodes" || spec.kind == "link") {
     const fs::path config =
         WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
     std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
     if (!spec.keystore.empty()) common.insert(common.end(), {"--secure", spec.keystore});
-    responders.push_back(std::make_unique<Child>(s.bin_dir + "/proxy_node", common,
+    // "link": the master in the configuration's domain, the proxy and the slaves in the next
+    // one, link_node between them with the default link section (no impairment).
+    std::vector<std::string> far = common;
+    if (spec.kind == "link") {
+      const std::string domain_b = std::to_string(s.domain + 1);
+      std::vector<std::string> args = common;
+      args.insert(args.end(), {"--domain-b", domain_b});
+      emulator = std::make_unique<Child>(s.bin_dir + "/link_node", args,
+                                         s.raw / (tag + "_link.log"), env);
+      far.insert(far.end(), {"--domain", domain_b});
+    }
+    responders.push_back(std::make_unique<Child>(s.bin_dir + "/proxy_node", far,
                                                  s.raw / (tag + "_proxy.log"), env));
     for (int i = 1; i <= spec.slaves; ++i) {
-      std::vector<std::string> args = common;
+      std::vector<std::string> args = far;
       args.insert(args.end(), {"--slave-id", std::to_string(i)});
       responders.push_back(
           std::make_unique<Child>(s.bin_dir + "/slave_node", args,
@@ -286,6 +298,10 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   const bool finished = measurer->Wait(timeout_s + 5.0 - (NowS() - t0));
   if (!finished) measurer->Stop(SIGINT, 3.0);
   for (auto& r : responders) r->Stop(SIGINT, 3.0);
+  if (emulator) {
+    memory["link_node"] = Memory(emulator->pid());
+    emulator->Stop(SIGINT, 3.0);
+  }
   load.reset();
 
   json run;
