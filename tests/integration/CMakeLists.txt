@@ -55,3 +55,7 @@ teleop_add_integration_test(fault_integration_test fault_test.cpp teleop_dds)
 teleop_add_integration_test(delay_integration_test delay_test.cpp teleop_dds)
 # The trajectory description across its edges: YAML -> spec -> IDL -> spec (no DDS traffic).
 teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp teleop_dds)
+# The link emulator between two domains (issue 12, docs/link.md): added latency at delay 0,
+# round trip 2 D at one-way delay D, `teleop link set` live, an outage at 100 % loss.
+teleop_add_integration_test(link_integration_test link_test.cpp teleop_dds)
+add_dependencies(link_integration_test link_node)
