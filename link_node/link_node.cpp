@@ -13,6 +13,8 @@
 #include <fastdds/dds/topic/TopicDescription.hpp>
 
 #include <spdlog/spdlog.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/prctl.h>
 
 #include <algorithm>
@@ -78,6 +80,7 @@ struct LinkNode::Direction {
   std::uint64_t order = 0;
   std::int64_t last_arrival_ns = 0;
   bool stop = false;
+  bool realtime = false;  // The release thread runs SCHED_FIFO (set by the thread itself).
   DirectionStats stats;
   std::thread thread;
 };
@@ -156,6 +159,12 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
   void Offer() {
     const std::size_t bytes = Bytes();
     LinkNode::Direction& d = direction_;
+    if (Queue(d, bytes)) d.wake.notify_one();  // After the unlock: the thread wakes to a free mutex.
+  }
+
+  /// Under the direction's mutex: the model's decision, the copies into slots. True when
+  /// something was queued.
+  bool Queue(LinkNode::Direction& d, std::size_t bytes) {
     std::lock_guard<std::mutex> lock(d.mutex);
     // Arrivals in the order the model sees them (listeners of several topics race for the lock).
     const std::int64_t arrival = std::max(rt::MonotonicNs(), d.last_arrival_ns);
@@ -169,7 +178,7 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
       } else {
         ++d.stats.dropped_loss;
       }
-      return;
+      return false;
     }
     if (decision.copies > 1) ++d.stats.duplicated;
     for (int c = 0; c < decision.copies; ++c) {
@@ -184,7 +193,7 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
                         static_cast<std::int64_t>(bytes), index_, slot});
       std::push_heap(d.heap.begin(), d.heap.end(), Later{});
     }
-    d.wake.notify_one();
+    return true;
   }
 
   LinkNode::Direction& direction_;
@@ -200,11 +209,20 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
   Msg scratch_;  // Listener calls of one reader are serialised by Fast DDS.
 };
 
+/// SCHED_FIFO priority of the release threads where allowed: they sleep to each deadline and
+/// write (a few us per sample), so they never take a core for long, and a loaded machine's
+/// other threads no longer delay their wake-up. Refused (no privilege): normal scheduling.
+constexpr int kReleasePriority = 20;
+
 void ReleaseLoop(LinkNode::Direction& d,
                  const std::vector<std::unique_ptr<LinkNode::LaneBase>>& lanes) {
   // Wake-ups to the ns the kernel can (the default slack of a normal thread is 50 us).
   prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  sched_param priority{};
+  priority.sched_priority = kReleasePriority;
+  const bool realtime = pthread_setschedparam(pthread_self(), SCHED_FIFO, &priority) == 0;
   std::unique_lock<std::mutex> lock(d.mutex);
+  d.realtime = realtime;
   while (!d.stop) {
     if (d.heap.empty()) {
       d.wake.wait(lock);
@@ -298,6 +316,15 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   command_b_ = b_->MakeReader<LinkCommand>(on_command);
   spdlog::info("link {}: domain A {} <-> domain B {}, namespace '{}', seed {}", cfg.link.id,
                domain_a_, domain_b_, cfg.dds.name_space, seed_);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // The threads set their policy.
+  for (auto& d : directions_) {
+    std::lock_guard<std::mutex> lock(d->mutex);
+    if (!d->realtime) {
+      spdlog::info("release thread {}: SCHED_FIFO refused, normal scheduling (its wake-up "
+                   "latency is in LinkState's lateness)",
+                   d->index == 0 ? "A -> B" : "B -> A");
+    }
+  }
   spdlog::info("A -> B: {}", Describe(ab));
   spdlog::info("B -> A: {}", Describe(ba));
 }
