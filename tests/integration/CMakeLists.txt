@@ -45,6 +45,7 @@ target_link_libraries(malformed_integration_test PRIVATE teleop_wire_harness)
 teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_dds)
 # The command line refuses non-finite numbers and a missing output folder (no DDS started).
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
+add_dependencies(cli_integration_test link_node)  # Its node command-line checks include it.
 # DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
 teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
 # The fault suite (issue "Safe on a shared network", item 7): flood, spoof, stalls, a foreign and

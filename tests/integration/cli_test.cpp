@@ -51,7 +51,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadOption{{"sim", "step", "--duration", "nan"}, "--duration", "nan"},
         BadOption{{"sim", "step", "--release-at", "inf"}, "--release-at", "inf"},
         BadOption{{"sim", "figures", "--duration", "inf"}, "--duration", "inf"},
-        BadOption{{"sim", "experiment", "pause", "--duration", "nan"}, "--duration", "nan"}));
+        BadOption{{"sim", "experiment", "pause", "--duration", "nan"}, "--duration", "nan"},
+        BadOption{{"link", "set", "--delay-ms", "nan"}, "--delay-ms", "nan"},
+        BadOption{{"link", "set", "--loss", "1.5"}, "--loss", "1.5"},
+        BadOption{{"link", "set", "--jitter-ms", "-1"}, "--jitter-ms", "-1"}));
 
 TEST(Record, RefusesAMissingFolderBeforeItWaitsForAMaster) {
   const std::string dir = "/tmp/teleop_it_" + std::to_string(getpid()) + "_missing/sub";
@@ -70,7 +73,7 @@ TEST(Record, RefusesAMissingFolderBeforeItWaitsForAMaster) {
 }
 
 TEST(NodeCommandLine, RefusesANonFiniteDurationNamingTheOption) {
-  for (const char* node : {"master_node", "proxy_node", "slave_node"}) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node"}) {
     for (const char* bad : {"nan", "inf", "-1"}) {
       const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_node_cli.log";
       Process p(BinDir() + "/" + node, {"--duration", bad}, log);
