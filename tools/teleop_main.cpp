@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   teleop::tools::RegisterRecordCommand(app, exit_code);
   teleop::tools::RegisterReplayCommand(app, exit_code);
   teleop::tools::RegisterKeysCommand(app, exit_code);
+  teleop::tools::RegisterLinkCommands(app, exit_code);
 #endif
 #ifdef TELEOP_WITH_BENCH
   teleop::tools::RegisterBenchCommands(app, exit_code);

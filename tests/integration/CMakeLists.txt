@@ -45,6 +45,7 @@ target_link_libraries(malformed_integration_test PRIVATE teleop_wire_harness)
 teleop_add_integration_test(steering_integration_test steering_test.cpp teleop_dds)
 # The command line refuses non-finite numbers and a missing output folder (no DDS started).
 teleop_add_integration_test(cli_integration_test cli_test.cpp)
+add_dependencies(cli_integration_test link_node)  # Its node command-line checks include it.
 # DDS Security with per-role permissions (issue "Safe on a shared network", item 6).
 teleop_add_integration_test(security_integration_test security_test.cpp teleop_dds)
 # The fault suite (issue "Safe on a shared network", item 7): flood, spoof, stalls, a foreign and
@@ -59,3 +60,7 @@ teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp 
 # (docs/recording.md, "MCAP recordings").
 teleop_add_integration_test(mcap_integration_test mcap_test.cpp teleop_dds teleop_mcap
                             teleop_recording)
+# The link emulator between two domains (issue 12, docs/link.md): added latency at delay 0,
+# round trip 2 D at one-way delay D, `teleop link set` live, an outage at 100 % loss.
+teleop_add_integration_test(link_integration_test link_test.cpp teleop_dds)
+add_dependencies(link_integration_test link_node)
