@@ -3,6 +3,7 @@
 #include "commands.hpp"
 
 #include <teleop/sim/experiments.hpp>
+#include <teleop/sim/population.hpp>
 
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #ifndef TELEOP_CONFIG_DIR
 #define TELEOP_CONFIG_DIR "config"
@@ -29,6 +31,9 @@ struct ExperimentOptions {
   std::string out = "out/experiments";
   double duration = 20.0;
   bool plot = true;
+  int population = 0;  ///< > 0: that many operators drawn from docs/operator.md's ranges.
+  std::uint64_t population_seed = 1;
+  int threads = 0;  ///< 0: std::thread::hardware_concurrency().
 };
 
 void Plot(const std::string& kind, const std::string& dir) {
@@ -45,6 +50,34 @@ void Run(const ExperimentOptions& o) {
   setup.device = config::LoadConfigFile(o.config);
   setup.trials = o.trials;
   setup.seed = o.seed;
+  if (o.population > 0) {
+    if (o.name == "pause") {
+      throw std::invalid_argument(
+          "--population: expected speed-matching, speed-discovery, trajectory-matching or all "
+          "(the population runs the whole section VI protocol), found 'pause'");
+    }
+    sim::PopulationSetup population;
+    population.base = setup;
+    population.operators = o.population;
+    population.population_seed = o.population_seed;
+    population.threads =
+        o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    population.discovery_duration = o.duration;
+    const std::string dir = o.out + "/population";
+    std::cout << "population: " << o.population << " operators, whole section VI protocol, "
+              << population.threads << " threads ...\n" << std::flush;
+    const sim::PopulationResult result = sim::RunPopulation(population);
+    sim::WritePopulation(result, dir);
+    for (const auto& c : result.claims) {
+      std::cout << "  " << c.id << ": " << c.count << "/" << o.population << "\n";
+    }
+    std::cout << "population: " << result.seconds << " s; wrote " << dir
+              << "/report.md, operators.csv, claims.csv, comparisons.csv\n";
+    return;
+  }
+  if (o.name == "all") {
+    throw std::invalid_argument("experiment: 'all' needs --population N");
+  }
   const std::string dir = o.out + "/" + o.name;
   if (o.name == "speed-matching") {
     const sim::SpeedMatchingTask task;
@@ -86,7 +119,8 @@ void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
       "(figure 5), trajectory-matching (table III), pause (a paused demonstration)");
   experiment->add_option("name", options->name, "experiment")
       ->required()
-      ->check(CLI::IsMember({"speed-matching", "speed-discovery", "trajectory-matching", "pause"}));
+      ->check(CLI::IsMember(
+          {"speed-matching", "speed-discovery", "trajectory-matching", "pause", "all"}));
   experiment->add_option("--config", options->config, "device configuration")
       ->check(CLI::ExistingFile);
   experiment->add_option("--trials", options->trials, "trials per condition")
@@ -96,6 +130,16 @@ void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
   experiment->add_option("--duration", options->duration, "speed-discovery trial length, s")
       ->check(Duration(true));
   experiment->add_flag("!--no-plot", options->plot, "CSVs and tables only");
+  experiment->add_option("--population", options->population,
+                         "N operators drawn from docs/operator.md's ranges, each running the "
+                         "whole section VI protocol (writes <out>/population)")
+      ->check(CLI::Range(2, 100000));
+  experiment->add_option("--population-seed", options->population_seed,
+                         "seed of the population's draws and runs");
+  experiment->add_option("--threads", options->threads,
+                         "worker threads for --population (0: all cores; results do not depend "
+                         "on it)")
+      ->check(CLI::Range(0, 256));
   experiment->callback([options, &exit_code] {
     Run(*options);
     exit_code = 0;

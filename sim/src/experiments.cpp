@@ -166,7 +166,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   std::vector<ConditionResult> results;
   const auto conditions = TableConditions();
   for (std::size_t c = 0; c < conditions.size(); ++c) {
-    ConditionResult result{conditions[c], {}, {}, {}};
+    ConditionResult result{conditions[c], {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
                         DeviceTask(Intention::kVisualProfile, field, setup.device),
@@ -260,7 +260,8 @@ std::vector<SpeedDiscoveryProfile> SpeedDiscoveryProfiles() {
           {"cosine_0.09+0.05cos2", core::CosineSpeed{0.09, 0.05, 2.0, 0.0}, true}};
 }
 
-std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup, double duration) {
+std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup, double duration,
+                                                   double transient) {
   const auto profiles = SpeedDiscoveryProfiles();
   std::mt19937_64 draw(Mix(setup.seed, 2));
   std::uniform_int_distribution<int> pick(0, static_cast<int>(profiles.size()) - 1);
@@ -279,8 +280,8 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
     Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kPassive, true}, &human,
                         core::Vec3(radius, 0, 0), duration, [](const TraceRow&) { return false; });
-    double early = 0, late = 0;
-    int n_early = 0, n_late = 0;
+    double early = 0, late = 0, settled = 0;
+    int n_early = 0, n_late = 0, n_settled = 0;
     for (const auto& r : loop.trace) {
       const double e = std::abs(r.desired_speed - r.master_velocity.norm());
       if (r.time <= 0.25 * duration) {
@@ -290,9 +291,14 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
         late += e;
         ++n_late;
       }
+      if (r.time >= transient && r.time <= transient + 0.25 * duration) {
+        settled += e;
+        ++n_settled;
+      }
     }
     trial.early_error = early / std::max(1, n_early);
     trial.late_error = late / std::max(1, n_late);
+    trial.settled_error = settled / std::max(1, n_settled);
     if (setup.keep_traces) trial.trace = std::move(loop.trace);
     trials.push_back(std::move(trial));
   }
@@ -303,11 +309,13 @@ void WriteSpeedDiscovery(const std::vector<SpeedDiscoveryTrial>& trials, const s
   MakeDirectory(dir);
   const auto profiles = SpeedDiscoveryProfiles();
   std::ofstream errors = OpenOut(dir + "/errors.csv");
-  errors << "trial,profile,sinusoidal,early_error_m_per_s,late_error_m_per_s\n";
+  errors << "trial,profile,sinusoidal,early_error_m_per_s,late_error_m_per_s,"
+            "settled_error_m_per_s\n";
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const auto& p = profiles[static_cast<std::size_t>(trials[k].profile)];
     errors << k + 1 << "," << p.name << "," << (p.sinusoidal ? 1 : 0) << ","
-           << trials[k].early_error << "," << trials[k].late_error << "\n";
+           << trials[k].early_error << "," << trials[k].late_error << ","
+           << trials[k].settled_error << "\n";
     if (!trials[k].trace.empty()) {
       WriteTrace(dir + "/trial" + std::to_string(k + 1) + "_" + p.name + ".csv", trials[k].trace,
                  10);
@@ -360,7 +368,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       DemonstrationField(result.reference, setup.device));
   const double max_time = 3.0 * result.reference.duration;
   for (const auto& condition : TableConditions()) {
-    result.conditions.push_back({condition, {}, {}, {}});
+    result.conditions.push_back({condition, {}, {}, {}, {}});
   }
   for (int k = 0; k < setup.trials; ++k) {
     for (auto& c : result.conditions) {
@@ -374,8 +382,10 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
                                 result.demonstration.front().position, max_time,
                                 [](const TraceRow& r) { return r.s >= 0.999; });
       const TrajectoryErrors e = TrajectoryMatchingErrors(*reference, Motion(loop.trace));
-      c.errors.push_back(e.position);
-      c.speed_errors.push_back(e.speed);
+      // Unfinished trials pay for the rest as eq. 23 does (metrics.hpp).
+      c.errors.push_back(e.position_completed);
+      c.speed_errors.push_back(e.speed_completed);
+      c.finished.push_back(e.finished);
       if (setup.keep_traces) c.traces.push_back(loop.trace);
     }
   }
@@ -395,7 +405,7 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     }
   }
   std::ofstream errors = OpenOut(dir + "/errors.csv");
-  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m\n";
+  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m,finished\n";
   std::ofstream table = OpenOut(dir + "/table3.md");
   table << "Trajectory matching (VI.C, table III): Err_p (eq. 24, time-mean distance) and "
            "Err_s (eq. 25, integrated speed difference), both in mm; demonstration: spiral about "
@@ -407,7 +417,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     std::vector<double> p, s;
     for (std::size_t k = 0; k < c.errors.size(); ++k) {
       errors << c.condition.name << "," << Fixture(c.condition) << "," << Guidance(c.condition)
-             << "," << k + 1 << "," << c.errors[k] << "," << c.speed_errors[k] << "\n";
+             << "," << k + 1 << "," << c.errors[k] << "," << c.speed_errors[k] << ","
+             << (k < c.finished.size() && !c.finished[k] ? 0 : 1) << "\n";
       p.push_back(c.errors[k] * 1e3);
       s.push_back(c.speed_errors[k] * 1e3);
     }

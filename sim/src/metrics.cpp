@@ -68,7 +68,31 @@ TrajectoryErrors TrajectoryMatchingErrors(const core::GuidanceField& reference,
     previous_speed_error = speed_error;
   }
   errors.duration = motion.back().time - motion.front().time;
+  const double integrated_distance = errors.position;
   if (errors.duration > 0.0) errors.position /= errors.duration;
+  errors.final_s = s_hint;
+  errors.position_completed = errors.position;
+  errors.speed_completed = errors.speed;
+  const core::Curve& curve = reference.curve();
+  constexpr double kEndTolerance = 1e-3;
+  if (curve.IsClosed() || s_hint >= 1.0 - kEndTolerance) return errors;
+  errors.finished = false;
+  // The rest from final_s to 1, the user at rest at its last position (midpoint rule).
+  constexpr int kRestSteps = 400;
+  constexpr double kSlowest = 1e-3;  // m/s
+  const double length = curve.Length();
+  const double ds = (1.0 - s_hint) / kRestSteps;
+  double rest_time = 0.0, rest_distance = 0.0;
+  for (int k = 0; k < kRestSteps; ++k) {
+    const double s = s_hint + (k + 0.5) * ds;
+    const core::Vec3 p = curve.Position(s);
+    const double dt = length * ds / std::max(reference.speed().At(s, p), kSlowest);
+    rest_time += dt;
+    rest_distance += dt * (p - motion.back().position).norm();
+  }
+  errors.position_completed =
+      (integrated_distance + rest_distance) / (errors.duration + rest_time);
+  errors.speed_completed = errors.speed + length * (1.0 - s_hint);
   return errors;
 }
 

@@ -332,6 +332,37 @@ SlopeResult OlsSlope(const std::vector<double>& x, const std::vector<double>& y,
 }
 
 namespace {
+std::vector<double> Midranks(const std::vector<double>& v) {
+  std::vector<std::size_t> order(v.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v[a] < v[b]; });
+  std::vector<double> rank(v.size());
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
+    for (std::size_t k = i; k <= j; ++k) rank[order[k]] = 0.5 * static_cast<double>(i + j) + 1.0;
+    i = j + 1;
+  }
+  return rank;
+}
+}  // namespace
+
+double SpearmanRho(const std::vector<double>& x, const std::vector<double>& y) {
+  RequirePaired(x, y, "SpearmanRho");
+  if (x.size() < 2) throw std::invalid_argument("SpearmanRho: expected at least 2 pairs");
+  const std::vector<double> rx = Midranks(x), ry = Midranks(y);
+  const double m = (static_cast<double>(x.size()) + 1.0) / 2.0;
+  double sxy = 0.0, sxx = 0.0, syy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxy += (rx[i] - m) * (ry[i] - m);
+    sxx += (rx[i] - m) * (rx[i] - m);
+    syy += (ry[i] - m) * (ry[i] - m);
+  }
+  if (sxx == 0.0 || syy == 0.0) return 0.0;
+  return sxy / std::sqrt(sxx * syy);
+}
+
+namespace {
 void RequireFraction(int k, int n, double level, const char* what) {
   if (n < 1 || k < 0 || k > n || !(level > 0.0 && level < 1.0)) {
     throw std::invalid_argument(std::string(what) +

@@ -82,6 +82,31 @@ TEST(TrajectoryMatchingErrors, NormIsEuclidean) {
   EXPECT_NEAR(TrajectoryMatchingErrors(StraightReference(0.1), motion).position, 0.05, 1e-12);
 }
 
+TEST(TrajectoryMatchingErrors, AnUnfinishedTrialPaysForTheRestAsEquationTwentyThreeDoes) {
+  // 1 cm beside the 1 m line at its 0.1 m/s for 5 s: stops at s = 0.6. The rest, 0.4 m at
+  // 0.1 m/s, takes T_rest = 4 s with the user standing at (0.6, 0.01, 0): Err_s' = 0 + 0.4 m,
+  // Err_p' = (5 s * 0.01 m + 10 s/m * integral_0^0.4 sqrt(u^2 + a^2) du) / (5 s + 4 s), a = 0.01.
+  const TrajectoryErrors e =
+      TrajectoryMatchingErrors(StraightReference(0.1), Parallel(0.01, 0.1, 5));
+  EXPECT_FALSE(e.finished);
+  EXPECT_NEAR(e.final_s, 0.6, 1e-9);
+  EXPECT_NEAR(e.speed_completed, 0.4, 1e-9);
+  const double a = 0.01, u = 0.4;
+  const double rest = 0.5 * (u * std::sqrt(u * u + a * a) + a * a * std::asinh(u / a));
+  EXPECT_NEAR(e.position_completed, (5.0 * 0.01 + 10.0 * rest) / 9.0, 1e-7);
+  // The plain eq. 24-25 are unchanged, and a trial that reaches the end pays nothing more.
+  EXPECT_NEAR(e.position, 0.01, 1e-12);
+  std::vector<MotionSample> full;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t = 10.0 * i / 1000.0;
+    full.push_back({t, core::Vec3(0.1 * t, 0.01, 0.0), core::Vec3(0.1, 0, 0)});
+  }
+  const TrajectoryErrors f = TrajectoryMatchingErrors(StraightReference(0.1), full);
+  EXPECT_TRUE(f.finished);
+  EXPECT_EQ(f.position_completed, f.position);
+  EXPECT_EQ(f.speed_completed, f.speed);
+}
+
 TEST(Summarise, MeanAndSampleStandardDeviation) {
   const MeanStd s = Summarise({1.0, 2.0, 3.0, 4.0});
   EXPECT_DOUBLE_EQ(s.mean, 2.5);

@@ -196,6 +196,15 @@ TEST(OlsSlope, ExactLineAndRejections) {
   EXPECT_THROW(OlsSlope({1, 1, 1}, {1, 2, 3}), std::invalid_argument);
 }
 
+TEST(Spearman, MonotoneAndTextbookCases) {
+  EXPECT_NEAR(SpearmanRho({1, 2, 3, 4}, {1, 8, 27, 64}), 1.0, 1e-15);  // any increasing map.
+  EXPECT_NEAR(SpearmanRho({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0, 1e-15);
+  // No ties: rho = 1 - 6 sum d^2 / (n (n^2 - 1)); ranks (1..5) against (2, 1, 4, 3, 5):
+  // sum d^2 = 4, rho = 1 - 24 / 120 = 0.8.
+  EXPECT_NEAR(SpearmanRho({10, 20, 30, 40, 50}, {2, 1, 4, 3, 5}), 0.8, 1e-15);
+  EXPECT_EQ(SpearmanRho({1, 1, 1}, {1, 2, 3}), 0.0);
+}
+
 TEST(Fraction, ClopperPearsonAsRsBinomTest) {
   // R: binom.test(682, 925) gives the 95 % interval 0.7076683 0.7654066 (its ?binom.test
   // example, Mendel's peas).

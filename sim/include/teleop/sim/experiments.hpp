@@ -47,6 +47,9 @@ struct ConditionResult {
   Condition condition;
   std::vector<double> errors;        ///< Per trial: eq. 23 (m^2/s) or Err_p (m).
   std::vector<double> speed_errors;  ///< Per trial: Err_s (m), trajectory matching only.
+  /// Per trial, trajectory matching only: the student reached the end of the reference (an
+  /// unfinished trial's Err_p and Err_s include the rest, metrics.hpp).
+  std::vector<bool> finished;
   std::vector<std::vector<TraceRow>> traces;
 };
 
@@ -67,6 +70,9 @@ struct SpeedDiscoveryTrial {
   std::vector<TraceRow> trace;
   double early_error = 0.0,
          late_error = 0.0;  ///< Mean |v_d - |xdot_m||, first / last quarter, m/s.
+  /// Mean |v_d - |xdot_m|| over [transient, transient + duration / 4], after the start from rest,
+  /// m/s: the early error figure 5's decrease is measured from.
+  double settled_error = 0.0;
 };
 struct SpeedDiscoveryProfile {
   std::string name;
@@ -74,8 +80,10 @@ struct SpeedDiscoveryProfile {
   bool sinusoidal;
 };
 std::vector<SpeedDiscoveryProfile> SpeedDiscoveryProfiles();
+/// `transient`: the start from rest left out of settled_error, s (2 s: 25 time constants of a
+/// 2 Hz command bandwidth, 20 haptic delays of 0.1 s; chosen before measuring).
 std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
-                                                   double duration = 20.0);
+                                                   double duration = 20.0, double transient = 2.0);
 void WriteSpeedDiscovery(const std::vector<SpeedDiscoveryTrial>& trials, const std::string& dir);
 
 // --- VI.C trajectory matching (table III) ---

@@ -33,6 +33,17 @@ struct TrajectoryErrors {
   /// difference of the reference speed and the user's speed, integrated over the user's time.
   double speed = 0.0;
   double duration = 0.0;  ///< l, s.
+  /// Matched s of the last sample; `finished` when it is within 1e-3 of the end of an open R.
+  double final_s = 0.0;
+  bool finished = true;
+  /// Eq. 24-25 with the unfinished rest counted as eq. 23 counts it (v_u = 0 there): the user
+  /// stands still at its last position while the reference runs on from final_s to the end at
+  /// its speed v(s) (floored at 1 mm/s), for T_rest = integral L ds / v(s). Then
+  /// Err_p' = (l Err_p + integral |R(s) - x_last| dt) / (l + T_rest) and Err_s' = Err_s +
+  /// L (1 - final_s) (the integral of |v - 0| dt over the rest is its length). Equal to
+  /// position / speed for a finished trial or a closed R.
+  double position_completed = 0.0;  ///< m.
+  double speed_completed = 0.0;     ///< m.
 };
 
 /// Eq. 24-25 along `motion` (at least two samples, increasing time), matching c(R, x) with the

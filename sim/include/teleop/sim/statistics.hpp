@@ -85,6 +85,10 @@ struct SlopeResult {
 SlopeResult OlsSlope(const std::vector<double>& x, const std::vector<double>& y,
                      double level = 0.95);
 
+/// Spearman's rank correlation (midranks for ties; Pearson's r of the ranks); 0 when either
+/// sample is constant. Throws std::invalid_argument on unequal sizes or fewer than 2 values.
+double SpearmanRho(const std::vector<double>& x, const std::vector<double>& y);
+
 // --- A fraction k of n ---
 struct Interval {
   double low = 0.0, high = 1.0;
