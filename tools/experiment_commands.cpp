@@ -34,6 +34,7 @@ struct ExperimentOptions {
   int population = 0;  ///< > 0: that many operators drawn from docs/operator.md's ranges.
   std::uint64_t population_seed = 1;
   int threads = 0;  ///< 0: std::thread::hardware_concurrency().
+  bool inertia_model = false;
 };
 
 void Plot(const std::string& kind, const std::string& dir) {
@@ -50,6 +51,7 @@ void Run(const ExperimentOptions& o) {
   setup.device = config::LoadConfigFile(o.config);
   setup.trials = o.trials;
   setup.seed = o.seed;
+  setup.inertia_model = o.inertia_model;
   if (o.population > 0) {
     if (o.name == "pause") {
       throw std::invalid_argument(
@@ -130,6 +132,9 @@ void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
   experiment->add_option("--duration", options->duration, "speed-discovery trial length, s")
       ->check(Duration(true));
   experiment->add_flag("!--no-plot", options->plot, "CSVs and tables only");
+  experiment->add_flag("--inertia-model", options->inertia_model,
+                       "the operator's internal model of the tool includes its inertia, not only "
+                       "its drag (docs/operator.md)");
   experiment->add_option("--population", options->population,
                          "N operators drawn from docs/operator.md's ranges, each running the "
                          "whole section VI protocol (writes <out>/population)")

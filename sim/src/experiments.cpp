@@ -24,12 +24,16 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0) {
 }
 
 /// The operator's task with the drag it expects of the bare device (the freehand proxy, eq. 8-9
-/// with k_sv, and the plant), N s/m.
+/// with k_sv, and the plant), N s/m, and the inertia its force accelerates (the plant's and its
+/// own hand's mass), kg.
 OperatorTask DeviceTask(Intention intention, std::shared_ptr<const core::GuidanceField> field,
-                        const config::TeleopConfig& device) {
+                        const ExperimentSetup& setup) {
+  const config::TeleopConfig& device = setup.device;
   OperatorTask task{intention, std::move(field)};
   task.expected_drag = 1.0 / device.engine.admittance.velocity_scale +
                        device.engine.coupling.damping + device.master_plant.damping;
+  task.expected_mass =
+      setup.inertia_model ? device.master_plant.mass + device.human_operator.hand_mass : 0.0;
   return task;
 }
 
@@ -169,7 +173,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
     ConditionResult result{conditions[c], {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
-                        DeviceTask(Intention::kVisualProfile, field, setup.device),
+                        DeviceTask(Intention::kVisualProfile, field, setup),
                         Mix(setup.seed, 1, c));
     for (int k = 0; k < setup.trials; ++k) {
       const Loop loop =
@@ -276,7 +280,7 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
         profiles[static_cast<std::size_t>(trial.profile)].profile,
         setup.device.trajectory.guidance);
     HumanOperator human(setup.device.human_operator,
-                        DeviceTask(Intention::kHapticGuidance, field, setup.device),
+                        DeviceTask(Intention::kHapticGuidance, field, setup),
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
     Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kPassive, true}, &human,
                         core::Vec3(radius, 0, 0), duration, [](const TraceRow&) { return false; });
@@ -354,7 +358,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
   HumanOperator expert(expert_params,
-                       DeviceTask(Intention::kRememberedPath, expert_field, setup.device),
+                       DeviceTask(Intention::kRememberedPath, expert_field, setup),
                        Mix(setup.seed, 4));
   const core::Vec3 start = helix.Position(0.0);
   const double nominal = helix.Length() / task.mean;
@@ -374,7 +378,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
     for (auto& c : result.conditions) {
       // The same student (same memory errors) in every condition of trial k.
       // It is told whether a fixture guides it (the conditions are announced).
-      OperatorTask task = DeviceTask(Intention::kRememberedPath, reference, setup.device);
+      OperatorTask task = DeviceTask(Intention::kRememberedPath, reference, setup);
       task.guided = c.condition.selection.kind != core::FixtureKind::kFreehand;
       HumanOperator student(setup.device.human_operator, std::move(task),
                             Mix(setup.seed, 5, static_cast<std::uint64_t>(k)));
@@ -439,7 +443,7 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
-  OperatorTask expert_task = DeviceTask(Intention::kRememberedPath, expert_field, setup.device);
+  OperatorTask expert_task = DeviceTask(Intention::kRememberedPath, expert_field, setup);
   expert_task.pause_at = 0.5;
   expert_task.pause_duration = pause_duration;
   HumanOperator expert(expert_params, expert_task, Mix(setup.seed, 6));
@@ -467,7 +471,7 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
       if (with_operator) {
         student = std::make_unique<HumanOperator>(
             setup.device.human_operator,
-            DeviceTask(Intention::kHapticGuidance, field, setup.device), Mix(setup.seed, 7));
+            DeviceTask(Intention::kHapticGuidance, field, setup), Mix(setup.seed, 7));
       }
       Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kActive, true}, student.get(),
                           samples.front().position, max_time,

@@ -68,6 +68,8 @@ HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask tas
   core::ProblemList p;
   p.Require(std::isfinite(task_.expected_drag) && task_.expected_drag >= 0.0, "task.expected_drag",
             "a finite drag >= 0 N s/m", task_.expected_drag);
+  p.Require(std::isfinite(task_.expected_mass) && task_.expected_mass >= 0.0, "task.expected_mass",
+            "a finite mass >= 0 kg", task_.expected_mass);
   p.ThrowIfAny();
   const bool remembered = task_.intention == Intention::kRememberedPath;
   path_model_ =
@@ -119,7 +121,8 @@ void HumanOperator::BeginTrial(const core::Vec3& hand_position, double dt) {
   dt_ = dt;
   haptic_steps_ = static_cast<std::size_t>(std::lround(params_.haptic_delay / dt));
   visual_steps_ = static_cast<std::size_t>(std::lround(params_.visual_delay / dt));
-  const std::size_t size = std::max(haptic_steps_, visual_steps_) + 1;
+  // One more than the haptic delay: the delayed acceleration needs the sample before it.
+  const std::size_t size = std::max(haptic_steps_ + 1, visual_steps_) + 1;
   ring_position_.assign(size, hand_position);
   ring_velocity_.assign(size, core::Vec3::Zero());
   ring_force_.assign(size, core::Vec3::Zero());
@@ -223,10 +226,14 @@ core::Vec3 HumanOperator::Step(const core::Vec3& master_position,
 
   // Haptic following: forces the operator did not expect move its intention (guidance yield).
   const double blend = -std::expm1(-kTwoPi * params_.bandwidth * dt);
-  const double along = f_delayed.dot(tangent);
+  // The force its internal model of the tool expects: inertia (when modelled) and drag.
+  const core::Vec3 inertial =
+      task_.expected_mass * (v_delayed - Delayed(ring_velocity_, haptic_steps_ + 1)) / dt;
+  const core::Vec3 felt_force = f_delayed - inertial;
+  const double along = felt_force.dot(tangent);
   const double expected = task_.expected_drag * v_delayed.dot(tangent);
   unexpected_along_ += blend * ((along - expected) - unexpected_along_);
-  const core::Vec3 across = f_delayed - along * tangent;
+  const core::Vec3 across = felt_force - along * tangent;
   unexpected_across_ += blend * (across - unexpected_across_);
   const double yield_admittance = params_.guidance_yield / params_.hand_damping;
   const double v_cmd = std::max(0.0, source - yield_admittance * unexpected_along_);

@@ -89,6 +89,39 @@ TEST(SpeedMatchingTrend, ErrorDecreasesOverTheSeriesWithSpeedGuidance) {
   EXPECT_LT(last[1], 0.95 * first[1]) << "active with speed guidance, pooled";
 }
 
+// Figure 5 after the start-up transient, against the same operator without learning: learning
+// must explain the decrease (issue 16). The settled window starts at 2 s.
+TEST(SpeedDiscovery, LearningExplainsTheDecreaseAfterTheTransient) {
+  for (std::uint64_t seed : {1u, 4u}) {
+    ExperimentSetup setup = MakeSetup(seed, 4);
+    const auto learner = RunSpeedDiscovery(setup, 20.0, 2.0);
+    setup.device.human_operator.learning_rate = 0.0;
+    const auto control = RunSpeedDiscovery(setup, 20.0, 2.0);
+    double learned = 0.0, unlearned = 0.0;
+    for (std::size_t k = 0; k < learner.size(); ++k) {
+      learned += learner[k].settled_error - learner[k].late_error;
+      unlearned += control[k].settled_error - control[k].late_error;
+    }
+    EXPECT_GT(learned, 0.0) << "seed " << seed;
+    EXPECT_GT(learned, unlearned + 0.004) << "seed " << seed;  // m/s over 4 trials.
+  }
+}
+
+// A heavy, lightly damped hand (within the population's ranges) whose internal model of the tool
+// knows only its drag reads the tool's inertial force as guidance and oscillates freehand; with
+// the inertia in its model it does not (docs/operator.md, "Internal model of the tool").
+TEST(HumanOperator, AnInertialInternalModelKeepsALightlyDampedHandStable) {
+  ExperimentSetup setup = MakeSetup(1, 3);
+  setup.device.human_operator.hand_damping = 1.5;
+  setup.device.human_operator.hand_stiffness = 136.0;
+  setup.device.human_operator.hand_mass = 0.184;
+  const double drag_only = Mean(RunSpeedMatching(setup)[0].errors);
+  setup.inertia_model = true;
+  const double inertial = Mean(RunSpeedMatching(setup)[0].errors);
+  EXPECT_GT(drag_only, 5e-3);  // 50 cm^2/s: several times the shipped operator's ~8.
+  EXPECT_LT(inertial, 1.5e-3);
+}
+
 TEST(PauseDemonstration, OursIsFollowableToTheEndAndFasterThanThePapers) {
   const PauseResult r = RunPauseDemonstration(MakeSetup(1, 1));
   ASSERT_EQ(r.ours.pauses.size(), 1u);

@@ -21,6 +21,10 @@ struct ExperimentSetup {
   int trials = 10;
   std::uint64_t seed = 1;
   bool keep_traces = true;  ///< false: only the errors (tests).
+  /// The operator's internal model of the tool includes its inertia (OperatorTask::
+  /// expected_mass), not only its drag. Off by default: the shipped operator's results stay as
+  /// measured (docs/results-experiments.md gives the population with and without it).
+  bool inertia_model = false;
 };
 
 /// One row of a trial trace.

@@ -10,10 +10,11 @@
 // The device's force therefore acts on the hand through this impedance. The command u is the
 // intention low-passed to the voluntary bandwidth and built from delayed perception:
 //   u_raw = v_cmd t_op + [P_op(s_op) + a - x_hat]_perp / T_path,
-//   v_cmd = v_source - Y (f_along - D_exp v_along) / B_h,   da/dt = -Y f_perp / (K_perp T_path),
+//   v_cmd = v_source - Y (f_along - D_exp v_along - M_exp a_along) / B_h,
+//   da/dt = -Y (f - M_exp a)_perp / (K_perp T_path),
 // with x_hat the hand position predicted over the proprioceptive delay, P_op the operator's model
 // of the path (with memory errors for a remembered path), D_exp the drag it expects of the bare
-// device, Y the guidance yield (1: lets unexpected forces move the hand as the relaxed arm
+// device, M_exp the inertia it expects (device and hand), Y the guidance yield (1: lets unexpected forces move the hand as the relaxed arm
 // would) and v_source the intended speed: the displayed profile (visual), a learned memory of
 // the speed along the path (haptic, remembered), or a blend. The memory learns at a fixed
 // fraction per pass: from the error seen on the display (visual: error-based), or towards the
@@ -42,6 +43,10 @@ struct OperatorTask {
   std::shared_ptr<const core::GuidanceField> reference;
   /// D_exp: force per speed the operator expects to need on the bare device, N s/m.
   double expected_drag = 0.0;
+  /// M_exp: the mass the operator expects its force to accelerate (device and own hand), kg:
+  /// its internal model of the tool's inertia (Flanagan & Wing 1997), subtracted with the drag
+  /// from the felt force before the rest is read as guidance. 0: no inertial model.
+  double expected_mass = 0.0;
   /// The operator knows a fixture guides it and lets it steer across the path: its arm is
   /// relaxed there (stiffness relaxed_stiffness instead of hand_stiffness).
   bool guided = false;
