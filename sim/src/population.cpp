@@ -489,7 +489,7 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
     out << "measure,a,b,a_mean,a_sd,b_mean,b_sd,relative_effect,paper_relative_effect,"
            "wilcoxon_w_plus,wilcoxon_p_two_sided,wilcoxon_p_less,rank_biserial,cohens_dz\n";
     for (const auto& c : r.comparisons) {
-      out << c.measure << "," << c.a << "," << c.b << "," << c.a_summary.mean << ","
+      out << c.measure << ",\"" << c.a << "\",\"" << c.b << "\"," << c.a_summary.mean << ","
           << c.a_summary.sd << "," << c.b_summary.mean << "," << c.b_summary.sd << ","
           << c.relative_effect << "," << c.paper_relative_effect << "," << c.wilcoxon.w_plus << ","
           << c.wilcoxon.p_two_sided << "," << c.wilcoxon.p_less << "," << c.wilcoxon.rank_biserial
