@@ -82,6 +82,16 @@ std::string PValue(double p) {
   return text;
 }
 
+// Median [first quartile - third quartile] (nearest rank), robust to a diverged operator.
+std::string MedianIqr(std::vector<double> v, int digits) {
+  if (v.empty()) return "-";
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return Fixed(median, digits) + " [" + Fixed(v[n / 4], digits) + "-" +
+         Fixed(v[(3 * n) / 4], digits) + "]";
+}
+
 std::ofstream OpenOut(const std::string& path) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write '" + path + "'");
@@ -522,14 +532,17 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
     }
     unfinished += o.unfinished;
   }
-  md << "\n## Per condition: mean +- sd over operators of each operator's mean\n\n"
-     << "| Condition | Table II Err (cm^2/s) | paper | Err_p (mm) | paper | Err_s (mm) | paper |\n"
-     << "|---|---|---|---|---|---|---|\n";
+  md << "\n## Per condition over operators (each operator's mean): median [quartiles], and "
+        "mean +- sd (a single diverged trial dominates the latter)\n\n"
+     << "| Condition | Table II Err (cm^2/s) | mean +- sd | paper | Err_p (mm) | mean +- sd | paper | "
+        "Err_s (mm) | mean +- sd | paper |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (int c = 0; c < kConditions; ++c) {
-    md << "| " << kNames[c] << " | " << MeanSd(stats::Describe(t2[c]), 1, 2) << " | "
-       << kPaperTable2[c] << " | " << MeanSd(stats::Describe(ep[c]), 1, 2) << " | "
-       << kPaperErrP[c] << " | " << MeanSd(stats::Describe(es[c]), 1, 1) << " | "
-       << kPaperErrS[c] << " |\n";
+    md << "| " << kNames[c] << " | " << MedianIqr(t2[c], 2) << " | "
+       << MeanSd(stats::Describe(t2[c]), 1, 2) << " | " << kPaperTable2[c] << " | "
+       << MedianIqr(ep[c], 1) << " | " << MeanSd(stats::Describe(ep[c]), 1, 1) << " | "
+       << kPaperErrP[c] << " | " << MedianIqr(es[c], 0) << " | "
+       << MeanSd(stats::Describe(es[c]), 1, 0) << " | " << kPaperErrS[c] << " |\n";
   }
   md << "\nTrajectory-matching trials that ended before the path did (their Err_p and Err_s "
         "include the rest, as eq. 23 does): "
