@@ -24,12 +24,16 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0) {
 }
 
 /// The operator's task with the drag it expects of the bare device (the freehand proxy, eq. 8-9
-/// with k_sv, and the plant), N s/m.
+/// with k_sv, and the plant), N s/m, and the inertia its force accelerates (the plant's and its
+/// own hand's mass), kg.
 OperatorTask DeviceTask(Intention intention, std::shared_ptr<const core::GuidanceField> field,
-                        const config::TeleopConfig& device) {
+                        const ExperimentSetup& setup) {
+  const config::TeleopConfig& device = setup.device;
   OperatorTask task{intention, std::move(field)};
   task.expected_drag = 1.0 / device.engine.admittance.velocity_scale +
                        device.engine.coupling.damping + device.master_plant.damping;
+  task.expected_mass =
+      setup.inertia_model ? device.master_plant.mass + device.human_operator.hand_mass : 0.0;
   return task;
 }
 
@@ -166,10 +170,10 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   std::vector<ConditionResult> results;
   const auto conditions = TableConditions();
   for (std::size_t c = 0; c < conditions.size(); ++c) {
-    ConditionResult result{conditions[c], {}, {}, {}};
+    ConditionResult result{conditions[c], {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
-                        DeviceTask(Intention::kVisualProfile, field, setup.device),
+                        DeviceTask(Intention::kVisualProfile, field, setup),
                         Mix(setup.seed, 1, c));
     for (int k = 0; k < setup.trials; ++k) {
       const Loop loop =
@@ -260,7 +264,8 @@ std::vector<SpeedDiscoveryProfile> SpeedDiscoveryProfiles() {
           {"cosine_0.09+0.05cos2", core::CosineSpeed{0.09, 0.05, 2.0, 0.0}, true}};
 }
 
-std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup, double duration) {
+std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup, double duration,
+                                                   double transient) {
   const auto profiles = SpeedDiscoveryProfiles();
   std::mt19937_64 draw(Mix(setup.seed, 2));
   std::uniform_int_distribution<int> pick(0, static_cast<int>(profiles.size()) - 1);
@@ -275,12 +280,12 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
         profiles[static_cast<std::size_t>(trial.profile)].profile,
         setup.device.trajectory.guidance);
     HumanOperator human(setup.device.human_operator,
-                        DeviceTask(Intention::kHapticGuidance, field, setup.device),
+                        DeviceTask(Intention::kHapticGuidance, field, setup),
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
     Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kPassive, true}, &human,
                         core::Vec3(radius, 0, 0), duration, [](const TraceRow&) { return false; });
-    double early = 0, late = 0;
-    int n_early = 0, n_late = 0;
+    double early = 0, late = 0, settled = 0;
+    int n_early = 0, n_late = 0, n_settled = 0;
     for (const auto& r : loop.trace) {
       const double e = std::abs(r.desired_speed - r.master_velocity.norm());
       if (r.time <= 0.25 * duration) {
@@ -290,9 +295,14 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
         late += e;
         ++n_late;
       }
+      if (r.time >= transient && r.time <= transient + 0.25 * duration) {
+        settled += e;
+        ++n_settled;
+      }
     }
     trial.early_error = early / std::max(1, n_early);
     trial.late_error = late / std::max(1, n_late);
+    trial.settled_error = settled / std::max(1, n_settled);
     if (setup.keep_traces) trial.trace = std::move(loop.trace);
     trials.push_back(std::move(trial));
   }
@@ -303,11 +313,13 @@ void WriteSpeedDiscovery(const std::vector<SpeedDiscoveryTrial>& trials, const s
   MakeDirectory(dir);
   const auto profiles = SpeedDiscoveryProfiles();
   std::ofstream errors = OpenOut(dir + "/errors.csv");
-  errors << "trial,profile,sinusoidal,early_error_m_per_s,late_error_m_per_s\n";
+  errors << "trial,profile,sinusoidal,early_error_m_per_s,late_error_m_per_s,"
+            "settled_error_m_per_s\n";
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const auto& p = profiles[static_cast<std::size_t>(trials[k].profile)];
     errors << k + 1 << "," << p.name << "," << (p.sinusoidal ? 1 : 0) << ","
-           << trials[k].early_error << "," << trials[k].late_error << "\n";
+           << trials[k].early_error << "," << trials[k].late_error << ","
+           << trials[k].settled_error << "\n";
     if (!trials[k].trace.empty()) {
       WriteTrace(dir + "/trial" + std::to_string(k + 1) + "_" + p.name + ".csv", trials[k].trace,
                  10);
@@ -346,7 +358,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
   HumanOperator expert(expert_params,
-                       DeviceTask(Intention::kRememberedPath, expert_field, setup.device),
+                       DeviceTask(Intention::kRememberedPath, expert_field, setup),
                        Mix(setup.seed, 4));
   const core::Vec3 start = helix.Position(0.0);
   const double nominal = helix.Length() / task.mean;
@@ -360,13 +372,13 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       DemonstrationField(result.reference, setup.device));
   const double max_time = 3.0 * result.reference.duration;
   for (const auto& condition : TableConditions()) {
-    result.conditions.push_back({condition, {}, {}, {}});
+    result.conditions.push_back({condition, {}, {}, {}, {}});
   }
   for (int k = 0; k < setup.trials; ++k) {
     for (auto& c : result.conditions) {
       // The same student (same memory errors) in every condition of trial k.
       // It is told whether a fixture guides it (the conditions are announced).
-      OperatorTask task = DeviceTask(Intention::kRememberedPath, reference, setup.device);
+      OperatorTask task = DeviceTask(Intention::kRememberedPath, reference, setup);
       task.guided = c.condition.selection.kind != core::FixtureKind::kFreehand;
       HumanOperator student(setup.device.human_operator, std::move(task),
                             Mix(setup.seed, 5, static_cast<std::uint64_t>(k)));
@@ -374,8 +386,10 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
                                 result.demonstration.front().position, max_time,
                                 [](const TraceRow& r) { return r.s >= 0.999; });
       const TrajectoryErrors e = TrajectoryMatchingErrors(*reference, Motion(loop.trace));
-      c.errors.push_back(e.position);
-      c.speed_errors.push_back(e.speed);
+      // Unfinished trials pay for the rest as eq. 23 does (metrics.hpp).
+      c.errors.push_back(e.position_completed);
+      c.speed_errors.push_back(e.speed_completed);
+      c.finished.push_back(e.finished);
       if (setup.keep_traces) c.traces.push_back(loop.trace);
     }
   }
@@ -395,7 +409,7 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     }
   }
   std::ofstream errors = OpenOut(dir + "/errors.csv");
-  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m\n";
+  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m,finished\n";
   std::ofstream table = OpenOut(dir + "/table3.md");
   table << "Trajectory matching (VI.C, table III): Err_p (eq. 24, time-mean distance) and "
            "Err_s (eq. 25, integrated speed difference), both in mm; demonstration: spiral about "
@@ -407,7 +421,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     std::vector<double> p, s;
     for (std::size_t k = 0; k < c.errors.size(); ++k) {
       errors << c.condition.name << "," << Fixture(c.condition) << "," << Guidance(c.condition)
-             << "," << k + 1 << "," << c.errors[k] << "," << c.speed_errors[k] << "\n";
+             << "," << k + 1 << "," << c.errors[k] << "," << c.speed_errors[k] << ","
+             << (k < c.finished.size() && !c.finished[k] ? 0 : 1) << "\n";
       p.push_back(c.errors[k] * 1e3);
       s.push_back(c.speed_errors[k] * 1e3);
     }
@@ -428,7 +443,7 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
-  OperatorTask expert_task = DeviceTask(Intention::kRememberedPath, expert_field, setup.device);
+  OperatorTask expert_task = DeviceTask(Intention::kRememberedPath, expert_field, setup);
   expert_task.pause_at = 0.5;
   expert_task.pause_duration = pause_duration;
   HumanOperator expert(expert_params, expert_task, Mix(setup.seed, 6));
@@ -456,7 +471,7 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
       if (with_operator) {
         student = std::make_unique<HumanOperator>(
             setup.device.human_operator,
-            DeviceTask(Intention::kHapticGuidance, field, setup.device), Mix(setup.seed, 7));
+            DeviceTask(Intention::kHapticGuidance, field, setup), Mix(setup.seed, 7));
       }
       Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kActive, true}, student.get(),
                           samples.front().position, max_time,
