@@ -57,6 +57,7 @@ if(TELEOP_BUILD_DDS)
   add_subdirectory(proxy_node)
   add_subdirectory(slave_node)
 endif()
+add_subdirectory(webview)  # `teleop view`'s HTTP + Foxglove WebSocket server (docs/view.md).
 add_subdirectory(tools)
 
 if(TELEOP_BUILD_TESTS)
