@@ -28,6 +28,13 @@ target_link_libraries(teleop PRIVATE teleop_sim teleop_config teleop_rt CLI11::C
 if(teleop_cli_dds)
   target_link_libraries(teleop PRIVATE teleop_dds teleop_recording teleop_mcap)
   target_compile_definitions(teleop PRIVATE TELEOP_WITH_DDS=1)
+  if(TARGET teleop_webview)  # `teleop view` (view_command.cpp, docs/view.md).
+    find_package(nlohmann_json 3 REQUIRED)
+    target_sources(teleop PRIVATE view_command.cpp)
+    target_link_libraries(teleop PRIVATE teleop_webview nlohmann_json::nlohmann_json)
+    target_compile_definitions(teleop PRIVATE TELEOP_WITH_VIEW=1
+                               TELEOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  endif()
 endif()
 target_compile_definitions(teleop PRIVATE
   TELEOP_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"

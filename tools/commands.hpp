@@ -18,5 +18,7 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code);
 void RegisterDdsCommands(CLI::App& app, int& exit_code);
 /// `teleop keys create|check DIR`: the DDS Security keystore (keys_command.cpp).
 void RegisterKeysCommand(CLI::App& app, int& exit_code);
+/// `teleop view`: the live browser view and Foxglove WebSocket server (view_command.cpp).
+void RegisterViewCommand(CLI::App& app, int& exit_code);
 
 }  // namespace teleop::tools

@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   teleop::tools::RegisterReplayCommand(app, exit_code);
   teleop::tools::RegisterKeysCommand(app, exit_code);
 #endif
+#ifdef TELEOP_WITH_VIEW
+  teleop::tools::RegisterViewCommand(app, exit_code);
+#endif
 #ifdef TELEOP_WITH_BENCH
   teleop::tools::RegisterBenchCommands(app, exit_code);
 #endif
