@@ -59,3 +59,19 @@ teleop_add_integration_test(trajectory_convert_test trajectory_convert_test.cpp 
 # (docs/recording.md, "MCAP recordings").
 teleop_add_integration_test(mcap_integration_test mcap_test.cpp teleop_dds teleop_mcap
                             teleop_recording)
+# `teleop view` against a launch: HTTP, the page in headless chromium, the Foxglove client
+# (docs/view.md). Chromium takes up to ~30 s to start on the loaded 2-core machine: 180 s.
+if(TARGET teleop_webview)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(view_integration_test view_test.cpp process.cpp)
+  target_link_libraries(view_integration_test PRIVATE teleop_dds nlohmann_json::nlohmann_json
+                        teleop_rt GTest::gtest_main teleop_warnings)
+  set_target_properties(view_integration_test PROPERTIES
+                        RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(view_integration_test PRIVATE
+    TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}" TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  add_dependencies(view_integration_test master_node proxy_node slave_node teleop)
+  gtest_discover_tests(view_integration_test DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT 180 LABELS integration RUN_SERIAL TRUE
+               ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endif()

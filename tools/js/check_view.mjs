@@ -1,0 +1,96 @@
+// Drives the page of `teleop view` in Debian's chromium, headless (playwright-core): waits for
+// live frames, checks that values change, clicks a fixture button and waits for the proxy to
+// report that fixture, saves a screenshot and counts its colours (a blank page has one or two).
+// Prints one JSON line {frames, changed, masterAlive, fixture, plots, colours, nonWhite,
+// consoleErrors} or exits 1 with the error.
+// Usage: node tools/js/check_view.mjs URL SCREENSHOT.png [--fixture KIND] [--chromium PATH]
+import { writeFileSync } from "node:fs";
+import { inflateSync } from "node:zlib";
+import { chromium } from "playwright-core";
+
+const [url, shot] = process.argv.slice(2);
+const arg = (name, fallback) => {
+  const i = process.argv.indexOf(name);
+  return i > 0 ? process.argv[i + 1] : fallback;
+};
+const fixture = arg("--fixture", "active");
+const executablePath = arg("--chromium", "/usr/bin/chromium");
+
+/// Distinct colours and non-white pixels of an 8-bit RGB/RGBA PNG (the five scanline filters).
+function pngStats(buf) {
+  let pos = 8, width = 0, height = 0, channels = 4;
+  const idat = [];
+  while (pos < buf.length) {
+    const len = buf.readUInt32BE(pos), type = buf.toString("ascii", pos + 4, pos + 8);
+    const data = buf.subarray(pos + 8, pos + 8 + len);
+    if (type === "IHDR") {
+      width = data.readUInt32BE(0); height = data.readUInt32BE(4);
+      channels = data[9] === 6 ? 4 : data[9] === 2 ? 3 : 0;
+      if (data[8] !== 8 || channels === 0) throw new Error("PNG: expected 8-bit RGB(A)");
+    }
+    if (type === "IDAT") idat.push(data);
+    pos += 12 + len;
+  }
+  const raw = inflateSync(Buffer.concat(idat));
+  const stride = width * channels, out = Buffer.alloc(stride * height);
+  for (let y = 0; y < height; y++) {
+    const f = raw[y * (stride + 1)], src = y * (stride + 1) + 1, dst = y * stride;
+    for (let x = 0; x < stride; x++) {
+      const a = x >= channels ? out[dst + x - channels] : 0, b = y > 0 ? out[dst - stride + x] : 0;
+      const c = x >= channels && y > 0 ? out[dst - stride + x - channels] : 0;
+      let v = raw[src + x];
+      if (f === 1) v += a;
+      else if (f === 2) v += b;
+      else if (f === 3) v += (a + b) >> 1;
+      else if (f === 4) {
+        const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      out[dst + x] = v & 255;
+    }
+  }
+  const colours = new Set();
+  let nonWhite = 0;
+  for (let i = 0; i < out.length; i += channels) {
+    const rgb = (out[i] << 16) | (out[i + 1] << 8) | out[i + 2];
+    colours.add(rgb);
+    if (rgb !== 0xffffff) nonWhite++;
+  }
+  return { width, height, colours: colours.size, nonWhite };
+}
+
+const browser = await chromium.launch({
+  executablePath,
+  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking"],
+});
+const page = await browser.newPage({ viewport: { width: 1360, height: 1000 } });
+const consoleErrors = [];
+try {
+  page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
+  page.on("pageerror", (e) => consoleErrors.push(String(e)));
+  await page.goto(url);
+  await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 20000 });
+  const first = await page.evaluate(() => window.__viz.last);
+  await page.waitForTimeout(1000);
+  const second = await page.evaluate(() => window.__viz.last);
+  const changed = JSON.stringify(first.master.position) !== JSON.stringify(second.master.position) &&
+                  first.proxy.s !== second.proxy.s;
+  await page.click(`button[data-fixture="${fixture}"]`);
+  await page.waitForFunction((k) => window.__viz.last.proxy.fixture === k, fixture, { timeout: 10000 });
+  await page.waitForTimeout(1500);
+  const png = await page.screenshot({ fullPage: true });
+  writeFileSync(shot, png);
+  const last = await page.evaluate(() => window.__viz);
+  console.log(JSON.stringify({
+    frames: last.frames, changed, masterAlive: last.last.master.alive, fixture: last.last.proxy.fixture,
+    plots: last.plots, ...pngStats(png), consoleErrors,
+  }));
+} catch (e) {
+  const state = await page.evaluate(() => ({ frames: window.__viz?.frames, fixture: window.__viz?.last?.proxy?.fixture,
+    result: document.getElementById("command-result")?.textContent, status: document.getElementById("status")?.textContent }))
+    .catch(() => ({}));
+  console.error("check_view: " + e.message + "; page: " + JSON.stringify(state) + "; console: " + JSON.stringify(consoleErrors));
+  process.exitCode = 1;
+} finally {
+  await browser.close();
+}
