@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  zlib1g-dev libzstd-dev liblz4-dev nodejs npm
+  zlib1g-dev libzstd-dev liblz4-dev nodejs npm libwebsocketpp-dev libasio-dev chromium
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
 missing=()
@@ -35,7 +35,8 @@ fi
 
 # Node checks of our files with the reference libraries (tools/js/package-lock.json; nothing is
 # fetched when the tests run).
-if [ ! -d tools/js/node_modules ]; then
+if [ ! -d tools/js/node_modules ] ||
+   [ tools/js/package-lock.json -nt tools/js/node_modules/.package-lock.json ]; then
   (cd tools/js && npm ci --no-audit --no-fund)
 fi
 
