@@ -213,6 +213,34 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
   std::cerr << "screenshot: " << shot << "\n";
 }
 
+TEST_F(View, PageSaysNoMasterAndReconnectsWithoutReload) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartView();  // No system: nothing arrives.
+  const std::string log = tag_ + "_reconnect.log";
+  Process page("/usr/bin/env",
+               {"node", SourceDir() + "/tools/js/check_view.mjs", Url(), "--reconnect"}, log);
+  bool phase1 = false;
+  for (int i = 0; i < 900 && !phase1 && page.running(); ++i) {
+    SleepS(0.1);
+    phase1 = page.Log().find("\"phase\":\"no master\"") != std::string::npos;
+  }
+  ASSERT_TRUE(phase1) << page.Log();
+  EXPECT_NE(page.Log().find("\"master\":\"no master\""), std::string::npos) << page.Log();
+  view_->Stop(SIGINT, 5.0);
+  SleepS(3.0);  // The page retries in the meantime (connection refused).
+  StartView();
+  ASSERT_TRUE(page.Wait(60.0)) << page.Log();
+  EXPECT_EQ(page.ExitCode(), 0) << page.Log();
+  const Json r = LastJson(page.Log());
+  ASSERT_TRUE(r.is_object()) << page.Log();
+  EXPECT_TRUE(r["reconnected"].get<bool>());
+  EXPECT_EQ(r["lost"], "view server lost: reconnecting") << page.Log();
+  EXPECT_EQ(r["status"], "connected") << page.Log();
+  EXPECT_EQ(r["master"], "no master") << page.Log();
+  EXPECT_GT(r["framesAfter"].get<int>(), r["framesBefore"].get<int>());
+}
+
 TEST_F(View, FoxgloveClientDecodesTheCdrSamples) {
   const std::string missing = NodeMissing(false);
   if (!missing.empty()) GTEST_SKIP() << "the Foxglove client check needs node: " << missing;

@@ -3,7 +3,11 @@
 // report that fixture, saves a screenshot and counts its colours (a blank page has one or two).
 // Prints one JSON line {frames, changed, masterAlive, fixture, plots, colours, nonWhite,
 // consoleErrors} or exits 1 with the error.
+// With --reconnect (no system running): waits for "no master", prints {phase: "no master"},
+// then waits for the page to notice the view server is gone and to reconnect by itself once it
+// is back (the test restarts it), and prints {reconnected, framesBefore, framesAfter, master}.
 // Usage: node tools/js/check_view.mjs URL SCREENSHOT.png [--fixture KIND] [--chromium PATH]
+//        node tools/js/check_view.mjs URL --reconnect
 import { writeFileSync } from "node:fs";
 import { inflateSync } from "node:zlib";
 import { chromium } from "playwright-core";
@@ -69,6 +73,19 @@ try {
   page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
   page.on("pageerror", (e) => consoleErrors.push(String(e)));
   await page.goto(url);
+  if (process.argv.includes("--reconnect")) {
+    const text = (id) => page.evaluate((i) => document.getElementById(i).textContent, id);
+    await page.waitForFunction(() => window.__viz.frames > 5, null, { timeout: 30000 });
+    console.log(JSON.stringify({ phase: "no master", master: await text("master-status") }));
+    await page.waitForFunction(() => !window.__viz.connected, null, { timeout: 30000 });
+    const lost = await text("status");
+    const framesBefore = await page.evaluate(() => window.__viz.frames);
+    await page.waitForFunction((n) => window.__viz.connected && window.__viz.frames > n + 5, framesBefore, { timeout: 40000 });
+    console.log(JSON.stringify({ reconnected: true, lost, framesBefore, framesAfter: await page.evaluate(() => window.__viz.frames),
+      status: await text("status"), master: await text("master-status"), consoleErrors }));
+    await browser.close();
+    process.exit(0);
+  }
   await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 20000 });
   const first = await page.evaluate(() => window.__viz.last);
   await page.waitForTimeout(1000);
