@@ -184,8 +184,11 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
   dds_cfg.name_space = ns_;
   dds::Participant participant(dds_cfg, "teleop_monitor");
   std::atomic<int> fixture{-1};
+  std::atomic<double> scale{0.0};
   auto reader = participant.MakeReader<ProxyState>(
       [&](const ProxyState& p) { fixture.store(p.fixture()); });
+  auto slave_reader = participant.MakeReader<SlaveState>(
+      [&](const SlaveState& s) { scale.store(s.scale()[0]); });
 
   const std::string shot = tag_ + "_page.png";
   int status = 0;
@@ -211,6 +214,12 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
   ASSERT_TRUE(dds::FixtureFromCode(static_cast<std::uint8_t>(fixture.load()), kind));
   EXPECT_EQ(kind, core::FixtureKind::kActive);
   std::cerr << "screenshot: " << shot << "\n";
+  // The slave-scale control reaches the slave (SlaveState.scale), as `teleop slave-scale 2`.
+  std::string body;
+  ASSERT_EQ(Http(port_, "POST", "/api/slave-scale", body, R"({"scale":2.0,"slave_id":0})"), 200)
+      << body;
+  for (int i = 0; i < 100 && scale.load() != 2.0; ++i) SleepS(0.1);
+  EXPECT_EQ(scale.load(), 2.0);
 }
 
 TEST_F(View, PageSaysNoMasterAndReconnectsWithoutReload) {
