@@ -59,6 +59,7 @@ if(TELEOP_BUILD_DDS)
   add_subdirectory(slave_node)
   add_subdirectory(link_node)  # The link emulator (docs/link.md).
 endif()
+add_subdirectory(webview)  # `teleop view`'s HTTP + Foxglove WebSocket server (docs/view.md).
 add_subdirectory(tools)
 
 if(TELEOP_BUILD_TESTS)

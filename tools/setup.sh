@@ -9,9 +9,15 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
-  zlib1g-dev libzstd-dev liblz4-dev nodejs npm
+  zlib1g-dev libzstd-dev liblz4-dev libwebsocketpp-dev libasio-dev chromium
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
+# Node and npm for the checks with the reference JavaScript libraries: Debian's, unless a node
+# with its npm is already there (e.g. NodeSource's nodejs, which bundles npm and conflicts with
+# Debian's npm package).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 missing=()
 for package in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
