@@ -21,6 +21,11 @@ bool IsStale(std::int64_t stamp, std::int64_t now, std::int64_t stale) noexcept 
 }
 
 // seq in (last, last + window]: in order and not a suspicious jump.
+// now - stamp <= limit without overflow.
+bool WithinAge(std::int64_t stamp, std::int64_t now, std::int64_t limit) noexcept {
+  return stamp >= now - limit;
+}
+
 MasterCommandVerdict CheckSeq(std::uint64_t seq, std::uint64_t last,
                               std::uint64_t window) noexcept {
   if (seq <= last) return MasterCommandVerdict::kOutOfOrder;
@@ -90,14 +95,36 @@ ProblemList MasterSafetyParams::Validate() const {
   p.Require(std::isfinite(force_limit) && force_limit > 0.0 && force_limit <= 1000.0, "force_limit",
             "a force in (0, 1000] N", force_limit);
   p.Require(seq_window >= 1, "seq_window", "an integer >= 1", static_cast<double>(seq_window));
+  p.Append("clock", clock.Validate());
   return p;
+}
+
+bool IsStaleCommand(const MasterCommand& c, const ClockEstimate* e, std::int64_t now,
+                    std::int64_t stale) noexcept {
+  bool judged = false, young = false;
+  if (c.answers_stamp_ns != 0) {
+    if (c.answers_stamp_ns > now) return true;  // Echoes a state not sent yet.
+    judged = true;
+    young = WithinAge(c.answers_stamp_ns, now, stale);
+  }
+  if (e != nullptr && e->valid) {
+    const AgeBounds age = PeerStampAge(*e, c.stamp_ns, now);
+    if (age.lower_ns < -stale) return true;  // From the future, whatever the offset's error.
+    judged = true;
+    young = young || age.upper_ns <= stale;
+  }
+  if (!judged) return IsStale(c.stamp_ns, now, stale);
+  return !young;
 }
 
 MasterCommandVerdict PrefilterMasterCommand(const MasterSafetyParams& params,
                                             const MasterAdmission& admission,
                                             const MasterCommand& c, std::int64_t now_ns) noexcept {
   if (!Finite(c.force)) return MasterCommandVerdict::kNonFinite;
-  if (IsStale(c.stamp_ns, now_ns, Ns(params.stale_ms))) return MasterCommandVerdict::kStale;
+  if (c.answers_stamp_ns != 0 ? c.answers_stamp_ns > now_ns
+                              : IsStale(c.stamp_ns, now_ns, Ns(params.stale_ms))) {
+    return MasterCommandVerdict::kStale;
+  }
   if (admission.all) return MasterCommandVerdict::kAccepted;
   if (admission.has_source && c.source_id == admission.source_id) {
     return MasterCommandVerdict::kAccepted;
@@ -126,9 +153,24 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
   for (std::size_t i = 0; i < count; ++i) {
     const MasterCommand& c = commands[i];
     MasterCommandVerdict v = MasterCommandVerdict::kAccepted;
+    // The clock estimator follows the locked source while it is alive, else the candidate, else
+    // whoever sends; every exchange counts, a stale one too (its long round trip is filtered).
+    const bool locked_alive = s.locked && now - s.last_accepted_ns <= watchdog;
+    const std::uint32_t clock_source =
+        locked_alive ? s.source_id : (s.adopting ? s.candidate_id : c.source_id);
+    if (c.source_id == clock_source) {
+      if (s.clock_source != clock_source) {
+        ResetClockSync(s.clock);
+        s.clock_source = clock_source;
+      }
+      StepClockSync(params.clock, s.clock,
+                    {c.answers_stamp_ns, c.answers_receive_ns, c.stamp_ns, c.arrival_ns});
+    }
+    ClockEstimate estimate;
+    if (c.source_id == s.clock_source) estimate = EstimateClock(params.clock, s.clock, now);
     if (!Finite(c.force)) {
       v = MasterCommandVerdict::kNonFinite;
-    } else if (IsStale(c.stamp_ns, now, stale)) {
+    } else if (IsStaleCommand(c, &estimate, now, stale)) {
       v = MasterCommandVerdict::kStale;
     }
     const bool alive = s.locked && now - s.last_accepted_ns <= watchdog;
@@ -273,6 +315,8 @@ MasterSafetyOutput StepMasterSafety(const MasterSafetyParams& params, MasterSafe
   out.admission.source_id = s.source_id;
   out.admission.has_candidate = s.adopting;
   out.admission.candidate_id = s.candidate_id;
+  out.clock = EstimateClock(params.clock, s.clock, now);
+  out.clock_source = out.clock.valid ? s.clock_source : 0;
   return out;
 }
 

@@ -20,7 +20,44 @@ ProblemList ProxySupervisorParams::Validate() const {
   problems.Require(std::isfinite(nominal_dt) && nominal_dt > 0.0 && nominal_dt <= 1.0, "nominal_dt",
                    "a time in (0, 1] s", nominal_dt);
   problems.Append("passivity", passivity.Validate());
+  problems.Append("clock", clock.Validate());
   return problems;
+}
+
+namespace {
+// Older than `limit` (or more than that in the future) by every bound known; false when nothing
+// is known (not judged). `echo_ns`: a stamp of the receiver's own clock the message was sent
+// after (0: none).
+bool Stale(const ClockEstimate& peer, std::int64_t stamp_ns, std::int64_t echo_ns,
+           std::int64_t now_ns, std::int64_t limit) noexcept {
+  bool judged = false, young = false;
+  if (echo_ns != 0) {
+    if (echo_ns > now_ns) return true;
+    judged = true;
+    young = echo_ns >= now_ns - limit;
+  }
+  if (peer.valid) {
+    const AgeBounds age = PeerStampAge(peer, stamp_ns, now_ns);
+    if (age.lower_ns < -limit) return true;
+    judged = true;
+    young = young || age.upper_ns <= limit;
+  }
+  return judged && !young;
+}
+}  // namespace
+
+bool AcceptMasterSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                        const ProxyMasterSample& sample) noexcept {
+  if (sample.clock.valid && sample.clock_source == state.own_source) {
+    state.master_clock = Inverted(sample.clock);  // The master's clock minus the proxy's.
+    state.master_clock_arrival_ns = sample.arrival_ns;
+    if (Stale(state.master_clock, sample.stamp_ns, 0, sample.arrival_ns,
+              ToNs(params.master_timeout))) {
+      ++state.master_stale;
+      return false;
+    }
+  }
+  return AcceptMasterSample(state, sample);
 }
 
 bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept {
@@ -90,8 +127,13 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
       return false;
     }
     slot = state.slaves_used++;
-    state.slaves[static_cast<std::size_t>(slot)] = ProxySlaveSlot{};
-    state.slaves[static_cast<std::size_t>(slot)].slave_id = sample.slave_id;
+    ProxySlaveSlot& fresh = state.slaves[static_cast<std::size_t>(slot)];
+    fresh.slave_id = sample.slave_id;
+    fresh.source_id = 0;
+    fresh.arrival_ns = 0;
+    fresh.force_on_proxy.setZero();
+    fresh.live = false;
+    ResetClockSync(fresh.clock);
   }
   ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(slot)];
   // Two processes with one id: the second is ignored while the first is alive (their forces would
@@ -99,6 +141,18 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
   if (s.source_id != 0 && sample.source_id != s.source_id &&
       sample.arrival_ns - s.arrival_ns <= ToNs(params.slave_timeout)) {
     ++state.slaves_rejected;
+    return false;
+  }
+  if (sample.source_id != s.source_id) ResetClockSync(s.clock);  // Another process's clock.
+  // An echo of another proxy's state (the slave follows another one) is no exchange with us.
+  const bool ours = sample.proxy_source_id == state.own_source;
+  const std::int64_t echo = ours ? sample.proxy_stamp_ns : 0;
+  StepClockSync(params.clock, s.clock,
+                {echo, ours ? sample.proxy_receive_ns : 0, sample.stamp_ns, sample.arrival_ns});
+  if (Stale(EstimateClock(params.clock, s.clock, sample.arrival_ns), sample.stamp_ns, echo,
+            sample.arrival_ns, ToNs(params.slave_timeout))) {
+    s.source_id = sample.source_id;  // Its clock is learnt, its force not taken.
+    ++state.slaves_stale;
     return false;
   }
   s.source_id = sample.source_id;
@@ -237,11 +291,25 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   output.force_on_master = state.force_on_master;
   output.master_seq = m.seq;
   output.master_stamp_ns = m.stamp_ns;
+  output.master_arrival_ns = m.arrival_ns;
   return output;
 }
 
 void OnProxyGuidanceChanged(ProxySupervisorState& state) noexcept {
   OnGuidanceChanged(state.engine);
+}
+
+SlaveClockReport ReportSlaveClock(const ProxySupervisorParams& params,
+                                  const ProxySupervisorState& state, std::uint64_t turn,
+                                  std::int64_t now_ns) noexcept {
+  SlaveClockReport r;
+  if (state.slaves_used <= 0) return r;
+  const ProxySlaveSlot& s =
+      state.slaves[static_cast<std::size_t>(turn % static_cast<std::uint64_t>(state.slaves_used))];
+  r.slave_id = s.slave_id;
+  r.source_id = s.source_id;
+  r.clock = EstimateClock(params.clock, s.clock, now_ns);
+  return r;
 }
 
 }  // namespace teleop::core

@@ -20,7 +20,9 @@ ProblemList SlaveSupervisorParams::Validate() const {
 
 void ResetSlaveSupervisor(const SlaveSupervisorParams& params,
                           SlaveSupervisorState& state) noexcept {
+  const std::uint32_t own_source = state.own_source;  // The caller's process: kept.
   state = SlaveSupervisorState{};
+  state.own_source = own_source;
   state.scale = params.channel.scaling.scale;
 }
 
@@ -51,6 +53,8 @@ void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_
   state.last_seq = s.seq;
   state.last_heard_ns = std::max(state.last_heard_ns, s.arrival_ns);
   state.proxy_seq = s.seq;
+  state.echo_stamp_ns = s.stamp_ns;
+  state.echo_arrival_ns = s.arrival_ns;
   state.tracking = s.tracking;
   if (s.tracking) {
     if (state.had_proxy && s.arrival_ns - state.last_tracking_ns > timeout_ns) {
@@ -66,6 +70,35 @@ void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_
   }
 }
 
+// Rule 7: the estimate of this slave's clock a sample carries, and the estimate in use at now.
+void TakeClock(const SlaveSupervisorParams& params, SlaveSupervisorState& state,
+               const ProxySample& s) noexcept {
+  if (!s.clock.valid || s.clock_slave_id != params.slave_id || s.clock_source != state.own_source) {
+    return;
+  }
+  state.proxy_clock = Inverted(s.clock);
+  state.proxy_clock_source = s.source_id;
+  state.proxy_clock_arrival_ns = s.arrival_ns;
+}
+
+ClockEstimate ClockAt(const SlaveSupervisorState& state, std::uint32_t source,
+                      std::int64_t now_ns) noexcept {
+  ClockEstimate e = state.proxy_clock;
+  const double held = static_cast<double>(now_ns - state.proxy_clock_arrival_ns) * 1e-9;
+  if (!e.valid || source != state.proxy_clock_source || held > kSlaveClockHold) return {};
+  e.uncertainty_ns +=
+      static_cast<std::int64_t>(std::ceil(kSlaveClockDriftRate * std::max(0.0, held) * 1e9));
+  return e;
+}
+
+bool StaleByAge(const SlaveSupervisorState& state, const ProxySample& s, std::int64_t now_ns,
+                std::int64_t timeout_ns) noexcept {
+  const ClockEstimate e = ClockAt(state, s.source_id, now_ns);
+  if (!e.valid) return false;  // Not judged.
+  const AgeBounds age = PeerStampAge(e, s.stamp_ns, now_ns);
+  return age.upper_ns > timeout_ns || age.lower_ns < -timeout_ns;
+}
+
 // Rule 1: lock to the source of `s` (its first sample is accepted as it is).
 void Adopt(SlaveSupervisorState& state, const ProxySample& s) noexcept {
   state.hold_once = state.counters.adoptions > 0;  // Re-adoption: re-anchor, do not jump.
@@ -75,6 +108,8 @@ void Adopt(SlaveSupervisorState& state, const ProxySample& s) noexcept {
   state.last_seq = s.seq;
   state.last_heard_ns = s.arrival_ns;
   state.proxy_seq = s.seq;
+  state.echo_stamp_ns = s.stamp_ns;
+  state.echo_arrival_ns = s.arrival_ns;
   state.tracking = s.tracking;
   if (s.tracking) {
     state.proxy_position = s.position;
@@ -100,8 +135,15 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   for (int i = 0; i < n; ++i) {
     const ProxySample& s = input.samples[i];
     if (!s.position.allFinite()) continue;
-    if (state.locked && s.source_id == state.source_id)
+    if (state.locked && s.source_id == state.source_id) {
+      TakeClock(params, state, s);
+      if (StaleByAge(state, s, input.now_ns, timeout_ns)) {
+        ++state.counters.stale;
+        out.ignored_input = true;
+        continue;
+      }
       TakeLockedSample(params, timeout_ns, state, s, out);
+    }
   }
   // Rule 1: a locked source silent for the timeout is released.
   if (state.locked && input.now_ns - state.last_heard_ns > timeout_ns) state.locked = false;
@@ -114,6 +156,14 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
       continue;
     }
     if (kept && s.source_id == state.source_id) continue;
+    if (!state.locked || s.source_id == state.source_id) {  // Not a foreign source's.
+      TakeClock(params, state, s);
+      if (StaleByAge(state, s, input.now_ns, timeout_ns)) {
+        ++state.counters.stale;
+        out.ignored_input = true;
+        continue;
+      }
+    }
     if (!state.locked) {
       Adopt(state, s);
       continue;
@@ -166,6 +216,10 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   out.proxy_source = state.locked ? state.source_id : 0;
   out.scale = state.scale;
   out.ramp = state.ramp;
+  out.clock = ClockAt(state, state.source_id, input.now_ns);
+  if (!state.locked) out.clock = ClockEstimate{};
+  out.proxy_stamp_ns = state.echo_stamp_ns;
+  out.proxy_receive_ns = state.echo_arrival_ns;
   return out;
 }
 

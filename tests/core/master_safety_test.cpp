@@ -552,5 +552,172 @@ TEST(MasterSafety, RandomGarbageNeverGivesANonFiniteOrExcessiveForce) {
   EXPECT_EQ(m.state.counters.output_guards, 0u);
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// Staleness by age with clocks that disagree (docs/safety.md "Staleness by age"): the proxy's
+// clock reads `offset` ahead of the master's. It receives each master state `d_out` after the
+// master stamped it, holds it `hold` and its answer takes `d_back` to arrive (now, at the master).
+struct ClockedProxy {
+  std::int64_t offset;  // Proxy's clock minus the master's, ns.
+  std::uint32_t source = kProxy;
+  std::uint64_t seq = 0;
+  bool echo_receive = true;  // Send t2 (else: no estimate can form).
+  MasterCommand Answer(const Master& m, std::int64_t d_out, std::int64_t hold,
+                       std::int64_t d_back, const Vec3& f) {
+    MasterCommand c;
+    c.force = f;
+    c.seq = ++seq;
+    c.source_id = source;
+    c.arrival_ns = m.now;
+    c.answers_stamp_ns = m.now - d_back - hold - d_out;  // t1, master's clock.
+    c.answers_receive_ns = echo_receive ? c.answers_stamp_ns + d_out + offset : 0;  // t2.
+    c.stamp_ns = c.answers_stamp_ns + d_out + hold + offset;  // t3, proxy's clock.
+    c.answers_seq = seq;
+    return c;
+  }
+};
+
+constexpr std::int64_t kUs = 1'000;
+constexpr std::int64_t kThousandS = 1'000'000 * kMs;
+
+TEST(MasterSafetyClocks, AProxyWhoseClockIsThousandSecondsOffIsAdoptedAndItsOffsetEstimated) {
+  for (const std::int64_t offset : {kThousandS, -kThousandS, 3 * kMs}) {
+    Master m;
+    ClockedProxy p{offset};
+    for (int k = 0; k < 300; ++k) {
+      m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(0.5, 0, 0)));
+      m.Cycle();
+    }
+    EXPECT_EQ(m.out.status, MasterSafetyStatus::kCommanded) << offset;
+    EXPECT_EQ(m.out.source_id, kProxy);
+    EXPECT_EQ(m.state.counters.stale, 0u);
+    EXPECT_EQ(m.state.counters.accepted, 300u - 100u);  // Adoption trial of 100 ms first.
+    ASSERT_TRUE(m.out.clock.valid);
+    EXPECT_EQ(m.out.clock_source, kProxy);
+    EXPECT_EQ(m.out.clock.offset_ns, offset);  // Symmetric delays: exact.
+    EXPECT_EQ(m.out.clock.delay_ns, 100 * kUs);
+    EXPECT_LE(m.out.clock.uncertainty_ns, 100 * kUs + 1 * kUs);
+  }
+  // Without the echoes (no estimate, no echo bound) a stamp 1000 s off is stale: the old rule.
+  Master legacy;
+  Stream s{kProxy};
+  for (int k = 0; k < 50; ++k) {
+    MasterCommand c = legacy.Make(kProxy, ++s.seq, Vec3(0.5, 0, 0));
+    c.stamp_ns += kThousandS;
+    legacy.Send(c);
+    legacy.Cycle();
+  }
+  EXPECT_EQ(legacy.state.counters.stale, 50u);
+  EXPECT_EQ(legacy.out.source_id, 0u);
+}
+
+TEST(MasterSafetyClocks, ACommandOlderThanStaleIsRejectedWhateverTheOffset) {
+  for (const std::int64_t offset : {kThousandS, -kThousandS}) {
+    Master m;
+    ClockedProxy p{offset};
+    for (int k = 0; k < 200; ++k) {
+      m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(0.5, 0, 0)));
+      m.Cycle();
+    }
+    ASSERT_EQ(m.out.source_id, kProxy);
+    const std::uint64_t last = m.out.last_command_seq;
+    // Sent 60 ms ago (its way back took 60 ms): both bounds say > 50 ms.
+    m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 60 * kMs, Vec3(1.0, 0, 0)));
+    m.Cycle();
+    EXPECT_EQ(m.state.counters.stale, 1u) << offset;
+    EXPECT_EQ(m.out.last_command_seq, last);
+    EXPECT_NEAR(m.out.force.x(), 0.5, 1e-12);
+    // Sent 45 ms ago: young enough (the bound is 45 ms + the uncertainty of ~0.1 ms).
+    m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 45 * kMs, Vec3(1.0, 0, 0)));
+    m.Cycle();
+    EXPECT_EQ(m.state.counters.stale, 1u);
+    EXPECT_EQ(m.out.last_command_seq, last + 2);
+    // Answers a state 70 ms old, but was sent 0.1 ms ago (it held the state): the estimate knows
+    // it is young although the echo alone would call it stale.
+    m.Send(p.Answer(m, 100 * kUs, 70 * kMs, 100 * kUs, Vec3(1.0, 0, 0)));
+    m.Cycle();
+    EXPECT_EQ(m.state.counters.stale, 1u);
+    EXPECT_EQ(m.out.last_command_seq, last + 3);
+  }
+}
+
+TEST(MasterSafetyClocks, BeforeAnEstimateTheEchoOfTheMastersOwnStampBoundsTheAge) {
+  Master m;
+  ClockedProxy p{kThousandS};
+  p.echo_receive = false;  // No t2: no estimate ever.
+  for (int k = 0; k < 200; ++k) {
+    m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(0.5, 0, 0)));
+    m.Cycle();
+  }
+  ASSERT_EQ(m.out.source_id, kProxy);
+  EXPECT_FALSE(m.out.clock.valid);
+  EXPECT_EQ(m.out.clock_source, 0u);
+  EXPECT_EQ(m.state.counters.stale, 0u);
+  const std::uint64_t last = m.out.last_command_seq;
+  // Answers a state 50.4 ms old: only the echo is known, and it says "maybe older than 50 ms".
+  m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 50 * kMs, Vec3(1.0, 0, 0)));
+  m.Cycle();
+  EXPECT_EQ(m.state.counters.stale, 1u);
+  EXPECT_EQ(m.out.last_command_seq, last);
+  m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 49 * kMs, Vec3(1.0, 0, 0)));
+  m.Cycle();
+  EXPECT_EQ(m.out.last_command_seq, last + 2);
+}
+
+TEST(MasterSafetyClocks, ACommandFromTheFutureIsStale) {
+  Master m;
+  ClockedProxy p{-kThousandS};
+  for (int k = 0; k < 200; ++k) {
+    m.Send(p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(0.5, 0, 0)));
+    m.Cycle();
+  }
+  ASSERT_TRUE(m.out.clock.valid);
+  const std::uint64_t last = m.out.last_command_seq;
+  // Stamped 100 ms later than its echoes allow (a broken or spoofed clock): its own exchange has
+  // a negative round trip (not taken into the estimate), and the estimate puts it in the future.
+  MasterCommand future = p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(1, 0, 0));
+  future.stamp_ns += 100 * kMs;
+  m.Send(future);
+  m.Cycle();
+  EXPECT_EQ(m.state.counters.stale, 1u);
+  EXPECT_EQ(m.state.clock.counters.negative_delay, 1u);
+  EXPECT_EQ(m.out.last_command_seq, last);
+  // An echo of a master stamp after now: not an answer to any state sent.
+  MasterCommand echo = p.Answer(m, 100 * kUs, 200 * kUs, 100 * kUs, Vec3(1, 0, 0));
+  echo.answers_stamp_ns = m.now + kMs;
+  EXPECT_EQ(PrefilterMasterCommand(m.params, m.out.admission, echo, m.now),
+            MasterCommandVerdict::kStale);
+  m.Send(echo);
+  m.Cycle();
+  EXPECT_EQ(m.state.counters.stale, 2u);
+  // The pre-filter has no estimate: an old echo passes it, the step judges the age.
+  MasterCommand old = p.Answer(m, 100 * kUs, 200 * kUs, 80 * kMs, Vec3(1, 0, 0));
+  EXPECT_EQ(PrefilterMasterCommand(m.params, m.out.admission, old, m.now),
+            MasterCommandVerdict::kAccepted);
+  m.Send(old);
+  m.Cycle();
+  EXPECT_EQ(m.state.counters.stale, 3u);
+}
+
+TEST(MasterSafetyClocks, IsStaleCommandCombinesTheBounds) {
+  const std::int64_t now = 10'000 * kMs, stale = 50 * kMs;
+  MasterCommand c;
+  c.stamp_ns = now - 10 * kMs + kThousandS;  // Sender's clock.
+  ClockEstimate e;
+  e.valid = true;
+  e.offset_ns = kThousandS;
+  e.uncertainty_ns = 5 * kMs;
+  EXPECT_FALSE(IsStaleCommand(c, &e, now, stale));  // 10 ms +- 5 ms.
+  c.stamp_ns = now - 46 * kMs + kThousandS;
+  EXPECT_TRUE(IsStaleCommand(c, &e, now, stale));  // Up to 51 ms: maybe stale.
+  c.answers_stamp_ns = now - 47 * kMs;             // ... but the echo bounds it by 47 ms.
+  EXPECT_FALSE(IsStaleCommand(c, &e, now, stale));
+  c.answers_stamp_ns = now - 60 * kMs;
+  EXPECT_TRUE(IsStaleCommand(c, &e, now, stale));
+  EXPECT_FALSE(IsStaleCommand(c, nullptr, now - 15 * kMs, stale));  // Echo alone: 45 ms.
+  c.answers_stamp_ns = std::numeric_limits<std::int64_t>::min();     // From the wire: any value.
+  EXPECT_TRUE(IsStaleCommand(c, nullptr, now, stale));
+}
+
 }  // namespace
 }  // namespace teleop::core

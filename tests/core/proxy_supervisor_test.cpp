@@ -597,5 +597,98 @@ TEST(ProxySupervisor, ACycleAllocatesNothing) {
   EXPECT_GE(state.master_resets, 1u);
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// Staleness by age with clocks that disagree (docs/safety.md "Staleness by age").
+constexpr std::int64_t kUs = 1'000;
+constexpr std::int64_t kThousandS = 1'000'000 * kMs;
+constexpr std::uint32_t kSelf = 0x77u;  // This proxy's source_id.
+
+TEST(ProxySupervisorClocks, MasterSamplesAreJudgedByAgeWithTheMastersEstimateOfThisProxy) {
+  const ProxySupervisorParams params = Params();
+  const GuidanceField field = LineField(Vec3(0, 0, 0), Vec3(0.1, 0, 0));
+  for (const std::int64_t offset : {kThousandS, -kThousandS}) {  // Proxy's clock - master's.
+    ProxySupervisorState state;
+    state.own_source = kSelf;
+    // A master sample stamped t (master's clock) that the proxy takes `late` after it was sent.
+    auto sample = [&](std::uint64_t seq, std::int64_t t, std::int64_t late, std::uint32_t about) {
+      ProxyMasterSample m = Master(kMasterA, seq, t, Path(static_cast<int>(seq)));
+      m.arrival_ns = t + late + offset;
+      m.clock.valid = true;
+      m.clock.offset_ns = offset;
+      m.clock.delay_ns = 100 * kUs;
+      m.clock.uncertainty_ns = 150 * kUs;
+      m.clock_source = about;
+      return m;
+    };
+    std::int64_t t = 1000 * kMs;
+    for (std::uint64_t k = 1; k <= 20; ++k, t += kMs) {
+      ASSERT_TRUE(AcceptMasterSample(params, state, sample(k, t, 200 * kUs, kSelf)));
+      StepProxySupervisor(params, field, kActive, state, t + 200 * kUs + offset);
+    }
+    EXPECT_EQ(state.tracking, ProxyTracking::kTracking);
+    EXPECT_EQ(state.master_stale, 0u);
+    EXPECT_EQ(state.master_clock.offset_ns, -offset);  // The master's clock minus the proxy's.
+    // Taken 49.8 ms after it was sent: up to 49.95 ms, young. 49.9 ms: up to 50.05 ms, stale.
+    EXPECT_TRUE(AcceptMasterSample(params, state, sample(21, t, 49'800 * kUs, kSelf)));
+    EXPECT_FALSE(AcceptMasterSample(params, state, sample(22, t + kMs, 49'900 * kUs, kSelf)));
+    EXPECT_EQ(state.master_stale, 1u);
+    // 50 ms in the future of what the estimate allows: stale too.
+    EXPECT_FALSE(AcceptMasterSample(params, state, sample(23, t + 2 * kMs, -50 * kMs, kSelf)));
+    EXPECT_EQ(state.master_stale, 2u);
+    // An estimate about another proxy says nothing about this one's clock: not judged.
+    EXPECT_TRUE(AcceptMasterSample(params, state, sample(24, t + 3 * kMs, 80 * kMs, kSelf + 1)));
+    EXPECT_EQ(state.master_stale, 2u);
+  }
+}
+
+TEST(ProxySupervisorClocks, SlaveSamplesAreJudgedByAgeAndEachSlavesClockIsEstimated) {
+  ProxySupervisorParams params = Params();
+  ProxySupervisorState state;
+  state.own_source = kSelf;
+  const std::int64_t offset = -kThousandS;  // Slave's clock minus the proxy's.
+  // The slave received the proxy state stamped tp (proxy's clock) 100 us later, sends its state
+  // `hold` later (its clock), which arrives `back` later.
+  auto sample = [&](std::uint32_t source, std::int64_t tp, std::int64_t hold, std::int64_t back) {
+    ProxySlaveSample x = Slave(1, source, tp + 100 * kUs + hold + back, Vec3(0.1, 0, 0));
+    x.proxy_stamp_ns = tp;
+    x.proxy_receive_ns = tp + 100 * kUs + offset;
+    x.stamp_ns = x.proxy_receive_ns + hold;
+    x.proxy_source_id = kSelf;
+    return x;
+  };
+  std::int64_t t = 1000 * kMs;
+  for (int k = 0; k < 50; ++k, t += kMs) ASSERT_TRUE(AcceptSlaveSample(params, state, sample(5, t, 300 * kUs, 100 * kUs)));
+  const SlaveClockReport r = ReportSlaveClock(params, state, 0, t);
+  EXPECT_EQ(r.slave_id, 1u);
+  EXPECT_EQ(r.source_id, 5u);
+  ASSERT_TRUE(r.clock.valid);
+  EXPECT_EQ(r.clock.offset_ns, offset);
+  EXPECT_EQ(r.clock.delay_ns, 100 * kUs);
+  // Sent 60 ms before it arrived (and answering a proxy state 60.4 ms old): stale.
+  EXPECT_FALSE(AcceptSlaveSample(params, state, sample(5, t, 300 * kUs, 60 * kMs)));
+  EXPECT_EQ(state.slaves_stale, 1u);
+  // Answering a proxy state 70 ms old, but sent 0.1 ms ago: the estimate knows it is young.
+  EXPECT_TRUE(AcceptSlaveSample(params, state, sample(5, t - 70 * kMs, 70 * kMs, 100 * kUs)));
+  EXPECT_EQ(state.slaves_stale, 1u);
+  // Before any estimate (a restarted slave, another process), the echo alone bounds the age.
+  ProxySupervisorState fresh;
+  fresh.own_source = kSelf;
+  ProxySlaveSample old = sample(6, t, 300 * kUs, 100 * kUs);
+  old.proxy_receive_ns = 0;  // No t2: no estimate.
+  old.proxy_stamp_ns = old.arrival_ns - 51 * kMs;
+  EXPECT_FALSE(AcceptSlaveSample(params, fresh, old));
+  EXPECT_EQ(fresh.slaves_stale, 1u);
+  old.proxy_stamp_ns = old.arrival_ns - 49 * kMs;
+  EXPECT_TRUE(AcceptSlaveSample(params, fresh, old));
+  // An echo of another proxy's state: no bound from it, not judged.
+  ProxySlaveSample other = sample(7, t, 300 * kUs, 100 * kUs);
+  other.proxy_source_id = kSelf + 1;
+  other.proxy_stamp_ns = other.arrival_ns - 500 * kMs;
+  other.slave_id = 2;
+  EXPECT_TRUE(AcceptSlaveSample(params, fresh, other));
+  EXPECT_FALSE(ReportSlaveClock(params, fresh, 1, other.arrival_ns).clock.valid);
+}
+
 }  // namespace
 }  // namespace teleop::core

@@ -420,6 +420,53 @@ TEST(SlaveSupervisor, RejectsBadParametersNamingTheKey) {
   EXPECT_TRUE(Params().Validate().empty());
 }
 
+// Rule 7: the age of proxy samples in the slave's clock, with the proxy's estimate of it.
+TEST(SlaveSupervisor, ProxySamplesAreJudgedByAgeWithTheProxysEstimateOfThisSlave) {
+  constexpr std::int64_t kUs = 1'000;
+  const std::int64_t offset = 1'000'000 * kMs;  // Slave's clock minus the proxy's: +1000 s.
+  Slave slave;
+  slave.state.own_source = 0x55u;
+  Proxy a{9};
+  // A sample sent `age` before the slave's next step, carrying the estimate about `slave_id`.
+  auto next = [&](std::int64_t age, std::uint32_t slave_id = 1) {
+    ProxySample s = a.Next(Vec3(0.1, 0, 0));
+    s.stamp_ns = slave.now + kMs - age - offset;  // Proxy's clock.
+    s.clock.valid = true;
+    s.clock.offset_ns = offset;
+    s.clock.delay_ns = 100 * kUs;
+    s.clock.uncertainty_ns = 150 * kUs;
+    s.clock_slave_id = slave_id;
+    s.clock_source = 0x55u;
+    return s;
+  };
+  for (int k = 0; k < 5; ++k) slave.Step({next(200 * kUs)});
+  EXPECT_EQ(slave.last.mode, SlaveMode::kFollowing);
+  ASSERT_TRUE(slave.last.clock.valid);
+  EXPECT_EQ(slave.last.clock.offset_ns, -offset);  // The proxy's clock minus the slave's.
+  EXPECT_EQ(slave.state.counters.stale, 0u);
+  const std::uint64_t seq = slave.last.proxy_seq;
+  slave.Step({next(49'800 * kUs)});  // Up to 49.95 ms + drift: young.
+  EXPECT_EQ(slave.last.proxy_seq, seq + 1);
+  slave.Step({next(49'900 * kUs)});  // Up to 50.05 ms: stale.
+  EXPECT_EQ(slave.state.counters.stale, 1u);
+  EXPECT_EQ(slave.last.proxy_seq, seq + 1);
+  EXPECT_TRUE(slave.last.ignored_input);
+  slave.Step({next(-60 * kMs)});  // From the future.
+  EXPECT_EQ(slave.state.counters.stale, 2u);
+  // The echo for the proxy's estimate: the last accepted sample's stamp and arrival.
+  EXPECT_EQ(slave.last.proxy_stamp_ns, slave.state.echo_stamp_ns);
+  EXPECT_NE(slave.last.proxy_receive_ns, 0);
+  // An estimate about another slave is not taken; without one the age is not judged.
+  Slave other;
+  other.state.own_source = 0x55u;
+  Proxy b{9};
+  a = b;
+  for (int k = 0; k < 5; ++k) other.Step({next(80 * kMs, 2)});
+  EXPECT_EQ(other.state.counters.stale, 0u);
+  EXPECT_FALSE(other.last.clock.valid);
+  EXPECT_EQ(other.last.mode, SlaveMode::kFollowing);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The bilateral chain in lockstep with the supervisor in the slave and a link in each direction
 // that delays (fixed or random), drops, and stalls: the in-process counterpart of

@@ -10,6 +10,7 @@
 // newest acceptable master sample of a cycle is stepped (a backlog after a stall is dropped, not
 // replayed).
 
+#include <teleop/core/clock_sync.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/passivity.hpp>
 
@@ -33,11 +34,15 @@ struct ProxyMasterSample {
   Vec3 position = Vec3::Zero();  ///< x_m, m.
   Vec3 velocity = Vec3::Zero();  ///< xdot_m, m/s.
   std::uint64_t seq = 0;         ///< Master's sequence number (+1 per sample of a source).
-  std::int64_t stamp_ns = 0;     ///< Master's source time, ns (CLOCK_MONOTONIC of the host).
+  std::int64_t stamp_ns = 0;     ///< Master's source time, ns, in the master's clock.
   std::uint32_t source_id = 0;   ///< Random per master process.
   std::uint32_t buttons = 0;     ///< Bit 0: clutch.
-  std::int64_t arrival_ns = 0;   ///< When the proxy took it, ns (same clock).
+  std::int64_t arrival_ns = 0;   ///< When the proxy took it, ns, in the proxy's clock.
   EnergyPacket energy;           ///< The master's energy packet (time-domain passivity).
+  /// The master's estimate of its command source's clock (that clock minus the master's), at
+  /// stamp_ns; it is about this proxy when clock_source is ProxySupervisorState::own_source.
+  ClockEstimate clock;
+  std::uint32_t clock_source = 0;
 };
 
 /// One slave sample as the proxy received it.
@@ -45,7 +50,14 @@ struct ProxySlaveSample {
   std::uint32_t slave_id = 0;          ///< `slaves[].id`.
   std::uint32_t source_id = 0;         ///< Random per slave process.
   Vec3 force_on_proxy = Vec3::Zero();  ///< -force_scale f_slave, N.
-  std::int64_t arrival_ns = 0;         ///< When the proxy received it, ns.
+  std::int64_t arrival_ns = 0;         ///< When the proxy received it, ns, proxy's clock (t4).
+  std::int64_t stamp_ns = 0;           ///< The slave's send stamp, slave's clock, ns (t3).
+  /// The proxy state the slave echoes: its stamp (proxy's clock, t1) and when the slave received
+  /// it (slave's clock, t2), ns; 0: none yet.
+  std::int64_t proxy_stamp_ns = 0;
+  std::int64_t proxy_receive_ns = 0;
+  /// The proxy the slave follows: the echo counts only when it is this proxy (own_source).
+  std::uint32_t proxy_source_id = 0;
 };
 
 struct ProxySupervisorParams {
@@ -61,6 +73,8 @@ struct ProxySupervisorParams {
   /// The proxy's side of the master-proxy channel (docs/passivity.md): the admittance-type
   /// controller between the master's position and the engine, and its instability monitor.
   ChannelPassivityParams passivity;
+  /// The estimators of each slave's clock offset (four timestamps per slave sample).
+  ClockSyncParams clock;
   ProblemList Validate() const;
 };
 
@@ -78,10 +92,14 @@ struct ProxySlaveSlot {
   std::int64_t arrival_ns = 0;         ///< Its last accepted sample, ns.
   Vec3 force_on_proxy = Vec3::Zero();  ///< N.
   bool live = false;                   ///< Heard within slave_timeout at the last step.
+  ClockSyncState clock;                ///< Of the owning process's clock (reset with the owner).
 };
 
 struct ProxySupervisorState {
   EngineState engine;
+  /// This proxy's source_id (ForceCommand.source_id): the master's clock estimate counts when it
+  /// is about this source. Set by the caller; 0 matches an estimate about source 0 only.
+  std::uint32_t own_source = 0;
   ProxyTracking tracking = ProxyTracking::kWaitingForMaster;
 
   // The followed master (source_id 0: none yet).
@@ -131,6 +149,12 @@ struct ProxySupervisorState {
   std::uint32_t slaves_rejected =
       0;  ///< Non-finite or implausible force, table full, second process per id.
   std::uint32_t slave_losses = 0;  ///< Times a live slave went silent.
+  std::uint32_t master_stale = 0;  ///< Master samples older than master_timeout (by age).
+  std::uint32_t slaves_stale = 0;  ///< Slave samples older than slave_timeout (by age).
+  /// The master's estimate of this proxy's clock of the newest master sample that had one for it
+  /// (inverted: the master's clock minus the proxy's), and when it arrived (proxy's clock).
+  ClockEstimate master_clock;
+  std::int64_t master_clock_arrival_ns = 0;
 };
 
 struct ProxySupervisorOutput {
@@ -138,7 +162,8 @@ struct ProxySupervisorOutput {
   bool command = false;
   Vec3 force_on_master = Vec3::Zero();  ///< f_cm, N.
   std::uint64_t master_seq = 0;         ///< The sample answered.
-  std::int64_t master_stamp_ns = 0;
+  std::int64_t master_stamp_ns = 0;     ///< Its stamp, master's clock (echoed: t1).
+  std::int64_t master_arrival_ns = 0;   ///< Its arrival, proxy's clock (ForceCommand: t2).
   EnergyPacket energy;         ///< The proxy's energy packet: send with the command.
   bool reinitialised = false;  ///< This step re-initialised the proxy at the master.
   bool master_lost = false;    ///< The followed master was declared lost in this step.
@@ -149,12 +174,23 @@ struct ProxySupervisorOutput {
 /// followed master is tracked; a repeated or older seq of it), or kept as the cycle's newest
 /// (a sample it supersedes counts as backlog dropped). Returns true if kept; the energy packet of
 /// a kept sample is credited (core::ReceivePacket: the largest energies kept, bad ones counted).
+/// Age rule (docs/safety.md "Staleness by age"): with the master's estimate of this proxy's clock
+/// a sample older than master_timeout, or more than that in the future, by the estimate's bounds
+/// (uncertainty included) is ignored (master_stale). Before an estimate exists the age is not
+/// judged (the master's own age rule guards the device; arrival times guard liveness).
+bool AcceptMasterSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                        const ProxyMasterSample& sample) noexcept;
+/// The same without the age rule (callers with every node on one clock and no estimate).
 bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sample) noexcept;
 
 /// Enters one slave sample into the table: rejected if its force is non-finite or a component
 /// exceeds kMaxSlaveForce, if the table is
 /// full, or if another process with the same id was heard within slave_timeout (a restarted slave
-/// is adopted once the old process is silent). Returns true if accepted.
+/// is adopted once the old process is silent). Its four timestamps feed the slot's clock
+/// estimator; then the age rule: older than slave_timeout (upper bounds: arrival -
+/// proxy_stamp_ns, the echo of the proxy's own stamp, and the estimate of the slave's clock), or
+/// more than that in the future, is rejected (slaves_stale). With neither bound, not judged.
+/// Returns true if accepted.
 bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
                        const ProxySlaveSample& sample) noexcept;
 
@@ -180,5 +216,16 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
 /// After the guidance field was replaced: global re-match, and the force step it causes is faded
 /// out by the engine over switch_ramp_time (core::OnGuidanceChanged).
 void OnProxyGuidanceChanged(ProxySupervisorState& state) noexcept;
+
+/// One slave's clock estimate for ProxyState (one slave per state, in turn).
+struct SlaveClockReport {
+  std::uint32_t slave_id = 0;   ///< 0: no slave in the table.
+  std::uint32_t source_id = 0;  ///< The process the estimate is about.
+  ClockEstimate clock;          ///< Its clock minus the proxy's, at now.
+};
+/// The report of slot `turn` % slaves_used at `now_ns` (the caller counts turns).
+SlaveClockReport ReportSlaveClock(const ProxySupervisorParams& params,
+                                  const ProxySupervisorState& state, std::uint64_t turn,
+                                  std::int64_t now_ns) noexcept;
 
 }  // namespace teleop::core

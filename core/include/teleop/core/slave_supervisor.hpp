@@ -26,7 +26,12 @@
 //     the last one seen, finite factors > 0; the channel takes the new scale with a new anchor.
 //  6. Force ramp: after any hold (clutch, loss, adoption, start) the force on the proxy returns
 //     as ramp x force, ramp rising linearly from 0 to 1 over `force_ramp`; never a step.
+//  7. Age: with the proxy's estimate of this slave's clock (carried in the proxy states, one slave
+//     per state in turn), a sample of that proxy older than `proxy_timeout` in the slave's clock,
+//     or more than that in the future, by the estimate's bounds (uncertainty included), is ignored
+//     (`stale`). Before an estimate exists the age is not judged (arrival times guard liveness).
 
+#include <teleop/core/clock_sync.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/core/types.hpp>
 
@@ -38,12 +43,22 @@ namespace teleop::core {
 struct ProxySample {
   Vec3 position = Vec3::Zero();  ///< x_p, m.
   std::uint64_t seq = 0;         ///< The proxy's sequence number (rises by one per step).
-  std::int64_t stamp_ns = 0;     ///< The proxy's stamp, CLOCK_MONOTONIC ns (reported only).
+  std::int64_t stamp_ns = 0;     ///< The proxy's stamp, ns, in the proxy's clock (rule 7).
   std::uint32_t source_id = 0;   ///< Random per proxy process.
   bool tracking = false;         ///< The proxy tracks a master (ProxyStatus::kTracking).
   bool clutch = false;           ///< Clutch button of the master sample the proxy stepped on.
   std::int64_t arrival_ns = 0;   ///< When the slave received it, on the slave's clock, ns.
+  /// The proxy's estimate of slave clock_slave_id's clock (process clock_source): that clock minus
+  /// the proxy's, at stamp_ns. Taken when it is about this slave (rule 7).
+  ClockEstimate clock;
+  std::uint32_t clock_slave_id = 0;
+  std::uint32_t clock_source = 0;
 };
+
+/// An estimate received is used for this long after its arrival, s (the proxy sends one per
+/// slave every few ms); its uncertainty grows by kSlaveClockDriftRate meanwhile.
+constexpr double kSlaveClockHold = 1.0;
+constexpr double kSlaveClockDriftRate = 1e-4;  ///< s/s.
 
 /// A run-time motion scale command (SlaveCommand on the wire).
 struct ScaleCommand {
@@ -90,6 +105,7 @@ struct SlaveSupervisorCounters {
   std::uint64_t proxy_losses = 0;  ///< Transitions into proxy lost.
   std::uint64_t position_limited = 0, speed_limited = 0, force_limited = 0;  ///< Cycles.
   std::uint64_t commands_accepted = 0, commands_rejected = 0;
+  std::uint64_t stale = 0;  ///< Samples of the locked source older than proxy_timeout (rule 7).
 };
 
 struct SlaveSupervisorState {
@@ -110,6 +126,16 @@ struct SlaveSupervisorState {
   double ramp = 0.0;                   ///< Force ramp factor in [0, 1].
   std::uint64_t command_revision = 0;  ///< Last scale command revision seen.
   SlaveSupervisorCounters counters;
+  /// This slave's source_id (SlaveState.source_id), set by the caller after Reset: an estimate
+  /// is taken only when it is about this process.
+  std::uint32_t own_source = 0;
+  ClockEstimate proxy_clock;           ///< Proxy's clock minus this slave's (inverted estimate).
+  std::uint32_t proxy_clock_source = 0;  ///< The proxy process that sent it.
+  std::int64_t proxy_clock_arrival_ns = 0;
+  /// The last accepted sample of the locked source: its stamp (proxy's clock) and arrival
+  /// (slave's clock), echoed in SlaveState for the proxy's clock estimate; 0: none.
+  std::int64_t echo_stamp_ns = 0;
+  std::int64_t echo_arrival_ns = 0;
 };
 
 /// Start state: the motion scale of the configuration, nothing heard.
@@ -134,6 +160,10 @@ struct SlaveSupervisorOutput {
   std::uint32_t proxy_source = 0;  ///< Locked source id, 0: none.
   Vec3 scale = Vec3::Ones();       ///< Motion scale in use.
   double ramp = 0.0;               ///< Force ramp factor applied, [0, 1].
+  /// The estimate in use at now (proxy's clock minus this slave's), invalid: none (SlaveState).
+  ClockEstimate clock;
+  std::int64_t proxy_stamp_ns = 0;    ///< Echo for the proxy (SlaveState.proxy_stamp_ns), t1.
+  std::int64_t proxy_receive_ns = 0;  ///< Its arrival here (SlaveState.proxy_receive_ns), t2.
 };
 
 /// One cycle: take the samples (rules 1-4), decide the mode, step the channel, ramp the force
