@@ -35,14 +35,7 @@ namespace {
 constexpr std::uint8_t kAdmitAll = 1u, kAdmitSource = 2u, kAdmitCandidate = 4u;
 
 core::MasterCommand ToCore(const ForceCommand& cmd, std::int64_t rx_ns) noexcept {
-  core::MasterCommand c;
-  c.force = dds::ToVec3(cmd.force());
-  c.seq = cmd.seq();
-  c.stamp_ns = cmd.stamp_ns();
-  c.source_id = cmd.source_id();
-  c.arrival_ns = rx_ns;
-  c.answers_seq = cmd.master_seq();
-  return c;
+  return dds::ToMasterCommand(cmd, rx_ns);  // With the four timestamps of the clock exchange.
 }
 }  // namespace
 
@@ -314,6 +307,7 @@ int MasterNode::Run() {
     msg.energy_epochs(passivity.link.epochs_started);
     msg.energy_rejected_invalid(static_cast<std::uint32_t>(passivity.link.rejected_invalid));
     msg.energy_rejected_decreasing(static_cast<std::uint32_t>(passivity.link.rejected_decreasing));
+    dds::FromClockEstimate(out, msg);
     if (probe) probe->OnPublish(seq, engaged, counters_.overruns.load(std::memory_order_relaxed));
     published_stamps_[seq % kEchoes].store(now, std::memory_order_relaxed);
     published_seq_.store(seq, std::memory_order_release);

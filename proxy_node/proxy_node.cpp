@@ -143,12 +143,7 @@ ProxyNode::~ProxyNode() {
 
 void ProxyNode::OnSlaveState(const SlaveState& msg) {
   // Listener thread (calls serialised by the reader): only queues the sample for the supervisor.
-  core::ProxySlaveSample sample;
-  sample.slave_id = msg.slave_id();
-  sample.source_id = msg.source_id();
-  sample.force_on_proxy = dds::ToVec3(msg.force_on_proxy());
-  sample.arrival_ns = dds::MonotonicNs();
-  slave_ring_.Push(sample);
+  slave_ring_.Push(dds::ToProxySlaveSample(msg, dds::MonotonicNs()));
 }
 
 void ProxyNode::OnFixtureCommand(const FixtureCommand& msg) {
@@ -233,6 +228,7 @@ int ProxyNode::Run() {
   core::ProxySupervisorState state;
   LoopReport report;
   const std::uint32_t source_id = dds::NewSourceId();
+  state.own_source = source_id;  // The master's clock estimate about this proxy counts.
   std::uint64_t command_seq = 0, state_seq = 0;
   MasterState in;
   core::ProxySlaveSample slave;
@@ -287,6 +283,9 @@ int ProxyNode::Run() {
     out.energy_epochs(state.energy.epochs_started);
     out.energy_rejected_invalid(static_cast<std::uint32_t>(state.energy.rejected_invalid));
     out.energy_rejected_decreasing(static_cast<std::uint32_t>(state.energy.rejected_decreasing));
+    dds::FromClockEstimate(core::ReportSlaveClock(params_, state, state_seq, now), out);
+    out.master_stale(state.master_stale);
+    out.slaves_stale(state.slaves_stale);
     state_writer_->Write(out);
   };
 
@@ -387,7 +386,7 @@ int ProxyNode::Run() {
     bool got = master_reader_->WaitTake(in, 0.01);
     now = dds::MonotonicNs();
     for (int taken = 0; got;) {
-      core::AcceptMasterSample(state, dds::ToProxyMasterSample(in, now));
+      core::AcceptMasterSample(params_, state, dds::ToProxyMasterSample(in, now));
       if (++taken >= kMaxMasterDrain) break;
       got = master_reader_->TakeOne(in);
     }
@@ -406,6 +405,7 @@ int ProxyNode::Run() {
       cmd.source_id(source_id);
       cmd.master_seq(step.master_seq);
       cmd.master_stamp_ns(step.master_stamp_ns);
+      cmd.master_receive_ns(step.master_arrival_ns);
       dds::FromVec3(step.force_on_master, cmd.force());
       dds::FromEnergyPacket(step.energy, cmd);
       command_writer_->Write(cmd);

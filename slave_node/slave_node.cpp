@@ -6,6 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -50,6 +51,11 @@ core::ProxySample ToSample(const ReceivedProxyState& r) noexcept {
   s.tracking = r.msg.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
   s.clutch = (r.msg.master_buttons() & dds::kClutchButton) != 0;
   s.arrival_ns = r.arrival_ns;
+  // The proxy's estimate of one slave's clock (slaves in turn); the supervisor takes its own.
+  s.clock_slave_id = r.msg.clock_slave_id();
+  s.clock_source = r.msg.clock_slave_source_id();
+  s.clock = dds::ToClockEstimate(r.msg.clock_slave_source_id(), r.msg.clock_offset_ns(),
+                                 r.msg.clock_delay_ns(), r.msg.clock_uncertainty_ns());
   return s;
 }
 
@@ -171,6 +177,7 @@ int SlaveNode::Run() {
   core::SlavePlantState plant;
   plant.position = slave_.initial_position;
   const std::uint32_t source_id = dds::NewSourceId();
+  supervisor.own_source = source_id;  // The proxy's clock estimates about this process count.
   ReceivedProxyState received;
   std::array<core::ProxySample, 2> samples;
   unsigned long locked_seen = 0, other_seen = 0;
@@ -240,6 +247,11 @@ int SlaveNode::Run() {
     msg.proxy_source_id(out.proxy_source);
     msg.proxy_foreign(n.foreign);
     msg.proxy_out_of_order(n.out_of_order + n.seq_jumps);
+    dds::FromClockEstimate(out, msg);
+    // stamp_ns is this cycle's start; a proxy state that arrived after it is echoed as received
+    // then (an earlier t2 only widens the proxy's bound: docs/dds.md "Clocks").
+    msg.proxy_receive_ns(std::min(out.proxy_receive_ns, now));
+    msg.proxy_stale(n.stale);
     state_writer_->Write(msg);
 
     status_.store(static_cast<std::uint8_t>(out.mode), std::memory_order_relaxed);

@@ -225,7 +225,75 @@ core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState&
   s.buttons = m.buttons();
   s.arrival_ns = arrival_ns;
   s.energy = ToEnergyPacket(m);
+  s.clock_source = m.clock_source_id();
+  s.clock = ToClockEstimate(m.clock_source_id(), m.clock_offset_ns(), m.clock_delay_ns(),
+                            m.clock_uncertainty_ns());
   return s;
+}
+
+core::MasterCommand ToMasterCommand(const teleop_msgs::msg::ForceCommand& cmd,
+                                    std::int64_t arrival_ns) noexcept {
+  core::MasterCommand c;
+  c.force = ToVec3(cmd.force());
+  c.seq = cmd.seq();
+  c.stamp_ns = cmd.stamp_ns();
+  c.source_id = cmd.source_id();
+  c.arrival_ns = arrival_ns;
+  c.answers_seq = cmd.master_seq();
+  c.answers_stamp_ns = cmd.master_stamp_ns();
+  c.answers_receive_ns = cmd.master_receive_ns();
+  return c;
+}
+
+core::ProxySlaveSample ToProxySlaveSample(const teleop_msgs::msg::SlaveState& msg,
+                                          std::int64_t arrival_ns) noexcept {
+  core::ProxySlaveSample s;
+  s.slave_id = msg.slave_id();
+  s.source_id = msg.source_id();
+  s.force_on_proxy = ToVec3(msg.force_on_proxy());
+  s.arrival_ns = arrival_ns;
+  s.stamp_ns = msg.stamp_ns();
+  s.proxy_stamp_ns = msg.proxy_stamp_ns();
+  s.proxy_receive_ns = msg.proxy_receive_ns();
+  s.proxy_source_id = msg.proxy_source_id();
+  return s;
+}
+
+core::ClockEstimate ToClockEstimate(std::uint32_t about, long long offset_ns, long long delay_ns,
+                                    long long uncertainty_ns) noexcept {
+  core::ClockEstimate e;
+  if (about == 0 || uncertainty_ns < 0) return e;
+  e.valid = true;
+  e.offset_ns = offset_ns;
+  e.delay_ns = delay_ns;
+  e.uncertainty_ns = uncertainty_ns;
+  return e;
+}
+
+void FromClockEstimate(const core::MasterSafetyOutput& out,
+                       teleop_msgs::msg::MasterState& msg) noexcept {
+  msg.clock_source_id(out.clock.valid ? out.clock_source : 0u);
+  msg.clock_offset_ns(out.clock.offset_ns);
+  msg.clock_delay_ns(out.clock.delay_ns);
+  msg.clock_uncertainty_ns(WireUncertainty(out.clock));
+}
+
+void FromClockEstimate(const core::SlaveClockReport& r,
+                       teleop_msgs::msg::ProxyState& msg) noexcept {
+  msg.clock_slave_id(r.clock.valid ? r.slave_id : 0u);
+  msg.clock_slave_source_id(r.clock.valid ? r.source_id : 0u);
+  msg.clock_offset_ns(r.clock.offset_ns);
+  msg.clock_delay_ns(r.clock.delay_ns);
+  msg.clock_uncertainty_ns(WireUncertainty(r.clock));
+}
+
+void FromClockEstimate(const core::SlaveSupervisorOutput& out,
+                       teleop_msgs::msg::SlaveState& msg) noexcept {
+  msg.proxy_stamp_ns(out.proxy_stamp_ns);
+  msg.proxy_receive_ns(out.proxy_receive_ns);
+  msg.clock_offset_ns(out.clock.offset_ns);
+  msg.clock_delay_ns(out.clock.delay_ns);
+  msg.clock_uncertainty_ns(WireUncertainty(out.clock));
 }
 
 }  // namespace teleop::dds

@@ -2,8 +2,11 @@
 // Conversions between messages and core/config types: the only place where both meet.
 
 #include <teleop/config/config.hpp>
+#include <teleop/core/clock_sync.hpp>
+#include <teleop/core/master_safety.hpp>
 #include <teleop/core/passivity.hpp>
 #include <teleop/core/proxy_supervisor.hpp>
+#include <teleop/core/slave_supervisor.hpp>
 #include <teleop/core/trajectory_spec.hpp>
 #include <teleop/dds/topics.hpp>
 
@@ -58,6 +61,29 @@ core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::ForceCommand& msg) noe
 /// core::AcceptMasterSample). `arrival_ns`: CLOCK_MONOTONIC of its reception, ns.
 core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState& msg,
                                             std::int64_t arrival_ns) noexcept;
+/// ForceCommand -> the master's command (master_node's edge): the four timestamps of the clock
+/// exchange included (`arrival_ns`: the master's clock at reception, t4).
+core::MasterCommand ToMasterCommand(const teleop_msgs::msg::ForceCommand& msg,
+                                    std::int64_t arrival_ns) noexcept;
+/// SlaveState -> the proxy's slave sample (proxy_node's edge), with the echo of the proxy state.
+core::ProxySlaveSample ToProxySlaveSample(const teleop_msgs::msg::SlaveState& msg,
+                                          std::int64_t arrival_ns) noexcept;
+
+/// A clock estimate on the wire: offset, delay, uncertainty in ns; uncertainty < 0: none. `about`
+/// is the source the estimate is about (0: none).
+core::ClockEstimate ToClockEstimate(std::uint32_t about, long long offset_ns, long long delay_ns,
+                                    long long uncertainty_ns) noexcept;
+/// The wire's uncertainty of an estimate: -1 when invalid.
+inline long long WireUncertainty(const core::ClockEstimate& e) noexcept {
+  return e.valid ? e.uncertainty_ns : -1;
+}
+/// core -> the clock fields of the states (the estimate the sender computed at stamp_ns).
+void FromClockEstimate(const core::MasterSafetyOutput& out, teleop_msgs::msg::MasterState& msg) noexcept;
+void FromClockEstimate(const core::SlaveClockReport& report,
+                       teleop_msgs::msg::ProxyState& msg) noexcept;
+void FromClockEstimate(const core::SlaveSupervisorOutput& out,
+                       teleop_msgs::msg::SlaveState& msg) noexcept;
+
 /// core -> the message's energy fields.
 void FromEnergyPacket(const core::EnergyPacket& packet,
                       teleop_msgs::msg::MasterState& msg) noexcept;
