@@ -1,5 +1,6 @@
 #include <teleop/sim/lockstep.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -17,6 +18,12 @@ constexpr std::int64_t kClockStartNs = 1'000'000'000;
 constexpr std::int64_t kIdlePublishNs = 100'000'000;
 // Longest start-up (discovery and adoption) before the constructor gives up, s.
 constexpr double kMaxStartup = 10.0;
+// Largest clock offset of a node, s (11.6 days; the clocks stay far from the stamps' range).
+constexpr double kMaxClockOffset = 1e6;
+
+std::int64_t OffsetNs(double seconds) noexcept {
+  return static_cast<std::int64_t>(std::llround(seconds * 1e9));
+}
 
 }  // namespace
 
@@ -52,6 +59,15 @@ core::ProblemList SimParams::Validate() const {
   link(links.proxy_to_master, "links.proxy_to_master");
   link(links.proxy_to_slave, "links.proxy_to_slave");
   link(links.slave_to_proxy, "links.slave_to_proxy");
+  auto offset = [&p](double v, const std::string& key) {
+    p.Require(std::isfinite(v) && std::abs(v) <= kMaxClockOffset, key,
+              "a clock offset in [-1e6, 1e6] s", v);
+  };
+  offset(master_clock_offset, "master_clock_offset");
+  offset(proxy_clock_offset, "proxy_clock_offset");
+  for (std::size_t i = 0; i < slaves.size(); ++i) {
+    offset(slaves[i].clock_offset, "slaves[" + std::to_string(i) + "].clock_offset");
+  }
   return p;
 }
 
@@ -90,6 +106,7 @@ LockstepSimulation::Slave::Slave(const SimSlaveParams& p, const SimLinks& links,
       source_id(kSlaveSource + static_cast<std::uint32_t>(index)) {
   filter = core::DesignTremorFilter(params.supervisor.channel.tremor);
   core::ResetSlaveSupervisor(params.supervisor, supervisor);
+  supervisor.own_source = source_id;
   plant.position = params.initial_position;
   commands.reserve(16);
 }
@@ -104,6 +121,7 @@ LockstepSimulation::LockstepSimulation(const SimParams& params,
       proxy_to_master_(params.links.proxy_to_master, 0) {
   if (!field_) throw core::ParameterError({"trajectory: no guidance field given"});
   plant_.position = params_.initial_master_position;
+  proxy_.own_source = kProxySource;
   batch_.reserve(256);
   packets_.reserve(256);
   arrived_.reserve(256);
@@ -153,8 +171,9 @@ void LockstepSimulation::ResumeSlave(int index) noexcept {
 
 SimSample LockstepSimulation::StepPeriod() noexcept {
   const double T = params_.period;
-  const double t = static_cast<double>(tick_) * T;  // Link time (every node's clock).
-  const std::int64_t now = NowNs();
+  const double t = static_cast<double>(tick_) * T;  // Link time.
+  // Each node's clock: the link's time plus its own offset.
+  const std::int64_t now = NowNs() + OffsetNs(params_.master_clock_offset);
   const double op_time = static_cast<double>(tick_ - engaged_tick_) * T;
   SimSample sample;
 
@@ -167,13 +186,15 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
   state.source_id = kMasterSource;
   state.energy = master_packet_;
   state.buttons = engaged_ ? operator_.Buttons(op_time) : 0u;
+  state.clock = master_clock_;  // The estimate of the previous cycle, as MasterState carries it.
+  state.clock_source = master_clock_source_;
   master_to_proxy_.Send(t, state);
 
   // 2. Proxy.
-  StepProxy(t, now);
+  StepProxy(t, NowNs() + OffsetNs(params_.proxy_clock_offset));
 
   // 3. Slaves.
-  for (Slave& s : slaves_) StepSlave(s, t, now);
+  for (Slave& s : slaves_) StepSlave(s, t, NowNs() + OffsetNs(s.params.clock_offset));
 
   // 4. Master: take the commands (the DDS callback's pre-filter, then the ring), step, render.
   batch_.clear();
@@ -191,6 +212,8 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
   const core::MasterSafetyOutput out =
       core::StepMasterSafety(params_.master, safety_, batch_.data(), batch_.size(), now);
   admission_ = out.admission;
+  master_clock_ = out.clock;
+  master_clock_source_ = out.clock_source;
   // The master's passivity port after MasterSafety, as master_node runs it.
   core::MasterPassivityInput passivity_in;
   passivity_in.packets = packets_.data();
@@ -233,7 +256,7 @@ SimSample LockstepSimulation::StepPeriod() noexcept {
 void LockstepSimulation::StepProxy(double t, std::int64_t now) noexcept {
   for (core::ProxyMasterSample m : master_to_proxy_.Deliver(t)) {
     m.arrival_ns = now;
-    core::AcceptMasterSample(proxy_, m);
+    core::AcceptMasterSample(params_.proxy, proxy_, m);
   }
   for (Slave& s : slaves_) {
     for (core::ProxySlaveSample m : s.to_proxy.Deliver(t)) {
@@ -249,7 +272,9 @@ void LockstepSimulation::StepProxy(double t, std::int64_t now) noexcept {
     c.seq = ++command_seq_;
     c.stamp_ns = now;
     c.source_id = kProxySource;
-    c.answers_seq = step.master_seq;  // As proxy_node echoes master_seq.
+    c.answers_seq = step.master_seq;  // As proxy_node echoes master_seq, its stamp and arrival.
+    c.answers_stamp_ns = step.master_stamp_ns;
+    c.answers_receive_ns = step.master_arrival_ns;
     proxy_to_master_.Send(t, Command{c, step.energy});
   } else if (now - last_idle_publish_ns_ <= kIdlePublishNs) {
     return;  // No command, and the idle state went out less than 100 ms ago.
@@ -263,6 +288,11 @@ void LockstepSimulation::StepProxy(double t, std::int64_t now) noexcept {
   p.source_id = kProxySource;
   p.tracking = proxy_.tracking == core::ProxyTracking::kTracking;
   p.clutch = (proxy_.master_buttons & 1u) != 0u;
+  const core::SlaveClockReport clock =
+      core::ReportSlaveClock(params_.proxy, proxy_, proxy_state_seq_, now);
+  p.clock = clock.clock;
+  p.clock_slave_id = clock.clock.valid ? clock.slave_id : 0u;
+  p.clock_source = clock.clock.valid ? clock.source_id : 0u;
   for (Slave& s : slaves_) s.from_proxy.Send(t, p);
 }
 
@@ -302,6 +332,10 @@ void LockstepSimulation::StepSlave(Slave& s, double t, std::int64_t now) noexcep
   m.slave_id = s.params.supervisor.slave_id;
   m.source_id = s.source_id;
   m.force_on_proxy = out.channel.force_on_proxy;
+  m.stamp_ns = now;
+  m.proxy_stamp_ns = out.proxy_stamp_ns;
+  m.proxy_receive_ns = std::min(out.proxy_receive_ns, now);
+  m.proxy_source_id = out.proxy_source;
   s.to_proxy.Send(t, m);
 }
 

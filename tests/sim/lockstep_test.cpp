@@ -534,5 +534,98 @@ TEST(Lockstep, StepResponseWithLateAndLostCommandsStaysNearTheReference) {
   EXPECT_LT(worst, 0.05 * travel);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Clocks that disagree (docs/dds.md "Clocks"): every node its own clock, offsets of +-1000 s. The
+// run is the one with a common clock, to the bit (every decision uses ages and differences of
+// one clock), and each link's offset is estimated within its stated uncertainty.
+SimParams ClockScene(double master, double proxy, double slave1, double slave2) {
+  const config::TeleopConfig cfg = config::LoadConfigText(
+      SlaveYaml("  - {id: 1}\n  - {id: 2, initial_position: [0.0, 0.1, 0.0]}\n",
+                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n"));
+  SimParams p = config::SimParamsFor(cfg);
+  p.master_clock_offset = master;
+  p.proxy_clock_offset = proxy;
+  p.slaves[0].clock_offset = slave1;
+  p.slaves[1].clock_offset = slave2;
+  return p;
+}
+
+TEST(LockstepClocks, NodesWithClocksThousandSecondsApartRunAsOnOneClock) {
+  const SimParams same = ClockScene(0, 0, 0, 0);
+  const SimParams apart = ClockScene(1000.0, -1000.0, 500.0, -0.000123);
+  const config::TeleopConfig cfg = config::LoadConfigText(SlaveYaml("  - {id: 1}\n", ""));
+  const auto field = recording::BuildGuidanceField(cfg.trajectory);
+  LockstepSimulation a(same, field), b(apart, field);
+  EXPECT_EQ(a.startup_periods(), b.startup_periods());
+  for (int k = 0; k < 1500; ++k) {
+    const SimSample x = a.Step(), y = b.Step();
+    ASSERT_EQ(x.master_position, y.master_position) << k;
+    ASSERT_EQ(x.coupling_force, y.coupling_force) << k;
+    ASSERT_EQ(x.proxy_position, y.proxy_position) << k;
+    ASSERT_EQ(a.slave(0).position, b.slave(0).position) << k;
+    ASSERT_EQ(a.slave(1).position, b.slave(1).position) << k;
+    ASSERT_EQ(y.master_status, core::MasterSafetyStatus::kCommanded) << k;
+  }
+  EXPECT_EQ(b.master_safety().counters.stale, 0u);
+  EXPECT_EQ(b.proxy().master_stale, 0u);
+  EXPECT_EQ(b.proxy().slaves_stale, 0u);
+  EXPECT_EQ(b.slave_supervisor(0).counters.stale, 0u);
+  EXPECT_EQ(b.proxy().slaves_active, 2);
+  // The master's estimate of the proxy's clock: -2000 s; the exchange is within one period here
+  // (round trip 0), so it is exact.
+  constexpr double kS = 1e9;
+  EXPECT_EQ(b.master_safety().clock.filtered_offset_ns, -2000.0 * kS);
+  ASSERT_TRUE(b.proxy().master_clock.valid);
+  EXPECT_EQ(b.proxy().master_clock.offset_ns, static_cast<std::int64_t>(2000.0 * kS));
+  // The proxy's estimates of the slaves' clocks: a slave's state arrives one period later (round
+  // trip 1 ms, all of it on the way back), so the estimate errs by 0.5 ms, within its bound.
+  const double slave_true[2] = {1500.0 * kS, 1000.0 * kS - 123e3};
+  for (int i = 0; i < 2; ++i) {
+    const core::ClockSyncState& c = b.proxy().slaves[static_cast<std::size_t>(i)].clock;
+    EXPECT_NEAR(c.filtered_offset_ns, slave_true[i] - 0.5e6, 1.0) << i;
+    const core::SlaveSupervisorState& s = b.slave_supervisor(i);
+    ASSERT_TRUE(s.proxy_clock.valid) << i;
+    EXPECT_LE(std::abs(static_cast<double>(s.proxy_clock.offset_ns) + slave_true[i]),
+              static_cast<double>(s.proxy_clock.uncertainty_ns))
+        << i;
+    EXPECT_LE(s.proxy_clock.uncertainty_ns, 510'000) << i;
+  }
+}
+
+// A command that travels longer than stale_ms is rejected with clocks 2000 s apart, as with one
+// clock: over a 60 ms link the master never adopts the proxy; over 40 ms it does.
+TEST(LockstepClocks, CommandsOlderThanStaleAreRejectedWithClocksApart) {
+  const config::TeleopConfig cfg = config::LoadConfigText(SlaveYaml("  - {id: 1}\n", ""));
+  const auto field = recording::BuildGuidanceField(cfg.trajectory);
+  for (const double delay : {0.040, 0.060}) {
+    SimParams p = ClockScene(1000.0, -1000.0, 0.0, 0.0);
+    p.links.proxy_to_master.ideal = false;
+    p.links.proxy_to_master.params.delay = delay;
+    if (delay > 0.05) {
+      EXPECT_THROW(LockstepSimulation(p, field), std::runtime_error);
+      continue;
+    }
+    LockstepSimulation sim(p, field);
+    for (int k = 0; k < 200; ++k) sim.Step();
+    EXPECT_EQ(sim.master_safety().counters.stale, 0u);
+    EXPECT_GT(sim.master_safety().counters.accepted, 150u);
+  }
+}
+
+TEST(LockstepClocks, OffsetsAreValidatedByKey) {
+  SimParams p = ClockScene(0, 0, 0, 0);
+  p.master_clock_offset = std::nan("");
+  p.proxy_clock_offset = 2e6;
+  p.slaves[1].clock_offset = -2e6;
+  const auto problems = p.Validate().problems();
+  auto has = [&](const std::string& key) {
+    return std::any_of(problems.begin(), problems.end(),
+                       [&](const std::string& s) { return s.rfind(key, 0) == 0; });
+  };
+  EXPECT_TRUE(has("master_clock_offset"));
+  EXPECT_TRUE(has("proxy_clock_offset"));
+  EXPECT_TRUE(has("slaves[1].clock_offset"));
+}
+
 }  // namespace
 }  // namespace teleop::sim

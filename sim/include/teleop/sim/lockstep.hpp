@@ -12,6 +12,8 @@
 //      its plant (the wall), writes its state;
 //   4. master takes the commands that arrived (pre-filtered as its DDS callback does), steps its
 //      safety, renders the force; the device then advances under it and the hand.
+// Each node stamps and receives in its own clock (SimParams' clock offsets), with the echoes of the
+// nodes' four-timestamp clock exchanges (docs/dds.md "Clocks").
 // As in the simulated device, the device holds still and the hand rests until the master first
 // adopts a command source (the loop closes); the constructor runs that start-up, and the
 // operator's time 0 is the period in which it happened.
@@ -139,6 +141,8 @@ class LockstepSimulation {
   std::uint64_t master_seq_ = 0;
   core::MasterPassivityState master_passivity_;
   core::EnergyPacket master_packet_;  ///< Of the last master cycle: sent with the next state.
+  core::ClockEstimate master_clock_;  ///< Of the last master cycle: sent with the next state.
+  std::uint32_t master_clock_source_ = 0;
   /// A ForceCommand: the command and the proxy's energy packet it carries.
   struct Command {
     core::MasterCommand command;

@@ -25,6 +25,8 @@ struct SimSlaveParams {
   core::SlavePlantParams plant;
   core::WallParams wall;
   core::Vec3 initial_position = core::Vec3::Zero();  ///< m.
+  /// This slave's clock minus the link's time, s (each node its own clock: docs/dds.md "Clocks").
+  double clock_offset = 0.0;
 };
 
 /// One link between two nodes. `ideal`: a message reaches its receiver at the receiver's next
@@ -56,6 +58,10 @@ struct SimParams {
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< m.
   std::vector<SimSlaveParams> slaves;  ///< Empty: no slave (the proxy sums no force).
   SimLinks links;
+  /// The master's and the proxy's clocks minus the link's time, s: every stamp a node writes and
+  /// every arrival it records is in its own clock, as on separate hosts (|offset| <= 1e6 s).
+  double master_clock_offset = 0.0;
+  double proxy_clock_offset = 0.0;
   /// Every problem, with its key ("master.watchdog_ms", "slaves[0].channel...").
   core::ProblemList Validate() const;
 };
