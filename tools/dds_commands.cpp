@@ -86,12 +86,15 @@ std::string Format(const MasterState& m) {
     << m.rejected_out_of_order() << "/" << m.rejected_stale() << "/" << m.rejected_foreign()
     << " energy epoch " << m.energy_epoch() << " in/out " << m.energy_in() << "/" << m.energy_out()
     << " W_M " << m.passivity_budget() << " alpha " << m.passivity_damping()
-    << (m.passivity_alarm() ? " PASSIVITY ALARM" : "");
+    << (m.passivity_alarm() ? " PASSIVITY ALARM" : "") << " clock(proxy) "
+    << monitor_detail::ClockText(m.clock_source_id(), m.clock_offset_ns(), m.clock_delay_ns(),
+                 m.clock_uncertainty_ns());
   return o.str();
 }
 std::string Format(const ForceCommand& c) {
   std::ostringstream o;
   o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " master_seq " << c.master_seq()
+    << " master_stamp " << c.master_stamp_ns() << " master_receive " << c.master_receive_ns()
     << " force " << Vec(c.force()) << " energy epoch " << c.energy_epoch() << " ack "
     << c.energy_ack_epoch() << " in/out " << c.energy_in() << "/" << c.energy_out();
   return o.str();
@@ -109,7 +112,11 @@ std::string Format(const ProxyState& s) {
     << s.master_buttons() << " slave_force " << Vec(s.slave_force()) << " slaves active/lost "
     << static_cast<int>(s.slaves_active()) << "/" << static_cast<int>(s.slaves_lost())
     << " energy epoch " << s.energy_epoch() << " W_P " << s.passivity_budget() << " drift "
-    << s.passivity_drift() << (s.passivity_alarm() ? " PASSIVITY ALARM" : "");
+    << s.passivity_drift() << (s.passivity_alarm() ? " PASSIVITY ALARM" : "") << " clock(slave "
+    << s.clock_slave_id() << ") "
+    << monitor_detail::ClockText(s.clock_slave_id(), s.clock_offset_ns(), s.clock_delay_ns(),
+                 s.clock_uncertainty_ns())
+    << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale();
   return o.str();
 }
 std::string Format(const SlaveState& s) {
@@ -118,7 +125,10 @@ std::string Format(const SlaveState& s) {
     << Vec(s.velocity()) << " contact " << Vec(s.contact_force()) << " target " << Vec(s.target())
     << " force_on_proxy " << Vec(s.force_on_proxy()) << " scale " << Vec(s.scale()) << " status "
     << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags "
-    << static_cast<int>(s.flags());
+    << static_cast<int>(s.flags()) << " clock(proxy) "
+    << monitor_detail::ClockText(s.proxy_source_id(), s.clock_offset_ns(), s.clock_delay_ns(),
+                 s.clock_uncertainty_ns())
+    << " stale " << s.proxy_stale();
   return o.str();
 }
 std::string Format(const SlaveCommand& c) {

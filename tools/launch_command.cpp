@@ -4,6 +4,7 @@
 #include "monitor.hpp"
 
 #include <teleop/config/config.hpp>
+#include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 #include <teleop/rt/clock.hpp>
@@ -16,11 +17,13 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -176,6 +179,49 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
   return "security on: keystore " + dir + " (" + what + ")";
 }
 
+/// TELEOP_CLOCK_OFFSETS="master=1000,proxy=-1000,slave=0,slave:2=5" (integer seconds): each node
+/// named runs in its own time namespace, its CLOCK_MONOTONIC that many seconds from the
+/// launcher's (nodes "on other hosts" on one machine: docs/deployment.md, "Clocks"). `slave`
+/// applies to every slave, `slave:ID` to one (it wins). Returns the environment entry of `node`
+/// ("" for none); a malformed variable is a ConfigError naming it, the expected and the found.
+constexpr const char* kClockOffsetsVariable = "TELEOP_CLOCK_OFFSETS";
+std::string ClockOffsetFor(const std::string& node, int slave_id) {
+  const char* text = std::getenv(kClockOffsetsVariable);
+  if (text == nullptr) return "";
+  std::string found, any_slave;
+  std::stringstream list(text);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    if (item.empty()) continue;
+    const std::size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    char* end = nullptr;
+    const long long seconds = std::strtoll(value.c_str(), &end, 10);
+    const bool known = key == "master" || key == "proxy" || key == "slave" ||
+                       (key.rfind("slave:", 0) == 0 && key.size() > 6);
+    if (!known || value.empty() || *end != '\0' || seconds < -1'000'000 || seconds > 1'000'000) {
+      throw config::ConfigError(std::string(kClockOffsetsVariable) +
+                                ": expected entries master=S, proxy=S, slave=S or slave:ID=S "
+                                "(integer seconds in [-1000000, 1000000]) separated by commas, "
+                                "found '" +
+                                item + "'");
+    }
+    if (key == node) found = value;
+    if (key == "slave") any_slave = value;
+    if (node == "slave" && key == "slave:" + std::to_string(slave_id)) return value;
+  }
+  if (node == "slave" && found.empty()) return any_slave;
+  return found;
+}
+
+std::vector<std::string> ClockEnvironment(const std::string& offset, const std::string& name) {
+  if (offset.empty()) return {};
+  std::cerr << "teleop launch: " << name << " in its own time namespace, CLOCK_MONOTONIC "
+            << (offset[0] == '-' ? "" : "+") << offset << " s (" << kClockOffsetsVariable << ")\n";
+  return {std::string(dds::kMonotonicOffsetVariable) + "=" + offset};
+}
+
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
@@ -195,6 +241,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     throw config::ConfigError(config_path.string() +
                               ": slaves: expected at least one entry, found none");
   }
+  ClockOffsetFor("master", 0);  // A malformed TELEOP_CLOCK_OFFSETS fails before anything starts.
   const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
   std::vector<std::string> args = {"--config",    config_path.string(),
@@ -227,9 +274,11 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::vector<std::string> slave_args = args;
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
+    const std::string name = "slave_node " + std::to_string(slave.id);
     children.push_back(
-        {"slave_node " + std::to_string(slave.id),
-         std::make_unique<rt::ChildProcess>((bin / "slave_node").string(), slave_args)});
+        {name, std::make_unique<rt::ChildProcess>(
+                   (bin / "slave_node").string(), slave_args, "",
+                   ClockEnvironment(ClockOffsetFor("slave", slave.id), name))});
   }
   std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -238,10 +287,12 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
               << (slave.wall.enabled ? " (wall)" : "") << ";";
   }
   std::cerr << "\n";
-  auto spawn = [&](const char* node) {
-    children.push_back({node, std::make_unique<rt::ChildProcess>((bin / node).string(), args)});
+  auto spawn = [&](const char* node, const char* role) {
+    children.push_back({node, std::make_unique<rt::ChildProcess>(
+                                  (bin / node).string(), args, "",
+                                  ClockEnvironment(ClockOffsetFor(role, 0), node))});
   };
-  spawn("proxy_node");
+  spawn("proxy_node", "proxy");
   // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
   // anchor where the proxy starts: the simulated master holds still until its loop closes.
   const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
@@ -253,7 +304,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::cerr
         << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
-  spawn("master_node");
+  spawn("master_node", "master");
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = rt::MonotonicNs();

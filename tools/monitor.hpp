@@ -54,6 +54,17 @@ struct CsvRow {
   unsigned flags;
 };
 
+/// "offset S s, delay D ms, uncertainty U ms" of a clock estimate on the wire, or "no estimate".
+inline std::string ClockText(std::uint32_t about, long long offset_ns, long long delay_ns,
+                             long long uncertainty_ns) {
+  if (about == 0 || uncertainty_ns < 0) return "no estimate";
+  char text[160];
+  std::snprintf(text, sizeof(text), "offset %.6f s, one-way delay %.3f ms, uncertainty %.3f ms",
+                static_cast<double>(offset_ns) * 1e-9, static_cast<double>(delay_ns) * 1e-6,
+                static_cast<double>(uncertainty_ns) * 1e-6);
+  return text;
+}
+
 class Monitor {
  public:
   explicit Monitor(dds::Participant& p, bool record = false) : record_(record) {
@@ -217,6 +228,26 @@ class Monitor {
           << last_proxy_.passivity_alarms() << "x), packets rejected "
           << last_proxy_.energy_rejected_invalid() << " invalid "
           << last_proxy_.energy_rejected_decreasing() << " decreasing\n";
+    }
+    // Clocks (docs/dds.md "Clocks"): each link's estimate as the estimating node publishes it.
+    if (have_master_) {
+      out << "  clock master<-proxy: "
+          << ClockText(last_master_.clock_source_id(), last_master_.clock_offset_ns(),
+                       last_master_.clock_delay_ns(), last_master_.clock_uncertainty_ns())
+          << " (proxy's clock minus the master's), commands stale by age "
+          << last_master_.rejected_stale() << "\n";
+    }
+    if (have_proxy_) {
+      out << "  proxy: samples stale by age: master " << last_proxy_.master_stale() << ", slaves "
+          << last_proxy_.slaves_stale() << "\n";
+    }
+    for (const auto& [id, stats] : slaves_) {
+      const SlaveState& l = stats.last;
+      out << "  clock slave " << id << "<-proxy: "
+          << ClockText(l.proxy_source_id(), l.clock_offset_ns(), l.clock_delay_ns(),
+                       l.clock_uncertainty_ns())
+          << " (proxy's clock minus the slave's), proxy samples stale by age " << l.proxy_stale()
+          << "\n";
     }
     if (have_proxy_) {
       out << "  proxy: master resets " << last_proxy_.master_resets() << ", fixture revision "

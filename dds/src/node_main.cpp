@@ -8,12 +8,70 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <fcntl.h>
+#include <sched.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <optional>
 
+#ifndef CLONE_NEWTIME
+#define CLONE_NEWTIME 0x00000080
+#endif
+
 namespace teleop::dds {
+
+namespace {
+
+// TELEOP_MONOTONIC_OFFSET_S=N (integer seconds): this process enters a new time namespace whose
+// CLOCK_MONOTONIC reads N s more than the parent's (a node "on another host", docs/dds.md
+// "Clocks"). Done first, while the process is single-threaded (setns requires it). Returns "" or
+// the error; `offset_s` is set when the variable is.
+std::string EnterTimeNamespaceFromEnvironment(std::optional<long long>& offset_s) {
+  const char* text = std::getenv(kMonotonicOffsetVariable);
+  if (text == nullptr || *text == '\0') return "";
+  char* end = nullptr;
+  errno = 0;
+  const long long value = std::strtoll(text, &end, 10);
+  if (errno != 0 || end == text || *end != '\0' || value < -1'000'000 || value > 1'000'000) {
+    return std::string(kMonotonicOffsetVariable) +
+           ": expected an integer number of seconds in [-1000000, 1000000], found '" + text + "'";
+  }
+  offset_s = value;
+  auto fail = [&](const std::string& what) {
+    return std::string(kMonotonicOffsetVariable) + "=" + text + ": " + what + ": " +
+           std::strerror(errno) +
+           " (a time namespace needs Linux >= 5.6 and CAP_SYS_ADMIN, i.e. root; a negative offset "
+           "must keep CLOCK_MONOTONIC >= 0)";
+  };
+  if (unshare(CLONE_NEWTIME) != 0) return fail("unshare(CLONE_NEWTIME)");
+  {
+    const int fd = open("/proc/self/timens_offsets", O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return fail("open /proc/self/timens_offsets");
+    char line[64];
+    const int n = std::snprintf(line, sizeof(line), "monotonic %lld 0\n", value);
+    const bool written = write(fd, line, static_cast<std::size_t>(n)) == n;
+    const int saved = errno;
+    close(fd);
+    errno = saved;
+    if (!written) return fail("write /proc/self/timens_offsets");
+  }
+  const int ns = open("/proc/self/ns/time_for_children", O_RDONLY | O_CLOEXEC);
+  if (ns < 0) return fail("open /proc/self/ns/time_for_children");
+  const int rc = setns(ns, CLONE_NEWTIME);
+  const int saved = errno;
+  close(ns);
+  errno = saved;
+  if (rc != 0) return fail("setns(time_for_children)");
+  return "";
+}
+
+}  // namespace
 
 void RequestStop() noexcept { rt::RequestStop(); }
 
@@ -24,6 +82,12 @@ bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
 
 int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::string& description,
                 const std::function<int(const NodeContext&)>& body, const NodeOptions& options) {
+  std::optional<long long> monotonic_offset;
+  if (const std::string problem = EnterTimeNamespaceFromEnvironment(monotonic_offset);
+      !problem.empty()) {
+    std::fprintf(stderr, "%s: %s\n", node_name.c_str(), problem.c_str());
+    return 2;
+  }
   CLI::App app{description, node_name};
   std::string config_path;
   std::optional<int> domain;
@@ -132,6 +196,10 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 2;
+  }
+  if (monotonic_offset) {
+    spdlog::info("own time namespace: CLOCK_MONOTONIC {:+} s from the parent's ({})",
+                 *monotonic_offset, kMonotonicOffsetVariable);
   }
   context.config_path = config_path;
   context.duration_s = duration;

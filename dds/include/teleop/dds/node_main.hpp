@@ -39,6 +39,12 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
                 const std::function<int(const NodeContext&)>& body,
                 const NodeOptions& options = {});
 
+/// Environment variable: an integer number of seconds N makes the node enter, before anything
+/// else, a new time namespace whose CLOCK_MONOTONIC reads N s more than its parent's (root only;
+/// `teleop launch` sets it per node from TELEOP_CLOCK_OFFSETS; docs/deployment.md). A value
+/// that cannot be applied is exit code 2.
+inline constexpr const char* kMonotonicOffsetVariable = "TELEOP_MONOTONIC_OFFSET_S";
+
 /// Asks every loop of this process to stop (what the signal handler does).
 void RequestStop() noexcept;
 
