@@ -15,6 +15,8 @@ function(teleop_add_integration_test name source)
 endfunction()
 
 teleop_add_integration_test(dds_loopback_test dds_loopback_test.cpp teleop_dds teleop_sim)
+# Nodes in time namespaces +-1000 s apart (issue 12, "Clocks that disagree"; root only, else skipped).
+teleop_add_integration_test(clock_integration_test clock_test.cpp teleop_dds)
 # The slave tool over DDS (docs/slave.md): scaling, wall, several slaves, clutch, tremor, limits,
 # watchdogs.
 teleop_add_integration_test(slave_integration_test slave_test.cpp teleop_dds)
