@@ -25,24 +25,16 @@ ProblemList ProxySupervisorParams::Validate() const {
 }
 
 namespace {
-// Older than `limit` (or more than that in the future) by every bound known; false when nothing
-// is known (not judged). `echo_ns`: a stamp of the receiver's own clock the message was sent
-// after (0: none).
-bool Stale(const ClockEstimate& peer, std::int64_t stamp_ns, std::int64_t echo_ns,
-           std::int64_t now_ns, std::int64_t limit) noexcept {
-  bool judged = false, young = false;
-  if (echo_ns != 0) {
-    if (echo_ns > now_ns) return true;
-    judged = true;
-    young = echo_ns >= now_ns - limit;
-  }
-  if (peer.valid) {
-    const AgeBounds age = PeerStampAge(peer, stamp_ns, now_ns);
-    if (age.lower_ns < -limit) return true;
-    judged = true;
-    young = young || age.upper_ns <= limit;
-  }
-  return judged && !young;
+// Surely older than `limit` (its age's lower bound above it), or surely more than that in the
+// future, by the estimate of the sender's clock; false without an estimate (not judged). Surely,
+// not maybe: such a sample does not show its sender alive within the timeout, while one that may
+// be that old (a long round trip widens the bounds) still does; the device is guarded by the
+// master's conservative rule.
+bool SurelyStale(const ClockEstimate& peer, std::int64_t stamp_ns, std::int64_t now_ns,
+                 std::int64_t limit) noexcept {
+  if (!peer.valid) return false;
+  const AgeBounds age = PeerStampAge(peer, stamp_ns, now_ns);
+  return age.lower_ns > limit || age.upper_ns < -limit;
 }
 }  // namespace
 
@@ -51,8 +43,8 @@ bool AcceptMasterSample(const ProxySupervisorParams& params, ProxySupervisorStat
   if (sample.clock.valid && sample.clock_source == state.own_source) {
     state.master_clock = Inverted(sample.clock);  // The master's clock minus the proxy's.
     state.master_clock_arrival_ns = sample.arrival_ns;
-    if (Stale(state.master_clock, sample.stamp_ns, 0, sample.arrival_ns,
-              ToNs(params.master_timeout))) {
+    if (SurelyStale(state.master_clock, sample.stamp_ns, sample.arrival_ns,
+                    ToNs(params.master_timeout))) {
       ++state.master_stale;
       return false;
     }
@@ -149,8 +141,8 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
   const std::int64_t echo = ours ? sample.proxy_stamp_ns : 0;
   StepClockSync(params.clock, s.clock,
                 {echo, ours ? sample.proxy_receive_ns : 0, sample.stamp_ns, sample.arrival_ns});
-  if (Stale(EstimateClock(params.clock, s.clock, sample.arrival_ns), sample.stamp_ns, echo,
-            sample.arrival_ns, ToNs(params.slave_timeout))) {
+  if (SurelyStale(EstimateClock(params.clock, s.clock, sample.arrival_ns), sample.stamp_ns,
+                  sample.arrival_ns, ToNs(params.slave_timeout))) {
     s.source_id = sample.source_id;  // Its clock is learnt, its force not taken.
     ++state.slaves_stale;
     return false;

@@ -96,7 +96,7 @@ bool StaleByAge(const SlaveSupervisorState& state, const ProxySample& s, std::in
   const ClockEstimate e = ClockAt(state, s.source_id, now_ns);
   if (!e.valid) return false;  // Not judged.
   const AgeBounds age = PeerStampAge(e, s.stamp_ns, now_ns);
-  return age.upper_ns > timeout_ns || age.lower_ns < -timeout_ns;
+  return age.lower_ns > timeout_ns || age.upper_ns < -timeout_ns;  // Surely (see rule 7).
 }
 
 // Rule 1: lock to the source of `s` (its first sample is accepted as it is).

@@ -629,12 +629,13 @@ TEST(ProxySupervisorClocks, MasterSamplesAreJudgedByAgeWithTheMastersEstimateOfT
     EXPECT_EQ(state.tracking, ProxyTracking::kTracking);
     EXPECT_EQ(state.master_stale, 0u);
     EXPECT_EQ(state.master_clock.offset_ns, -offset);  // The master's clock minus the proxy's.
-    // Taken 49.8 ms after it was sent: up to 49.95 ms, young. 49.9 ms: up to 50.05 ms, stale.
-    EXPECT_TRUE(AcceptMasterSample(params, state, sample(21, t, 49'800 * kUs, kSelf)));
-    EXPECT_FALSE(AcceptMasterSample(params, state, sample(22, t + kMs, 49'900 * kUs, kSelf)));
+    // Taken 50.1 ms after it was sent: at least 49.95 ms, maybe young. 50.2 ms: at least 50.05 ms,
+    // surely stale.
+    EXPECT_TRUE(AcceptMasterSample(params, state, sample(21, t, 50'100 * kUs, kSelf)));
+    EXPECT_FALSE(AcceptMasterSample(params, state, sample(22, t + kMs, 50'200 * kUs, kSelf)));
     EXPECT_EQ(state.master_stale, 1u);
-    // 50 ms in the future of what the estimate allows: stale too.
-    EXPECT_FALSE(AcceptMasterSample(params, state, sample(23, t + 2 * kMs, -50 * kMs, kSelf)));
+    // 50.2 ms in the future of what the estimate allows: stale too.
+    EXPECT_FALSE(AcceptMasterSample(params, state, sample(23, t + 2 * kMs, -50'200 * kUs, kSelf)));
     EXPECT_EQ(state.master_stale, 2u);
     // An estimate about another proxy says nothing about this one's clock: not judged.
     EXPECT_TRUE(AcceptMasterSample(params, state, sample(24, t + 3 * kMs, 80 * kMs, kSelf + 1)));
@@ -671,16 +672,15 @@ TEST(ProxySupervisorClocks, SlaveSamplesAreJudgedByAgeAndEachSlavesClockIsEstima
   // Answering a proxy state 70 ms old, but sent 0.1 ms ago: the estimate knows it is young.
   EXPECT_TRUE(AcceptSlaveSample(params, state, sample(5, t - 70 * kMs, 70 * kMs, 100 * kUs)));
   EXPECT_EQ(state.slaves_stale, 1u);
-  // Before any estimate (a restarted slave, another process), the echo alone bounds the age.
+  // Before any estimate (a restarted slave, another process) the age is not judged: an old echo
+  // only says the sample may be old.
   ProxySupervisorState fresh;
   fresh.own_source = kSelf;
   ProxySlaveSample old = sample(6, t, 300 * kUs, 100 * kUs);
   old.proxy_receive_ns = 0;  // No t2: no estimate.
-  old.proxy_stamp_ns = old.arrival_ns - 51 * kMs;
-  EXPECT_FALSE(AcceptSlaveSample(params, fresh, old));
-  EXPECT_EQ(fresh.slaves_stale, 1u);
-  old.proxy_stamp_ns = old.arrival_ns - 49 * kMs;
+  old.proxy_stamp_ns = old.arrival_ns - 500 * kMs;
   EXPECT_TRUE(AcceptSlaveSample(params, fresh, old));
+  EXPECT_EQ(fresh.slaves_stale, 0u);
   // An echo of another proxy's state: no bound from it, not judged.
   ProxySlaveSample other = sample(7, t, 300 * kUs, 100 * kUs);
   other.proxy_source_id = kSelf + 1;

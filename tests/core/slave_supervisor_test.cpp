@@ -445,9 +445,9 @@ TEST(SlaveSupervisor, ProxySamplesAreJudgedByAgeWithTheProxysEstimateOfThisSlave
   EXPECT_EQ(slave.last.clock.offset_ns, -offset);  // The proxy's clock minus the slave's.
   EXPECT_EQ(slave.state.counters.stale, 0u);
   const std::uint64_t seq = slave.last.proxy_seq;
-  slave.Step({next(49'800 * kUs)});  // Up to 49.95 ms + drift: young.
+  slave.Step({next(50'100 * kUs)});  // At least 49.95 ms: maybe young.
   EXPECT_EQ(slave.last.proxy_seq, seq + 1);
-  slave.Step({next(49'900 * kUs)});  // Up to 50.05 ms: stale.
+  slave.Step({next(50'300 * kUs)});  // At least 50.15 ms (less the drift): surely stale.
   EXPECT_EQ(slave.state.counters.stale, 1u);
   EXPECT_EQ(slave.last.proxy_seq, seq + 1);
   EXPECT_TRUE(slave.last.ignored_input);

@@ -175,9 +175,9 @@ struct ProxySupervisorOutput {
 /// (a sample it supersedes counts as backlog dropped). Returns true if kept; the energy packet of
 /// a kept sample is credited (core::ReceivePacket: the largest energies kept, bad ones counted).
 /// Age rule (docs/safety.md "Staleness by age"): with the master's estimate of this proxy's clock
-/// a sample older than master_timeout, or more than that in the future, by the estimate's bounds
-/// (uncertainty included) is ignored (master_stale). Before an estimate exists the age is not
-/// judged (the master's own age rule guards the device; arrival times guard liveness).
+/// a sample surely older than master_timeout (the lower bound of its age above it), or surely
+/// more than that in the future, is ignored (master_stale). Before an estimate exists the age is
+/// not judged (the master's own, conservative rule guards the device; arrivals guard liveness).
 bool AcceptMasterSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
                         const ProxyMasterSample& sample) noexcept;
 /// The same without the age rule (callers with every node on one clock and no estimate).
@@ -187,9 +187,9 @@ bool AcceptMasterSample(ProxySupervisorState& state, const ProxyMasterSample& sa
 /// exceeds kMaxSlaveForce, if the table is
 /// full, or if another process with the same id was heard within slave_timeout (a restarted slave
 /// is adopted once the old process is silent). Its four timestamps feed the slot's clock
-/// estimator; then the age rule: older than slave_timeout (upper bounds: arrival -
-/// proxy_stamp_ns, the echo of the proxy's own stamp, and the estimate of the slave's clock), or
-/// more than that in the future, is rejected (slaves_stale). With neither bound, not judged.
+/// estimator; then the age rule: surely older than slave_timeout by the estimate of the slave's
+/// clock (lower bound), or surely more than that in the future, is rejected (slaves_stale).
+/// Without an estimate, not judged.
 /// Returns true if accepted.
 bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState& state,
                        const ProxySlaveSample& sample) noexcept;

@@ -27,9 +27,10 @@
 //  6. Force ramp: after any hold (clutch, loss, adoption, start) the force on the proxy returns
 //     as ramp x force, ramp rising linearly from 0 to 1 over `force_ramp`; never a step.
 //  7. Age: with the proxy's estimate of this slave's clock (carried in the proxy states, one slave
-//     per state in turn), a sample of that proxy older than `proxy_timeout` in the slave's clock,
-//     or more than that in the future, by the estimate's bounds (uncertainty included), is ignored
-//     (`stale`). Before an estimate exists the age is not judged (arrival times guard liveness).
+//     per state in turn), a sample of that proxy surely older than `proxy_timeout` in the slave's
+//     clock (the lower bound of its age above it), or surely more than that in the future, is
+//     ignored (`stale`): it does not show the proxy alive within the timeout. Before an estimate
+//     exists the age is not judged (arrival times guard liveness).
 
 #include <teleop/core/clock_sync.hpp>
 #include <teleop/core/slave.hpp>
