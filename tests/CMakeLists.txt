@@ -92,3 +92,10 @@ endif()
 if(TELEOP_BUILD_DDS)
   add_subdirectory(fuzz)
 endif()
+
+# The ROS 2 message package ros2/teleop_msgs kept in step with idl/ (docs/ros2.md), and its
+# generator (not a test: `build/tests/ros2_msgs_generate ros2/teleop_msgs/msg`).
+teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/ros2_msgs_test.cpp teleop_mcap)
+add_executable(ros2_msgs_generate ros2/ros2_msgs_generate.cpp)
+target_link_libraries(ros2_msgs_generate PRIVATE teleop_mcap teleop_warnings)
+set_target_properties(ros2_msgs_generate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)

@@ -1,0 +1,21 @@
+# Generated from idl/SlaveState.idl: do not edit. Regenerate with
+#   cmake --build build --target ros2_msgs_generate && build/tests/ros2_msgs_generate ros2/teleop_msgs/msg
+# Slave -> proxy and monitors (rt/teleop/slave/state), slave.rate_hz. Plain, bounded.
+
+uint64 seq
+int64 stamp_ns  # CLOCK_MONOTONIC, ns.
+uint32 source_id  # Random per process.
+uint32 slave_id  # The `slaves[].id` this node runs (>= 1).
+uint64 proxy_seq  # Last valid proxy state received, any status (0: none yet).
+float64[3] position  # Tool position x_s, m.
+float64[3] velocity  # m/s.
+float64[3] contact_force  # Contact force of the environment on the tool, N.
+float64[3] target  # Scaled, filtered, limited target of the second spring, m.
+float64[3] coupling_force  # Second spring's force on the slave, N (limited).
+float64[3] force_on_proxy  # -force_scale * coupling_force, N; zero while holding.
+float64[3] scale  # Motion scale commanded (configuration or slave/command), per axis.
+uint8 status  # teleop::dds::SlaveStatus.
+uint8 flags  # teleop::dds::SlaveFlags bits (limits, clutch).
+uint32 proxy_source_id  # ProxyState source followed (locked), 0: none.
+uint64 proxy_foreign  # ProxyState samples of another source ignored.
+uint64 proxy_out_of_order  # Of the locked source: seq not above the last, or too far ahead.
