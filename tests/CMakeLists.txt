@@ -99,3 +99,7 @@ teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/ros2_msgs_test.cpp teleop_mcap
 add_executable(ros2_msgs_generate ros2/ros2_msgs_generate.cpp)
 target_link_libraries(ros2_msgs_generate PRIVATE teleop_mcap teleop_warnings)
 set_target_properties(ros2_msgs_generate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+if(TELEOP_BUILD_DDS)
+  # Golden XCDR1 bytes of every type's fastddsgen serialisation (no DDS traffic).
+  teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/golden_cdr_test.cpp teleop_mcap teleop_msgs)
+endif()

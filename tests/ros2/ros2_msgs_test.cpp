@@ -55,8 +55,8 @@ TEST(Ros2Msgs, MsgTextHasTheIdlFieldsAndComments) {
   EXPECT_NE(text.find("\nuint8 status  # A code, continued.\nfloat64[3] p\nfloat64[] s  # m.\n"),
             std::string::npos)
       << text;
-  EXPECT_EQ(MsgFields(text), (std::vector<std::string>{"uint8 status", "float64[3] p",
-                                                       "float64[] s"}));
+  EXPECT_EQ(MsgFields(text),
+            (std::vector<std::string>{"uint8 status", "float64[3] p", "float64[] s"}));
 }
 
 TEST(Ros2Msgs, EveryIdlStructHasAMsgFileAndNoOther) {
@@ -71,13 +71,13 @@ TEST(Ros2Msgs, EveryIdlStructHasAMsgFileAndNoOther) {
     if (entry.path().extension() == ".msg") found.insert(entry.path().filename().string());
   }
   for (const std::string& name : expected) {
-    EXPECT_TRUE(found.count(name)) << kMsgDir << "/" << name
-                                   << ": expected (an IDL struct), found missing; regenerate: "
-                                   << kRegenerate;
+    EXPECT_TRUE(found.count(name))
+        << kMsgDir << "/" << name
+        << ": expected (an IDL struct), found missing; regenerate: " << kRegenerate;
   }
   for (const std::string& name : found) {
-    EXPECT_TRUE(expected.count(name)) << kMsgDir << "/" << name
-                                      << ": expected no such file (no IDL struct), found one";
+    EXPECT_TRUE(expected.count(name))
+        << kMsgDir << "/" << name << ": expected no such file (no IDL struct), found one";
   }
 }
 
@@ -113,8 +113,8 @@ TEST(Ros2Msgs, NamesAreWhatRosidlAccepts) {
     for (const mcap::MsgField& f : s.fields) {
       EXPECT_TRUE(std::regex_match(f.name, field) && f.name.find("__") == std::string::npos &&
                   f.name.back() != '_')
-          << name << "." << f.name << ": expected a lower snake case field name, found '"
-          << f.name << "'";
+          << name << "." << f.name << ": expected a lower snake case field name, found '" << f.name
+          << "'";
     }
   }
 }
