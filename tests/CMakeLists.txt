@@ -102,4 +102,5 @@ set_target_properties(ros2_msgs_generate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${C
 if(TELEOP_BUILD_DDS)
   # Golden XCDR1 bytes of every type's fastddsgen serialisation (no DDS traffic).
   teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/golden_cdr_test.cpp teleop_mcap teleop_msgs)
+  add_subdirectory(ros2/cyclone)  # A Cyclone DDS reader against a launch (skipped without it).
 endif()

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   zlib1g-dev libzstd-dev liblz4-dev nodejs npm
+  cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
 missing=()
