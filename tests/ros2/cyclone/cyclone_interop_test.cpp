@@ -1,12 +1,17 @@
 // Cross-vendor interoperability (docs/ros2.md): a reader of Eclipse Cyclone DDS, typed from
 // ros2/teleop_msgs the way rosidl would (teleop_msgs::msg::dds_::MasterState_, @final), receives
-// the master's 1 kHz stream of a `teleop launch` and decodes plausible values. Run inside a
-// private network namespace (tools/test.sh).
+// the master's 1 kHz stream of a `teleop launch` and decodes plausible values; Cyclone writers
+// send a FixtureCommand and a Trajectory that the proxy adopts (its ProxyState, read by Cyclone,
+// reports their revisions). Run inside a private network namespace (tools/test.sh).
+#include "FixtureCommand_.h"
 #include "MasterState_.h"
+#include "ProxyState_.h"
+#include "Trajectory_.h"
 #include "process.hpp"
 
 #include <dds/dds.h>
 #include <gtest/gtest.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -37,6 +42,21 @@ std::string Yaml(int domain, const std::string& ns) {
          std::to_string(domain) + ", namespace: " + ns + "}\n";
 }
 
+/// A Cyclone DDS participant on `domain` that finds our nodes inside a loopback-only namespace.
+dds_entity_t CycloneParticipant(int domain) {
+  // Cyclone counts loopback as unable to multicast unless told (the namespace has only lo); the
+  // nodes discover by unicast to the loopback ports of participant ids 0..47 (dds/participant.cpp),
+  // so Cyclone takes such an id and announces itself to the same ports, every second.
+  setenv("CYCLONEDDS_URI",
+         "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\" "
+         "multicast=\"true\"/></Interfaces></General><Discovery>"
+         "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>47"
+         "</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
+         "<SPDPInterval>1s</SPDPInterval></Discovery></Domain></CycloneDDS>",
+         0);  // One given outside wins (tracing).
+  return dds_create_participant(domain, nullptr, nullptr);
+}
+
 struct Received {
   std::uint64_t seq;
   std::int64_t stamp_ns;
@@ -53,17 +73,7 @@ TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
   const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cyclone";
   const std::string config = WriteTempFile("cyclone.yaml", Yaml(domain, ns));
 
-  // Cyclone counts loopback as unable to multicast unless told (the namespace has only lo); the
-  // nodes discover by unicast to the loopback ports of participant ids 0..47 (dds/participant.cpp),
-  // so Cyclone takes such an id and announces itself to the same ports, every second.
-  setenv("CYCLONEDDS_URI",
-         "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"lo\" "
-         "multicast=\"true\"/></Interfaces></General><Discovery>"
-         "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>47"
-         "</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-         "<SPDPInterval>1s</SPDPInterval></Discovery></Domain></CycloneDDS>",
-         0);  // One given outside wins (tracing).
-  const dds_entity_t participant = dds_create_participant(domain, nullptr, nullptr);
+  const dds_entity_t participant = CycloneParticipant(domain);
   ASSERT_GT(participant, 0) << "Cyclone DDS participant: " << dds_strretcode(participant);
   const std::string topic_name = "rt/" + ns + "/teleop/master/state";
   const dds_entity_t topic = dds_create_topic(participant, &teleop_msgs_msg_dds__MasterState__desc,
@@ -140,6 +150,116 @@ TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
   // The proxy closes the loop: the master accepts its force commands as the samples go by.
   EXPECT_GT(increasing, got.size() / 4) << "commands_accepted rising between samples";
   // The Cyclone reader does not disturb the launch.
+  ASSERT_TRUE(launch.Wait(15.0)) << launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << launch.DescribeExit() << "\n" << launch.Log();
+}
+
+std::uint64_t MonotonicNs() {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<std::uint64_t>(t.tv_sec) * 1000000000ull +
+         static_cast<std::uint64_t>(t.tv_nsec);
+}
+
+TEST(CycloneInterop, CommandsOfAnotherVendorAreAdoptedByTheProxy) {
+  CleanSharedMemory();
+  const int domain = 35 + static_cast<int>(getpid() % 180);
+  const std::string ns = "cyclonew" + std::to_string(getpid());
+  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cyclonew";
+  const std::string config = WriteTempFile("cyclonew.yaml", Yaml(domain, ns));
+  const dds_entity_t participant = CycloneParticipant(domain);
+  ASSERT_GT(participant, 0) << "Cyclone DDS participant: " << dds_strretcode(participant);
+  const std::string prefix = "rt/" + ns + "/teleop/";
+  const dds_entity_t fixture_topic =
+      dds_create_topic(participant, &teleop_msgs_msg_dds__FixtureCommand__desc,
+                       (prefix + "fixture/command").c_str(), nullptr, nullptr);
+  const dds_entity_t trajectory_topic =
+      dds_create_topic(participant, &teleop_msgs_msg_dds__Trajectory__desc,
+                       (prefix + "trajectory").c_str(), nullptr, nullptr);
+  const dds_entity_t proxy_topic =
+      dds_create_topic(participant, &teleop_msgs_msg_dds__ProxyState__desc,
+                       (prefix + "proxy/state").c_str(), nullptr, nullptr);
+  ASSERT_GT(fixture_topic, 0);
+  ASSERT_GT(trajectory_topic, 0);
+  ASSERT_GT(proxy_topic, 0);
+  // Commands as our CLI sends them: reliable, transient-local (a late proxy still gets them).
+  dds_qos_t* command_qos = dds_create_qos();
+  dds_qset_reliability(command_qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(command_qos, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(command_qos, DDS_HISTORY_KEEP_LAST, 1);
+  const dds_entity_t fixture_writer =
+      dds_create_writer(participant, fixture_topic, command_qos, nullptr);
+  const dds_entity_t trajectory_writer =
+      dds_create_writer(participant, trajectory_topic, command_qos, nullptr);
+  dds_delete_qos(command_qos);
+  dds_qos_t* state_qos = dds_create_qos();
+  dds_qset_reliability(state_qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(state_qos, DDS_HISTORY_KEEP_LAST, 1);
+  const dds_entity_t proxy_reader = dds_create_reader(participant, proxy_topic, state_qos, nullptr);
+  dds_delete_qos(state_qos);
+  ASSERT_GT(fixture_writer, 0) << dds_strretcode(fixture_writer);
+  ASSERT_GT(trajectory_writer, 0) << dds_strretcode(trajectory_writer);
+  ASSERT_GT(proxy_reader, 0) << dds_strretcode(proxy_reader);
+
+  Process launch(BinDir() + "/teleop", {"launch", config, "--insecure", "--duration", "8"},
+                 tag + "_launch.log");
+  // The newest proxy state, polled until `done` holds or `timeout_s` passes.
+  teleop_msgs_msg_dds__ProxyState_ latest{};
+  bool seen = false;
+  auto wait = [&](auto done, double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      void* sample = nullptr;
+      dds_sample_info_t info;
+      const dds_return_t n = dds_take(proxy_reader, &sample, &info, 1, 1);
+      if (n > 0 && info.valid_data) {
+        latest = *static_cast<const teleop_msgs_msg_dds__ProxyState_*>(sample);
+        seen = true;
+      }
+      if (n > 0) dds_return_loan(proxy_reader, &sample, n);
+      if (seen && done()) return true;
+      SleepS(0.005);
+    }
+    return false;
+  };
+  ASSERT_TRUE(wait([] { return true; }, 8.0)) << "no proxy state\n" << launch.Log();
+  EXPECT_EQ(latest.fixture, 3u) << "passive (dds::FixtureCode), the configuration's";
+  EXPECT_EQ(latest.fixture_revision, 0u);
+  EXPECT_EQ(latest.trajectory_revision, 0u);
+
+  // teleop fixture active --speed-guidance on, from Cyclone.
+  teleop_msgs_msg_dds__FixtureCommand_ fixture{};
+  fixture.revision = MonotonicNs();
+  fixture.stamp_ns = static_cast<std::int64_t>(fixture.revision);
+  fixture.fixture = 2;  // dds::FixtureCode(kActive).
+  fixture.speed_guidance = true;
+  ASSERT_EQ(dds_write(fixture_writer, &fixture), DDS_RETCODE_OK);
+  EXPECT_TRUE(wait([&] { return latest.fixture_revision == fixture.revision; }, 5.0))
+      << "fixture_revision " << latest.fixture_revision << ", expected " << fixture.revision << "\n"
+      << launch.Log();
+  EXPECT_EQ(latest.fixture, 2u);
+  EXPECT_TRUE(latest.speed_guidance);
+
+  // Another circle (radius 0.12 m, constant 0.1 m/s), from Cyclone.
+  teleop_msgs_msg_dds__Trajectory_ trajectory{};
+  trajectory.revision = MonotonicNs();
+  trajectory.stamp_ns = static_cast<std::int64_t>(trajectory.revision);
+  char circle[] = "circle";
+  char constant[] = "constant";
+  trajectory.curve_type = circle;
+  trajectory.normal[2] = 1.0;
+  trajectory.reference[0] = 1.0;
+  trajectory.radius = 0.12;
+  trajectory.speed_type = constant;
+  trajectory.speed = 0.1;
+  trajectory.correction_gain = 200.0;  // core::GuidanceParams' defaults.
+  trajectory.window_length = 0.05;
+  ASSERT_EQ(dds_write(trajectory_writer, &trajectory), DDS_RETCODE_OK);
+  EXPECT_TRUE(wait([&] { return latest.trajectory_revision == trajectory.revision; }, 5.0))
+      << "trajectory_revision " << latest.trajectory_revision << ", expected "
+      << trajectory.revision << "\n"
+      << launch.Log();
+  dds_delete(participant);
   ASSERT_TRUE(launch.Wait(15.0)) << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.DescribeExit() << "\n" << launch.Log();
 }
