@@ -1,11 +1,13 @@
 // Cross-vendor interoperability (docs/ros2.md): a reader of Eclipse Cyclone DDS, typed from
 // ros2/teleop_msgs the way rosidl would (teleop_msgs::msg::dds_::MasterState_, @final), receives
-// the master's 1 kHz stream of a `teleop launch` and decodes plausible values; Cyclone writers
+// every 1 kHz stream of a `teleop launch` and decodes plausible values; Cyclone writers
 // send a FixtureCommand and a Trajectory that the proxy adopts (its ProxyState, read by Cyclone,
 // reports their revisions). Run inside a private network namespace (tools/test.sh).
 #include "FixtureCommand_.h"
+#include "ForceCommand_.h"
 #include "MasterState_.h"
 #include "ProxyState_.h"
+#include "SlaveState_.h"
 #include "Trajectory_.h"
 #include "process.hpp"
 
@@ -57,6 +59,75 @@ dds_entity_t CycloneParticipant(int domain) {
   return dds_create_participant(domain, nullptr, nullptr);
 }
 
+/// One 1 kHz stream read by Cyclone: seq, stamp, source and a vector (position or force).
+struct Stream {
+  std::string topic;
+  dds_entity_t reader = 0;
+  bool position = false;  ///< The vector is a position (m) on the configured circle.
+  std::vector<std::uint64_t> seq;
+  std::vector<std::int64_t> stamp_ns;
+  std::vector<std::uint32_t> source_id;
+  std::vector<double> value;  ///< 3 per sample.
+  void (*take)(Stream&) = nullptr;
+};
+
+const double* Vector(const teleop_msgs_msg_dds__ForceCommand_& m) { return m.force; }
+const double* Vector(const teleop_msgs_msg_dds__ProxyState_& m) { return m.position; }
+const double* Vector(const teleop_msgs_msg_dds__SlaveState_& m) { return m.position; }
+
+template <typename T>
+Stream Open(dds_entity_t participant, const std::string& topic_name,
+            const dds_topic_descriptor_t* descriptor, bool position) {
+  Stream stream;
+  stream.topic = topic_name;
+  stream.position = position;
+  const dds_entity_t topic =
+      dds_create_topic(participant, descriptor, topic_name.c_str(), nullptr, nullptr);
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 256);
+  stream.reader = topic > 0 ? dds_create_reader(participant, topic, qos, nullptr) : topic;
+  dds_delete_qos(qos);
+  stream.take = [](Stream& s) {
+    constexpr int kMax = 64;
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const dds_return_t n = dds_take(s.reader, samples, infos, kMax, kMax);
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const T& m = *static_cast<const T*>(samples[i]);
+      s.seq.push_back(m.seq);
+      s.stamp_ns.push_back(m.stamp_ns);
+      s.source_id.push_back(m.source_id);
+      s.value.insert(s.value.end(), Vector(m), Vector(m) + 3);
+    }
+    if (n > 0) dds_return_loan(s.reader, samples, n);
+  };
+  return stream;
+}
+
+/// One source, seq and stamps rising, most of the seq span received, plausible vectors.
+void CheckStream(const Stream& s, double window_s) {
+  ASSERT_GT(s.seq.size(), static_cast<std::size_t>(window_s * 1000.0 / 3.0)) << s.topic;
+  EXPECT_NE(s.source_id.front(), 0u) << s.topic;
+  for (std::size_t i = 0; i < s.seq.size(); ++i) {
+    ASSERT_EQ(s.source_id[i], s.source_id.front()) << s.topic << " sample " << i;
+    if (i > 0) {
+      ASSERT_GT(s.seq[i], s.seq[i - 1]) << s.topic << " sample " << i;
+      ASSERT_GT(s.stamp_ns[i], s.stamp_ns[i - 1]) << s.topic << " sample " << i;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double v = s.value[3 * i + static_cast<std::size_t>(k)];
+      ASSERT_TRUE(std::isfinite(v) && (!s.position || std::abs(v) < 0.5))
+          << s.topic << " sample " << i << " [" << k << "] = " << v;
+    }
+  }
+  const double span = static_cast<double>(s.seq.back() - s.seq.front() + 1);
+  EXPECT_GT(static_cast<double>(s.seq.size()), 0.5 * span) << s.topic;
+  std::cout << "[ CYCLONE ] " << s.topic << ": " << s.seq.size() << " samples of seq span " << span
+            << "\n";
+}
+
 struct Received {
   std::uint64_t seq;
   std::int64_t stamp_ns;
@@ -66,7 +137,7 @@ struct Received {
   std::uint32_t commands_accepted;
 };
 
-TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
+TEST(CycloneInterop, ReaderOfAnotherVendorDecodesEveryStream) {
   CleanSharedMemory();
   const int domain = 35 + static_cast<int>(getpid() % 180);
   const std::string ns = "cyclone" + std::to_string(getpid());
@@ -85,6 +156,16 @@ TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
   const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
   dds_delete_qos(qos);
   ASSERT_GT(reader, 0) << dds_strretcode(reader);
+  // The other 1 kHz streams: the proxy's commands and state, the slave's state.
+  std::vector<Stream> streams{
+      Open<teleop_msgs_msg_dds__ForceCommand_>(participant,
+                                               "rt/" + ns + "/teleop/master/force_command",
+                                               &teleop_msgs_msg_dds__ForceCommand__desc, false),
+      Open<teleop_msgs_msg_dds__ProxyState_>(participant, "rt/" + ns + "/teleop/proxy/state",
+                                             &teleop_msgs_msg_dds__ProxyState__desc, true),
+      Open<teleop_msgs_msg_dds__SlaveState_>(participant, "rt/" + ns + "/teleop/slave/state",
+                                             &teleop_msgs_msg_dds__SlaveState__desc, true)};
+  for (const Stream& stream : streams) ASSERT_GT(stream.reader, 0) << stream.topic;
 
   Process launch(BinDir() + "/teleop", {"launch", config, "--insecure", "--duration", "9"},
                  tag + "_launch.log");
@@ -110,6 +191,7 @@ TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
       got.push_back(r);
     }
     if (n > 0) dds_return_loan(reader, samples, n);
+    for (Stream& stream : streams) stream.take(stream);
     SleepS(0.002);
   }
   dds_delete(participant);
@@ -147,6 +229,7 @@ TEST(CycloneInterop, ReaderOfAnotherVendorDecodesTheMasterStream) {
             << " s, mean stamp period " << period_ms << " ms\n";
   EXPECT_GT(period_ms, 0.5);
   EXPECT_LT(period_ms, 3.0);
+  for (const Stream& stream : streams) CheckStream(stream, window_s);
   // The proxy closes the loop: the master accepts its force commands as the samples go by.
   EXPECT_GT(increasing, got.size() / 4) << "commands_accepted rising between samples";
   // The Cyclone reader does not disturb the launch.
