@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   zlib1g-dev libzstd-dev liblz4-dev libwebsocketpp-dev libasio-dev chromium
+  cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib python3-yaml procps iproute2 clang-format
 )
 # Node and npm for the checks with the reference JavaScript libraries: Debian's, unless a node
