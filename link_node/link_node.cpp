@@ -12,9 +12,9 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
 
-#include <spdlog/spdlog.h>
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 #include <sys/prctl.h>
 
 #include <algorithm>
@@ -68,7 +68,9 @@ link::ImpairmentParams ReliableVariant(link::ImpairmentParams p) {
 
 struct LinkNode::Direction {
   explicit Direction(int index_, const link::ImpairmentParams& p, std::uint64_t seed)
-      : index(index_), params(p), reliable_params(ReliableVariant(p)),
+      : index(index_),
+        params(p),
+        reliable_params(ReliableVariant(p)),
         state(link::MakeImpairmentState(seed)) {}
   const int index;
   std::mutex mutex;
@@ -127,7 +129,8 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
     fdds::TopicDescription* topic = from.raw()->lookup_topicdescription(name);
     if (topic == nullptr) throw std::runtime_error("link_node: topic " + name + " not created");
     reader_ = subscriber->create_datareader(topic, dds::DefaultReaderQos(Traits::kTopic), this);
-    if (reader_ == nullptr) throw std::runtime_error("link_node: cannot create the reader of " + name);
+    if (reader_ == nullptr)
+      throw std::runtime_error("link_node: cannot create the reader of " + name);
   }
 
   void Write(int slot) noexcept override { writer_->Write(pool_[static_cast<std::size_t>(slot)]); }
@@ -159,7 +162,8 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
   void Offer() {
     const std::size_t bytes = Bytes();
     LinkNode::Direction& d = direction_;
-    if (Queue(d, bytes)) d.wake.notify_one();  // After the unlock: the thread wakes to a free mutex.
+    if (Queue(d, bytes))
+      d.wake.notify_one();  // After the unlock: the thread wakes to a free mutex.
   }
 
   /// Under the direction's mutex: the model's decision, the copies into slots. True when
@@ -232,8 +236,8 @@ void ReleaseLoop(LinkNode::Direction& d,
     if (top.release_ns > rt::MonotonicNs()) {
       // An absolute CLOCK_MONOTONIC deadline (libstdc++: pthread_cond_clockwait), woken early
       // by an arrival that is due sooner.
-      d.wake.wait_until(lock, std::chrono::steady_clock::time_point(
-                                  std::chrono::nanoseconds(top.release_ns)));
+      d.wake.wait_until(
+          lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(top.release_ns)));
       continue;
     }
     std::pop_heap(d.heap.begin(), d.heap.end(), Later{});
@@ -279,7 +283,8 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   core::ProblemList problems;
   problems.Append("link.a_to_b", ab.Validate());
   problems.Append("link.b_to_a", ba.Validate());
-  if (!problems.empty()) throw config::ConfigError(core::ParameterError(problems.problems()).what());
+  if (!problems.empty())
+    throw config::ConfigError(core::ParameterError(problems.problems()).what());
   source_id_ = dds::NewSourceId();
 
   config::DdsConfig dds_a = cfg.dds, dds_b = cfg.dds;
@@ -320,9 +325,10 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   for (auto& d : directions_) {
     std::lock_guard<std::mutex> lock(d->mutex);
     if (!d->realtime) {
-      spdlog::info("release thread {}: SCHED_FIFO refused, normal scheduling (its wake-up "
-                   "latency is in LinkState's lateness)",
-                   d->index == 0 ? "A -> B" : "B -> A");
+      spdlog::info(
+          "release thread {}: SCHED_FIFO refused, normal scheduling (its wake-up "
+          "latency is in LinkState's lateness)",
+          d->index == 0 ? "A -> B" : "B -> A");
     }
   }
   spdlog::info("A -> B: {}", Describe(ab));
@@ -426,7 +432,8 @@ void LinkNode::Publish() {
     out.dropped_overflow(st.dropped_overflow);
     out.duplicated(st.duplicated);
     out.bytes(st.bytes);
-    for (std::size_t b = 0; b < st.histogram.size(); ++b) out.delay_histogram()[b] = st.histogram[b];
+    for (std::size_t b = 0; b < st.histogram.size(); ++b)
+      out.delay_histogram()[b] = st.histogram[b];
     const double n = st.forwarded > 0 ? static_cast<double>(st.forwarded) : 1.0;
     out.delay_mean(st.delay_sum / n);
     out.delay_max(st.delay_max);

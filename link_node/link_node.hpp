@@ -35,7 +35,7 @@
 namespace teleop::link_node {
 
 struct Options {
-  std::optional<int> domain_b;       ///< --domain-b: overrides link.domain.
+  std::optional<int> domain_b;        ///< --domain-b: overrides link.domain.
   std::optional<std::uint64_t> seed;  ///< --seed: overrides link.seed.
 };
 

@@ -28,7 +28,8 @@ bool TakeLinkOptions(std::vector<char*>& args, teleop::link_node::Options& optio
     const bool domain = arg == "--domain-b";
     if (value.empty() || *end != '\0' || value[0] == '-' || (domain && n > 232)) {
       std::fprintf(stderr, "link_node: %s: expected %s, found '%s'\n", arg.c_str(),
-                   domain ? "a DDS domain id in [0, 232]" : "a non-negative integer", value.c_str());
+                   domain ? "a DDS domain id in [0, 232]" : "a non-negative integer",
+                   value.c_str());
       return false;
     }
     if (domain) {

@@ -371,8 +371,9 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   cmd->add_flag("--quick", settings->quick, "shorter runs (under two minutes)");
   cmd->add_option("-o,--out", settings->out, "output directory (bench.json, bench.md, raw/)")
       ->required();
-  cmd->add_option("--sections", *sections,
-                  "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
+  cmd->add_option(
+         "--sections", *sections,
+         "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
       ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
@@ -382,8 +383,8 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core", "roundtrip", "regularity",
-                                                              "security", "link", "scaling"}
+    s.sections = sections->empty() ? std::vector<std::string>{"core",     "roundtrip", "regularity",
+                                                              "security", "link",      "scaling"}
                                    : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;

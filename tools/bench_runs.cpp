@@ -236,12 +236,12 @@ json RunLoop(Settings& s, const RunSpec& spec) {
       const std::string domain_b = std::to_string(s.domain + 1);
       std::vector<std::string> args = common;
       args.insert(args.end(), {"--domain-b", domain_b});
-      emulator = std::make_unique<Child>(s.bin_dir + "/link_node", args,
-                                         s.raw / (tag + "_link.log"), env);
+      emulator =
+          std::make_unique<Child>(s.bin_dir + "/link_node", args, s.raw / (tag + "_link.log"), env);
       far.insert(far.end(), {"--domain", domain_b});
     }
-    responders.push_back(std::make_unique<Child>(s.bin_dir + "/proxy_node", far,
-                                                 s.raw / (tag + "_proxy.log"), env));
+    responders.push_back(
+        std::make_unique<Child>(s.bin_dir + "/proxy_node", far, s.raw / (tag + "_proxy.log"), env));
     for (int i = 1; i <= spec.slaves; ++i) {
       std::vector<std::string> args = far;
       args.insert(args.end(), {"--slave-id", std::to_string(i)});

@@ -89,7 +89,7 @@ std::string Format(const MasterState& m) {
     << " W_M " << m.passivity_budget() << " alpha " << m.passivity_damping()
     << (m.passivity_alarm() ? " PASSIVITY ALARM" : "") << " clock(proxy) "
     << monitor_detail::ClockText(m.clock_source_id(), m.clock_offset_ns(), m.clock_delay_ns(),
-                 m.clock_uncertainty_ns());
+                                 m.clock_uncertainty_ns());
   return o.str();
 }
 std::string Format(const ForceCommand& c) {
@@ -116,7 +116,7 @@ std::string Format(const ProxyState& s) {
     << s.passivity_drift() << (s.passivity_alarm() ? " PASSIVITY ALARM" : "") << " clock(slave "
     << s.clock_slave_id() << ") "
     << monitor_detail::ClockText(s.clock_slave_id(), s.clock_offset_ns(), s.clock_delay_ns(),
-                 s.clock_uncertainty_ns())
+                                 s.clock_uncertainty_ns())
     << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale();
   return o.str();
 }
@@ -128,7 +128,7 @@ std::string Format(const SlaveState& s) {
     << dds::ToString(static_cast<dds::SlaveStatus>(s.status())) << " flags "
     << static_cast<int>(s.flags()) << " clock(proxy) "
     << monitor_detail::ClockText(s.proxy_source_id(), s.clock_offset_ns(), s.clock_delay_ns(),
-                 s.clock_uncertainty_ns())
+                                 s.clock_uncertainty_ns())
     << " stale " << s.proxy_stale();
   return o.str();
 }

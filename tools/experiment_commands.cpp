@@ -62,12 +62,14 @@ void Run(const ExperimentOptions& o) {
     population.base = setup;
     population.operators = o.population;
     population.population_seed = o.population_seed;
-    population.threads =
-        o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    population.threads = o.threads > 0
+                             ? o.threads
+                             : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     population.discovery_duration = o.duration;
     const std::string dir = o.out + "/population";
     std::cout << "population: " << o.population << " operators, whole section VI protocol, "
-              << population.threads << " threads ...\n" << std::flush;
+              << population.threads << " threads ...\n"
+              << std::flush;
     const sim::PopulationResult result = sim::RunPopulation(population);
     sim::WritePopulation(result, dir);
     for (const auto& c : result.claims) {
@@ -135,15 +137,17 @@ void RegisterExperimentCommands(CLI::App& sim, int& exit_code) {
   experiment->add_flag("--inertia-model", options->inertia_model,
                        "the operator's internal model of the tool includes its inertia, not only "
                        "its drag (docs/operator.md)");
-  experiment->add_option("--population", options->population,
-                         "N operators drawn from docs/operator.md's ranges, each running the "
-                         "whole section VI protocol (writes <out>/population)")
+  experiment
+      ->add_option("--population", options->population,
+                   "N operators drawn from docs/operator.md's ranges, each running the "
+                   "whole section VI protocol (writes <out>/population)")
       ->check(CLI::Range(2, 100000));
   experiment->add_option("--population-seed", options->population_seed,
                          "seed of the population's draws and runs");
-  experiment->add_option("--threads", options->threads,
-                         "worker threads for --population (0: all cores; results do not depend "
-                         "on it)")
+  experiment
+      ->add_option("--threads", options->threads,
+                   "worker threads for --population (0: all cores; results do not depend "
+                   "on it)")
       ->check(CLI::Range(0, 256));
   experiment->callback([options, &exit_code] {
     Run(*options);

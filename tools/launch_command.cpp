@@ -290,8 +290,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::vector<std::string> link_args = args;
     link_args.push_back("--domain-b");
     link_args.push_back(std::to_string(cfg.link.domain));
-    children.push_back({"link_node", std::make_unique<rt::ChildProcess>(
-                                         (bin / "link_node").string(), link_args)});
+    children.push_back(
+        {"link_node", std::make_unique<rt::ChildProcess>((bin / "link_node").string(), link_args)});
     args = OnDomain(args, cfg.link.domain);
     std::cerr << "teleop launch: link emulator between domain " << dds_cfg.domain
               << " (master) and " << cfg.link.domain << " (proxy, slaves)\n";
@@ -302,10 +302,9 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
     const std::string name = "slave_node " + std::to_string(slave.id);
-    children.push_back(
-        {name, std::make_unique<rt::ChildProcess>(
-                   (bin / "slave_node").string(), slave_args, "",
-                   ClockEnvironment(ClockOffsetFor("slave", slave.id), name))});
+    children.push_back({name, std::make_unique<rt::ChildProcess>(
+                                  (bin / "slave_node").string(), slave_args, "",
+                                  ClockEnvironment(ClockOffsetFor("slave", slave.id), name))});
   }
   std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -332,10 +331,9 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
   children.push_back(
-      {"master_node",
-       std::make_unique<rt::ChildProcess>((bin / "master_node").string(), master_args, "",
-                                          ClockEnvironment(ClockOffsetFor("master", 0),
-                                                           "master_node"))});
+      {"master_node", std::make_unique<rt::ChildProcess>(
+                          (bin / "master_node").string(), master_args, "",
+                          ClockEnvironment(ClockOffsetFor("master", 0), "master_node"))});
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = rt::MonotonicNs();

@@ -201,7 +201,8 @@ void RegisterLinkCommands(CLI::App& app, int& exit_code) {
     auto timeout = std::make_shared<double>(10.0);
     auto options = std::make_shared<DdsOptions>();
     cmd->add_option("--link-id", *link_id, "The link shown (0: the first that answers)");
-    cmd->add_option("--timeout", *timeout, "Give up after this many seconds")->check(Duration(true));
+    cmd->add_option("--timeout", *timeout, "Give up after this many seconds")
+        ->check(Duration(true));
     options->Add(cmd, true);
     cmd->callback([=, &exit_code] {
       exit_code = Exchange(options->Resolve(), std::nullopt, *link_id, *timeout);

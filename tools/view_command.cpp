@@ -168,13 +168,20 @@ class View {
       std::cerr << "teleop view: no curve from the configuration (" << e.what() << ")\n";
     }
     monitor_ = std::make_unique<dds::Participant>(dds_, "teleop_monitor");
-    readers_.master = monitor_->MakeReader<MasterState>([this](const MasterState& m) { master_.Put(m); });
-    readers_.force = monitor_->MakeReader<ForceCommand>([this](const ForceCommand& m) { force_.Put(m); });
-    readers_.proxy = monitor_->MakeReader<ProxyState>([this](const ProxyState& m) { proxy_.Put(m); });
-    readers_.slave = monitor_->MakeReader<SlaveState>([this](const SlaveState& m) { slaves_.Put(m); });
-    readers_.fixture = monitor_->MakeReader<FixtureCommand>([this](const FixtureCommand& m) { fixture_.Put(m); });
-    readers_.trajectory = monitor_->MakeReader<Trajectory>([this](const Trajectory& m) { trajectory_.Put(m); });
-    readers_.slave_command = monitor_->MakeReader<SlaveCommand>([this](const SlaveCommand& m) { slave_command_.Put(m); });
+    readers_.master =
+        monitor_->MakeReader<MasterState>([this](const MasterState& m) { master_.Put(m); });
+    readers_.force =
+        monitor_->MakeReader<ForceCommand>([this](const ForceCommand& m) { force_.Put(m); });
+    readers_.proxy =
+        monitor_->MakeReader<ProxyState>([this](const ProxyState& m) { proxy_.Put(m); });
+    readers_.slave =
+        monitor_->MakeReader<SlaveState>([this](const SlaveState& m) { slaves_.Put(m); });
+    readers_.fixture =
+        monitor_->MakeReader<FixtureCommand>([this](const FixtureCommand& m) { fixture_.Put(m); });
+    readers_.trajectory =
+        monitor_->MakeReader<Trajectory>([this](const Trajectory& m) { trajectory_.Put(m); });
+    readers_.slave_command = monitor_->MakeReader<SlaveCommand>(
+        [this](const SlaveCommand& m) { slave_command_.Put(m); });
     commands_ = std::make_unique<dds::Participant>(dds_, "teleop_cli");
     fixture_writer_ = commands_->MakeWriter<FixtureCommand>();
     scale_writer_ = commands_->MakeWriter<SlaveCommand>();
@@ -239,10 +246,10 @@ class View {
   }
 
   void Tick(std::int64_t now) {
-    const auto wall = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(
-            std::chrono::system_clock::now().time_since_epoch())
-            .count());
+    const auto wall =
+        static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                       std::chrono::system_clock::now().time_since_epoch())
+                                       .count());
     Forward(master_, enc_master_, now, wall);
     Forward(force_, enc_force_, now, wall);
     Forward(proxy_, enc_proxy_, now, wall);
@@ -301,7 +308,8 @@ class View {
         const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(u), n - 2);
         const double w = u - static_cast<double>(i);
         for (int k = 0; k < 3; ++k)
-          closest.push_back((1 - w) * curve_[i][k].get<double>() + w * curve_[i + 1][k].get<double>());
+          closest.push_back((1 - w) * curve_[i][k].get<double>() +
+                            w * curve_[i + 1][k].get<double>());
       }
     }
     f["proxy"] = {{"alive", proxy_.Alive(now)},
@@ -325,10 +333,11 @@ class View {
     for (std::size_t i = 0; i < kMaxSlaves; ++i) {
       const Tap<SlaveState>& tap = slaves_.taps[i];
       if (!tap.have) continue;
-      slaves.push_back({{"id", tap.last.slave_id()},
-                        {"alive", tap.Alive(now)},
-                        {"position", Vec(tap.last.position())},
-                        {"status", dds::ToString(static_cast<dds::SlaveStatus>(tap.last.status()))}});
+      slaves.push_back(
+          {{"id", tap.last.slave_id()},
+           {"alive", tap.Alive(now)},
+           {"position", Vec(tap.last.position())},
+           {"status", dds::ToString(static_cast<dds::SlaveStatus>(tap.last.status()))}});
     }
     f["slaves"] = slaves;
     f["curve_revision"] = curve_revision_;
@@ -358,7 +367,8 @@ class View {
       core::FixtureSelection selection;
       const std::string kind = req.value("kind", std::string());
       if (!core::ParseFixtureKind(kind, selection.kind))
-        return Error("kind: expected freehand, direct_active, active or passive, found '" + kind + "'");
+        return Error("kind: expected freehand, direct_active, active or passive, found '" + kind +
+                     "'");
       if (!req.contains("speed_guidance") || !req["speed_guidance"].is_boolean())
         return Error("speed_guidance: expected true or false");
       selection.speed_guidance = req["speed_guidance"].get<bool>();
@@ -371,7 +381,8 @@ class View {
     if (path == "/api/slave-scale") {
       const double scale = req.value("scale", -1.0);
       if (!std::isfinite(scale) || scale <= 0.0 || scale > 100.0)
-        return Error("scale: expected a number in (0, 100], found " + req.value("scale", Json()).dump());
+        return Error("scale: expected a number in (0, 100], found " +
+                     req.value("scale", Json()).dump());
       SlaveCommand msg;
       msg.revision(revision);
       msg.stamp_ns(rt::MonotonicNs());
@@ -434,7 +445,8 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
                   "Address to listen on (default 127.0.0.1; use an SSH tunnel from another host)");
   cmd->add_option("--rate", options->rate, "Frames per second sent to clients (default 30)")
       ->check(CLI::Range(1.0, 100.0));
-  cmd->add_option("--web-root", options->web_root, "Folder of the page (default web/ of the source)")
+  cmd->add_option("--web-root", options->web_root,
+                  "Folder of the page (default web/ of the source)")
       ->check(CLI::ExistingDirectory);
   dds_options->Add(cmd, true);
   cmd->callback([options, dds_options, &exit_code] {

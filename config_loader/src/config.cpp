@@ -62,8 +62,8 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
   bool damping_given = false;
   if (document.IsMap()) {
     const YAML::Node passivity = document["passivity"];  // const: absent keys are not added.
-    damping_given = passivity.IsDefined() && passivity.IsMap() &&
-                    passivity["device_damping"].IsDefined();
+    damping_given =
+        passivity.IsDefined() && passivity.IsMap() && passivity["device_damping"].IsDefined();
   }
   if (!damping_given && config.master.device == "simulated") {
     config.passivity.controller.device_damping = 0.5 * config.master_plant.damping;

@@ -7,9 +7,11 @@ link::ImpairmentParams LinkImpairmentFor(const LinkDirectionConfig& d) {
   link::ImpairmentParams p;
   p.delay = d.delay_ms * 1e-3;
   p.jitter = d.jitter_ms * 1e-3;
-  if (!link::ParseJitterKind(d.jitter, p.jitter_kind)) p.jitter_kind = static_cast<link::JitterKind>(255);
+  if (!link::ParseJitterKind(d.jitter, p.jitter_kind))
+    p.jitter_kind = static_cast<link::JitterKind>(255);
   p.loss = d.loss;
-  if (!link::ParseLossModel(d.loss_model, p.loss_model)) p.loss_model = static_cast<link::LossModel>(255);
+  if (!link::ParseLossModel(d.loss_model, p.loss_model))
+    p.loss_model = static_cast<link::LossModel>(255);
   p.burst_length = d.burst_length;
   p.reorder = d.reorder;
   p.duplicate = d.duplicate;
@@ -20,8 +22,9 @@ link::ImpairmentParams LinkImpairmentFor(const LinkDirectionConfig& d) {
 
 void AppendLinkProblems(const LinkConfig& link, const dds::DdsConfig& dds,
                         std::vector<std::string>& problems) {
-  for (const auto& [name, d] : {std::pair<const char*, const LinkDirectionConfig&>{"a_to_b", link.a_to_b},
-                                std::pair<const char*, const LinkDirectionConfig&>{"b_to_a", link.b_to_a}}) {
+  for (const auto& [name, d] :
+       {std::pair<const char*, const LinkDirectionConfig&>{"a_to_b", link.a_to_b},
+        std::pair<const char*, const LinkDirectionConfig&>{"b_to_a", link.b_to_a}}) {
     const std::string key = std::string("link.") + name;
     // The model's own rules; the schema's ranges already named a bad single key (ms keys), so
     // only the rule joining two keys is reported here, under the YAML key.
@@ -38,10 +41,9 @@ void AppendLinkProblems(const LinkConfig& link, const dds::DdsConfig& dds,
     }
   }
   if (link.enabled && link.domain == dds.domain) {
-    problems.push_back("link.domain: expected a DDS domain other than dds.domain (" +
-                       std::to_string(dds.domain) +
-                       ": the master's side) for the proxy and the slaves, found " +
-                       std::to_string(link.domain));
+    problems.push_back(
+        "link.domain: expected a DDS domain other than dds.domain (" + std::to_string(dds.domain) +
+        ": the master's side) for the proxy and the slaves, found " + std::to_string(link.domain));
   }
 }
 

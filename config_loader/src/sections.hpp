@@ -519,12 +519,7 @@ inline const Table<LinkDirectionConfig>& LinkDirectionTable() {
       {"jitter_ms", &D::jitter_ms, "ms", Closed(0.0, kMaxTimeMs),
        "Jitter j: half-width of a uniform jitter, or the sigma of a normal one (truncated at "
        "3 sigma); the delay d + x is clamped at 0."},
-      {"jitter",
-       &D::jitter,
-       "",
-       AnyFinite(),
-       "Distribution of the jitter.",
-       {"uniform", "normal"}},
+      {"jitter", &D::jitter, "", AnyFinite(), "Distribution of the jitter.", {"uniform", "normal"}},
       {"loss", &D::loss, "", Closed(0.0, 1.0), "Stationary loss rate of the stream topics."},
       {"loss_model",
        &D::loss_model,

@@ -97,8 +97,8 @@ ClockSampleVerdict StepClockSync(const ClockSyncParams& params, ClockSyncState& 
   for (int k = 0; k < s.count; ++k) {
     // Newest first: k = 0 is the sample just entered.
     const int j = ((s.next - 1 - k) % window + window) % window;
-    if (best < 0 || s.delay_ns[static_cast<std::size_t>(j)] <
-                        s.delay_ns[static_cast<std::size_t>(best)]) {
+    if (best < 0 ||
+        s.delay_ns[static_cast<std::size_t>(j)] < s.delay_ns[static_cast<std::size_t>(best)]) {
       best = j;
     }
   }

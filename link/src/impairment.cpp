@@ -46,7 +46,9 @@ double Jitter(const ImpairmentParams& p, ImpairmentState& s) noexcept {
   return p.jitter * std::clamp(z, -kNormalJitterBound, kNormalJitterBound);
 }
 
-std::int64_t ToNs(double seconds) noexcept { return static_cast<std::int64_t>(std::llround(seconds * 1e9)); }
+std::int64_t ToNs(double seconds) noexcept {
+  return static_cast<std::int64_t>(std::llround(seconds * 1e9));
+}
 
 }  // namespace
 
@@ -140,7 +142,8 @@ Decision Impair(const ImpairmentParams& params, ImpairmentState& state, std::int
   const bool twice = params.duplicate > 0.0 && NextUniform(state) < params.duplicate;
   d.copies = twice ? 2 : 1;
   for (int i = 0; i < d.copies; ++i) {
-    std::int64_t release = sent_ns + std::max<std::int64_t>(0, ToNs(params.delay + Jitter(params, state)));
+    std::int64_t release =
+        sent_ns + std::max<std::int64_t>(0, ToNs(params.delay + Jitter(params, state)));
     if (!params.reorder && state.any_release) release = std::max(release, state.last_release_ns);
     state.last_release_ns = state.any_release ? std::max(state.last_release_ns, release) : release;
     state.any_release = true;
@@ -172,15 +175,21 @@ const char* ToString(LossModel model) noexcept {
   return model == LossModel::kGilbertElliott ? "gilbert_elliott" : "independent";
 }
 bool ParseJitterKind(const std::string& text, JitterKind& kind) {
-  if (text == "uniform") kind = JitterKind::kUniform;
-  else if (text == "normal") kind = JitterKind::kNormal;
-  else return false;
+  if (text == "uniform")
+    kind = JitterKind::kUniform;
+  else if (text == "normal")
+    kind = JitterKind::kNormal;
+  else
+    return false;
   return true;
 }
 bool ParseLossModel(const std::string& text, LossModel& model) {
-  if (text == "independent") model = LossModel::kIndependent;
-  else if (text == "gilbert_elliott") model = LossModel::kGilbertElliott;
-  else return false;
+  if (text == "independent")
+    model = LossModel::kIndependent;
+  else if (text == "gilbert_elliott")
+    model = LossModel::kGilbertElliott;
+  else
+    return false;
   return true;
 }
 

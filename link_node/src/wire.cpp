@@ -82,9 +82,9 @@ std::string Describe(const link::ImpairmentParams& p) {
 
 std::string Describe(const LinkState& s) {
   std::ostringstream o;
-  o << "link " << s.link_id() << " (domain " << s.domain_a() << " <-> " << s.domain_b()
-    << ", seed " << s.seed() << ") seq " << s.seq() << ", commands applied "
-    << s.commands_applied() << " rejected " << s.commands_rejected();
+  o << "link " << s.link_id() << " (domain " << s.domain_a() << " <-> " << s.domain_b() << ", seed "
+    << s.seed() << ") seq " << s.seq() << ", commands applied " << s.commands_applied()
+    << " rejected " << s.commands_rejected();
   for (int i = 0; i < 2; ++i) {
     const LinkDirectionState& d = s.direction()[static_cast<std::size_t>(i)];
     char stats[256];

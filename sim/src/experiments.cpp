@@ -173,8 +173,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
     ConditionResult result{conditions[c], {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
-                        DeviceTask(Intention::kVisualProfile, field, setup),
-                        Mix(setup.seed, 1, c));
+                        DeviceTask(Intention::kVisualProfile, field, setup), Mix(setup.seed, 1, c));
     for (int k = 0; k < setup.trials; ++k) {
       const Loop loop =
           RunLoop(setup.device, *field, conditions[c].selection, &human,
@@ -318,8 +317,8 @@ void WriteSpeedDiscovery(const std::vector<SpeedDiscoveryTrial>& trials, const s
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const auto& p = profiles[static_cast<std::size_t>(trials[k].profile)];
     errors << k + 1 << "," << p.name << "," << (p.sinusoidal ? 1 : 0) << ","
-           << trials[k].early_error << "," << trials[k].late_error << ","
-           << trials[k].settled_error << "\n";
+           << trials[k].early_error << "," << trials[k].late_error << "," << trials[k].settled_error
+           << "\n";
     if (!trials[k].trace.empty()) {
       WriteTrace(dir + "/trial" + std::to_string(k + 1) + "_" + p.name + ".csv", trials[k].trace,
                  10);
@@ -357,8 +356,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
-  HumanOperator expert(expert_params,
-                       DeviceTask(Intention::kRememberedPath, expert_field, setup),
+  HumanOperator expert(expert_params, DeviceTask(Intention::kRememberedPath, expert_field, setup),
                        Mix(setup.seed, 4));
   const core::Vec3 start = helix.Position(0.0);
   const double nominal = helix.Length() / task.mean;
@@ -470,8 +468,8 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
       std::unique_ptr<HumanOperator> student;
       if (with_operator) {
         student = std::make_unique<HumanOperator>(
-            setup.device.human_operator,
-            DeviceTask(Intention::kHapticGuidance, field, setup), Mix(setup.seed, 7));
+            setup.device.human_operator, DeviceTask(Intention::kHapticGuidance, field, setup),
+            Mix(setup.seed, 7));
       }
       Loop loop = RunLoop(setup.device, *field, {core::FixtureKind::kActive, true}, student.get(),
                           samples.front().position, max_time,

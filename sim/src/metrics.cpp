@@ -90,8 +90,7 @@ TrajectoryErrors TrajectoryMatchingErrors(const core::GuidanceField& reference,
     rest_time += dt;
     rest_distance += dt * (p - motion.back().position).norm();
   }
-  errors.position_completed =
-      (integrated_distance + rest_distance) / (errors.duration + rest_time);
+  errors.position_completed = (integrated_distance + rest_distance) / (errors.duration + rest_time);
   errors.speed_completed = errors.speed + length * (1.0 - s_hint);
   return errors;
 }

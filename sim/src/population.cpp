@@ -287,9 +287,7 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
           return decreasing(kPassiveSg, i) && decreasing(kActiveSg, i) && flat(kFreehand, i) &&
                  flat(kPassive, i) && flat(kActive, i);
         });
-  auto fig5_decrease = [&](int kind, std::size_t i) {
-    return fig[kind][1][i] < fig[kind][0][i];
-  };
+  auto fig5_decrease = [&](int kind, std::size_t i) { return fig[kind][1][i] < fig[kind][0][i]; };
   auto fig5_learning = [&](int kind, std::size_t i) {
     return fig[kind][0][i] - fig[kind][1][i] > fig[kind][2][i] - fig[kind][3][i];
   };
@@ -302,8 +300,7 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
         "kinds",
         [&](std::size_t i) { return fig5_learning(0, i) && fig5_learning(1, i); });
   claim("fig5", "figure 5: both of the above", [&](std::size_t i) {
-    return fig5_decrease(0, i) && fig5_decrease(1, i) && fig5_learning(0, i) &&
-           fig5_learning(1, i);
+    return fig5_decrease(0, i) && fig5_decrease(1, i) && fig5_learning(0, i) && fig5_learning(1, i);
   });
   claim("table3_err_p", "table III: every fixture condition has a lower Err_p than freehand",
         [&](std::size_t i) {
@@ -355,8 +352,10 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
     r.comparisons.push_back(c);
   };
   auto paper_ratio = [](const double* table, int a, int b) { return 1.0 - table[a] / table[b]; };
-  const std::pair<int, int> t2_pairs[] = {
-      {kPassiveSg, kFreehand}, {kPassiveSg, kPassive}, {kActiveSg, kFreehand}, {kActiveSg, kActive}};
+  const std::pair<int, int> t2_pairs[] = {{kPassiveSg, kFreehand},
+                                          {kPassiveSg, kPassive},
+                                          {kActiveSg, kFreehand},
+                                          {kActiveSg, kActive}};
   for (auto [a, b] : t2_pairs) {
     compare("table2", kNames[a], kNames[b], t2[a], t2[b], paper_ratio(kPaperTable2, a, b));
   }
@@ -366,8 +365,10 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
   }
   compare("err_p", kNames[kPassiveSg], kNames[kActiveSg], ep[kPassiveSg], ep[kActiveSg],
           paper_ratio(kPaperErrP, kPassiveSg, kActiveSg));
-  const std::pair<int, int> es_pairs[] = {
-      {kPassiveSg, kPassive}, {kActiveSg, kActive}, {kPassiveSg, kFreehand}, {kActiveSg, kFreehand}};
+  const std::pair<int, int> es_pairs[] = {{kPassiveSg, kPassive},
+                                          {kActiveSg, kActive},
+                                          {kPassiveSg, kFreehand},
+                                          {kActiveSg, kFreehand}};
   for (auto [a, b] : es_pairs) {
     compare("err_s", kNames[a], kNames[b], es[a], es[b], paper_ratio(kPaperErrS, a, b));
   }
@@ -408,14 +409,13 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
   // Margins (> 0: the claim holds for that operator, relative units) and their sensitivity.
   std::vector<double> m_order(n), m_sg(n), m_flat(n), m_fig5(n), m_errp(n), m_errs(n);
   for (std::size_t i = 0; i < n; ++i) {
-    m_order[i] = std::min({1 - t2[kPassiveSg][i] / t2[kFreehand][i],
-                           1 - t2[kPassiveSg][i] / t2[kPassive][i],
-                           1 - t2[kActiveSg][i] / t2[kFreehand][i],
-                           1 - t2[kActiveSg][i] / t2[kActive][i]});
+    m_order[i] =
+        std::min({1 - t2[kPassiveSg][i] / t2[kFreehand][i], 1 - t2[kPassiveSg][i] / t2[kPassive][i],
+                  1 - t2[kActiveSg][i] / t2[kFreehand][i], 1 - t2[kActiveSg][i] / t2[kActive][i]});
     m_sg[i] = -std::max(relative_slope[kPassiveSg][i], relative_slope[kActiveSg][i]);
-    m_flat[i] = -std::max({std::abs(relative_slope[kFreehand][i]),
-                           std::abs(relative_slope[kPassive][i]),
-                           std::abs(relative_slope[kActive][i])});
+    m_flat[i] =
+        -std::max({std::abs(relative_slope[kFreehand][i]), std::abs(relative_slope[kPassive][i]),
+                   std::abs(relative_slope[kActive][i])});
     double f = std::numeric_limits<double>::infinity();
     for (int kind = 0; kind < 2; ++kind) {
       f = std::min(f, ((fig[kind][0][i] - fig[kind][1][i]) - (fig[kind][2][i] - fig[kind][3][i])) /
@@ -425,8 +425,8 @@ PopulationResult AnalysePopulation(const PopulationSetup& setup,
     double p = std::numeric_limits<double>::infinity();
     for (int c = 1; c < kConditions; ++c) p = std::min(p, 1 - ep[c][i] / ep[kFreehand][i]);
     m_errp[i] = p;
-    m_errs[i] = std::min(1 - es[kPassiveSg][i] / es[kPassive][i],
-                         1 - es[kActiveSg][i] / es[kActive][i]);
+    m_errs[i] =
+        std::min(1 - es[kPassiveSg][i] / es[kPassive][i], 1 - es[kActiveSg][i] / es[kActive][i]);
   }
   r.margins = {{"table2_order: min relative cut of the 4 comparisons", m_order},
                {"table2_trend_sg: -(larger relative slope per trial with SG)", m_sg},
@@ -475,7 +475,8 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
         out << "," << s.slope << "," << s.p_two_sided;
       }
       for (bool sinusoidal : {false, true}) {
-        const Fig5 l = Figure5(o.discovery, sinusoidal), c = Figure5(o.discovery_control, sinusoidal);
+        const Fig5 l = Figure5(o.discovery, sinusoidal),
+                   c = Figure5(o.discovery_control, sinusoidal);
         out << "," << l.settled << "," << l.late << "," << c.settled << "," << c.late;
       }
       for (const auto& e : o.err_p) out << "," << Mean(e);
@@ -534,7 +535,8 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
   }
   md << "\n## Per condition over operators (each operator's mean): median [quartiles], and "
         "mean +- sd (a single diverged trial dominates the latter)\n\n"
-     << "| Condition | Table II Err (cm^2/s) | mean +- sd | paper | Err_p (mm) | mean +- sd | paper | "
+     << "| Condition | Table II Err (cm^2/s) | mean +- sd | paper | Err_p (mm) | mean +- sd | "
+        "paper | "
         "Err_s (mm) | mean +- sd | paper |\n"
      << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (int c = 0; c < kConditions; ++c) {
@@ -551,10 +553,12 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
      << "Relative effect: mean over operators of 1 - a/b; the paper's: 1 - a/b of its table. "
         "Wilcoxon signed-rank (two-sided p), matched-pairs rank-biserial r (negative: a "
         "smaller), Cohen's d_z of a - b.\n\n"
-     << "| Measure | a | b | a mean +- sd | b mean +- sd | relative effect | paper | p | r | d_z |\n"
+     << "| Measure | a | b | a mean +- sd | b mean +- sd | relative effect | paper | p | r | d_z "
+        "|\n"
      << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : r.comparisons) {
-    const double scale = c.measure == "table2" ? 1e4 : (c.measure.rfind("fig5", 0) == 0 ? 1e3 : 1e3);
+    const double scale =
+        c.measure == "table2" ? 1e4 : (c.measure.rfind("fig5", 0) == 0 ? 1e3 : 1e3);
     md << "| " << c.measure << " | " << c.a << " | " << c.b << " | "
        << MeanSd(c.a_summary, scale, 2) << " | " << MeanSd(c.b_summary, scale, 2) << " | "
        << (std::isnan(c.relative_effect) ? std::string("-")
@@ -571,9 +575,9 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
      << "| Condition | slope mean +- sd (cm^2/s per trial) | significant decrease | significant "
         "increase | Wilcoxon of the slopes against 0, p |\n|---|---|---|---|---|\n";
   for (const auto& t : r.trends) {
-    md << "| " << t.condition << " | " << MeanSd(t.slope, 1e4, 3) << " | "
-       << t.significant_decrease << "/" << n << " | " << t.significant_increase << "/" << n
-       << " | " << PValue(t.slopes_vs_zero.p_two_sided) << " |\n";
+    md << "| " << t.condition << " | " << MeanSd(t.slope, 1e4, 3) << " | " << t.significant_decrease
+       << "/" << n << " | " << t.significant_increase << "/" << n << " | "
+       << PValue(t.slopes_vs_zero.p_two_sided) << " |\n";
   }
   md << "\n## Sensitivity: Spearman rho between each drawn parameter and each claim's margin\n\n"
         "The three parameters with the largest |rho| per margin (positive rho: a larger value "
@@ -583,19 +587,27 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
     for (const auto& x : r.sensitivities) {
       if (x.margin == name) s.push_back(x);
     }
-    std::sort(s.begin(), s.end(),
-              [](const Sensitivity& a, const Sensitivity& b) { return std::abs(a.rho) > std::abs(b.rho); });
-    md << "| " << name << " (median " << Fixed(100.0 * [&] {
-      std::vector<double> m = margin;
-      std::nth_element(m.begin(), m.begin() + static_cast<long>(m.size() / 2), m.end());
-      return m[m.size() / 2];
-    }(), 1) << " %) | ";
+    std::sort(s.begin(), s.end(), [](const Sensitivity& a, const Sensitivity& b) {
+      return std::abs(a.rho) > std::abs(b.rho);
+    });
+    md << "| " << name << " (median "
+       << Fixed(
+              100.0 *
+                  [&] {
+                    std::vector<double> m = margin;
+                    std::nth_element(m.begin(), m.begin() + static_cast<long>(m.size() / 2),
+                                     m.end());
+                    return m[m.size() / 2];
+                  }(),
+              1)
+       << " %) | ";
     for (std::size_t k = 0; k < std::min<std::size_t>(3, s.size()); ++k) {
       md << (k ? ", " : "") << s[k].parameter << " (" << Fixed(s[k].rho, 2) << ")";
     }
     md << " |\n";
   }
-  md << "\n## Parameter ranges drawn\n\n| Parameter | Shape | Range | Source |\n|---|---|---|---|\n";
+  md << "\n## Parameter ranges drawn\n\n| Parameter | Shape | Range | Source "
+        "|\n|---|---|---|---|\n";
   for (const auto& d : OperatorDistributions()) {
     md << "| " << d.key << " | " << (d.shape == Shape::kUniform ? "uniform" : "log-uniform")
        << " | " << d.low << " - " << d.high << " | " << d.source << " |\n";

@@ -71,11 +71,13 @@ TEST(LinkConfig, ASectionLoadsAndConvertsMillisecondsToSeconds) {
 }
 
 TEST(LinkConfig, EveryBadValueIsNamed) {
-  ExpectError("link: {a_to_b: {delay_ms: -1}}", "link.a_to_b.delay_ms: expected a value in [0, 60000] ms, found -1");
+  ExpectError("link: {a_to_b: {delay_ms: -1}}",
+              "link.a_to_b.delay_ms: expected a value in [0, 60000] ms, found -1");
   ExpectError("link: {b_to_a: {jitter_ms: 70000}}", "link.b_to_a.jitter_ms: expected");
   ExpectError("link: {a_to_b: {jitter: gauss}}",
               "link.a_to_b.jitter: expected one of uniform, normal, found 'gauss'");
-  ExpectError("link: {a_to_b: {loss: 1.5}}", "link.a_to_b.loss: expected a value in [0, 1], found 1.5");
+  ExpectError("link: {a_to_b: {loss: 1.5}}",
+              "link.a_to_b.loss: expected a value in [0, 1], found 1.5");
   ExpectError("link: {a_to_b: {loss_model: bursty}}", "link.a_to_b.loss_model: expected one of");
   ExpectError("link: {a_to_b: {burst_length: 0.5}}", "link.a_to_b.burst_length: expected");
   ExpectError("link: {b_to_a: {duplicate: -0.1}}", "link.b_to_a.duplicate: expected");

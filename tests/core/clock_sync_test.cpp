@@ -113,7 +113,8 @@ TEST(ClockSync, OffsetStepIsFollowedWithinTheWindow) {
   ClockSyncState s;
   std::int64_t t = kS;
   const std::int64_t before = 3 * kMs, after = 3 * kMs + 20 * kMs;  // A 20 ms step.
-  for (int k = 0; k < 50; ++k, t += kMs) StepClockSync(p, s, Exchange(t, before, 100 * kUs, 0, 100 * kUs));
+  for (int k = 0; k < 50; ++k, t += kMs)
+    StepClockSync(p, s, Exchange(t, before, 100 * kUs, 0, 100 * kUs));
   // After the step, slower samples: the old, faster ones stay chosen until they leave the window.
   for (int k = 0; k < p.window - 1; ++k, t += kMs) {
     StepClockSync(p, s, Exchange(t, after, 150 * kUs, 0, 150 * kUs));

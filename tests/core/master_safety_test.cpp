@@ -552,7 +552,6 @@ TEST(MasterSafety, RandomGarbageNeverGivesANonFiniteOrExcessiveForce) {
   EXPECT_EQ(m.state.counters.output_guards, 0u);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Staleness by age with clocks that disagree (docs/safety.md "Staleness by age"): the proxy's
 // clock reads `offset` ahead of the master's. It receives each master state `d_out` after the
@@ -562,8 +561,8 @@ struct ClockedProxy {
   std::uint32_t source = kProxy;
   std::uint64_t seq = 0;
   bool echo_receive = true;  // Send t2 (else: no estimate can form).
-  MasterCommand Answer(const Master& m, std::int64_t d_out, std::int64_t hold,
-                       std::int64_t d_back, const Vec3& f) {
+  MasterCommand Answer(const Master& m, std::int64_t d_out, std::int64_t hold, std::int64_t d_back,
+                       const Vec3& f) {
     MasterCommand c;
     c.force = f;
     c.seq = ++seq;
@@ -715,7 +714,7 @@ TEST(MasterSafetyClocks, IsStaleCommandCombinesTheBounds) {
   c.answers_stamp_ns = now - 60 * kMs;
   EXPECT_TRUE(IsStaleCommand(c, &e, now, stale));
   EXPECT_FALSE(IsStaleCommand(c, nullptr, now - 15 * kMs, stale));  // Echo alone: 45 ms.
-  c.answers_stamp_ns = std::numeric_limits<std::int64_t>::min();     // From the wire: any value.
+  c.answers_stamp_ns = std::numeric_limits<std::int64_t>::min();    // From the wire: any value.
   EXPECT_TRUE(IsStaleCommand(c, nullptr, now, stale));
 }
 

@@ -597,7 +597,6 @@ TEST(ProxySupervisor, ACycleAllocatesNothing) {
   EXPECT_GE(state.master_resets, 1u);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Staleness by age with clocks that disagree (docs/safety.md "Staleness by age").
 constexpr std::int64_t kUs = 1'000;
@@ -659,7 +658,8 @@ TEST(ProxySupervisorClocks, SlaveSamplesAreJudgedByAgeAndEachSlavesClockIsEstima
     return x;
   };
   std::int64_t t = 1000 * kMs;
-  for (int k = 0; k < 50; ++k, t += kMs) ASSERT_TRUE(AcceptSlaveSample(params, state, sample(5, t, 300 * kUs, 100 * kUs)));
+  for (int k = 0; k < 50; ++k, t += kMs)
+    ASSERT_TRUE(AcceptSlaveSample(params, state, sample(5, t, 300 * kUs, 100 * kUs)));
   const SlaveClockReport r = ReportSlaveClock(params, state, 0, t);
   EXPECT_EQ(r.slave_id, 1u);
   EXPECT_EQ(r.source_id, 5u);

@@ -38,23 +38,23 @@ TEST_P(CommandLine, RefusesANonFiniteOrOutOfRangeNumberNamingTheOption) {
 
 INSTANTIATE_TEST_SUITE_P(
     EverySubcommand, CommandLine,
-    ::testing::Values(
-        BadOption{{"launch", "--duration", "nan"}, "--duration", "nan"},
-        BadOption{{"launch", "--duration", "inf"}, "--duration", "inf"},
-        BadOption{{"launch", "--duration", "-1"}, "--duration", "-1"},
-        BadOption{{"record", "x.rec", "--duration", "nan"}, "--duration", "nan"},
-        BadOption{{"record", "x.rec", "--wait", "inf"}, "--wait", "inf"},
-        BadOption{{"record", "x.rec", "--rate", "nan"}, "--rate", "nan"},
-        BadOption{{"echo", "master_state", "--timeout", "nan"}, "--timeout", "nan"},
-        BadOption{{"status", "--listen", "inf"}, "--listen", "inf"},
-        BadOption{{"slave-scale", "nan"}, "scale", "nan"},
-        BadOption{{"sim", "step", "--duration", "nan"}, "--duration", "nan"},
-        BadOption{{"sim", "step", "--release-at", "inf"}, "--release-at", "inf"},
-        BadOption{{"sim", "figures", "--duration", "inf"}, "--duration", "inf"},
-        BadOption{{"sim", "experiment", "pause", "--duration", "nan"}, "--duration", "nan"},
-        BadOption{{"link", "set", "--delay-ms", "nan"}, "--delay-ms", "nan"},
-        BadOption{{"link", "set", "--loss", "1.5"}, "--loss", "1.5"},
-        BadOption{{"link", "set", "--jitter-ms", "-1"}, "--jitter-ms", "-1"}));
+    ::testing::Values(BadOption{{"launch", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"launch", "--duration", "inf"}, "--duration", "inf"},
+                      BadOption{{"launch", "--duration", "-1"}, "--duration", "-1"},
+                      BadOption{{"record", "x.rec", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"record", "x.rec", "--wait", "inf"}, "--wait", "inf"},
+                      BadOption{{"record", "x.rec", "--rate", "nan"}, "--rate", "nan"},
+                      BadOption{{"echo", "master_state", "--timeout", "nan"}, "--timeout", "nan"},
+                      BadOption{{"status", "--listen", "inf"}, "--listen", "inf"},
+                      BadOption{{"slave-scale", "nan"}, "scale", "nan"},
+                      BadOption{{"sim", "step", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"sim", "step", "--release-at", "inf"}, "--release-at", "inf"},
+                      BadOption{{"sim", "figures", "--duration", "inf"}, "--duration", "inf"},
+                      BadOption{
+                          {"sim", "experiment", "pause", "--duration", "nan"}, "--duration", "nan"},
+                      BadOption{{"link", "set", "--delay-ms", "nan"}, "--delay-ms", "nan"},
+                      BadOption{{"link", "set", "--loss", "1.5"}, "--loss", "1.5"},
+                      BadOption{{"link", "set", "--jitter-ms", "-1"}, "--jitter-ms", "-1"}));
 
 TEST(Record, RefusesAMissingFolderBeforeItWaitsForAMaster) {
   const std::string dir = "/tmp/teleop_it_" + std::to_string(getpid()) + "_missing/sub";

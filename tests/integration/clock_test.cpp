@@ -62,10 +62,10 @@ std::string TimeNamespaceProblem() {
   return "";
 }
 
-#define SKIP_WITHOUT_TIME_NAMESPACES()                                                  \
-  do {                                                                                  \
-    static const std::string problem = TimeNamespaceProblem();                          \
-    if (!problem.empty()) GTEST_SKIP() << "time namespaces unavailable: " << problem;  \
+#define SKIP_WITHOUT_TIME_NAMESPACES()                                                \
+  do {                                                                                \
+    static const std::string problem = TimeNamespaceProblem();                        \
+    if (!problem.empty()) GTEST_SKIP() << "time namespaces unavailable: " << problem; \
   } while (false)
 
 template <typename T>
@@ -228,8 +228,9 @@ class ClockRig {
   }
   std::unique_ptr<rt::ChildProcess> Start(const std::string& node, long long offset_s,
                                           std::vector<std::string> extra) {
-    std::vector<std::string> args = {"--config", config_path_, "--domain",
-                                     std::to_string(dds_.domain), "--namespace", dds_.name_space};
+    std::vector<std::string> args = {"--config",    config_path_,
+                                     "--domain",    std::to_string(dds_.domain),
+                                     "--namespace", dds_.name_space};
     args.insert(args.end(), extra.begin(), extra.end());
     const std::string name = node.substr(0, node.find('_'));
     return std::make_unique<rt::ChildProcess>(
@@ -290,8 +291,8 @@ TEST(Clocks, NodesThousandSecondsApartRunAsOnOneHost) {
       "ms, median uncertainty %.4f ms, %d outside it\n",
       window.size(), commanded, static_cast<unsigned long>(accepted), stale,
       Median(round_trips) * 1e-6, estimated, Median(errors) * 1e-6,
-      errors.empty() ? NAN : static_cast<double>(*std::max_element(errors.begin(), errors.end())) *
-                                 1e-6,
+      errors.empty() ? NAN
+                     : static_cast<double>(*std::max_element(errors.begin(), errors.end())) * 1e-6,
       Median(uncertainties) * 1e-6, outside);
   EXPECT_GT(window.size(), 1500u) << "master/state below 500 Hz at the test's reader";
   EXPECT_GT(commanded, static_cast<int>(0.9 * static_cast<double>(window.size())));
@@ -389,9 +390,9 @@ TEST(Clocks, ACommandOlderThanStaleIsRejectedAcrossClocks) {
   const std::int64_t adopt_until = dds::MonotonicNs() + 10 * kS;
   bool adopted = false;
   while (!adopted && dds::MonotonicNs() < adopt_until) {
-    adopted = rig.LastMaster().m.command_source_id() == kTestSource &&
-              rig.LastMaster().m.status() ==
-                  static_cast<std::uint8_t>(dds::MasterStatus::kCommanded);
+    adopted =
+        rig.LastMaster().m.command_source_id() == kTestSource &&
+        rig.LastMaster().m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded);
     SleepS(0.01);
   }
   SleepS(0.3);  // Estimates of the test's clock from fresh exchanges.
@@ -481,9 +482,9 @@ TEST(Clocks, LaunchRunsEachNodeInTheTimeNamespaceItIsGiven) {
 
 TEST(Clocks, LaunchRefusesAMalformedClockOffsets) {
   const std::string tag = std::to_string(getpid());
-  const std::string config = WriteTempFile(
-      "teleop_it_" + tag + "_clock_bad_launch.yaml",
-      ReadFile(SourceDir() + "/config/demo.yaml") + "\nslaves:\n  - {id: 1}\n");
+  const std::string config =
+      WriteTempFile("teleop_it_" + tag + "_clock_bad_launch.yaml",
+                    ReadFile(SourceDir() + "/config/demo.yaml") + "\nslaves:\n  - {id: 1}\n");
   const std::string log = "/tmp/teleop_it_" + tag + "_clock_bad_launch.log";
   rt::ChildProcess launch(BinDir() + "/teleop", {"launch", config, "--duration", "1", "--insecure"},
                           log, {"TELEOP_CLOCK_OFFSETS=master=1000,proxi=5"});

@@ -85,10 +85,13 @@ class Observer {
     return false;
   }
   bool WaitCommanded(double timeout_s) {
-    return Wait([](const std::vector<Sample>& s, const auto&) {
-      return !s.empty() && s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded) &&
-             s.back().round_trip_ns > 0;
-    }, timeout_s);
+    return Wait(
+        [](const std::vector<Sample>& s, const auto&) {
+          return !s.empty() &&
+                 s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded) &&
+                 s.back().round_trip_ns > 0;
+        },
+        timeout_s);
   }
   /// Median round trip of the commanded samples received in the next `window_s`, ms.
   double MedianRoundTripMs(double window_s, int* count = nullptr) {
@@ -138,9 +141,12 @@ std::string Yaml(int domain, const std::string& ns, const std::string& link) {
          "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
          "initial_position: [0.1, 0, 0]\n"
          "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " + std::to_string(domain) + ", namespace: " + ns + ", udp_only: true}\n"
+         "dds: {domain: " +
+         std::to_string(domain) + ", namespace: " + ns +
+         ", udp_only: true}\n"
          "slaves:\n"
-         "  - {id: 1}\n" + link;
+         "  - {id: 1}\n" +
+         link;
 }
 
 struct Domains {
@@ -171,7 +177,8 @@ class Nodes {
     const std::vector<std::string> b = {"--config", config, "--domain", std::to_string(domain_b)};
     std::vector<std::string> slave_args = b;
     slave_args.insert(slave_args.end(), {"--slave-id", "1"});
-    slave_ = std::make_unique<Process>(BinDir() + "/slave_node", slave_args, LogPath(tag + "_slave"));
+    slave_ =
+        std::make_unique<Process>(BinDir() + "/slave_node", slave_args, LogPath(tag + "_slave"));
     proxy_ = std::make_unique<Process>(BinDir() + "/proxy_node", b, LogPath(tag + "_proxy"));
     SleepS(1.0);  // The slave takes its anchor from the proxy before the master moves.
     master_ = std::make_unique<Process>(
@@ -250,8 +257,8 @@ TEST(LinkEmulator, AtDelayZeroTheRoundTripGrowsByLessThanAMillisecond) {
       "emulator added delay A->B mean %.1f max %.1f us, B->A mean %.1f max %.1f us; release "
       "lateness A->B mean %.1f us, B->A mean %.1f us\n",
       direct, direct_n, through, through_n, (through - direct) * 1e3, ab.delay_mean() * 1e6,
-      ab.delay_max() * 1e6, ba.delay_mean() * 1e6, ba.delay_max() * 1e6,
-      ab.lateness_mean() * 1e6, ba.lateness_mean() * 1e6);
+      ab.delay_max() * 1e6, ba.delay_mean() * 1e6, ba.delay_max() * 1e6, ab.lateness_mean() * 1e6,
+      ba.lateness_mean() * 1e6);
   RecordProperty("direct_round_trip_ms", std::to_string(direct));
   RecordProperty("emulator_round_trip_ms", std::to_string(through));
   EXPECT_GT(direct_n, 1000);
@@ -267,10 +274,10 @@ TEST(LinkEmulator, AtDelayZeroTheRoundTripGrowsByLessThanAMillisecond) {
 TEST(LinkEmulator, OneWayDelayDGivesTheMasterARoundTripOfTwoDAndLinkSetChangesItLive) {
   CleanSharedMemory();
   const Domains d = PickDomains(1);
-  const std::string config = WriteTempFile(
-      "link20.yaml", Yaml(d.a, d.ns,
-                          "link: {domain: " + std::to_string(d.b) +
-                              ", a_to_b: {delay_ms: 20}, b_to_a: {delay_ms: 20}}\n"));
+  const std::string config =
+      WriteTempFile("link20.yaml", Yaml(d.a, d.ns,
+                                        "link: {domain: " + std::to_string(d.b) +
+                                            ", a_to_b: {delay_ms: 20}, b_to_a: {delay_ms: 20}}\n"));
   config::DdsConfig dds_a;
   dds_a.domain = d.a;
   dds_a.name_space = d.ns;
@@ -284,16 +291,19 @@ TEST(LinkEmulator, OneWayDelayDGivesTheMasterARoundTripOfTwoDAndLinkSetChangesIt
   const std::string set = RunTool("set5", {"link", "set", "--delay-ms", "5", "--domain",
                                            std::to_string(d.a), "--namespace", d.ns, "--insecure"});
   EXPECT_NE(set.find("in force"), std::string::npos) << set;
-  ASSERT_TRUE(observer.Wait([](const auto&, const std::optional<LinkState>& s) {
-    return s && std::abs(s->direction()[0].delay() - 0.005) < 1e-12 &&
-           std::abs(s->direction()[1].delay() - 0.005) < 1e-12;
-  }, 5.0));
+  ASSERT_TRUE(observer.Wait(
+      [](const auto&, const std::optional<LinkState>& s) {
+        return s && std::abs(s->direction()[0].delay() - 0.005) < 1e-12 &&
+               std::abs(s->direction()[1].delay() - 0.005) < 1e-12;
+      },
+      5.0));
   SleepS(1.0);  // Samples queued at 20 ms are out; FIFO: the delay steps down within 20 ms.
   int n5 = 0;
   const double rtt5 = observer.MedianRoundTripMs(3.0, &n5);
-  std::printf("round trip median at one-way 20 ms: %.3f ms (%d samples); after `teleop link set "
-              "--delay-ms 5`: %.3f ms (%d samples)\n",
-              rtt20, n20, rtt5, n5);
+  std::printf(
+      "round trip median at one-way 20 ms: %.3f ms (%d samples); after `teleop link set "
+      "--delay-ms 5`: %.3f ms (%d samples)\n",
+      rtt20, n20, rtt5, n5);
   RecordProperty("round_trip_20ms_ms", std::to_string(rtt20));
   RecordProperty("round_trip_5ms_ms", std::to_string(rtt5));
   EXPECT_GT(n20, 1000);
@@ -342,10 +352,13 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   // The link goes down: no command reaches the master; its watchdog fades the force to zero.
   const std::int64_t down_ns = dds::MonotonicNs();
   link_set("down", "1");
-  const bool tripped = observer.Wait([&](const std::vector<Sample>& s, const auto&) {
-    return !s.empty() && s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kWatchdogZero) &&
-           s.back().force == 0.0 && s.back().watchdog_trips > before.watchdog_trips;
-  }, 5.0);
+  const bool tripped = observer.Wait(
+      [&](const std::vector<Sample>& s, const auto&) {
+        return !s.empty() &&
+               s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kWatchdogZero) &&
+               s.back().force == 0.0 && s.back().watchdog_trips > before.watchdog_trips;
+      },
+      5.0);
   const double trip_s = static_cast<double>(dds::MonotonicNs() - down_ns) * 1e-9;
   ASSERT_TRUE(tripped) << launch.Log();
   SleepS(0.5);
@@ -356,14 +369,19 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   // It comes back: the same processes, commanded again.
   const std::int64_t up_ns = dds::MonotonicNs();
   link_set("up", "0");
-  ASSERT_TRUE(observer.Wait([&](const std::vector<Sample>& s, const auto&) {
-    return !s.empty() && s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded) &&
-           s.back().accepted > down.accepted + 100;
-  }, 10.0)) << launch.Log();
+  ASSERT_TRUE(observer.Wait(
+      [&](const std::vector<Sample>& s, const auto&) {
+        return !s.empty() &&
+               s.back().status == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded) &&
+               s.back().accepted > down.accepted + 100;
+      },
+      10.0))
+      << launch.Log();
   const double resume_s = static_cast<double>(dds::MonotonicNs() - up_ns) * 1e-9;
-  std::printf("100 %% loss: watchdog_zero %.2f s after `teleop link set --loss 1` (the command's "
-              "own round trip included); commanded again %.2f s after `--loss 0`\n",
-              trip_s, resume_s);
+  std::printf(
+      "100 %% loss: watchdog_zero %.2f s after `teleop link set --loss 1` (the command's "
+      "own round trip included); commanded again %.2f s after `--loss 0`\n",
+      trip_s, resume_s);
   EXPECT_TRUE(launch.running()) << launch.Log();
   const std::optional<LinkState> link = observer.link_state();
   ASSERT_TRUE(link.has_value());

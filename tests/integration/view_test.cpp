@@ -11,10 +11,10 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
-#include <nlohmann/json.hpp>
 #include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -61,9 +61,10 @@ int Http(int port, const std::string& method, const std::string& path, std::stri
     close(fd);
     return -1;
   }
-  const std::string request = method + " " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n" +
-                              "Content-Type: application/json\r\nContent-Length: " +
-                              std::to_string(payload.size()) + "\r\n\r\n" + payload;
+  const std::string request =
+      method + " " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n" +
+      "Content-Type: application/json\r\nContent-Length: " + std::to_string(payload.size()) +
+      "\r\n\r\n" + payload;
   if (send(fd, request.data(), request.size(), 0) != static_cast<ssize_t>(request.size())) {
     close(fd);
     return -1;
@@ -109,8 +110,9 @@ std::string NodeMissing(bool browser) {
       access((js + "/node_modules/playwright-core").c_str(), R_OK) != 0)
     return js + "/node_modules is missing (tools/setup.sh runs npm ci)";
   // playwright-core 1.64 needs Node >= 20; Debian 12's nodejs is 18.
-  if (browser && system("node -e 'process.exit(+process.versions.node.split(\".\")[0] >= 20 ? 0 : 1)'"
-                        " >/dev/null 2>&1") != 0)
+  if (browser &&
+      system("node -e 'process.exit(+process.versions.node.split(\".\")[0] >= 20 ? 0 : 1)'"
+             " >/dev/null 2>&1") != 0)
     return "the browser check needs Node >= 20 (playwright-core 1.64; Debian 12 has 18: "
            "NodeSource's nodejs 20 works)";
   if (browser && access("/usr/bin/chromium", X_OK) != 0)
@@ -174,8 +176,7 @@ TEST_F(View, ServesThePageAndRefusesBadCommands) {
             std::string::npos)
       << body;
   EXPECT_EQ(Http(port_, "POST", "/api/slave-scale", body, R"({"scale":-2})"), 400);
-  EXPECT_NE(body.find("scale: expected a number in (0, 100], found -2"), std::string::npos)
-      << body;
+  EXPECT_NE(body.find("scale: expected a number in (0, 100], found -2"), std::string::npos) << body;
   EXPECT_EQ(Http(port_, "POST", "/api/fixture", body, "not json"), 400);
 }
 
@@ -190,16 +191,16 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
   dds::Participant participant(dds_cfg, "teleop_monitor");
   std::atomic<int> fixture{-1};
   std::atomic<double> scale{0.0};
-  auto reader = participant.MakeReader<ProxyState>(
-      [&](const ProxyState& p) { fixture.store(p.fixture()); });
-  auto slave_reader = participant.MakeReader<SlaveState>(
-      [&](const SlaveState& s) { scale.store(s.scale()[0]); });
+  auto reader =
+      participant.MakeReader<ProxyState>([&](const ProxyState& p) { fixture.store(p.fixture()); });
+  auto slave_reader =
+      participant.MakeReader<SlaveState>([&](const SlaveState& s) { scale.store(s.scale()[0]); });
 
   const std::string shot = tag_ + "_page.png";
   int status = 0;
-  const std::string out = RunCommand("node " + SourceDir() + "/tools/js/check_view.mjs " + Url() + " " +
-                                  shot + " --fixture active",
-                              status);
+  const std::string out = RunCommand("node " + SourceDir() + "/tools/js/check_view.mjs " + Url() +
+                                         " " + shot + " --fixture active",
+                                     status);
   ASSERT_EQ(status, 0) << out << "\n" << view_->Log() << launch_->Log();
   const Json r = LastJson(out);
   ASSERT_TRUE(r.is_object()) << out;
@@ -211,7 +212,8 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
   EXPECT_TRUE(r["consoleErrors"].empty()) << out;
   // A blank page has a couple of colours; the plots, curve and markers bring hundreds.
   EXPECT_GT(r["colours"].get<int>(), 50) << out;
-  EXPECT_GT(r["nonWhite"].get<double>(), 0.05 * r["width"].get<double>() * r["height"].get<double>())
+  EXPECT_GT(r["nonWhite"].get<double>(),
+            0.05 * r["width"].get<double>() * r["height"].get<double>())
       << out;
   // The proxy itself reports the fixture the button asked for.
   core::FixtureKind kind;
@@ -264,8 +266,8 @@ TEST_F(View, FoxgloveClientDecodesTheCdrSamples) {
     int status = 0;
     const std::string out =
         RunCommand("node " + SourceDir() + "/tools/js/check_foxglove.mjs ws://127.0.0.1:" +
-                std::to_string(port_) + " --samples 40 --subprotocol " + subprotocol,
-            status);
+                       std::to_string(port_) + " --samples 40 --subprotocol " + subprotocol,
+                   status);
     ASSERT_EQ(status, 0) << out << "\n" << view_->Log() << launch_->Log();
     const Json r = LastJson(out);
     ASSERT_TRUE(r.is_object()) << out;

@@ -23,7 +23,7 @@ struct Trace {
 };
 
 Trace Drive(const ImpairmentParams& p, std::uint64_t seed, int n,
-          std::int64_t period_ns = kPeriodNs, std::size_t bytes = kBytes) {
+            std::int64_t period_ns = kPeriodNs, std::size_t bytes = kBytes) {
   EXPECT_TRUE(p.Validate().empty());
   ImpairmentState s = MakeImpairmentState(seed);
   Trace r;
@@ -70,7 +70,8 @@ TEST(Impairment, ConstantDelayIsExactToTheNanosecond) {
   ImpairmentParams p;
   p.delay = 0.020;
   const Trace r = Drive(p, 1, 1000);
-  for (std::size_t i = 0; i < r.release.size(); ++i) EXPECT_EQ(r.release[i] - r.arrival[i], 20'000'000);
+  for (std::size_t i = 0; i < r.release.size(); ++i)
+    EXPECT_EQ(r.release[i] - r.arrival[i], 20'000'000);
 }
 
 TEST(Impairment, UniformJitterHasTheMeanVarianceAndBoundsOfU) {
@@ -131,7 +132,8 @@ TEST(Impairment, ReorderOffKeepsTheOrderAndOnLetsSamplesOvertake) {
     p.reorder = reorder;
     const Trace r = Drive(p, 5, 10000);
     int inversions = 0;
-    for (std::size_t i = 1; i < r.release.size(); ++i) inversions += r.release[i] < r.release[i - 1];
+    for (std::size_t i = 1; i < r.release.size(); ++i)
+      inversions += r.release[i] < r.release[i - 1];
     if (reorder) {
       EXPECT_GT(inversions, 1000) << "reordering on must let later samples overtake";
     } else {
@@ -148,7 +150,8 @@ TEST(Impairment, IndependentLossHasItsRateAndNoMemory) {
   int lost = 0, both = 0;
   for (int i = 0; i < kN; ++i) {
     lost += r.lost[static_cast<std::size_t>(i)];
-    if (i > 0) both += r.lost[static_cast<std::size_t>(i)] && r.lost[static_cast<std::size_t>(i - 1)];
+    if (i > 0)
+      both += r.lost[static_cast<std::size_t>(i)] && r.lost[static_cast<std::size_t>(i - 1)];
   }
   const double sd = std::sqrt(p.loss * (1 - p.loss) / kN);
   EXPECT_NEAR(lost / static_cast<double>(kN), p.loss, 5.0 * sd);
@@ -165,7 +168,8 @@ TEST(Impairment, FullLossDropsEverySampleAndNoLossNone) {
 }
 
 TEST(Impairment, GilbertElliottHasItsStationaryLossAndMeanBurstLength) {
-  for (const auto& [loss, burst] : {std::pair{0.2, 5.0}, std::pair{0.05, 2.0}, std::pair{0.5, 20.0}}) {
+  for (const auto& [loss, burst] :
+       {std::pair{0.2, 5.0}, std::pair{0.05, 2.0}, std::pair{0.5, 20.0}}) {
     ImpairmentParams p;
     p.loss_model = LossModel::kGilbertElliott;
     p.loss = loss;
@@ -288,7 +292,8 @@ TEST(Impairment, HistogramBinsDoubleFromTenMicroseconds) {
   EXPECT_EQ(HistogramBin(10'000), 1);
   EXPECT_EQ(HistogramBin(19'999), 1);
   EXPECT_EQ(HistogramBin(20'000), 2);
-  EXPECT_EQ(HistogramBin(20'000'000), 11);  // 20 ms in [10.24, 20.48) ms = [10 us 2^10, 10 us 2^11).
+  EXPECT_EQ(HistogramBin(20'000'000),
+            11);  // 20 ms in [10.24, 20.48) ms = [10 us 2^10, 10 us 2^11).
   EXPECT_EQ(HistogramBin(std::int64_t{1} << 62), kHistogramBins - 1);
   // Brute force: every bin's lower edge falls in the bin, one ns less in the previous one.
   for (int b = 1; b < kHistogramBins; ++b) {

@@ -59,8 +59,7 @@ TEST(Population, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(one.operators[i].err_s, two.operators[i].err_s) << i;
     ASSERT_EQ(one.operators[i].discovery.size(), 4u);
     for (std::size_t k = 0; k < 4; ++k) {
-      EXPECT_EQ(one.operators[i].discovery[k].late_error,
-                two.operators[i].discovery[k].late_error);
+      EXPECT_EQ(one.operators[i].discovery[k].late_error, two.operators[i].discovery[k].late_error);
       EXPECT_EQ(one.operators[i].discovery_control[k].late_error,
                 two.operators[i].discovery_control[k].late_error);
     }

@@ -67,8 +67,8 @@ struct Server::Impl {
   bool started = false;
   std::map<Handle, Client, std::owner_less<Handle>> clients;  // I/O thread only.
   std::unique_ptr<std::atomic<int>[]> subscribers;  // per channel index, read by any thread.
-  std::atomic<std::uint64_t> n_clients{0}, n_subscriptions{0}, frames_sent{0},
-      frames_dropped{0}, http_requests{0};
+  std::atomic<std::uint64_t> n_clients{0}, n_subscriptions{0}, frames_sent{0}, frames_dropped{0},
+      http_requests{0};
 
   int ChannelIndex(std::uint32_t id) const {
     for (std::size_t i = 0; i < channels.size(); ++i)
@@ -77,14 +77,13 @@ struct Server::Impl {
   }
 
   std::string ServerInfo() const {
-    Json info = {{"op", "serverInfo"},
-                 {"name", options.name},
-                 {"capabilities", Json::array()},
-                 {"supportedEncodings", Json::array()},
-                 {"metadata", Json::object()},
-                 {"sessionId", std::to_string(std::chrono::steady_clock::now()
-                                                  .time_since_epoch()
-                                                  .count())}};
+    Json info = {
+        {"op", "serverInfo"},
+        {"name", options.name},
+        {"capabilities", Json::array()},
+        {"supportedEncodings", Json::array()},
+        {"metadata", Json::object()},
+        {"sessionId", std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())}};
     return info.dump();
   }
   std::string Advertise() const {
@@ -310,7 +309,8 @@ void Server::Stop() {
   asio::post(s.ws.get_io_service(), [&s] {
     std::error_code ec;
     s.ws.stop_listening(ec);
-    for (auto& [h, client] : s.clients) s.ws.close(h, websocketpp::close::status::going_away, "", ec);
+    for (auto& [h, client] : s.clients)
+      s.ws.close(h, websocketpp::close::status::going_away, "", ec);
   });
   // Give the close frames a moment, then stop the loop.
   std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -7,13 +7,13 @@
 // when it starts is checked at load. Units are SI unless a key's name says otherwise
 // (`watchdog_ms`, `rate_hz`).
 
+#include <teleop/config/link_config.hpp>
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/passivity.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/core/trajectory_spec.hpp>
-#include <teleop/config/link_config.hpp>
 #include <teleop/dds/settings.hpp>
 #include <teleop/sim/human_operator_params.hpp>
 #include <teleop/sim/operator_params.hpp>

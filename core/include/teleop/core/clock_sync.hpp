@@ -47,12 +47,12 @@ struct ClockSample {
 };
 
 struct ClockSyncParams {
-  int window = 16;                ///< Samples of the minimum-delay clock filter, 1..64.
-  double smoothing_time = 0.2;    ///< Time constant of the slow filter, s (0: none).
-  double step_threshold = 1e-3;   ///< A chosen offset this far from the filtered one: a step, s.
-  double max_round_trip = 1.0;    ///< Samples with a longer round trip are rejected, s.
-  double max_age = 1.0;           ///< No accepted sample for this long: no estimate, s.
-  double drift_rate = 1e-4;       ///< Bound of the clocks' relative rate error, s/s (100 ppm).
+  int window = 16;               ///< Samples of the minimum-delay clock filter, 1..64.
+  double smoothing_time = 0.2;   ///< Time constant of the slow filter, s (0: none).
+  double step_threshold = 1e-3;  ///< A chosen offset this far from the filtered one: a step, s.
+  double max_round_trip = 1.0;   ///< Samples with a longer round trip are rejected, s.
+  double max_age = 1.0;          ///< No accepted sample for this long: no estimate, s.
+  double drift_rate = 1e-4;      ///< Bound of the clocks' relative rate error, s/s (100 ppm).
   ProblemList Validate() const;
 };
 

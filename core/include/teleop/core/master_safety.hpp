@@ -37,9 +37,9 @@ struct MasterCommand {
 };
 
 struct MasterSafetyParams {
-  double watchdog_ms = 20.0;     ///< Locked source silent this long: the force fades, ms.
-  double fade_ms = 10.0;         ///< Duration of the linear fade to zero, ms (0: at once).
-  double force_limit = 3.3;      ///< Largest force norm rendered, N.
+  double watchdog_ms = 20.0;  ///< Locked source silent this long: the force fades, ms.
+  double fade_ms = 10.0;      ///< Duration of the linear fade to zero, ms (0: at once).
+  double force_limit = 3.3;   ///< Largest force norm rendered, N.
   /// A command whose age (in the master's clock, bounded from above: docs/safety.md "Staleness by
   /// age") exceeds this, or that comes from further in the future, is stale, ms.
   double stale_ms = 50.0;

@@ -164,9 +164,9 @@ struct ProxySupervisorOutput {
   std::uint64_t master_seq = 0;         ///< The sample answered.
   std::int64_t master_stamp_ns = 0;     ///< Its stamp, master's clock (echoed: t1).
   std::int64_t master_arrival_ns = 0;   ///< Its arrival, proxy's clock (ForceCommand: t2).
-  EnergyPacket energy;         ///< The proxy's energy packet: send with the command.
-  bool reinitialised = false;  ///< This step re-initialised the proxy at the master.
-  bool master_lost = false;    ///< The followed master was declared lost in this step.
+  EnergyPacket energy;                  ///< The proxy's energy packet: send with the command.
+  bool reinitialised = false;           ///< This step re-initialised the proxy at the master.
+  bool master_lost = false;             ///< The followed master was declared lost in this step.
 };
 
 /// Classifies one master sample: rejected (non-finite or beyond kMaxMasterPosition /

@@ -130,7 +130,7 @@ struct SlaveSupervisorState {
   /// This slave's source_id (SlaveState.source_id), set by the caller after Reset: an estimate
   /// is taken only when it is about this process.
   std::uint32_t own_source = 0;
-  ClockEstimate proxy_clock;           ///< Proxy's clock minus this slave's (inverted estimate).
+  ClockEstimate proxy_clock;             ///< Proxy's clock minus this slave's (inverted estimate).
   std::uint32_t proxy_clock_source = 0;  ///< The proxy process that sent it.
   std::int64_t proxy_clock_arrival_ns = 0;
   /// The last accepted sample of the locked source: its stamp (proxy's clock) and arrival

@@ -78,7 +78,8 @@ inline long long WireUncertainty(const core::ClockEstimate& e) noexcept {
   return e.valid ? e.uncertainty_ns : -1;
 }
 /// core -> the clock fields of the states (the estimate the sender computed at stamp_ns).
-void FromClockEstimate(const core::MasterSafetyOutput& out, teleop_msgs::msg::MasterState& msg) noexcept;
+void FromClockEstimate(const core::MasterSafetyOutput& out,
+                       teleop_msgs::msg::MasterState& msg) noexcept;
 void FromClockEstimate(const core::SlaveClockReport& report,
                        teleop_msgs::msg::ProxyState& msg) noexcept;
 void FromClockEstimate(const core::SlaveSupervisorOutput& out,

@@ -7,9 +7,9 @@
 #include <teleop/dds/settings.hpp>  // CheckNamespace
 
 #include <FixtureCommandPubSubTypes.h>
+#include <ForceCommandPubSubTypes.h>
 #include <LinkCommandPubSubTypes.h>
 #include <LinkStatePubSubTypes.h>
-#include <ForceCommandPubSubTypes.h>
 #include <MasterStatePubSubTypes.h>
 #include <ProxyStatePubSubTypes.h>
 #include <SlaveCommandPubSubTypes.h>

@@ -20,7 +20,7 @@ enum class JitterKind : std::uint8_t {
   kNormal = 1,   ///< x ~ N(0, j^2) truncated to [-3 j, 3 j] (redrawn outside).
 };
 enum class LossModel : std::uint8_t {
-  kIndependent = 0,    ///< Each sample lost with probability `loss`.
+  kIndependent = 0,     ///< Each sample lost with probability `loss`.
   kGilbertElliott = 1,  ///< Two-state Markov chain: a Bad state loses every sample, Good none.
 };
 

@@ -14,12 +14,12 @@
 //   da/dt = -Y (f - M_exp a)_perp / (K_perp T_path),
 // with x_hat the hand position predicted over the proprioceptive delay, P_op the operator's model
 // of the path (with memory errors for a remembered path), D_exp the drag it expects of the bare
-// device, M_exp the inertia it expects (device and hand), Y the guidance yield (1: lets unexpected forces move the hand as the relaxed arm
-// would) and v_source the intended speed: the displayed profile (visual), a learned memory of
-// the speed along the path (haptic, remembered), or a blend. The memory learns at a fixed
-// fraction per pass: from the error seen on the display (visual: error-based), or towards the
-// executed speed (haptic, remembered: use-dependent); docs/operator.md.
-// Everything is sized in BeginTrial(); Step() never allocates.
+// device, M_exp the inertia it expects (device and hand), Y the guidance yield (1: lets unexpected
+// forces move the hand as the relaxed arm would) and v_source the intended speed: the displayed
+// profile (visual), a learned memory of the speed along the path (haptic, remembered), or a blend.
+// The memory learns at a fixed fraction per pass: from the error seen on the display (visual:
+// error-based), or towards the executed speed (haptic, remembered: use-dependent);
+// docs/operator.md. Everything is sized in BeginTrial(); Step() never allocates.
 
 #include <teleop/core/guidance_field.hpp>
 #include <teleop/sim/human_operator_params.hpp>

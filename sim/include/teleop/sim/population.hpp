@@ -21,11 +21,11 @@ namespace teleop::sim {
 /// How one human_operator parameter varies between people.
 struct ParameterDistribution {
   enum class Shape { kUniform, kLogUniform };
-  const char* key;                      ///< human_operator key.
-  double HumanOperatorParams::*field;   ///< The field drawn.
+  const char* key;                     ///< human_operator key.
+  double HumanOperatorParams::*field;  ///< The field drawn.
   Shape shape;
-  double low, high;                     ///< Range, in the field's unit.
-  const char* source;                   ///< Where the range comes from (docs/operator.md).
+  double low, high;    ///< Range, in the field's unit.
+  const char* source;  ///< Where the range comes from (docs/operator.md).
 };
 /// Every drawn parameter (all of HumanOperatorParams but memory_bins, a numerical resolution).
 const std::vector<ParameterDistribution>& OperatorDistributions();
@@ -37,10 +37,10 @@ struct PopulationSetup {
   ExperimentSetup base;  ///< Device, trials per condition; base.seed is unused.
   int operators = 100;
   std::uint64_t population_seed = 1;
-  int threads = 2;                      ///< Worker threads (>= 1); results do not depend on it.
-  double discovery_duration = 20.0;     ///< Speed-discovery trial length, s.
-  double discovery_transient = 2.0;     ///< Left out of figure 5's early window, s.
-  double alpha = 0.05;                  ///< Significance level of the per-operator slope tests.
+  int threads = 2;                   ///< Worker threads (>= 1); results do not depend on it.
+  double discovery_duration = 20.0;  ///< Speed-discovery trial length, s.
+  double discovery_transient = 2.0;  ///< Left out of figure 5's early window, s.
+  double alpha = 0.05;               ///< Significance level of the per-operator slope tests.
 };
 
 /// Everything one operator produced.
@@ -64,8 +64,8 @@ struct Claim {
 
 /// A paired comparison of two conditions over the operators (operator means).
 struct Comparison {
-  std::string measure;     ///< "table2", "err_p", "err_s", "fig5".
-  std::string a, b;        ///< Conditions: H1 a < b.
+  std::string measure;  ///< "table2", "err_p", "err_s", "fig5".
+  std::string a, b;     ///< Conditions: H1 a < b.
   stats::Summary a_summary, b_summary;
   double relative_effect = 0.0;        ///< mean over operators of 1 - a / b.
   double paper_relative_effect = 0.0;  ///< 1 - a / b from the paper's tables (NaN: none).
@@ -76,7 +76,7 @@ struct Comparison {
 /// The trend over trials of one table II condition.
 struct TrendSummary {
   std::string condition;
-  stats::Summary slope;        ///< Per-operator OLS slope over trials 1..n, m^2/s per trial.
+  stats::Summary slope;          ///< Per-operator OLS slope over trials 1..n, m^2/s per trial.
   int significant_decrease = 0;  ///< Operators with slope < 0 at p < alpha.
   int significant_increase = 0;
   stats::WilcoxonResult slopes_vs_zero;
