@@ -3,7 +3,7 @@
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 set(teleop_msgs_types MasterState ForceCommand ProxyState SlaveState FixtureCommand Trajectory
-                      SlaveCommand)
+                      SlaveCommand OperatorInput)
 set(teleop_msgs_out ${CMAKE_CURRENT_BINARY_DIR}/generated/teleop_msgs/msg)
 file(MAKE_DIRECTORY ${teleop_msgs_out})
 

@@ -42,6 +42,8 @@ const char* TopicSuffix(TopicId id) {
       return "trajectory";
     case TopicId::kSlaveCommand:
       return "slave/command";
+    case TopicId::kOperatorInput:
+      return "master/operator_input";
   }
   return "?";
 }
@@ -62,6 +64,8 @@ const char* TopicKey(TopicId id) {
       return "trajectory";
     case TopicId::kSlaveCommand:
       return "slave_command";
+    case TopicId::kOperatorInput:
+      return "operator_input";
   }
   return "?";
 }
@@ -69,7 +73,8 @@ const char* TopicKey(TopicId id) {
 bool ParseTopic(const std::string& text, TopicId& id) {
   for (TopicId candidate :
        {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState, TopicId::kSlaveState,
-        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand}) {
+        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand,
+        TopicId::kOperatorInput}) {
     if (text == TopicKey(candidate) || text == TopicSuffix(candidate) ||
         text == std::string("teleop/") + TopicSuffix(candidate)) {
       id = candidate;
@@ -88,7 +93,7 @@ std::string TopicName(const std::string& name_space, TopicId id) {
 namespace {
 bool IsStream(TopicId id) {
   return id == TopicId::kMasterState || id == TopicId::kForceCommand ||
-         id == TopicId::kProxyState || id == TopicId::kSlaveState;
+         id == TopicId::kProxyState || id == TopicId::kSlaveState || id == TopicId::kOperatorInput;
 }
 // Depth of the 1 kHz readers: the consumer drains every sample each cycle; a few cycles of slack.
 constexpr int kStreamReaderDepth = 16;

@@ -9,6 +9,7 @@
 #include <FixtureCommandPubSubTypes.h>
 #include <ForceCommandPubSubTypes.h>
 #include <MasterStatePubSubTypes.h>
+#include <OperatorInputPubSubTypes.h>
 #include <ProxyStatePubSubTypes.h>
 #include <SlaveCommandPubSubTypes.h>
 #include <SlaveStatePubSubTypes.h>
@@ -30,6 +31,7 @@ enum class TopicId {
   kFixtureCommand,  ///< reliable, transient-local.
   kTrajectory,      ///< reliable, transient-local.
   kSlaveCommand,    ///< CLI -> slaves: run-time motion scale; reliable, transient-local (16 kept).
+  kOperatorInput,   ///< view -> simulated master: the pointer as the hand, ~60 Hz, best effort.
 };
 
 /// "master/state", "master/force_command", ...: the part after "teleop/".
@@ -90,6 +92,12 @@ template <>
 struct MessageTraits<teleop_msgs::msg::SlaveCommand> {
   using PubSubType = teleop_msgs::msg::SlaveCommandPubSubType;
   static constexpr TopicId kTopic = TopicId::kSlaveCommand;
+  static constexpr bool kRealtime = false;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::OperatorInput> {
+  using PubSubType = teleop_msgs::msg::OperatorInputPubSubType;
+  static constexpr TopicId kTopic = TopicId::kOperatorInput;
   static constexpr bool kRealtime = false;
 };
 
