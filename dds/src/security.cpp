@@ -19,7 +19,7 @@ using namespace pki;
 
 namespace {
 
-constexpr int kAllTopics[] = {0, 1, 2, 3, 4, 5, 6};
+constexpr int kAllTopics[] = {0, 1, 2, 3, 4, 5, 6, 7};
 
 std::string Asn1Time(const ASN1_TIME* time) {
   Bio out(BIO_new(BIO_s_mem()));
@@ -148,14 +148,14 @@ RoleTopics TopicsOf(RoleKind kind) {
   for (int i : kAllTopics) all.push_back(static_cast<TopicId>(i));
   switch (kind) {
     case RoleKind::kMaster:
-      return {{T::kMasterState}, {T::kForceCommand}};
+      return {{T::kMasterState}, {T::kForceCommand, T::kOperatorInput}};
     case RoleKind::kProxy:
       return {{T::kForceCommand, T::kProxyState},
               {T::kMasterState, T::kSlaveState, T::kFixtureCommand, T::kTrajectory}};
     case RoleKind::kSlave:
       return {{T::kSlaveState}, {T::kProxyState, T::kSlaveCommand}};
     case RoleKind::kCli:
-      return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand}, {}};
+      return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand, T::kOperatorInput}, {}};
     case RoleKind::kLaunch:
       return {{T::kFixtureCommand, T::kTrajectory}, all};
     case RoleKind::kMonitor:
