@@ -20,6 +20,7 @@ namespace teleop::master_node {
 
 using teleop_msgs::msg::ForceCommand;
 using teleop_msgs::msg::MasterState;
+using teleop_msgs::msg::OperatorInput;
 
 static_assert(static_cast<int>(core::MasterSafetyStatus::kWaitingForCommand) ==
                       static_cast<int>(dds::MasterStatus::kWaitingForCommand) &&
@@ -74,9 +75,22 @@ MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
   state_writer_ = participant_->MakeWriter<MasterState>();
   command_reader_ =
       participant_->MakeReader<ForceCommand>([this](const ForceCommand& cmd) { OnCommand(cmd); });
+  simulated_ = dynamic_cast<device::SimulatedDevice*>(device_.get());
+  if (simulated_ != nullptr) {
+    try {
+      pointer_reader_ = participant_->MakeReader<OperatorInput>(
+          [this](const OperatorInput& input) { OnOperatorInput(input); });
+    } catch (const std::exception& e) {
+      // A keystore made before the topic existed grants no access: the script alone drives.
+      spdlog::warn("{}: the view's pointer cannot drive this master (under DDS Security, "
+                   "recreate the keystore: `teleop keys create DIR --force`)",
+                   e.what());
+    }
+  }
 }
 
 MasterNode::~MasterNode() {
+  pointer_reader_.reset();
   command_reader_.reset();
   state_writer_.reset();
   participant_.reset();
@@ -118,6 +132,18 @@ void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
     return;
   }
   commands_.Push({cmd, rx});
+}
+
+// DDS listener thread: a copy into the slot; the device judges it (sim::PointerHandForce).
+void MasterNode::OnOperatorInput(const OperatorInput& input) noexcept {
+  sim::PointerSample sample;
+  sample.received = true;
+  sample.stamp_ns = input.stamp_ns();
+  sample.target = dds::ToVec3(input.target());
+  sample.stiffness = input.stiffness();
+  sample.damping = input.damping();
+  sample.active = input.active();
+  pointer_slot_.Store(sample);
 }
 
 void MasterNode::PublishAdmission(const core::MasterAdmission& a) noexcept {
@@ -166,6 +192,7 @@ int MasterNode::Run() {
     bool alarm_seen = false;
     std::uint32_t epochs_seen = 0;
     std::uint32_t source_seen = 0, candidate_seen = 0;
+    std::uint8_t pointer_seen = 0;
     int ticks = 0;
     std::unique_lock<std::mutex> lock(report_mutex);
     while (!report_cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return report_done; })) {
@@ -208,6 +235,15 @@ int MasterNode::Run() {
         spdlog::debug("energy epochs with the proxy: {}", epochs);
         epochs_seen = epochs;
       }
+      if (const std::uint8_t pointer = counters_.pointer.load(); pointer != pointer_seen) {
+        const bool driving = pointer == static_cast<std::uint8_t>(sim::PointerVerdict::kDriving);
+        const bool was = pointer_seen == static_cast<std::uint8_t>(sim::PointerVerdict::kDriving);
+        if (driving != was) {
+          spdlog::info(driving ? "the view's pointer drives the simulated hand"
+                               : "the scripted operator drives the simulated hand again");
+        }
+        pointer_seen = pointer;
+      }
       if (++ticks % 50 == 0) Report(false);
     }
   });
@@ -217,6 +253,8 @@ int MasterNode::Run() {
   std::array<core::MasterCommand, kRing> batch;
   std::array<std::int64_t, kRing> echoed_stamp{};  // master_stamp_ns of each command in `batch`.
   device::DeviceState state;
+  sim::PointerSample pointer;
+  unsigned long pointer_version = 0;
   bool engaged = false;  // A source was adopted: the device's operator clock runs.
   std::uint64_t seq = 0;
   std::int64_t round_trip_ns = 0;
@@ -229,7 +267,14 @@ int MasterNode::Run() {
     if (probe) probe->OnWake(now, deadline);
 
     // Take: the device at t_k, the commands that arrived since the last cycle.
+    if (simulated_ != nullptr) {
+      if (pointer_slot_.TryLoadNewer(pointer, pointer_version)) simulated_->SetPointer(pointer);
+    }
     const device::DeviceResult read = device_->Read(now, state);
+    if (simulated_ != nullptr) {
+      counters_.pointer.store(static_cast<std::uint8_t>(simulated_->PointerState()),
+                              std::memory_order_relaxed);
+    }
     std::size_t n = 0;
     while (commands_.Pop(arrived)) {
       if (probe) probe->OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);

@@ -10,6 +10,9 @@
 // nothing in the cycle allocates, locks a contended mutex or logs; events are counted in atomics
 // and logged by the reporter thread. The DDS callback pre-filters commands (non-finite, stale,
 // foreign source) before they take ring space, so a flood cannot crowd out the live source.
+// With the simulated device only, the pointer of `teleop view` (OperatorInput) may take the
+// scripted hand's place: the callback copies it into a LatestSlot, the loop hands it to the
+// device before each Read (sim/pointer_hand.hpp decides, docs/view.md).
 // Measurement (--stats-json) is an optional LoopProbe (teleop/rt/loop_probe.hpp), null when off.
 
 #include <teleop/rt/loop_probe.hpp>
@@ -21,6 +24,7 @@
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/slots.hpp>
 #include <teleop/device/device.hpp>
+#include <teleop/device/simulated_device.hpp>
 
 #include <array>
 #include <atomic>
@@ -58,6 +62,7 @@ class MasterNode {
     std::atomic<std::uint32_t> source{0}, candidate{0};
     // Dropped by the DDS callback's pre-filter (added to the published counters).
     std::atomic<std::uint32_t> pre_non_finite{0}, pre_stale{0}, pre_foreign{0};
+    std::atomic<std::uint8_t> pointer{0};  // sim::PointerVerdict at the last Read.
   };
   /// A force command with its arrival time (CLOCK_MONOTONIC ns, stamped in the DDS callback).
   struct ArrivedCommand {
@@ -68,6 +73,7 @@ class MasterNode {
   /// Stamps of this master's last published states, by seq % kEchoes (about 1 s at 1 kHz).
   static constexpr std::size_t kEchoes = 1024;
   void OnCommand(const teleop_msgs::msg::ForceCommand& cmd) noexcept;
+  void OnOperatorInput(const teleop_msgs::msg::OperatorInput& input) noexcept;
   void PublishAdmission(const core::MasterAdmission& admission) noexcept;
   void Report(bool final_report);
 
@@ -79,6 +85,10 @@ class MasterNode {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::MasterState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ForceCommand>> command_reader_;
+  // Null unless master.device is simulated (never a plugin or replay device).
+  device::SimulatedDevice* simulated_ = nullptr;
+  std::unique_ptr<dds::Reader<teleop_msgs::msg::OperatorInput>> pointer_reader_;
+  dds::LatestSlot<sim::PointerSample> pointer_slot_;
   dds::SpscRing<ArrivedCommand, kRing> commands_;
   // Who the callback admits (core::MasterAdmission, written by the loop): ids and flags.
   std::atomic<std::uint64_t> admitted_ids_{0};

@@ -19,6 +19,8 @@ SimulatedDevice::SimulatedDevice(const config::TeleopConfig& config)
       force_limit_(config.master.force_limit),
       hand_(config.op, OperatorPath(config)) {
   plant_.position = config.initial_master_position;
+  pointer_params_.force_limit = force_limit_;
+  pointer_params_.Validate().ThrowIfAny();
 }
 
 DeviceLimits SimulatedDevice::Limits() const {
@@ -42,8 +44,12 @@ DeviceResult SimulatedDevice::Read(std::int64_t now_ns, DeviceState& state) noex
     in.time = static_cast<double>(now_ns - engaged_at_ns_) * 1e-9;
     in.master_position = plant_.position;
     in.master_velocity = plant_.velocity;
-    hand_force_ = hand_.HandForce(in);
+    hand_force_ = hand_.HandForce(in);  // The script runs on, so it resumes where it would be.
     state.buttons = hand_.Buttons(in.time);
+    const sim::PointerHandOutput pointer =
+        sim::PointerHandForce(pointer_params_, pointer_, now_ns, plant_.position, plant_.velocity);
+    pointer_verdict_ = pointer.verdict;
+    if (pointer.verdict == sim::PointerVerdict::kDriving) hand_force_ = pointer.force;
   }
   state.position = plant_.position;
   state.velocity = plant_.velocity;

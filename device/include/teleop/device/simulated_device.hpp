@@ -4,11 +4,14 @@
 // the time that really passed since the previous Read under the force written then plus the
 // hand's force, so its physics agree with the stamps (docs/dds.md). Until the first write with
 // kEngaged it holds still and the hand rests, so a run is reproducible whatever discovery took.
+// SetPointer hands it the newest pointer of `teleop view` (sim/pointer_hand.hpp): while that is
+// fresh and active, its spring replaces the scripted hand's force (docs/view.md).
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/device/device.hpp>
 #include <teleop/sim/operator.hpp>
+#include <teleop/sim/pointer_hand.hpp>
 
 #include <memory>
 
@@ -23,6 +26,10 @@ class SimulatedDevice final : public Device {
   DeviceResult Read(std::int64_t now_ns, DeviceState& state) noexcept override;
   DeviceResult WriteForce(const core::Vec3& force, std::uint32_t flags) noexcept override;
   const char* LastError() const noexcept override { return error_; }
+  /// The newest pointer sample, used by the following Reads. Never allocates.
+  void SetPointer(const sim::PointerSample& sample) noexcept { pointer_ = sample; }
+  /// What the pointer did at the last Read.
+  sim::PointerVerdict PointerState() const noexcept { return pointer_verdict_; }
 
  private:
   static constexpr double kMaxPlantStep = 0.1;  ///< s: a longer stall is integrated as this long.
@@ -30,6 +37,9 @@ class SimulatedDevice final : public Device {
   core::MasterPlantState plant_;
   double force_limit_;
   sim::ScriptedOperator hand_;
+  sim::PointerHandParams pointer_params_;
+  sim::PointerSample pointer_;
+  sim::PointerVerdict pointer_verdict_ = sim::PointerVerdict::kNone;
   bool engaged_ = false;
   std::int64_t engaged_at_ns_ = 0;
   std::int64_t last_read_ns_ = 0;
