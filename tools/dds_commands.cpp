@@ -143,6 +143,14 @@ std::string Format(const Trajectory& t) {
   return o.str();
 }
 
+std::string Format(const OperatorInput& c) {
+  std::ostringstream o;
+  o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " target " << c.target()[0] << " "
+    << c.target()[1] << " " << c.target()[2] << " k " << c.stiffness() << " b " << c.damping()
+    << (c.active() ? " active" : " released");
+  return o.str();
+}
+
 template <typename Msg>
 int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
   rt::InstallStopHandlers();
@@ -350,6 +358,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
           break;
         case dds::TopicId::kSlaveCommand:
           exit_code = Echo<SlaveCommand>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kOperatorInput:
+          exit_code = Echo<OperatorInput>(d, *count, *timeout);
           break;
       }
     });

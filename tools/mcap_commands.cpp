@@ -28,6 +28,7 @@
 #include <memory>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace teleop::tools {
@@ -146,7 +147,9 @@ class TypedChannelRecorder final : public ChannelRecorder {
       ++counts.written;
       std::uint64_t seq = 0;
       std::uint32_t source = 0;
-      if constexpr (dds::MessageTraits<Msg>::kRealtime) {
+      // Streams (and the view's pointer samples) carry seq and source_id; commands a revision.
+      if constexpr (dds::MessageTraits<Msg>::kRealtime ||
+                    std::is_same_v<Msg, teleop_msgs::msg::OperatorInput>) {
         seq = m.seq();
         source = m.source_id();
         auto [it, fresh] = last_seq_.emplace(source, seq);
@@ -202,6 +205,8 @@ std::unique_ptr<ChannelRecorder> MakeRecorder(dds::Participant& p, TopicId id,
       return std::make_unique<TypedChannelRecorder<Trajectory>>(p, id, channel, 16);
     case TopicId::kSlaveCommand:
       return std::make_unique<TypedChannelRecorder<SlaveCommand>>(p, id, channel, 64);
+    case TopicId::kOperatorInput:
+      return std::make_unique<TypedChannelRecorder<OperatorInput>>(p, id, channel, 256);
   }
   throw std::logic_error("unknown topic");
 }
@@ -224,6 +229,8 @@ const char* TopicTypeName(TopicId id) {
       return "Trajectory";
     case TopicId::kSlaveCommand:
       return "SlaveCommand";
+    case TopicId::kOperatorInput:
+      return "OperatorInput";
   }
   return "?";
 }
@@ -389,6 +396,8 @@ std::unique_ptr<ChannelPublisher> MakePublisher(dds::Participant& p, TopicId id)
       return std::make_unique<TypedChannelPublisher<Trajectory>>(p);
     case TopicId::kSlaveCommand:
       return std::make_unique<TypedChannelPublisher<SlaveCommand>>(p);
+    case TopicId::kOperatorInput:
+      return std::make_unique<TypedChannelPublisher<OperatorInput>>(p);
   }
   throw std::logic_error("unknown topic");
 }
