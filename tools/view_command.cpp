@@ -7,12 +7,15 @@
 // sends, from the fastddsgen type support) and builds the page's JSON frame; the server's I/O
 // thread sends. Nothing here runs in, or waits for, a control loop. The page's controls arrive
 // as HTTP POSTs and are published by a second participant with the CLI's role, as the same
-// FixtureCommand / SlaveCommand samples `teleop fixture` and `teleop slave-scale` send.
+// FixtureCommand / SlaveCommand samples `teleop fixture` and `teleop slave-scale` send; the
+// scene's pointer (POST /api/pointer, ~60 Hz while held) becomes one OperatorInput per request,
+// which a master with the simulated device takes as its operator's hand (sim/pointer_hand.hpp).
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "mcap_commands.hpp"
 
 #include <teleop/core/trajectory_spec.hpp>
+#include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/mcap/ros2msg.hpp>
@@ -178,6 +181,12 @@ class View {
     commands_ = std::make_unique<dds::Participant>(dds_, "teleop_cli");
     fixture_writer_ = commands_->MakeWriter<FixtureCommand>();
     scale_writer_ = commands_->MakeWriter<SlaveCommand>();
+    try {
+      pointer_writer_ = commands_->MakeWriter<OperatorInput>();
+    } catch (const std::exception& e) {
+      std::cerr << "teleop view: " << e.what() << ": no mouse drive (under DDS Security, "
+                << "recreate the keystore: `teleop keys create DIR --force`)\n";
+    }
 
     std::vector<webview::Channel> channels;
     for (TopicId id : kTopics) {
@@ -381,11 +390,59 @@ class View {
         return {500, "application/json", R"({"ok":false,"error":"write failed"})"};
       return {200, "application/json", R"({"ok":true})"};
     }
+    if (path == "/api/pointer") return OnPointer(req);
     return {404, "application/json", R"({"ok":false,"error":"unknown command"})"};
   }
 
+  /// {"active": true, "target": [x, y, z] m, "stiffness": N/m, "damping": N s/m} or
+  /// {"active": false}: one OperatorInput (the master clamps k and b again, and bounds |f_h|).
+  webview::HttpReply OnPointer(const Json& req) {
+    if (!req.contains("active") || !req["active"].is_boolean())
+      return Error("active: expected true or false, found " + req.value("active", Json()).dump());
+    if (!pointer_writer_)
+      return {503, "application/json", R"({"ok":false,"error":"no OperatorInput writer"})"};
+    OperatorInput msg;
+    msg.active(req["active"].get<bool>());
+    if (msg.active()) {
+      const Json target = req.value("target", Json());
+      bool ok = target.is_array() && target.size() == 3;
+      for (std::size_t i = 0; ok && i < 3; ++i) {
+        ok = target[i].is_number() && std::isfinite(target[i].get<double>()) &&
+             std::abs(target[i].get<double>()) <= kMaxPointerTarget;
+      }
+      if (!ok)
+        return Error("target: expected [x, y, z] in m, each finite and within +-10, found " +
+                     target.dump());
+      msg.target({target[0].get<double>(), target[1].get<double>(), target[2].get<double>()});
+      const double k = req.value("stiffness", kPointerStiffness);
+      if (!std::isfinite(k) || k < 0.0 || k > kMaxPointerStiffness)
+        return Error("stiffness: expected N/m in [0, 200], found " +
+                     req.value("stiffness", Json()).dump());
+      const double b = req.value("damping", kPointerDamping);
+      if (!std::isfinite(b) || b < 0.0 || b > kMaxPointerDamping)
+        return Error("damping: expected N s/m in [0, 5], found " +
+                     req.value("damping", Json()).dump());
+      msg.stiffness(k);
+      msg.damping(b);
+    }
+    msg.stamp_ns(rt::MonotonicNs());
+    msg.source_id(pointer_source_);
+    msg.seq(++pointer_seq_);
+    if (!pointer_writer_->Write(msg))
+      return {500, "application/json", R"({"ok":false,"error":"write failed"})"};
+    return {200, "application/json", R"({"ok":true})"};
+  }
+
+  static constexpr double kMaxPointerTarget = 10.0;     // m.
+  static constexpr double kPointerStiffness = 100.0;    // N/m (sim::PointerHandParams: max 200).
+  static constexpr double kPointerDamping = 2.0;        // N s/m (max 5).
+  static constexpr double kMaxPointerStiffness = 200.0;
+  static constexpr double kMaxPointerDamping = 5.0;
+
   ViewOptions options_;
   config::DdsConfig dds_;
+  const std::uint32_t pointer_source_ = dds::NewSourceId();
+  std::uint64_t pointer_seq_ = 0;  // I/O thread only.
   Json curve_ = Json::array();
   std::string curve_source_ = "none";
   std::uint64_t curve_revision_ = 0, sent_curve_revision_ = 0, frames_ = 0;
@@ -417,6 +474,7 @@ class View {
   } readers_;
   std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
   std::unique_ptr<dds::Writer<SlaveCommand>> scale_writer_;
+  std::unique_ptr<dds::Writer<OperatorInput>> pointer_writer_;
   std::unique_ptr<webview::Server> server_;
 };
 

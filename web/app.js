@@ -1,7 +1,8 @@
 // The page of `teleop view` (docs/view.md): one Foxglove WebSocket subscription to the view's
 // JSON frame (/teleop_view/frame, ~30 Hz), figure 4 and the scene on plain canvases, time plots
 // with uPlot (served from tools/js/node_modules, no CDN), controls as HTTP POSTs that the view
-// publishes as the CLI's FixtureCommand / SlaveCommand.
+// publishes as the CLI's FixtureCommand / SlaveCommand. Dragging on the scene pulls the simulated
+// master through a spring (POST /api/pointer at ~60 Hz while held, docs/view.md).
 import { connectFoxglove } from "./foxglove.js";
 
 const viz = { frames: 0, last: null, connected: false, plots: false };
@@ -49,8 +50,10 @@ function drawFig4() {
 
 // ---- scene: oblique projection of the curve, master, proxy, slaves, closest point ----
 let curve = [];
+const YAW = -0.6, PITCH = 0.5;
+let sceneXform = null; // {cx, cy, k, W, H}: projected -> canvas pixels of the last drawing.
 function project(p) {
-  const yaw = -0.6, pitch = 0.5;
+  const yaw = YAW, pitch = PITCH;
   const x = p[0] * Math.cos(yaw) - p[1] * Math.sin(yaw);
   const y = p[0] * Math.sin(yaw) + p[1] * Math.cos(yaw);
   return [x, -(p[2] * Math.cos(pitch) - y * Math.sin(pitch))];
@@ -67,6 +70,7 @@ function drawScene(f) {
   const span = Math.max(x1 - x0, y1 - y0, 0.02) * 1.3;
   const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2, k = Math.min(W, H) / span;
   const S = (q) => [W / 2 + (q[0] - cx) * k, H / 2 + (q[1] - cy) * k];
+  sceneXform = { cx, cy, k, W, H };
   g.strokeStyle = "#999"; g.lineWidth = 2; g.beginPath();
   pts.forEach((q, i) => { const [u, v] = S(q); i ? g.lineTo(u, v) : g.moveTo(u, v); });
   g.stroke(); g.lineWidth = 1;
@@ -84,9 +88,87 @@ function drawScene(f) {
   for (const s of f.slaves) dot(s.position, s.alive ? "#9467bd" : "#ccc", 4);
   if (f.proxy.seen) dot(f.proxy.position, f.proxy.alive ? "#2ca02c" : "#ccc", 5);
   if (f.master.seen) dot(f.master.position, f.master.alive ? "#1f77b4" : "#ccc", 6);
+  if (pointer.down && pointer.target) {
+    const [u, v] = S(project(pointer.target));
+    g.strokeStyle = "#e377c2"; g.lineWidth = 2; g.beginPath(); g.arc(u, v, 7, 0, 2 * Math.PI); g.stroke();
+    if (f.master.seen) {
+      const [u0, v0] = S(project(f.master.position));
+      g.beginPath(); g.moveTo(u0, v0); g.lineTo(u, v); g.stroke();
+    }
+    g.lineWidth = 1;
+  }
   g.fillStyle = "#777"; g.font = "11px sans-serif";
   g.fillText(`curve: ${f.curve_source}`, 6, H - 6);
 }
+
+// ---- the mouse as the operator's hand (simulated master only) ----
+// The pointer's canvas point is taken back onto the horizontal plane z = z_m at pointer down
+// (the inverse of project() for a known height); the view publishes it as OperatorInput.
+const pointer = { down: false, z: 0, target: null, sent: 0, failed: 0, timer: null, busy: false };
+viz.pointer = pointer;
+function clientToCanvas(clientX, clientY) {
+  const c = $("scene"), r = c.getBoundingClientRect();
+  return [((clientX - r.left) * c.width) / r.width, ((clientY - r.top) * c.height) / r.height];
+}
+/// Canvas pixel -> the world point at height z, m (null before the first drawing).
+function unproject(px, py, z) {
+  if (!sceneXform) return null;
+  const { cx, cy, k, W, H } = sceneXform;
+  const u = (px - W / 2) / k + cx, v = (py - H / 2) / k + cy;
+  // project(): u = x', v = -(z cos(pitch) - y' sin(pitch)), (x', y') = yaw rotation of (x, y).
+  const xr = u, yr = (v + z * Math.cos(PITCH)) / Math.sin(PITCH);
+  return [xr * Math.cos(YAW) + yr * Math.sin(YAW), -xr * Math.sin(YAW) + yr * Math.cos(YAW), z];
+}
+/// World point -> client (page) coordinates of the scene canvas (used by the browser test).
+viz.toClient = (p) => {
+  if (!sceneXform) return null;
+  const { cx, cy, k, W, H } = sceneXform, c = $("scene"), r = c.getBoundingClientRect();
+  const q = project(p), px = W / 2 + (q[0] - cx) * k, py = H / 2 + (q[1] - cy) * k;
+  return [r.left + (px * r.width) / c.width, r.top + (py * r.height) / c.height];
+};
+async function sendPointer(active) {
+  if (pointer.busy && active) return; // One request in flight at a time; the next tick sends.
+  pointer.busy = true;
+  try {
+    const body = active ? { active: true, target: pointer.target } : { active: false };
+    const r = await fetch("/api/pointer", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    const j = await r.json();
+    if (j.ok) pointer.sent++; else { pointer.failed++; $("pointer-note").textContent = `pointer: ${j.error}`; }
+  } catch (e) {
+    pointer.failed++;
+  } finally {
+    pointer.busy = false;
+  }
+}
+function pointerAt(e) {
+  const [px, py] = clientToCanvas(e.clientX, e.clientY);
+  const t = unproject(px, py, pointer.z);
+  if (t) pointer.target = t;
+}
+const sceneCanvas = $("scene");
+sceneCanvas.addEventListener("pointerdown", (e) => {
+  if (!viz.last || !viz.last.master.alive) { $("pointer-note").textContent = "no master to drive"; return; }
+  pointer.z = viz.last.master.position[2];
+  pointerAt(e);
+  if (!pointer.target) return;
+  pointer.down = true;
+  sceneCanvas.setPointerCapture(e.pointerId);
+  $("pointer-note").textContent = "pulling the master (release to let go)";
+  sendPointer(true);
+  // ~60 Hz while held, moving or not: the master lets go 0.2 s after the last sample.
+  pointer.timer = setInterval(() => sendPointer(true), 16);
+});
+sceneCanvas.addEventListener("pointermove", (e) => { if (pointer.down) pointerAt(e); });
+const release = () => {
+  if (!pointer.down) return;
+  pointer.down = false;
+  clearInterval(pointer.timer);
+  pointer.busy = false;
+  sendPointer(false);
+  $("pointer-note").textContent = "drag to pull the simulated master";
+};
+sceneCanvas.addEventListener("pointerup", release);
+sceneCanvas.addEventListener("pointercancel", release);
 
 // ---- time plots (uPlot) ----
 const series = { t: [], force: [], fom: [], error: [], rtt: [], rm: [], rp: [], rf: [], rs: [] };
