@@ -2,7 +2,8 @@
 // HTTP, the controls' refusals, the page in Debian's chromium (headless, playwright-core: live
 // values, a fixture button that changes the proxy's fixture on ProxyState, a non-blank
 // screenshot), and the reference Foxglove client (@foxglove/ws-protocol) decoding the CDR
-// samples with their ros2msg schemas under both subprotocol names. The Node checks skip, saying
+// samples with their ros2msg schemas under both subprotocol names; the mouse dragged on the scene
+// pulls the simulated master (MasterState) to the pointer's target. The Node checks skip, saying
 // so, when node, tools/js/node_modules or chromium is missing.
 #include "process.hpp"
 
@@ -16,13 +17,18 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace teleop::testing {
 namespace {
@@ -172,6 +178,15 @@ TEST_F(View, ServesThePageAndRefusesBadCommands) {
   EXPECT_NE(body.find("scale: expected a number in (0, 100], found -2"), std::string::npos)
       << body;
   EXPECT_EQ(Http(port_, "POST", "/api/fixture", body, "not json"), 400);
+  EXPECT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":true,"target":[0,"x",0]})"),
+            400);
+  EXPECT_NE(body.find("target: expected [x, y, z] in m"), std::string::npos) << body;
+  EXPECT_EQ(Http(port_, "POST", "/api/pointer", body,
+                 R"({"active":true,"target":[0,0,0],"stiffness":1000})"),
+            400);
+  EXPECT_NE(body.find("stiffness: expected N/m in [0, 200], found 1000"), std::string::npos)
+      << body;
+  EXPECT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":false})"), 200) << body;
 }
 
 TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
@@ -220,6 +235,53 @@ TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
       << body;
   for (int i = 0; i < 100 && scale.load() != 2.0; ++i) SleepS(0.1);
   EXPECT_EQ(scale.load(), 2.0);
+}
+
+TEST_F(View, MouseDragPullsTheSimulatedMaster) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartLaunch();
+  StartView();
+  config::DdsConfig dds_cfg;
+  dds_cfg.domain = domain_;
+  dds_cfg.name_space = ns_;
+  dds::Participant participant(dds_cfg, "teleop_monitor");
+  std::mutex mutex;
+  std::vector<std::array<double, 3>> positions;  // Every MasterState received, m.
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    positions.push_back(m.position());
+  });
+  int status = 0;
+  const std::string out =
+      RunCommand("node " + SourceDir() + "/tools/js/check_view.mjs " + Url() + " --drive", status);
+  ASSERT_EQ(status, 0) << out << "\n" << view_->Log() << launch_->Log();
+  const Json r = LastJson(out);
+  ASSERT_TRUE(r.is_object()) << out;
+  EXPECT_TRUE(r["consoleErrors"].empty()) << out;
+  EXPECT_EQ(r["failed"].get<int>(), 0) << out;
+  EXPECT_GT(r["sent"].get<int>(), 30) << out;  // ~60 Hz over 1.5 s, a loaded machine halves it.
+  // The canvas point taken back onto z = z_m is where the test aimed (a few pixels, ~1 mm each).
+  EXPECT_LT(r["aimError"].get<double>(), 0.006) << out;
+  // The master started on the circle, 0.1 m from its centre, and was pulled to the target.
+  const double before = r["distanceBefore"].get<double>();
+  EXPECT_GT(before, 0.06) << out;
+  EXPECT_LT(r["distanceHeld"].get<double>(), 0.3 * before) << out;
+  // On MasterState itself: the master came within 30 % of the starting distance of the target.
+  const std::array<double, 3> target = {r["target"][0].get<double>(), r["target"][1].get<double>(),
+                                        r["target"][2].get<double>()};
+  double closest = 1e9;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    ASSERT_GT(positions.size(), 1000u);
+    for (const auto& p : positions) {
+      closest = std::min(closest, std::hypot(p[0] - target[0], p[1] - target[1], p[2] - target[2]));
+    }
+  }
+  EXPECT_LT(closest, 0.3 * before) << out;
+  // Released, the scripted (tracking) hand takes the master back to the circle.
+  EXPECT_GT(r["movedAfterRelease"].get<double>(), 0.03) << out;
+  std::cerr << "drive: " << r.dump() << "\nclosest on MasterState: " << closest << " m\n";
 }
 
 TEST_F(View, PageSaysNoMasterAndReconnectsWithoutReload) {

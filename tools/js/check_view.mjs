@@ -6,8 +6,13 @@
 // With --reconnect (no system running): waits for "no master", prints {phase: "no master"},
 // then waits for the page to notice the view server is gone and to reconnect by itself once it
 // is back (the test restarts it), and prints {reconnected, framesBefore, framesAfter, master}.
+// With --drive: selects the freehand fixture, presses the mouse on the master in the scene,
+// drags to the circle's centre (at the master's height) and holds 1.5 s, releases, waits 1.5 s;
+// prints {target, aimed, before, held, released, resumed, distanceBefore, distanceHeld, sent}
+// (positions m, from the page's frames, i.e. MasterState as the view relays it).
 // Usage: node tools/js/check_view.mjs URL SCREENSHOT.png [--fixture KIND] [--chromium PATH]
 //        node tools/js/check_view.mjs URL --reconnect
+//        node tools/js/check_view.mjs URL --drive
 import { writeFileSync } from "node:fs";
 import { inflateSync } from "node:zlib";
 import { chromium } from "playwright-core";
@@ -87,6 +92,32 @@ try {
     process.exit(0);
   }
   await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 20000 });
+  if (process.argv.includes("--drive")) {
+    const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    const master = () => page.evaluate(() => window.__viz.last.master.position);
+    await page.click('button[data-fixture="freehand"]');
+    await page.waitForFunction(() => window.__viz.last.proxy.fixture === "freehand", null, { timeout: 10000 });
+    const before = await master();
+    const aimed = [0, 0, before[2]];
+    const [x0, y0] = await page.evaluate((p) => window.__viz.toClient(p), before);
+    const [x1, y1] = await page.evaluate((p) => window.__viz.toClient(p), aimed);
+    await page.mouse.move(x0, y0);
+    await page.mouse.down();
+    await page.mouse.move(x1, y1, { steps: 8 });
+    const target = await page.evaluate(() => window.__viz.pointer.target);
+    const distanceBefore = dist(before, target);
+    await page.waitForTimeout(1500);
+    const held = await master();
+    const sent = await page.evaluate(() => window.__viz.pointer.sent);
+    await page.mouse.up();
+    await page.waitForTimeout(1500);
+    const resumed = await master();
+    console.log(JSON.stringify({ target, aimed, before, held, resumed, distanceBefore, distanceHeld: dist(held, target),
+      aimError: dist(aimed, target), movedAfterRelease: dist(held, resumed), sent,
+      failed: await page.evaluate(() => window.__viz.pointer.failed), consoleErrors }));
+    await browser.close();
+    process.exit(0);
+  }
   const first = await page.evaluate(() => window.__viz.last);
   await page.waitForTimeout(1000);
   const second = await page.evaluate(() => window.__viz.last);
