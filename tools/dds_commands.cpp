@@ -156,6 +156,13 @@ std::string Format(const Trajectory& t) {
 
 std::string Format(const LinkState& s) { return link_node::Describe(s); }
 std::string Format(const LinkCommand& c) { return link_node::Describe(c); }
+std::string Format(const OperatorInput& c) {
+  std::ostringstream o;
+  o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " target " << c.target()[0] << " "
+    << c.target()[1] << " " << c.target()[2] << " k " << c.stiffness() << " b " << c.damping()
+    << (c.active() ? " active" : " released");
+  return o.str();
+}
 
 template <typename Msg>
 int Echo(const config::DdsConfig& dds_cfg, int count, double timeout_s) {
@@ -370,6 +377,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
           break;
         case dds::TopicId::kLinkCommand:
           exit_code = Echo<LinkCommand>(d, *count, *timeout);
+          break;
+        case dds::TopicId::kOperatorInput:
+          exit_code = Echo<OperatorInput>(d, *count, *timeout);
           break;
       }
     });

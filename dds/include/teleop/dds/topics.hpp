@@ -11,6 +11,7 @@
 #include <LinkCommandPubSubTypes.h>
 #include <LinkStatePubSubTypes.h>
 #include <MasterStatePubSubTypes.h>
+#include <OperatorInputPubSubTypes.h>
 #include <ProxyStatePubSubTypes.h>
 #include <SlaveCommandPubSubTypes.h>
 #include <SlaveStatePubSubTypes.h>
@@ -34,6 +35,7 @@ enum class TopicId {
   kSlaveCommand,    ///< CLI -> slaves: run-time motion scale; reliable, transient-local (16 kept).
   kLinkState,       ///< link_node -> monitors, 10 Hz; reliable, transient-local (docs/link.md).
   kLinkCommand,     ///< CLI -> link_node (`teleop link set`); reliable, transient-local.
+  kOperatorInput,   ///< view -> simulated master: the pointer as the hand, ~60 Hz, best effort.
 };
 
 /// "master/state", "master/force_command", ...: the part after "teleop/".
@@ -94,6 +96,12 @@ template <>
 struct MessageTraits<teleop_msgs::msg::SlaveCommand> {
   using PubSubType = teleop_msgs::msg::SlaveCommandPubSubType;
   static constexpr TopicId kTopic = TopicId::kSlaveCommand;
+  static constexpr bool kRealtime = false;
+};
+template <>
+struct MessageTraits<teleop_msgs::msg::OperatorInput> {
+  using PubSubType = teleop_msgs::msg::OperatorInputPubSubType;
+  static constexpr TopicId kTopic = TopicId::kOperatorInput;
   static constexpr bool kRealtime = false;
 };
 
