@@ -1,7 +1,8 @@
 # Generated from idl/MasterState.idl: do not edit. Regenerate with
 #   cmake --build build --target ros2_msgs_generate && build/tests/ros2_msgs_generate ros2/teleop_msgs/msg
 # Master -> proxy, 1 kHz (rt/teleop/master/state). Plain, bounded: fixed-size fields only.
-# Units SI; stamps are CLOCK_MONOTONIC nanoseconds of the host (all nodes on one host).
+# Units SI; stamps are CLOCK_MONOTONIC nanoseconds of the master's host: no node assumes another's
+# clock (docs/dds.md "Clocks").
 
 uint64 seq  # Starts at 1, +1 per sample.
 int64 stamp_ns  # Source time, CLOCK_MONOTONIC, ns.
@@ -47,3 +48,7 @@ uint32 passivity_alarms  # Times the alarm was raised since start.
 uint32 energy_epochs  # Energy epochs started (proposed or adopted).
 uint32 energy_rejected_invalid  # Packets with a non-finite or negative energy.
 uint32 energy_rejected_decreasing  # Packets with an energy below one already received.
+uint32 clock_source_id  # ForceCommand.source_id the estimate is about; 0: no estimate.
+int64 clock_offset_ns  # That source's clock minus the master's, ns.
+int64 clock_delay_ns  # One-way delay estimate: half the shortest round trip of the filter window, ns.
+int64 clock_uncertainty_ns  # Bound of the offset's error, ns; -1: no estimate.

@@ -3,7 +3,7 @@
 # Proxy -> slaves and monitors, 1 kHz (rt/teleop/proxy/state). Plain, bounded.
 
 uint64 seq
-int64 stamp_ns  # CLOCK_MONOTONIC, ns.
+int64 stamp_ns  # CLOCK_MONOTONIC of the proxy's host, ns.
 uint32 source_id
 uint64 master_seq  # Master sample this state was computed from.
 float64[3] position  # x_p, m.
@@ -48,3 +48,10 @@ uint32 passivity_alarms  # Times raised since start.
 uint32 energy_epochs
 uint32 energy_rejected_invalid
 uint32 energy_rejected_decreasing
+uint32 clock_slave_id  # slaves[].id the estimate is about; 0: none.
+uint32 clock_slave_source_id  # Its process (SlaveState.source_id).
+int64 clock_offset_ns  # That slave's clock minus the proxy's, ns.
+int64 clock_delay_ns  # One-way delay estimate, ns.
+int64 clock_uncertainty_ns  # Bound of the offset's error, ns; -1: no estimate.
+uint32 master_stale  # Master samples older than proxy.master_timeout_ms by age.
+uint32 slaves_stale  # Slave samples older than proxy.slave_timeout_ms by age.

@@ -3,7 +3,7 @@
 # Slave -> proxy and monitors (rt/teleop/slave/state), slave.rate_hz. Plain, bounded.
 
 uint64 seq
-int64 stamp_ns  # CLOCK_MONOTONIC, ns.
+int64 stamp_ns  # CLOCK_MONOTONIC of the slave's host, ns.
 uint32 source_id  # Random per process.
 uint32 slave_id  # The `slaves[].id` this node runs (>= 1).
 uint64 proxy_seq  # Last valid proxy state received, any status (0: none yet).
@@ -19,3 +19,9 @@ uint8 flags  # teleop::dds::SlaveFlags bits (limits, clutch).
 uint32 proxy_source_id  # ProxyState source followed (locked), 0: none.
 uint64 proxy_foreign  # ProxyState samples of another source ignored.
 uint64 proxy_out_of_order  # Of the locked source: seq not above the last, or too far ahead.
+int64 proxy_stamp_ns  # ProxyState.stamp_ns of the last accepted state of proxy_source_id (t1), 0: none.
+int64 proxy_receive_ns  # When this slave received it, slave's clock, ns (t2).
+int64 clock_offset_ns  # The proxy's clock minus this slave's, ns.
+int64 clock_delay_ns  # One-way delay estimate, ns.
+int64 clock_uncertainty_ns  # Bound of the offset's error, ns; -1: no estimate.
+uint64 proxy_stale  # Proxy samples of the locked source older than slave.proxy_timeout_ms by age.
