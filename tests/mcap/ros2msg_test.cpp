@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 namespace teleop::mcap {
@@ -55,7 +56,14 @@ TEST(Ros2Msg, ErrorsNameTheFileAndTheToken) {
 }
 
 TEST(Ros2Msg, TheProjectIdlIsBuiltIn) {
-  EXPECT_EQ(ProjectIdl().size(), 7u);
+  // One entry per file of idl/, as the source tree has them now.
+  std::size_t files = 0;
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::string(TELEOP_TEST_SOURCE_DIR) + "/idl")) {
+    files += entry.path().extension() == ".idl" ? 1 : 0;
+  }
+  EXPECT_GE(files, 10u);
+  EXPECT_EQ(ProjectIdl().size(), files);
   const std::string master = Ros2MsgSchema("teleop_msgs/msg/MasterState", ProjectStructs());
   EXPECT_EQ(master.rfind("uint64 seq\nint64 stamp_ns\nuint32 source_id\nfloat64[3] position\n", 0),
             0u)

@@ -13,6 +13,13 @@ file(GLOB teleop_ros2_msgs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/ros2/teleop_msg
 set(teleop_cyclone_idls)
 foreach(msg ${teleop_ros2_msgs})
   get_filename_component(name ${msg} NAME_WE)
+  # msg_to_idl.cmake maps primitive fields only: a type with nested messages (LinkState) is left
+  # out; the test reads the streams and writes the commands, none of which nests.
+  file(STRINGS ${msg} nested REGEX "^[ ]*teleop_msgs/")
+  if(nested)
+    message(STATUS "CycloneInterop: ${name}.msg has nested types, not given to idlc")
+    continue()
+  endif()
   set(idl ${CMAKE_CURRENT_BINARY_DIR}/idl/${name}_.idl)
   add_custom_command(
     OUTPUT ${idl}
