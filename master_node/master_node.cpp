@@ -75,9 +75,10 @@ MasterNode::MasterNode(const dds::NodeContext& context, StatsOptions stats)
           [this](const OperatorInput& input) { OnOperatorInput(input); });
     } catch (const std::exception& e) {
       // A keystore made before the topic existed grants no access: the script alone drives.
-      spdlog::warn("{}: the view's pointer cannot drive this master (under DDS Security, "
-                   "recreate the keystore: `teleop keys create DIR --force`)",
-                   e.what());
+      spdlog::warn(
+          "{}: the view's pointer cannot drive this master (under DDS Security, "
+          "recreate the keystore: `teleop keys create DIR --force`)",
+          e.what());
     }
   }
 }

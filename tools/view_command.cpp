@@ -444,9 +444,9 @@ class View {
     return {200, "application/json", R"({"ok":true})"};
   }
 
-  static constexpr double kMaxPointerTarget = 10.0;     // m.
-  static constexpr double kPointerStiffness = 100.0;    // N/m (sim::PointerHandParams: max 200).
-  static constexpr double kPointerDamping = 2.0;        // N s/m (max 5).
+  static constexpr double kMaxPointerTarget = 10.0;   // m.
+  static constexpr double kPointerStiffness = 100.0;  // N/m (sim::PointerHandParams: max 200).
+  static constexpr double kPointerDamping = 2.0;      // N s/m (max 5).
   static constexpr double kMaxPointerStiffness = 200.0;
   static constexpr double kMaxPointerDamping = 5.0;
 

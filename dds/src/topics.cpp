@@ -79,10 +79,10 @@ const char* TopicKey(TopicId id) {
 }
 
 bool ParseTopic(const std::string& text, TopicId& id) {
-  for (TopicId candidate : {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState,
-                            TopicId::kSlaveState, TopicId::kFixtureCommand, TopicId::kTrajectory,
-                            TopicId::kSlaveCommand, TopicId::kLinkState, TopicId::kLinkCommand,
-                            TopicId::kOperatorInput}) {
+  for (TopicId candidate :
+       {TopicId::kMasterState, TopicId::kForceCommand, TopicId::kProxyState, TopicId::kSlaveState,
+        TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand, TopicId::kLinkState,
+        TopicId::kLinkCommand, TopicId::kOperatorInput}) {
     if (text == TopicKey(candidate) || text == TopicSuffix(candidate) ||
         text == std::string("teleop/") + TopicSuffix(candidate)) {
       id = candidate;

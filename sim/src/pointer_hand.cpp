@@ -12,8 +12,8 @@ core::ProblemList PointerHandParams::Validate() const {
             "finite, >= 0 N/m", max_stiffness);
   p.Require(std::isfinite(max_damping) && max_damping >= 0.0, "pointer.max_damping",
             "finite, >= 0 N s/m", max_damping);
-  p.Require(std::isfinite(force_limit) && force_limit > 0.0, "pointer.force_limit",
-            "finite, > 0 N", force_limit);
+  p.Require(std::isfinite(force_limit) && force_limit > 0.0, "pointer.force_limit", "finite, > 0 N",
+            force_limit);
   return p;
 }
 

@@ -42,9 +42,9 @@ TEST(PointerHand, SpringDamperTowardTheTarget) {
 
 TEST(PointerHand, NoSampleOrReleasedLeavesTheScriptedHand) {
   const PointerHandParams p;
-  EXPECT_EQ(PointerHandForce(p, PointerSample{}, kNow, core::Vec3::Zero(), core::Vec3::Zero())
-                .verdict,
-            PointerVerdict::kNone);
+  EXPECT_EQ(
+      PointerHandForce(p, PointerSample{}, kNow, core::Vec3::Zero(), core::Vec3::Zero()).verdict,
+      PointerVerdict::kNone);
   PointerSample released = Fresh();
   released.active = false;
   const PointerHandOutput out =

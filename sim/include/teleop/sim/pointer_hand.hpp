@@ -21,11 +21,11 @@ struct PointerHandParams {
 
 /// The newest pointer sample (OperatorInput) as the master holds it.
 struct PointerSample {
-  bool received = false;                    ///< False until the first sample.
-  std::int64_t stamp_ns = 0;                ///< CLOCK_MONOTONIC of the sender, ns.
-  core::Vec3 target = core::Vec3::Zero();   ///< m.
-  double stiffness = 0.0;                   ///< N/m.
-  double damping = 0.0;                     ///< N s/m.
+  bool received = false;                   ///< False until the first sample.
+  std::int64_t stamp_ns = 0;               ///< CLOCK_MONOTONIC of the sender, ns.
+  core::Vec3 target = core::Vec3::Zero();  ///< m.
+  double stiffness = 0.0;                  ///< N/m.
+  double damping = 0.0;                    ///< N s/m.
   bool active = false;
 };
 
