@@ -267,7 +267,9 @@ TEST_F(View, MouseDragPullsTheSimulatedMaster) {
   ASSERT_TRUE(r.is_object()) << out;
   EXPECT_TRUE(r["consoleErrors"].empty()) << out;
   EXPECT_EQ(r["failed"].get<int>(), 0) << out;
-  EXPECT_GT(r["sent"].get<int>(), 30) << out;  // ~60 Hz over 1.5 s, a loaded machine halves it.
+  // ~60 Hz over 1.5 s with one request in flight: 16-28 under ctest -j2 beside other
+  // multi-process tests. The pull itself is checked below on the master's states.
+  EXPECT_GT(r["sent"].get<int>(), 5) << out;
   // The canvas point taken back onto z = z_m is where the test aimed (a few pixels, ~1 mm each).
   EXPECT_LT(r["aimError"].get<double>(), 0.006) << out;
   // The master started on the circle, 0.1 m from its centre, and was pulled to the target.
