@@ -12,15 +12,15 @@
 // teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
 #include <teleop/rt/loop_probe.hpp>
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
-#include <teleop/dds/slots.hpp>
+#include <teleop/rt/signals.hpp>
+#include <teleop/rt/slots.hpp>
 
 #include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -30,9 +30,8 @@ using teleop_msgs::msg::ForceCommand;
 using teleop_msgs::msg::MasterState;
 namespace dds = teleop::dds;
 namespace bench = teleop::bench;
+namespace rt = teleop::rt;
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int) { g_stop.store(true, std::memory_order_relaxed); }
 
 struct Options {
   std::string role;
@@ -44,7 +43,7 @@ struct Options {
 };
 
 bool TimeUp(const Options& o, std::int64_t start_ns, std::int64_t now_ns) {
-  if (g_stop.load(std::memory_order_relaxed)) return true;
+  if (rt::StopRequested()) return true;
   return o.duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= o.duration_s;
 }
 
@@ -56,11 +55,11 @@ int RunPong(const Options& o) {
   MasterState in;
   ForceCommand cmd;
   std::uint64_t seq = 0;
-  const std::int64_t start = dds::MonotonicNs();
-  while (!TimeUp(o, start, dds::MonotonicNs())) {
+  const std::int64_t start = rt::MonotonicNs();
+  while (!TimeUp(o, start, rt::MonotonicNs())) {
     if (!reader->WaitTake(in, 0.01)) continue;
     cmd.seq(++seq);
-    cmd.stamp_ns(dds::MonotonicNs());
+    cmd.stamp_ns(rt::MonotonicNs());
     cmd.source_id(source_id);
     cmd.master_seq(in.seq());
     cmd.master_stamp_ns(in.stamp_ns());
@@ -76,11 +75,11 @@ int RunPing(const Options& o) {
     ForceCommand cmd;
     std::int64_t rx_ns = 0;
   };
-  dds::SpscRing<Arrived, 64> ring;
+  rt::SpscRing<Arrived, 64> ring;
   dds::Participant participant(o.dds, "raw_ping");
   auto writer = participant.MakeWriter<MasterState>();
   auto reader = participant.MakeReader<ForceCommand>([&ring](const ForceCommand& c) {
-    ring.Push({c, dds::MonotonicNs()});
+    ring.Push({c, rt::MonotonicNs()});
   });
 
   // The same probe as master_node --stats-json, at the same two points of the cycle.
@@ -97,10 +96,10 @@ int RunPing(const Options& o) {
   MasterState msg;
   Arrived arrived;
 
-  const std::int64_t start = dds::MonotonicNs();
+  const std::int64_t start = rt::MonotonicNs();
   std::int64_t deadline = start;
   while (true) {
-    const std::int64_t now = dds::MonotonicNs();
+    const std::int64_t now = rt::MonotonicNs();
     if (TimeUp(o, start, now) || probe.Done()) break;
     probe.OnWake(now, deadline);
     while (ring.Pop(arrived)) {
@@ -113,7 +112,7 @@ int RunPing(const Options& o) {
     msg.position()[0] = 1e-3 * static_cast<double>(seq % 1000);
     probe.OnPublish(seq, answered, overruns);
     writer->Write(msg);
-    if (dds::WaitForNextPeriod(deadline, period_ns)) ++overruns;
+    if (rt::WaitForNextPeriod(deadline, period_ns)) ++overruns;
   }
   std::string summary;
   const bool written = probe.Finish(overruns, summary);
@@ -173,11 +172,7 @@ int main(int argc, char** argv) {
                  ns_problem.c_str());
     return 2;
   }
-  struct sigaction action {};
-  action.sa_handler = OnStop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+  rt::InstallStopHandlers();
   try {
     teleop::dds::CheckRealtimeTypes();
     return o.role == "ping" ? RunPing(o) : RunPong(o);

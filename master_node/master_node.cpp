@@ -1,7 +1,7 @@
 #include "master_node.hpp"
 
 #include <teleop/config/sim_params.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/device/make_device.hpp>
 
@@ -93,7 +93,7 @@ MasterNode::~MasterNode() {
 
 // DDS listener thread: the cheap pre-filter, then a copy into the ring. Never blocks.
 void MasterNode::OnCommand(const ForceCommand& cmd) noexcept {
-  const std::int64_t rx = dds::MonotonicNs();
+  const std::int64_t rx = rt::MonotonicNs();
   core::MasterAdmission a;
   const std::uint8_t flags = admission_flags_.load(std::memory_order_acquire);
   const std::uint64_t ids = admitted_ids_.load(std::memory_order_acquire);
@@ -254,9 +254,9 @@ int MasterNode::Run() {
   std::int64_t round_trip_ns = 0;
   std::uint32_t device_errors = 0;
 
-  std::int64_t deadline = dds::MonotonicNs();
+  std::int64_t deadline = rt::MonotonicNs();
   for (std::uint64_t k = 0;; ++k) {
-    const std::int64_t now = dds::MonotonicNs();
+    const std::int64_t now = rt::MonotonicNs();
     if (context_.ShouldStop(now) || (probe && probe->Done())) break;
     if (probe) probe->OnWake(now, deadline);
 
@@ -376,7 +376,7 @@ int MasterNode::Run() {
     counters_.passivity_alarms.store(passivity.monitor.alarms, std::memory_order_relaxed);
     counters_.energy_epochs.store(passivity.link.epochs_started, std::memory_order_relaxed);
 
-    if (dds::WaitForNextPeriod(deadline, period_ns)) {
+    if (rt::WaitForNextPeriod(deadline, period_ns)) {
       counters_.overruns.fetch_add(1, std::memory_order_relaxed);
     }
   }

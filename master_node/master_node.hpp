@@ -22,7 +22,7 @@
 #include <teleop/core/passivity.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
-#include <teleop/dds/slots.hpp>
+#include <teleop/rt/slots.hpp>
 #include <teleop/device/device.hpp>
 #include <teleop/device/simulated_device.hpp>
 
@@ -88,8 +88,8 @@ class MasterNode {
   // Null unless master.device is simulated (never a plugin or replay device).
   device::SimulatedDevice* simulated_ = nullptr;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::OperatorInput>> pointer_reader_;
-  dds::LatestSlot<sim::PointerSample> pointer_slot_;
-  dds::SpscRing<ArrivedCommand, kRing> commands_;
+  rt::LatestSlot<sim::PointerSample> pointer_slot_;
+  rt::SpscRing<ArrivedCommand, kRing> commands_;
   // Who the callback admits (core::MasterAdmission, written by the loop): ids and flags.
   std::atomic<std::uint64_t> admitted_ids_{0};
   // A command must answer one of these states (master_seq, master_stamp_ns): commands computed

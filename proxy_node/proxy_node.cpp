@@ -2,7 +2,7 @@
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/engine.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/recording/trajectory.hpp>
 
@@ -143,7 +143,7 @@ ProxyNode::~ProxyNode() {
 
 void ProxyNode::OnSlaveState(const SlaveState& msg) {
   // Listener thread (calls serialised by the reader): only queues the sample for the supervisor.
-  slave_ring_.Push(dds::ToProxySlaveSample(msg, dds::MonotonicNs()));
+  slave_ring_.Push(dds::ToProxySlaveSample(msg, rt::MonotonicNs()));
 }
 
 void ProxyNode::OnFixtureCommand(const FixtureCommand& msg) {
@@ -337,7 +337,7 @@ int ProxyNode::Run() {
         }
         second_seen = second;
       }
-      const std::int64_t now = dds::MonotonicNs();
+      const std::int64_t now = rt::MonotonicNs();
       if (now - last_counts_log > 1'000'000'000) {  // Counters: one line a second at most.
         const std::uint32_t foreign = report.master_foreign.load(r);
         const std::uint32_t non_finite = report.master_non_finite.load(r);
@@ -378,13 +378,13 @@ int ProxyNode::Run() {
 
   std::int64_t last_idle_publish = 0;
   while (true) {
-    std::int64_t now = dds::MonotonicNs();
+    std::int64_t now = rt::MonotonicNs();
     if (context_.ShouldStop(now)) break;
 
     // Take: every master sample available (the supervisor keeps the newest acceptable one), and
     // the slave samples queued since the last cycle.
     bool got = master_reader_->WaitTake(in, 0.01);
-    now = dds::MonotonicNs();
+    now = rt::MonotonicNs();
     for (int taken = 0; got;) {
       core::AcceptMasterSample(params_, state, dds::ToProxyMasterSample(in, now));
       if (++taken >= kMaxMasterDrain) break;
@@ -401,7 +401,7 @@ int ProxyNode::Run() {
     // Write.
     if (step.command) {
       cmd.seq(++command_seq);
-      cmd.stamp_ns(dds::MonotonicNs());
+      cmd.stamp_ns(rt::MonotonicNs());
       cmd.source_id(source_id);
       cmd.master_seq(step.master_seq);
       cmd.master_stamp_ns(step.master_stamp_ns);

@@ -19,7 +19,7 @@
 #include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
-#include <teleop/dds/slots.hpp>
+#include <teleop/rt/slots.hpp>
 
 #include <atomic>
 #include <condition_variable>
@@ -76,12 +76,12 @@ class ProxyNode {
   // Listener side: the newest revisions seen (listener threads only write them).
   std::atomic<unsigned long long> fixture_revision_seen_{0};
   std::atomic<unsigned long long> trajectory_revision_seen_{0};
-  dds::Mailbox<std::unique_ptr<FixtureUpdate>> fixture_mailbox_;
-  dds::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
+  rt::Mailbox<std::unique_ptr<FixtureUpdate>> fixture_mailbox_;
+  rt::Mailbox<std::unique_ptr<TrajectoryUpdate>> trajectory_mailbox_;
 
   // Slave samples, listener -> loop, in arrival order (16 slaves at 1 kHz fill 160 in the 10 ms
   // the loop may wait without a master). Overflow is counted (ProxyState.slave_samples_dropped).
-  dds::SpscRing<core::ProxySlaveSample, 1024> slave_ring_;
+  rt::SpscRing<core::ProxySlaveSample, 1024> slave_ring_;
 
   // Trajectory worker: the newest message not built yet (newer ones replace it).
   std::mutex trajectory_mutex_;

@@ -1,7 +1,8 @@
 #include "slave_node.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/core/slave.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 
 #include <spdlog/spdlog.h>
@@ -30,49 +31,13 @@ static_assert(static_cast<int>(core::SlaveMode::kWaitingForProxy) ==
                   static_cast<int>(core::SlaveMode::kClutched) ==
                       static_cast<int>(dds::SlaveStatus::kClutched),
               "core::SlaveMode is written as dds::SlaveStatus");
-
-core::SlaveSupervisorParams SupervisorParams(const config::TeleopConfig& config,
-                                             const config::SlaveConfig& slave) {
-  core::SlaveSupervisorParams params;
-  // The function LoadConfig checks the slaves with (config.hpp): the filter runs at slave.rate_hz.
-  params.channel = config::SlaveChannelParamsFor(slave, config.slave);
-  params.slave_id = static_cast<std::uint32_t>(slave.id);
-  params.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
-  return params;
-}
-
-// The node's edge: wire -> core.
-core::ProxySample ToSample(const ReceivedProxyState& r) noexcept {
-  core::ProxySample s;
-  s.position = dds::ToVec3(r.msg.position());
-  s.seq = r.msg.seq();
-  s.stamp_ns = r.msg.stamp_ns();
-  s.source_id = r.msg.source_id();
-  s.tracking = r.msg.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
-  s.clutch = (r.msg.master_buttons() & dds::kClutchButton) != 0;
-  s.arrival_ns = r.arrival_ns;
-  // The proxy's estimate of one slave's clock (slaves in turn); the supervisor takes its own.
-  s.clock_slave_id = r.msg.clock_slave_id();
-  s.clock_source = r.msg.clock_slave_source_id();
-  s.clock = dds::ToClockEstimate(r.msg.clock_slave_source_id(), r.msg.clock_offset_ns(),
-                                 r.msg.clock_delay_ns(), r.msg.clock_uncertainty_ns());
-  return s;
-}
-
-core::ScaleCommand ToCommand(const SlaveCommand& msg) noexcept {
-  core::ScaleCommand c;
-  c.revision = msg.revision();
-  c.slave_id = msg.slave_id();
-  c.scale = dds::ToVec3(msg.scale());
-  return c;
-}
 }  // namespace
 
 SlaveNode::SlaveNode(const dds::NodeContext& context)
     : context_(context),
       config_(context.config),
       slave_(context.config.slaves.at(static_cast<std::size_t>(context.slave_index))),
-      params_(SupervisorParams(config_, slave_)) {
+      params_(config::SlaveSupervisorParamsFor(config_, slave_, config_.slave.rate_hz)) {
   try {
     params_.Validate().ThrowIfAny();
     filter_ = core::DesignTremorFilter(params_.channel.tremor);
@@ -86,7 +51,7 @@ SlaveNode::SlaveNode(const dds::NodeContext& context)
   state_writer_ = participant_->MakeWriter<SlaveState>();
   // Listener threads: store only (the slot of the locked source, or the one for any other).
   proxy_reader_ = participant_->MakeReader<ProxyState>([this](const ProxyState& msg) {
-    const ReceivedProxyState r{msg, dds::MonotonicNs()};
+    const ReceivedProxyState r{msg, rt::MonotonicNs()};
     if (msg.source_id() == locked_source_.load(std::memory_order_relaxed)) {
       locked_proxy_.Store(r);
     } else {
@@ -186,14 +151,14 @@ int SlaveNode::Run() {
   msg.slave_id(static_cast<std::uint32_t>(slave_.id));
   std::uint64_t overruns = 0;
 
-  std::int64_t deadline = dds::MonotonicNs();
+  std::int64_t deadline = rt::MonotonicNs();
   while (true) {
-    const std::int64_t now = dds::MonotonicNs();
+    const std::int64_t now = rt::MonotonicNs();
     if (context_.ShouldStop(now)) break;
 
     // Take.
     while (commands_.Pop(command)) {
-      const core::ScaleCommand c = ToCommand(command);
+      const core::ScaleCommand c = dds::ToScaleCommand(command);
       const core::ScaleCommandVerdict verdict = core::TakeScaleCommand(params_, supervisor, c);
       if (verdict == core::ScaleCommandVerdict::kAccepted ||
           verdict == core::ScaleCommandVerdict::kBadScale) {
@@ -201,8 +166,8 @@ int SlaveNode::Run() {
       }
     }
     int count = 0;
-    if (locked_proxy_.TryLoadNewer(received, locked_seen)) samples[count++] = ToSample(received);
-    if (other_proxy_.TryLoadNewer(received, other_seen)) samples[count++] = ToSample(received);
+    if (locked_proxy_.TryLoadNewer(received, locked_seen)) samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
+    if (other_proxy_.TryLoadNewer(received, other_seen)) samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
 
     // Step.
     core::SlaveSupervisorInput input;
@@ -266,7 +231,7 @@ int SlaveNode::Run() {
     speed_limited_.store(n.speed_limited, std::memory_order_relaxed);
     force_limited_.store(n.force_limited, std::memory_order_relaxed);
 
-    if (dds::WaitForNextPeriod(deadline, period_ns)) {
+    if (rt::WaitForNextPeriod(deadline, period_ns)) {
       overruns_.store(++overruns, std::memory_order_relaxed);
     }
   }

@@ -25,7 +25,7 @@
 #include <teleop/core/slave_supervisor.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
-#include <teleop/dds/slots.hpp>
+#include <teleop/rt/slots.hpp>
 
 #include <atomic>
 #include <cstdint>
@@ -64,10 +64,10 @@ class SlaveNode {
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ProxyState>> proxy_reader_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::SlaveCommand>> command_reader_;
   std::atomic<std::uint32_t> locked_source_{0};  ///< Written by the loop, read by the listener.
-  dds::LatestSlot<ReceivedProxyState> locked_proxy_;  ///< Newest sample of the locked source.
-  dds::LatestSlot<ReceivedProxyState> other_proxy_;   ///< Newest sample of any other source.
-  dds::SpscRing<teleop_msgs::msg::SlaveCommand, 32> commands_;
-  dds::SpscRing<CommandReport, 32> command_reports_;  ///< Loop -> reporter.
+  rt::LatestSlot<ReceivedProxyState> locked_proxy_;  ///< Newest sample of the locked source.
+  rt::LatestSlot<ReceivedProxyState> other_proxy_;   ///< Newest sample of any other source.
+  rt::SpscRing<teleop_msgs::msg::SlaveCommand, 32> commands_;
+  rt::SpscRing<CommandReport, 32> command_reports_;  ///< Loop -> reporter.
 
   std::atomic<std::uint8_t> status_{0};
   std::atomic<std::uint32_t> proxy_source_{0};

@@ -2,6 +2,7 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/sim/experiments.hpp>
 #include <teleop/sim/population.hpp>
 
@@ -48,7 +49,7 @@ void Plot(const std::string& kind, const std::string& dir) {
 
 void Run(const ExperimentOptions& o) {
   sim::ExperimentSetup setup;
-  setup.device = config::LoadConfigFile(o.config);
+  setup.device = config::ExperimentDeviceFor(config::LoadConfigFile(o.config));
   setup.trials = o.trials;
   setup.seed = o.seed;
   setup.inertia_model = o.inertia_model;

@@ -7,6 +7,8 @@
 // sample and counts it); one writer thread drains the rings, serialises each sample with its
 // fastddsgen type support (the bytes Fast DDS sends, encapsulation header included), counts
 // sequence gaps per source, and writes the MCAP file.
+// Over 500 lines on purpose: record and replay share the topic tables, the schemas and the
+// timing code; apart they would repeat them.
 #include "mcap_commands.hpp"
 
 #include "cli_checks.hpp"

@@ -186,7 +186,9 @@ void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
   if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   sim::DelaySweepOptions sweep;
   sweep.wall_stiffness = options.wall_stiffness;
-  sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
+  const config::TeleopConfig config = config::LoadConfigFile(options.config);
+  sim::RunDelaySweep(config::SimParamsFor(config), *recording::BuildGuidanceField(config.trajectory),
+                     sweep, options.out);
   if (options.plot) {
     const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
                                 "/plot_delay_sweep.py' '" + options.out + "'";

@@ -10,12 +10,14 @@
 // FixtureCommand / SlaveCommand samples `teleop fixture` and `teleop slave-scale` send; the
 // scene's pointer (POST /api/pointer, ~60 Hz while held) becomes one OperatorInput per request,
 // which a master with the simulated device takes as its operator's hand (sim/pointer_hand.hpp).
+// Over 500 lines on purpose: the monitor's slots, the frame it serialises and the HTTP controls
+// are one server's state; docs/view.md describes them together.
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "mcap_commands.hpp"
 
 #include <teleop/core/trajectory_spec.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/mcap/ros2msg.hpp>

@@ -1,7 +1,8 @@
 #pragma once
 // The tables of every configuration section (schema.hpp says what a table is and which physical
 // ranges apply) and the one list of sections that the reader, the validation and the generated
-// docs/configuration.md all walk. A new key is one line here.
+// docs/configuration.md all walk. A new key is one line here. Over 500 lines on purpose: it is
+// one table per section, and one file keeps every key of the configuration in one place.
 
 #include <teleop/config/config.hpp>
 #include <teleop/config/schema.hpp>

@@ -61,4 +61,14 @@ sim::SimParams SimParamsFor(const TeleopConfig& config) {
   return p;
 }
 
+sim::ExperimentDevice ExperimentDeviceFor(const TeleopConfig& config) {
+  sim::ExperimentDevice d;
+  d.engine = config.engine;
+  d.master_plant = config.master_plant;
+  d.guidance = config.trajectory.guidance;
+  d.human_operator = config.human_operator;
+  d.rate_hz = config.sim.rate_hz;
+  return d;
+}
+
 }  // namespace teleop::config

@@ -245,6 +245,31 @@ core::MasterCommand ToMasterCommand(const teleop_msgs::msg::ForceCommand& cmd,
   return c;
 }
 
+core::ProxySample ToProxySample(const teleop_msgs::msg::ProxyState& msg,
+                                std::int64_t arrival_ns) noexcept {
+  core::ProxySample s;
+  s.position = ToVec3(msg.position());
+  s.seq = msg.seq();
+  s.stamp_ns = msg.stamp_ns();
+  s.source_id = msg.source_id();
+  s.tracking = msg.status() == static_cast<std::uint8_t>(ProxyStatus::kTracking);
+  s.clutch = (msg.master_buttons() & kClutchButton) != 0;
+  s.arrival_ns = arrival_ns;
+  s.clock_slave_id = msg.clock_slave_id();
+  s.clock_source = msg.clock_slave_source_id();
+  s.clock = ToClockEstimate(msg.clock_slave_source_id(), msg.clock_offset_ns(),
+                            msg.clock_delay_ns(), msg.clock_uncertainty_ns());
+  return s;
+}
+
+core::ScaleCommand ToScaleCommand(const teleop_msgs::msg::SlaveCommand& msg) noexcept {
+  core::ScaleCommand c;
+  c.revision = msg.revision();
+  c.slave_id = msg.slave_id();
+  c.scale = ToVec3(msg.scale());
+  return c;
+}
+
 core::ProxySlaveSample ToProxySlaveSample(const teleop_msgs::msg::SlaveState& msg,
                                           std::int64_t arrival_ns) noexcept {
   core::ProxySlaveSample s;

@@ -44,7 +44,7 @@ void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
 }
 }  // namespace
 
-Participant::Participant(const config::DdsConfig& config, const std::string& node_name)
+Participant::Participant(const DdsConfig& config, const std::string& node_name)
     : config_(config) {
   if (!config.security_dir.empty()) {
     SecurityRole role;
@@ -59,7 +59,7 @@ Participant::Participant(const config::DdsConfig& config, const std::string& nod
   Create(node_name);
 }
 
-Participant::Participant(const config::DdsConfig& config, const std::string& node_name,
+Participant::Participant(const DdsConfig& config, const std::string& node_name,
                          const SecurityRole& role)
     : config_(config) {
   if (!config.security_dir.empty()) role_ = role;
@@ -67,7 +67,7 @@ Participant::Participant(const config::DdsConfig& config, const std::string& nod
 }
 
 void Participant::Create(const std::string& node_name) {
-  const config::DdsConfig& config = config_;
+  const DdsConfig& config = config_;
   core::ProblemList problems;  // The rule LoadConfig applies (dds/settings.hpp).
   problems.Append("dds", Validate(config));
   problems.ThrowIfAny();

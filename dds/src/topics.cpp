@@ -1,4 +1,4 @@
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/topics.hpp>
 

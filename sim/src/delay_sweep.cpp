@@ -67,18 +67,18 @@ void WriteRun(const std::string& path, const DelayedRunResult& r) {
 
 }  // namespace
 
-std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& base,
+std::vector<DelaySweepRow> RunDelaySweep(const SimParams& base, const core::GuidanceField& field,
                                          const DelaySweepOptions& options, const std::string& out) {
   if (base.slaves.empty())
     throw std::invalid_argument("delay-sweep: the configuration has no slave");
-  config::TeleopConfig config = base;
-  config.slaves.front().wall.enabled = true;
-  config.slaves.front().wall.stiffness = options.wall_stiffness;
+  SimParams params = base;
+  params.slaves.front().wall.enabled = true;
+  params.slaves.front().wall.stiffness = options.wall_stiffness;
   std::vector<DelaySweepRow> rows;
   for (double delay : options.delays) {
     for (bool tdpa : {false, true}) {
       const DelayedRunOptions o = DelaySweepRun(options, delay, tdpa);
-      const DelayedRunResult r = RunDelayed(config, o);
+      const DelayedRunResult r = RunDelayed(params, field, o);
       rows.push_back(SummariseDelayRun(r, delay, tdpa, o.hand.release_at));
       if (std::abs(delay - options.figure_delay) < 1e-12) {
         WriteRun(out + (tdpa ? "/run_on.csv" : "/run_off.csv"), r);

@@ -3,7 +3,6 @@
 #include <teleop/core/constants.hpp>
 #include <teleop/core/master_plant.hpp>
 #include <teleop/core/slave.hpp>
-#include <teleop/recording/trajectory.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -59,18 +58,19 @@ void HandSetPoint(const HandParams& hand, double time, double& s, double& rate) 
 
 }  // namespace
 
-DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRunOptions& options) {
+DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& field,
+                            const DelayedRunOptions& options) {
   options.passivity.Validate().ThrowIfAny();
-  config.engine.Validate().ThrowIfAny();
-  if (options.with_slave && config.slaves.empty()) {
-    throw std::invalid_argument("with_slave: the configuration has no slave");
+  const core::EngineParams& engine_params = params.proxy.engine;
+  engine_params.Validate().ThrowIfAny();
+  if (options.with_slave && params.slaves.empty()) {
+    throw std::invalid_argument("with_slave: the params have no slave");
   }
   const double T = options.period;
-  const auto field = recording::BuildGuidanceField(config.trajectory);
   const core::PassivityParams& pc = options.passivity;
-  const double force_limit = config.master.force_limit;
-  const double watchdog = config.master.watchdog_ms * 1e-3;
-  const double fade = config.master.fade_ms * 1e-3;
+  const double force_limit = params.master.force_limit;
+  const double watchdog = params.master.watchdog_ms * 1e-3;
+  const double fade = params.master.fade_ms * 1e-3;
 
   DelayLine<MasterMessage> forward(options.forward);
   DelayLine<ForceMessage> backward(options.backward);
@@ -83,7 +83,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
 
   // Master node.
   core::MasterPlantState plant;
-  plant.position = config.initial_master_position;
+  plant.position = params.initial_master_position;
   const core::Vec3 hand_start = plant.position;
   core::EnergyLink& master_link = result.master_link;
   std::uint64_t master_seq = 0;
@@ -111,15 +111,15 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
   bool restarted = false;
 
   // Slave node.
-  const config::SlaveConfig* slave = options.with_slave ? &config.slaves.front() : nullptr;
+  const SimSlaveParams* slave = options.with_slave ? &params.slaves.front() : nullptr;
   core::EnergyLink& slave_link = result.slave_link;
   core::SlaveChannelState channel;
   core::SlavePlantState slave_plant;
   core::AdmittancePortState slave_port;
   core::TremorFilterDesign filter;
   if (slave) {
-    slave->channel.Validate().ThrowIfAny();
-    filter = core::DesignTremorFilter(slave->channel.tremor);
+    slave->supervisor.channel.Validate().ThrowIfAny();
+    filter = core::DesignTremorFilter(slave->supervisor.channel.tremor);
     slave_plant.position = slave->initial_position;
   }
   std::uint32_t slave_proxy_source = 0;
@@ -163,7 +163,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
     master_in.dt = T;
     master_in.force_limit = force_limit;
     // The master plant's damper is the configuration's (passivity.device_damping).
-    master_in.device_damping = config.passivity.controller.device_damping;
+    master_in.device_damping = params.master_passivity.controller.device_damping;
     const core::ImpedancePortOutput master_out =
         core::StepImpedancePort(pc, master_link, master_in);
     double hs = 0.0, hrate = 0.0;
@@ -240,13 +240,13 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
         sample.slave_pc_active = slave_out.active;
       }
       const core::EngineOutput engine_out =
-          StepProxyEngine(config.engine, *field, config.fixture, engine, engine_in, workspace);
+          StepProxyEngine(engine_params, field, params.fixture, engine, engine_in, workspace);
       if (engine_out.valid) force_on_master = engine_out.force_on_master;
       ForceMessage reply;
       reply.source = proxy_source;
       reply.seq = ++proxy_seq;
       // The coupling force at x_md: the operator feels the drift (core/passivity.hpp).
-      reply.force = force_on_master - config.engine.coupling.stiffness * port_out.offset;
+      reply.force = force_on_master - engine_params.coupling.stiffness * port_out.offset;
       reply.energy = core::MakePacket(proxy_link);
       backward.Send(t, reply);
       if (slave) {
@@ -310,7 +310,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
       channel_in.slave_velocity = slave_plant.velocity;
       channel_in.dt = T;
       const core::SlaveChannelOutput channel_out = core::StepSlaveChannel(
-          slave->channel, filter, slave->channel.scaling.scale, channel, channel_in);
+          slave->supervisor.channel, filter, slave->supervisor.channel.scaling.scale, channel, channel_in);
       force_on_proxy = channel_out.force_on_proxy;
       ForceMessage reply;
       reply.source = 1;
@@ -319,8 +319,8 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
       // stiffness seen at the proxy, force_scale K_2 S per axis.
       reply.force = force_on_proxy;
       if (!clutched) {
-        reply.force -= slave->channel.coupling.force_scale * slave->channel.coupling.stiffness *
-                       slave->channel.scaling.scale.cwiseProduct(offset);
+        reply.force -= slave->supervisor.channel.coupling.force_scale * slave->supervisor.channel.coupling.stiffness *
+                       slave->supervisor.channel.scaling.scale.cwiseProduct(offset);
       }
       reply.energy = core::MakePacket(slave_link);
       slave_backward.Send(t, reply);
@@ -344,7 +344,7 @@ DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRun
 
     // ---- The master device advances under the rendered force and the hand. ----
     const core::Vec3 before = plant.position;
-    core::StepMasterPlant(config.master_plant, plant, master_out.force + hand_force, T);
+    core::StepMasterPlant(params.master_plant, plant, master_out.force + hand_force, T);
     device_work += master_out.force.dot(plant.position - before);
     sample.device_work = device_work;
     result.samples.push_back(sample);

@@ -1,3 +1,6 @@
+// The three experiments of section VI and the pause demonstration (sim/experiments.hpp). One file
+// of ~500 lines on purpose: the experiments share one loop (RunLoop), one device task and one way
+// of building fields from demonstrations, and splitting them would scatter that shared core.
 #include <teleop/sim/experiments.hpp>
 
 #include <teleop/core/constants.hpp>
@@ -28,7 +31,7 @@ std::uint64_t Mix(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0) {
 /// own hand's mass), kg.
 OperatorTask DeviceTask(Intention intention, std::shared_ptr<const core::GuidanceField> field,
                         const ExperimentSetup& setup) {
-  const config::TeleopConfig& device = setup.device;
+  const ExperimentDevice& device = setup.device;
   OperatorTask task{intention, std::move(field)};
   task.expected_drag = 1.0 / device.engine.admittance.velocity_scale +
                        device.engine.coupling.damping + device.master_plant.damping;
@@ -45,7 +48,7 @@ struct Loop {
 };
 
 /// Master plant (with the hand's mass), engine and operator stepped together at sim.rate_hz.
-Loop RunLoop(const config::TeleopConfig& device, const core::GuidanceField& field,
+Loop RunLoop(const ExperimentDevice& device, const core::GuidanceField& field,
              core::FixtureSelection selection, HumanOperator* human, const core::Vec3& start,
              double max_time, const std::function<bool(const TraceRow&)>& done) {
   core::MasterPlantParams plant = device.master_plant;
@@ -54,7 +57,7 @@ Loop RunLoop(const config::TeleopConfig& device, const core::GuidanceField& fiel
   state.position = start;
   core::EngineState engine;
   core::EngineWorkspace workspace;  // Reused every step (identical results, less work).
-  const double dt = 1.0 / device.sim.rate_hz;
+  const double dt = 1.0 / device.rate_hz;
   if (human) human->BeginTrial(start, dt);
   const long steps = static_cast<long>(std::ceil(max_time / dt));
   Loop loop;
@@ -116,8 +119,8 @@ std::string Format(const char* format, double a, double b) {
 }
 
 core::GuidanceField DemonstrationField(const core::Demonstration& demo,
-                                       const config::TeleopConfig& device) {
-  return core::GuidanceField(demo.path, demo.speed, device.trajectory.guidance);
+                                       const ExperimentDevice& device) {
+  return core::GuidanceField(demo.path, demo.speed, device.guidance);
 }
 
 /// Records `trace` at `rate` Hz from `from` s on, through the file format when `path` is set.
@@ -161,7 +164,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   auto field = std::make_shared<const core::GuidanceField>(
       core::LineSegment(core::Vec3(task.x0 - task.run_up - 0.01, 0, 0),
                         core::Vec3(task.xf + 0.03, 0, 0)),
-      profile, setup.device.trajectory.guidance);
+      profile, setup.device.guidance);
   auto desired = [&](double x) {
     const double u = std::clamp((x - task.x0) / (task.xf - task.x0), 0.0, 1.0);
     return task.mean + task.amplitude * std::cos(kTwoPi * task.cycles * u);
@@ -277,7 +280,7 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
     auto field = std::make_shared<const core::GuidanceField>(
         core::Circle(core::Vec3::Zero(), core::Vec3::UnitZ(), radius, core::Vec3::UnitX()),
         profiles[static_cast<std::size_t>(trial.profile)].profile,
-        setup.device.trajectory.guidance);
+        setup.device.guidance);
     HumanOperator human(setup.device.human_operator,
                         DeviceTask(Intention::kHapticGuidance, field, setup),
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
@@ -350,7 +353,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
                           task.turns, core::Vec3::UnitY());
   auto expert_field = std::make_shared<const core::GuidanceField>(
       helix, core::CosineSpeed{task.mean, task.amplitude, task.turns, 0.0},
-      setup.device.trajectory.guidance);
+      setup.device.guidance);
   // The expert: knows the spiral and its speed exactly, no learning; demonstrates freehand.
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
@@ -436,7 +439,7 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
 PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_duration) {
   const core::LineSegment line(core::Vec3::Zero(), core::Vec3(0.2, 0, 0));
   auto expert_field = std::make_shared<const core::GuidanceField>(line, core::ConstantSpeed{0.08},
-                                                                  setup.device.trajectory.guidance);
+                                                                  setup.device.guidance);
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
   expert_params.speed_memory_error = 0.0;

@@ -1,3 +1,7 @@
+// The operator population of section VI (sim/population.hpp): operators drawn from cited ranges,
+// the experiments run for each on a thread pool, and the statistics a paper reports. Over 500
+// lines on purpose: the draw, the runs and the summary tables are one pipeline whose steps share
+// the outcome structs and would not read better apart.
 #include <teleop/sim/population.hpp>
 
 #include <algorithm>

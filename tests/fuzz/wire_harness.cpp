@@ -127,12 +127,7 @@ class ForceCommandTarget final : public TypedTarget<ForceCommand> {
     return {a, b};
   }
   Result Check(const ForceCommand& m) override {
-    core::MasterCommand c;  // master_node's edge (ToCore).
-    c.force = dds::ToVec3(m.force());
-    c.seq = m.seq();
-    c.stamp_ns = m.stamp_ns();
-    c.source_id = m.source_id();
-    c.arrival_ns = kNow;
+    const core::MasterCommand c = dds::ToMasterCommand(m, kNow);  // master_node's edge.
     const core::MasterCommandVerdict pre =
         core::PrefilterMasterCommand(params_, core::MasterAdmission{}, c, kNow);
     core::MasterSafetyState s;
@@ -407,14 +402,7 @@ class ProxyStateTarget final : public TypedTarget<ProxyState> {
     return {a, b};
   }
   Result Check(const ProxyState& m) override {
-    core::ProxySample p;  // slave_node's edge (ToSample).
-    p.position = dds::ToVec3(m.position());
-    p.seq = m.seq();
-    p.stamp_ns = m.stamp_ns();
-    p.source_id = m.source_id();
-    p.tracking = m.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking);
-    p.clutch = (m.master_buttons() & dds::kClutchButton) != 0;
-    p.arrival_ns = kNow;
+    core::ProxySample p = dds::ToProxySample(m, kNow);  // slave_node's edge.
     core::SlaveSupervisorState st = rig_.warm;
     const core::SlaveSupervisorOutput out = rig_.Step(st, &p, 1, kNow);
     if (const std::string problem = rig_.CheckStep(out); !problem.empty())
@@ -452,10 +440,7 @@ class SlaveCommandTarget final : public TypedTarget<SlaveCommand> {
     return {a, b};
   }
   Result Check(const SlaveCommand& m) override {
-    core::ScaleCommand c;  // slave_node's edge (ToCommand).
-    c.revision = m.revision();
-    c.slave_id = m.slave_id();
-    c.scale = dds::ToVec3(m.scale());
+    const core::ScaleCommand c = dds::ToScaleCommand(m);  // slave_node's edge.
     core::SlaveSupervisorState st = rig_.warm;
     const core::ScaleCommandVerdict v = core::TakeScaleCommand(rig_.params, st, c);
     core::ProxySample p = SlaveRig::Proxy(11, kNow);

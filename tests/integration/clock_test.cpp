@@ -8,7 +8,7 @@
 // be made (not root, kernel < 5.6). Figures are printed ("[clock] ...").
 #include "process.hpp"
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
@@ -43,7 +43,7 @@ void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double
 // "" when this process can give a child a time namespace with offsets of +-1000 s, else why not.
 std::string TimeNamespaceProblem() {
   if (geteuid() != 0) return "not root: time namespaces (unshare --time) need CAP_SYS_ADMIN";
-  if (dds::MonotonicNs() < 1100 * kS) {
+  if (rt::MonotonicNs() < 1100 * kS) {
     return "CLOCK_MONOTONIC below 1100 s (machine up for less than that): an offset of -1000 s "
            "would make it negative";
   }
@@ -91,7 +91,7 @@ class ClockRig {
         "teleop_it_" + std::to_string(getpid()) + "_clock_" + tag + ".yaml", ConfigText());
     participant_ = std::make_unique<dds::Participant>(dds_, "teleop_test_clock");
     master_reader_ = participant_->MakeReader<MasterState>([this](const MasterState& m) {
-      const std::int64_t rx = dds::MonotonicNs();
+      const std::int64_t rx = rt::MonotonicNs();
       std::lock_guard<std::mutex> lock(mutex_);
       masters_.push_back({m, rx});
       echoes_.push_back({m.seq(), m.stamp_ns(), rx});
@@ -127,8 +127,8 @@ class ClockRig {
 
   /// Until the master renders the proxy's commands (and the slave follows), then `settle_s`.
   bool WaitRunning(bool with_slave, double settle_s) {
-    const std::int64_t until = dds::MonotonicNs() + 30 * kS;
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + 30 * kS;
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         const bool slave_ok =
@@ -256,7 +256,7 @@ TEST(Clocks, NodesThousandSecondsApartRunAsOnOneHost) {
   SKIP_WITHOUT_TIME_NAMESPACES();
   ClockRig rig("run", true);
   ASSERT_TRUE(rig.WaitRunning(true, 1.0)) << rig.Logs();
-  const std::int64_t from = dds::MonotonicNs();
+  const std::int64_t from = rt::MonotonicNs();
   const std::size_t proxies_before = rig.Proxies().size();
   const std::size_t slaves_before = rig.Slaves().size();
   const MasterState first = rig.LastMaster().m;
@@ -355,8 +355,8 @@ TEST(Clocks, ACommandOlderThanStaleIsRejectedAcrossClocks) {
   ClockRig rig("stale", false);
   ASSERT_TRUE(rig.WaitRunning(false, 0.5)) << rig.Logs();
   auto writer = rig.participant_->MakeWriter<ForceCommand>();
-  const std::int64_t matched_until = dds::MonotonicNs() + 5 * kS;
-  while (writer->MatchedReaders() == 0 && dds::MonotonicNs() < matched_until) SleepS(0.01);
+  const std::int64_t matched_until = rt::MonotonicNs() + 5 * kS;
+  while (writer->MatchedReaders() == 0 && rt::MonotonicNs() < matched_until) SleepS(0.01);
   ASSERT_GT(writer->MatchedReaders(), 0);
   rig.proxy_->Signal(SIGSTOP);
 
@@ -370,7 +370,7 @@ TEST(Clocks, ACommandOlderThanStaleIsRejectedAcrossClocks) {
     std::uint64_t seq = 0, answered = 0;
     ClockRig::Echo pick;
     while (!done.load()) {
-      const std::int64_t now = dds::MonotonicNs();
+      const std::int64_t now = rt::MonotonicNs();
       const bool is_late = late.load();
       // The state to answer: the newest (fresh), or the newest received kLate ago (late).
       if (rig.PickEcho(now, is_late ? kLate : 0, pick) && pick.seq > answered) {
@@ -387,9 +387,9 @@ TEST(Clocks, ACommandOlderThanStaleIsRejectedAcrossClocks) {
     }
   });
   // Adoption of the test's stream: the proxy is silent, so after the watchdog and the trial.
-  const std::int64_t adopt_until = dds::MonotonicNs() + 10 * kS;
+  const std::int64_t adopt_until = rt::MonotonicNs() + 10 * kS;
   bool adopted = false;
-  while (!adopted && dds::MonotonicNs() < adopt_until) {
+  while (!adopted && rt::MonotonicNs() < adopt_until) {
     adopted =
         rig.LastMaster().m.command_source_id() == kTestSource &&
         rig.LastMaster().m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded);

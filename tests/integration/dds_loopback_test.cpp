@@ -6,7 +6,7 @@
 #include <teleop/config/config.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/recording/trajectory.hpp>
@@ -92,7 +92,7 @@ struct Recorder {
   explicit Recorder(const config::DdsConfig& d) : participant(d, "teleop_test") {
     master = participant.MakeReader<MasterState>([this](const MasterState& m) {
       std::lock_guard<std::mutex> lock(mutex);
-      masters.push_back({dds::MonotonicNs(), m});
+      masters.push_back({rt::MonotonicNs(), m});
     });
     proxy = participant.MakeReader<ProxyState>([this](const ProxyState& p) {
       std::lock_guard<std::mutex> lock(mutex);
@@ -123,8 +123,8 @@ struct Recorder {
   /// Waits until `pred(latest master state)` holds; false on timeout.
   template <typename Pred>
   bool WaitMaster(Pred pred, double timeout_s) {
-    const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (!masters.empty() && pred(masters.back().msg)) return true;
@@ -350,7 +350,7 @@ TEST_P(Loopback, LateJoiningProxyReceivesTrajectory) {
   const std::string path = WriteTempFile("late.yaml", Yaml(d, kTrackingOperator, kCircle));
   config::TrajectoryConfig t = config::LoadConfigFile(path).trajectory;
   t.curve.radius = 0.08;
-  const unsigned long long revision = static_cast<unsigned long long>(dds::MonotonicNs());
+  const unsigned long long revision = static_cast<unsigned long long>(rt::MonotonicNs());
   dds::Participant p(d, "teleop_test");
   auto writer = p.MakeWriter<Trajectory>();
   ASSERT_TRUE(writer->Write(dds::ToMessage(t, revision)));
@@ -384,7 +384,7 @@ TEST(LoopbackUdp, ProxyKilledWatchdogZeroesForceAndRestartHasNoSpike) {
   auto master = StartNode("master_node", path, "kill_master");
   ASSERT_TRUE(rec.WaitMaster(Commanded, 10.0)) << master->Log();
   SleepS(1.0);
-  const std::int64_t killed = dds::MonotonicNs();
+  const std::int64_t killed = rt::MonotonicNs();
   proxy->Signal(SIGKILL);
   ASSERT_TRUE(proxy->Wait(2.0));
   // watchdog 20 ms + fade 10 ms; 150 ms slack for signal delivery and wake-ups (this 2-core VM
@@ -447,10 +447,10 @@ TEST_P(Loopback, ForeignNanAndStaleCommandsAreRejected) {
   for (int i = 1; i <= 100; ++i) {
     bad.seq(static_cast<unsigned long long>(1000 + i));
     if (i % 2 == 0) {
-      bad.stamp_ns(dds::MonotonicNs());
+      bad.stamp_ns(rt::MonotonicNs());
       bad.force({NAN, 1.0, INFINITY});
     } else {
-      bad.stamp_ns(dds::MonotonicNs() - 1'000'000'000LL);  // 1 s old.
+      bad.stamp_ns(rt::MonotonicNs() - 1'000'000'000LL);  // 1 s old.
       bad.force({100.0, 0.0, 0.0});
     }
     writer->Write(bad);

@@ -13,7 +13,7 @@
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 
@@ -56,7 +56,7 @@ class DelayedForward {
     reader_ = from.MakeReader<Msg>([this](const Msg& m) {
       if (tap_) tap_(m);
       std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back({dds::MonotonicNs() + delay_ns_, m});
+      queue_.push_back({rt::MonotonicNs() + delay_ns_, m});
     });
     thread_ = std::thread([this] { Run(); });
   }
@@ -78,7 +78,7 @@ class DelayedForward {
       Msg msg;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (!queue_.empty() && queue_.front().release_ns <= dds::MonotonicNs()) {
+        if (!queue_.empty() && queue_.front().release_ns <= rt::MonotonicNs()) {
           msg = queue_.front().msg;
           queue_.pop_front();
           have = true;
@@ -194,8 +194,8 @@ RunResult RunScene(bool tdpa, double delay_ms, int offset) {
                   log + "_slave.log");
     Process proxy(BinDir() + "/proxy_node", {"--config", config_p}, log + "_proxy.log");
     const auto wait = [&](auto pred, double timeout_s) {
-      const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-      while (dds::MonotonicNs() < until) {
+      const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+      while (rt::MonotonicNs() < until) {
         {
           std::lock_guard<std::mutex> lock(mutex);
           if (pred()) return true;
@@ -225,7 +225,7 @@ RunResult RunScene(bool tdpa, double delay_ms, int offset) {
     }
     if (r.ok) {
       // The master's clock runs from its first commanded cycle; record until kEnd of it.
-      const double left = kEnd - static_cast<double>(dds::MonotonicNs() - t0) * 1e-9;
+      const double left = kEnd - static_cast<double>(rt::MonotonicNs() - t0) * 1e-9;
       if (left > 0.0) SleepS(left);
     }
     for (Process* p : {master.get(), &proxy, &slave}) {

@@ -13,7 +13,7 @@
 // almost none were lost in the 50 ms it judges.
 #include "process.hpp"
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 
@@ -108,8 +108,8 @@ class Rig {
 
   /// Waits until the master renders the proxy's commands, then `settle_s` more. Sets the ids.
   bool WaitRunning(double settle_s = 1.0) {
-    const std::int64_t until = dds::MonotonicNs() + 20'000 * kMs;
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + 20'000 * kMs;
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         if (!masters_.empty() && !proxies_.empty() && Commanded(masters_.back()) &&
@@ -207,8 +207,8 @@ class Rig {
 /// reader side has matched it too (best-effort samples before that are lost).
 template <typename Msg>
 bool WaitMatched(dds::Writer<Msg>& writer) {
-  const std::int64_t until = dds::MonotonicNs() + 5'000 * kMs;
-  while (writer.MatchedReaders() == 0 && dds::MonotonicNs() < until) SleepS(0.01);
+  const std::int64_t until = rt::MonotonicNs() + 5'000 * kMs;
+  while (writer.MatchedReaders() == 0 && rt::MonotonicNs() < until) SleepS(0.01);
   SleepS(0.3);
   return writer.MatchedReaders() > 0;
 }
@@ -219,9 +219,9 @@ bool WaitMatched(dds::Writer<Msg>& writer) {
 TEST(Faults, AFloodOfForeignCommandsIsNeverAdopted) {
   Rig rig("flood");
   ASSERT_TRUE(rig.WaitRunning(2.0)) << rig.Logs();
-  const std::int64_t baseline_from = dds::MonotonicNs() - 2'000 * kMs;
+  const std::int64_t baseline_from = rt::MonotonicNs() - 2'000 * kMs;
   const MasterState before = rig.LastMaster();
-  const Steps baseline = rig.StepsBetween(baseline_from, dds::MonotonicNs());
+  const Steps baseline = rig.StepsBetween(baseline_from, rt::MonotonicNs());
 
   dds::Participant attacker(rig.dds_, "teleop_test_flooder");
   constexpr int kWriters = 3;
@@ -234,7 +234,7 @@ TEST(Faults, AFloodOfForeignCommandsIsNeverAdopted) {
   }
   for (auto& w : writers) ASSERT_TRUE(WaitMatched(*w));
   std::atomic<std::uint64_t> sent{0};
-  const std::int64_t flood_from = dds::MonotonicNs();
+  const std::int64_t flood_from = rt::MonotonicNs();
   const std::int64_t flood_to = flood_from + 3'000 * kMs;
   std::vector<std::thread> threads;
   for (int w = 0; w < kWriters; ++w) {
@@ -243,23 +243,23 @@ TEST(Faults, AFloodOfForeignCommandsIsNeverAdopted) {
       c.source_id(flooder_ids[static_cast<std::size_t>(w)]);
       c.force({2.0, 0.0, 0.0});
       std::uint64_t seq = 0;
-      std::int64_t next = dds::MonotonicNs();
-      while (dds::MonotonicNs() < flood_to) {
+      std::int64_t next = rt::MonotonicNs();
+      while (rt::MonotonicNs() < flood_to) {
         for (int i = 0; i < kPerMs; ++i) {
           c.seq(++seq);
-          c.stamp_ns(dds::MonotonicNs());
+          c.stamp_ns(rt::MonotonicNs());
           rig.Echo(c);
           writers[static_cast<std::size_t>(w)]->Write(c);
         }
         sent += kPerMs;
         next += kMs;
-        const std::int64_t wait = next - dds::MonotonicNs();
+        const std::int64_t wait = next - rt::MonotonicNs();
         if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
       }
     });
   }
   for (auto& t : threads) t.join();
-  const std::int64_t flood_end = dds::MonotonicNs();
+  const std::int64_t flood_end = rt::MonotonicNs();
   SleepS(0.5);
   const MasterState after = rig.LastMaster();
   const Steps during = rig.StepsBetween(flood_from, flood_end + 500 * kMs);
@@ -321,11 +321,11 @@ TEST(Faults, ASpoofedSeqFarAheadDoesNotLockTheProxyOut) {
   // Best effort: resent (same seq) until the master reports it, at most 10 times.
   std::int64_t seen_at = 0;
   for (int attempt = 0; attempt < 10 && seen_at == 0; ++attempt) {
-    spoof.stamp_ns(dds::MonotonicNs());
+    spoof.stamp_ns(rt::MonotonicNs());
     rig.Echo(spoof);
     writer->Write(spoof);
-    const std::int64_t until = dds::MonotonicNs() + 300 * kMs;
-    while (seen_at == 0 && dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + 300 * kMs;
+    while (seen_at == 0 && rt::MonotonicNs() < until) {
       for (const MasterState& m : rig.Masters()) {
         if (m.rejected_seq_jump() > before.rejected_seq_jump()) {
           seen_at = m.stamp_ns();
@@ -375,10 +375,10 @@ TEST(Faults, AStalledProxyResumesWithoutAForceStep) {
   ASSERT_TRUE(rig.WaitRunning(1.5)) << rig.Logs();
   for (const double stall_s : {0.05, 0.1, 0.3, 1.0}) {
     const MasterState before = rig.LastMaster();
-    const std::int64_t stop_at = dds::MonotonicNs();
+    const std::int64_t stop_at = rt::MonotonicNs();
     rig.proxy_->Signal(SIGSTOP);
     SleepS(stall_s);
-    const std::int64_t resume_at = dds::MonotonicNs();
+    const std::int64_t resume_at = rt::MonotonicNs();
     rig.proxy_->Signal(SIGCONT);
     SleepS(1.5);
     const Steps after = rig.StepsBetween(resume_at, resume_at + 50 * kMs);
@@ -415,20 +415,20 @@ TEST(Faults, AForeignMasterStateStreamDoesNotMoveTheProxy) {
   ASSERT_TRUE(WaitMatched(*writer));
   const ProxyState before = rig.LastProxy();
   constexpr std::uint32_t kForeign = 0xfa000001u;
-  const std::int64_t from = dds::MonotonicNs();
+  const std::int64_t from = rt::MonotonicNs();
   std::int64_t next = from;
-  for (std::uint64_t seq = 1; dds::MonotonicNs() < from + 2'000 * kMs; ++seq) {
+  for (std::uint64_t seq = 1; rt::MonotonicNs() < from + 2'000 * kMs; ++seq) {
     MasterState m = rig.LastMaster();
     m.source_id(kForeign);
     m.seq(seq);
-    m.stamp_ns(dds::MonotonicNs());
+    m.stamp_ns(rt::MonotonicNs());
     m.position()[1] += 0.05;
     writer->Write(m);
     next += kMs;
-    const std::int64_t wait = next - dds::MonotonicNs();
+    const std::int64_t wait = next - rt::MonotonicNs();
     if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
   }
-  const std::int64_t to = dds::MonotonicNs();
+  const std::int64_t to = rt::MonotonicNs();
   SleepS(0.5);
   const ProxyState after = rig.LastProxy();
   bool reported = false;
@@ -464,11 +464,11 @@ TEST(Faults, ASecondMasterNodeDoesNotTakeTheProxy) {
   Rig rig("secondmaster");
   ASSERT_TRUE(rig.WaitRunning()) << rig.Logs();
   const ProxyState before = rig.LastProxy();
-  const std::int64_t from = dds::MonotonicNs();
+  const std::int64_t from = rt::MonotonicNs();
   rig.second_ = rig.Start("master_node", "second");
   std::uint32_t second_id = 0;
   const std::int64_t until = from + 10'000 * kMs;
-  while (second_id == 0 && dds::MonotonicNs() < until) {
+  while (second_id == 0 && rt::MonotonicNs() < until) {
     for (const MasterState& m : rig.AllMasters()) {
       if (m.source_id() != rig.master_id_) second_id = m.source_id();
     }
@@ -476,7 +476,7 @@ TEST(Faults, ASecondMasterNodeDoesNotTakeTheProxy) {
   }
   ASSERT_NE(second_id, 0u) << "the second master never published\n" << rig.Logs();
   SleepS(3.0);
-  const std::int64_t to = dds::MonotonicNs();
+  const std::int64_t to = rt::MonotonicNs();
   rig.second_->Signal(SIGTERM);
   ASSERT_TRUE(rig.second_->Wait(5.0));
   SleepS(0.5);
@@ -526,18 +526,18 @@ TEST(Faults, ALargeTrajectoryDoesNotStarveTheLoops) {
     const double a = 2.0 * M_PI * i / kPoints;
     t.curve.points.emplace_back(0.1 * std::cos(a), 0.1 * std::sin(a), 0.0);
   }
-  const unsigned long long revision = static_cast<unsigned long long>(dds::MonotonicNs());
+  const unsigned long long revision = static_cast<unsigned long long>(rt::MonotonicNs());
   const Trajectory msg = dds::ToMessage(t, revision);
   dds::Participant cli(rig.dds_, "teleop_test_cli");
   auto writer = cli.MakeWriter<Trajectory>();
-  const std::int64_t match_until = dds::MonotonicNs() + 5'000 * kMs;
-  while (writer->MatchedReaders() == 0 && dds::MonotonicNs() < match_until) SleepS(0.01);
+  const std::int64_t match_until = rt::MonotonicNs() + 5'000 * kMs;
+  while (writer->MatchedReaders() == 0 && rt::MonotonicNs() < match_until) SleepS(0.01);
   ASSERT_GT(writer->MatchedReaders(), 0);
-  const std::int64_t sent_at = dds::MonotonicNs();
+  const std::int64_t sent_at = rt::MonotonicNs();
   ASSERT_TRUE(writer->Write(msg));
   std::int64_t adopted_at = 0;
-  while (adopted_at == 0 && dds::MonotonicNs() < sent_at + 40'000 * kMs) {
-    if (rig.LastProxy().trajectory_revision() == revision) adopted_at = dds::MonotonicNs();
+  while (adopted_at == 0 && rt::MonotonicNs() < sent_at + 40'000 * kMs) {
+    if (rig.LastProxy().trajectory_revision() == revision) adopted_at = rt::MonotonicNs();
     SleepS(0.01);
   }
   SleepS(0.5);

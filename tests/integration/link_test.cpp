@@ -18,7 +18,7 @@
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 
 #include <gtest/gtest.h>
@@ -60,7 +60,7 @@ class Observer {
                                  m.applied_force()[1] * m.applied_force()[1] +
                                  m.applied_force()[2] * m.applied_force()[2]);
       std::lock_guard<std::mutex> lock(mutex_);
-      samples_.push_back({dds::MonotonicNs(), m.round_trip_ns(), m.status(), f,
+      samples_.push_back({rt::MonotonicNs(), m.round_trip_ns(), m.status(), f,
                           m.commands_accepted(), m.watchdog_trips()});
     });
     link_ = participant_.MakeReader<LinkState>([this](const LinkState& s) {
@@ -74,8 +74,8 @@ class Observer {
   }
   template <typename Pred>
   bool Wait(Pred pred, double timeout_s) {
-    const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         if (pred(samples_, link_state_)) return true;
@@ -95,7 +95,7 @@ class Observer {
   }
   /// Median round trip of the commanded samples received in the next `window_s`, ms.
   double MedianRoundTripMs(double window_s, int* count = nullptr) {
-    const std::int64_t from = dds::MonotonicNs();
+    const std::int64_t from = rt::MonotonicNs();
     SleepS(window_s);
     std::vector<double> v;
     {
@@ -359,7 +359,7 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   };
 
   // The link goes down: no command reaches the master; its watchdog fades the force to zero.
-  const std::int64_t down_ns = dds::MonotonicNs();
+  const std::int64_t down_ns = rt::MonotonicNs();
   link_set("down", "1");
   const bool tripped = observer.Wait(
       [&](const std::vector<Sample>& s, const auto&) {
@@ -368,7 +368,7 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
                s.back().force == 0.0 && s.back().watchdog_trips > before.watchdog_trips;
       },
       5.0);
-  const double trip_s = static_cast<double>(dds::MonotonicNs() - down_ns) * 1e-9;
+  const double trip_s = static_cast<double>(rt::MonotonicNs() - down_ns) * 1e-9;
   ASSERT_TRUE(tripped) << launch.Log();
   SleepS(0.5);
   const Sample down = observer.last();
@@ -376,7 +376,7 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   EXPECT_EQ(down.force, 0.0);
 
   // It comes back: the same processes, commanded again.
-  const std::int64_t up_ns = dds::MonotonicNs();
+  const std::int64_t up_ns = rt::MonotonicNs();
   link_set("up", "0");
   ASSERT_TRUE(observer.Wait(
       [&](const std::vector<Sample>& s, const auto&) {
@@ -386,7 +386,7 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
       },
       10.0))
       << launch.Log();
-  const double resume_s = static_cast<double>(dds::MonotonicNs() - up_ns) * 1e-9;
+  const double resume_s = static_cast<double>(rt::MonotonicNs() - up_ns) * 1e-9;
   std::printf(
       "100 %% loss: watchdog_zero %.2f s after `teleop link set --loss 1` (the command's "
       "own round trip included); commanded again %.2f s after `--loss 0`\n",

@@ -7,7 +7,7 @@
 #include "../fuzz/wire_harness.hpp"
 #include "process.hpp"
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -168,9 +168,9 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
       [&](const teleop_msgs::msg::MasterState&) { ++master_states; });
   auto slave_reader = participant.MakeReader<teleop_msgs::msg::SlaveState>(
       [&](const teleop_msgs::msg::SlaveState&) { ++slave_states; });
-  const std::int64_t until = dds::MonotonicNs() + 15'000'000'000LL;
+  const std::int64_t until = rt::MonotonicNs() + 15'000'000'000LL;
   while ((proxy_states < 500 || master_states < 500 || slave_states < 500) &&
-         dds::MonotonicNs() < until) {
+         rt::MonotonicNs() < until) {
     SleepS(0.02);
   }
   ASSERT_GE(master_states.load(), 500u) << master->Log();
@@ -197,8 +197,8 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
   for (const Target& target : targets) {
     RawWriter writer(attacker, target.id, target.type_name, d.name_space);
     ASSERT_TRUE(writer.ok()) << target.type_name;
-    const std::int64_t match_until = dds::MonotonicNs() + 5'000'000'000LL;
-    while (writer.matched() == 0 && dds::MonotonicNs() < match_until) SleepS(0.01);
+    const std::int64_t match_until = rt::MonotonicNs() + 5'000'000'000LL;
+    while (writer.matched() == 0 && rt::MonotonicNs() < match_until) SleepS(0.01);
     ASSERT_GT(writer.matched(), 0) << "nobody reads " << target.type_name;
     std::vector<Bytes> payloads = BadPayloads(256, seed++);
     std::size_t corpus = 0;

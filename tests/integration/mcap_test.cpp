@@ -5,7 +5,7 @@
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/mcap/mcap.hpp>
 #include <teleop/mcap/ros2msg.hpp>
@@ -331,7 +331,7 @@ TEST_F(McapRecording, ReplayRepublishesWithTheRecordedTiming) {
   std::vector<std::pair<std::uint64_t, std::int64_t>> arrivals;  // seq, CLOCK_MONOTONIC ns.
   auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
     std::lock_guard<std::mutex> lock(mutex);
-    arrivals.emplace_back(m.seq(), dds::MonotonicNs());
+    arrivals.emplace_back(m.seq(), rt::MonotonicNs());
   });
   std::vector<std::string> args{"replay", file, "--delay", "2"};
   for (const auto& a : Dds()) args.push_back(a);

@@ -7,7 +7,7 @@
 // checked, never silently replaced.
 #include "process.hpp"
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 
@@ -170,8 +170,8 @@ struct Watch {
 
 /// Waits until the master renders commands (status commanded, commands accepted).
 bool WaitCommanded(Watch& watch, double timeout_s) {
-  const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-  while (dds::MonotonicNs() < until) {
+  const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+  while (rt::MonotonicNs() < until) {
     const MasterState m = watch.Master();
     if (m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded) &&
         m.commands_accepted() > 200 && watch.slave_states > 200) {
@@ -185,7 +185,7 @@ bool WaitCommanded(Watch& watch, double timeout_s) {
 ForceCommand Command(std::uint32_t source, std::uint64_t seq, const MasterState& m) {
   ForceCommand c;
   c.seq(seq);
-  c.stamp_ns(dds::MonotonicNs());
+  c.stamp_ns(rt::MonotonicNs());
   c.source_id(source);
   c.master_seq(m.seq());
   c.master_stamp_ns(m.stamp_ns());
@@ -318,7 +318,7 @@ TEST_F(SecurityTest, SecureSystemRunsAt1kHz) {
                 m.stamp_ns(),
                 last.proxy_stamp,
                 last.slave_stamp,
-                dds::MonotonicNs(),
+                rt::MonotonicNs(),
                 m.commands_accepted()};
   };
   auto rate = [](std::uint64_t seq0, std::uint64_t seq1, std::int64_t t0, std::int64_t t1) {
@@ -386,8 +386,8 @@ TEST_F(SecurityTest, ForeignUnsecuredAndUnpermittedParticipantsDeliverNothing) {
 
   const std::uint32_t kForeignSource = 0xF0F0F0F0u, kPlainSource = 0x0A0A0A0Au;
   const MasterState before = watch.Master();
-  const std::int64_t until = dds::MonotonicNs() + 2'000'000'000LL;
-  for (std::uint64_t seq = 1; dds::MonotonicNs() < until; ++seq) {
+  const std::int64_t until = rt::MonotonicNs() + 2'000'000'000LL;
+  for (std::uint64_t seq = 1; rt::MonotonicNs() < until; ++seq) {
     const MasterState m = watch.Master();
     foreign_writer->Write(Command(kForeignSource, seq, m));
     plain_writer->Write(Command(kPlainSource, seq, m));
@@ -413,11 +413,11 @@ TEST_F(SecurityTest, ForeignUnsecuredAndUnpermittedParticipantsDeliverNothing) {
   // counters above could not have moved.
   dds::Participant granted(Secure(keys_), "teleop_proxy");
   auto granted_writer = granted.MakeWriter<ForceCommand>();
-  const std::int64_t match_until = dds::MonotonicNs() + 10'000'000'000LL;
-  while (granted_writer->MatchedReaders() < 2 && dds::MonotonicNs() < match_until) SleepS(0.01);
+  const std::int64_t match_until = rt::MonotonicNs() + 10'000'000'000LL;
+  while (granted_writer->MatchedReaders() < 2 && rt::MonotonicNs() < match_until) SleepS(0.01);
   const std::uint32_t kGrantedSource = 0x0B0B0B0Bu;
-  const std::int64_t control_until = dds::MonotonicNs() + 1'000'000'000LL;
-  for (std::uint64_t seq = 1; dds::MonotonicNs() < control_until; ++seq) {
+  const std::int64_t control_until = rt::MonotonicNs() + 1'000'000'000LL;
+  for (std::uint64_t seq = 1; rt::MonotonicNs() < control_until; ++seq) {
     granted_writer->Write(Command(kGrantedSource, seq, watch.Master()));
     SleepS(0.001);
   }
@@ -482,14 +482,14 @@ TEST_F(SecurityTest, AValidIdentityWritingTopicsItHasNoPermissionForDeliversNoth
     std::lock_guard<std::mutex> lock(watch.mutex);
     source_changes_before = watch.master_source_changes;
   }
-  const std::int64_t until = dds::MonotonicNs() + 2'000'000'000LL;
-  for (std::uint64_t seq = 1; dds::MonotonicNs() < until; ++seq) {
+  const std::int64_t until = rt::MonotonicNs() + 2'000'000'000LL;
+  for (std::uint64_t seq = 1; rt::MonotonicNs() < until; ++seq) {
     const MasterState m = watch.Master();
     intruder->Write(Command(kForgedSource, seq, m));
     MasterState fake = m;
     fake.source_id(kForgedSource);
     fake.seq(seq);
-    fake.stamp_ns(dds::MonotonicNs());
+    fake.stamp_ns(rt::MonotonicNs());
     intruder->Write(fake);
     SleepS(0.001);
   }
@@ -526,12 +526,12 @@ TEST_F(SecurityTest, AValidIdentityWritingTopicsItHasNoPermissionForDeliversNoth
           {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
       },
       false);
-  const std::int64_t match_until = dds::MonotonicNs() + 10'000'000'000LL;
-  while (control->MatchedReaders() < 2 && dds::MonotonicNs() < match_until) SleepS(0.01);
+  const std::int64_t match_until = rt::MonotonicNs() + 10'000'000'000LL;
+  while (control->MatchedReaders() < 2 && rt::MonotonicNs() < match_until) SleepS(0.01);
   EXPECT_GE(control->MatchedReaders(), 2);  // The master and the monitor.
   const std::uint32_t kControlSource = 0x0D0D0D0Du;
-  const std::int64_t control_until = dds::MonotonicNs() + 1'000'000'000LL;
-  for (std::uint64_t seq = 1; dds::MonotonicNs() < control_until; ++seq) {
+  const std::int64_t control_until = rt::MonotonicNs() + 1'000'000'000LL;
+  for (std::uint64_t seq = 1; rt::MonotonicNs() < control_until; ++seq) {
     control->Write(Command(kControlSource, seq, watch.Master()));
     SleepS(0.001);
   }

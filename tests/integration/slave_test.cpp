@@ -8,7 +8,7 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/slave.hpp>
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 
@@ -86,15 +86,15 @@ struct Recorder {
   explicit Recorder(const config::DdsConfig& d) : participant(d, "teleop_slave_test") {
     master = participant.MakeReader<MasterState>([this](const MasterState& m) {
       std::lock_guard<std::mutex> lock(mutex);
-      masters.push_back({dds::MonotonicNs(), m});
+      masters.push_back({rt::MonotonicNs(), m});
     });
     proxy = participant.MakeReader<ProxyState>([this](const ProxyState& p) {
       std::lock_guard<std::mutex> lock(mutex);
-      proxies.push_back({dds::MonotonicNs(), p});
+      proxies.push_back({rt::MonotonicNs(), p});
     });
     slave = participant.MakeReader<SlaveState>([this](const SlaveState& s) {
       std::lock_guard<std::mutex> lock(mutex);
-      slaves[s.slave_id()].push_back({dds::MonotonicNs(), s});
+      slaves[s.slave_id()].push_back({rt::MonotonicNs(), s});
     });
   }
   ~Recorder() {
@@ -117,8 +117,8 @@ struct Recorder {
   /// Waits until `pred()` holds (evaluated under the lock); false on timeout.
   template <typename Pred>
   bool Wait(Pred pred, double timeout_s) {
-    const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (pred()) return true;
@@ -550,7 +550,7 @@ TEST_F(SlaveTool, SlaveHoldsPositionWhenItsProxyIsLost) {
   Scene scene(rec, path, {1}, "slavewd");
   ASSERT_TRUE(scene.ok) << scene.Logs();
   SleepS(0.6);
-  const std::int64_t killed = dds::MonotonicNs();
+  const std::int64_t killed = rt::MonotonicNs();
   scene.proxy->Signal(SIGKILL);
   ASSERT_TRUE(scene.proxy->Wait(2.0));
   ASSERT_TRUE(rec.Wait([&] { return rec.LatestSlaveStatus(1, dds::SlaveStatus::kProxyLost); }, 2.0))
@@ -616,7 +616,7 @@ TEST_F(SlaveTool, ProxyKeepsGuidingWhenASlaveIsLostAndReportsIt) {
   ASSERT_TRUE(scene.ok) << scene.Logs();
   SleepS(1.5);  // In contact (0.01 m at ~0.037 m/s) and settled.
   const std::size_t before = rec.Proxies().size();
-  const std::int64_t killed = dds::MonotonicNs();
+  const std::int64_t killed = rt::MonotonicNs();
   scene.slaves[2]->Signal(SIGKILL);
   ASSERT_TRUE(scene.slaves[2]->Wait(2.0));
   SleepS(1.0);
@@ -968,7 +968,7 @@ TEST_F(SlaveTool, ScaleChangedWhileClutchedTakesEffectAtReleaseWithoutAJump) {
       << scene.Logs();
   // Until 5.5 s of the script (released at 4.4 s, the hand let go at 4.6 s).
   const std::int64_t script_end = ScriptStart(rec) + 5'500'000'000;
-  while (dds::MonotonicNs() < script_end) SleepS(0.05);
+  while (rt::MonotonicNs() < script_end) SleepS(0.05);
   scene.Stop();
 
   const auto masters = rec.Masters();

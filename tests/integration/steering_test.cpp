@@ -15,7 +15,7 @@
 // above 10 Hz where the loops run at 1 kHz); nothing here is timing-sensitive at the ms scale.
 #include "process.hpp"
 
-#include <teleop/dds/clock.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
@@ -87,8 +87,8 @@ struct Latest {
   /// Waits until `pred()` holds (evaluated under the lock); false on timeout.
   template <typename Pred>
   bool Wait(Pred pred, double timeout_s) {
-    const std::int64_t until = dds::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
-    while (dds::MonotonicNs() < until) {
+    const std::int64_t until = rt::MonotonicNs() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (rt::MonotonicNs() < until) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (pred()) return true;
@@ -189,9 +189,9 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   ASSERT_FALSE(fs::exists(keystore));
   Process launch(BinDir() + "/teleop", {"launch", config, "--duration", std::to_string(duration_s)},
                  tag + "_launch.log");
-  const std::int64_t launched = dds::MonotonicNs();
+  const std::int64_t launched = rt::MonotonicNs();
   const std::int64_t keys_until = launched + 20'000'000'000LL;
-  while (!dds::IsKeystore(keystore) && dds::MonotonicNs() < keys_until && launch.running()) {
+  while (!dds::IsKeystore(keystore) && rt::MonotonicNs() < keys_until && launch.running()) {
     SleepS(0.05);
   }
   ASSERT_TRUE(dds::IsKeystore(keystore)) << launch.Log();
@@ -263,7 +263,7 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
 
   // The launcher still monitors: status lines after the commands show every stream.
   const std::size_t lines_before = StatusLines(launch.Log()).size();
-  const double left_s = duration_s - static_cast<double>(dds::MonotonicNs() - launched) * 1e-9;
+  const double left_s = duration_s - static_cast<double>(rt::MonotonicNs() - launched) * 1e-9;
   ASSERT_GT(left_s, 2.5) << "the commands took too long to leave a monitoring window";
   SleepS(2.5);
   const std::vector<StatusRates> lines = StatusLines(launch.Log());
@@ -277,7 +277,7 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
 
   // ... and ends at --duration with code 0, its report naming the fixture revision set.
   ASSERT_TRUE(
-      launch.Wait(duration_s + 10.0 - static_cast<double>(dds::MonotonicNs() - launched) * 1e-9))
+      launch.Wait(duration_s + 10.0 - static_cast<double>(rt::MonotonicNs() - launched) * 1e-9))
       << "teleop launch did not end at --duration:\n"
       << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();

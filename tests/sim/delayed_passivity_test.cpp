@@ -3,6 +3,9 @@
 // seeded delay lines. Every run is deterministic.
 #include <teleop/sim/delayed_run.hpp>
 
+#include <teleop/config/sim_params.hpp>
+#include <teleop/recording/trajectory.hpp>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +17,11 @@ namespace {
 
 config::TeleopConfig LoadShipped(const std::string& name) {
   return config::LoadConfigFile(std::string(TELEOP_TEST_SOURCE_DIR) + "/config/" + name);
+}
+
+// The delayed run of a whole configuration file, as `teleop sim delay-sweep` runs it.
+DelayedRunResult RunFile(const config::TeleopConfig& c, const DelayedRunOptions& o) {
+  return RunDelayed(config::SimParamsFor(c), *recording::BuildGuidanceField(c.trajectory), o);
 }
 
 config::TeleopConfig WallConfig(double stiffness) {
@@ -80,12 +88,12 @@ TEST(DelayedPassivity, WithoutTdpaTheDelayedWallIsUnstable) {
   // the master keeps moving after the hand let go (the limit cycle held by the force limit).
   const double release = 3.0;
   const Summary stable =
-      Summarise(RunDelayed(WallConfig(2000.0), WallPush(0.001, false, release, 5.5)), release);
+      Summarise(RunFile(WallConfig(2000.0), WallPush(0.001, false, release, 5.5)), release);
   EXPECT_LT(stable.max_late_speed, 1e-3);
   for (double delay : {0.005, 0.05}) {
     SCOPED_TRACE(delay);
     const Summary s =
-        Summarise(RunDelayed(WallConfig(2000.0), WallPush(delay, false, release, 5.5)), release);
+        Summarise(RunFile(WallConfig(2000.0), WallPush(delay, false, release, 5.5)), release);
     EXPECT_LT(s.min_channel, -0.1);       // J: the channel created energy.
     EXPECT_GT(s.final_device_work, 0.1);  // J pumped into the hand.
     EXPECT_GT(s.max_late_speed, 0.1);     // m/s, 2 s after release: still oscillating.
@@ -126,7 +134,7 @@ TEST(DelayedPassivity, ObservedChannelEnergyNeverNegativeWithDelayJitterAndLoss)
         link->burst_length = 0.2;
         link->seed = 100 + static_cast<std::uint64_t>(index++);
       }
-      const DelayedRunResult r = RunDelayed(WallConfig(20000.0), o);
+      const DelayedRunResult r = RunFile(WallConfig(20000.0), o);
       ExpectInvariant(r);
       bursts += r.forward.lost_burst + r.backward.lost_burst;
       if (delay >= 0.005) {
@@ -154,7 +162,7 @@ TEST(DelayedPassivity, ObservedChannelEnergyNeverNegativeIn3D) {
     o.hand.profile = HandParams::Profile::kSine;
     o.hand.amplitude = 0.03;
     o.hand.frequency = 1.0;
-    const DelayedRunResult r = RunDelayed(c, o);
+    const DelayedRunResult r = RunFile(c, o);
     ExpectInvariant(r);
     // The motion is really 3-D at the proxy.
     double z = 0.0;
@@ -171,7 +179,7 @@ TEST(DelayedPassivity, StiffWallStaysStillAndPassiveAt10And100Ms) {
       SCOPED_TRACE("wall " + std::to_string(stiffness) + " N/m, delay " + std::to_string(delay));
       const double release = 5.0;
       const DelayedRunResult r =
-          RunDelayed(WallConfig(stiffness), WallPush(delay, true, release, release + 2.5));
+          RunFile(WallConfig(stiffness), WallPush(delay, true, release, release + 2.5));
       const Summary s = Summarise(r, release);
       ASSERT_GT(s.contact_time, 0.0);
       ASSERT_LT(s.contact_time + 1.0, release - 0.5);
@@ -227,8 +235,8 @@ struct Transparency {
 // A 1 Hz, 5 cm sine in free motion at 1 ms one-way, TDPA on against TDPA off.
 Transparency MeasureTransparency() {
   const config::TeleopConfig c = LoadShipped("slave_wall.yaml");  // Freehand, K_r = 100 N/m.
-  const DelayedRunResult off = RunDelayed(c, Sine(0.001, false));
-  const DelayedRunResult on = RunDelayed(c, Sine(0.001, true));
+  const DelayedRunResult off = RunFile(c, Sine(0.001, false));
+  const DelayedRunResult on = RunFile(c, Sine(0.001, true));
   double error2 = 0.0, force2 = 0.0;
   for (std::size_t i = 0; i < on.samples.size(); ++i) {
     error2 += (on.samples[i].device_force - off.samples[i].device_force).squaredNorm();
@@ -259,7 +267,7 @@ TEST(DelayedPassivity, WithoutTheDampingCreditTheBareChannelIsCutMoreOften) {
   // the transparency above, not a weaker controller).
   config::TeleopConfig c = LoadShipped("slave_wall.yaml");
   c.passivity.controller.device_damping = 0.0;
-  const DelayedRunResult on = RunDelayed(c, Sine(0.001, true));
+  const DelayedRunResult on = RunFile(c, Sine(0.001, true));
   const Summary s = Summarise(on, -1.0);
   EXPECT_GT(s.master_active + s.proxy_active, 0.03);
   ExpectInvariant(on);
@@ -272,7 +280,7 @@ TEST(DelayedPassivity, DriftClosesWithinTwoSecondsOfStopping) {
     DelayedRunOptions o = Sine(delay, true);
     const double stop = o.hand.start_at + o.hand.cycles / o.hand.frequency;
     o.duration = stop + 2.5;
-    const DelayedRunResult r = RunDelayed(c, o);
+    const DelayedRunResult r = RunFile(c, o);
     double drift_during = 0.0, drift_after = 0.0;
     for (const DelayedSample& x : r.samples) {
       const double d = (x.master_position - x.proxy_copy).norm();
@@ -291,7 +299,7 @@ TEST(DelayedPassivity, ProxyRestartAndClutchStartNewEpochsWithoutSpuriousBudget)
   o.proxy_restart_at = 1.5;
   o.clutch_from = 2.5;
   o.clutch_to = 3.0;
-  const DelayedRunResult r = RunDelayed(WallConfig(10e3), o);
+  const DelayedRunResult r = RunFile(WallConfig(10e3), o);
   ExpectInvariant(r);
   // The restarted proxy was proposed a new epoch by the master, which it adopted.
   EXPECT_GE(r.master_link.epochs_started, 2u);
@@ -314,8 +322,8 @@ TEST(DelayedPassivity, DeterministicForAGivenSeed) {
   DelayedRunOptions o = WallPush(0.05, true, 1.0, 1.5);
   o.forward.loss = o.backward.loss = 0.3;
   o.forward.jitter = o.backward.jitter = 0.02;
-  const DelayedRunResult a = RunDelayed(WallConfig(10e3), o);
-  const DelayedRunResult b = RunDelayed(WallConfig(10e3), o);
+  const DelayedRunResult a = RunFile(WallConfig(10e3), o);
+  const DelayedRunResult b = RunFile(WallConfig(10e3), o);
   ASSERT_EQ(a.samples.size(), b.samples.size());
   for (std::size_t i = 0; i < a.samples.size(); ++i) {
     ASSERT_EQ(a.samples[i].device_force, b.samples[i].device_force);

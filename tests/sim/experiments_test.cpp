@@ -1,5 +1,6 @@
 // The orderings the paper reports (tables II, III, figure 5) for fixed seeds, with the full
 // 10 trials per condition (about 1 s per seed), and the pause demonstration.
+#include <teleop/config/sim_params.hpp>
 #include <teleop/sim/experiments.hpp>
 
 #include <gtest/gtest.h>
@@ -12,8 +13,8 @@ namespace {
 
 ExperimentSetup MakeSetup(std::uint64_t seed, int trials) {
   ExperimentSetup setup;
-  setup.device = config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
-                                        "/config/experiment_omni.yaml");
+  setup.device = config::ExperimentDeviceFor(config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
+                                        "/config/experiment_omni.yaml"));
   setup.seed = seed;
   setup.trials = trials;
   setup.keep_traces = false;

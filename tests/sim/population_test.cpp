@@ -1,5 +1,6 @@
 // The population of operators: draws within the documented ranges, results independent of the
 // thread count, and the analysis of claims on outcomes with known answers.
+#include <teleop/config/sim_params.hpp>
 #include <teleop/sim/population.hpp>
 
 #include <gtest/gtest.h>
@@ -38,8 +39,8 @@ TEST(OperatorDistributions, LogUniformMedianIsTheGeometricMean) {
 
 PopulationSetup SmallPopulation(int threads) {
   PopulationSetup setup;
-  setup.base.device = config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
-                                             "/config/experiment_omni.yaml");
+  setup.base.device = config::ExperimentDeviceFor(config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
+                                             "/config/experiment_omni.yaml"));
   setup.base.trials = 4;
   setup.operators = 3;
   setup.population_seed = 9;

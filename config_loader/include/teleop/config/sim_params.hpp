@@ -7,6 +7,7 @@
 #include <teleop/core/master_safety.hpp>
 #include <teleop/core/proxy_supervisor.hpp>
 #include <teleop/core/slave_supervisor.hpp>
+#include <teleop/sim/experiment_device.hpp>
 #include <teleop/sim/sim_params.hpp>
 
 namespace teleop::config {
@@ -24,5 +25,8 @@ core::SlaveSupervisorParams SlaveSupervisorParamsFor(const TeleopConfig& config,
 /// The lockstep simulator at sim.rate_hz (every node at that rate), sim.duration, every slave of
 /// the file with its wall, ideal links. Not validated (LockstepSimulation does).
 sim::SimParams SimParamsFor(const TeleopConfig& config);
+/// The section VI experiments' device: engine, master plant, trajectory.guidance,
+/// human_operator and sim.rate_hz of the file.
+sim::ExperimentDevice ExperimentDeviceFor(const TeleopConfig& config);
 
 }  // namespace teleop::config

@@ -1,7 +1,6 @@
 #pragma once
-// Conversions between messages and core/config types: the only place where both meet.
+// Conversions between messages and core types: the only place where both meet.
 
-#include <teleop/config/config.hpp>
 #include <teleop/core/clock_sync.hpp>
 #include <teleop/core/master_safety.hpp>
 #include <teleop/core/passivity.hpp>
@@ -65,6 +64,12 @@ core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState&
 /// exchange included (`arrival_ns`: the master's clock at reception, t4).
 core::MasterCommand ToMasterCommand(const teleop_msgs::msg::ForceCommand& msg,
                                     std::int64_t arrival_ns) noexcept;
+/// ProxyState -> the slave supervisor's sample (slave_node's edge), with the proxy's estimate of
+/// one slave's clock (slaves in turn). `arrival_ns`: the slave's clock at reception, ns.
+core::ProxySample ToProxySample(const teleop_msgs::msg::ProxyState& msg,
+                                std::int64_t arrival_ns) noexcept;
+/// SlaveCommand -> the slave supervisor's scale command (slave_node's edge).
+core::ScaleCommand ToScaleCommand(const teleop_msgs::msg::SlaveCommand& msg) noexcept;
 /// SlaveState -> the proxy's slave sample (proxy_node's edge), with the echo of the proxy state.
 core::ProxySlaveSample ToProxySlaveSample(const teleop_msgs::msg::SlaveState& msg,
                                           std::int64_t arrival_ns) noexcept;

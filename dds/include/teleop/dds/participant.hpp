@@ -4,7 +4,7 @@
 // order, each checked, and deleted in reverse order by the destructors. Set-up throws
 // std::runtime_error with a message saying what failed; Write/Take never throw.
 
-#include <teleop/config/config.hpp>
+#include <teleop/dds/settings.hpp>
 #include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
@@ -127,9 +127,9 @@ class Participant {
   /// With `config.security_dir` set, the participant is secure (docs/security.md) with the role
   /// RoleForParticipant(node_name); a name without a role, or a keystore CheckKeystore refuses,
   /// throws SecurityError.
-  Participant(const config::DdsConfig& config, const std::string& node_name);
+  Participant(const DdsConfig& config, const std::string& node_name);
   /// The same with an explicit security role (used when `config.security_dir` is set).
-  Participant(const config::DdsConfig& config, const std::string& node_name,
+  Participant(const DdsConfig& config, const std::string& node_name,
               const SecurityRole& role);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -157,7 +157,7 @@ class Participant {
     return reader;
   }
 
-  const config::DdsConfig& config() const { return config_; }
+  const DdsConfig& config() const { return config_; }
   /// The role this participant authenticated as; empty when it is not secure.
   const std::optional<SecurityRole>& security_role() const { return role_; }
   eprosima::fastdds::dds::DomainParticipant* raw() { return participant_; }
@@ -169,7 +169,7 @@ class Participant {
 
   void Create(const std::string& node_name);
 
-  config::DdsConfig config_;
+  DdsConfig config_;
   std::optional<SecurityRole> role_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;

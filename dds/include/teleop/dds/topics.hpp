@@ -25,6 +25,9 @@
 
 namespace teleop::dds {
 
+/// A random, non-zero id for this process: messages carry it so a restarted node is a new source.
+std::uint32_t NewSourceId();
+
 enum class TopicId {
   kMasterState,     ///< master -> proxy, 1 kHz, best effort.
   kForceCommand,    ///< proxy -> master, 1 kHz, best effort.

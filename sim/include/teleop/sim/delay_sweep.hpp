@@ -36,10 +36,11 @@ DelayedRunOptions DelaySweepRun(const DelaySweepOptions& options, double delay, 
 DelaySweepRow SummariseDelayRun(const DelayedRunResult& result, double delay, bool tdpa,
                                 double release_at);
 
-/// Runs the sweep on `config` (its first slave, wall stiffness replaced) and writes into `out`:
+/// Runs the sweep on `params` and `field` (the first slave, its wall on with the options'
+/// stiffness) and writes into `out`:
 /// delay_sweep.md (table), delay_sweep.csv, and run_on.csv / run_off.csv (the figure run:
 /// t, f, v, x_m, x_r, W_M, W_P, E_channel, alpha). Returns the rows. Throws on I/O errors.
-std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& config,
+std::vector<DelaySweepRow> RunDelaySweep(const SimParams& params, const core::GuidanceField& field,
                                          const DelaySweepOptions& options, const std::string& out);
 
 }  // namespace teleop::sim

@@ -5,10 +5,11 @@
 // time-domain passivity (core/passivity.hpp) on both channels or observers only. Deterministic:
 // fixed period, seeded links. Each node's step is the take -> Step -> write a node would do.
 
-#include <teleop/config/config.hpp>
 #include <teleop/core/engine.hpp>
+#include <teleop/core/guidance_field.hpp>
 #include <teleop/core/passivity.hpp>
 #include <teleop/sim/delay_line.hpp>
+#include <teleop/sim/sim_params.hpp>
 
 #include <vector>
 
@@ -40,11 +41,11 @@ struct DelayedRunOptions {
   double period = 0.001;      ///< T, s (every node, lockstep).
   LinkParams forward;         ///< Master -> proxy.
   LinkParams backward;        ///< Proxy -> master.
-  bool with_slave = false;    ///< The config's first slave, with its wall, behind a second link.
+  bool with_slave = false;    ///< The params' first slave, with its wall, behind a second link.
   LinkParams slave_forward;   ///< Proxy -> slave.
   LinkParams slave_backward;  ///< Slave -> proxy.
   /// passivity.enabled = false: observers only. Its device_damping is not used: the master
-  /// plant's credited damping is the configuration's (passivity.device_damping).
+  /// plant's credited damping is params.master_passivity's (passivity.device_damping).
   core::PassivityParams passivity;
   HandParams hand;
   /// s; >= 0: the proxy restarts then (fresh engine, fresh energy link, new source).
@@ -88,8 +89,10 @@ struct DelayedRunResult {
   LinkCounters forward, backward;
 };
 
-/// Runs `options.duration` s of the configuration's engine, fixture, trajectory, master plant,
-/// master force limit and watchdog (and first slave). Throws on invalid parameters.
-DelayedRunResult RunDelayed(const config::TeleopConfig& config, const DelayedRunOptions& options);
+/// Runs `options.duration` s of the params' engine (params.proxy.engine), fixture, master plant,
+/// master force limit, watchdog and fade (and first slave) on `field`. params.period is not used
+/// (options.period is). Throws on invalid parameters. config::SimParamsFor converts a file.
+DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& field,
+                            const DelayedRunOptions& options);
 
 }  // namespace teleop::sim

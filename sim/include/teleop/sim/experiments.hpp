@@ -3,8 +3,8 @@
 // human_operator.hpp, plus the pause demonstration (docs/results-experiments.md).
 // Compute functions return numbers (for tests); Write* functions put CSVs and Markdown in a folder.
 
-#include <teleop/config/config.hpp>
 #include <teleop/core/demonstration.hpp>
+#include <teleop/sim/experiment_device.hpp>
 #include <teleop/sim/human_operator.hpp>
 #include <teleop/sim/metrics.hpp>
 
@@ -15,9 +15,7 @@
 namespace teleop::sim {
 
 struct ExperimentSetup {
-  /// Engine, master plant, sim.rate_hz and the simulated person (`human_operator`):
-  /// config/experiment_*.yaml.
-  config::TeleopConfig device;
+  ExperimentDevice device;
   int trials = 10;
   std::uint64_t seed = 1;
   bool keep_traces = true;  ///< false: only the errors (tests).
