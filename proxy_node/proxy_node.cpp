@@ -286,6 +286,9 @@ int ProxyNode::Run() {
     dds::FromClockEstimate(core::ReportSlaveClock(params_, state, state_seq, now), out);
     out.master_stale(state.master_stale);
     out.slaves_stale(state.slaves_stale);
+    out.guidance_tank_energy(state.engine.tank_energy);
+    out.guidance_power(result.guidance_power);
+    out.guidance_tank_scale(result.tank_scale);
     state_writer_->Write(out);
   };
 

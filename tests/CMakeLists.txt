@@ -14,8 +14,13 @@ function(teleop_add_gtest source)
 endfunction()
 
 file(GLOB core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp)
+# `core_tests` builds only these (tools/sanitize.sh --core: the pure safety logic under ASan and
+# UBSan in CI).
+add_custom_target(core_tests)
 foreach(test ${core_tests})
   teleop_add_gtest(${test} teleop_core)
+  get_filename_component(core_test_name ${test} NAME_WE)
+  add_dependencies(core_tests ${core_test_name})
 endforeach()
 
 file(GLOB rt_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rt/*_test.cpp)

@@ -72,6 +72,9 @@ json RunBareLoop(Settings& s, bool with_load);
 /// False (and why) when slave_node is missing or has no --slave-id.
 bool SlavesReady(const Settings& s, std::string& why);
 
+// bench_delay.cpp: the delay sweep over DDS through link_node (docs/passivity.md).
+json RunDelaySweepOverDds(Settings& s, std::vector<Goal>& goals);
+
 // bench_report.cpp: statistics and the report.
 /// Median, min and max of the finite values.
 json Spread(std::vector<double> v);

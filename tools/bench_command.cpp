@@ -293,6 +293,12 @@ int RunBench(Settings& s, const std::string& command_line) {
               << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
   }
 
+  // 5d. Passivity under delay over DDS (docs/passivity.md, "The sweep over DDS").
+  if (s.Has("delay")) {
+    std::cout << "delay sweep over DDS: slave_wall.yaml through link_node, TDPA off and on\n";
+    doc["delay"] = RunDelaySweepOverDds(s, goals);
+  }
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -373,8 +379,9 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option(
          "--sections", *sections,
-         "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
+         "what to run: core, roundtrip, regularity, security, link, delay, scaling (default: all)")
+      ->check(CLI::IsMember(
+          {"core", "roundtrip", "regularity", "security", "link", "delay", "scaling"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
                   "repetitions of each distributed run (default 1 quick, 3 full)")
@@ -383,9 +390,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core",     "roundtrip", "regularity",
-                                                              "security", "link",      "scaling"}
-                                   : *sections;
+    s.sections = sections->empty()
+                     ? std::vector<std::string>{"core", "roundtrip", "regularity", "security",
+                                                "link", "delay",     "scaling"}
+                     : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;
     s.dds_repetitions = *repetitions > 0 ? *repetitions : s.quick ? 1 : 3;

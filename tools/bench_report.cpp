@@ -277,6 +277,18 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
          << Fmt(doc["scaling"]["p99_growth_per_slave_percent"], 1) << " %.\n\n";
     }
   }
+  if (doc.contains("delay")) {
+    md << "## Passivity under delay over DDS (" << doc["delay"]["config"].get<std::string>()
+       << " through link_node)\n\n| one-way (ms) | TDPA | energy pumped into the hand (J) | "
+          "max force (N) | force p-p, last 1 s before release (N) |\n|---|---|---|---|---|\n";
+    for (const json& r : doc["delay"]["runs"]) {
+      md << "| " << Fmt(r["delay_ms"], 0) << " | " << (r["tdpa"].get<bool>() ? "on" : "off")
+         << " | " << Fmt(r.value("energy_pumped_J", json(nullptr)), 4) << " | "
+         << Fmt(r.value("max_force_N", json(nullptr)), 2) << " | "
+         << Fmt(r.value("late_force_pp_N", json(nullptr)), 3) << " |\n";
+    }
+    md << "\n";
+  }
   md << "Raw data: `raw/` (Google Benchmark JSON, each loop's --stats-json, logs).\n";
 }
 

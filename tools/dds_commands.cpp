@@ -117,7 +117,9 @@ std::string Format(const ProxyState& s) {
     << s.clock_slave_id() << ") "
     << monitor_detail::ClockText(s.clock_slave_id(), s.clock_offset_ns(), s.clock_delay_ns(),
                                  s.clock_uncertainty_ns())
-    << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale();
+    << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale()
+    << " guidance tank " << s.guidance_tank_energy() << " J P_g " << s.guidance_power()
+    << " W beta " << s.guidance_tank_scale();
   return o.str();
 }
 std::string Format(const SlaveState& s) {

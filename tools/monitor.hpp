@@ -97,6 +97,8 @@ class Monitor {
       std::lock_guard<std::mutex> lock(mutex_);
       Count(proxy_stats_, s.source_id());
       last_proxy_ = s;
+      min_guidance_tank_ = std::min(min_guidance_tank_, s.guidance_tank_energy());
+      if (s.guidance_tank_scale() < 1.0) ++tank_limited_;
       have_proxy_ = true;
       if (s.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking)) {
         const double error = dds::ToVec3(s.velocity()).norm() - s.v_d();
@@ -228,6 +230,9 @@ class Monitor {
           << last_proxy_.passivity_alarms() << "x), packets rejected "
           << last_proxy_.energy_rejected_invalid() << " invalid "
           << last_proxy_.energy_rejected_decreasing() << " decreasing\n";
+      out << "  guidance tank: " << last_proxy_.guidance_tank_energy() << " J left, lowest "
+          << min_guidance_tank_ << " J, fixture scaled by the tank in " << tank_limited_
+          << " proxy states\n";
     }
     // Clocks (docs/dds.md "Clocks"): each link's estimate as the estimating node publishes it.
     if (have_master_) {
@@ -336,6 +341,8 @@ class Monitor {
   std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
   double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
   double max_master_damping_ = 0.0;  // N s/m, largest passivity damping seen.
+  double min_guidance_tank_ = INFINITY;  // J, lowest guidance tank energy seen.
+  std::uint64_t tank_limited_ = 0;       // Proxy states with the fixture scaled by the tank.
   std::uint64_t speed_error_n_ = 0;
   bool record_ = false;
   std::vector<CsvRow> rows_;

@@ -63,6 +63,19 @@ inline const Table<core::ActiveParams>& ActiveTable() {
   return t;
 }
 
+inline const Table<core::GuidanceTankParams>& GuidanceTankTable() {
+  static const Table<core::GuidanceTankParams> t = {
+      {"enabled", &core::GuidanceTankParams::enabled, "", AnyFinite(),
+       "Bound the work the active fixtures do on the tool (docs/passivity.md, \"The guidance "
+       "tank\"); false: the paper's fixtures unbounded."},
+      {"capacity", &core::GuidanceTankParams::capacity, "J", Above(0.0),
+       "E_max: the most guidance energy stored; the tank starts full."},
+      {"refill_power", &core::GuidanceTankParams::refill_power, "W", AtLeast(0.0),
+       "Refill of the tank; with the capacity it bounds the guidance's work to E_max + P t."},
+  };
+  return t;
+}
+
 inline const Table<core::PassiveParams>& PassiveTable() {
   static const Table<core::PassiveParams> t = {
       {"preferred_gain", &core::PassiveParams::preferred_gain, "", Above(0.0),
@@ -589,6 +602,7 @@ void VisitSections(C& c, V&& v) {
   v("engine.admittance", AdmittanceTable(), c.engine.admittance);
   v("engine.active", ActiveTable(), c.engine.active);
   v("engine.passive", PassiveTable(), c.engine.passive);
+  v("engine.guidance_tank", GuidanceTankTable(), c.engine.guidance_tank);
   v("master_plant", MasterPlantTable(), c.master_plant);
   v("fixture", FixtureTable(), c.fixture);
   v("trajectory.curve", CurveTable(), c.trajectory.curve);

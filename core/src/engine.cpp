@@ -4,8 +4,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace teleop::core {
+
+ProblemList GuidanceTankParams::Validate() const {
+  ProblemList problems;
+  problems.Require(std::isfinite(capacity) && capacity > 0.0, "capacity", "a finite energy > 0 J",
+                   capacity);
+  problems.Require(std::isfinite(refill_power) && refill_power >= 0.0, "refill_power",
+                   "a finite power >= 0 W", refill_power);
+  return problems;
+}
 
 ProblemList EngineParams::Validate() const {
   ProblemList problems;
@@ -13,6 +23,7 @@ ProblemList EngineParams::Validate() const {
   problems.Append("admittance", admittance.Validate());
   problems.Append("active", active.Validate());
   problems.Append("passive", passive.Validate());
+  problems.Append("guidance_tank", guidance_tank.Validate());
   problems.Require(std::isfinite(switch_ramp_time) && switch_ramp_time >= 0.0, "switch_ramp_time",
                    "a finite time >= 0 s", switch_ramp_time);
   problems.Require(std::isfinite(max_step) && max_step > 0.0 && max_step <= 1.0, "max_step",
@@ -48,6 +59,26 @@ GuidanceSample Match(const GuidanceField& field, EngineState& state, const Vec3&
   state.search_globally = false;
   return sample;
 }
+
+/// What the tank can pay this step, J (GuidanceTankParams); infinite when disabled.
+double TankAvailable(const GuidanceTankParams& tank, const EngineState& state, double dt) {
+  if (!tank.enabled) return std::numeric_limits<double>::infinity();
+  return state.tank_energy + tank.refill_power * dt;
+}
+
+/// Books W_g J against the tank (GuidanceTankParams).
+void BookTank(const GuidanceTankParams& tank, EngineState& state, double dt, double work) {
+  if (!tank.enabled) return;
+  state.tank_energy =
+      std::clamp(state.tank_energy + tank.refill_power * dt - work, 0.0, tank.capacity);
+}
+
+/// The guidance term of the active fixture on the proxy (eq. 14-15, or f_dir), N, at velocity v.
+Vec3 ActiveGuidanceForce(const ActiveParams& active, bool speed_guidance, const GuidanceSample& g,
+                         const Vec3& v) {
+  return speed_guidance ? Vec3(active.velocity_gain * (g.speed - g.direction.dot(v)) * g.direction)
+                        : Vec3(active.direction_force * g.direction);
+}
 }  // namespace
 
 EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
@@ -69,6 +100,7 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
   const double dt = std::clamp(input.dt, 0.0, params.max_step);
   if (!state.initialised) ResetEngine(state, x_master, selection);
 
+  if (state.tank_energy < 0.0) state.tank_energy = params.guidance_tank.capacity;
   const bool switching = selection != state.selection;
   if (switching && state.selection.kind == FixtureKind::kDirectActive &&
       selection.kind != FixtureKind::kDirectActive) {
@@ -85,6 +117,16 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
         selection.speed_guidance
             ? Vec3(params.active.velocity_gain * (g.speed * g.direction - input.master_velocity))
             : Vec3(params.active.direction_force * g.direction);
+    // The tank pays the work of f_cm on the master over the step, at the master's velocity.
+    double work = force.dot(input.master_velocity) * dt;
+    const double available = TankAvailable(params.guidance_tank, state, dt);
+    if (work > available) {
+      output.tank_scale = std::max(0.0, available) / work;
+      force *= output.tank_scale;
+      work *= output.tank_scale;
+    }
+    BookTank(params.guidance_tank, state, dt, work);
+    if (dt > 0.0) output.guidance_power = work / dt;
     state.proxy_velocity = input.master_velocity;
     state.proxy_position = x_master;
     output.k_S = k_sv;
@@ -117,6 +159,30 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
     const Vec3 previous = state.proxy_position;
     state.proxy_position =
         AdvanceProxy(law, direction, x_pull, previous, dt, workspace.closed_fractions);
+    if (selection.kind == FixtureKind::kActive && dt > 0.0) {
+      // The tank pays the guidance term's work f_g . dx (at the step's mean velocity).
+      Vec3 step = state.proxy_position - previous;
+      double work =
+          ActiveGuidanceForce(params.active, selection.speed_guidance, g, step / dt).dot(step);
+      const double available = TankAvailable(params.guidance_tank, state, dt);
+      // Redo the step with the fixture's gains scaled by beta (its force is linear in them)
+      // until the tank can pay; the work is not linear in beta, so a few rounds, then none.
+      double beta = 1.0;
+      for (int round = 0; work > available && round < 5; ++round) {
+        beta = round < 4 ? beta * std::max(0.0, available) / work : 0.0;
+        ActiveParams scaled = params.active;
+        scaled.velocity_gain *= beta;
+        scaled.direction_force *= beta;
+        law = ActiveLaw(params.coupling, scaled, k_sv, selection.speed_guidance, g.speed);
+        state.proxy_position =
+            AdvanceProxy(law, direction, x_pull, previous, dt, workspace.closed_fractions);
+        step = state.proxy_position - previous;
+        work = ActiveGuidanceForce(scaled, selection.speed_guidance, g, step / dt).dot(step);
+      }
+      output.tank_scale = beta;
+      BookTank(params.guidance_tank, state, dt, work);
+      output.guidance_power = work / dt;
+    }
     if (dt > 0.0) state.proxy_velocity = (state.proxy_position - previous) / dt;
     force = params.coupling.stiffness * (state.proxy_position - x_master);  // eq. 9
   }

@@ -57,16 +57,6 @@ bool StepInstabilityMonitor(const InstabilityMonitorParams& params, InstabilityM
   return state.alarm;
 }
 
-ProblemList GuidanceTankParams::Validate() const {
-  ProblemList p;
-  p.Require(std::isfinite(capacity) && capacity > 0.0, "capacity", "an energy > 0 J", capacity);
-  p.Require(std::isfinite(refill_power) && refill_power >= 0.0, "refill_power", "a power >= 0 W",
-            refill_power);
-  p.Require(std::isfinite(reserve) && reserve > 0.0 && reserve <= capacity, "reserve",
-            "an energy in (0, capacity = " + FormatNumber(capacity) + "] J", reserve);
-  return p;
-}
-
 // ---- Energy packets and epochs ----------------------------------------------------------------
 
 void StartEpoch(EnergyLink& link) noexcept {
@@ -282,35 +272,6 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
   out.budget = Budget(link);
   out.valid = true;
   return out;
-}
-
-// ---- Guidance energy tank ----------------------------------------------------------------------
-
-double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& state, double work,
-                        double dt) noexcept {
-  if (!state.initialised) {
-    state.initialised = true;
-    state.level = params.capacity;
-  }
-  if (!std::isfinite(work) || !std::isfinite(dt)) {
-    ++state.empty_steps;
-    return 0.0;
-  }
-  if (work > 0.0) {
-    state.injected += work;
-    state.level -= work;
-  } else {
-    const double taken = std::min(-work, std::max(0.0, params.capacity - state.level));
-    state.absorbed += taken;
-    state.level += taken;
-  }
-  const double refill = std::min(params.refill_power * std::max(0.0, dt),
-                                 std::max(0.0, params.capacity - state.level));
-  state.refilled += refill;
-  state.level += refill;
-  const double authority = std::clamp(state.level / params.reserve, 0.0, 1.0);
-  if (authority <= 0.0) ++state.empty_steps;
-  return authority;
 }
 
 // ---- Master side ------------------------------------------------------------------------------

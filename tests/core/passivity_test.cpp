@@ -1,5 +1,5 @@
-// Time-domain passivity core (core/passivity.hpp): packets, epochs, the two controllers and the
-// guidance tank, against analytic values and the passivity invariants.
+// Time-domain passivity core (core/passivity.hpp): packets, epochs and the two controllers,
+// against analytic values and the passivity invariants (the guidance tank: guidance_tank_test).
 #include <teleop/core/passivity.hpp>
 #include <teleop/core/proxy_supervisor.hpp>
 
@@ -53,9 +53,6 @@ TEST(PassivityParams, EachBadValueIsNamed) {
                           "reserve_fraction", "reserve_capacity"}) {
     EXPECT_TRUE(Mentions(problems, key)) << key;
   }
-  GuidanceTankParams t;
-  t.reserve = 2.0 * t.capacity;
-  EXPECT_TRUE(Mentions(t.Validate(), "reserve"));
 }
 
 // Two links joined by a perfect exchange until both are in the same epoch.
@@ -414,43 +411,10 @@ TEST(LocalReserve, WithheldEnergyIsSpentOnlyHereAndTheSumStaysPassive) {
   EXPECT_NEAR(Budget(a), p.reserve_capacity, 1e-15);
 }
 
-// ---- Guidance tank ----------------------------------------------------------------------------
-
-TEST(GuidanceTank, InjectionIsBoundedByCapacityPlusRefill) {
-  GuidanceTankParams p;
-  GuidanceTankState s;
-  const double dt = 1e-3;
-  double injected = 0.0, authority = StepGuidanceTank(p, s, 0.0, dt);
-  // A greedy guidance: injects 1 W whenever it has authority.
-  for (int i = 0; i < 10000; ++i) {
-    const double work = authority * 1.0 * dt;
-    injected += work;
-    authority = StepGuidanceTank(p, s, work, dt);
-    EXPECT_GE(s.level, -1e-3);  // An overdraft of at most one step.
-  }
-  EXPECT_LE(injected, p.capacity + p.refill_power * 10.0 + 1e-9);
-  EXPECT_GT(injected, p.refill_power * 10.0 * 0.9);  // The refill is really spent.
-  EXPECT_LT(s.level, p.reserve);  // Settled where the authority lets in just the refill.
-}
-
-TEST(GuidanceTank, AbsorbedEnergyRefillsUpToCapacityAndNaNStopsTheGuidance) {
-  GuidanceTankParams p;
-  GuidanceTankState s;
-  StepGuidanceTank(p, s, 0.4, 1e-3);
-  EXPECT_NEAR(s.level, p.capacity - 0.4 + p.refill_power * 1e-3, 1e-12);
-  StepGuidanceTank(p, s, -10.0, 1e-3);  // The guidance braked the proxy.
-  EXPECT_NEAR(s.level, p.capacity, 1e-12);
-  EXPECT_EQ(StepGuidanceTank(p, s, kNaN, 1e-3), 0.0);
-  EXPECT_NEAR(s.level, p.capacity, 1e-12);
-  EXPECT_EQ(StepGuidanceTank(p, s, 0.0, 1e-3), 1.0);
-}
-
 TEST(PassivitySteps, AllocateNothing) {
   PassivityParams p;
-  GuidanceTankParams tank_params;
   EnergyLink a, b;
   AdmittancePortState port;
-  GuidanceTankState tank;
   ImpedancePortInput imp;
   AdmittancePortInput adm;
   const long before = g_allocations.load();
@@ -463,7 +427,6 @@ TEST(PassivitySteps, AllocateNothing) {
     StepAdmittancePort(p, b, port, adm);
     ReceivePacket(a, MakePacket(b));
     ReceivePacket(b, MakePacket(a));
-    StepGuidanceTank(tank_params, tank, 1e-4, 1e-3);
     if (i % 300 == 0) StartEpoch(a);
   }
   EXPECT_EQ(g_allocations.load() - before, 0);

@@ -7,11 +7,28 @@
 
 namespace teleop::core {
 
+/// The guidance energy tank (issue 13): the work the active fixtures (eq. 13-15) do on the tool on
+/// purpose, booked apart from the channel's passivity and bounded. The tank holds E in
+/// [0, capacity], starts full, and each step
+///   E <- clip(E + refill_power dt - W_g, 0, capacity),   W_g = f_g . dx,
+/// with f_g the fixture's own force (eq. 13: f_cm at the master; eq. 14-15: the guidance term on
+/// the proxy) and dx the tool's displacement over the step. W_g < 0 (the fixture brakes) refills
+/// it. A step whose W_g would overdraw E + refill_power dt is redone with the fixture's force
+/// scaled by beta = (E + refill_power dt) / W_g, so the guidance injects at most
+/// capacity + refill_power t over any time t. Freehand and the passive fixture never draw on it.
+struct GuidanceTankParams {
+  bool enabled = true;         ///< False: no bound (the paper's fixtures as written).
+  double capacity = 1.0;       ///< E_max, J.
+  double refill_power = 0.25;  ///< W.
+  ProblemList Validate() const;
+};
+
 struct EngineParams {
   CouplingParams coupling;
   AdmittanceParams admittance;
   ActiveParams active;
   PassiveParams passive;
+  GuidanceTankParams guidance_tank;
   /// Time over which a force step caused by switching fixtures is faded out, s.
   double switch_ramp_time = 0.1;
   /// Longest step accepted, s: a longer gap (lost samples) is integrated as this long.
@@ -31,6 +48,9 @@ struct EngineState {
   Vec3 force_offset = Vec3::Zero();    ///< Switching offset being faded out, N.
   double ramp_remaining = 0.0;         ///< s.
   bool continuity_pending = false;     ///< Fade the next step's force step (BeginForceContinuity).
+  /// The guidance tank's energy E, J; < 0: not filled yet (the first step fills it). A reset of
+  /// the engine (a master that reappears) keeps it: restarts cannot farm guidance energy.
+  double tank_energy = -1.0;
 };
 
 /// What StepEngine may remember to save work, and nothing else (Pinocchio's Data beside its Model):
@@ -63,6 +83,9 @@ struct EngineOutput {
   GuidanceSample guidance;              ///< Field at the tool (proxy; master for eq. 13).
   double k_S = 0.0;                     ///< k_S used (eq. 22), m/(N s).
   bool forward = true;                  ///< Passive: delta_d . f_r >= 0 (eq. 20) or eq. 21.
+  /// W_g / dt: the power of the active fixture's force on the tool this step, W (> 0: injected).
+  double guidance_power = 0.0;
+  double tank_scale = 1.0;  ///< beta, [0, 1]: share of the fixture's force the tank paid for.
 };
 
 /// Puts the proxy on the master (no coupling force) and forgets the match: call when a master

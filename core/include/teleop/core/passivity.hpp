@@ -1,6 +1,6 @@
 #pragma once
-// Time-domain passivity (TDPA) of a delayed channel between two nodes, and the bounded energy
-// tank of the active guidance (docs/passivity.md). Params / State / Step: nothing here allocates,
+// Time-domain passivity (TDPA) of a delayed channel between two nodes (docs/passivity.md; the
+// active guidance's energy tank is the engine's, core/engine.hpp). Params / State / Step: nothing here allocates,
 // every step is noexcept; a node calls take -> Step -> write with these plain structs.
 //
 // References: Hannaford & Ryu, IEEE TRA 18(1) 2002 (observer and controller); Ryu & Preusche,
@@ -224,35 +224,6 @@ void ResetAdmittancePort(AdmittancePortState& state, const Vec3& position) noexc
 AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLink& link,
                                         AdmittancePortState& state,
                                         const AdmittancePortInput& input) noexcept;
-
-// ---- Guidance energy tank (the active fixture, eq. 13-15) -----------------------------------
-
-/// The active fixture injects energy on purpose; the tank bounds how much, apart from the
-/// channel. Refill rule: the tank gains refill_power every second (up to capacity) plus whatever
-/// the guidance absorbs (negative work), and nothing else: over any interval t the guidance can
-/// inject at most capacity + refill_power t. The channel's energy never fills it.
-struct GuidanceTankParams {
-  double capacity = 0.5;      ///< E_max, J.
-  double refill_power = 0.1;  ///< W (J/s).
-  /// Below this level (J) the guidance's authority falls linearly to 0 at an empty tank.
-  double reserve = 0.05;
-  ProblemList Validate() const;
-};
-
-struct GuidanceTankState {
-  bool initialised = false;       ///< False: the first step fills the tank.
-  double level = 0.0;             ///< J; < 0 only after an overdraft (a step injected more).
-  double injected = 0.0;          ///< J put in by the guidance in total (positive work).
-  double absorbed = 0.0;          ///< J taken back from the guidance (negative work).
-  double refilled = 0.0;          ///< J added by refill_power.
-  std::uint64_t empty_steps = 0;  ///< Steps with zero authority.
-};
-
-/// Books the guidance's work on the proxy over the last step (`work` J, > 0: injected) and the
-/// refill over `dt` s; returns the authority in [0, 1] for the next step: scale the guidance
-/// force (k_pf, f_dir) by it. Non-finite work: authority 0, nothing booked.
-double StepGuidanceTank(const GuidanceTankParams& params, GuidanceTankState& state, double work,
-                        double dt) noexcept;
 
 // ---- The master's side of the master-proxy channel, one cycle ------------------------------
 
