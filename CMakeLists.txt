@@ -23,10 +23,16 @@ option(TELEOP_BUILD_TESTS "Build the unit and integration tests" ON)
 option(TELEOP_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(TELEOP_BUILD_DDS "Build the Fast DDS nodes" ON)
 option(TELEOP_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+# The install layout (GNU standard places; cmake/TeleopInstall.cmake, docs/install.md): install()
+# rules that name no COMPONENT belong to the runtime package.
+include(GNUInstallDirs)
+set(CMAKE_INSTALL_DEFAULT_COMPONENT_NAME runtime)
 
 # Warnings as errors for our own code only (generated code gets its own flags).
 add_library(teleop_warnings INTERFACE)
-target_compile_options(teleop_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+# (Build tree only: exported with the static libraries that name it, it is empty when installed.)
+target_compile_options(teleop_warnings INTERFACE
+                       "$<BUILD_INTERFACE:-Wall;-Wextra;-Wpedantic;-Werror>")
 if(TELEOP_SANITIZE)
   # The allocation-counting tests replace operator new/delete with malloc/free; with the
   # sanitizers' inlining GCC 12 then reports a false -Wmismatched-new-delete.
@@ -71,3 +77,6 @@ if(TELEOP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# install(), find_package(teleop), pkg-config and the .deb (docs/install.md).
+include(cmake/TeleopInstall.cmake)

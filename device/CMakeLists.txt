@@ -18,10 +18,12 @@ set_target_properties(teleop_device_simulated PROPERTIES
                       VISIBILITY_INLINES_HIDDEN ON)
 target_link_options(teleop_device_simulated PRIVATE "LINKER:--exclude-libs,ALL")
 
-# The plugin header is the contract for out-of-tree plugins (tests/device_plugin_example).
-install(FILES include/teleop/device/teleop_device_plugin.h DESTINATION include/teleop/device)
-install(TARGETS teleop_device_simulated LIBRARY DESTINATION lib)
-
 # Loads a plugin through the ABI and steps it (used by the out-of-tree plugin test).
 add_executable(teleop_device_check device_check.cpp)
 target_link_libraries(teleop_device_check PRIVATE teleop_device teleop_warnings)
+
+# The plugin header alone, the contract for out-of-tree plugins (C, no dependency): installed as
+# teleop::device_plugin (tests/device_plugin_example; cmake/TeleopInstall.cmake installs it all).
+add_library(teleop_device_plugin INTERFACE)
+target_include_directories(teleop_device_plugin INTERFACE
+                           $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

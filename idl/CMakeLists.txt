@@ -25,7 +25,8 @@ endforeach()
 add_library(teleop_msgs STATIC ${teleop_msgs_sources})
 # Consumers include <teleop_msgs/msg/MasterStatePubSubTypes.h>; the generated files include
 # each other by bare name, hence the second directory.
-target_include_directories(teleop_msgs SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated
-                                                     ${teleop_msgs_out})
+target_include_directories(teleop_msgs SYSTEM PUBLIC
+                           $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+                           $<BUILD_INTERFACE:${teleop_msgs_out}>)
 target_link_libraries(teleop_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(teleop_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)

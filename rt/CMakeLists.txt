@@ -5,5 +5,5 @@
 # No DDS, no YAML, no Eigen.
 find_package(Threads REQUIRED)
 add_library(teleop_rt STATIC src/signals.cpp src/process.cpp)
-target_include_directories(teleop_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(teleop_rt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(teleop_rt PUBLIC Threads::Threads PRIVATE teleop_warnings)
