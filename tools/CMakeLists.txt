@@ -32,10 +32,14 @@ if(teleop_cli_dds)
     find_package(nlohmann_json 3 REQUIRED)
     target_sources(teleop PRIVATE view_command.cpp)
     target_link_libraries(teleop PRIVATE teleop_webview nlohmann_json::nlohmann_json)
-    target_compile_definitions(teleop PRIVATE TELEOP_WITH_VIEW=1
-                               TELEOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    target_compile_definitions(teleop PRIVATE TELEOP_WITH_VIEW=1)
   endif()
 endif()
+# The data's folders: in the source tree, and installed relative to the program (install_dirs.hpp).
+file(RELATIVE_PATH teleop_bin_to_data ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/teleop)
 target_compile_definitions(teleop PRIVATE
   TELEOP_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
-  TELEOP_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
+  TELEOP_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools"
+  TELEOP_WEB_DIR="${CMAKE_SOURCE_DIR}/web"
+  TELEOP_BIN_TO_DATA_DIR="${teleop_bin_to_data}")

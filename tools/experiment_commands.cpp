@@ -1,6 +1,7 @@
 // `teleop sim experiment NAME ...`: the section VI experiments and the pause demonstration.
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "install_dirs.hpp"
 
 #include <teleop/sim/experiments.hpp>
 #include <teleop/sim/population.hpp>
@@ -13,19 +14,13 @@
 #include <string>
 #include <thread>
 
-#ifndef TELEOP_CONFIG_DIR
-#define TELEOP_CONFIG_DIR "config"
-#endif
-#ifndef TELEOP_TOOLS_DIR
-#define TELEOP_TOOLS_DIR "tools"
-#endif
 
 namespace teleop::tools {
 namespace {
 
 struct ExperimentOptions {
   std::string name;
-  std::string config = std::string(TELEOP_CONFIG_DIR) + "/experiment_omni.yaml";
+  std::string config = ConfigDir() + "/experiment_omni.yaml";
   int trials = 10;
   std::uint64_t seed = 1;
   std::string out = "out/experiments";
@@ -38,7 +33,7 @@ struct ExperimentOptions {
 };
 
 void Plot(const std::string& kind, const std::string& dir) {
-  const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
+  const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
                               "/plot_experiments.py' " + kind + " '" + dir + "'";
   if (std::system(command.c_str()) != 0) {
     throw std::runtime_error("plotting failed: " + command +

@@ -1,5 +1,6 @@
 // `teleop launch`: the nodes of one configuration as child processes, the monitor's status line
 // and report, and the relay that keeps steering commands alive for a restarted proxy.
+#include "install_dirs.hpp"
 #include "launch.hpp"
 #include "monitor.hpp"
 
@@ -237,7 +238,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   fs::path config_path = config_arg;
   if (config_arg.empty()) {
     config_path = "config/demo.yaml";
-    if (!fs::exists(config_path)) config_path = std::string(TELEOP_CONFIG_DIR) + "/demo.yaml";
+    if (!fs::exists(config_path)) config_path = ConfigDir() + "/demo.yaml";
   }
   if (!fs::exists(config_path)) {
     throw config::ConfigError("configuration file " + config_path.string() + " not found");

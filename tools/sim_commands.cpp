@@ -1,6 +1,7 @@
 // `teleop sim ...`: deterministic in-process simulations of section V.
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "install_dirs.hpp"
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
@@ -17,12 +18,6 @@
 #include <stdexcept>
 #include <string>
 
-#ifndef TELEOP_CONFIG_DIR
-#define TELEOP_CONFIG_DIR "config"
-#endif
-#ifndef TELEOP_TOOLS_DIR
-#define TELEOP_TOOLS_DIR "tools"
-#endif
 
 namespace teleop::tools {
 namespace {
@@ -30,7 +25,7 @@ namespace {
 using teleop::core::kPi;
 
 struct StepOptions {
-  std::string config = std::string(TELEOP_CONFIG_DIR) + "/paper_table1.yaml";
+  std::string config = ConfigDir() + "/paper_table1.yaml";
   std::string fixture = "passive";
   std::string speed_guidance = "on";
   double duration = 20.0;
@@ -40,7 +35,7 @@ struct StepOptions {
 };
 
 struct FiguresOptions {
-  std::string config = std::string(TELEOP_CONFIG_DIR) + "/paper_table1.yaml";
+  std::string config = ConfigDir() + "/paper_table1.yaml";
   std::string out = "out/section5";
   double duration = 150.0;
   double release_at = 50.0;
@@ -162,7 +157,7 @@ void RunFigures(const FiguresOptions& options) {
             "`fig3_passive_step.png`.\n";
   report.close();
   if (options.plot) {
-    const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
+    const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
                                 "/plot_section5.py' '" + options.out + "'";
     if (std::system(command.c_str()) != 0) {
       throw std::runtime_error("plotting failed: " + command +
@@ -173,7 +168,7 @@ void RunFigures(const FiguresOptions& options) {
 }
 
 struct DelaySweepCommandOptions {
-  std::string config = std::string(TELEOP_CONFIG_DIR) + "/slave_wall.yaml";
+  std::string config = ConfigDir() + "/slave_wall.yaml";
   std::string out = "out/delay_sweep";
   double wall_stiffness = 20000.0;
   bool plot = true;
@@ -188,7 +183,7 @@ void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
   sweep.wall_stiffness = options.wall_stiffness;
   sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
   if (options.plot) {
-    const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
+    const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
                                 "/plot_delay_sweep.py' '" + options.out + "'";
     if (std::system(command.c_str()) != 0) {
       throw std::runtime_error("plotting failed: " + command +

@@ -12,6 +12,7 @@
 // which a master with the simulated device takes as its operator's hand (sim/pointer_hand.hpp).
 #include "commands.hpp"
 #include "dds_options.hpp"
+#include "install_dirs.hpp"
 #include "mcap_commands.hpp"
 
 #include <teleop/core/trajectory_spec.hpp>
@@ -208,8 +209,7 @@ class View {
     server_options.port = options.port;
     server_options.name = "teleop view (" + Describe(dds_) + ")";
     server_options.web_root = options.web_root;
-    server_options.mounts["/vendor/uplot/"] =
-        std::string(TELEOP_TOOLS_DIR) + "/js/node_modules/uplot/dist";
+    server_options.mounts["/vendor/uplot/"] = UplotDir();
     server_ = std::make_unique<webview::Server>(
         server_options, channels,
         [this](const std::string& p, const std::string& body) { return OnPost(p, body); });
@@ -496,7 +496,7 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
       "view", "Live browser view and Foxglove WebSocket server of a running system (docs/view.md)");
   auto options = std::make_shared<ViewOptions>();
   auto dds_options = std::make_shared<DdsOptions>();
-  options->web_root = std::string(TELEOP_SOURCE_DIR) + "/web";
+  options->web_root = WebDir();
   cmd->add_option("--port", options->port, "TCP port of the page and the WebSocket (default 8765)")
       ->check(CLI::Range(1, 65535));
   cmd->add_option("--host", options->host,
@@ -504,7 +504,7 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--rate", options->rate, "Frames per second sent to clients (default 30)")
       ->check(CLI::Range(1.0, 100.0));
   cmd->add_option("--web-root", options->web_root,
-                  "Folder of the page (default web/ of the source)")
+                  "Folder of the page (default: the installed page, or web/ of the source)")
       ->check(CLI::ExistingDirectory);
   dds_options->Add(cmd, true);
   cmd->callback([options, dds_options, &exit_code] {
@@ -512,7 +512,7 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
     std::string path = dds_options->config_path;
     if (path.empty()) {
       path = "config/demo.yaml";
-      if (!std::filesystem::exists(path)) path = std::string(TELEOP_CONFIG_DIR) + "/demo.yaml";
+      if (!std::filesystem::exists(path)) path = ConfigDir() + "/demo.yaml";
     }
     const config::TeleopConfig loaded = config::LoadConfigFile(path);
     View view(*options, loaded, dds_options->Resolve(loaded, path));
