@@ -14,7 +14,6 @@
 #include <string>
 #include <thread>
 
-
 namespace teleop::tools {
 namespace {
 
@@ -33,8 +32,8 @@ struct ExperimentOptions {
 };
 
 void Plot(const std::string& kind, const std::string& dir) {
-  const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
-                              "/plot_experiments.py' " + kind + " '" + dir + "'";
+  const std::string command =
+      "/usr/bin/python3 '" + ScriptsDir() + "/plot_experiments.py' " + kind + " '" + dir + "'";
   if (std::system(command.c_str()) != 0) {
     throw std::runtime_error("plotting failed: " + command +
                              " (needs python3-matplotlib; --no-plot skips it)");

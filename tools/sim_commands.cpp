@@ -18,7 +18,6 @@
 #include <stdexcept>
 #include <string>
 
-
 namespace teleop::tools {
 namespace {
 
@@ -157,8 +156,8 @@ void RunFigures(const FiguresOptions& options) {
             "`fig3_passive_step.png`.\n";
   report.close();
   if (options.plot) {
-    const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
-                                "/plot_section5.py' '" + options.out + "'";
+    const std::string command =
+        "/usr/bin/python3 '" + ScriptsDir() + "/plot_section5.py' '" + options.out + "'";
     if (std::system(command.c_str()) != 0) {
       throw std::runtime_error("plotting failed: " + command +
                                " (needs python3-matplotlib; --no-plot skips it)");
@@ -183,8 +182,8 @@ void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
   sweep.wall_stiffness = options.wall_stiffness;
   sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
   if (options.plot) {
-    const std::string command = "/usr/bin/python3 '" + ScriptsDir() +
-                                "/plot_delay_sweep.py' '" + options.out + "'";
+    const std::string command =
+        "/usr/bin/python3 '" + ScriptsDir() + "/plot_delay_sweep.py' '" + options.out + "'";
     if (std::system(command.c_str()) != 0) {
       throw std::runtime_error("plotting failed: " + command +
                                " (needs python3-matplotlib; --no-plot skips it)");
