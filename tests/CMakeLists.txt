@@ -59,13 +59,14 @@ foreach(test ${device_tests})
   target_compile_definitions(${name} PRIVATE TELEOP_TEST_LIB_DIR="${CMAKE_BINARY_DIR}/lib")
 endforeach()
 add_test(NAME DevicePlugin.OutOfTreeBuild
-         COMMAND ${CMAKE_COMMAND} -DTELEOP_BINARY_DIR=${CMAKE_BINARY_DIR}
+         COMMAND ${CMAKE_COMMAND} -DPREFIX=${CMAKE_BINARY_DIR}/install_test/prefix
                  -DEXAMPLE_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/device_plugin_example
                  -DWORK_DIR=${CMAKE_BINARY_DIR}/device_plugin_example
                  -DDEVICE_CHECK=$<TARGET_FILE:teleop_device_check>
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/device_plugin_example/out_of_tree_test.cmake)
+# The install tree is Install.Prefix's (tests/install).
 set_tests_properties(DevicePlugin.OutOfTreeBuild PROPERTIES TIMEOUT 120
-                     FIXTURES_SETUP device_plugin_example)
+                     FIXTURES_SETUP device_plugin_example FIXTURES_REQUIRED teleop_install)
 if(TELEOP_BUILD_DDS)
   # master_node driven by that plugin over DDS, closed by proxy_node (private network namespace).
   add_test(NAME DevicePlugin.DrivesMasterNode
@@ -109,3 +110,6 @@ if(TELEOP_BUILD_DDS)
   teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/golden_cdr_test.cpp teleop_mcap teleop_msgs)
   add_subdirectory(ros2/cyclone)  # A Cyclone DDS reader against a launch (skipped without it).
 endif()
+
+# The installed package: find_package(teleop), pkg-config, the .deb (docs/install.md).
+add_subdirectory(install)
