@@ -118,6 +118,10 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME teleop)
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME teleop-dev)
+set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
+    "Haptic teleoperation with velocity-guiding virtual fixtures over DDS: the teleop command, the master, proxy, slave and link nodes, the simulated device plugin, configurations and the live view's page")
+set(CPACK_COMPONENT_DEV_DESCRIPTION
+    "Development files of teleop: headers, static libraries, find_package(teleop) and pkg-config files (teleop-core, teleop-device-plugin)")
 # The runtime package's Depends come from the ELF files themselves (dpkg-shlibdeps: Fast DDS,
 # yaml-cpp, spdlog/fmt, OpenSSL, zstd, lz4, zlib, libstdc++ with their versions). The plot scripts
 # of `teleop sim figures` and the experiments need Python with matplotlib: recommended only.

@@ -33,6 +33,11 @@ grep -q "$data/config/paper_table1.yaml" missing.log ||
   { echo "FAIL: the error does not name the install tree's file:"; cat missing.log; fail=1; }
 mv "$work/paper_table1.yaml" "$data/config/"
 
+if ! "$teleop" view --help > /dev/null 2>&1; then  # A build without the view (docs/view.md).
+  echo "note: this teleop has no view command: the page was not checked"
+  [ $fail -eq 0 ] && echo "PASS: the moved install tree's configuration was used"
+  exit $fail
+fi
 mark="<!-- installed page $$ -->"
 echo "$mark" >> "$data/web/index.html"
 port=$((20000 + $$ % 20000))
