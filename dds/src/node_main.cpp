@@ -1,9 +1,11 @@
+#include <teleop/dds/log_format.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
 
+#include <spdlog/sinks/base_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -17,7 +19,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <chrono>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 
 #ifndef CLONE_NEWTIME
@@ -71,6 +77,30 @@ std::string EnterTimeNamespaceFromEnvironment(std::optional<long long>& offset_s
   return "";
 }
 
+// `--log-format json`: one JSON object per line on stderr (JsonLogLine), for log collectors.
+class JsonLineSink final : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  explicit JsonLineSink(std::string node) : node_(std::move(node)) {}
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& msg) override {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                        msg.time.time_since_epoch())
+                        .count();
+    const auto level = spdlog::level::to_string_view(msg.level);
+    std::string line =
+        JsonLogLine(static_cast<std::int64_t>(ns), node_,
+                    std::string_view(level.data(), level.size()),
+                    std::string_view(msg.payload.data(), msg.payload.size()));
+    line += '\n';
+    std::fwrite(line.data(), 1, line.size(), stderr);
+  }
+  void flush_() override { std::fflush(stderr); }
+
+ private:
+  std::string node_;
+};
+
 }  // namespace
 
 void RequestStop() noexcept { rt::RequestStop(); }
@@ -96,6 +126,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   bool shared_memory = false;
   double duration = 0.0;
   std::string log_level = "info";
+  LogFormat log_format = LogFormat::kText;
   std::optional<int> slave_id;
   std::optional<std::string> secure_dir;
   app.add_option("-c,--config", config_path, "YAML configuration file (config/*.yaml)")
@@ -124,6 +155,12 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
           "FINITE in [0, 1e+06] s"));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  app.add_option("--log-format", log_format,
+                 "text (default) or json: one JSON object per line on stderr with time (UTC), "
+                 "node, level and message, for a log collector")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, LogFormat>{{"text", LogFormat::kText}, {"json", LogFormat::kJson}},
+          CLI::ignore_case));
   if (options.slave_id) {
     app.add_option("--slave-id", slave_id,
                    "The `slaves` entry to run, by its id (default: the first entry)");
@@ -135,8 +172,14 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
     return code == 0 ? 0 : 2;
   }
 
-  auto logger = spdlog::stderr_color_mt(node_name);
-  logger->set_pattern("[%H:%M:%S.%e] [" + node_name + "] [%^%l%$] %v");
+  std::shared_ptr<spdlog::logger> logger;
+  if (log_format == LogFormat::kJson) {
+    logger = std::make_shared<spdlog::logger>(node_name, std::make_shared<JsonLineSink>(node_name));
+    spdlog::register_logger(logger);
+  } else {
+    logger = spdlog::stderr_color_mt(node_name);
+    logger->set_pattern("[%H:%M:%S.%e] [" + node_name + "] [%^%l%$] %v");
+  }
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(log_level));
 

@@ -82,3 +82,8 @@ if(TARGET teleop_webview)
     PROPERTIES TIMEOUT 180 LABELS integration RUN_SERIAL TRUE
                ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
+# `--log-format json` of the nodes: every output line parsed (docs/cli.md).
+find_package(nlohmann_json 3 REQUIRED)
+teleop_add_integration_test(log_format_integration_test log_format_test.cpp teleop_dds
+                            nlohmann_json::nlohmann_json)
+add_dependencies(log_format_integration_test link_node)

@@ -1,9 +1,9 @@
 #pragma once
 // The common `main` of the nodes: command line (--config, --domain, --namespace, --udp-only,
-// --secure DIR, --duration, --log-level, --help; --slave-id for the slave node), configuration
-// loading, logging to stderr, SIGINT/SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad
-// command line or configuration, or a keystore refused (SecurityError: missing, tampered or
-// expired file, named in the message).
+// --secure DIR, --duration, --log-level, --log-format text|json, --help; --slave-id for the slave
+// node), configuration loading, logging to stderr (text, or one JSON object per line), SIGINT and
+// SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad command line or configuration, or
+// a keystore refused (SecurityError: missing, tampered or expired file, named in the message).
 
 #include <teleop/config/config.hpp>
 
