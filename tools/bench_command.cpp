@@ -16,6 +16,7 @@
 #include "bench.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 #include <teleop/dds/security.hpp>
 
@@ -402,6 +403,7 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
     }
     if (*repetitions > 0) line += " --repetitions " + std::to_string(*repetitions);
     if (*cycles > 0) line += " --cycles " + std::to_string(*cycles);
+    Progress progress("bench");  // Elapsed time on stderr; wakes 2 Hz at most, off any loop.
     exit_code = RunBench(s, line);
   });
 }

@@ -1,6 +1,7 @@
 // `teleop sim experiment NAME ...`: the section VI experiments and the pause demonstration.
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 #include <teleop/sim/experiments.hpp>
 #include <teleop/sim/population.hpp>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -70,7 +72,10 @@ void Run(const ExperimentOptions& o) {
     std::cout << "population: " << o.population << " operators, whole section VI protocol, "
               << population.threads << " threads ...\n"
               << std::flush;
+    std::optional<Progress> progress(std::in_place, "population: operators", o.population);
+    population.on_operator_done = [&progress] { progress->Advance(); };
     const sim::PopulationResult result = sim::RunPopulation(population);
+    progress.reset();
     sim::WritePopulation(result, dir);
     for (const auto& c : result.claims) {
       std::cout << "  " << c.id << ": " << c.count << "/" << o.population << "\n";
@@ -83,13 +88,16 @@ void Run(const ExperimentOptions& o) {
     throw std::invalid_argument("experiment: 'all' needs --population N");
   }
   const std::string dir = o.out + "/" + o.name;
+  std::optional<Progress> progress(std::in_place, o.name);  // Elapsed time; reset before output.
   if (o.name == "speed-matching") {
     const sim::SpeedMatchingTask task;
     sim::WriteSpeedMatching(sim::RunSpeedMatching(setup, task), task, dir);
+    progress.reset();
     if (o.plot) Plot("speed-matching", dir);
     std::cout << "speed matching: wrote " << dir << "/table2.md\n";
   } else if (o.name == "speed-discovery") {
     sim::WriteSpeedDiscovery(sim::RunSpeedDiscovery(setup, o.duration), dir);
+    progress.reset();
     if (o.plot) Plot("speed-discovery", dir);
     std::cout << "speed discovery: wrote " << dir << "/table.md\n";
   } else if (o.name == "trajectory-matching") {
@@ -99,10 +107,12 @@ void Run(const ExperimentOptions& o) {
     const sim::TrajectoryTask task;
     sim::WriteTrajectoryMatching(
         sim::RunTrajectoryMatching(setup, task, dir + "/demonstration.rec"), dir);
+    progress.reset();
     if (o.plot) Plot("trajectory-matching", dir);
     std::cout << "trajectory matching: wrote " << dir << "/table3.md and demonstration.rec\n";
   } else if (o.name == "pause") {
     sim::WritePauseDemonstration(sim::RunPauseDemonstration(setup), dir);
+    progress.reset();
     if (o.plot) Plot("pause", dir);
     std::cout << "pause demonstration: wrote " << dir << "/table.md\n";
   } else {

@@ -1,6 +1,7 @@
 // `teleop sim ...`: deterministic in-process simulations of section V.
 #include "cli_checks.hpp"
 #include "commands.hpp"
+#include "progress.hpp"
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
@@ -14,6 +15,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -117,6 +119,7 @@ void RunFigures(const FiguresOptions& options) {
   report << "; 1 kHz lockstep simulation of the same core the proxy node runs.\n\n"
          << "| fixture | speed guidance | peak v_m | at t (s) | v_m at release | v_m at end "
             "| v_p at end |\n|---|---|---|---|---|---|---|\n";
+  std::optional<Progress> progress(std::in_place, "figures: runs", 4);
   for (const char* fixture : {"active", "passive"}) {
     for (const char* guidance : {"off", "on"}) {
       const sim::SimParams params =
@@ -130,8 +133,10 @@ void RunFigures(const FiguresOptions& options) {
                     guidance, s.peak_velocity, s.peak_time, s.velocity_at_release, s.final_velocity,
                     s.final_proxy_velocity);
       report << row;
+      progress->Advance();
     }
   }
+  progress.reset();
   // The closed form of section V.A for the same parameters.
   {
     std::ofstream analytic(options.out + "/active_analytic.csv");
@@ -186,7 +191,11 @@ void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
   if (ec) throw std::runtime_error("--out: cannot create '" + options.out + "': " + ec.message());
   sim::DelaySweepOptions sweep;
   sweep.wall_stiffness = options.wall_stiffness;
-  sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
+  {
+    Progress progress("delay sweep: runs", static_cast<int>(2 * sweep.delays.size()));
+    sweep.on_run_done = [&progress] { progress.Advance(); };
+    sim::RunDelaySweep(config::LoadConfigFile(options.config), sweep, options.out);
+  }
   if (options.plot) {
     const std::string command = "/usr/bin/python3 '" + std::string(TELEOP_TOOLS_DIR) +
                                 "/plot_delay_sweep.py' '" + options.out + "'";

@@ -80,6 +80,7 @@ std::vector<DelaySweepRow> RunDelaySweep(const config::TeleopConfig& base,
       const DelayedRunOptions o = DelaySweepRun(options, delay, tdpa);
       const DelayedRunResult r = RunDelayed(config, o);
       rows.push_back(SummariseDelayRun(r, delay, tdpa, o.hand.release_at));
+      if (options.on_run_done) options.on_run_done();
       if (std::abs(delay - options.figure_delay) < 1e-12) {
         WriteRun(out + (tdpa ? "/run_on.csv" : "/run_off.csv"), r);
       }

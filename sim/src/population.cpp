@@ -207,6 +207,7 @@ PopulationResult RunPopulation(const PopulationSetup& setup) {
     for (int i = next++; i < setup.operators; i = next++) {
       try {
         outcomes[static_cast<std::size_t>(i)] = RunOperator(setup, i);
+        if (setup.on_operator_done) setup.on_operator_done();
       } catch (...) {
         const std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();

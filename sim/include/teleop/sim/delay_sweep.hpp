@@ -4,6 +4,7 @@
 
 #include <teleop/sim/delayed_run.hpp>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,8 @@ struct DelaySweepOptions {
   double release_at = 5.0;          ///< s after the push starts: the hand lets go.
   double tail = 3.0;                ///< s simulated after release.
   double figure_delay = 0.1;        ///< s: the run written in full for the figure.
+  /// Called after each run (2 per delay: TDPA off, on), for progress; may be empty.
+  std::function<void()> on_run_done;
 };
 
 /// One row of the sweep.

@@ -13,6 +13,7 @@
 #include <teleop/sim/statistics.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,8 @@ struct PopulationSetup {
   double discovery_duration = 20.0;  ///< Speed-discovery trial length, s.
   double discovery_transient = 2.0;  ///< Left out of figure 5's early window, s.
   double alpha = 0.05;               ///< Significance level of the per-operator slope tests.
+  /// Called from the worker threads after each operator (progress; may be empty).
+  std::function<void()> on_operator_done;
 };
 
 /// Everything one operator produced.
