@@ -29,3 +29,22 @@ target_include_directories(teleop_msgs SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}
                                                      ${teleop_msgs_out})
 target_link_libraries(teleop_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(teleop_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The standard ROS 2 types of the optional mirrors (idl/ros2, docs/ros2.md): already in rosidl's
+# DDS spelling, so no -typeros2. A library of its own: the teleop_msgs types do not change.
+set(teleop_ros2_std_out ${CMAKE_CURRENT_BINARY_DIR}/generated/ros2_std)
+file(MAKE_DIRECTORY ${teleop_ros2_std_out})
+set(teleop_ros2_std_sources ${teleop_ros2_std_out}/StandardMsgs.cxx
+                            ${teleop_ros2_std_out}/StandardMsgsPubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${teleop_ros2_std_sources} ${teleop_ros2_std_out}/StandardMsgs.h
+         ${teleop_ros2_std_out}/StandardMsgsPubSubTypes.h
+  COMMAND ${FASTDDSGEN} -replace -cs -d ${teleop_ros2_std_out}
+          ${CMAKE_CURRENT_SOURCE_DIR}/ros2/StandardMsgs.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ros2/StandardMsgs.idl
+  COMMENT "fastddsgen ros2/StandardMsgs.idl"
+  VERBATIM)
+add_library(teleop_ros2_std_msgs STATIC ${teleop_ros2_std_sources})
+target_include_directories(teleop_ros2_std_msgs SYSTEM PUBLIC ${teleop_ros2_std_out})
+target_link_libraries(teleop_ros2_std_msgs PUBLIC fastrtps fastcdr)
+set_target_properties(teleop_ros2_std_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)

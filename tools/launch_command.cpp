@@ -254,6 +254,11 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         "link.enabled: the link emulator has no DDS Security role yet; launch with --insecure "
         "(docs/link.md)");
   }
+  if (cfg.ros2_mirror.enabled && !options.insecure) {
+    throw config::ConfigError(
+        "ros2_mirror.enabled: the mirrors are plain topics for ROS tools without the keystore; "
+        "launch with --insecure (docs/ros2.md)");
+  }
   ClockOffsetFor("master", 0);  // A malformed TELEOP_CLOCK_OFFSETS fails before anything starts.
   const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
@@ -334,6 +339,13 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
       {"master_node", std::make_unique<rt::ChildProcess>(
                           (bin / "master_node").string(), master_args, "",
                           ClockEnvironment(ClockOffsetFor("master", 0), "master_node"))});
+  if (cfg.ros2_mirror.enabled) {  // `teleop ros2-mirror` on the master's domain (docs/ros2.md).
+    std::vector<std::string> mirror_args = master_args;
+    mirror_args.insert(mirror_args.begin(), "ros2-mirror");
+    mirror_args.push_back("--insecure");
+    children.push_back({"ros2-mirror", std::make_unique<rt::ChildProcess>(
+                                           (bin / "teleop").string(), mirror_args)});
+  }
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = rt::MonotonicNs();

@@ -558,6 +558,21 @@ inline std::string Expected(bool integer, const Range& range, const std::string&
   return text;
 }
 
+// ---- ros2_mirror (config_loader/include/teleop/config/ros2_mirror_config.hpp, docs/ros2.md) --
+
+inline const Table<Ros2MirrorConfig>& Ros2MirrorTable() {
+  static const Table<Ros2MirrorConfig> t = {
+      {"enabled", &Ros2MirrorConfig::enabled, "", AnyFinite(),
+       "`teleop launch` starts `teleop ros2-mirror`: the master, the proxy and each slave as "
+       "geometry_msgs PoseStamped, TwistStamped and WrenchStamped (rt/teleop/master/pose, ...)."},
+      {"rate_hz", &Ros2MirrorConfig::rate_hz, "Hz", Closed(0.1, 500.0),
+       "Messages per second on each mirrored topic: the newest state, decimated."},
+      {"frame_id", &Ros2MirrorConfig::frame_id, "", AnyFinite(),
+       "header.frame_id of every mirrored message (a tf2 frame name)."},
+  };
+  return t;
+}
+
 /// "one of a, b, c" or "'a'" for a single choice.
 inline std::string OneOf(const std::vector<std::string>& choices) {
   if (choices.size() == 1) return "'" + choices[0] + "'";
@@ -606,6 +621,7 @@ void VisitSections(C& c, V&& v) {
   v("link", LinkTable(), c.link);
   v("link.a_to_b", LinkDirectionTable(), c.link.a_to_b);
   v("link.b_to_a", LinkDirectionTable(), c.link.b_to_a);
+  v("ros2_mirror", Ros2MirrorTable(), c.ros2_mirror);
   v("", TopTable(), c);
 }
 

@@ -32,8 +32,11 @@ endforeach()
 # Every type through idlc (the .msg spelling is valid DDS IDL); C sources built without our
 # warning flags (generated code).
 idlc_generate(TARGET teleop_cyclone_idl FILES ${teleop_cyclone_idls})
+# The standard ROS 2 types of the mirrors (idl/ros2: already in rosidl's DDS spelling).
+idlc_generate(TARGET teleop_cyclone_std_idl FILES ${CMAKE_SOURCE_DIR}/idl/ros2/StandardMsgs.idl)
 add_library(teleop_cyclone_types STATIC)
-target_link_libraries(teleop_cyclone_types PUBLIC teleop_cyclone_idl CycloneDDS::ddsc)
+target_link_libraries(teleop_cyclone_types PUBLIC teleop_cyclone_idl teleop_cyclone_std_idl
+                      CycloneDDS::ddsc)
 
 add_executable(cyclone_interop_test cyclone_interop_test.cpp
                                     ${CMAKE_SOURCE_DIR}/tests/integration/process.cpp)

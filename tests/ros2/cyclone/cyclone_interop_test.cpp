@@ -2,12 +2,14 @@
 // ros2/teleop_msgs the way rosidl would (teleop_msgs::msg::dds_::MasterState_, @final), receives
 // every 1 kHz stream of a `teleop launch` and decodes plausible values; Cyclone writers
 // send a FixtureCommand and a Trajectory that the proxy adopts (its ProxyState, read by Cyclone,
-// reports their revisions). Run inside a private network namespace (tools/test.sh).
+// reports their revisions); with ros2_mirror enabled, Cyclone reads the mirrors as standard
+// geometry_msgs types (docs/ros2.md, "Mirrors to standard types"). Run inside a private network namespace (tools/test.sh).
 #include "FixtureCommand_.h"
 #include "ForceCommand_.h"
 #include "MasterState_.h"
 #include "ProxyState_.h"
 #include "SlaveState_.h"
+#include "StandardMsgs.h"
 #include "Trajectory_.h"
 #include "process.hpp"
 
@@ -345,6 +347,148 @@ TEST(CycloneInterop, CommandsOfAnotherVendorAreAdoptedByTheProxy) {
   dds_delete(participant);
   ASSERT_TRUE(launch.Wait(15.0)) << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.DescribeExit() << "\n" << launch.Log();
+}
+
+
+/// Takes every valid sample of `reader` as T into `out`, with the time Cyclone got it.
+template <typename T, typename F>
+void TakeAll(dds_entity_t reader, F&& keep) {
+  constexpr int kMax = 64;
+  void* samples[kMax] = {nullptr};
+  dds_sample_info_t infos[kMax];
+  const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
+  for (dds_return_t i = 0; i < n; ++i) {
+    if (infos[i].valid_data) keep(*static_cast<const T*>(samples[i]));
+  }
+  if (n > 0) dds_return_loan(reader, samples, n);
+}
+
+dds_entity_t Reader(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
+                    const std::string& name, bool reliable) {
+  const dds_entity_t topic =
+      dds_create_topic(participant, descriptor, name.c_str(), nullptr, nullptr);
+  if (topic < 0) return topic;
+  dds_qos_t* qos = dds_create_qos();
+  if (reliable) {
+    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  } else {
+    dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  }
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 256);
+  const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
+  dds_delete_qos(qos);
+  return reader;
+}
+
+double SteadyS() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
+  CleanSharedMemory();
+  const int domain = 35 + static_cast<int>((getpid() + 7) % 180);
+  const std::string ns = "mirror" + std::to_string(getpid());
+  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cyclone_mirror";
+  constexpr double kRateHz = 50.0;
+  const std::string config =
+      WriteTempFile("cyclone_mirror.yaml",
+                    Yaml(domain, ns) + "ros2_mirror: {enabled: true, rate_hz: 50, frame_id: "
+                                       "tool_base}\n");
+
+  const dds_entity_t participant = CycloneParticipant(domain);
+  ASSERT_GT(participant, 0) << dds_strretcode(participant);
+  // RViz's default: reliable readers (the mirror writes with ROS 2's default QoS, reliable).
+  const dds_entity_t pose = Reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                   "rt/" + ns + "/teleop/master/pose", true);
+  const dds_entity_t twist = Reader(participant, &geometry_msgs_msg_dds__TwistStamped__desc,
+                                    "rt/" + ns + "/teleop/master/twist", true);
+  const dds_entity_t wrench = Reader(participant, &geometry_msgs_msg_dds__WrenchStamped__desc,
+                                     "rt/" + ns + "/teleop/master/wrench", false);
+  const dds_entity_t slave_pose = Reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                         "rt/" + ns + "/teleop/slave_1/pose", true);
+  const dds_entity_t proxy_pose = Reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                         "rt/" + ns + "/teleop/proxy/pose", true);
+  const dds_entity_t master = Reader(participant, &teleop_msgs_msg_dds__MasterState__desc,
+                                     "rt/" + ns + "/teleop/master/state", false);
+  for (const dds_entity_t r : {pose, twist, wrench, slave_pose, proxy_pose, master}) {
+    ASSERT_GT(r, 0) << dds_strretcode(r);
+  }
+
+  Process launch(BinDir() + "/teleop", {"launch", config, "--insecure", "--duration", "9"},
+                 tag + "_launch.log");
+  SleepS(2.5);
+  struct Timed {
+    double at_s;  // When Cyclone took it (steady clock).
+    double p[3];
+    double v[3];
+  };
+  std::vector<Timed> states, poses;
+  std::vector<std::int64_t> pose_stamps_ns;
+  std::vector<std::string> frames;
+  int twists = 0, wrenches = 0, slave_poses = 0, proxy_poses = 0;
+  bool identity = true;
+  const double window_s = 3.0;
+  const double end = SteadyS() + window_s;
+  while (SteadyS() < end) {
+    const double now = SteadyS();
+    TakeAll<teleop_msgs_msg_dds__MasterState_>(master, [&](const auto& m) {
+      states.push_back({now, {m.position[0], m.position[1], m.position[2]},
+                        {m.velocity[0], m.velocity[1], m.velocity[2]}});
+    });
+    TakeAll<geometry_msgs_msg_dds__PoseStamped_>(pose, [&](const auto& m) {
+      poses.push_back({now, {m.pose.position.x, m.pose.position.y, m.pose.position.z}, {}});
+      pose_stamps_ns.push_back(m.header.stamp.sec * 1'000'000'000LL + m.header.stamp.nanosec);
+      frames.emplace_back(m.header.frame_id);
+      identity = identity && m.pose.orientation.w == 1.0 && m.pose.orientation.x == 0.0 &&
+                 m.pose.orientation.y == 0.0 && m.pose.orientation.z == 0.0;
+    });
+    TakeAll<geometry_msgs_msg_dds__TwistStamped_>(twist, [&](const auto&) { ++twists; });
+    TakeAll<geometry_msgs_msg_dds__WrenchStamped_>(wrench, [&](const auto&) { ++wrenches; });
+    TakeAll<geometry_msgs_msg_dds__PoseStamped_>(slave_pose, [&](const auto&) { ++slave_poses; });
+    TakeAll<geometry_msgs_msg_dds__PoseStamped_>(proxy_pose, [&](const auto&) { ++proxy_poses; });
+    SleepS(0.002);
+  }
+  dds_delete(participant);
+
+  // Decimated: about rate_hz * window (a loaded machine may lose ticks, never add them).
+  const double expected = kRateHz * window_s;
+  std::cout << "[ CYCLONE ] mirror: " << poses.size() << " poses, " << twists << " twists, "
+            << wrenches << " wrenches, " << proxy_poses << " proxy and " << slave_poses
+            << " slave_1 poses in " << window_s << " s at rate_hz " << kRateHz << "; "
+            << states.size() << " master states\n";
+  ASSERT_GT(static_cast<double>(poses.size()), 0.4 * expected) << launch.Log();
+  EXPECT_LT(static_cast<double>(poses.size()), 1.2 * expected + 2);
+  EXPECT_GT(twists, 0.4 * expected);
+  EXPECT_GT(wrenches, 0.4 * expected);
+  EXPECT_GT(proxy_poses, 0.4 * expected);
+  EXPECT_GT(slave_poses, 0.4 * expected);
+  ASSERT_GT(states.size(), static_cast<std::size_t>(window_s * 1000.0 / 3.0));
+  EXPECT_TRUE(identity) << "orientation: the identity quaternion (position-only tool)";
+  for (const std::string& f : frames) ASSERT_EQ(f, "tool_base");
+  for (std::size_t i = 1; i < pose_stamps_ns.size(); ++i) {
+    ASSERT_GT(pose_stamps_ns[i], pose_stamps_ns[i - 1]) << "pose " << i;
+  }
+  // Each mirrored pose is a master state Cyclone also received (the same doubles), and one of
+  // the newest: received at most a decimation period (+ 0.25 s for a loaded machine) earlier.
+  int matched = 0;
+  double worst_lag_s = 0.0;
+  for (const Timed& p : poses) {
+    for (auto it = states.rbegin(); it != states.rend(); ++it) {
+      if (it->p[0] == p.p[0] && it->p[1] == p.p[1] && it->p[2] == p.p[2]) {
+        ++matched;
+        worst_lag_s = std::max(worst_lag_s, p.at_s - it->at_s);
+        break;
+      }
+    }
+  }
+  std::cout << "[ CYCLONE ] mirror: " << matched << " of " << poses.size()
+            << " poses equal a master state, worst lag " << worst_lag_s << " s\n";
+  // Not all: the first poses may mirror states from before Cyclone's master reader matched, and
+  // that best-effort reader may lose one.
+  EXPECT_GE(matched, static_cast<int>(0.9 * static_cast<double>(poses.size())));
+  EXPECT_LT(worst_lag_s, 1.0 / kRateHz + 0.25);
+  EXPECT_NE(launch.Log().find("ros2-mirror"), std::string::npos) << launch.Log();
 }
 
 }  // namespace
