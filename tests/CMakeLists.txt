@@ -107,5 +107,10 @@ set_target_properties(ros2_msgs_generate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${C
 if(TELEOP_BUILD_DDS)
   # Golden XCDR1 bytes of every type's fastddsgen serialisation (no DDS traffic).
   teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/golden_cdr_test.cpp teleop_mcap teleop_msgs)
+  # The standard ROS 2 types of the mirrors: names, golden bytes, conversions (no DDS traffic).
+  teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/ros2/mirror_cdr_test.cpp teleop_msgs
+                   teleop_ros2_std_msgs)
+  target_sources(mirror_cdr_test PRIVATE ${CMAKE_SOURCE_DIR}/tools/mirror.cpp)
   add_subdirectory(ros2/cyclone)  # A Cyclone DDS reader against a launch (skipped without it).
 endif()
+include(tools/cli_tests.cmake)  # doctor, completion, docs/cli.md (issue 15).

@@ -1,7 +1,8 @@
-set(teleop_cli_sources teleop_main.cpp sim_commands.cpp)
+set(teleop_cli_sources teleop_main.cpp sim_commands.cpp cli_reference.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
   list(APPEND teleop_cli_sources dds_commands.cpp launch_command.cpp record_command.cpp
-       keys_command.cpp mcap_commands.cpp link_command.cpp)
+       keys_command.cpp mcap_commands.cpp link_command.cpp doctor_command.cpp doctor_checks.cpp
+       mirror_command.cpp mirror.cpp)
   set(teleop_cli_dds ON)
 endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).
@@ -26,7 +27,8 @@ if(teleop_cli_experiments)
 endif()
 target_link_libraries(teleop PRIVATE teleop_sim teleop_config teleop_rt CLI11::CLI11 teleop_warnings)
 if(teleop_cli_dds)
-  target_link_libraries(teleop PRIVATE teleop_dds teleop_recording teleop_mcap teleop_link_wire)
+  target_link_libraries(teleop PRIVATE teleop_dds teleop_recording teleop_mcap teleop_link_wire
+                        teleop_ros2_std_msgs)
   target_compile_definitions(teleop PRIVATE TELEOP_WITH_DDS=1)
   if(TARGET teleop_webview)  # `teleop view` (view_command.cpp, docs/view.md).
     find_package(nlohmann_json 3 REQUIRED)
@@ -39,3 +41,13 @@ endif()
 target_compile_definitions(teleop PRIVATE
   TELEOP_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
   TELEOP_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
+# docs/cli.md with placeholders for the absolute paths in the defaults (cli_reference.cpp).
+target_compile_definitions(teleop PRIVATE TELEOP_CLI_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                          TELEOP_CLI_BINARY_DIR="${CMAKE_BINARY_DIR}")
+# bash completion generated from the command line itself (cli_reference.cpp), installed where
+# bash-completion looks for it (docs/cli.md).
+add_custom_command(TARGET teleop POST_BUILD
+  COMMAND $<TARGET_FILE:teleop> completion bash -o ${CMAKE_BINARY_DIR}/teleop.bash-completion
+  VERBATIM)
+install(FILES ${CMAKE_BINARY_DIR}/teleop.bash-completion
+        DESTINATION share/bash-completion/completions RENAME teleop)

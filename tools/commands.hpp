@@ -22,5 +22,9 @@ void RegisterLinkCommands(CLI::App& app, int& exit_code);
 void RegisterKeysCommand(CLI::App& app, int& exit_code);
 /// `teleop view`: the live browser view and Foxglove WebSocket server (view_command.cpp).
 void RegisterViewCommand(CLI::App& app, int& exit_code);
+/// `teleop doctor`: what a deployment needs, OK/WARN/FAIL with fixes (doctor_command.cpp).
+void RegisterDoctorCommand(CLI::App& app, int& exit_code);
+/// `teleop ros2-mirror`: our states as standard ROS 2 types (mirror_command.cpp, docs/ros2.md).
+void RegisterMirrorCommand(CLI::App& app, int& exit_code);
 
 }  // namespace teleop::tools

@@ -1,4 +1,5 @@
 // build/bin/teleop: one entry point for simulations, launching and steering the system.
+#include "cli_reference.hpp"
 #include "commands.hpp"
 #ifdef TELEOP_WITH_DDS
 #include "mcap_commands.hpp"
@@ -25,6 +26,8 @@ int main(int argc, char** argv) {
   teleop::tools::RegisterReplayCommand(app, exit_code);
   teleop::tools::RegisterKeysCommand(app, exit_code);
   teleop::tools::RegisterLinkCommands(app, exit_code);
+  teleop::tools::RegisterDoctorCommand(app, exit_code);
+  teleop::tools::RegisterMirrorCommand(app, exit_code);
 #endif
 #ifdef TELEOP_WITH_VIEW
   teleop::tools::RegisterViewCommand(app, exit_code);
@@ -51,6 +54,8 @@ int main(int argc, char** argv) {
       exit_code = 1;
     }
   });
+  // `teleop completion bash`, `teleop cli-docs`: generated from everything registered above.
+  teleop::tools::RegisterCliReferenceCommands(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
