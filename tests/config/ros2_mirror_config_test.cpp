@@ -1,0 +1,62 @@
+// The `ros2_mirror` section (config_loader/include/teleop/config/ros2_mirror_config.hpp,
+// docs/ros2.md): off by default, read as given, and one test per error, each naming the key, the
+// expected and the found value.
+#include <teleop/config/config.hpp>
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace teleop::config {
+namespace {
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    LoadConfigText(yaml, "test.yaml");
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+void ExpectError(const std::string& yaml, const std::string& expected) {
+  const std::string message = ErrorOf(yaml);
+  EXPECT_NE(message.find(expected), std::string::npos)
+      << "yaml: " << yaml << "\nmessage: " << message << "\nexpected to contain: " << expected;
+}
+
+TEST(Ros2MirrorConfig, OffByDefaultAndReadAsGiven) {
+  const TeleopConfig d = LoadConfigText("{}");
+  EXPECT_FALSE(d.ros2_mirror.enabled);
+  EXPECT_EQ(d.ros2_mirror.rate_hz, 30.0);
+  EXPECT_EQ(d.ros2_mirror.frame_id, "world");
+  const TeleopConfig c =
+      LoadConfigText("ros2_mirror: {enabled: true, rate_hz: 60, frame_id: base_link}");
+  EXPECT_TRUE(c.ros2_mirror.enabled);
+  EXPECT_EQ(c.ros2_mirror.rate_hz, 60.0);
+  EXPECT_EQ(c.ros2_mirror.frame_id, "base_link");
+}
+
+TEST(Ros2MirrorConfig, RateOutsideItsRangeNamesTheKey) {
+  ExpectError("ros2_mirror: {rate_hz: 0}", "ros2_mirror.rate_hz: expected");
+  ExpectError("ros2_mirror: {rate_hz: 1000}", "found 1000");
+}
+
+TEST(Ros2MirrorConfig, FrameIdMustBeATf2FrameName) {
+  ExpectError("ros2_mirror: {frame_id: ''}", "ros2_mirror.frame_id: expected a tf2 frame name");
+  ExpectError("ros2_mirror: {frame_id: /world}", "found '/world'");
+  ExpectError("ros2_mirror: {frame_id: 'my frame'}", "found 'my frame'");
+}
+
+TEST(Ros2MirrorConfig, EnabledIsRefusedWithDdsSecurity) {
+  ExpectError("ros2_mirror: {enabled: true}\ndds: {security_dir: keys}",
+              "ros2_mirror.enabled: expected false with dds.security_dir set");
+  EXPECT_EQ(ErrorOf("ros2_mirror: {enabled: false}\ndds: {security_dir: keys}"), "");
+}
+
+TEST(Ros2MirrorConfig, UnknownKeyIsAnError) {
+  ExpectError("ros2_mirror: {rate: 10}", "rate");
+}
+
+}  // namespace
+}  // namespace teleop::config
