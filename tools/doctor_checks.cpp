@@ -101,7 +101,7 @@ RtpsPorts PortsOfDomain(int domain, int participants) {
   const int base = kPb + kDg * domain;
   p.discovery_multicast = base + kD0;
   p.user_multicast = base + kD2;
-  for (int id = 0; id < participants; ++id) {
+  for (int id = 0; id < participants && base + kD3 + kPg * id <= 65535; ++id) {
     p.discovery_unicast.push_back(base + kD1 + kPg * id);
     p.user_unicast.push_back(base + kD3 + kPg * id);
   }

@@ -46,7 +46,8 @@ struct RealtimeFacts {
 CheckResult CheckRealtime(const RealtimeFacts& facts);
 
 /// The RTPS well-known UDP ports (RTPS 2.x section 9.6.1.1, Fast DDS's defaults PB 7400,
-/// DG 250, PG 2, d0 0, d1 10, d2 1, d3 11) of `domain` for participant ids 0..participants-1.
+/// DG 250, PG 2, d0 0, d1 10, d2 1, d3 11) of `domain` for participant ids 0..participants-1,
+/// those whose ports are at most 65535 (domain 232 has room for 63).
 struct RtpsPorts {
   int discovery_multicast = 0;       ///< PB + DG * domain + d0.
   int user_multicast = 0;            ///< PB + DG * domain + d2.

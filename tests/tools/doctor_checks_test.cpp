@@ -51,7 +51,10 @@ TEST(DoctorPorts, TheRtpsWellKnownPortsOfADomain) {
   const RtpsPorts d7 = PortsOfDomain(7, 1);
   EXPECT_EQ(d7.discovery_multicast, 7400 + 250 * 7);
   const RtpsPorts last = PortsOfDomain(232, 120);
-  EXPECT_LT(last.user_unicast.back(), 65536);
+  EXPECT_EQ(last.discovery_multicast, 65400);
+  ASSERT_EQ(last.user_unicast.size(), 63u);  // Id 62: 65411 + 2 * 62 = 65535, the last port.
+  EXPECT_EQ(last.user_unicast.back(), 65535);
+  EXPECT_EQ(last.discovery_unicast.size(), last.user_unicast.size());
 }
 
 TEST(DoctorPorts, FreeOkHeldWarnOtherErrorsFail) {
