@@ -21,7 +21,6 @@
 #include <cstring>
 #include <chrono>
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -155,12 +154,11 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
           "FINITE in [0, 1e+06] s"));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  app.add_option("--log-format", log_format,
+  std::string log_format_name = "text";
+  app.add_option("--log-format", log_format_name,
                  "text (default) or json: one JSON object per line on stderr with time (UTC), "
                  "node, level and message, for a log collector")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, LogFormat>{{"text", LogFormat::kText}, {"json", LogFormat::kJson}},
-          CLI::ignore_case));
+      ->check(CLI::IsMember({"text", "json"}));
   if (options.slave_id) {
     app.add_option("--slave-id", slave_id,
                    "The `slaves` entry to run, by its id (default: the first entry)");
@@ -172,6 +170,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
     return code == 0 ? 0 : 2;
   }
 
+  if (log_format_name == "json") log_format = LogFormat::kJson;
   std::shared_ptr<spdlog::logger> logger;
   if (log_format == LogFormat::kJson) {
     logger = std::make_shared<spdlog::logger>(node_name, std::make_shared<JsonLineSink>(node_name));

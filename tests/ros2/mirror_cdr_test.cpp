@@ -116,13 +116,13 @@ TEST(MirrorTypes, TwistStampedGoldenBytes) {
 
 TEST(MirrorTypes, WrenchStampedGoldenBytes) {
   tools::mirror::Mirrored m = tools::mirror::FromMaster(Master(), "tool_base", kStampNs);
-  // "tool_base": 12 + 4 + 10 = 26, padded to 32: 4 + 32 + 48 = 84 bytes.
+  // "tool_base": 12 + 10 = 22, padded to 24: 4 + 24 + 48 = 76 bytes.
   const std::vector<unsigned char> expected = Bytes()
                                                   .Header(1'797'433'404, 123, "tool_base")
                                                   .Vec(-0.5, 0.75, -1.25)  // force
                                                   .Vec(0.0, 0.0, 0.0)      // torque
                                                   .data();
-  ASSERT_EQ(expected.size(), 84u);
+  ASSERT_EQ(expected.size(), 76u);
   const auto got = Serialise<WrenchStamped_PubSubType>(m.wrench);
   EXPECT_EQ(got, expected) << "got\n" << Hex(got) << "\nexpected\n" << Hex(expected);
 }
