@@ -2,6 +2,7 @@
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "install_dirs.hpp"
+#include "progress.hpp"
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/constants.hpp>
@@ -15,6 +16,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -111,6 +113,7 @@ void RunFigures(const FiguresOptions& options) {
   report << "; 1 kHz lockstep simulation of the same core the proxy node runs.\n\n"
          << "| fixture | speed guidance | peak v_m | at t (s) | v_m at release | v_m at end "
             "| v_p at end |\n|---|---|---|---|---|---|---|\n";
+  std::optional<Progress> progress(std::in_place, "figures: runs", 4);
   for (const char* fixture : {"active", "passive"}) {
     for (const char* guidance : {"off", "on"}) {
       const sim::SimParams params =
@@ -124,8 +127,10 @@ void RunFigures(const FiguresOptions& options) {
                     guidance, s.peak_velocity, s.peak_time, s.velocity_at_release, s.final_velocity,
                     s.final_proxy_velocity);
       report << row;
+      progress->Advance();
     }
   }
+  progress.reset();
   // The closed form of section V.A for the same parameters.
   {
     std::ofstream analytic(options.out + "/active_analytic.csv");
@@ -181,8 +186,12 @@ void RunDelaySweepCommand(const DelaySweepCommandOptions& options) {
   sim::DelaySweepOptions sweep;
   sweep.wall_stiffness = options.wall_stiffness;
   const config::TeleopConfig config = config::LoadConfigFile(options.config);
-  sim::RunDelaySweep(config::SimParamsFor(config), *recording::BuildGuidanceField(config.trajectory),
-                     sweep, options.out);
+  {
+    Progress progress("delay sweep: runs", static_cast<int>(2 * sweep.delays.size()));
+    sweep.on_run_done = [&progress] { progress.Advance(); };
+    sim::RunDelaySweep(config::SimParamsFor(config),
+                       *recording::BuildGuidanceField(config.trajectory), sweep, options.out);
+  }
   if (options.plot) {
     const std::string command =
         "/usr/bin/python3 '" + ScriptsDir() + "/plot_delay_sweep.py' '" + options.out + "'";

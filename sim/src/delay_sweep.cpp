@@ -80,6 +80,7 @@ std::vector<DelaySweepRow> RunDelaySweep(const SimParams& base, const core::Guid
       const DelayedRunOptions o = DelaySweepRun(options, delay, tdpa);
       const DelayedRunResult r = RunDelayed(params, field, o);
       rows.push_back(SummariseDelayRun(r, delay, tdpa, o.hand.release_at));
+      if (options.on_run_done) options.on_run_done();
       if (std::abs(delay - options.figure_delay) < 1e-12) {
         WriteRun(out + (tdpa ? "/run_on.csv" : "/run_off.csv"), r);
       }
