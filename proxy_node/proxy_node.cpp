@@ -86,6 +86,7 @@ struct LoopReport {
   std::atomic<std::uint32_t> slave_losses{0};
   std::atomic<std::uint32_t> slaves_active{0};
   std::atomic<bool> passivity_alarm{false};
+  std::atomic<bool> slaves_passivity_alarm{false};
 
   void Store(const core::ProxySupervisorState& s) noexcept {
     constexpr auto r = std::memory_order_relaxed;
@@ -100,6 +101,7 @@ struct LoopReport {
     slave_losses.store(s.slave_losses, r);
     slaves_active.store(s.slaves_active, r);
     passivity_alarm.store(s.monitor.alarm, r);
+    slaves_passivity_alarm.store(s.slave_monitor.alarm, r);
   }
 };
 
@@ -286,6 +288,14 @@ int ProxyNode::Run() {
     dds::FromClockEstimate(core::ReportSlaveClock(params_, state, state_seq, now), out);
     out.master_stale(state.master_stale);
     out.slaves_stale(state.slaves_stale);
+    // One slave channel's energy packet per state, the same turn as the clock estimate.
+    dds::FromSlaveEnergyReport(core::ReportSlaveEnergy(state, state_seq), out);
+    out.slaves_passivity_active_duty(state.slave_monitor.duty);
+    out.slaves_passivity_dissipation_rate(state.slave_monitor.dissipation_rate);
+    out.slaves_passivity_alarm(state.slave_monitor.alarm);
+    out.slaves_passivity_alarms(state.slave_monitor.alarms);
+    out.fixture_epochs(state.fixture_epochs);
+    out.clutch_epochs(state.clutch_epochs);
     state_writer_->Write(out);
   };
 
@@ -308,7 +318,7 @@ int ProxyNode::Run() {
     constexpr auto r = std::memory_order_relaxed;
     std::uint32_t resets_seen = 0, losses_seen = 0, slave_losses_seen = 0, active_seen = 0;
     std::uint32_t foreign_seen = 0, non_finite_seen = 0;
-    bool second_seen = false, alarm_seen = false;
+    bool second_seen = false, alarm_seen = false, slaves_alarm_seen = false;
     std::int64_t last_counts_log = 0;
     while (!housekeeping_stop.load()) {
       fixture_mailbox_.Collect();
@@ -358,6 +368,17 @@ int ProxyNode::Run() {
           spdlog::info("passivity alarm cleared");
         }
         alarm_seen = alarm;
+      }
+      if (const bool alarm = report.slaves_passivity_alarm.load(r); alarm != slaves_alarm_seen) {
+        if (alarm) {
+          spdlog::warn(
+              "passivity alarm of the slave channels: the proxy's passivity controllers damp "
+              "the slaves' forces above passivity.alarm limits; "
+              "ProxyState.slaves_passivity_alarm is set");
+        } else {
+          spdlog::info("passivity alarm of the slave channels cleared");
+        }
+        slaves_alarm_seen = alarm;
       }
       const std::uint32_t slave_losses = report.slave_losses.load(r);
       const std::uint32_t active = report.slaves_active.load(r);
@@ -427,6 +448,14 @@ int ProxyNode::Run() {
       "epoch(s), energy packets rejected: {} invalid, {} decreasing",
       core::Budget(state.energy), state.withheld_energy, state.monitor.alarms,
       state.energy.epochs_started, state.energy.rejected_invalid, state.energy.rejected_decreasing);
+  for (int i = 0; i < state.slaves_used; ++i) {
+    const core::ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(i)];
+    spdlog::info(
+        "passivity of slave {}: budget {:.6f} J, {:.6f} J dissipated, active in {} of {} "
+        "steps, {} epoch(s), energy packets rejected: {} invalid, {} decreasing",
+        s.slave_id, core::Budget(s.energy), s.dissipated, s.port_active_steps, s.port_steps,
+        s.energy.epochs_started, s.energy.rejected_invalid, s.energy.rejected_decreasing);
+  }
   return 0;
 }
 

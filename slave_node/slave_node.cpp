@@ -1,5 +1,6 @@
 #include "slave_node.hpp"
 
+#include <teleop/config/sim_params.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/convert.hpp>
@@ -33,12 +34,9 @@ static_assert(static_cast<int>(core::SlaveMode::kWaitingForProxy) ==
 
 core::SlaveSupervisorParams SupervisorParams(const config::TeleopConfig& config,
                                              const config::SlaveConfig& slave) {
-  core::SlaveSupervisorParams params;
-  // The function LoadConfig checks the slaves with (config.hpp): the filter runs at slave.rate_hz.
-  params.channel = config::SlaveChannelParamsFor(slave, config.slave);
-  params.slave_id = static_cast<std::uint32_t>(slave.id);
-  params.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
-  return params;
+  // The conversion the lockstep simulator uses (config/sim_params.hpp): the filter runs at
+  // slave.rate_hz; the passivity section gives the slave's side of its channel.
+  return config::SlaveSupervisorParamsFor(config, slave, config.slave.rate_hz);
 }
 
 // The node's edge: wire -> core.
@@ -56,6 +54,8 @@ core::ProxySample ToSample(const ReceivedProxyState& r) noexcept {
   s.clock_source = r.msg.clock_slave_source_id();
   s.clock = dds::ToClockEstimate(r.msg.clock_slave_source_id(), r.msg.clock_offset_ns(),
                                  r.msg.clock_delay_ns(), r.msg.clock_uncertainty_ns());
+  // The proxy's energy packet of one slave channel (slaves in turn); the supervisor takes its own.
+  dds::ToSlaveChannelPacket(r.msg, s.energy, s.energy_slave_id, s.energy_source);
   return s;
 }
 
@@ -124,6 +124,7 @@ int SlaveNode::Run() {
     std::uint8_t status_seen = 255;
     std::uint32_t source_seen = 0;
     std::uint64_t foreign_seen = 0, out_of_order_seen = 0;
+    bool alarm_seen = false;
     int quiet_ticks = 0;  // Foreign / out-of-order reports at most once per second.
     std::unique_lock<std::mutex> lock(report_mutex);
     while (!report_cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return report_done; })) {
@@ -157,6 +158,16 @@ int SlaveNode::Run() {
         }
         foreign_seen = foreign;
         out_of_order_seen = out_of_order;
+      }
+      if (const bool alarm = passivity_alarm_.load(); alarm != alarm_seen) {
+        if (alarm) {
+          spdlog::warn(
+              "passivity alarm: the slave's passivity controller holds back the proxy's motion "
+              "above passivity.alarm limits; SlaveState.passivity_alarm is set");
+        } else {
+          spdlog::info("passivity alarm cleared");
+        }
+        alarm_seen = alarm;
       }
       const std::uint8_t status = status_.load();
       if (status == status_seen) continue;
@@ -252,7 +263,23 @@ int SlaveNode::Run() {
     // then (an earlier t2 only widens the proxy's bound: docs/dds.md "Clocks").
     msg.proxy_receive_ns(std::min(out.proxy_receive_ns, now));
     msg.proxy_stale(n.stale);
+    // Passivity of the channel with the proxy (rule 8 of the supervisor).
+    dds::FromEnergyPacket(out.energy, msg);
+    msg.energy_reserve(supervisor.energy.withheld);
+    msg.passivity_budget(core::Budget(supervisor.energy));
+    msg.passivity_kept(out.passivity.kept);
+    msg.passivity_active(out.passivity.active);
+    msg.passivity_drift(out.passivity.drift);
+    msg.passivity_active_duty(supervisor.monitor.duty);
+    msg.passivity_dissipation_rate(supervisor.monitor.dissipation_rate);
+    msg.passivity_alarm(supervisor.monitor.alarm);
+    msg.passivity_alarms(supervisor.monitor.alarms);
+    msg.energy_epochs(supervisor.energy.epochs_started);
+    msg.energy_rejected_invalid(static_cast<std::uint32_t>(supervisor.energy.rejected_invalid));
+    msg.energy_rejected_decreasing(
+        static_cast<std::uint32_t>(supervisor.energy.rejected_decreasing));
     state_writer_->Write(msg);
+    passivity_alarm_.store(supervisor.monitor.alarm, std::memory_order_relaxed);
 
     status_.store(static_cast<std::uint8_t>(out.mode), std::memory_order_relaxed);
     proxy_source_.store(out.proxy_source, std::memory_order_relaxed);
@@ -285,6 +312,13 @@ int SlaveNode::Run() {
       speed_limited_.load(), force_limited_.load(),
       dds::ToString(static_cast<dds::SlaveStatus>(status_.load())),
       core::FormatVector(plant.position));
+  spdlog::info(
+      "slave {} passivity: budget {:.6f} J, {:.6f} J of proxy steps withheld, shrunk in {} of "
+      "{} steps, {} alarm(s), {} epoch(s), energy packets rejected: {} invalid, {} decreasing",
+      slave_.id, core::Budget(supervisor.energy), supervisor.withheld_energy,
+      supervisor.port_active_steps, supervisor.port_steps, supervisor.monitor.alarms,
+      supervisor.energy.epochs_started, supervisor.energy.rejected_invalid,
+      supervisor.energy.rejected_decreasing);
   return 0;
 }
 

@@ -74,6 +74,7 @@ class SlaveNode {
   std::atomic<std::uint64_t> cycles_{0}, overruns_{0}, non_finite_{0}, proxy_losses_{0};
   std::atomic<std::uint64_t> foreign_{0}, out_of_order_{0}, adoptions_{0};
   std::atomic<std::uint64_t> position_limited_{0}, speed_limited_{0}, force_limited_{0};
+  std::atomic<bool> passivity_alarm_{false};
 };
 
 }  // namespace teleop::slave_node

@@ -35,6 +35,8 @@ core::SlaveSupervisorParams SlaveSupervisorParamsFor(const TeleopConfig& config,
   p.channel = SlaveChannelParamsFor(slave, node);
   p.slave_id = static_cast<std::uint32_t>(slave.id);
   p.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
+  p.passivity = config.passivity;  // The slave's side of its channel (docs/passivity.md).
+  p.passivity.controller.device_damping = 0.0;  // The master device's: not at this port.
   return p;
 }
 

@@ -126,6 +126,11 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
     fresh.force_on_proxy.setZero();
     fresh.live = false;
     ResetClockSync(fresh.clock);
+    fresh.energy = EnergyLink{};
+    fresh.port = ImpedancePortOutput{};
+    fresh.dissipated = 0.0;
+    fresh.port_steps = 0;
+    fresh.port_active_steps = 0;
   }
   ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(slot)];
   // Two processes with one id: the second is ignored while the first is alive (their forces would
@@ -135,7 +140,11 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
     ++state.slaves_rejected;
     return false;
   }
-  if (sample.source_id != s.source_id) ResetClockSync(s.clock);  // Another process's clock.
+  if (sample.source_id != s.source_id) {
+    ResetClockSync(s.clock);  // Another process's clock.
+    // Nothing the old process sent counts; the new one (epoch 0) adopts this proposal.
+    if (s.source_id != 0) StartEpoch(s.energy);
+  }
   // An echo of another proxy's state (the slave follows another one) is no exchange with us.
   const bool ours = sample.proxy_source_id == state.own_source;
   const std::int64_t echo = ours ? sample.proxy_stamp_ns : 0;
@@ -150,6 +159,8 @@ bool AcceptSlaveSample(const ProxySupervisorParams& params, ProxySupervisorState
   s.source_id = sample.source_id;
   s.arrival_ns = sample.arrival_ns;
   s.force_on_proxy = sample.force_on_proxy;
+  // Its energy packet is about its channel with the proxy it follows: credited when that is us.
+  if (ours) ReceivePacket(s.energy, sample.energy);
   return true;
 }
 
@@ -174,6 +185,57 @@ void CombineSlaves(const ProxySupervisorParams& params, ProxySupervisorState& st
     s.live = live;
   }
 }
+
+// The proxy's side of each slave channel: one impedance port per live slave on its force at
+// the proxy's velocity over the coming step of `dt` s; returns the sum the engine gets, N.
+Vec3 StepSlavePorts(const ProxySupervisorParams& params, ProxySupervisorState& state,
+                    double dt) noexcept {
+  const PassivityParams& pc = params.passivity.controller;
+  const Vec3& v = state.engine.proxy_velocity;
+  Vec3 sum = Vec3::Zero();
+  double dissipated = 0.0, needed = 0.0;
+  bool active = false;
+  for (int i = 0; i < state.slaves_used; ++i) {
+    ProxySlaveSlot& s = state.slaves[static_cast<std::size_t>(i)];
+    s.port = ImpedancePortOutput{};
+    if (!s.live) continue;
+    const double would_output = dt * s.force_on_proxy.dot(v);
+    if (std::isfinite(would_output) && would_output > 0.0) {
+      needed += std::clamp(would_output - std::max(0.0, Budget(s.energy)), 0.0, would_output);
+    }
+    ImpedancePortInput in;
+    in.force = s.force_on_proxy;
+    in.velocity = v;
+    in.dt = dt;
+    s.port = StepImpedancePort(pc, s.energy, in);
+    if (!s.port.valid) continue;
+    sum += s.port.force;
+    ++s.port_steps;
+    if (s.port.active) ++s.port_active_steps;
+    s.dissipated += std::max(0.0, s.port.dissipated);
+    dissipated += std::max(0.0, s.port.dissipated);
+    active = active || s.port.active;
+  }
+  const bool on = pc.enabled;
+  StepInstabilityMonitor(params.passivity.alarm, state.slave_monitor, on ? dissipated : needed,
+                         on ? active : needed > 0.0, dt);
+  state.slave_force_rendered = sum;
+  return sum;
+}
+
+// Epochs of local causes: a fixture switch (every channel).
+void FixtureEpochs(ProxySupervisorState& state, FixtureSelection selection) noexcept {
+  const bool changed = state.selection_known && selection != state.selection;
+  state.selection = selection;
+  state.selection_known = true;
+  if (!changed) return;
+  ++state.fixture_epochs;
+  if (state.energy.epoch != 0) StartEpoch(state.energy);
+  for (int i = 0; i < state.slaves_used; ++i) {
+    EnergyLink& link = state.slaves[static_cast<std::size_t>(i)].energy;
+    if (link.epoch != 0) StartEpoch(link);  // A fresh channel waits for its slave's packet.
+  }
+}
 }  // namespace
 
 ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
@@ -191,6 +253,7 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   ProxySupervisorOutput output;
   const std::int64_t master_timeout_ns = ToNs(params.master_timeout);
   CombineSlaves(params, state, now_ns);
+  FixtureEpochs(state, selection);
   state.second_master = state.second_master_source != 0 &&
                         now_ns - state.second_master_arrival_ns <= master_timeout_ns;
 
@@ -235,6 +298,11 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   } else {
     // The engine clamps dt to max_step: the only clamp.
     input.dt = static_cast<double>(m.stamp_ns - state.master_stamp_ns) * 1e-9;
+    if ((state.master_buttons & 1u) != 0u && (m.buttons & 1u) == 0u) {
+      // The clutch released: a new epoch of the master channel (the master adopts it).
+      StartEpoch(state.energy);
+      ++state.clutch_epochs;
+    }
   }
   state.master_seq = m.seq;
   state.master_stamp_ns = m.stamp_ns;
@@ -270,6 +338,8 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   StepInstabilityMonitor(params.passivity.alarm, state.monitor, on ? withheld : needed,
                          on ? port.active : needed > 0.0, input.dt);
 
+  input.external_force = StepSlavePorts(params, state, std::clamp(input.dt, 0.0,
+                                                                  params.engine.max_step));
   state.last_output = StepEngine(params.engine, field, selection, state.engine, input, workspace);
   ++state.steps;
   state.port_force = state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();
@@ -301,6 +371,25 @@ SlaveClockReport ReportSlaveClock(const ProxySupervisorParams& params,
   r.slave_id = s.slave_id;
   r.source_id = s.source_id;
   r.clock = EstimateClock(params.clock, s.clock, now_ns);
+  return r;
+}
+
+SlaveEnergyReport ReportSlaveEnergy(const ProxySupervisorState& state,
+                                    std::uint64_t turn) noexcept {
+  SlaveEnergyReport r;
+  if (state.slaves_used <= 0) return r;
+  const ProxySlaveSlot& s =
+      state.slaves[static_cast<std::size_t>(turn % static_cast<std::uint64_t>(state.slaves_used))];
+  r.slave_id = s.slave_id;
+  r.source_id = s.source_id;
+  r.packet = MakePacket(s.energy);
+  r.budget = Budget(s.energy);
+  r.damping = s.port.damping;
+  r.active = s.port.active;
+  r.dissipated = s.dissipated;
+  r.active_share = s.port_steps > 0 ? static_cast<double>(s.port_active_steps) /
+                                          static_cast<double>(s.port_steps)
+                                    : 0.0;
   return r;
 }
 

@@ -15,6 +15,7 @@ ProblemList SlaveSupervisorParams::Validate() const {
             "a time in [0, 1] s", force_ramp);
   p.Require(std::isfinite(max_seq_rate) && max_seq_rate > 0 && max_seq_rate <= 1e6, "max_seq_rate",
             "a rate in (0, 1e6] Hz", max_seq_rate);
+  p.Append("passivity", passivity.Validate());
   return p;
 }
 
@@ -31,6 +32,14 @@ bool IsValidMotionScale(const Vec3& scale) noexcept {
 }
 
 namespace {
+
+// Rule 8: the proxy's packet of its channel with this slave's process (from an accepted sample
+// of the locked proxy only; ReceivePacket rejects bad or decreasing energies and counts them).
+void TakeEnergy(const SlaveSupervisorParams& params, SlaveSupervisorState& state,
+                const ProxySample& s) noexcept {
+  if (s.energy_slave_id != params.slave_id || s.energy_source != state.own_source) return;
+  ReceivePacket(state.energy, s.energy);
+}
 
 // Rule 2 for a sample of the locked source: accept it into the state, or count why not.
 void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_ns,
@@ -56,6 +65,7 @@ void TakeLockedSample(const SlaveSupervisorParams& params, std::int64_t timeout_
   state.echo_stamp_ns = s.stamp_ns;
   state.echo_arrival_ns = s.arrival_ns;
   state.tracking = s.tracking;
+  TakeEnergy(params, state, s);
   if (s.tracking) {
     if (state.had_proxy && s.arrival_ns - state.last_tracking_ns > timeout_ns) {
       // Rule 3 seen late: the stream was interrupted for longer than the timeout without a step
@@ -100,7 +110,8 @@ bool StaleByAge(const SlaveSupervisorState& state, const ProxySample& s, std::in
 }
 
 // Rule 1: lock to the source of `s` (its first sample is accepted as it is).
-void Adopt(SlaveSupervisorState& state, const ProxySample& s) noexcept {
+void Adopt(const SlaveSupervisorParams& params, SlaveSupervisorState& state,
+           const ProxySample& s) noexcept {
   state.hold_once = state.counters.adoptions > 0;  // Re-adoption: re-anchor, do not jump.
   ++state.counters.adoptions;
   state.locked = true;
@@ -111,6 +122,7 @@ void Adopt(SlaveSupervisorState& state, const ProxySample& s) noexcept {
   state.echo_stamp_ns = s.stamp_ns;
   state.echo_arrival_ns = s.arrival_ns;
   state.tracking = s.tracking;
+  TakeEnergy(params, state, s);
   if (s.tracking) {
     state.proxy_position = s.position;
     state.clutch = s.clutch;
@@ -165,7 +177,7 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
       }
     }
     if (!state.locked) {
-      Adopt(state, s);
+      Adopt(params, state, s);
       continue;
     }
     if (s.source_id == state.source_id) {  // Adopted in this very step: later samples in order.
@@ -197,6 +209,48 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   channel_input.slave_velocity = input.slave_velocity;
   channel_input.dt = input.dt;
   state.hold_once = false;
+
+  // Rule 8: the admittance port between the proxy's position as received and the channel.
+  const bool hold = !channel_input.proxy_alive || channel_input.clutch;
+  const bool on = params.passivity.controller.enabled;
+  double withheld = 0.0, needed = 0.0;
+  bool active = false;
+  state.port_output = AdmittancePortOutput{};
+  if (!hold) {
+    if (state.port_holding || !state.port.initialised) {
+      // Leaving a hold: x_r restarts on the proxy (the channel re-anchors there) and so do the
+      // energies; a fresh slave waits for the proxy's proposal instead.
+      ResetAdmittancePort(state.port, state.proxy_position);
+      if (state.energy.epoch != 0) StartEpoch(state.energy);
+      state.port_force.setZero();
+    }
+    const Vec3 copy_before = state.port.position;
+    const Vec3 peer_step = state.proxy_position - state.port.target;
+    AdmittancePortInput port_in;
+    port_in.target = state.proxy_position;
+    port_in.port_force = state.port_force;
+    port_in.dt = input.dt;
+    const double would_cost = -state.port_force.dot(peer_step);
+    needed = std::isfinite(would_cost)
+                 ? std::max(0.0, would_cost - std::max(0.0, Budget(state.energy)))
+                 : 0.0;
+    state.port_output =
+        StepAdmittancePort(params.passivity.controller, state.energy, state.port, port_in);
+    if (state.port_output.valid) {
+      channel_input.proxy_position = state.port_output.position;
+      withheld = std::max(
+          0.0, state.port_force.dot((state.port_output.position - copy_before) - peer_step));
+      active = state.port_output.active;
+      ++state.port_steps;
+      if (active) ++state.port_active_steps;
+    }
+  }
+  state.withheld_energy += withheld;
+  out.passivity_alarm = StepInstabilityMonitor(params.passivity.alarm, state.monitor,
+                                               on ? withheld : needed,
+                                               on ? active : needed > 0.0, input.dt);
+  state.port_holding = hold;
+
   out.channel = StepSlaveChannel(params.channel, filter, state.scale, state.channel, channel_input);
 
   // Rule 6.
@@ -208,6 +262,15 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
     state.ramp = 1.0;
   }
   out.channel.force_on_proxy *= state.ramp;
+  // Rule 8: the port's force is the one acting on x_r; the proxy gets the force at x_md.
+  state.port_force = hold ? Vec3::Zero() : out.channel.force_on_proxy;
+  if (!hold && state.port_output.valid) {
+    const SlaveCouplingParams& c = params.channel.coupling;
+    out.channel.force_on_proxy -= (state.ramp * c.force_scale * c.stiffness) *
+                                  state.scale.cwiseProduct(state.port_output.offset);
+  }
+  out.passivity = state.port_output;
+  out.energy = MakePacket(state.energy);
 
   if (out.channel.position_limited) ++state.counters.position_limited;
   if (out.channel.speed_limited) ++state.counters.speed_limited;

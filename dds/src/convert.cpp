@@ -214,6 +214,38 @@ void FromEnergyPacket(const core::EnergyPacket& p, teleop_msgs::msg::ForceComman
   SetPacket(p, m);
 }
 
+core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::SlaveState& m) noexcept {
+  return PacketOf(m);
+}
+void FromEnergyPacket(const core::EnergyPacket& p, teleop_msgs::msg::SlaveState& m) noexcept {
+  SetPacket(p, m);
+}
+
+void ToSlaveChannelPacket(const teleop_msgs::msg::ProxyState& m, core::EnergyPacket& packet,
+                          std::uint32_t& slave_id, std::uint32_t& source_id) noexcept {
+  packet.epoch = m.slave_energy_epoch();
+  packet.ack_epoch = m.slave_energy_ack_epoch();
+  packet.energy_in = m.slave_energy_in();
+  packet.energy_out = m.slave_energy_out();
+  slave_id = m.energy_slave_id();
+  source_id = m.energy_slave_source_id();
+}
+
+void FromSlaveEnergyReport(const core::SlaveEnergyReport& r,
+                           teleop_msgs::msg::ProxyState& m) noexcept {
+  m.energy_slave_id(r.slave_id);
+  m.energy_slave_source_id(r.source_id);
+  m.slave_energy_epoch(r.packet.epoch);
+  m.slave_energy_ack_epoch(r.packet.ack_epoch);
+  m.slave_energy_in(r.packet.energy_in);
+  m.slave_energy_out(r.packet.energy_out);
+  m.slave_passivity_budget(r.budget);
+  m.slave_passivity_damping(r.damping);
+  m.slave_passivity_active(r.active);
+  m.slave_passivity_dissipated(r.dissipated);
+  m.slave_passivity_active_share(r.active_share);
+}
+
 core::ProxyMasterSample ToProxyMasterSample(const teleop_msgs::msg::MasterState& m,
                                             std::int64_t arrival_ns) noexcept {
   core::ProxyMasterSample s;
@@ -256,6 +288,7 @@ core::ProxySlaveSample ToProxySlaveSample(const teleop_msgs::msg::SlaveState& ms
   s.proxy_stamp_ns = msg.proxy_stamp_ns();
   s.proxy_receive_ns = msg.proxy_receive_ns();
   s.proxy_source_id = msg.proxy_source_id();
+  s.energy = ToEnergyPacket(msg);
   return s;
 }
 

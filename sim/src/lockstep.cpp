@@ -293,6 +293,11 @@ void LockstepSimulation::StepProxy(double t, std::int64_t now) noexcept {
   p.clock = clock.clock;
   p.clock_slave_id = clock.clock.valid ? clock.slave_id : 0u;
   p.clock_source = clock.clock.valid ? clock.source_id : 0u;
+  // One slave channel's energy packet per state, in the same turn (as proxy_node sends it).
+  const core::SlaveEnergyReport energy = core::ReportSlaveEnergy(proxy_, proxy_state_seq_);
+  p.energy = energy.packet;
+  p.energy_slave_id = energy.slave_id;
+  p.energy_source = energy.source_id;
   for (Slave& s : slaves_) s.from_proxy.Send(t, p);
 }
 
@@ -336,6 +341,7 @@ void LockstepSimulation::StepSlave(Slave& s, double t, std::int64_t now) noexcep
   m.proxy_stamp_ns = out.proxy_stamp_ns;
   m.proxy_receive_ns = std::min(out.proxy_receive_ns, now);
   m.proxy_source_id = out.proxy_source;
+  m.energy = out.energy;
   s.to_proxy.Send(t, m);
 }
 

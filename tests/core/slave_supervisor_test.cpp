@@ -24,6 +24,9 @@ SlaveSupervisorParams Params() {
   p.channel.tremor.enabled = false;  // Targets follow the proxy exactly (filter: slave_test).
   p.channel.limits.max_speed = 100.0;
   p.slave_id = 1;
+  // The rules other than 8 are tested on the channel alone: the admittance port observes only
+  // (x_r = x_md exactly). Rule 8 has its own tests (SlavePassivity), with the controller on.
+  p.passivity.controller.enabled = false;
   return p;
 }
 

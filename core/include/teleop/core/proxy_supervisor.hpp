@@ -58,6 +58,9 @@ struct ProxySlaveSample {
   std::int64_t proxy_receive_ns = 0;
   /// The proxy the slave follows: the echo counts only when it is this proxy (own_source).
   std::uint32_t proxy_source_id = 0;
+  /// The slave's energy packet of its channel with the proxy it follows (credited only when that
+  /// is this proxy, like the echo; docs/passivity.md).
+  EnergyPacket energy;
 };
 
 struct ProxySupervisorParams {
@@ -71,7 +74,9 @@ struct ProxySupervisorParams {
   /// dt of the first step after a (re)initialisation: the master's nominal period, s.
   double nominal_dt = 0.001;
   /// The proxy's side of the master-proxy channel (docs/passivity.md): the admittance-type
-  /// controller between the master's position and the engine, and its instability monitor.
+  /// controller between the master's position and the engine, and its instability monitor. The
+  /// same parameters serve the proxy's side of each proxy-slave channel: an impedance-type port
+  /// per slave on its force at the proxy's velocity (device_damping not credited there).
   ChannelPassivityParams passivity;
   /// The estimators of each slave's clock offset (four timestamps per slave sample).
   ClockSyncParams clock;
@@ -93,6 +98,12 @@ struct ProxySlaveSlot {
   Vec3 force_on_proxy = Vec3::Zero();  ///< N.
   bool live = false;                   ///< Heard within slave_timeout at the last step.
   ClockSyncState clock;                ///< Of the owning process's clock (reset with the owner).
+  /// The proxy's port of this slave's channel (docs/passivity.md): its energies, the slave's
+  /// received; a new owner starts a new epoch (nothing of the old process carries over).
+  EnergyLink energy;
+  ImpedancePortOutput port;  ///< Of the last engine step (invalid: not live, nothing booked).
+  double dissipated = 0.0;   ///< J taken out by this port's controller since start.
+  std::uint64_t port_steps = 0, port_active_steps = 0;
 };
 
 struct ProxySupervisorState {
@@ -120,7 +131,11 @@ struct ProxySupervisorState {
   // Slaves.
   std::array<ProxySlaveSlot, kProxySlaveCapacity> slaves{};
   int slaves_used = 0;
-  Vec3 slave_force = Vec3::Zero();  ///< Sum of the live slaves' force_on_proxy, N.
+  /// Sum of the live slaves' force_on_proxy as received, N (the engine gets the sum of each
+  /// slave's impedance port output, slave_force_rendered).
+  Vec3 slave_force = Vec3::Zero();
+  Vec3 slave_force_rendered = Vec3::Zero();  ///< Of the last engine step, N.
+  InstabilityMonitorState slave_monitor;     ///< Of the slave channels' ports, together.
   std::uint8_t slaves_active = 0;   ///< Heard within slave_timeout.
   std::uint8_t slaves_lost = 0;     ///< Heard before, silent longer.
 
@@ -131,6 +146,13 @@ struct ProxySupervisorState {
   Vec3 port_force = Vec3::Zero();    ///< f_cm of the last step (the force on x_r), N.
   InstabilityMonitorState monitor;
   double withheld_energy = 0.0;  ///< J of master steps not passed on, since start.
+  // Epochs of local causes (docs/passivity.md "Epochs"): the fixture in use at the last step,
+  // and counts of the epochs proposed for a fixture switch (every channel) and on the clutch's
+  // release (the master channel; each slave proposes its own).
+  bool selection_known = false;
+  FixtureSelection selection;
+  std::uint32_t fixture_epochs = 0;
+  std::uint32_t clutch_epochs = 0;
 
   // Last step, for reports between steps.
   EngineOutput last_output;
@@ -206,6 +228,13 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
                                           const GuidanceField& field, FixtureSelection selection,
                                           ProxySupervisorState& state,
                                           std::int64_t now_ns) noexcept;
+/// Passivity of the slave channels: each live slave's force goes through its own impedance port
+/// (StepImpedancePort at the proxy's velocity before the step; the budget is the slave's E_in
+/// received minus this port's E_out) and the engine gets the sum of the ports' forces.
+/// Epochs: a change of `selection` starts a new epoch on the master channel and on every slave
+/// channel; the clutch's release (bit 0 of the stepped sample's buttons falling) one on the
+/// master channel. The peers adopt them (their packets acknowledge the old epoch); until then
+/// the budgets are zero.
 /// The same, reusing `workspace` (core::EngineWorkspace) for the engine step: identical results,
 /// without the saved work redone each step. Keep one workspace per supervisor.
 ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
@@ -227,5 +256,21 @@ struct SlaveClockReport {
 SlaveClockReport ReportSlaveClock(const ProxySupervisorParams& params,
                                   const ProxySupervisorState& state, std::uint64_t turn,
                                   std::int64_t now_ns) noexcept;
+
+/// One slave channel's energy packet and observer for ProxyState (one slave per state, in turn,
+/// like the clock estimate).
+struct SlaveEnergyReport {
+  std::uint32_t slave_id = 0;   ///< 0: no slave in the table.
+  std::uint32_t source_id = 0;  ///< The slave process the packet is about.
+  EnergyPacket packet;          ///< The proxy's packet of this channel: send it.
+  double budget = 0.0;          ///< W of the proxy's port, J.
+  double damping = 0.0;         ///< alpha of the last step, N s/m.
+  bool active = false;          ///< The port's controller acted at the last step.
+  double dissipated = 0.0;      ///< J since start.
+  double active_share = 0.0;    ///< Share of this port's steps with the controller active.
+};
+/// The report of slot `turn` % slaves_used (the same turn as ReportSlaveClock).
+SlaveEnergyReport ReportSlaveEnergy(const ProxySupervisorState& state,
+                                    std::uint64_t turn) noexcept;
 
 }  // namespace teleop::core

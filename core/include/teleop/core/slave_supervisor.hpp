@@ -31,8 +31,18 @@
 //     clock (the lower bound of its age above it), or surely more than that in the future, is
 //     ignored (`stale`): it does not show the proxy alive within the timeout. Before an estimate
 //     exists the age is not judged (arrival times guard liveness).
+//  8. Passivity of the proxy-slave channel (docs/passivity.md): the slave's side is an
+//     admittance port (StepAdmittancePort): its copy x_r of the proxy position, not the proxy
+//     position itself, goes to the channel; the proxy's step along the force on x_r is shrunk
+//     when the budget (the proxy's E_in received minus this port's E_out) is spent, and drift is
+//     compensated from surplus only. The force sent to the proxy is the one at x_md (the drift is
+//     felt there). Each time the channel leaves a hold (clutch release, proxy back, re-adoption,
+//     the first follow) x_r restarts on the proxy and a new energy epoch is proposed (a fresh
+//     slave, epoch 0, waits for the proxy's proposal instead). Energy packets are taken only from
+//     accepted samples of the locked proxy that address this slave's process.
 
 #include <teleop/core/clock_sync.hpp>
+#include <teleop/core/passivity.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/core/types.hpp>
 
@@ -54,6 +64,11 @@ struct ProxySample {
   ClockEstimate clock;
   std::uint32_t clock_slave_id = 0;
   std::uint32_t clock_source = 0;
+  /// The proxy's energy packet of its channel with slave energy_slave_id (process
+  /// energy_source), slaves in turn; taken when it is about this slave (rule 8).
+  EnergyPacket energy;
+  std::uint32_t energy_slave_id = 0;
+  std::uint32_t energy_source = 0;
 };
 
 /// An estimate received is used for this long after its arrival, s (the proxy sends one per
@@ -92,6 +107,8 @@ struct SlaveSupervisorParams {
   double max_seq_rate = 20000.0;
   /// Seq advance accepted on top of max_seq_rate x elapsed time (bursts of delivery).
   std::uint64_t seq_jump_margin = 64;
+  /// The slave's side of its channel with the proxy (config section `passivity`; rule 8).
+  ChannelPassivityParams passivity;
   ProblemList Validate() const;
 };
 
@@ -137,6 +154,15 @@ struct SlaveSupervisorState {
   /// (slave's clock), echoed in SlaveState for the proxy's clock estimate; 0: none.
   std::int64_t echo_stamp_ns = 0;
   std::int64_t echo_arrival_ns = 0;
+  // Time-domain passivity of the proxy-slave channel (rule 8, docs/passivity.md).
+  EnergyLink energy;                 ///< This slave's port: its energies, the proxy's received.
+  AdmittancePortState port;          ///< x_r, the controlled copy of the proxy position.
+  AdmittancePortOutput port_output;  ///< Of the last step (zero while holding).
+  Vec3 port_force = Vec3::Zero();    ///< The force on x_r of the last step (force_on_proxy), N.
+  bool port_holding = true;          ///< The channel held at the last step.
+  InstabilityMonitorState monitor;
+  double withheld_energy = 0.0;  ///< J of the proxy's steps not passed on, since start.
+  std::uint64_t port_steps = 0, port_active_steps = 0;
 };
 
 /// Start state: the motion scale of the configuration, nothing heard.
@@ -165,10 +191,16 @@ struct SlaveSupervisorOutput {
   ClockEstimate clock;
   std::int64_t proxy_stamp_ns = 0;    ///< Echo for the proxy (SlaveState.proxy_stamp_ns), t1.
   std::int64_t proxy_receive_ns = 0;  ///< Its arrival here (SlaveState.proxy_receive_ns), t2.
+  /// Rule 8: the slave's energy packet (send with SlaveState) and the port's step.
+  EnergyPacket energy;
+  AdmittancePortOutput passivity;  ///< Of this step; valid = false while holding.
+  bool passivity_alarm = false;
 };
 
-/// One cycle: take the samples (rules 1-4), decide the mode, step the channel, ramp the force
-/// (rule 6), count. Frames: world, like the channel.
+/// One cycle: take the samples (rules 1-4), decide the mode, step the admittance port (rule 8),
+/// the channel, ramp the force (rule 6), count. Frames: world, like the channel.
+/// out.channel.force_on_proxy is the force to send: the ramped -force_scale f_slave minus
+/// force_scale K_2 S (x_md - x_r) (the force at the proxy's position as received, rule 8).
 SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
                                           const TremorFilterDesign& filter,
                                           SlaveSupervisorState& state,
