@@ -117,7 +117,10 @@ std::string Format(const ProxyState& s) {
     << s.clock_slave_id() << ") "
     << monitor_detail::ClockText(s.clock_slave_id(), s.clock_offset_ns(), s.clock_delay_ns(),
                                  s.clock_uncertainty_ns())
-    << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale();
+    << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale() << " slave "
+    << s.energy_slave_id() << " channel: epoch " << s.slave_energy_epoch() << " W "
+    << s.slave_passivity_budget() << " alpha " << s.slave_passivity_damping()
+    << (s.slaves_passivity_alarm() ? " PASSIVITY ALARM (slave channels)" : "");
   return o.str();
 }
 std::string Format(const SlaveState& s) {
@@ -129,7 +132,9 @@ std::string Format(const SlaveState& s) {
     << static_cast<int>(s.flags()) << " clock(proxy) "
     << monitor_detail::ClockText(s.proxy_source_id(), s.clock_offset_ns(), s.clock_delay_ns(),
                                  s.clock_uncertainty_ns())
-    << " stale " << s.proxy_stale();
+    << " stale " << s.proxy_stale() << " energy epoch " << s.energy_epoch() << " W_S "
+    << s.passivity_budget() << " drift " << s.passivity_drift()
+    << (s.passivity_alarm() ? " PASSIVITY ALARM" : "");
   return o.str();
 }
 std::string Format(const SlaveCommand& c) {

@@ -42,6 +42,10 @@ struct SlaveStats {
   SlaveState last;
   double max_contact = 0.0;   // Largest |contact force|, N.
   std::uint64_t limited = 0;  // Samples with a limit flag.
+  // The proxy's side of this slave's channel (ProxyState, one slave per state in turn).
+  bool have_proxy_side = false;
+  double proxy_budget = 0.0, proxy_damping = 0.0, proxy_dissipated = 0.0, proxy_share = 0.0;
+  std::uint32_t proxy_epoch = 0;
 };
 
 /// Samples kept for --record-csv (teleop launch): one row per sample received.
@@ -98,6 +102,15 @@ class Monitor {
       Count(proxy_stats_, s.source_id());
       last_proxy_ = s;
       have_proxy_ = true;
+      if (s.energy_slave_id() != 0) {
+        SlaveStats& slave = slaves_[s.energy_slave_id()];
+        slave.have_proxy_side = true;
+        slave.proxy_budget = s.slave_passivity_budget();
+        slave.proxy_damping = s.slave_passivity_damping();
+        slave.proxy_dissipated = s.slave_passivity_dissipated();
+        slave.proxy_share = s.slave_passivity_active_share();
+        slave.proxy_epoch = s.slave_energy_epoch();
+      }
       if (s.status() == static_cast<std::uint8_t>(dds::ProxyStatus::kTracking)) {
         const double error = dds::ToVec3(s.velocity()).norm() - s.v_d();
         speed_error_sum_ += std::abs(error);
@@ -160,6 +173,13 @@ class Monitor {
                       dds::ToString(static_cast<dds::SlaveStatus>(stats.last.status())),
                       stats.window / window_s, dds::ToVec3(stats.last.contact_force()).norm());
         text += line;
+        // Passivity of its channel (docs/passivity.md): the slave's budget and drift, the
+        // proxy's budget and damping on its force.
+        std::snprintf(line, sizeof line, " W_S %.3f mJ drift %.2f mm W_PS %.3f mJ alpha %.1f%s",
+                      1e3 * stats.last.passivity_budget(), 1e3 * stats.last.passivity_drift(),
+                      1e3 * stats.proxy_budget, stats.proxy_damping,
+                      stats.last.passivity_alarm() ? " PASSIVITY ALARM (slave)" : "");
+        text += line;
         stats.window = 0;
       }
     }
@@ -176,6 +196,9 @@ class Monitor {
                     1e3 * last_proxy_.passivity_budget(), 1e3 * last_proxy_.passivity_drift(),
                     last_proxy_.passivity_alarm() ? " PASSIVITY ALARM (proxy)" : "");
       text += line;
+    }
+    if (have_proxy_ && last_proxy_.slaves_passivity_alarm()) {
+      text += " PASSIVITY ALARM (proxy, slave channels)";
     }
     if (have_proxy_ && last_proxy_.slaves_lost() > 0) {
       text += " | " + std::to_string(last_proxy_.slaves_lost()) + " slave(s) LOST";
@@ -265,6 +288,26 @@ class Monitor {
           << ", scale " << Vec(l.scale()) << ", position " << Vec(l.position()) << " m, contact "
           << Vec(l.contact_force()) << " N (max |f| " << stats.max_contact << " N), force on proxy "
           << Vec(l.force_on_proxy()) << " N, samples at a limit " << stats.limited << "\n";
+      out << "  slave " << id << " passivity: budget W_S " << l.passivity_budget()
+          << " J, energy in " << l.energy_in() + l.energy_reserve() << " J out " << l.energy_out()
+          << " J (epoch " << l.energy_epoch() << ", " << l.energy_epochs()
+          << " started), drift " << l.passivity_drift() << " m, controller duty "
+          << l.passivity_active_duty() << ", alarm " << (l.passivity_alarm() ? "ON" : "off")
+          << " (raised " << l.passivity_alarms() << "x), packets rejected "
+          << l.energy_rejected_invalid() << " invalid " << l.energy_rejected_decreasing()
+          << " decreasing; proxy's side: "
+          << (stats.have_proxy_side ? "" : "(not reported) ") << "budget " << stats.proxy_budget
+          << " J (epoch " << stats.proxy_epoch << "), damping " << stats.proxy_damping
+          << " N s/m, dissipated " << stats.proxy_dissipated << " J, active in "
+          << stats.proxy_share << " of the steps\n";
+    }
+    if (have_proxy_) {
+      out << "  proxy passivity of the slave channels: controller duty "
+          << last_proxy_.slaves_passivity_active_duty() << ", alarm "
+          << (last_proxy_.slaves_passivity_alarm() ? "ON" : "off") << " (raised "
+          << last_proxy_.slaves_passivity_alarms() << "x); epochs proposed on fixture switch "
+          << last_proxy_.fixture_epochs() << ", on clutch release " << last_proxy_.clutch_epochs()
+          << "\n";
     }
     return out.str();
   }

@@ -219,9 +219,11 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   if (!hold) {
     if (state.port_holding || !state.port.initialised) {
       // Leaving a hold: x_r restarts on the proxy (the channel re-anchors there) and so do the
-      // energies; a fresh slave waits for the proxy's proposal instead.
+      // energies. The first follow proposes nothing: the proxy proposes on this slave's first
+      // packet (epoch 0), and a slave that adopted that proposal keeps it.
+      const bool first = !state.port.initialised;
       ResetAdmittancePort(state.port, state.proxy_position);
-      if (state.energy.epoch != 0) StartEpoch(state.energy);
+      if (!first && state.energy.epoch != 0) StartEpoch(state.energy);
       state.port_force.setZero();
     }
     const Vec3 copy_before = state.port.position;

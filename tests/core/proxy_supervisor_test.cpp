@@ -692,3 +692,194 @@ TEST(ProxySupervisorClocks, SlaveSamplesAreJudgedByAgeAndEachSlavesClockIsEstima
 
 }  // namespace
 }  // namespace teleop::core
+
+// ---------------------------------------------------------------------------------------------
+// Passivity of the proxy-slave channels at the proxy (docs/passivity.md): an impedance port per
+// slave on its force at the proxy's velocity, its energy packet in turn, and the epochs of a
+// fixture switch and a clutch release.
+namespace slave_passivity {
+
+const FixtureSelection kFree{FixtureKind::kFreehand, false};
+
+ProxySupervisorParams PassiveParams() {
+  ProxySupervisorParams p = Params();
+  p.passivity.controller.enabled = true;
+  return p;
+}
+
+ProxySlaveSample SlaveWithEnergy(std::uint32_t source, std::int64_t t, const Vec3& f,
+                                 std::uint32_t epoch, std::uint32_t ack, double in) {
+  ProxySlaveSample s = Slave(1, source, t, f);
+  s.energy.epoch = epoch;
+  s.energy.ack_epoch = ack;
+  s.energy.energy_in = in;
+  return s;
+}
+
+/// The master moving along +x at 0.01 m/s (sample i at i ms).
+ProxyMasterSample Moving(int i) {
+  return Master(kMasterA, static_cast<std::uint64_t>(i), i * kMs, Vec3(0.02 + 1e-5 * i, 0, 0),
+                Vec3(0.01, 0, 0));
+}
+
+TEST(ProxySlavePassivity, AFreshSlaveIsProposedAnEpochAndTheReportAddressesIt) {
+  const ProxySupervisorParams params = PassiveParams();
+  ProxySupervisorState state;
+  EXPECT_EQ(ReportSlaveEnergy(state, 0).slave_id, 0u);  // No slave: nothing to report.
+  ASSERT_TRUE(AcceptSlaveSample(params, state, Slave(1, 55, kMs, Vec3::Zero())));  // Epoch 0.
+  const SlaveEnergyReport r = ReportSlaveEnergy(state, 0);
+  EXPECT_EQ(r.slave_id, 1u);
+  EXPECT_EQ(r.source_id, 55u);
+  EXPECT_EQ(r.packet.epoch, 1u);
+  EXPECT_EQ(r.packet.ack_epoch, 0u);  // The fresh slave adopts it (it acknowledges epoch 0).
+  EXPECT_EQ(r.budget, 0.0);
+  // Two slaves: reported in turn, each with its own channel.
+  ASSERT_TRUE(AcceptSlaveSample(params, state, Slave(2, 56, kMs, Vec3::Zero())));
+  EXPECT_EQ(ReportSlaveEnergy(state, 1).slave_id, 2u);
+  EXPECT_EQ(ReportSlaveEnergy(state, 2).slave_id, 1u);
+}
+
+TEST(ProxySlavePassivity, WithoutBudgetASlaveForceDrivingTheProxyIsCutAndNothingIsOutput) {
+  const ProxySupervisorParams params = PassiveParams();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  const Vec3 push(0.5, 0, 0);  // Along the motion: the slave would drive the proxy.
+  int active = 0, moving = 0;
+  for (int i = 1; i <= 300; ++i) {
+    AcceptSlaveSample(params, state, Slave(1, 55, i * kMs, push));
+    const Vec3 v = state.engine.proxy_velocity;  // The port's velocity for this step.
+    Cycle(params, field, state, Moving(i), kFree);
+    const ProxySlaveSlot& slot = state.slaves[0];
+    ASSERT_GE(Budget(slot.energy), -1e-12) << "step " << i;
+    if (v.x() > 1e-6) {
+      ++moving;
+      // The force rendered does no work on the proxy beyond the (zero) budget.
+      EXPECT_LE(1e-3 * state.slave_force_rendered.dot(v), 1e-15) << "step " << i;
+      if (slot.port.active) ++active;
+    }
+  }
+  EXPECT_GT(moving, 200);
+  EXPECT_EQ(active, moving);
+  EXPECT_LE(state.slaves[0].energy.own.out, 1e-15);
+  EXPECT_GT(state.slaves[0].dissipated, 0.0);
+  EXPECT_EQ(state.slave_force, push);  // As received; the engine got the port's force.
+}
+
+TEST(ProxySlavePassivity, TheSlavesBudgetLetsItsForceThroughUnchanged) {
+  const ProxySupervisorParams params = PassiveParams();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  const Vec3 push(0.5, 0, 0);
+  AcceptSlaveSample(params, state, Slave(1, 55, 0, push));  // Epoch 0: the proxy proposes 1.
+  for (int i = 1; i <= 300; ++i) {
+    // The slave adopted epoch 1 and had 1 J put in at its port.
+    AcceptSlaveSample(params, state, SlaveWithEnergy(55, i * kMs, push, 1, 1, 1.0));
+    Cycle(params, field, state, Moving(i), kFree);
+    ASSERT_FALSE(state.slaves[0].port.active) << "step " << i;
+    ASSERT_EQ(state.slave_force_rendered, push);
+  }
+  EXPECT_GT(state.slaves[0].energy.own.out, 0.0);
+  EXPECT_LE(state.slaves[0].energy.own.out, 1.0);
+  EXPECT_EQ(ReportSlaveEnergy(state, 0).active_share, 0.0);
+}
+
+TEST(ProxySlavePassivity, AFixtureSwitchStartsAnEpochOnEveryChannelUntilAcknowledged) {
+  const ProxySupervisorParams params = PassiveParams();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  AcceptSlaveSample(params, state, Slave(1, 55, 0, Vec3::Zero()));
+  auto master = [](int i, std::uint32_t epoch, std::uint32_t ack, double in) {
+    ProxyMasterSample m = Moving(i);
+    m.energy.epoch = epoch;
+    m.energy.ack_epoch = ack;
+    m.energy.energy_in = in;
+    return m;
+  };
+  // Established: both channels in epoch 1 with 1 J from each peer.
+  Cycle(params, field, state, master(1, 0, 0, 0.0), kActive);  // Re-initialisation: epoch 1.
+  for (int i = 2; i <= 10; ++i) {
+    AcceptSlaveSample(params, state, SlaveWithEnergy(55, i * kMs, Vec3::Zero(), 1, 1, 1.0));
+    Cycle(params, field, state, master(i, 1, 1, 1.0), kActive);
+  }
+  ASSERT_EQ(state.energy.epoch, 1u);
+  ASSERT_EQ(state.slaves[0].energy.epoch, 1u);
+  EXPECT_NEAR(Budget(state.energy), 1.0, 0.01);
+  EXPECT_NEAR(Budget(state.slaves[0].energy), 1.0, 1e-9);
+  // The switch: new epochs, zero budgets (no spurious budget after a reset).
+  Cycle(params, field, state, master(11, 1, 1, 1.0), FixtureSelection{FixtureKind::kPassive, true});
+  EXPECT_EQ(state.fixture_epochs, 1u);
+  EXPECT_EQ(state.energy.epoch, 2u);
+  EXPECT_EQ(state.slaves[0].energy.epoch, 2u);
+  EXPECT_TRUE(state.energy.awaiting_ack);
+  EXPECT_LE(Budget(state.energy), 1e-12);
+  EXPECT_EQ(Budget(state.slaves[0].energy), 0.0);
+  // Old-epoch packets in flight are not credited; the acknowledging peers' packets are.
+  AcceptSlaveSample(params, state, SlaveWithEnergy(55, 12 * kMs, Vec3::Zero(), 1, 1, 2.0));
+  Cycle(params, field, state, master(12, 1, 1, 2.0), FixtureSelection{FixtureKind::kPassive, true});
+  EXPECT_EQ(Budget(state.slaves[0].energy), 0.0);
+  EXPECT_LE(Budget(state.energy), 1e-12);
+  AcceptSlaveSample(params, state, SlaveWithEnergy(55, 13 * kMs, Vec3::Zero(), 2, 2, 0.25));
+  Cycle(params, field, state, master(13, 2, 2, 0.25),
+        FixtureSelection{FixtureKind::kPassive, true});
+  EXPECT_FALSE(state.energy.awaiting_ack);
+  EXPECT_NEAR(Budget(state.slaves[0].energy), 0.25, 1e-12);
+  EXPECT_GT(Budget(state.energy), 0.2);
+  EXPECT_EQ(state.fixture_epochs, 1u);  // The same selection again: no new epoch.
+}
+
+TEST(ProxySlavePassivity, TheClutchsReleaseStartsAMasterChannelEpoch) {
+  const ProxySupervisorParams params = PassiveParams();
+  const GuidanceField field = LineField(Vec3::Zero(), Vec3(0.2, 0, 0));
+  ProxySupervisorState state;
+  auto master = [](int i, std::uint32_t buttons) {
+    ProxyMasterSample m = Moving(i);
+    m.buttons = buttons;
+    return m;
+  };
+  Cycle(params, field, state, master(1, 0), kFree);
+  const std::uint32_t epoch = state.energy.epoch;
+  for (int i = 2; i <= 5; ++i) Cycle(params, field, state, master(i, 1u), kFree);  // Pressed.
+  EXPECT_EQ(state.energy.epoch, epoch);
+  EXPECT_EQ(state.clutch_epochs, 0u);
+  Cycle(params, field, state, master(6, 0), kFree);  // Released.
+  EXPECT_EQ(state.clutch_epochs, 1u);
+  EXPECT_EQ(state.energy.epoch, epoch + 1);
+  EXPECT_TRUE(state.energy.awaiting_ack);
+  Cycle(params, field, state, master(7, 0), kFree);
+  EXPECT_EQ(state.clutch_epochs, 1u);
+}
+
+TEST(ProxySlavePassivity, ARestartedSlaveStartsFromANewEpochAndAForeignProxysPacketIsNotTaken) {
+  ProxySupervisorParams params = PassiveParams();
+  ProxySupervisorState state;
+  state.own_source = 0x77u;
+  ProxySlaveSample first = SlaveWithEnergy(55, 0, Vec3::Zero(), 0, 0, 0.0);
+  first.proxy_source_id = 0x77u;
+  AcceptSlaveSample(params, state, first);
+  ProxySlaveSample credited = SlaveWithEnergy(55, kMs, Vec3::Zero(), 1, 1, 1.0);
+  credited.proxy_source_id = 0x77u;
+  AcceptSlaveSample(params, state, credited);
+  ASSERT_EQ(Budget(state.slaves[0].energy), 1.0);
+  // The same slave's packet about its channel with another proxy: not ours, not credited.
+  ProxySlaveSample other = SlaveWithEnergy(55, 2 * kMs, Vec3::Zero(), 1, 1, 5.0);
+  other.proxy_source_id = 0x99u;
+  ASSERT_TRUE(AcceptSlaveSample(params, state, other));
+  EXPECT_EQ(Budget(state.slaves[0].energy), 1.0);
+  // A new process with id 1 after the old one's timeout: nothing of the old budget remains.
+  ProxySlaveSample restarted = SlaveWithEnergy(66, 100 * kMs, Vec3::Zero(), 0, 0, 0.0);
+  restarted.proxy_source_id = 0x77u;
+  ASSERT_TRUE(AcceptSlaveSample(params, state, restarted));
+  EXPECT_EQ(Budget(state.slaves[0].energy), 0.0);
+  EXPECT_GT(state.slaves[0].energy.epoch, 1u);
+  const SlaveEnergyReport r = ReportSlaveEnergy(state, 0);
+  EXPECT_EQ(r.source_id, 66u);
+  EXPECT_EQ(r.packet.ack_epoch, 0u);  // Acknowledges the fresh process: it adopts this epoch.
+  // Bad energies are rejected and counted (core::ReceivePacket).
+  ProxySlaveSample bad = SlaveWithEnergy(66, 101 * kMs, Vec3::Zero(), r.packet.epoch, 0,
+                                         std::numeric_limits<double>::quiet_NaN());
+  bad.proxy_source_id = 0x77u;
+  AcceptSlaveSample(params, state, bad);
+  EXPECT_EQ(state.slaves[0].energy.rejected_invalid, 1u);
+}
+
+}  // namespace slave_passivity

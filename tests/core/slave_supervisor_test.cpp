@@ -716,3 +716,142 @@ TEST(SupervisedSlaveChain, TheWallSceneOfTheMultiProcessTestSettlesInItsWindow) 
 
 }  // namespace
 }  // namespace teleop::core
+
+// ---------------------------------------------------------------------------------------------
+// Rule 8: the slave's admittance port of the proxy-slave channel (docs/passivity.md).
+namespace rule8 {
+
+constexpr std::uint32_t kOwn = 0x5107u;  // This slave's process.
+
+SlaveSupervisorParams PassiveParams() {
+  SlaveSupervisorParams p = Params();
+  p.passivity.controller.enabled = true;
+  return p;
+}
+
+struct PassiveSlave : Slave {
+  explicit PassiveSlave(SlaveSupervisorParams p = PassiveParams()) : Slave(p) {
+    state.own_source = kOwn;
+  }
+};
+
+// A proxy sample carrying the proxy's packet of this slave's channel.
+ProxySample WithEnergy(ProxySample s, std::uint32_t epoch, std::uint32_t ack, double in,
+                       std::uint32_t slave_id = 1, std::uint32_t source = kOwn) {
+  s.energy.epoch = epoch;
+  s.energy.ack_epoch = ack;
+  s.energy.energy_in = in;
+  s.energy_slave_id = slave_id;
+  s.energy_source = source;
+  return s;
+}
+
+TEST(SlavePassivity, WithoutBudgetTheCopyIsHeldAndTheProxyFeelsTheDrift) {
+  // The tool is held at 0 (a stiff environment): the proxy's steps along +x would be done by
+  // the channel against the spring's pull, with no energy received to pay for them.
+  PassiveSlave slave;
+  Proxy proxy{42};
+  const double K2 = slave.params.channel.coupling.stiffness;
+  for (int i = 1; i <= 200; ++i) {
+    slave.Step({proxy.Next(Vec3(1e-5 * i, 0, 0))});
+    ASSERT_GE(Budget(slave.state.energy), -1e-15) << "step " << i;
+  }
+  const SlaveSupervisorOutput& out = slave.last;
+  EXPECT_TRUE(out.passivity.valid);
+  EXPECT_TRUE(out.passivity.active);
+  EXPECT_LE(slave.state.energy.own.out, 1e-15) << "nothing output without budget";
+  EXPECT_GT(out.passivity.drift, 1.9e-3);  // x_md = 2 mm, x_r held near its start.
+  // The force sent is the one at x_md: the port's force minus K_2 S (x_md - x_r).
+  EXPECT_NEAR(out.channel.force_on_proxy.x() - slave.state.port_force.x(),
+              -K2 * out.passivity.offset.x(), 1e-12);
+  EXPECT_NEAR(out.channel.force_on_proxy.x(), -K2 * (2e-3 - 1e-5), 0.02);
+  EXPECT_EQ(out.energy.epoch, 0u);  // Fresh: waits for the proxy's proposal.
+}
+
+TEST(SlavePassivity, TheProxysBudgetLetsTheCopyFollowExactly) {
+  PassiveSlave slave;
+  Proxy proxy{42};
+  for (int i = 1; i <= 200; ++i) {
+    // The proxy proposed epoch 1 on this fresh slave's packets and put 1 J in at its port.
+    slave.Step({WithEnergy(proxy.Next(Vec3(1e-5 * i, 0, 0)), 1, 0, 1.0)});
+    ASSERT_LT(slave.last.passivity.drift, 1e-12) << "step " << i;
+    ASSERT_FALSE(slave.last.passivity.active);
+  }
+  EXPECT_EQ(slave.state.energy.epoch, 1u);  // Adopted; the first follow proposes none.
+  EXPECT_EQ(slave.state.energy.epochs_started, 1u);
+  EXPECT_GT(slave.state.energy.own.out, 0.0);
+  EXPECT_LE(slave.state.energy.own.out, 1.0);
+  EXPECT_EQ(slave.last.energy.epoch, 1u);
+  EXPECT_EQ(slave.last.energy.ack_epoch, 1u);
+}
+
+TEST(SlavePassivity, ClutchReleaseAndLossProposeANewEpochTheProxyMustAcknowledge) {
+  PassiveSlave slave;
+  Proxy proxy{42};
+  double x = 0.0;
+  auto next = [&](bool clutch, std::uint32_t epoch, std::uint32_t ack, double in) {
+    x += 1e-5;
+    return WithEnergy(proxy.Next(Vec3(x, 0, 0), true, clutch), epoch, ack, in);
+  };
+  for (int i = 0; i < 50; ++i) slave.Step({next(false, 1, 0, 1.0)});
+  ASSERT_EQ(slave.state.energy.epoch, 1u);
+  for (int i = 0; i < 10; ++i) slave.Step({next(true, 1, 1, 1.0)});
+  EXPECT_EQ(slave.last.mode, SlaveMode::kClutched);
+  EXPECT_FALSE(slave.last.passivity.valid);  // Held: the port is not stepped.
+  EXPECT_EQ(slave.state.energy.epoch, 1u);
+  slave.Step({next(false, 1, 1, 1.0)});  // Released: x_r restarts on the proxy, new epoch.
+  EXPECT_EQ(slave.state.energy.epoch, 2u);
+  EXPECT_TRUE(slave.state.energy.awaiting_ack);
+  EXPECT_EQ(Budget(slave.state.energy), 0.0);
+  EXPECT_LT(slave.last.passivity.drift, 1e-12);
+  slave.Step({next(false, 1, 1, 2.0)});  // In flight: the old epoch is not credited.
+  EXPECT_EQ(Budget(slave.state.energy), 0.0);
+  EXPECT_GE(slave.state.energy.ignored_epoch, 1u);
+  slave.Step({next(false, 2, 2, 0.5)});  // The proxy adopted it.
+  EXPECT_FALSE(slave.state.energy.awaiting_ack);
+  EXPECT_NEAR(Budget(slave.state.energy) + slave.state.energy.own.out, 0.5, 1e-12);
+  // A loss and the proxy's return: another epoch.
+  slave.Idle(60);
+  EXPECT_EQ(slave.last.mode, SlaveMode::kProxyLost);
+  slave.Step({next(false, 2, 2, 0.5)});
+  EXPECT_EQ(slave.state.energy.epoch, 3u);
+}
+
+TEST(SlavePassivity, OnlyPacketsAboutThisSlavesProcessFromTheLockedProxyAreTaken) {
+  PassiveSlave slave;
+  Proxy proxy{42}, other{43};
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0, 2)});  // About slave 2.
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0, 1, kOwn + 1)});  // Another process.
+  slave.Step({WithEnergy(other.Next(Vec3::Zero()), 1, 0, 1.0)});  // A foreign proxy.
+  EXPECT_EQ(slave.state.energy.epoch, 0u);
+  EXPECT_EQ(Budget(slave.state.energy), 0.0);
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0)});
+  EXPECT_EQ(slave.state.energy.epoch, 1u);
+  EXPECT_EQ(slave.state.energy.peer_in, 1.0);
+}
+
+TEST(SlavePassivity, NonFiniteAndDecreasingEnergiesAreRejectedAndCounted) {
+  PassiveSlave slave;
+  Proxy proxy{42};
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0)});
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 1, std::nan(""))});
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 1, 0.5)});
+  EXPECT_EQ(slave.state.energy.rejected_invalid, 1u);
+  EXPECT_EQ(slave.state.energy.rejected_decreasing, 1u);
+  EXPECT_EQ(slave.state.energy.peer_in, 1.0);  // The largest kept.
+}
+
+TEST(SlavePassivity, OffTheCopyIsTheProxyAndTheMonitorReportsTheActiveChannel) {
+  SlaveSupervisorParams p = PassiveParams();
+  p.passivity.controller.enabled = false;
+  PassiveSlave slave(p);
+  Proxy proxy{42};
+  for (int i = 1; i <= 1000; ++i) {
+    slave.Step({proxy.Next(Vec3(1e-5 * i, 0, 0))});
+    ASSERT_EQ(slave.last.passivity.drift, 0.0);
+  }
+  EXPECT_TRUE(slave.last.passivity_alarm) << "duty " << slave.state.monitor.duty;
+  EXPECT_GT(slave.state.energy.own.out, 0.0);  // Observed: the channel output unpaid energy.
+}
+
+}  // namespace rule8

@@ -539,6 +539,66 @@ TEST_F(SlaveTool, WallForceReachesTheMasterTimesTheForceScale) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Time-domain passivity of the proxy-slave channel over DDS (docs/passivity.md): the slave's
+// energy packets reach the proxy and the proxy's (one slave per state) reach the slave; the two
+// sides agree on an epoch, the budgets are never negative, no packet is rejected, and the slave
+// still pushes on its wall. The deterministic properties (invariant, stiff wall under delay) are
+// in tests/sim/slave_passivity_test.cpp; here only what a loaded machine cannot break.
+TEST_F(SlaveTool, SlaveChannelEnergyPacketsFlowAndTheBudgetsAppearInTheStates) {
+  const config::DdsConfig d = UniqueDds(12);
+  const std::string path = WriteTempFile(
+      "slave_passivity.yaml",
+      Yaml(d,
+           "  - id: 1\n"
+           "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
+           "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, 0.0], "
+           "stiffness: 2000.0, damping: 5.0}\n",
+           "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", "", 0.1));
+  Recorder rec(d);
+  Scene scene(rec, path, {1}, "slave_passivity");
+  ASSERT_TRUE(scene.ok) << scene.Logs();
+  // Packets both ways, one epoch agreed: 20 s is a bound no loaded machine reached.
+  const bool agreed = rec.Wait(
+      [&] {
+        auto it = rec.slaves.find(1);
+        if (rec.proxies.empty() || it == rec.slaves.end() || it->second.empty()) return false;
+        const SlaveState& s = it->second.back().msg;
+        const ProxyState& p = rec.proxies.back().msg;
+        return s.energy_epoch() != 0 && p.energy_slave_id() == 1 &&
+               p.slave_energy_epoch() == s.energy_epoch() && s.energy_out() > 0.0;
+      },
+      20.0);
+  SleepS(2.0);  // Contact under way.
+  scene.Stop();
+  ASSERT_TRUE(agreed) << scene.Logs();
+  const auto slaves = rec.Slaves(1);
+  const auto proxies = rec.Proxies();
+  ASSERT_FALSE(slaves.empty());
+  double min_slave_budget = 1e9, min_proxy_budget = 1e9, max_contact = 0.0;
+  std::uint32_t proxy_source_seen = 0;
+  for (const auto& s : slaves) {
+    ASSERT_TRUE(std::isfinite(s.msg.energy_in()) && std::isfinite(s.msg.energy_out()));
+    min_slave_budget = std::min(min_slave_budget, s.msg.passivity_budget());
+    max_contact = std::max(max_contact, -s.msg.contact_force()[0]);
+  }
+  for (const auto& p : proxies) {
+    if (p.msg.energy_slave_id() == 0) continue;
+    EXPECT_EQ(p.msg.energy_slave_id(), 1u);
+    proxy_source_seen = p.msg.energy_slave_source_id();
+    min_proxy_budget = std::min(min_proxy_budget, p.msg.slave_passivity_budget());
+  }
+  RecordProperty("min_slave_budget_J", std::to_string(min_slave_budget));
+  RecordProperty("min_proxy_slave_budget_J", std::to_string(min_proxy_budget));
+  EXPECT_EQ(proxy_source_seen, slaves.back().msg.source_id()) << "about this slave's process";
+  EXPECT_GE(min_slave_budget, -1e-9);
+  EXPECT_GE(min_proxy_budget, -1e-9);
+  EXPECT_EQ(slaves.back().msg.energy_rejected_invalid(), 0u);
+  EXPECT_EQ(slaves.back().msg.energy_rejected_decreasing(), 0u);
+  EXPECT_GT(slaves.back().msg.energy_in() + slaves.back().msg.energy_out(), 0.0);
+  EXPECT_GT(max_contact, 0.1) << "the slave reached and pushed its wall through the channel";
+}
+
+// ---------------------------------------------------------------------------------------------
 // Slave watchdog: the proxy is killed while the slave moves; within proxy_timeout_ms the slave
 // reports proxy_lost, holds its target, sends no force, and comes to rest there.
 TEST_F(SlaveTool, SlaveHoldsPositionWhenItsProxyIsLost) {

@@ -36,10 +36,10 @@
 //     position itself, goes to the channel; the proxy's step along the force on x_r is shrunk
 //     when the budget (the proxy's E_in received minus this port's E_out) is spent, and drift is
 //     compensated from surplus only. The force sent to the proxy is the one at x_md (the drift is
-//     felt there). Each time the channel leaves a hold (clutch release, proxy back, re-adoption,
-//     the first follow) x_r restarts on the proxy and a new energy epoch is proposed (a fresh
-//     slave, epoch 0, waits for the proxy's proposal instead). Energy packets are taken only from
-//     accepted samples of the locked proxy that address this slave's process.
+//     felt there). Each time the channel leaves a hold x_r restarts on the proxy; after a clutch
+//     release, a loss or a re-adoption a new energy epoch is proposed too (the first follow
+//     proposes none: the proxy proposes on this slave's first packet, epoch 0). Energy packets
+//     are taken only from accepted samples of the locked proxy that address this slave's process.
 
 #include <teleop/core/clock_sync.hpp>
 #include <teleop/core/passivity.hpp>
