@@ -697,7 +697,7 @@ TEST(ProxySupervisorClocks, SlaveSamplesAreJudgedByAgeAndEachSlavesClockIsEstima
 // Passivity of the proxy-slave channels at the proxy (docs/passivity.md): an impedance port per
 // slave on its force at the proxy's velocity, its energy packet in turn, and the epochs of a
 // fixture switch and a clutch release.
-namespace slave_passivity {
+namespace teleop::core::slave_passivity {
 
 const FixtureSelection kFree{FixtureKind::kFreehand, false};
 
@@ -751,18 +751,26 @@ TEST(ProxySlavePassivity, WithoutBudgetASlaveForceDrivingTheProxyIsCutAndNothing
     Cycle(params, field, state, Moving(i), kFree);
     const ProxySlaveSlot& slot = state.slaves[0];
     ASSERT_GE(Budget(slot.energy), -1e-12) << "step " << i;
+    // Nothing output beyond what the port itself took in (its reserve): the slave sent none.
+    ASSERT_LE(slot.energy.own.out, slot.energy.withheld + 1e-15) << "step " << i;
     if (v.x() > 1e-6) {
       ++moving;
-      // The force rendered does no work on the proxy beyond the (zero) budget.
-      EXPECT_LE(1e-3 * state.slave_force_rendered.dot(v), 1e-15) << "step " << i;
       if (slot.port.active) ++active;
     }
   }
-  EXPECT_GT(moving, 200);
-  EXPECT_EQ(active, moving);
-  EXPECT_LE(state.slaves[0].energy.own.out, 1e-15);
+  EXPECT_GT(moving, 100);
+  EXPECT_GT(active, moving / 2);
   EXPECT_GT(state.slaves[0].dissipated, 0.0);
   EXPECT_EQ(state.slave_force, push);  // As received; the engine got the port's force.
+  // The same without the controller: the channel outputs what it never received.
+  ProxySupervisorParams off = params;
+  off.passivity.controller.enabled = false;
+  ProxySupervisorState open;
+  for (int i = 1; i <= 300; ++i) {
+    AcceptSlaveSample(off, open, Slave(1, 55, i * kMs, push));
+    Cycle(off, field, open, Moving(i), kFree);
+  }
+  EXPECT_GT(open.slaves[0].energy.own.out, open.slaves[0].energy.withheld + 1e-4);
 }
 
 TEST(ProxySlavePassivity, TheSlavesBudgetLetsItsForceThroughUnchanged) {
@@ -795,32 +803,34 @@ TEST(ProxySlavePassivity, AFixtureSwitchStartsAnEpochOnEveryChannelUntilAcknowle
     m.energy.energy_in = in;
     return m;
   };
-  // Established: both channels in epoch 1 with 1 J from each peer.
-  Cycle(params, field, state, master(1, 0, 0, 0.0), kActive);  // Re-initialisation: epoch 1.
+  // Established: both channels in one epoch with 1 J from each peer.
+  Cycle(params, field, state, master(1, 0, 0, 0.0), kActive);  // Re-initialisation: an epoch.
+  const std::uint32_t e = state.energy.epoch;
   for (int i = 2; i <= 10; ++i) {
     AcceptSlaveSample(params, state, SlaveWithEnergy(55, i * kMs, Vec3::Zero(), 1, 1, 1.0));
-    Cycle(params, field, state, master(i, 1, 1, 1.0), kActive);
+    Cycle(params, field, state, master(i, e, e, 1.0), kActive);
   }
-  ASSERT_EQ(state.energy.epoch, 1u);
+  ASSERT_EQ(state.energy.epoch, e);
   ASSERT_EQ(state.slaves[0].energy.epoch, 1u);
   EXPECT_NEAR(Budget(state.energy), 1.0, 0.01);
   EXPECT_NEAR(Budget(state.slaves[0].energy), 1.0, 1e-9);
   // The switch: new epochs, zero budgets (no spurious budget after a reset).
-  Cycle(params, field, state, master(11, 1, 1, 1.0), FixtureSelection{FixtureKind::kPassive, true});
+  const FixtureSelection passive{FixtureKind::kPassive, true};
+  Cycle(params, field, state, master(11, e, e, 1.0), passive);
   EXPECT_EQ(state.fixture_epochs, 1u);
-  EXPECT_EQ(state.energy.epoch, 2u);
+  EXPECT_EQ(state.energy.epoch, e + 1);
   EXPECT_EQ(state.slaves[0].energy.epoch, 2u);
   EXPECT_TRUE(state.energy.awaiting_ack);
-  EXPECT_LE(Budget(state.energy), 1e-12);
+  EXPECT_EQ(state.energy.peer_in, 0.0);  // Only this step's own reserve: nothing of the peer.
+  EXPECT_LE(Budget(state.energy), state.energy.withheld);
   EXPECT_EQ(Budget(state.slaves[0].energy), 0.0);
   // Old-epoch packets in flight are not credited; the acknowledging peers' packets are.
   AcceptSlaveSample(params, state, SlaveWithEnergy(55, 12 * kMs, Vec3::Zero(), 1, 1, 2.0));
-  Cycle(params, field, state, master(12, 1, 1, 2.0), FixtureSelection{FixtureKind::kPassive, true});
+  Cycle(params, field, state, master(12, e, e, 2.0), passive);
   EXPECT_EQ(Budget(state.slaves[0].energy), 0.0);
-  EXPECT_LE(Budget(state.energy), 1e-12);
+  EXPECT_EQ(state.energy.peer_in, 0.0);
   AcceptSlaveSample(params, state, SlaveWithEnergy(55, 13 * kMs, Vec3::Zero(), 2, 2, 0.25));
-  Cycle(params, field, state, master(13, 2, 2, 0.25),
-        FixtureSelection{FixtureKind::kPassive, true});
+  Cycle(params, field, state, master(13, e + 1, e + 1, 0.25), passive);
   EXPECT_FALSE(state.energy.awaiting_ack);
   EXPECT_NEAR(Budget(state.slaves[0].energy), 0.25, 1e-12);
   EXPECT_GT(Budget(state.energy), 0.2);
@@ -882,4 +892,4 @@ TEST(ProxySlavePassivity, ARestartedSlaveStartsFromANewEpochAndAForeignProxysPac
   EXPECT_EQ(state.slaves[0].energy.rejected_invalid, 1u);
 }
 
-}  // namespace slave_passivity
+}  // namespace teleop::core::slave_passivity

@@ -719,7 +719,7 @@ TEST(SupervisedSlaveChain, TheWallSceneOfTheMultiProcessTestSettlesInItsWindow) 
 
 // ---------------------------------------------------------------------------------------------
 // Rule 8: the slave's admittance port of the proxy-slave channel (docs/passivity.md).
-namespace rule8 {
+namespace teleop::core::rule8 {
 
 constexpr std::uint32_t kOwn = 0x5107u;  // This slave's process.
 
@@ -802,10 +802,10 @@ TEST(SlavePassivity, ClutchReleaseAndLossProposeANewEpochTheProxyMustAcknowledge
   slave.Step({next(false, 1, 1, 1.0)});  // Released: x_r restarts on the proxy, new epoch.
   EXPECT_EQ(slave.state.energy.epoch, 2u);
   EXPECT_TRUE(slave.state.energy.awaiting_ack);
-  EXPECT_EQ(Budget(slave.state.energy), 0.0);
+  EXPECT_NEAR(Budget(slave.state.energy), 0.0, 1e-15);  // No spurious budget after a reset.
   EXPECT_LT(slave.last.passivity.drift, 1e-12);
   slave.Step({next(false, 1, 1, 2.0)});  // In flight: the old epoch is not credited.
-  EXPECT_EQ(Budget(slave.state.energy), 0.0);
+  EXPECT_NEAR(Budget(slave.state.energy), 0.0, 1e-15);
   EXPECT_GE(slave.state.energy.ignored_epoch, 1u);
   slave.Step({next(false, 2, 2, 0.5)});  // The proxy adopted it.
   EXPECT_FALSE(slave.state.energy.awaiting_ack);
@@ -813,7 +813,9 @@ TEST(SlavePassivity, ClutchReleaseAndLossProposeANewEpochTheProxyMustAcknowledge
   // A loss and the proxy's return: another epoch.
   slave.Idle(60);
   EXPECT_EQ(slave.last.mode, SlaveMode::kProxyLost);
-  slave.Step({next(false, 2, 2, 0.5)});
+  slave.Step({next(false, 2, 2, 0.5)});  // Re-adopted: held one step (rule 3) ...
+  EXPECT_EQ(slave.state.energy.epoch, 2u);
+  slave.Step({next(false, 2, 2, 0.5)});  // ... then follows in a new epoch.
   EXPECT_EQ(slave.state.energy.epoch, 3u);
 }
 
@@ -854,4 +856,4 @@ TEST(SlavePassivity, OffTheCopyIsTheProxyAndTheMonitorReportsTheActiveChannel) {
   EXPECT_GT(slave.state.energy.own.out, 0.0);  // Observed: the channel output unpaid energy.
 }
 
-}  // namespace rule8
+}  // namespace teleop::core::rule8
