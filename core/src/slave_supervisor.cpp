@@ -270,6 +270,11 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
     const SlaveCouplingParams& c = params.channel.coupling;
     out.channel.force_on_proxy -= (state.ramp * c.force_scale * c.stiffness) *
                                   state.scale.cwiseProduct(state.port_output.offset);
+    // Never more than the channel's own limit on the proxy (force_scale max_force): the proxy's
+    // port observes the force it renders, so limiting it here keeps the channel passive.
+    const double limit = c.force_scale * params.channel.limits.max_force;
+    const double norm = out.channel.force_on_proxy.norm();
+    if (norm > limit) out.channel.force_on_proxy *= limit / norm;
   }
   out.passivity = state.port_output;
   out.energy = MakePacket(state.energy);

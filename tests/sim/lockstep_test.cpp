@@ -50,6 +50,15 @@ struct Scene {
   explicit Scene(const std::string& yaml)
       : config(config::LoadConfigText(yaml)),
         sim(config::SimParamsFor(config), recording::BuildGuidanceField(config.trajectory)) {}
+  /// The same, with the slaves' passivity controllers off (their observers still run).
+  Scene(const std::string& yaml, bool slave_passivity)
+      : config(config::LoadConfigText(yaml)),
+        sim(WithSlavePassivity(config::SimParamsFor(config), slave_passivity),
+            recording::BuildGuidanceField(config.trajectory)) {}
+  static SimParams WithSlavePassivity(SimParams p, bool on) {
+    for (SimSlaveParams& s : p.slaves) s.supervisor.passivity.controller.enabled = on;
+    return p;
+  }
   /// Runs until operator time `until` s; `each` sees every master row.
   template <typename Each>
   void RunUntil(double until, Each each) {
@@ -136,7 +145,14 @@ TEST(Lockstep, WallForceReachesTheMasterTimesTheForceScale) {
                 "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
                 "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, "
                 "0.0], stiffness: 2000.0, damping: 5.0}\n",
-                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1));
+                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1),
+      // The slave's passivity controller off (its observer still runs), as in
+      // SlaveTool.WallForceReachesTheMasterTimesTheForceScale for the master channel: at rest in
+      // contact what the slave's admittance port cut while loading stays as drift x_md - x_r,
+      // which only motion pays back, and the master feels force_scale K_2 S drift more than
+      // force_scale x contact (5 %: 0.400 N against 0.380 N, issue 13, docs/passivity.md).
+      // This test is about the force scaling of the slave chain.
+      false);
   double contact_sum = 0.0, master_sum = 0.0, depth_sum = 0.0, max_depth = -1.0;
   double low = 0.0, high = -1e9, early_contact = 0.0, early_master = 0.0;
   int n = 0, early_n = 0;

@@ -200,7 +200,8 @@ struct SlaveSupervisorOutput {
 /// One cycle: take the samples (rules 1-4), decide the mode, step the admittance port (rule 8),
 /// the channel, ramp the force (rule 6), count. Frames: world, like the channel.
 /// out.channel.force_on_proxy is the force to send: the ramped -force_scale f_slave minus
-/// force_scale K_2 S (x_md - x_r) (the force at the proxy's position as received, rule 8).
+/// force_scale K_2 S (x_md - x_r) (the force at the proxy's position as received, rule 8),
+/// limited in norm to force_scale max_force.
 SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
                                           const TremorFilterDesign& filter,
                                           SlaveSupervisorState& state,
