@@ -137,6 +137,7 @@ void MasterNode::OnOperatorInput(const OperatorInput& input) noexcept {
   sample.stiffness = input.stiffness();
   sample.damping = input.damping();
   sample.active = input.active();
+  sample.clutch = input.clutch();
   pointer_slot_.Store(sample);
 }
 

@@ -160,7 +160,7 @@ std::string Format(const OperatorInput& c) {
   std::ostringstream o;
   o << "seq " << c.seq() << " stamp " << c.stamp_ns() << " target " << c.target()[0] << " "
     << c.target()[1] << " " << c.target()[2] << " k " << c.stiffness() << " b " << c.damping()
-    << (c.active() ? " active" : " released");
+    << (c.active() ? " active" : " released") << (c.clutch() ? " clutch" : "");
   return o.str();
 }
 

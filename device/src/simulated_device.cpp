@@ -45,7 +45,9 @@ DeviceResult SimulatedDevice::Read(std::int64_t now_ns, DeviceState& state) noex
     in.master_position = plant_.position;
     in.master_velocity = plant_.velocity;
     hand_force_ = hand_.HandForce(in);  // The script runs on, so it resumes where it would be.
+    // The script's clutch intervals, or the page's clutch while it is held (docs/view.md).
     state.buttons = hand_.Buttons(in.time);
+    if (sim::PointerClutch(pointer_params_, pointer_, now_ns)) state.buttons |= 1u;
     const sim::PointerHandOutput pointer =
         sim::PointerHandForce(pointer_params_, pointer_, now_ns, plant_.position, plant_.velocity);
     pointer_verdict_ = pointer.verdict;

@@ -49,4 +49,11 @@ PointerHandOutput PointerHandForce(const PointerHandParams& params, const Pointe
   return out;
 }
 
+bool PointerClutch(const PointerHandParams& params, const PointerSample& sample,
+                   std::int64_t now_ns) noexcept {
+  const std::int64_t age = now_ns - sample.stamp_ns;
+  return sample.received && sample.clutch && age <= params.max_age_ns &&
+         age >= -params.max_age_ns;
+}
+
 }  // namespace teleop::sim

@@ -66,6 +66,37 @@ TEST(SimulatedDevice, HoldsStillUntilEngagedThenFollowsEquationTen) {
   EXPECT_NE(std::string(device.LastError()), "");
 }
 
+// The page's clutch (OperatorInput.clutch): bit 0 of the buttons while the newest sample is
+// fresh (200 ms), added to the script's own clutch intervals; released when samples stop.
+TEST(SimulatedDevice, ThePagesClutchHoldsButtonZeroWhileFresh) {
+  const std::string path = WriteTemp("device_clutch.yaml",
+                                     "operator: {type: zero, clutch: [[0.5, 0.6]]}\n"
+                                     "initial_position: [0.0, 0.0, 0.0]\n");
+  const config::TeleopConfig cfg = config::LoadConfigFile(path);
+  SimulatedDevice device(cfg);
+  DeviceState s;
+  ASSERT_EQ(device.Read(0, s), DeviceResult::kOk);
+  device.WriteForce(core::Vec3::Zero(), kEngaged);  // The operator's clock starts at 0.
+  sim::PointerSample clutch;
+  clutch.received = true;
+  clutch.stamp_ns = 100 * kMs;
+  clutch.clutch = true;
+  device.SetPointer(clutch);
+  ASSERT_EQ(device.Read(150 * kMs, s), DeviceResult::kOk);
+  EXPECT_EQ(s.buttons, 1u);
+  ASSERT_EQ(device.Read(300 * kMs, s), DeviceResult::kOk);  // 200 ms after the sample.
+  EXPECT_EQ(s.buttons, 1u);
+  ASSERT_EQ(device.Read(301 * kMs, s), DeviceResult::kOk);  // Stale: the page let go.
+  EXPECT_EQ(s.buttons, 0u);
+  ASSERT_EQ(device.Read(550 * kMs, s), DeviceResult::kOk);  // The script's own clutch.
+  EXPECT_EQ(s.buttons, 1u);
+  clutch.stamp_ns = 700 * kMs;
+  clutch.clutch = false;  // A fresh sample without the clutch.
+  device.SetPointer(clutch);
+  ASSERT_EQ(device.Read(710 * kMs, s), DeviceResult::kOk);
+  EXPECT_EQ(s.buttons, 0u);
+}
+
 // The plugin runs the same code behind the C ABI: bit for bit the same trajectory.
 TEST(SimulatedDevicePlugin, MatchesTheBuiltInDeviceThroughTheAbi) {
   const std::string path = StepConfig();

@@ -71,6 +71,25 @@ TEST(PointerHand, StaleSamplesResumeTheScriptAfterTheBound) {
   EXPECT_EQ(future.force.norm(), 0.0);
 }
 
+TEST(PointerHand, ThePagesClutchIsHeldOnlyWhileFreshSamplesSaySo) {
+  PointerHandParams p;
+  p.max_age_ns = 200'000'000;
+  EXPECT_FALSE(PointerClutch(p, PointerSample{}, kNow));  // Nothing received.
+  PointerSample s = Fresh();
+  EXPECT_FALSE(PointerClutch(p, s, kNow));  // Driving, clutch not asked for.
+  s.clutch = true;
+  EXPECT_TRUE(PointerClutch(p, s, kNow));
+  s.active = false;  // The clutch does not need the pointer's spring.
+  s.target = core::Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_TRUE(PointerClutch(p, s, kNow));
+  // The page stopped sending: released 1 ns past the bound, as the pointer is.
+  s.stamp_ns = kNow - 200'000'000;
+  EXPECT_TRUE(PointerClutch(p, s, kNow));
+  EXPECT_FALSE(PointerClutch(p, s, kNow + 1));
+  s.stamp_ns = kNow + 200'000'001;  // From too far in the future.
+  EXPECT_FALSE(PointerClutch(p, s, kNow));
+}
+
 TEST(PointerHand, NonFiniteValuesAreIgnored) {
   const PointerHandParams p;
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -5,7 +5,8 @@
 // hand's force, so its physics agree with the stamps (docs/dds.md). Until the first write with
 // kEngaged it holds still and the hand rests, so a run is reproducible whatever discovery took.
 // SetPointer hands it the newest pointer of `teleop view` (sim/pointer_hand.hpp): while that is
-// fresh and active, its spring replaces the scripted hand's force (docs/view.md).
+// fresh and active, its spring replaces the scripted hand's force, and while it is fresh with
+// `clutch` set the clutch button (bit 0) is held, besides the script's own clutch (docs/view.md).
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/master_plant.hpp>

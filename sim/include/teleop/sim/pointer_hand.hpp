@@ -3,7 +3,9 @@
 // the mouse"): while a fresh, finite, active OperatorInput is held, the hand force on the
 // simulated master is the spring-damper f_h = k (p_target - x_m) - b xdot_m, k and b clamped to
 // the maxima below and |f_h| to force_limit; otherwise the scripted operator's hand acts (it
-// resumes max_age_ns after the last sample). Pure: no I/O, no allocation.
+// resumes max_age_ns after the last sample). The page's clutch (OperatorInput.clutch) is held
+// while the newest sample is fresh and says so (PointerClutch): a page that stops sending lets
+// go of it as a hand leaves a button. Pure: no I/O, no allocation.
 
 #include <teleop/core/types.hpp>
 
@@ -27,6 +29,7 @@ struct PointerSample {
   double stiffness = 0.0;                  ///< N/m.
   double damping = 0.0;                    ///< N s/m.
   bool active = false;
+  bool clutch = false;  ///< The page holds the clutch (buttons bit 0).
 };
 
 enum class PointerVerdict : std::uint8_t {
@@ -48,5 +51,10 @@ struct PointerHandOutput {
 PointerHandOutput PointerHandForce(const PointerHandParams& params, const PointerSample& sample,
                                    std::int64_t now_ns, const core::Vec3& position,
                                    const core::Vec3& velocity) noexcept;
+
+/// True when the page holds the clutch at `now_ns`: a received sample with `clutch` set, no
+/// further than max_age_ns from now (the pointer's own freshness rule). Never allocates.
+bool PointerClutch(const PointerHandParams& params, const PointerSample& sample,
+                   std::int64_t now_ns) noexcept;
 
 }  // namespace teleop::sim
