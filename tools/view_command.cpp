@@ -7,9 +7,11 @@
 // sends, from the fastddsgen type support) and builds the page's JSON frame; the server's I/O
 // thread sends. Nothing here runs in, or waits for, a control loop. The page's controls arrive
 // as HTTP POSTs and are published by a second participant with the CLI's role, as the same
-// FixtureCommand / SlaveCommand samples `teleop fixture` and `teleop slave-scale` send; the
-// scene's pointer (POST /api/pointer, ~60 Hz while held) becomes one OperatorInput per request,
-// which a master with the simulated device takes as its operator's hand (sim/pointer_hand.hpp).
+// FixtureCommand / SlaveCommand / Trajectory samples `teleop fixture`, `teleop slave-scale` and
+// `teleop trajectory` send (a trajectory only from a file of the --trajectories folder, named by
+// the page, never a path); the scene's pointer and the clutch button (POST /api/pointer, ~60 Hz
+// while either is held) become one OperatorInput per request, which a master with the simulated
+// device takes as its operator's hand and clutch button (sim/pointer_hand.hpp).
 #include "commands.hpp"
 #include "dds_options.hpp"
 #include "mcap_commands.hpp"
@@ -37,6 +39,7 @@
 #include <memory>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 namespace teleop::tools {
 
@@ -46,9 +49,10 @@ using namespace teleop_msgs::msg;
 using dds::TopicId;
 using Json = nlohmann::json;
 
-constexpr TopicId kTopics[] = {
-    TopicId::kMasterState,    TopicId::kForceCommand, TopicId::kProxyState,  TopicId::kSlaveState,
-    TopicId::kFixtureCommand, TopicId::kTrajectory,   TopicId::kSlaveCommand};
+constexpr TopicId kTopics[] = {TopicId::kMasterState,    TopicId::kForceCommand,
+                               TopicId::kProxyState,     TopicId::kSlaveState,
+                               TopicId::kFixtureCommand, TopicId::kTrajectory,
+                               TopicId::kSlaveCommand,   TopicId::kOperatorInput};
 constexpr std::uint32_t kFrameChannel = 100;  // The page's JSON frame.
 constexpr std::size_t kMaxSlaves = 16;
 constexpr double kAliveS = 0.5;  // A stream is "alive" when its last sample is this recent.
@@ -60,7 +64,57 @@ struct ViewOptions {
   std::string host = "127.0.0.1";
   double rate = 30.0;
   std::string web_root;
+  std::string trajectories;  ///< The folder whose .yaml files the page may send.
 };
+
+/// A trajectory file the page may pick: its name in the folder, the curve kind, and why it cannot
+/// be sent ("" when it loads, resolves and builds as `teleop trajectory` would).
+struct TrajectoryFile {
+  std::string name, curve, problem;
+};
+
+/// A name the page may send: a plain file name (no folder, not hidden) ending in .yaml or .yml.
+bool PlainYamlName(const std::string& name) {
+  const auto ends = [&](const std::string& tail) {
+    return name.size() > tail.size() &&
+           name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  return !name.empty() && name.size() <= 200 && name[0] != '.' &&
+         name.find_first_of("/\\:") == std::string::npos && name.find('\0') == std::string::npos &&
+         (ends(".yaml") || ends(".yml"));
+}
+
+/// Loads `path` as `teleop trajectory` does: the configuration, the recording resolved, the
+/// field built (so a bad trajectory is refused before it is published). Throws naming the file.
+core::TrajectorySpec LoadTrajectoryFile(const std::string& path) {
+  const config::TeleopConfig loaded = config::LoadConfigFile(path);
+  core::TrajectorySpec spec = recording::ResolveRecording(loaded.trajectory);
+  core::BuildGuidanceField(spec);
+  return spec;
+}
+
+/// The regular .yaml files directly in `dir`, by name, each tried (LoadTrajectoryFile).
+std::vector<TrajectoryFile> ListTrajectories(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<TrajectoryFile> files;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (!PlainYamlName(name) || !e.is_regular_file(ec)) continue;
+    TrajectoryFile f;
+    f.name = name;
+    try {
+      const core::TrajectorySpec spec = LoadTrajectoryFile(e.path().string());
+      f.curve = std::string(core::ToString(spec.curve.kind));
+    } catch (const std::exception& error) {
+      f.problem = error.what();
+    }
+    files.push_back(f);
+  }
+  std::sort(files.begin(), files.end(),
+            [](const TrajectoryFile& a, const TrajectoryFile& b) { return a.name < b.name; });
+  return files;
+}
 
 /// The newest sample of one topic and a count of what arrived. Producer: the reader's listener.
 template <typename Msg>
@@ -185,9 +239,16 @@ class View {
         monitor_->MakeReader<Trajectory>([this](const Trajectory& m) { trajectory_.Put(m); });
     readers_.slave_command = monitor_->MakeReader<SlaveCommand>(
         [this](const SlaveCommand& m) { slave_command_.Put(m); });
+    try {
+      readers_.operator_input = monitor_->MakeReader<OperatorInput>(
+          [this](const OperatorInput& m) { operator_input_.Put(m); });
+    } catch (const std::exception& e) {
+      std::cerr << "teleop view: " << e.what() << ": operator_input is not relayed\n";
+    }
     commands_ = std::make_unique<dds::Participant>(dds_, "teleop_cli");
     fixture_writer_ = commands_->MakeWriter<FixtureCommand>();
     scale_writer_ = commands_->MakeWriter<SlaveCommand>();
+    trajectory_writer_ = commands_->MakeWriter<Trajectory>();
     try {
       pointer_writer_ = commands_->MakeWriter<OperatorInput>();
     } catch (const std::exception& e) {
@@ -265,6 +326,7 @@ class View {
     for (auto& tap : slaves_.taps) Forward(tap, enc_slave_, now, wall);
     Forward(fixture_, enc_fixture_, now, wall);
     Forward(slave_command_, enc_slave_command_, now, wall);
+    Forward(operator_input_, enc_operator_input_, now, wall);
     if (trajectory_.slot.TryLoadNewer(trajectory_.last, trajectory_.version)) {
       trajectory_.have = true;
       trajectory_.last_ns = now;
@@ -293,10 +355,13 @@ class View {
   Json Frame(std::int64_t now) {
     Json f;
     f["t"] = static_cast<double>(now) * 1e-9;
+    f["t_ns"] = now;  // CLOCK_MONOTONIC of the view's host, as the nodes' stamps on one host.
     f["dds"] = Describe(dds_);
     const MasterState& m = master_.last;
     f["master"] = {{"alive", master_.Alive(now)},
                    {"seen", master_.have},
+                   {"seq", m.seq()},
+                   {"stamp_ns", m.stamp_ns()},
                    {"position", Vec(m.position())},
                    {"velocity", Vec(m.velocity())},
                    {"applied_force", Vec(m.applied_force())},
@@ -323,6 +388,10 @@ class View {
     }
     f["proxy"] = {{"alive", proxy_.Alive(now)},
                   {"seen", proxy_.have},
+                  {"seq", p.seq()},
+                  {"master_seq", p.master_seq()},
+                  {"trajectory_revision", p.trajectory_revision()},
+                  {"clutch", (p.master_buttons() & dds::kClutchButton) != 0},
                   {"position", Vec(p.position())},
                   {"s", p.s()},
                   {"v_d", p.v_d()},
@@ -349,6 +418,11 @@ class View {
            {"status", dds::ToString(static_cast<dds::SlaveStatus>(tap.last.status()))}});
     }
     f["slaves"] = slaves;
+    const OperatorInput& in = operator_input_.last;
+    f["operator_input"] = {{"alive", operator_input_.Alive(now)},
+                           {"active", in.active()},
+                           {"clutch", in.clutch()},
+                           {"stiffness", in.stiffness()}};
     f["curve_revision"] = curve_revision_;
     f["curve_source"] = curve_source_;
     // The curve goes with a new revision and once a second (a page that just connected).
@@ -402,18 +476,68 @@ class View {
       return {200, "application/json", R"({"ok":true})"};
     }
     if (path == "/api/pointer") return OnPointer(req);
+    if (path == "/api/trajectories") return OnTrajectories();
+    if (path == "/api/trajectory") return OnTrajectory(req, revision);
     return {404, "application/json", R"({"ok":false,"error":"unknown command"})"};
   }
 
-  /// {"active": true, "target": [x, y, z] m, "stiffness": N/m, "damping": N s/m} or
-  /// {"active": false}: one OperatorInput (the master clamps k and b again, and bounds |f_h|).
+  /// {} -> {"ok", "folder", "files": [{"name", "curve", "problem"}]}: what the page may pick.
+  webview::HttpReply OnTrajectories() {
+    Json files = Json::array();
+    if (!options_.trajectories.empty()) {
+      for (const TrajectoryFile& f : ListTrajectories(options_.trajectories))
+        files.push_back({{"name", f.name}, {"curve", f.curve}, {"problem", f.problem}});
+    }
+    return {200, "application/json",
+            Json{{"ok", true}, {"folder", options_.trajectories}, {"files", files}}.dump()};
+  }
+
+  /// {"file": NAME}: NAME must be one of the folder's listed files (a name, never a path); it is
+  /// loaded and sent as `teleop trajectory FOLDER/NAME` sends it.
+  webview::HttpReply OnTrajectory(const Json& req, unsigned long long revision) {
+    const Json name = req.value("file", Json());
+    std::vector<TrajectoryFile> files;
+    if (!options_.trajectories.empty()) files = ListTrajectories(options_.trajectories);
+    std::string names;
+    for (const TrajectoryFile& f : files)
+      if (f.problem.empty()) names += (names.empty() ? "" : ", ") + f.name;
+    const auto found = std::find_if(files.begin(), files.end(), [&](const TrajectoryFile& f) {
+      return name.is_string() && f.name == name.get<std::string>();
+    });
+    if (found == files.end() || !found->problem.empty()) {
+      return Error("file: expected one of the trajectory files of " +
+                   (options_.trajectories.empty() ? std::string("(no folder)")
+                                                  : options_.trajectories) +
+                   " (" + (names.empty() ? std::string("none") : names) + "), found " +
+                   name.dump());
+    }
+    const std::string path = (std::filesystem::path(options_.trajectories) / found->name).string();
+    Trajectory msg;
+    try {
+      msg = dds::ToMessage(LoadTrajectoryFile(path), revision);
+    } catch (const std::exception& e) {
+      return Error(std::string("file: ") + e.what());
+    }
+    if (!trajectory_writer_->Write(msg))
+      return {500, "application/json", R"({"ok":false,"error":"write failed"})"};
+    std::cerr << "teleop view: trajectory " << path << ", revision " << revision << "\n";
+    return {200, "application/json",
+            Json{{"ok", true}, {"file", found->name}, {"revision", revision}}.dump()};
+  }
+
+  /// {"active": true, "target": [x, y, z] m, "stiffness": N/m, "damping": N s/m, "clutch": b} or
+  /// {"active": false, "clutch": b}: one OperatorInput (the master clamps k and b again, and
+  /// bounds |f_h|; `clutch`, default false, holds the simulated device's clutch button).
   webview::HttpReply OnPointer(const Json& req) {
     if (!req.contains("active") || !req["active"].is_boolean())
       return Error("active: expected true or false, found " + req.value("active", Json()).dump());
+    if (req.contains("clutch") && !req["clutch"].is_boolean())
+      return Error("clutch: expected true or false, found " + req["clutch"].dump());
     if (!pointer_writer_)
       return {503, "application/json", R"({"ok":false,"error":"no OperatorInput writer"})"};
     OperatorInput msg;
     msg.active(req["active"].get<bool>());
+    msg.clutch(req.value("clutch", false));
     if (msg.active()) {
       const Json target = req.value("target", Json());
       bool ok = target.is_array() && target.size() == 3;
@@ -465,6 +589,7 @@ class View {
   Tap<FixtureCommand> fixture_;
   Tap<Trajectory> trajectory_;
   Tap<SlaveCommand> slave_command_;
+  Tap<OperatorInput> operator_input_;
   CdrEncoder<MasterState> enc_master_;
   CdrEncoder<ForceCommand> enc_force_;
   CdrEncoder<ProxyState> enc_proxy_;
@@ -472,6 +597,7 @@ class View {
   CdrEncoder<FixtureCommand> enc_fixture_;
   CdrEncoder<Trajectory> enc_trajectory_;
   CdrEncoder<SlaveCommand> enc_slave_command_;
+  CdrEncoder<OperatorInput> enc_operator_input_;
 
   std::unique_ptr<dds::Participant> monitor_, commands_;
   struct {
@@ -482,9 +608,11 @@ class View {
     std::unique_ptr<dds::Reader<FixtureCommand>> fixture;
     std::unique_ptr<dds::Reader<Trajectory>> trajectory;
     std::unique_ptr<dds::Reader<SlaveCommand>> slave_command;
+    std::unique_ptr<dds::Reader<OperatorInput>> operator_input;
   } readers_;
   std::unique_ptr<dds::Writer<FixtureCommand>> fixture_writer_;
   std::unique_ptr<dds::Writer<SlaveCommand>> scale_writer_;
+  std::unique_ptr<dds::Writer<Trajectory>> trajectory_writer_;
   std::unique_ptr<dds::Writer<OperatorInput>> pointer_writer_;
   std::unique_ptr<webview::Server> server_;
 };
@@ -497,6 +625,7 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<ViewOptions>();
   auto dds_options = std::make_shared<DdsOptions>();
   options->web_root = std::string(TELEOP_SOURCE_DIR) + "/web";
+  options->trajectories = std::string(TELEOP_CONFIG_DIR) + "/trajectories";
   cmd->add_option("--port", options->port, "TCP port of the page and the WebSocket (default 8765)")
       ->check(CLI::Range(1, 65535));
   cmd->add_option("--host", options->host,
@@ -505,6 +634,10 @@ void RegisterViewCommand(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1.0, 100.0));
   cmd->add_option("--web-root", options->web_root,
                   "Folder of the page (default web/ of the source)")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--trajectories", options->trajectories,
+                  "Folder whose .yaml files the page offers to `teleop trajectory` (default "
+                  "config/trajectories/ of the source; only names in it are accepted)")
       ->check(CLI::ExistingDirectory);
   dds_options->Add(cmd, true);
   cmd->callback([options, dds_options, &exit_code] {

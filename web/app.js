@@ -1,11 +1,13 @@
 // The page of `teleop view` (docs/view.md): one Foxglove WebSocket subscription to the view's
 // JSON frame (/teleop_view/frame, ~30 Hz), figure 4 and the scene on plain canvases, time plots
 // with uPlot (served from tools/js/node_modules, no CDN), controls as HTTP POSTs that the view
-// publishes as the CLI's FixtureCommand / SlaveCommand. Dragging on the scene pulls the simulated
-// master through a spring (POST /api/pointer at ~60 Hz while held, docs/view.md).
+// publishes as the CLI's FixtureCommand / SlaveCommand / Trajectory (a file of the view's
+// --trajectories folder, picked by name). Dragging on the scene (mouse or touch) pulls the
+// simulated master through a spring, and the clutch button holds its clutch (POST /api/pointer at
+// ~60 Hz while either is held, docs/view.md).
 import { connectFoxglove } from "./foxglove.js";
 
-const viz = { frames: 0, last: null, connected: false, plots: false };
+const viz = { frames: 0, last: null, connected: false, plots: false, plotted: [] };
 window.__viz = viz;
 const $ = (id) => document.getElementById(id);
 const decoder = new TextDecoder();
@@ -101,11 +103,28 @@ function drawScene(f) {
   g.fillText(`curve: ${f.curve_source}`, 6, H - 6);
 }
 
-// ---- the mouse as the operator's hand (simulated master only) ----
-// The pointer's canvas point is taken back onto the horizontal plane z = z_m at pointer down
-// (the inverse of project() for a known height); the view publishes it as OperatorInput.
-const pointer = { down: false, z: 0, target: null, sent: 0, failed: 0, timer: null, busy: false };
+// ---- the pointer as the operator's hand, and the clutch (simulated master only) ----
+// The pointer's canvas point (mouse, pen or touch: pointer events) is taken back onto the
+// horizontal plane z = z_m at pointer down (the inverse of project() for a known height). While
+// the pointer is down or the clutch is held the page POSTs /api/pointer about 60 times a second;
+// the view publishes each as one OperatorInput, which the master judges fresh for 200 ms, so a
+// page that stops sending lets go of both (docs/view.md).
+const pointer = { down: false, z: 0, target: null, sent: 0, failed: 0, timer: null, busy: false, type: null, stiffness: 100 };
+const clutch = { held: false, since: 0 };
 viz.pointer = pointer;
+viz.clutch = clutch;
+const K_MAX = 200; // N/m: the view refuses more, the master clamps to it (sim::PointerHandParams).
+/// The spring's stiffness from the page's box, clamped into [0, 200] N/m as the master clamps it.
+function stiffness() {
+  const el = $("stiffness");
+  let k = Number(el.value);
+  if (!Number.isFinite(k)) k = 100;
+  const c = Math.min(K_MAX, Math.max(0, k));
+  if (c !== k || el.value === "") el.value = String(c);
+  pointer.stiffness = c;
+  return c;
+}
+$("stiffness").addEventListener("change", stiffness);
 function clientToCanvas(clientX, clientY) {
   const c = $("scene"), r = c.getBoundingClientRect();
   return [((clientX - r.left) * c.width) / r.width, ((clientY - r.top) * c.height) / r.height];
@@ -126,11 +145,14 @@ viz.toClient = (p) => {
   const q = project(p), px = W / 2 + (q[0] - cx) * k, py = H / 2 + (q[1] - cy) * k;
   return [r.left + (px * r.width) / c.width, r.top + (py * r.height) / c.height];
 };
-async function sendPointer(active) {
-  if (pointer.busy && active) return; // One request in flight at a time; the next tick sends.
+/// One OperatorInput: the pointer (if down) and the clutch. `last`: the message that lets go,
+/// sent even while another request is in flight.
+async function sendInput(last) {
+  if (pointer.busy && !last) return; // One request in flight at a time; the next tick sends.
   pointer.busy = true;
   try {
-    const body = active ? { active: true, target: pointer.target } : { active: false };
+    const body = { active: pointer.down && pointer.target !== null, clutch: clutch.held };
+    if (body.active) { body.target = pointer.target; body.stiffness = stiffness(); }
     const r = await fetch("/api/pointer", { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const j = await r.json();
     if (j.ok) pointer.sent++; else { pointer.failed++; $("pointer-note").textContent = `pointer: ${j.error}`; }
@@ -140,6 +162,13 @@ async function sendPointer(active) {
     pointer.busy = false;
   }
 }
+/// ~60 Hz while the pointer is down or the clutch held, moving or not.
+function updateSending() {
+  const want = pointer.down || clutch.held;
+  if (want && pointer.timer === null) pointer.timer = setInterval(() => sendInput(false), 16);
+  if (!want && pointer.timer !== null) { clearInterval(pointer.timer); pointer.timer = null; }
+}
+pointer.timer = null;
 function pointerAt(e) {
   const [px, py] = clientToCanvas(e.clientX, e.clientY);
   const t = unproject(px, py, pointer.z);
@@ -147,28 +176,46 @@ function pointerAt(e) {
 }
 const sceneCanvas = $("scene");
 sceneCanvas.addEventListener("pointerdown", (e) => {
+  if (!e.isPrimary || pointer.down) return;
   if (!viz.last || !viz.last.master.alive) { $("pointer-note").textContent = "no master to drive"; return; }
   pointer.z = viz.last.master.position[2];
   pointerAt(e);
   if (!pointer.target) return;
+  e.preventDefault();
   pointer.down = true;
+  pointer.type = e.pointerType;
   sceneCanvas.setPointerCapture(e.pointerId);
-  $("pointer-note").textContent = "pulling the master (release to let go)";
-  sendPointer(true);
-  // ~60 Hz while held, moving or not: the master lets go 0.2 s after the last sample.
-  pointer.timer = setInterval(() => sendPointer(true), 16);
+  $("pointer-note").textContent = `pulling the master (${e.pointerType}; release to let go)`;
+  sendInput(false);
+  updateSending();
 });
-sceneCanvas.addEventListener("pointermove", (e) => { if (pointer.down) pointerAt(e); });
-const release = () => {
-  if (!pointer.down) return;
+sceneCanvas.addEventListener("pointermove", (e) => { if (pointer.down && e.isPrimary) pointerAt(e); });
+const release = (e) => {
+  if (!pointer.down || (e && !e.isPrimary)) return;
   pointer.down = false;
-  clearInterval(pointer.timer);
-  pointer.busy = false;
-  sendPointer(false);
-  $("pointer-note").textContent = "drag to pull the simulated master";
+  updateSending();
+  sendInput(true);
+  $("pointer-note").textContent = "drag (mouse or touch) to pull the simulated master";
 };
 sceneCanvas.addEventListener("pointerup", release);
 sceneCanvas.addEventListener("pointercancel", release);
+$("clutch-button").addEventListener("click", () => {
+  clutch.held = !clutch.held;
+  clutch.since = performance.now();
+  $("clutch-button").classList.toggle("held", clutch.held);
+  $("clutch-button").textContent = clutch.held ? "clutch held (click to release)" : "clutch";
+  updateSending();
+  sendInput(!clutch.held);
+});
+/// What the page says about the clutch: the master's own button state against the page's request.
+function clutchNote(f) {
+  if (!f.master.alive) return "";
+  if (clutch.held && !f.master.clutch && performance.now() - clutch.since > 800)
+    return "the master does not take the page's clutch (not the simulated device?)";
+  if (clutch.held) return f.proxy.clutch ? "decoupled: the slaves hold" : "held";
+  if (f.master.clutch) return "held by the device";
+  return "";
+}
 
 // ---- time plots (uPlot) ----
 const series = { t: [], force: [], fom: [], error: [], rtt: [], rm: [], rp: [], rf: [], rs: [] };
@@ -219,18 +266,25 @@ function onFrame(f) {
   viz.frames++;
   viz.last = f;
   viz.lastAt = performance.now();
-  if (f.curve) curve = f.curve;
+  if (f.curve) { curve = f.curve; viz.curve = curve; }
   // The lap of figure 4: restart when s jumps back (a new lap or trial).
   if (f.proxy.alive && f.master.alive) {
     const s = f.proxy.s;
     if (lap.length && s < lap[lap.length - 1][0] - 0.3) lap.length = 0;
-    lap.push([s, f.proxy.v_d, f.proxy.speed_along]);
+    // [s, v_d, v along] plotted, and which samples they came from (the browser test compares
+    // them with MasterState / ProxyState read over DDS).
+    const point = [s, f.proxy.v_d, f.proxy.speed_along, f.master.seq, f.proxy.seq, f.proxy.master_seq, f.t_ns, f.master.stamp_ns];
+    lap.push(point);
     if (lap.length > 4000) lap.shift();
+    viz.plotted.push(point);
+    if (viz.plotted.length > 20000) viz.plotted.shift();
   }
   push(f);
   badge($("master-status"), f.master.alive ? `master: ${f.master.status}` : "no master", f.master.alive ? "good" : "bad");
   badge($("proxy-status"), f.proxy.alive ? `proxy: ${f.proxy.status}` : "no proxy", f.proxy.alive ? "good" : "bad");
   badge($("clutch"), `clutch: ${f.master.alive ? (f.master.clutch ? "held" : "released") : "?"}`, f.master.clutch ? "warn" : "");
+  $("clutch-note").textContent = clutchNote(f);
+  badge($("trajectory-now"), f.proxy.seen ? `trajectory: ${f.proxy.trajectory_revision ? "revision " + f.proxy.trajectory_revision : "the configuration's"}` : "trajectory: ?", "");
   badge($("fixture-now"), f.proxy.seen ? `fixture: ${f.proxy.fixture}${f.proxy.speed_guidance ? " + speed guidance" : ""}` : "fixture: ?", "");
   for (const b of document.querySelectorAll("button[data-fixture]")) b.classList.toggle("selected", f.proxy.seen && b.dataset.fixture === f.proxy.fixture);
   $("dds").textContent = f.dds;
@@ -248,10 +302,40 @@ async function post(path, body) {
     const r = await fetch(path, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
     const j = await r.json();
     $("command-result").textContent = j.ok ? `${path}: sent` : `${path}: ${j.error}`;
+    return j;
   } catch (e) {
     $("command-result").textContent = `${path}: ${e}`;
+    return { ok: false, error: String(e) };
   }
 }
+// The trajectory files the view offers (its --trajectories folder), sent by name.
+async function loadTrajectories() {
+  const sel = $("trajectory");
+  try {
+    const r = await fetch("/api/trajectories", { method: "POST", headers: { "Content-Type": "application/json" }, body: "{}" });
+    const j = await r.json();
+    viz.trajectories = j;
+    const keep = sel.value;
+    sel.innerHTML = "";
+    for (const f of j.files) {
+      const o = document.createElement("option");
+      o.value = f.name;
+      o.textContent = f.problem ? `${f.name} (cannot be sent)` : `${f.name} (${f.curve})`;
+      o.disabled = f.problem !== "";
+      o.title = f.problem || `${j.folder}/${f.name}`;
+      sel.appendChild(o);
+      if (f.name === keep && !o.disabled) sel.value = keep;
+    }
+    if (j.files.length === 0) sel.innerHTML = `<option value="">(no files in ${j.folder || "no folder"})</option>`;
+  } catch (e) {
+    sel.innerHTML = `<option value="">(no list: ${e})</option>`;
+  }
+}
+$("trajectory-refresh").addEventListener("click", loadTrajectories);
+$("trajectory-send").addEventListener("click", async () => {
+  const j = await post("/api/trajectory", { file: $("trajectory").value });
+  if (j.ok) viz.trajectorySent = j;
+});
 for (const b of document.querySelectorAll("button[data-fixture]")) {
   b.addEventListener("click", () => post("/api/fixture", { kind: b.dataset.fixture, speed_guidance: $("speed-guidance").checked }));
 }
@@ -266,6 +350,7 @@ setInterval(() => {
   if (viz.connected && viz.lastAt !== undefined && performance.now() - viz.lastAt > 2000)
     badge($("status"), "connected, no frames", "warn");
 }, 500);
+loadTrajectories();
 makePlots().finally(() => {
   connectFoxglove(`ws://${location.host}/`, ["/teleop_view/frame"], {
     onMessage: (_channel, payload) => onFrame(JSON.parse(decoder.decode(payload))),

@@ -10,9 +10,22 @@
 // drags to the circle's centre (at the master's height) and holds 1.5 s, releases, waits 1.5 s;
 // prints {target, aimed, before, held, released, resumed, distanceBefore, distanceHeld, sent}
 // (positions m, from the page's frames, i.e. MasterState as the view relays it).
+// With --touch: the same drag by touch (a touch-enabled context, CDP touch events, so the page
+// sees pointerType "touch"), after typing 350 N/m into the pointer-spring box (the page clamps
+// it to 200 as the master does); prints the --drive fields plus {pointerType, stiffness}.
+// With --clutch: clicks the clutch button, waits until the master reports the clutch (and the
+// proxy forwards it), holds 1.5 s, clicks again and waits for the release; prints
+// {held, forwarded, released, sent, failed}.
+// With --trajectory NAME: waits for the list of trajectory files, picks NAME, clicks send, and
+// waits for the proxy to report the revision the view sent; prints {files, revision, proxyRevision,
+// curveSource, curvePoints}.
+// With --follow SECONDS: lets the page plot figure 4 for that long and prints {plotted} (every
+// point pushed into the plot: s, v_d, v along, master seq, proxy seq, proxy's master_seq, frame
+// time ns, master stamp ns), for the test to compare with the samples it read over DDS.
 // Usage: node tools/js/check_view.mjs URL SCREENSHOT.png [--fixture KIND] [--chromium PATH]
 //        node tools/js/check_view.mjs URL --reconnect
-//        node tools/js/check_view.mjs URL --drive
+//        node tools/js/check_view.mjs URL --drive | --touch | --clutch | --follow S
+//        node tools/js/check_view.mjs URL --trajectory NAME
 import { writeFileSync } from "node:fs";
 import { inflateSync } from "node:zlib";
 import { chromium } from "playwright-core";
@@ -72,7 +85,9 @@ const browser = await chromium.launch({
   executablePath,
   args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking"],
 });
-const page = await browser.newPage({ viewport: { width: 1360, height: 1000 } });
+const touch = process.argv.includes("--touch");
+const context = await browser.newContext({ viewport: { width: 1360, height: 1000 }, hasTouch: touch });
+const page = await context.newPage();
 const consoleErrors = [];
 try {
   page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
@@ -92,29 +107,88 @@ try {
     process.exit(0);
   }
   await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 20000 });
-  if (process.argv.includes("--drive")) {
+  if (process.argv.includes("--drive") || touch) {
     const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
     const master = () => page.evaluate(() => window.__viz.last.master.position);
     await page.click('button[data-fixture="freehand"]');
     await page.waitForFunction(() => window.__viz.last.proxy.fixture === "freehand", null, { timeout: 10000 });
+    if (touch) await page.fill("#stiffness", "350");
     const before = await master();
     const aimed = [0, 0, before[2]];
     const [x0, y0] = await page.evaluate((p) => window.__viz.toClient(p), before);
     const [x1, y1] = await page.evaluate((p) => window.__viz.toClient(p), aimed);
-    await page.mouse.move(x0, y0);
-    await page.mouse.down();
-    await page.mouse.move(x1, y1, { steps: 8 });
+    const cdp = touch ? await context.newCDPSession(page) : null;
+    const touchAt = (type, x, y) => cdp.send("Input.dispatchTouchEvent", { type, touchPoints: type === "touchEnd" ? [] : [{ x, y }] });
+    if (touch) {
+      await touchAt("touchStart", x0, y0);
+      for (let i = 1; i <= 8; i++) {
+        await touchAt("touchMove", x0 + ((x1 - x0) * i) / 8, y0 + ((y1 - y0) * i) / 8);
+        await page.waitForTimeout(16);
+      }
+    } else {
+      await page.mouse.move(x0, y0);
+      await page.mouse.down();
+      await page.mouse.move(x1, y1, { steps: 8 });
+    }
     const target = await page.evaluate(() => window.__viz.pointer.target);
     const distanceBefore = dist(before, target);
     await page.waitForTimeout(1500);
     const held = await master();
     const sent = await page.evaluate(() => window.__viz.pointer.sent);
-    await page.mouse.up();
+    const pointerType = await page.evaluate(() => window.__viz.pointer.type);
+    const stiffness = await page.evaluate(() => window.__viz.pointer.stiffness);
+    if (touch) await touchAt("touchEnd", x1, y1);
+    else await page.mouse.up();
     await page.waitForTimeout(1500);
     const resumed = await master();
     console.log(JSON.stringify({ target, aimed, before, held, resumed, distanceBefore, distanceHeld: dist(held, target),
-      aimError: dist(aimed, target), movedAfterRelease: dist(held, resumed), sent,
+      aimError: dist(aimed, target), movedAfterRelease: dist(held, resumed), sent, pointerType, stiffness,
+      stiffnessBox: await page.inputValue("#stiffness"),
       failed: await page.evaluate(() => window.__viz.pointer.failed), consoleErrors }));
+    await browser.close();
+    process.exit(0);
+  }
+  if (process.argv.includes("--clutch")) {
+    await page.click("#clutch-button");
+    await page.waitForFunction(() => window.__viz.last.master.clutch && window.__viz.last.proxy.clutch, null, { timeout: 10000 });
+    const forwarded = await page.evaluate(() => window.__viz.last.proxy.clutch);
+    await page.waitForTimeout(1500);
+    const held = await page.evaluate(() => window.__viz.last.master.clutch);
+    const note = await page.evaluate(() => document.getElementById("clutch-note").textContent);
+    const badge = await page.evaluate(() => document.getElementById("clutch").textContent);
+    await page.click("#clutch-button");
+    await page.waitForFunction(() => !window.__viz.last.master.clutch, null, { timeout: 10000 });
+    console.log(JSON.stringify({ held, forwarded, released: true, note, badge,
+      sent: await page.evaluate(() => window.__viz.pointer.sent),
+      failed: await page.evaluate(() => window.__viz.pointer.failed), consoleErrors }));
+    await browser.close();
+    process.exit(0);
+  }
+  if (arg("--trajectory", null) !== null) {
+    const name = arg("--trajectory", null);
+    await page.waitForFunction((n) => window.__viz.trajectories &&
+      window.__viz.trajectories.files.some((f) => f.name === n), name, { timeout: 10000 });
+    const files = await page.evaluate(() => window.__viz.trajectories.files);
+    await page.selectOption("#trajectory", name);
+    await page.click("#trajectory-send");
+    await page.waitForFunction(() => window.__viz.trajectorySent, null, { timeout: 10000 });
+    const revision = await page.evaluate(() => window.__viz.trajectorySent.revision);
+    await page.waitForFunction((r) => window.__viz.last.proxy.trajectory_revision === r &&
+      window.__viz.last.curve_source === "trajectory revision " + r, revision, { timeout: 15000 });
+    await page.waitForTimeout(1200); // The curve is sent with the next second's frame at the latest.
+    console.log(JSON.stringify({ files, revision, proxyRevision: await page.evaluate(() => window.__viz.last.proxy.trajectory_revision),
+      curveSource: await page.evaluate(() => window.__viz.last.curve_source),
+      sentFile: await page.evaluate(() => window.__viz.trajectorySent.file),
+      curvePoints: await page.evaluate(() => window.__viz.curve.length), consoleErrors }));
+    await browser.close();
+    process.exit(0);
+  }
+  if (arg("--follow", null) !== null) {
+    const seconds = Number(arg("--follow", "4"));
+    const from = await page.evaluate(() => window.__viz.plotted.length);
+    await page.waitForTimeout(seconds * 1000);
+    const plotted = await page.evaluate((n) => window.__viz.plotted.slice(n), from);
+    console.log(JSON.stringify({ plotted, frames: await page.evaluate(() => window.__viz.frames), consoleErrors }));
     await browser.close();
     process.exit(0);
   }
