@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <limits>
+#include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,7 @@ struct RunSpec {
   int slaves = 0;
   unsigned cycles = 10000;
   std::string keystore;  // nodes only; non-empty: every node runs with --secure keystore.
+  bool observers = false;  // nodes only: `teleop view` + a client and `teleop record --mcap` too.
 };
 
 /// A goal of docs/benchmarks.md and the value measured.
@@ -71,6 +74,16 @@ json RunLoop(Settings& s, const RunSpec& spec);
 json RunBareLoop(Settings& s, bool with_load);
 /// False (and why) when slave_node is missing or has no --slave-id.
 bool SlavesReady(const Settings& s, std::string& why);
+
+// bench_observers.cpp: `teleop view` (with a connected Foxglove client) and `teleop record
+// --mcap` beside a run, and the section comparing the round trip with and without them.
+struct Observers;
+std::shared_ptr<Observers> StartObservers(Settings& s, const std::string& tag,
+                                          const fs::path& config);
+/// Stops them; the client's and the recorder's counts.
+json StopObservers(Observers& observers);
+json RunObserversSection(Settings& s, std::vector<Goal>& goals);
+void WriteObserversMarkdown(std::ostream& md, const json& doc);
 
 // bench_report.cpp: statistics and the report.
 /// Median, min and max of the finite values.

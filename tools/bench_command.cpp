@@ -10,6 +10,7 @@
 //  5. scaling with 1, 2, 4, 8 slave_node processes on one proxy;
 //  5b. DDS Security: the round trip of 3. with every node secure vs insecure, alternating in
 //     the same run (a keystore of `teleop keys create` in DIR/raw/keys);
+//  5d. the round trip with and without `teleop view` (+ a client) and `teleop record --mcap`;
 //  6. heap allocations per cycle of each loop thread (build/bench/libteleop_alloc_counter.so,
 //     LD_PRELOAD) and each process's VmRSS / VmHWM.
 // Writes DIR/bench.json and DIR/bench.md; the processes' logs and raw JSON go to DIR/raw/.
@@ -293,6 +294,9 @@ int RunBench(Settings& s, const std::string& command_line) {
               << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
   }
 
+  // 5d. The observers of issue 14 (bench_observers.cpp).
+  if (s.Has("observers")) doc["observers"] = RunObserversSection(s, goals);
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -373,8 +377,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option(
          "--sections", *sections,
-         "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
+         "what to run: core, roundtrip, regularity, security, link, observers, scaling "
+         "(default: all)")
+      ->check(CLI::IsMember(
+          {"core", "roundtrip", "regularity", "security", "link", "observers", "scaling"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
                   "repetitions of each distributed run (default 1 quick, 3 full)")
@@ -383,9 +389,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core",     "roundtrip", "regularity",
-                                                              "security", "link",      "scaling"}
-                                   : *sections;
+    s.sections = sections->empty()
+                     ? std::vector<std::string>{"core", "roundtrip", "regularity", "security",
+                                                "link", "observers", "scaling"}
+                     : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;
     s.dds_repetitions = *repetitions > 0 ? *repetitions : s.quick ? 1 : 3;

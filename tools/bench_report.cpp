@@ -225,6 +225,8 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
        << FmtSpread(sec["ratio"]["p99"], 2) << " | | | | |\n\n";
   }
 
+  WriteObserversMarkdown(md, doc);
+
   if (doc.contains("regularity")) {
     md << "## 1 kHz regularity: wake-up lateness (us) and missed periods\n\n"
        << "| Loop | CPU load | p50 | p90 | p99 | p99.9 | max | late >= 1 period / 10k | missed "

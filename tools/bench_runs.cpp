@@ -92,6 +92,7 @@ std::string Tag(const RunSpec& r, int counter) {
   if (r.load) t += "_load";
   if (r.slaves > 0) t += "_" + std::to_string(r.slaves) + "slaves";
   if (!r.keystore.empty()) t += "_secure";
+  if (r.observers) t += "_observed";
   return t + "_" + std::to_string(counter);
 }
 
@@ -224,6 +225,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   std::vector<std::unique_ptr<Child>> responders;  // proxy / pong first, then slaves.
   std::unique_ptr<Child> measurer;
   std::unique_ptr<Child> emulator;  // kind "link": link_node at delay 0 (docs/link.md).
+  std::shared_ptr<Observers> observers;  // spec.observers: view + client, recorder.
   if (spec.kind == "nodes" || spec.kind == "link") {
     const fs::path config =
         WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
@@ -249,6 +251,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
           std::make_unique<Child>(s.bin_dir + "/slave_node", args,
                                   s.raw / (tag + "_slave" + std::to_string(i) + ".log"), env));
     }
+    if (spec.observers) observers = StartObservers(s, tag, config);
     std::vector<std::string> args = common;
     args.insert(args.end(), {"--stats-json", stats.string(), "--stats-cycles",
                              std::to_string(spec.cycles), "--duration", timeout.str()});
@@ -297,6 +300,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   }
   const bool finished = measurer->Wait(timeout_s + 5.0 - (NowS() - t0));
   if (!finished) measurer->Stop(SIGINT, 3.0);
+  json observed = observers ? StopObservers(*observers) : json();
   for (auto& r : responders) r->Stop(SIGINT, 3.0);
   if (emulator) {
     memory["link_node"] = Memory(emulator->pid());
@@ -312,6 +316,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   run["slaves"] = spec.slaves;
   run["secure"] = !spec.keystore.empty();
   run["memory_kb"] = memory;
+  if (observers) run["observers"] = observed;
   if (fs::exists(stats)) {
     run["stats"] = json::parse(ReadText(stats));
   } else {

@@ -11,7 +11,7 @@ if(NOT websocketpp_FOUND OR NOT nlohmann_json_FOUND OR NOT TELEOP_ASIO_INCLUDE)
   return()
 endif()
 find_package(Threads REQUIRED)
-add_library(teleop_webview src/server.cpp)
+add_library(teleop_webview src/server.cpp src/client.cpp)
 target_include_directories(teleop_webview PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(teleop_webview PRIVATE websocketpp::websocketpp nlohmann_json::nlohmann_json
                       Threads::Threads teleop_warnings)
