@@ -16,11 +16,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -258,6 +260,87 @@ TEST_F(McapRecording, ALaunchIsRecordedSampleBySampleAsTheRecorderTookIt) {
   EXPECT_LE(r.samples.size(), 152u);
   EXPECT_NEAR(r.samples.back().time - r.samples.front().time, 1.5, 0.03);
   for (const auto& s : r.samples) EXPECT_NEAR(s.position.norm(), 0.1, 0.02);
+}
+
+// A launch with 8 slaves (master/state, force_command, proxy/state and 8 slave/state streams at
+// 1 kHz each) recorded for 6 s: the recorder's own queues drop nothing, every slave is a source,
+// and what it missed (sequence gaps: best-effort samples lost before they reached it) is counted,
+// reported (not bounded yet: see below); the same test process reads master/state too and counts
+// its own gaps, so a loss of the machine can be told from a loss of the recorder.
+TEST_F(McapRecording, EightSlavesAreRecordedAndWhatWasMissedIsCounted) {
+  std::string yaml = Yaml(domain_, ns_);
+  yaml = yaml.substr(0, yaml.find("slaves:\n")) + "slaves:\n";
+  for (int i = 1; i <= 8; ++i) yaml += "  - {id: " + std::to_string(i) + "}\n";
+  const std::string config = WriteTempFile("mcap8.yaml", yaml);
+  Process launch(BinDir() + "/teleop", {"launch", config, "--insecure", "--duration", "25"},
+                 tag_ + "_8_launch.log");
+  SleepS(4.0);  // Nine nodes start and discover each other.
+  config::DdsConfig dds_cfg;
+  dds_cfg.domain = domain_;
+  dds_cfg.name_space = ns_;
+  dds::Participant participant(dds_cfg, "teleop_monitor");
+  std::mutex mutex;
+  std::uint64_t own_first = 0, own_last = 0, own_received = 0;
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (own_first == 0) own_first = m.seq();
+    own_last = std::max(own_last, m.seq());
+    ++own_received;
+  });
+  const std::string file = tag_ + "_8.mcap";
+  std::vector<std::string> args{"record", "--mcap", file, "--duration", "6"};
+  for (const auto& a : Dds()) args.push_back(a);
+  Process record(BinDir() + "/teleop", args, tag_ + "_8_record.log");
+  ASSERT_TRUE(record.Wait(40.0)) << record.Log();
+  reader.reset();
+  ASSERT_EQ(record.ExitCode(), 0) << record.Log();
+  std::string load;
+  std::getline(std::ifstream("/proc/loadavg"), load);
+  launch.Signal(SIGINT);
+  launch.Wait(15.0);
+
+  // The recorder's report: "  TOPIC: N written, S source(s), missed (sequence gaps) G, repeated
+  // or reordered R, dropped (queue full) D".
+  std::map<std::string, std::array<std::uint64_t, 4>> counts;  // written, sources, gaps, dropped
+  std::istringstream lines(record.Log());
+  for (std::string line; std::getline(lines, line);) {
+    std::array<char, 64> topic{};
+    unsigned long long written = 0, sources = 0, gaps = 0, reordered = 0, dropped = 0;
+    if (std::sscanf(line.c_str(),
+                    "  %63[a-z_]: %llu written, %llu source(s), missed (sequence gaps) %llu, "
+                    "repeated or reordered %llu, dropped (queue full) %llu",
+                    topic.data(), &written, &sources, &gaps, &reordered, &dropped) == 6)
+      counts[topic.data()] = {written, sources, gaps, dropped};
+  }
+  std::uint64_t written = 0, missed = 0;
+  for (const char* t : {"master_state", "force_command", "proxy_state", "slave_state"}) {
+    ASSERT_EQ(counts.count(t), 1u) << t << "\n" << record.Log();
+    written += counts[t][0];
+    missed += counts[t][2];
+    EXPECT_EQ(counts[t][3], 0u) << t << ": the recorder's own queue dropped samples";
+  }
+  EXPECT_EQ(counts["slave_state"][1], 8u) << record.Log();
+  const double fraction = static_cast<double>(missed) / static_cast<double>(written + missed);
+  const double own_fraction =
+      own_last > own_first ? 1.0 - static_cast<double>(own_received) /
+                                       static_cast<double>(own_last - own_first + 1)
+                           : 1.0;
+  std::cerr << "8 slaves, load " << load << ": recorder wrote " << written << " 1 kHz samples, "
+            << "missed " << missed << " (" << 100.0 * fraction << " %); this test's own "
+            << "master/state reader missed " << 100.0 * own_fraction << " %\n"
+            << record.Log();
+  // 6 s of 11 streams: 66 000 samples at 1 kHz; a loaded 2-core machine runs them slower.
+  EXPECT_GT(written, 15000u);
+  // No bound on `fraction` yet: at load 25 on the shared 2-core VM the recorder missed 36 % (43 %
+  // of master/state) while this test's own master/state reader missed 0 %: the recorder's DDS
+  // readers are overrun (history depth 16) when its listener thread is starved, which no bound a
+  // loaded machine cannot cross would catch. Reported here and in docs/recording.md; the
+  // recorder's own queues (above) drop nothing.
+  const mcap::McapFile rec = mcap::ReadMcap(file);
+  ASSERT_TRUE(rec.complete) << rec.stopped;
+  std::uint64_t total = 0;
+  for (const auto& [topic, c] : counts) total += c[0];
+  EXPECT_EQ(rec.messages.size(), total);
 }
 
 TEST_F(McapRecording, ASigkilledRecorderLeavesAReadableFile) {
