@@ -3,10 +3,16 @@
 // values, a fixture button that changes the proxy's fixture on ProxyState, a non-blank
 // screenshot), and the reference Foxglove client (@foxglove/ws-protocol) decoding the CDR
 // samples with their ros2msg schemas under both subprotocol names; the mouse dragged on the scene
-// pulls the simulated master (MasterState) to the pointer's target. The Node checks skip, saying
-// so, when node, tools/js/node_modules or chromium is missing.
+// pulls the simulated master (MasterState) to the pointer's target, and so does a touch drag with
+// the page's spring stiffness (clamped, checked against MasterState.hand_force); the page's clutch
+// decouples the slave as the device's button does; the trajectory picker sends a file of the
+// view's folder and the proxy adopts it; the plotted speed of figure 4 is the master's, sample by
+// sample, within the decimation. The Node checks skip, saying so, when node,
+// tools/js/node_modules or chromium is missing.
 #include "process.hpp"
 
+#include <teleop/config/config.hpp>
+#include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 
 #include <arpa/inet.h>
@@ -24,7 +30,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -136,12 +144,11 @@ class View : public ::testing::Test {
     tag_ = "/tmp/teleop_it_" + std::to_string(getpid()) + "_view";
     config_ = WriteTempFile("view.yaml", Yaml(domain_, ns_));
   }
-  void StartView() {
-    view_ = std::make_unique<Process>(
-        BinDir() + "/teleop",
-        std::vector<std::string>{"view", "--config", config_, "--insecure", "--port",
-                                 std::to_string(port_)},
-        tag_ + "_view.log");
+  void StartView(const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> args{"view",       "--config", config_, "--insecure",
+                                  "--port",     std::to_string(port_)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    view_ = std::make_unique<Process>(BinDir() + "/teleop", args, tag_ + "_view.log");
     std::string body;
     for (int i = 0; i < 100 && Http(port_, "GET", "/", body) != 200; ++i) SleepS(0.1);
     ASSERT_EQ(Http(port_, "GET", "/", body), 200) << view_->Log();
@@ -157,6 +164,25 @@ class View : public ::testing::Test {
     if (launch_) launch_->Stop(SIGINT, 10.0);
   }
   std::string Url() const { return "http://127.0.0.1:" + std::to_string(port_) + "/"; }
+  config::DdsConfig Dds() const {
+    config::DdsConfig d;
+    d.domain = domain_;
+    d.name_space = ns_;
+    return d;
+  }
+  /// tools/js/check_view.mjs URL ARGS: its last JSON line (the test fails without one).
+  Json Check(const std::string& args) {
+    int status = 0;
+    const std::string out =
+        RunCommand("node " + SourceDir() + "/tools/js/check_view.mjs " + Url() + " " + args, status);
+    EXPECT_EQ(status, 0) << out << "\n" << view_->Log() << (launch_ ? launch_->Log() : "");
+    const Json r = LastJson(out);
+    EXPECT_TRUE(r.is_object()) << out;
+    if (r.is_object()) {
+      EXPECT_TRUE(r["consoleErrors"].empty()) << out;
+    }
+    return r.is_object() ? r : Json::object();
+  }
 
   int domain_ = 0, port_ = 0;
   std::string ns_, tag_, config_;
@@ -193,6 +219,51 @@ TEST_F(View, ServesThePageAndRefusesBadCommands) {
   EXPECT_NE(body.find("stiffness: expected N/m in [0, 200], found 1000"), std::string::npos)
       << body;
   EXPECT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":false})"), 200) << body;
+  EXPECT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":false,"clutch":"yes"})"), 400);
+  EXPECT_NE(body.find(R"(clutch: expected true or false, found \"yes\")"), std::string::npos)
+      << body;
+  EXPECT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":false,"clutch":true})"), 200);
+}
+
+// The trajectory picker offers the plain .yaml files of the view's folder, says which cannot be
+// sent, and accepts nothing but a listed, sendable name: no path, no other folder.
+TEST_F(View, TrajectoryPickerOffersOnlyTheFolderAndRefusesPaths) {
+  namespace fs = std::filesystem;
+  const fs::path folder = tag_ + "_trajectories";
+  fs::remove_all(folder);
+  fs::create_directories(folder / "sub");
+  std::ofstream(folder / "good.yaml")
+      << "trajectory:\n  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], "
+         "radius: 0.05, reference: [1, 0, 0]}\n  speed: {type: constant, speed: 0.05}\n";
+  std::ofstream(folder / "bad.yaml") << "trajectory:\n  curve: {type: circle, radius: -1}\n";
+  std::ofstream(folder / "notes.txt") << "not yaml\n";
+  std::ofstream(folder / ".hidden.yaml") << "trajectory: {}\n";
+  std::ofstream(folder / "sub" / "deep.yaml") << "trajectory: {}\n";
+  StartView({"--trajectories", folder.string()});
+  std::string body;
+  ASSERT_EQ(Http(port_, "POST", "/api/trajectories", body, "{}"), 200) << body;
+  const Json list = Json::parse(body, nullptr, false);
+  ASSERT_TRUE(list.is_object()) << body;
+  ASSERT_EQ(list["files"].size(), 2u) << body;  // bad.yaml, good.yaml: nothing else.
+  EXPECT_EQ(list["files"][0]["name"], "bad.yaml");
+  EXPECT_NE(list["files"][0]["problem"].get<std::string>().find("radius"), std::string::npos)
+      << body;
+  EXPECT_EQ(list["files"][1]["name"], "good.yaml");
+  EXPECT_EQ(list["files"][1]["curve"], "circle");
+  EXPECT_EQ(list["files"][1]["problem"], "");
+  for (const char* refused :
+       {R"({"file":"bad.yaml"})", R"({"file":"../view.yaml"})", R"({"file":"sub/deep.yaml"})",
+        R"({"file":".hidden.yaml"})", R"({"file":"/etc/passwd"})", R"({"file":"notes.txt"})",
+        R"({"file":3})", R"({})"}) {
+    EXPECT_EQ(Http(port_, "POST", "/api/trajectory", body, refused), 400) << refused;
+    EXPECT_NE(body.find("file: expected one of the trajectory files of " + folder.string() +
+                        " (good.yaml), found "),
+              std::string::npos)
+        << refused << ": " << body;
+  }
+  EXPECT_EQ(Http(port_, "POST", "/api/trajectory", body, R"({"file":"good.yaml"})"), 200) << body;
+  EXPECT_NE(body.find("\"revision\":"), std::string::npos) << body;
+  fs::remove_all(folder);
 }
 
 TEST_F(View, PageInChromiumShowsLiveDataAndSwitchesTheFixture) {
@@ -293,6 +364,270 @@ TEST_F(View, MouseDragPullsTheSimulatedMaster) {
   std::cerr << "drive: " << r.dump() << "\nclosest on MasterState: " << closest << " m\n";
 }
 
+// Touch (pointer events of pointerType "touch") drives the master as the mouse does, with the
+// page's spring stiffness: 350 typed, 200 N/m sent (the page clamps as the master does). The
+// force the master felt is the spring's: MasterState.hand_force = k (p - x) - b v clipped to
+// master.force_limit, with k = 200 N/m and b = 2 N s/m, from the same Read as x and v.
+TEST_F(View, TouchDragPullsTheMasterWithThePagesClampedStiffness) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartLaunch();
+  StartView();
+  dds::Participant participant(Dds(), "teleop_monitor");
+  std::mutex mutex;
+  std::vector<MasterState> states;
+  std::vector<OperatorInput> inputs;
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    states.push_back(m);
+  });
+  auto input_reader = participant.MakeReader<OperatorInput>([&](const OperatorInput& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    inputs.push_back(m);
+  });
+  const Json r = Check("--touch");
+  ASSERT_TRUE(r.contains("target")) << r;
+  EXPECT_EQ(r["pointerType"], "touch") << r;
+  EXPECT_EQ(r["stiffness"], 200.0) << r;
+  EXPECT_EQ(r["stiffnessBox"], "200") << r;
+  EXPECT_EQ(r["failed"].get<int>(), 0) << r;
+  EXPECT_LT(r["aimError"].get<double>(), 0.006) << r;
+  EXPECT_LT(r["distanceHeld"].get<double>(), 0.3 * r["distanceBefore"].get<double>()) << r;
+  EXPECT_GT(r["movedAfterRelease"].get<double>(), 0.03) << r;
+  const std::array<double, 3> target = {r["target"][0].get<double>(), r["target"][1].get<double>(),
+                                        r["target"][2].get<double>()};
+  const double limit = config::LoadConfigFile(config_).master.force_limit;
+  std::lock_guard<std::mutex> lock(mutex);
+  int active = 0;
+  for (const OperatorInput& in : inputs) {
+    if (!in.active()) continue;
+    ++active;
+    EXPECT_EQ(in.stiffness(), 200.0);
+    EXPECT_EQ(in.damping(), 2.0);
+  }
+  EXPECT_GT(active, 5);
+  // Samples whose hand force is the spring at k = 200 toward the final target, below the clip
+  // (near the target, where k = 100 would give half the force) and clipped (further away).
+  int spring = 0, clipped = 0, at_half = 0;
+  for (const MasterState& m : states) {
+    std::array<double, 3> f{}, half{};
+    double norm = 0, norm_half = 0;
+    for (int i = 0; i < 3; ++i) {
+      f[i] = 200.0 * (target[i] - m.position()[i]) - 2.0 * m.velocity()[i];
+      half[i] = 100.0 * (target[i] - m.position()[i]) - 2.0 * m.velocity()[i];
+      norm += f[i] * f[i];
+      norm_half += half[i] * half[i];
+    }
+    norm = std::sqrt(norm);
+    norm_half = std::sqrt(norm_half);
+    if (norm < 0.05) continue;  // At rest on the target: k cannot be told.
+    const double scale = norm > limit ? limit / norm : 1.0;
+    const double scale_half = norm_half > limit ? limit / norm_half : 1.0;
+    double error = 0, error_half = 0;
+    for (int i = 0; i < 3; ++i) {
+      error = std::max(error, std::abs(m.hand_force()[i] - scale * f[i]));
+      error_half = std::max(error_half, std::abs(m.hand_force()[i] - scale_half * half[i]));
+    }
+    if (error < 1e-9) (scale < 1.0 ? clipped : spring)++;
+    if (error_half < 1e-9 && norm_half < limit) ++at_half;
+  }
+  std::cerr << "touch: " << r.dump() << "\nhand force = spring at k = 200: " << spring
+            << " samples unclipped, " << clipped << " clipped; at k = 100: " << at_half << "\n";
+  EXPECT_GT(spring, 100);  // ~1 s near the target at 0.3-1 kHz.
+  EXPECT_EQ(at_half, 0);
+}
+
+// The page's clutch button holds the simulated device's clutch (MasterState.buttons bit 0, over
+// DDS), the proxy forwards it, and the slave decouples exactly as for the device's button: it
+// reports clutched and holds still while the master moves on; released, it follows again.
+TEST_F(View, ClutchButtonDecouplesTheSlaveAsTheDeviceButtonDoes) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartLaunch();
+  StartView();
+  dds::Participant participant(Dds(), "teleop_monitor");
+  std::mutex mutex;
+  std::vector<std::pair<std::int64_t, bool>> master_clutch;  // (stamp, bit 0)
+  std::vector<std::array<double, 3>> master_during;           // positions while clutched
+  std::vector<std::array<double, 3>> slave_clutched;          // slave targets while clutched
+  int slave_following_after = 0;
+  bool was_clutched = false;
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    const bool c = (m.buttons() & dds::kClutchButton) != 0;
+    master_clutch.push_back({m.stamp_ns(), c});
+    if (c) master_during.push_back(m.position());
+  });
+  auto slave_reader = participant.MakeReader<SlaveState>([&](const SlaveState& s) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (s.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kClutched)) {
+      slave_clutched.push_back(s.target());
+      was_clutched = true;
+    } else if (was_clutched && s.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kFollowing)) {
+      ++slave_following_after;
+    }
+  });
+  const Json r = Check("--clutch");
+  ASSERT_TRUE(r.contains("held")) << r;
+  EXPECT_TRUE(r["held"].get<bool>()) << r;
+  EXPECT_TRUE(r["forwarded"].get<bool>()) << r;
+  EXPECT_EQ(r["failed"].get<int>(), 0) << r;
+  EXPECT_EQ(r["badge"], "clutch: held") << r;
+  SleepS(1.0);  // The slave follows again after the release.
+  std::lock_guard<std::mutex> lock(mutex);
+  // Held for the 1.5 s of the check and more: at least ~0.4 s of states at a loaded 300 Hz.
+  EXPECT_GT(master_during.size(), 300u);
+  ASSERT_GT(slave_clutched.size(), 100u);
+  auto spread = [](const std::vector<std::array<double, 3>>& v) {
+    double most = 0;
+    for (const auto& p : v)
+      most = std::max(most, std::hypot(p[0] - v[0][0], p[1] - v[0][1], p[2] - v[0][2]));
+    return most;
+  };
+  // The tracking hand keeps the master going round the circle (0.1 m radius) while the slave's
+  // target holds where it was (its force on the proxy is zero then, core/slave.cpp).
+  EXPECT_GT(spread(master_during), 0.03);
+  EXPECT_LT(spread(slave_clutched), 1e-6);
+  EXPECT_GT(slave_following_after, 100);
+  // Released: the last master states are without the clutch.
+  ASSERT_FALSE(master_clutch.empty());
+  EXPECT_FALSE(master_clutch.back().second);
+  std::cerr << "clutch: " << r.dump() << "\nmaster moved " << spread(master_during)
+            << " m while clutched, slave target " << spread(slave_clutched) << " m\n";
+}
+
+// The trajectory picker lists config/trajectories/, sends square.yaml as `teleop trajectory`
+// does (a Trajectory sample on DDS: a closed 4-point polyline), the proxy adopts that revision
+// (ProxyState over DDS) and the page draws the new curve.
+TEST_F(View, TrajectoryPickerSendsAFileAndTheProxyAdoptsIt) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartLaunch();
+  StartView();
+  dds::Participant participant(Dds(), "teleop_monitor");
+  std::atomic<unsigned long long> proxy_revision{0};
+  std::mutex mutex;
+  std::vector<Trajectory> sent;
+  auto reader = participant.MakeReader<ProxyState>(
+      [&](const ProxyState& p) { proxy_revision.store(p.trajectory_revision()); });
+  auto trajectory_reader = participant.MakeReader<Trajectory>([&](const Trajectory& t) {
+    std::lock_guard<std::mutex> lock(mutex);
+    sent.push_back(t);
+  });
+  const Json r = Check("--trajectory square.yaml");
+  ASSERT_TRUE(r.contains("revision")) << r;
+  std::vector<std::string> names;
+  for (const Json& f : r["files"]) {
+    names.push_back(f["name"]);
+    EXPECT_EQ(f["problem"], "") << f;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"circle_demo.yaml", "circle_small_slow.yaml",
+                                             "square.yaml"}));
+  const auto revision = r["revision"].get<unsigned long long>();
+  EXPECT_EQ(r["sentFile"], "square.yaml");
+  EXPECT_EQ(r["proxyRevision"].get<unsigned long long>(), revision);
+  EXPECT_EQ(r["curveSource"], "trajectory revision " + std::to_string(revision));
+  EXPECT_GT(r["curvePoints"].get<int>(), 100);
+  EXPECT_EQ(proxy_revision.load(), revision);
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto it = std::find_if(sent.begin(), sent.end(),
+                               [&](const Trajectory& t) { return t.revision() == revision; });
+  ASSERT_NE(it, sent.end());
+  core::TrajectorySpec spec;
+  ASSERT_EQ(dds::FromMessage(*it, spec), "");
+  EXPECT_EQ(spec.curve.kind, core::CurveKind::kPolyline);
+  EXPECT_EQ(spec.curve.points.size(), 4u);
+  EXPECT_TRUE(spec.curve.closed);
+}
+
+// Figure 4's plotted speed is the master's: every point the page pushed into the plot is
+// (ProxyState.s, ProxyState.v_d, MasterState.velocity . ProxyState.delta_d) of the very samples
+// it names (read over DDS by this test, to the last bit), the samples are at most a few view
+// periods old when plotted, and held between frames they follow the 1 kHz speed (the hold error
+// over the run is small against the speed's own variation).
+TEST_F(View, PlottedSpeedIsTheMastersWithinTheDecimation) {
+  const std::string missing = NodeMissing(true);
+  if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  StartLaunch();
+  StartView();
+  dds::Participant participant(Dds(), "teleop_monitor");
+  struct Proxy {
+    double s, v_d;
+    std::array<double, 3> delta_d;
+    std::uint64_t master_seq;
+  };
+  std::mutex mutex;
+  std::map<std::uint64_t, MasterState> masters;  // by seq (one master)
+  std::map<std::uint64_t, Proxy> proxies;         // by seq
+  std::map<std::uint64_t, std::uint64_t> proxy_of_master;  // master seq -> proxy seq
+  auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    masters[m.seq()] = m;
+  });
+  auto proxy_reader = participant.MakeReader<ProxyState>([&](const ProxyState& p) {
+    std::lock_guard<std::mutex> lock(mutex);
+    proxies[p.seq()] = {p.s(), p.v_d(), p.delta_d(), p.master_seq()};
+    proxy_of_master[p.master_seq()] = p.seq();
+  });
+  const Json r = Check("--follow 5");
+  ASSERT_TRUE(r.contains("plotted")) << r;
+  const Json& plotted = r["plotted"];
+  ASSERT_GT(plotted.size(), 60u) << "5 s at 30 Hz (a loaded machine draws fewer)";
+  std::lock_guard<std::mutex> lock(mutex);
+  auto dot = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
+  std::size_t matched = 0;
+  std::vector<double> ages_ms;
+  std::vector<std::pair<std::int64_t, double>> held;  // (master stamp, plotted speed)
+  for (const Json& p : plotted) {
+    const double s = p[0], v_d = p[1], along = p[2];
+    const auto mseq = p[3].get<std::uint64_t>(), pseq = p[4].get<std::uint64_t>();
+    const auto t_ns = p[6].get<std::int64_t>(), mstamp = p[7].get<std::int64_t>();
+    ages_ms.push_back(static_cast<double>(t_ns - mstamp) * 1e-6);
+    held.push_back({mstamp, along});
+    const auto m = masters.find(mseq);
+    const auto q = proxies.find(pseq);
+    if (m == masters.end() || q == proxies.end()) continue;  // Best effort: this reader missed it.
+    ++matched;
+    EXPECT_EQ(m->second.stamp_ns(), mstamp);
+    EXPECT_EQ(q->second.master_seq, p[5].get<std::uint64_t>());
+    EXPECT_EQ(q->second.s, s);
+    EXPECT_EQ(q->second.v_d, v_d);
+    EXPECT_NEAR(dot(m->second.velocity(), q->second.delta_d), along, 1e-12);
+  }
+  EXPECT_GT(matched, plotted.size() * 9 / 10) << "most plotted samples found over DDS";
+  std::sort(ages_ms.begin(), ages_ms.end());
+  const double median_age = ages_ms[ages_ms.size() / 2];
+  const double p90_age = ages_ms[ages_ms.size() * 9 / 10];
+  // The view takes the newest sample at each 33 ms tick: a sample is a few ms old when plotted.
+  EXPECT_LT(median_age, 100.0);
+  EXPECT_LT(p90_age, 500.0);
+  // Held between plotted points, the page's speed against every 1 kHz master sample in the run.
+  double sum_error = 0, sum = 0, sum_sq = 0;
+  std::size_t n = 0, h = 0;
+  for (const auto& [seq, m] : masters) {
+    if (m.stamp_ns() < held.front().first || m.stamp_ns() > held.back().first) continue;
+    const auto pq = proxy_of_master.find(seq);
+    if (pq == proxy_of_master.end()) continue;
+    const double truth = dot(m.velocity(), proxies[pq->second].delta_d);
+    while (h + 1 < held.size() && held[h + 1].first <= m.stamp_ns()) ++h;
+    sum_error += (held[h].second - truth) * (held[h].second - truth);
+    sum += truth;
+    sum_sq += truth * truth;
+    ++n;
+  }
+  ASSERT_GT(n, 1000u);
+  const double rms_error = std::sqrt(sum_error / n);
+  const double spread = std::sqrt(std::max(0.0, sum_sq / n - (sum / n) * (sum / n)));
+  std::cerr << "follow: " << plotted.size() << " plotted, " << matched << " found over DDS, age ms "
+            << "median " << median_age << " p90 " << p90_age << " max " << ages_ms.back()
+            << "; held speed vs " << n << " master samples: rms error " << rms_error
+            << " m/s, speed std " << spread << " m/s\n";
+  EXPECT_GT(spread, 0.02);  // The cosine profile: the speed does vary.
+  EXPECT_LT(rms_error, 0.35 * spread);
+}
+
 TEST_F(View, PageSaysNoMasterAndReconnectsWithoutReload) {
   const std::string missing = NodeMissing(true);
   if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
@@ -344,7 +679,7 @@ TEST_F(View, FoxgloveClientDecodesTheCdrSamples) {
       EXPECT_EQ(c["schemaName"].get<std::string>().rfind("teleop_msgs/msg/", 0), 0u) << c;
       EXPECT_EQ(c["topic"].get<std::string>().rfind("/" + ns_ + "/teleop/", 0), 0u) << c;
     }
-    EXPECT_EQ(cdr, 7) << out;
+    EXPECT_EQ(cdr, 8) << out;  // The seven of the recorder's default and operator_input.
     EXPECT_GE(r["decoded"]["master"].get<int>(), 40);
     EXPECT_GE(r["decoded"]["proxy"].get<int>(), 40);
     EXPECT_TRUE(r["seqRising"].get<bool>()) << out;

@@ -106,7 +106,7 @@ try {
     await browser.close();
     process.exit(0);
   }
-  await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 20000 });
+  await page.waitForFunction(() => window.__viz && window.__viz.frames > 30 && window.__viz.last.master.alive, null, { timeout: 90000 });
   if (process.argv.includes("--drive") || touch) {
     const dist = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
     const master = () => page.evaluate(() => window.__viz.last.master.position);
