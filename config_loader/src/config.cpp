@@ -309,6 +309,7 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   // 5. Rules across sections.
   CrossSectionRules(c, problems);
   AppendLinkProblems(c.link, c.dds, problems);
+  AppendRealtimeProblems(c.realtime, problems);
 }
 
 std::string JoinProblems(const std::string& origin, const std::vector<std::string>& problems) {

@@ -541,6 +541,34 @@ inline const Table<LinkDirectionConfig>& LinkDirectionTable() {
   return t;
 }
 
+// ---- realtime (config_loader/include/teleop/config/realtime_config.hpp, docs/realtime.md) ------
+
+inline const Table<RealtimeConfig>& RealtimeTable() {
+  static const Table<RealtimeConfig> t = {
+      {"enabled", &RealtimeConfig::enabled, "", AnyFinite(),
+       "Apply the real-time options of realtime.<node> (also: the nodes' and `teleop launch`'s "
+       "--realtime flag). Refused by the system (not root, RLIMIT_RTPRIO, no RT budget): one "
+       "line in the log, the node runs SCHED_OTHER."},
+      {"lock_memory", &RealtimeConfig::lock_memory, "", AnyFinite(),
+       "mlockall(MCL_CURRENT | MCL_FUTURE) at start: no page fault in a loop."},
+  };
+  return t;
+}
+
+inline const Table<RealtimeNodeConfig>& RealtimeNodeTable() {
+  using R = RealtimeNodeConfig;
+  static const Table<R> t = {
+      {"priority", &R::priority, "", Closed(0.0, 99.0),
+       "SCHED_FIFO priority of the node's loop thread; 0: SCHED_OTHER."},
+      {"dds_priority", &R::dds_priority, "", Closed(0.0, 99.0),
+       "SCHED_FIFO priority of the DDS threads (inherited from the thread that creates the "
+       "participant), at most `priority`; 0: SCHED_OTHER."},
+      {"cpu", &R::cpu, "", Closed(-1.0, 1023.0),
+       "CPU the loop thread is pinned to; -1: any."},
+  };
+  return t;
+}
+
 inline const Table<TeleopConfig>& TopTable() {
   static const Table<TeleopConfig> t = {
       {"initial_position", &TeleopConfig::initial_master_position, "m", AnyFinite(),
@@ -606,6 +634,10 @@ void VisitSections(C& c, V&& v) {
   v("link", LinkTable(), c.link);
   v("link.a_to_b", LinkDirectionTable(), c.link.a_to_b);
   v("link.b_to_a", LinkDirectionTable(), c.link.b_to_a);
+  v("realtime", RealtimeTable(), c.realtime);
+  v("realtime.master", RealtimeNodeTable(), c.realtime.master);
+  v("realtime.proxy", RealtimeNodeTable(), c.realtime.proxy);
+  v("realtime.slave", RealtimeNodeTable(), c.realtime.slave);
   v("", TopTable(), c);
 }
 

@@ -8,6 +8,7 @@
 // (`watchdog_ms`, `rate_hz`).
 
 #include <teleop/config/link_config.hpp>
+#include <teleop/config/realtime_config.hpp>
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
@@ -115,6 +116,7 @@ struct TeleopConfig {
   /// (docs/passivity.md); on by default.
   core::ChannelPassivityParams passivity;
   LinkConfig link;  ///< key `link`: the link emulator (docs/link.md); off by default.
+  RealtimeConfig realtime;  ///< key `realtime`: SCHED_FIFO, mlockall, CPU (docs/realtime.md).
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
 };
 
