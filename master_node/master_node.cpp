@@ -182,6 +182,7 @@ int MasterNode::Run() {
   std::condition_variable report_cv;
   bool report_done = false;
   std::thread reporter([&] {
+    rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
     std::uint8_t status_seen = 255;
     bool alarm_seen = false;
     std::uint32_t epochs_seen = 0;
@@ -254,6 +255,7 @@ int MasterNode::Run() {
   std::int64_t round_trip_ns = 0;
   std::uint32_t device_errors = 0;
 
+  context_.EnterLoop();  // SCHED_FIFO and CPU of realtime.master (docs/realtime.md).
   std::int64_t deadline = dds::MonotonicNs();
   for (std::uint64_t k = 0;; ++k) {
     const std::int64_t now = dds::MonotonicNs();
@@ -271,7 +273,10 @@ int MasterNode::Run() {
     }
     std::size_t n = 0;
     while (commands_.Pop(arrived)) {
-      if (probe) probe->OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
+      if (probe) {
+        probe->OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns, arrived.cmd.master_stamp_ns(),
+                        arrived.cmd.master_receive_ns(), arrived.cmd.stamp_ns(), now);
+      }
       echoed_stamp[n] = arrived.cmd.master_stamp_ns();
       packets[n].source_id = arrived.cmd.source_id();
       packets[n].packet = dds::ToEnergyPacket(arrived.cmd);

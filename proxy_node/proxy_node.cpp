@@ -182,6 +182,7 @@ void ProxyNode::OnTrajectory(const Trajectory& msg) {
 void ProxyNode::BuildTrajectories() {
   // Below the loops (nice 19, SCHED_OTHER): a large field takes only CPU time they leave. Not
   // SCHED_IDLE: on a busy machine that could postpone a trajectory indefinitely.
+  rt::MakeThisThreadNormal();  // Inherited SCHED_FIFO would make nice 19 meaningless.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 19) != 0) {
     spdlog::warn(
         "trajectory worker: cannot lower its priority (setpriority: {}); it runs at the "
@@ -305,6 +306,7 @@ int ProxyNode::Run() {
   // Frees what the loop replaced and logs what it counted, outside the loop.
   std::atomic<bool> housekeeping_stop{false};
   std::thread housekeeping([&] {
+    rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
     constexpr auto r = std::memory_order_relaxed;
     std::uint32_t resets_seen = 0, losses_seen = 0, slave_losses_seen = 0, active_seen = 0;
     std::uint32_t foreign_seen = 0, non_finite_seen = 0;
@@ -376,6 +378,7 @@ int ProxyNode::Run() {
     }
   });
 
+  context_.EnterLoop();  // SCHED_FIFO and CPU of realtime.proxy (docs/realtime.md).
   std::int64_t last_idle_publish = 0;
   while (true) {
     std::int64_t now = dds::MonotonicNs();

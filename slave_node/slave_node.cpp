@@ -121,6 +121,7 @@ int SlaveNode::Run() {
   std::condition_variable report_cv;
   bool report_done = false;
   std::thread reporter([&] {
+    rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
     std::uint8_t status_seen = 255;
     std::uint32_t source_seen = 0;
     std::uint64_t foreign_seen = 0, out_of_order_seen = 0;
@@ -186,6 +187,7 @@ int SlaveNode::Run() {
   msg.slave_id(static_cast<std::uint32_t>(slave_.id));
   std::uint64_t overruns = 0;
 
+  context_.EnterLoop();  // SCHED_FIFO and CPU of realtime.slave (docs/realtime.md).
   std::int64_t deadline = dds::MonotonicNs();
   while (true) {
     const std::int64_t now = dds::MonotonicNs();

@@ -75,6 +75,18 @@ std::string EnterTimeNamespaceFromEnvironment(std::optional<long long>& offset_s
 
 void RequestStop() noexcept { rt::RequestStop(); }
 
+namespace {
+void LogRealtime(const rt::RealtimeOutcome& outcome) {
+  for (const std::string& line : outcome.applied) spdlog::info("real-time: {}", line);
+  for (const std::string& line : outcome.refused) spdlog::warn("real-time: {}", line);
+}
+}  // namespace
+
+void NodeContext::EnterLoop() const {
+  if (!realtime.enabled) return;
+  LogRealtime(rt::ApplyLoopRealtime(realtime, realtime_limits));
+}
+
 bool NodeContext::ShouldStop(std::int64_t now_ns) const noexcept {
   if (rt::StopRequested()) return true;
   return duration_s > 0.0 && static_cast<double>(now_ns - start_ns) * 1e-9 >= duration_s;
@@ -98,6 +110,8 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   std::string log_level = "info";
   std::optional<int> slave_id;
   std::optional<std::string> secure_dir;
+  bool realtime = false;
+  std::optional<int> rt_priority, rt_dds_priority, rt_cpu;
   app.add_option("-c,--config", config_path, "YAML configuration file (config/*.yaml)")
       ->check(CLI::ExistingFile);
   app.add_option("-d,--domain", domain, "DDS domain id, overrides dds.domain")
@@ -122,6 +136,17 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
             return ok ? std::string() : "expected a finite number in [0, 1e+06] s, found " + input;
           },
           "FINITE in [0, 1e+06] s"));
+  app.add_flag("--realtime", realtime,
+               "real-time options of the `realtime` section (sets realtime.enabled: true; "
+               "docs/realtime.md)");
+  app.add_option("--rt-priority", rt_priority,
+                 "SCHED_FIFO priority of the loop thread, 0: SCHED_OTHER (realtime.<node>.priority)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--rt-dds-priority", rt_dds_priority,
+                 "SCHED_FIFO priority of the DDS threads (realtime.<node>.dds_priority)")
+      ->check(CLI::Range(0, 99));
+  app.add_option("--rt-cpu", rt_cpu, "CPU of the loop thread, -1: any (realtime.<node>.cpu)")
+      ->check(CLI::Range(-1, 1023));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
   if (options.slave_id) {
@@ -190,6 +215,20 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
       }
     }
     CheckRealtimeTypes();
+    // Real-time options: the file's, then the flags.
+    config::RealtimeConfig& rtc = context.config.realtime;
+    if (realtime) rtc.enabled = true;
+    if (const config::RealtimeNodeConfig* mine = config::RealtimeFor(rtc, node_name)) {
+      context.realtime.enabled = rtc.enabled;
+      context.realtime.lock_memory = rtc.lock_memory;
+      context.realtime.loop_priority = rt_priority.value_or(mine->priority);
+      context.realtime.dds_priority = rt_dds_priority.value_or(mine->dds_priority);
+      context.realtime.cpu = rt_cpu.value_or(mine->cpu);
+      const std::string prefix =
+          (rt_priority || rt_dds_priority || rt_cpu) ? "--rt-* / realtime.<node>." : "realtime.";
+      const std::string problem = rt::CheckRealtimeRequest(context.realtime, prefix);
+      if (!problem.empty()) throw config::ConfigError(problem);
+    }
   } catch (const config::ConfigError& e) {
     spdlog::error("bad configuration: {}", e.what());
     return 2;
@@ -205,6 +244,11 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   context.duration_s = duration;
   context.start_ns = rt::MonotonicNs();
   rt::InstallStopHandlers();
+  if (context.realtime.enabled) {
+    // Before the participant exists: the threads Fast DDS creates inherit this thread's policy.
+    context.realtime_limits = rt::ReadRealtimeLimits();
+    LogRealtime(rt::ApplyProcessRealtime(context.realtime, context.realtime_limits));
+  }
   spdlog::info("starting: domain {}, namespace '{}', transport {}, config {}, security {}",
                context.config.dds.domain, context.config.dds.name_space,
                context.config.dds.udp_only ? "udp-only" : "shm+udp",

@@ -1,11 +1,13 @@
 #pragma once
 // The common `main` of the nodes: command line (--config, --domain, --namespace, --udp-only,
-// --secure DIR, --duration, --log-level, --help; --slave-id for the slave node), configuration
+// --secure DIR, --duration, --log-level, --realtime and --rt-*, --help; --slave-id for the slave
+// node), configuration
 // loading, logging to stderr, SIGINT/SIGTERM, and the exit codes: 0 done, 1 runtime failure, 2 bad
 // command line or configuration, or a keystore refused (SecurityError: missing, tampered or
 // expired file, named in the message).
 
 #include <teleop/config/config.hpp>
+#include <teleop/rt/realtime.hpp>
 
 #include <cstdint>
 #include <functional>
@@ -21,9 +23,19 @@ struct NodeContext {
   /// With NodeOptions::slave_id: index into config.slaves of the entry this node runs
   /// (`--slave-id N`, default the first entry); -1 otherwise.
   int slave_index = -1;
+  /// This node's real-time options (`realtime` section and --realtime/--rt-* flags; enabled
+  /// false: none). The process part (mlockall, the DDS threads' priority) is applied before
+  /// `body` runs; the loop applies the rest with EnterLoop().
+  rt::RealtimeRequest realtime;
+  rt::RealtimeLimits realtime_limits;
 
   /// True once SIGINT/SIGTERM arrived or the duration elapsed. Lock-free; safe in the loops.
   bool ShouldStop(std::int64_t now_ns) const noexcept;
+  /// On the loop thread, after every helper thread is started and right before the first
+  /// deadline: the loop's SCHED_FIFO priority and CPU (docs/realtime.md). Logs what was applied
+  /// or the one-line reason it was refused. Helper threads started before it call
+  /// rt::MakeThisThreadNormal() first, or they would run at the DDS threads' priority.
+  void EnterLoop() const;
 };
 
 /// Node-specific command-line options.
