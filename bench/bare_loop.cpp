@@ -1,8 +1,10 @@
 // build/bench/bare_loop: a bare clock_nanosleep(TIMER_ABSTIME) loop, no DDS and no work: the
 // machine's own wake-up lateness, the floor under every node loop. Same deadline logic and
 // statistics as master_node (loop_stats.hpp).
-//   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]
+//   bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE] [--realtime]
+// --realtime: SCHED_FIFO 80 and mlockall, the nodes' defaults (docs/realtime.md).
 #include <teleop/rt/loop_stats.hpp>
+#include <teleop/rt/realtime.hpp>
 
 #include <teleop/rt/clock.hpp>  // The nodes' deadline logic.
 
@@ -17,22 +19,35 @@ int main(int argc, char** argv) {
   unsigned long long cycles = 10000;
   double rate_hz = 1000.0;
   std::string json;
+  teleop::rt::RealtimeRequest realtime;
+  realtime.loop_priority = 80;
+  realtime.lock_memory = true;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (i + 1 < argc && arg == "--cycles") {
+    if (arg == "--realtime") {
+      realtime.enabled = true;
+    } else if (i + 1 < argc && arg == "--cycles") {
       cycles = std::strtoull(argv[++i], nullptr, 10);
     } else if (i + 1 < argc && arg == "--rate-hz") {
       rate_hz = std::strtod(argv[++i], nullptr);
     } else if (i + 1 < argc && arg == "--stats-json") {
       json = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE]\n");
+      std::fprintf(stderr,
+                   "usage: bare_loop [--cycles N] [--rate-hz HZ] [--stats-json FILE] "
+                   "[--realtime]\n");
       return 2;
     }
   }
   if (cycles == 0 || !(rate_hz > 0.0)) {
     std::fprintf(stderr, "bare_loop: --cycles must be > 0 and --rate-hz > 0\n");
     return 2;
+  }
+  const teleop::rt::RealtimeLimits limits = teleop::rt::ReadRealtimeLimits();
+  for (const auto& o : {teleop::rt::ApplyProcessRealtime(realtime, limits),
+                        teleop::rt::ApplyLoopRealtime(realtime, limits)}) {
+    for (const auto& line : o.applied) std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
+    for (const auto& line : o.refused) std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
   }
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
   teleop::bench::WakeupTracker wakeups;

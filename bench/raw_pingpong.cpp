@@ -11,6 +11,7 @@
 //                                 rt/include/teleop/rt/loop_probe.hpp).
 // teleop bench runs it next to the nodes; the ratio of the two is the cost of our nodes.
 #include <teleop/rt/loop_probe.hpp>
+#include <teleop/rt/realtime.hpp>
 
 #include <teleop/dds/clock.hpp>
 #include <teleop/dds/participant.hpp>
@@ -41,7 +42,18 @@ struct Options {
   std::uint64_t cycles = 10000, warmup = 500, drain = 100;
   double duration_s = 0.0;  // > 0: give up after this long (no answer, or pong's lifetime).
   std::string stats_json;
+  teleop::rt::RealtimeRequest realtime;  // --realtime: as the nodes' defaults (docs/realtime.md).
 };
+
+// The real-time options' outcome, one line each (the nodes log the same).
+void Report(const char* role, const teleop::rt::RealtimeOutcome& o) {
+  for (const auto& line : o.applied) std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
+  for (const auto& line : o.refused) std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
+}
+const teleop::rt::RealtimeLimits& Limits() {
+  static const teleop::rt::RealtimeLimits limits = teleop::rt::ReadRealtimeLimits();
+  return limits;
+}
 
 bool TimeUp(const Options& o, std::int64_t start_ns, std::int64_t now_ns) {
   if (g_stop.load(std::memory_order_relaxed)) return true;
@@ -49,6 +61,7 @@ bool TimeUp(const Options& o, std::int64_t start_ns, std::int64_t now_ns) {
 }
 
 int RunPong(const Options& o) {
+  Report("pong", teleop::rt::ApplyProcessRealtime(o.realtime, Limits()));
   dds::Participant participant(o.dds, "raw_pong");
   auto writer = participant.MakeWriter<ForceCommand>();
   auto reader = participant.MakeReader<MasterState>();  // Polled, like proxy_node.
@@ -56,14 +69,17 @@ int RunPong(const Options& o) {
   MasterState in;
   ForceCommand cmd;
   std::uint64_t seq = 0;
+  Report("pong", teleop::rt::ApplyLoopRealtime(o.realtime, Limits()));
   const std::int64_t start = dds::MonotonicNs();
   while (!TimeUp(o, start, dds::MonotonicNs())) {
     if (!reader->WaitTake(in, 0.01)) continue;
+    const std::int64_t woke = dds::MonotonicNs();
     cmd.seq(++seq);
     cmd.stamp_ns(dds::MonotonicNs());
     cmd.source_id(source_id);
     cmd.master_seq(in.seq());
     cmd.master_stamp_ns(in.stamp_ns());
+    cmd.master_receive_ns(woke);  // As proxy_node: the stamps of the stage breakdown.
     cmd.force()[0] = in.position()[0];
     writer->Write(cmd);
   }
@@ -77,6 +93,7 @@ int RunPing(const Options& o) {
     std::int64_t rx_ns = 0;
   };
   dds::SpscRing<Arrived, 64> ring;
+  Report("ping", teleop::rt::ApplyProcessRealtime(o.realtime, Limits()));
   dds::Participant participant(o.dds, "raw_ping");
   auto writer = participant.MakeWriter<MasterState>();
   auto reader = participant.MakeReader<ForceCommand>([&ring](const ForceCommand& c) {
@@ -97,6 +114,7 @@ int RunPing(const Options& o) {
   MasterState msg;
   Arrived arrived;
 
+  Report("ping", teleop::rt::ApplyLoopRealtime(o.realtime, Limits()));
   const std::int64_t start = dds::MonotonicNs();
   std::int64_t deadline = start;
   while (true) {
@@ -104,7 +122,8 @@ int RunPing(const Options& o) {
     if (TimeUp(o, start, now) || probe.Done()) break;
     probe.OnWake(now, deadline);
     while (ring.Pop(arrived)) {
-      probe.OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns);
+      probe.OnAnswer(arrived.cmd.master_seq(), arrived.rx_ns, arrived.cmd.master_stamp_ns(),
+                     arrived.cmd.master_receive_ns(), arrived.cmd.stamp_ns(), now);
       answered = true;
     }
     msg.seq(++seq);
@@ -165,7 +184,13 @@ int main(int argc, char** argv) {
   app.add_option("--duration", o.duration_s, "Give up after this many seconds (0: never)")
       ->check(finite(0.0, 1e6, false));
   app.add_option("--stats-json", o.stats_json, "Ping: write the statistics here");
+  app.add_flag("--realtime", o.realtime.enabled,
+               "SCHED_FIFO 80 for the loop, 70 for the DDS threads, mlockall (the nodes' "
+               "realtime defaults)");
   CLI11_PARSE(app, argc, argv);
+  o.realtime.loop_priority = 80;
+  o.realtime.dds_priority = 70;
+  o.realtime.lock_memory = true;
   o.dds.udp_only = !shared_memory;
   const std::string ns_problem = teleop::dds::CheckNamespace(o.dds.name_space);
   if (!ns_problem.empty()) {

@@ -39,6 +39,7 @@ class LoopProbe {
     report_.program = std::move(program);
     report_.rate_hz = rate_hz;
     round_trips_.Reserve(options_.cycles + 16);
+    stages_.Reserve(options_.cycles + 16);
     wakeups_.Reserve(options_.cycles + 16);
   }
 
@@ -49,6 +50,18 @@ class LoopProbe {
   /// Point 1: an answer to sample `seq` arrived at `arrival_ns` (stamped in the DDS callback).
   void OnAnswer(std::uint64_t seq, std::int64_t arrival_ns) noexcept {
     round_trips_.OnAnswer(seq, arrival_ns);
+  }
+  /// Point 1, with the stamps of the answer (StageTracker): `wake_ns` the answered sample's
+  /// stamp (the measurer's wake), `responder_wake_ns` / `responder_write_ns` the responder's
+  /// (ForceCommand.master_receive_ns / stamp_ns), `pickup_ns` this cycle's wake.
+  void OnAnswer(std::uint64_t seq, std::int64_t arrival_ns, std::int64_t wake_ns,
+                std::int64_t responder_wake_ns, std::int64_t responder_write_ns,
+                std::int64_t pickup_ns) noexcept {
+    const std::int64_t publish_ns = round_trips_.PublishNs(seq);
+    if (round_trips_.OnAnswer(seq, arrival_ns)) {
+      stages_.Add(wake_ns, publish_ns, responder_wake_ns, responder_write_ns, arrival_ns,
+                  pickup_ns);
+    }
   }
   /// Point 2: sample `seq` is about to be written. `ready`: the loop is closed (answers come).
   /// `overruns`: the loop's overrun count so far.
@@ -86,7 +99,7 @@ class LoopProbe {
               std::to_string(rt.p50 / 1000) + " us p99 " + std::to_string(rt.p99 / 1000) + " us, " +
               std::to_string(round_trips_.lost()) + " lost -> " + options_.json_path;
     return options_.json_path.empty() ||
-           WriteJson(options_.json_path, report_, round_trips_, wakeups_);
+           WriteJson(options_.json_path, report_, round_trips_, wakeups_, &stages_);
   }
   const LoopReport& report() const noexcept { return report_; }
   const RoundTripTracker& round_trips() const noexcept { return round_trips_; }
@@ -122,6 +135,7 @@ class LoopProbe {
   long long window_allocations_ = -1;
   RoundTripTracker round_trips_;
   WakeupTracker wakeups_;
+  StageTracker stages_;
   LoopReport report_;
 };
 

@@ -114,6 +114,11 @@ class RoundTripTracker {
       slot.measured = false;
     }
   }
+  /// The publish time of sample `seq` while it is in the ring, else -1.
+  std::int64_t PublishNs(std::uint64_t seq) const noexcept {
+    const Slot& slot = ring_[seq & (kRing - 1)];
+    return slot.seq == seq ? slot.publish_ns : -1;
+  }
   std::uint64_t measured() const noexcept { return measured_; }
   std::uint64_t lost() const noexcept { return lost_; }
   std::uint64_t duplicates() const noexcept { return duplicates_; }
@@ -154,6 +159,41 @@ class WakeupTracker {
   std::uint64_t late_cycles_ = 0, missed_periods_ = 0;
 };
 
+/// Where the time of one round trip goes (docs/benchmarks.md "Where the time goes"), per answered
+/// measured sample, from the stamps the messages carry and the measurer's own:
+///   own_step      wake of the measurer's cycle -> its write (MasterState.stamp_ns -> publish);
+///   out           write -> the responder's wake (ForceCommand.master_receive_ns);
+///   responder     the responder's wake -> its write (ForceCommand.stamp_ns);
+///   back          the responder's write -> arrival in the measurer's DDS callback;
+///   pickup        arrival -> the measurer's loop takes it (its next wake).
+/// The measured round trip is out + responder + back. One clock (one host) assumed: a stage
+/// outside [0, 1 s] (clocks in different time namespaces) is not recorded.
+class StageTracker {
+ public:
+  static constexpr int kStages = 5;
+  static constexpr const char* kNames[kStages] = {"own_step", "out", "responder", "back",
+                                                  "pickup"};
+  void Reserve(std::size_t capacity) {
+    for (auto& r : stages_) r.Reserve(capacity);
+  }
+  /// All stamps CLOCK_MONOTONIC ns; a stamp <= 0 leaves its stages out.
+  void Add(std::int64_t wake_ns, std::int64_t publish_ns, std::int64_t responder_wake_ns,
+           std::int64_t responder_write_ns, std::int64_t arrival_ns,
+           std::int64_t pickup_ns) noexcept {
+    const std::int64_t t[6] = {wake_ns,           publish_ns, responder_wake_ns,
+                               responder_write_ns, arrival_ns, pickup_ns};
+    for (int i = 0; i < kStages; ++i) {
+      if (t[i] <= 0 || t[i + 1] <= 0) continue;
+      const std::int64_t d = t[i + 1] - t[i];
+      if (d >= 0 && d <= 1'000'000'000) stages_[i].Add(d);
+    }
+  }
+  const LatencyRecorder& stage(int i) const noexcept { return stages_[i]; }
+
+ private:
+  std::array<LatencyRecorder, kStages> stages_;
+};
+
 /// `"name": {"count": .., "p50_ns": .., ...}` (no trailing comma).
 inline std::string SummaryJson(const std::string& name, const LatencySummary& s) {
   auto num = [](double v) {
@@ -182,7 +222,7 @@ struct LoopReport {
 
 /// Writes the report; false when the file cannot be written.
 inline bool WriteJson(const std::string& path, const LoopReport& r, const RoundTripTracker& rt,
-                      const WakeupTracker& wake) {
+                      const WakeupTracker& wake, const StageTracker* stages = nullptr) {
   std::ofstream out(path);
   if (!out) return false;
   out << "{\n  \"program\": \"" << r.program
@@ -195,7 +235,16 @@ inline bool WriteJson(const std::string& path, const LoopReport& r, const RoundT
       << ",\n  \"loop_cpu_ns\": " << r.cpu_ns << ",\n  \"wall_ns\": " << r.wall_ns
       << ",\n  \"loop_allocations\": " << r.loop_allocations << ",\n  "
       << SummaryJson("round_trip", rt.round_trips().Summarise()) << ",\n  "
-      << SummaryJson("wakeup_lateness", wake.lateness().Summarise()) << "\n}\n";
+      << SummaryJson("wakeup_lateness", wake.lateness().Summarise());
+  if (stages != nullptr) {
+    out << ",\n  \"stages\": {";
+    for (int i = 0; i < StageTracker::kStages; ++i) {
+      out << (i ? ",\n    " : "\n    ")
+          << SummaryJson(StageTracker::kNames[i], stages->stage(i).Summarise());
+    }
+    out << "\n  }";
+  }
+  out << "\n}\n";
   return static_cast<bool>(out);
 }
 
