@@ -44,6 +44,7 @@ struct RunSpec {
   int slaves = 0;
   unsigned cycles = 10000;
   std::string keystore;  // nodes only; non-empty: every node runs with --secure keystore.
+  bool realtime = false;  // Every process with --realtime (docs/realtime.md).
 };
 
 /// A goal of docs/benchmarks.md and the value measured.
@@ -67,8 +68,8 @@ std::string BenchConfigYaml(const std::string& base_yaml, const std::string& ori
                             const std::string& name_space, bool udp_only, int slaves);
 /// One measured run: (master_node + proxy_node [+ slaves]) or (raw ping + pong).
 json RunLoop(Settings& s, const RunSpec& spec);
-/// build/bench/bare_loop, with or without a busy-loop process.
-json RunBareLoop(Settings& s, bool with_load);
+/// build/bench/bare_loop, with or without a busy-loop process (and --realtime).
+json RunBareLoop(Settings& s, bool with_load, bool realtime = false);
 /// False (and why) when slave_node is missing or has no --slave-id.
 bool SlavesReady(const Settings& s, std::string& why);
 
@@ -86,5 +87,15 @@ json Ratio(const std::vector<json>& ours, const std::vector<json>& raw, const st
 std::string Fmt(const json& v, int precision = 1);
 json GoalsJson(const std::vector<Goal>& goals);
 void WriteMarkdown(const fs::path& path, const json& doc);
+
+// bench_realtime.cpp: issue 17's sections (docs/benchmarks.md "Real-time quality and scale").
+/// The sections "realtime", "slaves16", "setups" when asked for: their figures in doc["realtime"],
+/// their goals (ratios measured in the same run) appended to `goals` and printed with PASS/MISS.
+void RunRealtimeSections(Settings& s, json& doc, std::vector<Goal>& goals);
+/// The state of the machine now: load average and the two reference rows of engine_bench
+/// (exp + sin, 16 multiply-adds) with the state they tell ("fast" / "slow").
+json MachineState(const Settings& s);
+/// Appends the sections' tables to bench.md.
+void AppendRealtimeMarkdown(const fs::path& path, const json& doc);
 
 }  // namespace teleop::tools::benchmarks

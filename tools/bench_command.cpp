@@ -115,6 +115,17 @@ int RunBench(Settings& s, const std::string& command_line) {
                      closest("PolylineClosestGlobal/1000000"), "<=", 5000, "ns"});
     goals.push_back({"lockstep simulator real-time factor", Num(core, "/lockstep_real_time_factor"),
                      ">=", 5000, "x"});
+    {
+      // Which of the machine's two states the core rows were measured in (docs/benchmarks.md).
+      const double libm = core["engine_bench"]
+                              .value("BM_MachineReferenceLibm", json::object())
+                              .value("median_cpu_ns", kNaN);
+      const std::string state = !std::isfinite(libm) ? "unknown" : libm > 13.8 ? "slow" : "fast";
+      core["machine_state"] = state;
+      for (std::size_t i = goals.size() - 5; i < goals.size(); ++i) {
+        goals[i].what += " [machine " + state + "]";
+      }
+    }
     core["engine_bench"].erase("_context");
     core["closest_point_bench"].erase("_context");
     doc["core"] = core;
@@ -293,6 +304,9 @@ int RunBench(Settings& s, const std::string& command_line) {
               << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
   }
 
+  // 7. Issue 17: real-time options, stage breakdown, 16 slaves, setups (bench_realtime.cpp).
+  RunRealtimeSections(s, doc, goals);
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -342,6 +356,7 @@ int RunBench(Settings& s, const std::string& command_line) {
 
   std::ofstream(s.out / "bench.json") << doc.dump(2) << "\n";
   WriteMarkdown(s.out / "bench.md", doc);
+  AppendRealtimeMarkdown(s.out / "bench.md", doc);
   std::cout << "wrote " << (s.out / "bench.json").string() << " and "
             << (s.out / "bench.md").string() << " in " << std::fixed << std::setprecision(0)
             << NowS() - start << " s\n";
@@ -373,8 +388,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option(
          "--sections", *sections,
-         "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
+         "what to run: core, roundtrip, regularity, security, link, scaling, realtime, slaves16, "
+         "setups (default: all)")
+      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling",
+                             "realtime", "slaves16", "setups"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
                   "repetitions of each distributed run (default 1 quick, 3 full)")
@@ -383,9 +400,11 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core",     "roundtrip", "regularity",
-                                                              "security", "link",      "scaling"}
-                                   : *sections;
+    s.sections = sections->empty()
+                     ? std::vector<std::string>{"core", "roundtrip", "regularity", "security",
+                                                "link", "scaling", "realtime", "slaves16",
+                                                "setups"}
+                     : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;
     s.dds_repetitions = *repetitions > 0 ? *repetitions : s.quick ? 1 : 3;

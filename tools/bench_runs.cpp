@@ -92,6 +92,7 @@ std::string Tag(const RunSpec& r, int counter) {
   if (r.load) t += "_load";
   if (r.slaves > 0) t += "_" + std::to_string(r.slaves) + "slaves";
   if (!r.keystore.empty()) t += "_secure";
+  if (r.realtime) t += "_rt";
   return t + "_" + std::to_string(counter);
 }
 
@@ -228,6 +229,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     const fs::path config =
         WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
     std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
+    if (spec.realtime) common.push_back("--realtime");
     if (!spec.keystore.empty()) common.insert(common.end(), {"--secure", spec.keystore});
     // "link": the master in the configuration's domain, the proxy and the slaves in the next
     // one, link_node between them with the default link section (no impairment).
@@ -258,6 +260,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace",
                                        name_space};
     common.push_back(spec.udp_only ? "--udp-only" : "--shared-memory");
+    if (spec.realtime) common.push_back("--realtime");
     std::vector<std::string> pong = common;
     pong.insert(pong.end(), {"--role", "pong", "--duration", timeout.str()});
     responders.push_back(std::make_unique<Child>(s.bench_dir + "/raw_pingpong", pong,
@@ -311,6 +314,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   run["load"] = spec.load;
   run["slaves"] = spec.slaves;
   run["secure"] = !spec.keystore.empty();
+  run["realtime"] = spec.realtime;
   run["memory_kb"] = memory;
   if (fs::exists(stats)) {
     run["stats"] = json::parse(ReadText(stats));
@@ -349,22 +353,24 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   return run;
 }
 
-json RunBareLoop(Settings& s, bool with_load) {
-  const std::string tag =
-      std::string("bare_loop") + (with_load ? "_load" : "") + "_" + std::to_string(++s.run_counter);
+json RunBareLoop(Settings& s, bool with_load, bool realtime) {
+  const std::string tag = std::string("bare_loop") + (with_load ? "_load" : "") +
+                          (realtime ? "_rt" : "") + "_" + std::to_string(++s.run_counter);
   const fs::path stats = s.raw / (tag + ".json");
   std::cout << "  " << tag << ": " << s.load_cycles << " cycles..." << std::flush;
   std::unique_ptr<BusyLoad> load;
   const double timeout_s = 10.0 + 2.0 * s.load_cycles / 1000.0;
   if (with_load) load = std::make_unique<BusyLoad>(timeout_s);
-  Child child(s.bench_dir + "/bare_loop",
-              {"--cycles", std::to_string(s.load_cycles), "--stats-json", stats.string()},
-              s.raw / (tag + ".log"), {});
+  std::vector<std::string> args = {"--cycles", std::to_string(s.load_cycles), "--stats-json",
+                                   stats.string()};
+  if (realtime) args.push_back("--realtime");
+  Child child(s.bench_dir + "/bare_loop", args, s.raw / (tag + ".log"), {});
   if (!child.Wait(timeout_s)) child.Stop(SIGINT, 3.0);
   load.reset();
   json run;
   run["tag"] = tag;
   run["load"] = with_load;
+  run["realtime"] = realtime;
   if (fs::exists(stats)) {
     run["stats"] = json::parse(ReadText(stats));
     std::cout << std::fixed << " lateness p99 " << std::setprecision(0)
