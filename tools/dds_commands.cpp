@@ -233,7 +233,11 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     auto options = std::make_shared<DdsOptions>();
     auto duration = std::make_shared<double>(0.0);
     auto record_csv = std::make_shared<std::string>();
+    auto realtime = std::make_shared<bool>(false);
     cmd->add_option("config", *config, "Configuration file (default config/demo.yaml)");
+    cmd->add_flag("--realtime", *realtime,
+                  "SCHED_FIFO, mlockall and CPUs of the `realtime` section for every node, when "
+                  "the system allows it (docs/realtime.md)");
     options->Add(cmd, false);
     cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
         ->check(Duration());
@@ -241,7 +245,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
     cmd->callback(
-        [=, &exit_code] { exit_code = Launch(*config, *options, *duration, *record_csv); });
+        [=, &exit_code] {
+          exit_code = Launch(*config, *options, *duration, *record_csv, *realtime);
+        });
   }
   // fixture
   {

@@ -9,8 +9,10 @@
 namespace teleop::tools {
 
 /// Runs the setup of `config_path` (empty: config/demo.yaml) for `duration_s` (0: until SIGINT
-/// or SIGTERM); `record_csv` non-empty: every sample received is written there. Exit code.
+/// or SIGTERM); `record_csv` non-empty: every sample received is written there. `realtime`: the
+/// nodes run with --realtime (the `realtime` section's options, docs/realtime.md) when the system
+/// allows SCHED_FIFO, else a one-line message says why not. Exit code.
 int Launch(const std::string& config_path, const DdsOptions& options, double duration_s,
-           const std::string& record_csv);
+           const std::string& record_csv, bool realtime = false);
 
 }  // namespace teleop::tools

@@ -233,7 +233,7 @@ std::vector<std::string> ClockEnvironment(const std::string& offset, const std::
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
-           const std::string& record_csv) {
+           const std::string& record_csv, bool realtime) {
   fs::path config_path = config_arg;
   if (config_arg.empty()) {
     config_path = "config/demo.yaml";
@@ -266,6 +266,22 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     args.push_back(dds_cfg.security_dir);
   }
   const bool secure = !dds_cfg.security_dir.empty();
+  if (realtime || cfg.realtime.enabled) {
+    // What the nodes will be granted (docs/realtime.md); refused: they run SCHED_OTHER.
+    const rt::RealtimeLimits limits = rt::ReadRealtimeLimits();
+    const std::string why = rt::WhyFifoRefused(limits, cfg.realtime.master.priority);
+    if (why.empty()) {
+      if (realtime) args.push_back("--realtime");
+      std::cerr << "teleop launch: real-time options on: loops SCHED_FIFO (master "
+                << cfg.realtime.master.priority << ", proxy " << cfg.realtime.proxy.priority
+                << ", slaves " << cfg.realtime.slave.priority << "), DDS threads "
+                << cfg.realtime.master.dds_priority
+                << (cfg.realtime.lock_memory ? ", mlockall" : "") << " (docs/realtime.md)\n";
+    } else {
+      std::cerr << "teleop launch: real-time options refused: " << why
+                << "; the nodes run SCHED_OTHER\n";
+    }
+  }
   const fs::path bin = rt::ExecutableDir();
   for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node"}) {
     if (std::string(node) == "link_node" && !cfg.link.enabled) continue;

@@ -3,6 +3,8 @@
 // rates, round trips, speed error, slave states; the status line, the report and --record-csv.
 // Not real-time: its listeners take a mutex and may allocate (the rows of --record-csv).
 
+#include "round_trip_stages.hpp"
+
 #include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
@@ -73,6 +75,7 @@ class Monitor {
       Count(master_stats_, m.source_id());
       last_master_ = m;
       have_master_ = true;
+      stages_.OnMaster(m);
       if (m.round_trip_ns() > 0 &&
           m.status() == static_cast<std::uint8_t>(dds::MasterStatus::kCommanded)) {
         const double rt = static_cast<double>(m.round_trip_ns()) * 1e-6;
@@ -92,6 +95,7 @@ class Monitor {
     command_ = p.MakeReader<ForceCommand>([this](const ForceCommand& c) {
       std::lock_guard<std::mutex> lock(mutex_);
       Count(command_stats_, c.source_id());
+      stages_.OnCommand(c);
     });
     proxy_ = p.MakeReader<ProxyState>([this](const ProxyState& s) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -199,6 +203,7 @@ class Monitor {
     out << "  round trip master->proxy->master: mean "
         << (latency_n_ ? latency_sum_ms_ / latency_n_ : NAN) << " ms, max " << latency_max_ms_
         << " ms\n";
+    out << stages_.Report();
     out << "  mean |speed error| " << (speed_error_n_ ? speed_error_sum_ / speed_error_n_ : NAN)
         << " m/s, max |applied force| " << max_applied_ << " N\n";
     if (have_master_) {
@@ -339,6 +344,7 @@ class Monitor {
   std::uint64_t speed_error_n_ = 0;
   bool record_ = false;
   std::vector<CsvRow> rows_;
+  RoundTripStages stages_;  // The launch report's round trip by stage.
   std::map<std::uint32_t, SlaveStats> slaves_;
   std::unique_ptr<dds::Reader<MasterState>> master_;
   std::unique_ptr<dds::Reader<ForceCommand>> command_;
