@@ -35,10 +35,6 @@ using Child = rt::ChildProcess;
 /// machine's two states": fast 11.8-12.2 ns, slow 15.4-15.6 ns).
 constexpr double kSlowLibmNs = 13.8;
 
-void SleepS(double s) {
-  if (s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(s));
-}
-
 std::string Pass(const Goal& g) {
   if (!std::isfinite(g.value)) return "n/a";
   const bool met = g.comparison == "<=" ? g.value <= g.limit : g.value >= g.limit;
@@ -62,11 +58,6 @@ double CountRatio(double a, double b) {
   if (!std::isfinite(a) || !std::isfinite(b)) return kNaN;
   if (b <= 0.0) return a <= 0.0 ? 1.0 : std::numeric_limits<double>::infinity();
   return a / b;
-}
-
-/// Median of `pointer` over runs (NaN when none).
-double MedianOf(const std::vector<json>& runs, const std::string& pointer, double scale = 1.0) {
-  return Num(SpreadOf(runs, pointer, scale), "/median");
 }
 
 /// Late cycles and missed periods per 10k cycles, per run.
