@@ -310,6 +310,7 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   CrossSectionRules(c, problems);
   AppendLinkProblems(c.link, c.dds, problems);
   AppendRos2MirrorProblems(c.ros2_mirror, c.dds, problems);
+  AppendRealtimeProblems(c.realtime, problems);
 }
 
 std::string JoinProblems(const std::string& origin, const std::vector<std::string>& problems) {
