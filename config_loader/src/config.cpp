@@ -1,7 +1,9 @@
 #include <teleop/config/config.hpp>
+#include <teleop/config/hosts_config.hpp>
 
 #include <yaml-cpp/yaml.h>
 
+#include "hosts_reader.hpp"
 #include "sections.hpp"
 #include "yaml_tree.hpp"
 
@@ -41,7 +43,8 @@ void ReadSlaves(TreeReader& root, std::vector<SlaveConfig>& slaves,
   }
 }
 
-TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problems) {
+TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problems,
+                   HostsConfig& hosts) {
   TeleopConfig config;
   TreeReader root(document, "", problems);
   sections::VisitSections(config, root);
@@ -51,6 +54,7 @@ TeleopConfig Parse(const YAML::Node& document, std::vector<std::string>& problem
     }
   });
   ReadSlaves(root, config.slaves, problems);
+  ReadHosts(root, hosts, problems);  // The launcher's section (hosts_config.hpp).
   // A recording curve takes its speeds from the recording: an absent speed section means that.
   TrajectoryConfig& t = config.trajectory;
   if (t.curve.kind == core::CurveKind::kRecording && !root.Present("trajectory.speed")) {
@@ -238,7 +242,8 @@ void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems
   }
 }
 
-void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
+void Validate(const TeleopConfig& c, const HostsConfig& hosts,
+              std::vector<std::string>& problems) {
   // 1. The core's own rules (their messages name the paper's symbols).
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());
@@ -309,6 +314,7 @@ void Validate(const TeleopConfig& c, std::vector<std::string>& problems) {
   // 5. Rules across sections.
   CrossSectionRules(c, problems);
   AppendLinkProblems(c.link, c.dds, problems);
+  AppendHostsProblems(c, hosts, problems);
 }
 
 std::string JoinProblems(const std::string& origin, const std::vector<std::string>& problems) {
@@ -344,8 +350,9 @@ TeleopConfig LoadConfigText(const std::string& yaml_text, const std::string& ori
   }
   std::vector<std::string> problems;
   FindDuplicates(document, "", problems);
-  TeleopConfig config = Parse(document, problems);
-  if (problems.empty()) Validate(config, problems);
+  HostsConfig hosts;
+  TeleopConfig config = Parse(document, problems, hosts);
+  if (problems.empty()) Validate(config, hosts, problems);
   if (problems.empty()) ResolveRecordingPath(config.trajectory, base_dir);
   if (!problems.empty()) throw ConfigError(JoinProblems(origin, problems));
   return config;

@@ -1,0 +1,131 @@
+// The `hosts` section (config_loader/include/teleop/config/hosts_config.hpp,
+// docs/deployment.md): placement of every node, and one test per error, each naming the key, the
+// expected and the found value.
+#include <teleop/config/config.hpp>
+#include <teleop/config/hosts_config.hpp>
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace teleop::config {
+namespace {
+
+std::string ErrorOf(const std::string& yaml) {
+  try {
+    LoadConfigText(yaml, "test.yaml");
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+void ExpectError(const std::string& yaml, const std::string& expected) {
+  const std::string message = ErrorOf(yaml);
+  EXPECT_NE(message.find(expected), std::string::npos)
+      << "yaml: " << yaml << "\nmessage: " << message << "\nexpected to contain: " << expected;
+}
+
+const char* kTwoSlaves = "slaves: [{id: 1}, {id: 2}]\n";
+
+/// Loaded as teleop launch does: the whole file validated, then its hosts section read.
+HostsConfig Load(const std::string& yaml) {
+  LoadConfigText(yaml, "test.yaml");
+  return ReadHostsText(yaml, "test.yaml");
+}
+
+TEST(HostsConfig, AbsentMeansEveryNodeOnThisMachine) {
+  const HostsConfig h = Load("{}");
+  EXPECT_FALSE(h.enabled());
+  EXPECT_EQ(HostOf(h, "master"), nullptr);
+  EXPECT_EQ(h.discovery_port, 11811);
+}
+
+TEST(HostsConfig, PlacesEveryNodeAndTheLauncherDefaultsToTheProxysHost) {
+  const HostsConfig h = Load(std::string(kTwoSlaves) +
+                                        "hosts:\n"
+                                        "  list:\n"
+                                        "    - {name: operator, nodes: [master], "
+                                        "monotonic_offset_s: 1000}\n"
+                                        "    - {name: lab, nodes: [proxy, slave:1]}\n"
+                                        "    - {name: robot2, nodes: [slave:2], "
+                                        "monotonic_offset_s: -5}\n");
+  ASSERT_TRUE(h.enabled());
+  ASSERT_EQ(h.list.size(), 3u);
+  EXPECT_EQ(HostOf(h, "master")->name, "operator");
+  EXPECT_EQ(HostOf(h, "master")->monotonic_offset_s, 1000);
+  EXPECT_EQ(HostOf(h, "proxy")->name, "lab");
+  EXPECT_EQ(HostOf(h, "slave:1")->name, "lab");
+  EXPECT_EQ(HostOf(h, "slave:2")->name, "robot2");
+  EXPECT_EQ(HostOf(h, "slave:2")->monotonic_offset_s, -5);
+  EXPECT_EQ(LauncherHost(h)->name, "lab");
+  EXPECT_FALSE(h.discovery_backup);
+}
+
+TEST(HostsConfig, SlavesPlacesEverySlaveNotNamedElsewhere) {
+  const HostsConfig h = Load(std::string(kTwoSlaves) +
+                                        "hosts:\n"
+                                        "  launcher: a\n"
+                                        "  discovery_backup: true\n"
+                                        "  list:\n"
+                                        "    - {name: a, nodes: [master, proxy, slave:2]}\n"
+                                        "    - {name: b, nodes: [slaves]}\n");
+  EXPECT_EQ(HostOf(h, "slave:1")->name, "b");
+  EXPECT_EQ(HostOf(h, "slave:2")->name, "a");
+  EXPECT_EQ(LauncherHost(h)->name, "a");
+  EXPECT_TRUE(h.discovery_backup);
+}
+
+TEST(HostsConfig, EveryBadPlacementIsNamed) {
+  const std::string ok_tail = "    - {name: b, nodes: [proxy, slaves]}\n";
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [mastr]}\n" + ok_tail,
+              "hosts.list[0].nodes[0]: expected one of master, proxy, slaves, slave:ID (an id "
+              "of `slaves`), found 'mastr'");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [proxy, slaves]}\n",
+              "hosts.list: expected master on a host (in one entry's nodes), found it on none");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master]}\n    - {name: b, nodes: "
+              "[proxy]}\n",
+              "hosts.list: expected slave 1 (slave:1 or slaves) on a host");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, slave:7]}\n" + ok_tail,
+              "hosts.list[0].nodes[1]: expected the id of an entry of `slaves`, found 'slave:7' "
+              "(no slave has id 7)");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, proxy]}\n" + ok_tail,
+              "hosts.list[1].nodes[0]: expected proxy on one host, found it again (first at "
+              "hosts.list[0].nodes[1])");
+  ExpectError("hosts:\n  list:\n    - {name: b, nodes: [master]}\n" + ok_tail,
+              "hosts.list[1].name: expected a name no other host has, found 'b' again");
+  ExpectError("hosts:\n  list:\n    - {name: 'op-1', nodes: [master]}\n" + ok_tail,
+              "hosts.list[0].name: expected 1 to 12 characters of [A-Za-z0-9_] (a host name; sw, "
+              "ds and ds2 are the launcher's own), found 'op-1'");
+  ExpectError("hosts:\n  launcher: lab\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
+              "hosts.launcher: expected the name of a host of hosts.list (a, b), found 'lab'");
+  ExpectError("hosts:\n  list:\n    - {name: ds, nodes: [master]}\n" + ok_tail,
+              "hosts.list[0].name: expected 1 to 12 characters of [A-Za-z0-9_] (a host name; sw, "
+              "ds and ds2 are the launcher's own), found 'ds'");
+  ExpectError("hosts:\n  discovery_backup: 3\n  list:\n    - {name: a, nodes: [master]}\n" +
+                  ok_tail,
+              "hosts.discovery_backup: expected");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, link]}\n" + ok_tail,
+              "(link only with link.enabled), found 'link'");
+  ExpectError("link: {enabled: true, domain: 5}\nhosts:\n  list:\n    - {name: a, nodes: "
+              "[master]}\n" +
+                  ok_tail,
+              "hosts.list: expected link (link.enabled) on a host");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 1.5}\n" +
+                  ok_tail,
+              "hosts.list[0].monotonic_offset_s: expected an integer");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 2000000}\n" +
+                  ok_tail,
+              "hosts.list[0].monotonic_offset_s: expected an integer in [-1000000, 1000000] s, "
+              "found 2000000");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: master}\n" + ok_tail,
+              "hosts.list[0].nodes: expected a list of node names");
+  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], clock: 3}\n" + ok_tail,
+              "hosts.list[0].clock: unknown key");
+  ExpectError("hosts: {launcher: a}", "hosts.launcher: expected no host without hosts.list");
+  ExpectError("hosts:\n  discovery_port: 80\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
+              "hosts.discovery_port: expected an integer in [1024, 65534]");
+}
+
+}  // namespace
+}  // namespace teleop::config
