@@ -8,6 +8,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
+
 namespace teleop::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -15,6 +17,8 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace {
 constexpr const char* kParticipantProfile = "teleop_participant";
+constexpr const char* kDiscoveryServerVariable = "ROS_DISCOVERY_SERVER";
+constexpr const char* kInterfaceVariable = "TELEOP_DDS_INTERFACE";
 /// Participants of one host reached by unicast discovery on loopback (participant ids 0..N-1):
 /// a launch with 16 slaves, its monitors and command-line tools stay well below.
 constexpr std::uint32_t kLoopbackPeers = 48;
@@ -41,6 +45,23 @@ void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
   eprosima::fastrtps::rtps::Locator_t multicast;
   eprosima::fastrtps::rtps::IPLocator::setIPv4(multicast, 239, 255, 0, 1);
   builtin.initialPeersList.push_back(multicast);
+}
+
+/// Across hosts (docs/deployment.md, "The network"): with ROS_DISCOVERY_SERVER set, Fast DDS
+/// makes the participant a client of those Discovery Servers (it reads the variable itself).
+/// UDPv4 only, on the one interface TELEOP_DDS_INTERFACE (an IPv4 address) when given, else on
+/// every interface; no loopback peers. The single interface matters on Fast DDS 2.9: a peer on
+/// the same host would otherwise be reached at 127.0.0.1 instead of its announced address, and
+/// the library's statistics module asserts on that substitution.
+void AcrossHosts(fdds::DomainParticipantQos& qos) {
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  if (const char* address = std::getenv(kInterfaceVariable); address != nullptr && *address) {
+    udp->interfaceWhiteList = {address};
+  }
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(udp);
+  qos.wire_protocol().builtin.initialPeersList.clear();
 }
 }  // namespace
 
@@ -87,7 +108,11 @@ void Participant::Create(const std::string& node_name) {
   qos.name(node_name);
   // UDPv4 on loopback only, plus shared memory unless udp_only (data sharing is off on every
   // endpoint anyway).
-  StayOnLoopback(qos, !config.udp_only);
+  if (const char* servers = std::getenv(kDiscoveryServerVariable); servers != nullptr && *servers) {
+    AcrossHosts(qos);
+  } else {
+    StayOnLoopback(qos, !config.udp_only);
+  }
   if (role_) {
     // Checked here because Fast DDS refuses a bad keystore without saying which file is wrong.
     CheckKeystore(config.security_dir, *role_, config.domain);
