@@ -1,7 +1,7 @@
 set(teleop_cli_sources teleop_main.cpp sim_commands.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
   list(APPEND teleop_cli_sources dds_commands.cpp launch_command.cpp record_command.cpp
-       keys_command.cpp mcap_commands.cpp link_command.cpp)
+       keys_command.cpp mcap_commands.cpp link_command.cpp hosts.cpp)
   set(teleop_cli_dds ON)
 endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).
@@ -39,3 +39,10 @@ endif()
 target_compile_definitions(teleop PRIVATE
   TELEOP_CONFIG_DIR="${CMAKE_SOURCE_DIR}/config"
   TELEOP_TOOLS_DIR="${CMAKE_SOURCE_DIR}/tools")
+# Every child of `teleop launch` starts through it: its host's network namespace, death with the
+# launcher (tools/hosts.hpp).
+add_executable(teleop_netns_exec netns_exec.cpp)
+target_link_libraries(teleop_netns_exec PRIVATE teleop_warnings)
+if(teleop_cli_dds)
+  add_dependencies(teleop teleop_netns_exec)
+endif()

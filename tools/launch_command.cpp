@@ -1,5 +1,6 @@
 // `teleop launch`: the nodes of one configuration as child processes, the monitor's status line
 // and report, and the relay that keeps steering commands alive for a restarted proxy.
+#include "hosts.hpp"
 #include "launch.hpp"
 #include "monitor.hpp"
 
@@ -230,6 +231,71 @@ std::vector<std::string> ClockEnvironment(const std::string& offset, const std::
   return {std::string(dds::kMonotonicOffsetVariable) + "=" + offset};
 }
 
+/// Where and how the children run: on emulated hosts (config key `hosts`, tools/hosts.hpp) or
+/// as plain processes here; in both cases through teleop_netns_exec, so that they end with the
+/// launcher (SIGTERM when it dies, even by SIGKILL).
+class Placement {
+ public:
+  Placement(const config::HostsConfig& hosts, config::DdsConfig& dds_cfg) : hosts_cfg_(hosts) {
+    if (!hosts.enabled()) {
+      try {
+        RemoveStaleHosts();  // What a SIGKILLed launcher with hosts left behind.
+      } catch (const std::exception& error) {
+        std::cerr << "teleop launch: " << error.what() << "\n";
+      }
+      return;
+    }
+    if (std::getenv(kClockOffsetsVariable) != nullptr) {
+      throw config::ConfigError(std::string(kClockOffsetsVariable) +
+                                ": expected unset with a `hosts` section (each host's clock is "
+                                "its hosts.list[i].monotonic_offset_s), found '" +
+                                std::getenv(kClockOffsetsVariable) + "'");
+    }
+    // Between hosts there is no shared memory: UDP unicast only, discovery by the server.
+    dds_cfg.udp_only = true;
+    hosts_ = std::make_unique<EmulatedHosts>(hosts);
+    hosts_->StartDiscoveryServers();
+    // The launcher (its monitor and relay) lives on hosts.launcher (default: the proxy's host),
+    // a client of the Discovery Server like every node (dds/src/participant.cpp).
+    const std::string home = config::LauncherHost(hosts)->name;
+    hosts_->Enter(home);
+    setenv("ROS_DISCOVERY_SERVER", hosts_->DiscoveryServers().c_str(), 1);
+    setenv("TELEOP_DDS_INTERFACE", hosts_->Address(home).c_str(), 1);
+    std::cerr << "teleop launch: emulated hosts (network namespaces on a private bridge):\n"
+              << hosts_->Describe();
+  }
+
+  bool Emulated() const { return hosts_ != nullptr; }
+
+  /// Starts `program` as `node` ("master", "proxy", "link", "slave:ID").
+  std::unique_ptr<rt::ChildProcess> Start(const std::string& node, const fs::path& program,
+                                          const std::vector<std::string>& args,
+                                          const std::string& name) const {
+    std::string netns = "-";
+    std::vector<std::string> env;
+    if (hosts_) {
+      const config::HostConfig* host = config::HostOf(hosts_cfg_, node);
+      netns = hosts_->Namespace(host->name);
+      if (host->monotonic_offset_s != 0) {
+        env.push_back(std::string(dds::kMonotonicOffsetVariable) + "=" +
+                      std::to_string(host->monotonic_offset_s));
+      }
+      env.push_back(std::string("ROS_DISCOVERY_SERVER=") + hosts_->DiscoveryServers());
+      env.push_back("TELEOP_DDS_INTERFACE=" + hosts_->Address(host->name));
+    } else if (node != "link") {
+      const bool slave = node.rfind("slave:", 0) == 0;
+      env = ClockEnvironment(
+          ClockOffsetFor(slave ? "slave" : node, slave ? std::stoi(node.substr(6)) : 0), name);
+    }
+    return std::make_unique<rt::ChildProcess>(
+        ChildProgram(), ChildCommand(netns, SIGTERM, program.string(), args), "", env);
+  }
+
+ private:
+  const config::HostsConfig hosts_cfg_;
+  std::unique_ptr<EmulatedHosts> hosts_;
+};
+
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
@@ -267,7 +333,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   const bool secure = !dds_cfg.security_dir.empty();
   const fs::path bin = rt::ExecutableDir();
-  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node"}) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node",
+                           "teleop_netns_exec"}) {
     if (std::string(node) == "link_node" && !cfg.link.enabled) continue;
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
@@ -275,6 +342,10 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
 
   rt::InstallStopHandlers();
+  const Placement placement(config::ReadHostsFile(config_path.string()), dds_cfg);
+  for (std::string& arg : args) {
+    if (placement.Emulated() && arg == "--shared-memory") arg = "--udp-only";
+  }
   dds::Participant participant(dds_cfg, "teleop_launch");
   auto monitor = std::make_unique<Monitor>(participant, !record_csv.empty());
   auto relay = std::make_unique<Relay>(participant);
@@ -290,8 +361,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::vector<std::string> link_args = args;
     link_args.push_back("--domain-b");
     link_args.push_back(std::to_string(cfg.link.domain));
-    children.push_back(
-        {"link_node", std::make_unique<rt::ChildProcess>((bin / "link_node").string(), link_args)});
+    children.push_back({"link_node", placement.Start("link", bin / "link_node", link_args,
+                                                     "link_node")});
     args = OnDomain(args, cfg.link.domain);
     std::cerr << "teleop launch: link emulator between domain " << dds_cfg.domain
               << " (master) and " << cfg.link.domain << " (proxy, slaves)\n";
@@ -302,9 +373,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
     const std::string name = "slave_node " + std::to_string(slave.id);
-    children.push_back({name, std::make_unique<rt::ChildProcess>(
-                                  (bin / "slave_node").string(), slave_args, "",
-                                  ClockEnvironment(ClockOffsetFor("slave", slave.id), name))});
+    children.push_back({name, placement.Start("slave:" + std::to_string(slave.id),
+                                              bin / "slave_node", slave_args, name)});
   }
   std::cerr << "teleop launch: " << cfg.slaves.size() << " slave(s):";
   for (const config::SlaveConfig& slave : cfg.slaves) {
@@ -314,9 +384,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
   std::cerr << "\n";
   auto spawn = [&](const char* node, const char* role) {
-    children.push_back({node, std::make_unique<rt::ChildProcess>(
-                                  (bin / node).string(), args, "",
-                                  ClockEnvironment(ClockOffsetFor(role, 0), node))});
+    children.push_back({node, placement.Start(role, bin / node, args, node)});
   };
   spawn("proxy_node", "proxy");
   // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
@@ -331,9 +399,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
   children.push_back(
-      {"master_node", std::make_unique<rt::ChildProcess>(
-                          (bin / "master_node").string(), master_args, "",
-                          ClockEnvironment(ClockOffsetFor("master", 0), "master_node"))});
+      {"master_node", placement.Start("master", bin / "master_node", master_args, "master_node")});
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   const std::int64_t start = rt::MonotonicNs();
