@@ -82,3 +82,9 @@ if(TARGET teleop_webview)
     PROPERTIES TIMEOUT 180 LABELS integration RUN_SERIAL TRUE
                ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endif()
+
+# Emulated hosts (issue 12, docs/deployment.md): network namespaces on a private bridge, their own
+# clocks, the Discovery Server; an outage and recovery; clean-up after SIGKILL; 20 % loss held.
+# Root only (network namespaces), else skipped.
+teleop_add_integration_test(hosts_integration_test hosts_test.cpp)
+add_dependencies(hosts_integration_test link_node teleop_netns_exec)

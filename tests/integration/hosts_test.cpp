@@ -1,0 +1,336 @@
+// Emulated hosts with real processes (issue 12 parts 3-5, docs/deployment.md): `teleop launch`
+// with a `hosts` section runs each host as a network namespace on a private bridge (veth pairs,
+// 10.77.0.0/24, no route out), with its own CLOCK_MONOTONIC (a time namespace), the nodes finding
+// each other through a Fast DDS Discovery Server over UDP unicast. Root only (else skipped).
+//
+//   1. Three hosts (master +1000 s, proxy -1000 s, slave +500 s): config/demo.yaml at 1 kHz for
+//      10 s, every stream >= 950 Hz in the launcher's per-second windows; the clock estimates
+//      within 0.2 ms of the true offsets (the link is idle); nothing left behind.
+//   2. The proxy's host loses its link (veth down) for 4.5 s, longer than a participant's lease
+//      (3 s, dds/src/participant.cpp): the master's watchdog fades the force to zero within
+//      watchdog_ms + fade_ms of its last command; the link comes back, the peers find each other
+//      again through the Discovery Server, and the master is commanded again, the force ramped
+//      up (no step), no node restarted.
+//   3. A SIGKILLed launcher: its nodes die with it (PR_SET_PDEATHSIG) and the next launch removes
+//      its namespaces.
+//   4. 20 % loss each way through the link emulator: the master keeps its 1 kHz loop, the lost
+//      commands bridged by holding the last one (docs/link.md, "Loss"), no watchdog trip.
+#include "process.hpp"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace teleop::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// Empty when this process can create a network namespace (what `teleop launch` needs for
+/// hosts), else why not.
+std::string NamespacesUnavailable() {
+  if (geteuid() != 0) return "not root: network namespaces (ip netns add) need CAP_SYS_ADMIN";
+  const std::string name = "tlhprobe" + std::to_string(getpid());
+  if (std::system(("ip netns add " + name + " 2>/dev/null").c_str()) != 0) {
+    return "`ip netns add` failed here (no iproute2, or no permission)";
+  }
+  if (std::system(("ip netns del " + name).c_str()) != 0) return "`ip netns del` failed";
+  if (!fs::exists("/usr/bin/fast-discovery-server")) {
+    return "fast-discovery-server (fastdds-tools) is not installed";
+  }
+  return "";
+}
+
+#define SKIP_WITHOUT_NAMESPACES()                                                             \
+  do {                                                                                        \
+    const std::string why = NamespacesUnavailable();                                          \
+    if (!why.empty()) GTEST_SKIP() << "emulated hosts need network namespaces: " << why;      \
+  } while (0)
+
+/// The namespaces of the launcher `pid` still in /run/netns.
+std::vector<std::string> NamespacesOf(pid_t pid) {
+  std::vector<std::string> found;
+  std::error_code error;
+  const std::string prefix = "tlh" + std::to_string(pid) + "-";
+  if (!fs::is_directory("/run/netns", error)) return found;
+  for (const auto& entry : fs::directory_iterator("/run/netns", error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) == 0) found.push_back(name);
+  }
+  return found;
+}
+
+/// A configuration: config/demo.yaml, one slave, domain and namespace of its own, and `extra`.
+std::string Config(const std::string& tag, const std::string& extra) {
+  const int domain = 30 + static_cast<int>(getpid() % 150);
+  const std::string yaml = ReadFile(SourceDir() + "/config/demo.yaml") +
+                           "\ndds: {domain: " + std::to_string(domain) + ", namespace: hosts" +
+                           std::to_string(getpid()) + "}\nslaves:\n  - {id: 1}\n" + extra;
+  return WriteTempFile("hosts_" + tag + ".yaml", yaml);
+}
+
+std::string LogPath(const std::string& tag) {
+  return "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_" + tag + ".log";
+}
+
+/// The launcher's per-second status lines ("[N s] master 1000 Hz  cmd 1000 Hz  proxy ...").
+struct Window {
+  int t;
+  double master, command, proxy, slave;
+};
+std::vector<Window> Windows(const std::string& log) {
+  std::vector<Window> out;
+  std::istringstream lines(log);
+  std::string line;
+  while (std::getline(lines, line)) {
+    Window w{};
+    if (std::sscanf(line.c_str(), "[%d s] master %lf Hz cmd %lf Hz proxy %lf Hz slave %lf Hz", &w.t,
+                    &w.master, &w.command, &w.proxy, &w.slave) == 5) {
+      out.push_back(w);
+    }
+  }
+  return out;
+}
+
+double NumberAfter(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  return at == std::string::npos ? NAN : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscoveryServer) {
+  SKIP_WITHOUT_NAMESPACES();
+  const std::string config = Config("three", R"(hosts:
+  list:
+    - {name: operator, nodes: [master], monotonic_offset_s: 1000}
+    - {name: lab, nodes: [proxy], monotonic_offset_s: -1000}
+    - {name: robot, nodes: [slaves], monotonic_offset_s: 500}
+)");
+  const std::string log = LogPath("three");
+  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "14", "--insecure"}, log);
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_NE(text.find("Discovery Server(s): 10.77.0.2:11811"), std::string::npos) << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+
+  // Steady state: the windows from the second one in which every stream flows, the last cut.
+  const std::vector<Window> all = Windows(text);
+  std::vector<Window> steady;
+  bool flowing = false;
+  for (std::size_t i = 0; i + 1 < all.size(); ++i) {
+    const Window& w = all[i];
+    if (!flowing) {
+      flowing = w.master > 0 && w.command > 0 && w.proxy > 0 && w.slave > 0;
+      continue;  // The first such window is part of the start.
+    }
+    steady.push_back(w);
+  }
+  ASSERT_GE(steady.size(), 10u) << "fewer than 10 s of steady 1 kHz run\n" << text;
+  for (const Window& w : steady) {
+    EXPECT_GE(w.master, 950.0) << "[" << w.t << " s]\n" << text;
+    EXPECT_GE(w.command, 950.0) << "[" << w.t << " s]";
+    EXPECT_GE(w.proxy, 950.0) << "[" << w.t << " s]";
+    EXPECT_GE(w.slave, 950.0) << "[" << w.t << " s]";
+  }
+  // The idle link's estimates: the proxy's clock minus the master's is -2000 s, minus the
+  // slave's -1500 s (exact: time-namespace offsets are whole seconds), within 0.2 ms.
+  EXPECT_NEAR(NumberAfter(text, "clock master<-proxy: offset "), -2000.0, 2e-4) << text;
+  EXPECT_NEAR(NumberAfter(text, "clock slave 1<-proxy: offset "), -1500.0, 2e-4) << text;
+}
+
+/// `--record-csv` rows of the master: stamp (master's clock, s from the launch), |force|, status.
+struct MasterRow {
+  double t, force;
+  int status;
+};
+std::vector<MasterRow> MasterRows(const std::string& csv) {
+  std::vector<MasterRow> rows;
+  std::istringstream lines(ReadFile(csv));
+  std::string line;
+  while (std::getline(lines, line)) {
+    double t, px, py, pz, fx, fy, fz, gx, gy, gz;
+    unsigned id, flags;
+    int status;
+    if (std::sscanf(line.c_str(), "%lf,master,%u,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%d,%u", &t,
+                    &id, &px, &py, &pz, &fx, &fy, &fz, &gx, &gy, &gz, &status, &flags) == 13) {
+      rows.push_back({t, std::sqrt(fx * fx + fy * fy + fz * fz), status});
+    }
+  }
+  return rows;
+}
+
+TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutRestarts) {
+  SKIP_WITHOUT_NAMESPACES();
+  // The launcher (the monitor) on the master's host: the master is seen throughout while the
+  // proxy's host is cut off.
+  const std::string config = Config("outage", R"(hosts:
+  launcher: operator
+  list:
+    - {name: operator, nodes: [master]}
+    - {name: lab, nodes: [proxy]}
+    - {name: robot, nodes: [slaves]}
+)");
+  const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_outage.csv";
+  Process launch(BinDir() + "/teleop",
+                 {"launch", config, "--duration", "18", "--insecure", "--record-csv", csv},
+                 LogPath("outage"));
+  // Wait for the 1 kHz run (a status line with every stream flowing).
+  bool flowing = false;
+  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
+    SleepS(0.1);
+    for (const Window& w : Windows(launch.Log())) {
+      flowing = flowing || (w.master > 900 && w.command > 900 && w.slave > 900);
+    }
+  }
+  ASSERT_TRUE(flowing) << launch.Log();
+  SleepS(1.5);
+  const std::string lab = "tlh" + std::to_string(launch.pid()) + "-lab";
+  ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 down").c_str()), 0);
+  SleepS(4.5);
+  ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 up").c_str()), 0);
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_EQ(text.find("died unexpectedly"), std::string::npos) << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  EXPECT_GE(NumberAfter(text, "watchdog trips "), 1.0) << text;
+
+  const std::vector<MasterRow> rows = MasterRows(csv);
+  fs::remove(csv);
+  ASSERT_GT(rows.size(), 5000u) << text;
+  constexpr int kCommanded = 1, kZero = 3;
+  // The outage: the last commanded row before the first watchdog state, then zero force.
+  std::size_t trip = 0;
+  for (std::size_t i = 1; i < rows.size() && trip == 0; ++i) {
+    if (rows[i - 1].status == kCommanded && rows[i].status != kCommanded) trip = i;
+  }
+  ASSERT_GT(trip, 0u) << "the watchdog never tripped\n" << text;
+  const double last_commanded = rows[trip - 1].t;
+  std::size_t zero = trip;
+  while (zero < rows.size() && !(rows[zero].status == kZero && rows[zero].force == 0.0)) ++zero;
+  ASSERT_LT(zero, rows.size()) << "the force never reached zero";
+  // demo.yaml: watchdog_ms 20, fade_ms 10; + 20 ms for a late loop on a loaded machine.
+  EXPECT_LE(rows[zero].t - last_commanded, 0.050) << "zero force too late";
+  // It comes back: commanded again, the force continuous (the master's resume ramp).
+  std::size_t resume = zero;
+  while (resume < rows.size() && rows[resume].status != kCommanded) ++resume;
+  ASSERT_LT(resume, rows.size()) << "the master was never commanded again\n" << text;
+  const double outage_s = rows[resume].t - last_commanded;
+  EXPECT_GT(outage_s, 4.0);
+  EXPECT_LT(outage_s, 12.0) << "recovery took too long";
+  double steady_step = 0.0, resume_step = 0.0;
+  for (std::size_t i = std::max<std::size_t>(trip, 2000) - 1000; i < trip; ++i) {
+    steady_step = std::max(steady_step, std::abs(rows[i].force - rows[i - 1].force));
+  }
+  for (std::size_t i = resume; i < std::min(rows.size(), resume + 500); ++i) {
+    resume_step = std::max(resume_step, std::abs(rows[i].force - rows[i - 1].force));
+  }
+  std::printf("outage: zero force %.1f ms after the last command; commanded again after %.2f s; "
+              "largest force step per cycle %.4f N steady, %.4f N on resume\n",
+              (rows[zero].t - last_commanded) * 1e3, outage_s, steady_step, resume_step);
+  EXPECT_LE(resume_step, 2.0 * steady_step + 0.01) << "the force jumped on resume";
+  EXPECT_EQ(rows.back().status, kCommanded) << "not commanded at the end";
+}
+
+TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespaces) {
+  SKIP_WITHOUT_NAMESPACES();
+  const std::string config = Config("kill", R"(hosts:
+  list:
+    - {name: operator, nodes: [master]}
+    - {name: lab, nodes: [proxy, slaves]}
+)");
+  Process first(BinDir() + "/teleop", {"launch", config, "--duration", "30", "--insecure"},
+                LogPath("kill1"));
+  bool started = false;
+  for (int i = 0; i < 150 && !started; ++i) {
+    SleepS(0.1);
+    started = first.Log().find("master_node") != std::string::npos && !Windows(first.Log()).empty();
+  }
+  ASSERT_TRUE(started) << first.Log();
+  const pid_t pid = first.pid();
+  ASSERT_EQ(NamespacesOf(pid).size(), 4u);  // operator, lab, the server's, the bridge's.
+  first.Signal(SIGKILL);
+  ASSERT_TRUE(first.Wait(5.0));
+  // Every process inside the namespaces ends (the nodes by their death signal).
+  auto inside = [&] {
+    std::string all;
+    for (const std::string& ns : NamespacesOf(pid)) {
+      const std::string out = "/tmp/teleop_it_" + std::to_string(getpid()) + "_pids";
+      if (std::system(("ip netns pids " + ns + " > " + out).c_str()) != 0) continue;
+      all += ReadFile(out);
+      fs::remove(out);
+    }
+    return all;
+  };
+  std::string left = inside();
+  for (int i = 0; i < 50 && !left.empty(); ++i) {
+    SleepS(0.1);
+    left = inside();
+  }
+  EXPECT_EQ(left, "") << "processes still run in the dead launcher's namespaces";
+  EXPECT_EQ(NamespacesOf(pid).size(), 4u) << "SIGKILL left nothing to clean up?";
+
+  Process second(BinDir() + "/teleop", {"launch", config, "--duration", "1", "--insecure"},
+                 LogPath("kill2"));
+  ASSERT_TRUE(second.Wait(30.0)) << second.Log();
+  EXPECT_TRUE(NamespacesOf(pid).empty()) << second.Log();
+  EXPECT_TRUE(NamespacesOf(second.pid()).empty());
+  EXPECT_NE(second.Log().find("removed network namespace tlh" + std::to_string(pid) + "-"),
+            std::string::npos)
+      << second.Log();
+}
+
+// Loss is bridged by holding: the master renders the last command until the next arrives (its
+// watchdog only after watchdog_ms without any); the proxy integrates the gap as one longer step
+// (at most engine.max_step); a slave holds the last command. Independent 20 % loss each way.
+TEST(Hosts, TwentyPercentLossKeepsTheOneKilohertzLoopWithTheLostSamplesHeld) {
+  const int domain = 30 + static_cast<int>(getpid() % 150);
+  const std::string config = Config(
+      "loss", "link: {enabled: true, domain: " + std::to_string(domain + 1) +
+                  ", a_to_b: {loss: 0.2}, b_to_a: {loss: 0.2}}\n");
+  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "10", "--insecure"},
+                 LogPath("loss"));
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  CleanSharedMemory();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  const std::vector<Window> all = Windows(text);
+  std::vector<Window> steady;
+  for (const Window& w : all) {
+    if (w.t >= 4 && &w != &all.back()) steady.push_back(w);
+  }
+  ASSERT_GE(steady.size(), 4u) << text;
+  for (const Window& w : steady) {
+    // The master's own loop (domain A, the launcher's) at 1 kHz. The proxy answers each state
+    // that reaches it (80 %), and 80 % of its answers reach domain A: ~64 % of 1 kHz.
+    EXPECT_GE(w.master, 950.0) << "[" << w.t << " s]\n" << text;
+    EXPECT_GT(w.command, 500.0) << "[" << w.t << " s]";
+    EXPECT_LT(w.command, 780.0) << "[" << w.t << " s]: was anything lost?";
+  }
+  EXPECT_EQ(NumberAfter(text, "watchdog trips "), 0.0) << text;
+  EXPECT_NE(text.find("| commanded |"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace teleop::testing
