@@ -38,7 +38,7 @@ struct Settings {
 
 /// One distributed run.
 struct RunSpec {
-  std::string kind = "nodes";  // nodes | raw
+  std::string kind = "nodes";  // nodes | raw | link | hosts
   bool udp_only = false;
   bool load = false;
   int slaves = 0;
@@ -69,6 +69,9 @@ std::string BenchConfigYaml(const std::string& base_yaml, const std::string& ori
 json RunLoop(Settings& s, const RunSpec& spec);
 /// build/bench/bare_loop, with or without a busy-loop process.
 json RunBareLoop(Settings& s, bool with_load);
+/// `teleop launch` on two emulated hosts, the master's clock +1000 s: the clock offset
+/// estimate's error (its report) over an idle link.
+json HostsOffsetRun(Settings& s);
 /// False (and why) when slave_node is missing or has no --slave-id.
 bool SlavesReady(const Settings& s, std::string& why);
 

@@ -293,6 +293,44 @@ int RunBench(Settings& s, const std::string& command_line) {
               << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
   }
 
+  // 5d. Emulated hosts (docs/deployment.md): the round trip with the master and the proxy in two
+  // network namespaces over the Discovery Server vs both on loopback (UDP only, alternating);
+  // link_node's added latency at delay 0; the clock offset estimate's error over an idle link.
+  if (s.Has("hosts")) {
+    std::cout << "round trip: nodes on loopback vs on two emulated hosts, " << s.dds_repetitions
+              << " repetition(s)\n";
+    std::vector<json> direct, hosted, through;
+    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
+      RunSpec b{"hosts", true, false, 0, s.cycles, ""};
+      RunSpec c{"link", true, false, 0, s.cycles, ""};
+      if (rep % 2 == 1) std::swap(a, b);
+      for (const RunSpec& spec : {a, b, c}) {
+        (spec.kind == "hosts" ? hosted : spec.kind == "link" ? through : direct)
+            .push_back(RunLoop(s, spec));
+      }
+    }
+    json h;
+    h["transport"] = "udp_only";
+    h["loopback"] = SummariseRuns(direct);
+    h["hosts"] = SummariseRuns(hosted);
+    h["link"] = SummariseRuns(through);
+    for (const char* p : {"p50", "p99"}) {
+      h["hosts_added_us"][p] = Num(h, std::string("/hosts/round_trip_us/") + p + "/median") -
+                               Num(h, std::string("/loopback/round_trip_us/") + p + "/median");
+      h["link_added_us"][p] = Num(h, std::string("/link/round_trip_us/") + p + "/median") -
+                              Num(h, std::string("/loopback/round_trip_us/") + p + "/median");
+    }
+    h["offset"] = HostsOffsetRun(s);
+    doc["hosts"] = h;
+    doc["raw_runs"]["hosts"] = {{"loopback", direct}, {"hosts", hosted}, {"link", through}};
+    goals.push_back({"clock offset estimate's error, emulated hosts, idle link",
+                     Num(h, "/offset/error_us"), "<=", 200.0, "us"});
+    std::cout << "  added by two emulated hosts at p50: " << Fmt(h["hosts_added_us"]["p50"])
+              << " us; by link_node at delay 0: " << Fmt(h["link_added_us"]["p50"])
+              << " us; offset estimate's error " << Fmt(h["offset"]["error_us"]) << " us\n";
+  }
+
   // 5. Scaling (last).
   if (s.Has("scaling")) {
     std::cout << "scaling with slaves\n";
@@ -373,8 +411,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->required();
   cmd->add_option(
          "--sections", *sections,
-         "what to run: core, roundtrip, regularity, security, link, scaling (default: all)")
-      ->check(CLI::IsMember({"core", "roundtrip", "regularity", "security", "link", "scaling"}))
+         "what to run: core, roundtrip, regularity, security, link, scaling, hosts (default: "
+         "all)")
+      ->check(CLI::IsMember(
+          {"core", "roundtrip", "regularity", "security", "link", "scaling", "hosts"}))
       ->delimiter(',');
   cmd->add_option("--repetitions", *repetitions,
                   "repetitions of each distributed run (default 1 quick, 3 full)")
@@ -383,9 +423,10 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1000u, 1000000u));
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
-    s.sections = sections->empty() ? std::vector<std::string>{"core",     "roundtrip", "regularity",
-                                                              "security", "link",      "scaling"}
-                                   : *sections;
+    s.sections = sections->empty()
+                     ? std::vector<std::string>{"core", "roundtrip", "regularity", "security",
+                                                "link", "hosts",     "scaling"}
+                     : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;
     s.dds_repetitions = *repetitions > 0 ? *repetitions : s.quick ? 1 : 3;

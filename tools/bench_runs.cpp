@@ -2,6 +2,7 @@
 // proxy_node (+ slaves) against raw_pingpong, the bare loop; each with its CPU time, heap
 // allocations (build/bench/libteleop_alloc_counter.so, LD_PRELOAD) and memory.
 #include "bench.hpp"
+#include "hosts.hpp"
 
 #include <teleop/bench/alloc_counter.hpp>
 #include <teleop/config/config.hpp>
@@ -221,10 +222,29 @@ json RunLoop(Settings& s, const RunSpec& spec) {
 
   std::unique_ptr<BusyLoad> load;
   if (spec.load) load = std::make_unique<BusyLoad>(timeout_s + 5.0);
+  // kind "hosts": the master and the proxy on two emulated hosts, the Discovery Server
+  // (tools/hosts.hpp); outlives the children.
+  std::unique_ptr<EmulatedHosts> hosts;
+  if (spec.kind == "hosts") {
+    config::HostsConfig h;
+    h.list = {{"operator", {"master"}, 0}, {"lab", {"proxy", "slaves"}, 0}};
+    hosts = std::make_unique<EmulatedHosts>(h);
+    hosts->StartDiscoveryServers();
+    env.push_back("ROS_DISCOVERY_SERVER=" + hosts->DiscoveryServers());
+  }
+  auto start = [&](const std::string& program, const std::vector<std::string>& args,
+                   const fs::path& log, const char* host) {
+    if (!hosts) return std::make_unique<Child>(program, args, log, env);
+    std::vector<std::string> host_env = env;
+    host_env.push_back("TELEOP_DDS_INTERFACE=" + hosts->Address(host));
+    return std::make_unique<Child>(
+        ChildProgram(), ChildCommand(hosts->Namespace(host), SIGTERM, program, args), log,
+        host_env);
+  };
   std::vector<std::unique_ptr<Child>> responders;  // proxy / pong first, then slaves.
   std::unique_ptr<Child> measurer;
   std::unique_ptr<Child> emulator;  // kind "link": link_node at delay 0 (docs/link.md).
-  if (spec.kind == "nodes" || spec.kind == "link") {
+  if (spec.kind == "nodes" || spec.kind == "link" || spec.kind == "hosts") {
     const fs::path config =
         WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
     std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
@@ -236,24 +256,21 @@ json RunLoop(Settings& s, const RunSpec& spec) {
       const std::string domain_b = std::to_string(s.domain + 1);
       std::vector<std::string> args = common;
       args.insert(args.end(), {"--domain-b", domain_b});
-      emulator =
-          std::make_unique<Child>(s.bin_dir + "/link_node", args, s.raw / (tag + "_link.log"), env);
+      emulator = start(s.bin_dir + "/link_node", args, s.raw / (tag + "_link.log"), "lab");
       far.insert(far.end(), {"--domain", domain_b});
     }
     responders.push_back(
-        std::make_unique<Child>(s.bin_dir + "/proxy_node", far, s.raw / (tag + "_proxy.log"), env));
+        start(s.bin_dir + "/proxy_node", far, s.raw / (tag + "_proxy.log"), "lab"));
     for (int i = 1; i <= spec.slaves; ++i) {
       std::vector<std::string> args = far;
       args.insert(args.end(), {"--slave-id", std::to_string(i)});
-      responders.push_back(
-          std::make_unique<Child>(s.bin_dir + "/slave_node", args,
-                                  s.raw / (tag + "_slave" + std::to_string(i) + ".log"), env));
+      responders.push_back(start(s.bin_dir + "/slave_node", args,
+                                 s.raw / (tag + "_slave" + std::to_string(i) + ".log"), "lab"));
     }
     std::vector<std::string> args = common;
     args.insert(args.end(), {"--stats-json", stats.string(), "--stats-cycles",
                              std::to_string(spec.cycles), "--duration", timeout.str()});
-    measurer = std::make_unique<Child>(s.bin_dir + "/master_node", args,
-                                       s.raw / (tag + "_master.log"), env);
+    measurer = start(s.bin_dir + "/master_node", args, s.raw / (tag + "_master.log"), "operator");
   } else {
     std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace",
                                        name_space};
@@ -374,6 +391,49 @@ json RunBareLoop(Settings& s, bool with_load) {
     std::cout << " FAILED\n";
   }
   return run;
+}
+
+json HostsOffsetRun(Settings& s) {
+  const std::string tag = "hosts_offset_" + std::to_string(++s.run_counter);
+  const fs::path demo = fs::path(s.config_dir) / "demo.yaml";
+  const fs::path config = s.raw / (tag + ".yaml");
+  std::ofstream(config) << BenchConfigYaml(ReadText(demo), demo.string(), s.domain,
+                                           "bench_" + std::to_string(getpid()) + "_" + tag, true,
+                                           1)
+                        << "\nhosts:\n  list:\n"
+                        << "    - {name: operator, nodes: [master], monotonic_offset_s: 1000}\n"
+                        << "    - {name: lab, nodes: [proxy, slaves]}\n";
+  const double duration = 3.0 + s.cycles / 1000.0;
+  std::ostringstream d;
+  d << duration;
+  const fs::path log = s.raw / (tag + ".log");
+  std::cout << "  " << tag << ": teleop launch on two emulated hosts, the master's clock +1000 s, "
+            << d.str() << " s..." << std::flush;
+  Child launch(s.bin_dir + "/teleop", {"launch", config.string(), "--duration", d.str(),
+                                      "--insecure"},
+               log, {});
+  json result;
+  if (!launch.Wait(duration + 30.0)) launch.Stop(SIGINT, 5.0);
+  const std::string text = ReadText(log);
+  const std::string label = "clock master<-proxy: offset ";
+  const std::size_t at = text.find(label);
+  if (launch.ExitCode() != 0 || at == std::string::npos) {
+    result["error"] = "teleop launch failed (exit " + std::to_string(launch.ExitCode()) + "), see " +
+                      log.string();
+    std::cout << " failed\n";
+    return result;
+  }
+  double offset_s = kNaN, delay_ms = kNaN, uncertainty_ms = kNaN;
+  std::sscanf(text.c_str() + at + label.size(), "%lf s, one-way delay %lf ms, uncertainty %lf ms",
+              &offset_s, &delay_ms, &uncertainty_ms);
+  // The proxy's clock minus the master's: -1000 s exactly (a time namespace's whole seconds).
+  result["true_offset_s"] = -1000.0;
+  result["estimate_s"] = offset_s;
+  result["error_us"] = std::abs(offset_s + 1000.0) * 1e6;
+  result["one_way_delay_ms"] = delay_ms;
+  result["uncertainty_ms"] = uncertainty_ms;
+  std::cout << " error " << std::abs(offset_s + 1000.0) * 1e6 << " us\n";
+  return result;
 }
 
 bool SlavesReady(const Settings& s, std::string& why) {
