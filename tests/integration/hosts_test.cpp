@@ -81,13 +81,19 @@ std::vector<std::string> NamespacesOf(pid_t pid) {
   return found;
 }
 
-/// A configuration: config/demo.yaml, one slave, domain and namespace of its own, and `extra`.
+/// A configuration: config/demo.yaml, one slave, and `extra`.
 std::string Config(const std::string& tag, const std::string& extra) {
-  const int domain = 30 + static_cast<int>(getpid() % 150);
-  const std::string yaml = ReadFile(SourceDir() + "/config/demo.yaml") +
-                           "\ndds: {domain: " + std::to_string(domain) + ", namespace: hosts" +
-                           std::to_string(getpid()) + "}\nslaves:\n  - {id: 1}\n" + extra;
+  const std::string yaml =
+      ReadFile(SourceDir() + "/config/demo.yaml") + "\nslaves:\n  - {id: 1}\n" + extra;
   return WriteTempFile("hosts_" + tag + ".yaml", yaml);
+}
+
+int Domain() { return 30 + static_cast<int>(getpid() % 150); }
+
+/// `teleop launch CONFIG --duration S --insecure` on a domain and namespace of this test's own.
+std::vector<std::string> LaunchArgs(const std::string& config, const std::string& duration) {
+  return {"launch",   config,  "--duration", duration, "--insecure", "--domain",
+          std::to_string(Domain()), "--namespace", "hosts" + std::to_string(getpid())};
 }
 
 std::string LogPath(const std::string& tag) {
@@ -127,7 +133,7 @@ TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscovery
     - {name: robot, nodes: [slaves], monotonic_offset_s: 500}
 )");
   const std::string log = LogPath("three");
-  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "14", "--insecure"}, log);
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "14"), log);
   ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
   const std::string text = launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << text;
@@ -201,9 +207,9 @@ TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutResta
     - {name: robot, nodes: [slaves]}
 )");
   const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_outage.csv";
-  Process launch(BinDir() + "/teleop",
-                 {"launch", config, "--duration", "18", "--insecure", "--record-csv", csv},
-                 LogPath("outage"));
+  std::vector<std::string> args = LaunchArgs(config, "18");
+  args.insert(args.end(), {"--record-csv", csv});
+  Process launch(BinDir() + "/teleop", args, LogPath("outage"));
   // Wait for the 1 kHz run (a status line with every stream flowing).
   bool flowing = false;
   for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
@@ -269,8 +275,7 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
     - {name: operator, nodes: [master]}
     - {name: lab, nodes: [proxy, slaves]}
 )");
-  Process first(BinDir() + "/teleop", {"launch", config, "--duration", "30", "--insecure"},
-                LogPath("kill1"));
+  Process first(BinDir() + "/teleop", LaunchArgs(config, "30"), LogPath("kill1"));
   bool started = false;
   for (int i = 0; i < 150 && !started; ++i) {
     SleepS(0.1);
@@ -300,8 +305,7 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
   EXPECT_EQ(left, "") << "processes still run in the dead launcher's namespaces";
   EXPECT_EQ(NamespacesOf(pid).size(), 4u) << "SIGKILL left nothing to clean up?";
 
-  Process second(BinDir() + "/teleop", {"launch", config, "--duration", "1", "--insecure"},
-                 LogPath("kill2"));
+  Process second(BinDir() + "/teleop", LaunchArgs(config, "1"), LogPath("kill2"));
   ASSERT_TRUE(second.Wait(30.0)) << second.Log();
   EXPECT_TRUE(NamespacesOf(pid).empty()) << second.Log();
   EXPECT_TRUE(NamespacesOf(second.pid()).empty());
@@ -314,12 +318,10 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
 // watchdog only after watchdog_ms without any); the proxy integrates the gap as one longer step
 // (at most engine.max_step); a slave holds the last command. Independent 20 % loss each way.
 TEST(Hosts, TwentyPercentLossKeepsTheOneKilohertzLoopWithTheLostSamplesHeld) {
-  const int domain = 30 + static_cast<int>(getpid() % 150);
   const std::string config = Config(
-      "loss", "link: {enabled: true, domain: " + std::to_string(domain + 1) +
+      "loss", "link: {enabled: true, domain: " + std::to_string(Domain() + 1) +
                   ", a_to_b: {loss: 0.2}, b_to_a: {loss: 0.2}}\n");
-  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "10", "--insecure"},
-                 LogPath("loss"));
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "10"), LogPath("loss"));
   ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
   CleanSharedMemory();
   const std::string text = launch.Log();
