@@ -2,7 +2,7 @@ set(teleop_cli_sources teleop_main.cpp sim_commands.cpp cli_reference.cpp)
 if(TELEOP_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_commands.cpp)
   list(APPEND teleop_cli_sources dds_commands.cpp launch_command.cpp record_command.cpp
        keys_command.cpp mcap_commands.cpp link_command.cpp doctor_command.cpp doctor_checks.cpp
-       mirror_command.cpp mirror.cpp)
+       mirror_command.cpp mirror.cpp hosts.cpp)
   set(teleop_cli_dds ON)
 endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).
@@ -56,3 +56,10 @@ add_custom_command(TARGET teleop POST_BUILD
   VERBATIM)
 install(FILES ${CMAKE_BINARY_DIR}/teleop.bash-completion
         DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME teleop)
+# Every child of `teleop launch` starts through it: its host's network namespace, death with the
+# launcher (tools/hosts.hpp).
+add_executable(teleop_netns_exec netns_exec.cpp)
+target_link_libraries(teleop_netns_exec PRIVATE teleop_warnings)
+if(teleop_cli_dds)
+  add_dependencies(teleop teleop_netns_exec)
+endif()

@@ -87,3 +87,9 @@ find_package(nlohmann_json 3 REQUIRED)
 teleop_add_integration_test(log_format_integration_test log_format_test.cpp teleop_dds
                             nlohmann_json::nlohmann_json)
 add_dependencies(log_format_integration_test link_node)
+
+# Emulated hosts (issue 12, docs/deployment.md): network namespaces on a private bridge, their own
+# clocks, the Discovery Server; an outage and recovery; clean-up after SIGKILL; 20 % loss held.
+# Root only (network namespaces), else skipped.
+teleop_add_integration_test(hosts_integration_test hosts_test.cpp)
+add_dependencies(hosts_integration_test link_node teleop_netns_exec)
