@@ -46,8 +46,10 @@ int main(int argc, char** argv) {
   const teleop::rt::RealtimeLimits limits = teleop::rt::ReadRealtimeLimits();
   for (const auto& o : {teleop::rt::ApplyProcessRealtime(realtime, limits),
                         teleop::rt::ApplyLoopRealtime(realtime, limits)}) {
-    for (const auto& line : o.applied) std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
-    for (const auto& line : o.refused) std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
+    for (const auto& line : o.applied)
+      std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
+    for (const auto& line : o.refused)
+      std::fprintf(stderr, "bare_loop: real-time: %s\n", line.c_str());
   }
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
   teleop::bench::WakeupTracker wakeups;

@@ -13,8 +13,8 @@
 #include <teleop/rt/loop_probe.hpp>
 #include <teleop/rt/realtime.hpp>
 
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
 #include <teleop/rt/slots.hpp>
 
@@ -33,10 +33,9 @@ namespace dds = teleop::dds;
 namespace bench = teleop::bench;
 namespace rt = teleop::rt;
 
-
 struct Options {
   std::string role;
-  teleop::config::DdsConfig dds;
+  teleop::dds::DdsConfig dds;
   double rate_hz = 1000.0;
   std::uint64_t cycles = 10000, warmup = 500, drain = 100;
   double duration_s = 0.0;  // > 0: give up after this long (no answer, or pong's lifetime).
@@ -46,8 +45,10 @@ struct Options {
 
 // The real-time options' outcome, one line each (the nodes log the same).
 void Report(const char* role, const teleop::rt::RealtimeOutcome& o) {
-  for (const auto& line : o.applied) std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
-  for (const auto& line : o.refused) std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
+  for (const auto& line : o.applied)
+    std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
+  for (const auto& line : o.refused)
+    std::fprintf(stderr, "raw_pingpong %s: real-time: %s\n", role, line.c_str());
 }
 const teleop::rt::RealtimeLimits& Limits() {
   static const teleop::rt::RealtimeLimits limits = teleop::rt::ReadRealtimeLimits();

@@ -1,7 +1,6 @@
 #include "link_node.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/topics.hpp>
 #include <teleop/link_node/wire.hpp>
 #include <teleop/rt/clock.hpp>

@@ -1,9 +1,9 @@
 #include "master_node.hpp"
 
 #include <teleop/config/sim_params.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/device/make_device.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <spdlog/spdlog.h>
 

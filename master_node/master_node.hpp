@@ -22,9 +22,9 @@
 #include <teleop/core/passivity.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
-#include <teleop/rt/slots.hpp>
 #include <teleop/device/device.hpp>
 #include <teleop/device/simulated_device.hpp>
+#include <teleop/rt/slots.hpp>
 
 #include <array>
 #include <atomic>

@@ -2,9 +2,9 @@
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/engine.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/recording/trajectory.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <spdlog/spdlog.h>
 

@@ -2,8 +2,8 @@
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/slave.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -179,8 +179,10 @@ int SlaveNode::Run() {
       }
     }
     int count = 0;
-    if (locked_proxy_.TryLoadNewer(received, locked_seen)) samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
-    if (other_proxy_.TryLoadNewer(received, other_seen)) samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
+    if (locked_proxy_.TryLoadNewer(received, locked_seen))
+      samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
+    if (other_proxy_.TryLoadNewer(received, other_seen))
+      samples[count++] = dds::ToProxySample(received.msg, received.arrival_ns);
 
     // Step.
     core::SlaveSupervisorInput input;

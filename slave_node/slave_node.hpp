@@ -63,7 +63,7 @@ class SlaveNode {
   std::unique_ptr<dds::Writer<teleop_msgs::msg::SlaveState>> state_writer_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::ProxyState>> proxy_reader_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::SlaveCommand>> command_reader_;
-  std::atomic<std::uint32_t> locked_source_{0};  ///< Written by the loop, read by the listener.
+  std::atomic<std::uint32_t> locked_source_{0};      ///< Written by the loop, read by the listener.
   rt::LatestSlot<ReceivedProxyState> locked_proxy_;  ///< Newest sample of the locked source.
   rt::LatestSlot<ReceivedProxyState> other_proxy_;   ///< Newest sample of any other source.
   rt::SpscRing<teleop_msgs::msg::SlaveCommand, 32> commands_;

@@ -85,8 +85,10 @@ endif()
 if(TELEOP_BUILD_DDS AND TELEOP_BUILD_BENCH)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(bench_config_test tools/bench_config_test.cpp ${CMAKE_SOURCE_DIR}/tools/bench_runs.cpp
-                 ${CMAKE_SOURCE_DIR}/tools/bench_report.cpp ${CMAKE_SOURCE_DIR}/tools/hosts.cpp)
+                 ${CMAKE_SOURCE_DIR}/tools/bench_report.cpp ${CMAKE_SOURCE_DIR}/tools/hosts.cpp
+                 ${CMAKE_SOURCE_DIR}/tools/bench_observers.cpp)
   target_link_libraries(bench_config_test PRIVATE teleop_config teleop_rt teleop_alloc_counter_format
+                        teleop_webview
                         nlohmann_json::nlohmann_json yaml-cpp GTest::gtest_main teleop_warnings)
   set_target_properties(bench_config_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(bench_config_test PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

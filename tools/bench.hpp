@@ -45,7 +45,7 @@ struct RunSpec {
   bool load = false;
   int slaves = 0;
   unsigned cycles = 10000;
-  std::string keystore;  // nodes only; non-empty: every node runs with --secure keystore.
+  std::string keystore;    // nodes only; non-empty: every node runs with --secure keystore.
   bool realtime = false;   // Every process with --realtime (docs/realtime.md).
   bool observers = false;  // nodes only: `teleop view` + a client and `teleop record --mcap` too.
 };

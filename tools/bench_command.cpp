@@ -328,7 +328,9 @@ int RunBench(Settings& s, const std::string& command_line) {
       RunSpec c{"link", true, false, 0, s.cycles, ""};
       if (rep % 2 == 1) std::swap(a, b);
       for (const RunSpec& spec : {a, b, c}) {
-        (spec.kind == "hosts" ? hosted : spec.kind == "link" ? through : direct)
+        (spec.kind == "hosts"  ? hosted
+         : spec.kind == "link" ? through
+                               : direct)
             .push_back(RunLoop(s, spec));
       }
     }
@@ -447,9 +449,9 @@ void RegisterBenchCommands(CLI::App& app, int& exit_code) {
   cmd->callback([settings, sections, repetitions, cycles, &exit_code] {
     Settings& s = *settings;
     s.sections = sections->empty()
-                     ? std::vector<std::string>{"core", "roundtrip", "regularity", "security",
-                                                "link", "hosts", "delay", "observers",
-                                                "scaling", "realtime", "slaves16", "setups"}
+                     ? std::vector<std::string>{"core",    "roundtrip", "regularity", "security",
+                                                "link",    "hosts",     "delay",      "observers",
+                                                "scaling", "realtime",  "slaves16",   "setups"}
                      : *sections;
     s.core_repetitions = s.quick ? 3 : 5;
     s.core_min_time = s.quick ? 0.03 : 0.3;

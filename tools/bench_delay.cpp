@@ -13,8 +13,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -117,11 +117,10 @@ json RunDelaySweepOverDds(Settings& s, std::vector<Goal>& goals) {
       const fs::path csv = s.raw / (name + ".csv");
       std::ofstream(config) << yaml;
       std::cout << "  " << name << "..." << std::flush;
-      rt::ChildProcess launch(
-          (fs::path(s.bin_dir) / "teleop").string(),
-          {"launch", config.string(), "--insecure", "--duration", std::to_string(kDurationS),
-           "--record-csv", csv.string()},
-          (s.raw / (name + ".log")).string());
+      rt::ChildProcess launch((fs::path(s.bin_dir) / "teleop").string(),
+                              {"launch", config.string(), "--insecure", "--duration",
+                               std::to_string(kDurationS), "--record-csv", csv.string()},
+                              (s.raw / (name + ".log")).string());
       if (!launch.Wait(kDurationS + 60.0)) launch.Stop(SIGINT, 5.0);
       json run = Summarise(ReadMasterRows(csv));
       run["delay_ms"] = delay;
@@ -129,14 +128,13 @@ json RunDelaySweepOverDds(Settings& s, std::vector<Goal>& goals) {
       run["launch_exit"] = launch.DescribeExit();
       std::cout << " pumped " << Fmt(run.value("energy_pumped_J", json(nullptr)), 4)
                 << " J, max force " << Fmt(run.value("max_force_N", json(nullptr)), 2)
-                << " N, late p-p " << Fmt(run.value("late_force_pp_N", json(nullptr)), 3)
-                << " N\n";
+                << " N, late p-p " << Fmt(run.value("late_force_pp_N", json(nullptr)), 3) << " N\n";
       if (tdpa) worst_on = std::max(worst_on, Num(run, "/energy_pumped_J"));
       section["runs"].push_back(run);
     }
   }
-  goals.push_back({"energy pumped into the hand with TDPA, worst delay (DDS, link_node)",
-                   worst_on, "<=", 0.005, "J"});
+  goals.push_back({"energy pumped into the hand with TDPA, worst delay (DDS, link_node)", worst_on,
+                   "<=", 0.005, "J"});
   return section;
 }
 

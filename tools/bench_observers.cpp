@@ -48,8 +48,8 @@ std::shared_ptr<Observers> StartObservers(Settings& s, const std::string& tag,
       std::vector<std::string>{"record", "--mcap", o->mcap.string(), "--config", config.string(),
                                "--insecure"},
       o->record_log);
-  o->client = std::make_unique<webview::SubscribingClient>("ws://127.0.0.1:" +
-                                                           std::to_string(o->port));
+  o->client =
+      std::make_unique<webview::SubscribingClient>("ws://127.0.0.1:" + std::to_string(o->port));
   if (!o->client->Start(15.0, o->error)) o->client.reset();
 #else
   (void)s;
@@ -99,7 +99,8 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
     RunSpec b = a;
     b.observers = true;
     if (rep % 2 == 1) std::swap(a, b);
-    for (const RunSpec& spec : {a, b}) (spec.observers ? observed : alone).push_back(RunLoop(s, spec));
+    for (const RunSpec& spec : {a, b})
+      (spec.observers ? observed : alone).push_back(RunLoop(s, spec));
   }
   json ob;
   ob["transport"] = "udp_only";

@@ -86,7 +86,8 @@ json Stages(const std::vector<json>& runs) {
 std::string FmtSpreadUs(const json& s, int precision = 0) {
   if (!s.is_object() || !s.value("median", json(nullptr)).is_number()) return "-";
   std::string t = Fmt(s["median"], precision);
-  if (s.value("n", 0) > 1) t += " [" + Fmt(s["min"], precision) + "-" + Fmt(s["max"], precision) + "]";
+  if (s.value("n", 0) > 1)
+    t += " [" + Fmt(s["min"], precision) + "-" + Fmt(s["max"], precision) + "]";
   return t;
 }
 
@@ -121,13 +122,13 @@ json RunRealtimeRegularity(Settings& s, std::vector<Goal>& goals, json& printed)
     const double p999 = Num(out[m], "/wakeup_lateness_us/p999/median") /
                         Num(out[b], "/wakeup_lateness_us/p999/median");
     AddGoal(goals, printed,
-            {"master_node / bare loop, late >= 1 period per 10k, " + what + ", real-time on",
-             late, "<=", 1.5, "x"},
+            {"master_node / bare loop, late >= 1 period per 10k, " + what + ", real-time on", late,
+             "<=", 1.5, "x"},
             Fmt(out[m]["late_cycles_per_10k"]["median"], 1) + " vs " +
                 Fmt(out[b]["late_cycles_per_10k"]["median"], 1) + " per 10k");
     AddGoal(goals, printed,
-            {"master_node / bare loop, p99.9 lateness, " + what + ", real-time on", p999, "<=",
-             1.5, "x"},
+            {"master_node / bare loop, p99.9 lateness, " + what + ", real-time on", p999, "<=", 1.5,
+             "x"},
             Fmt(out[m]["wakeup_lateness_us"]["p999"]["median"], 0) + " vs " +
                 Fmt(out[b]["wakeup_lateness_us"]["p999"]["median"], 0) + " us");
   }
@@ -228,12 +229,11 @@ json RunSlaves16(Settings& s, std::vector<Goal>& goals, json& printed) {
   out["growth_per_slave_percent"] = Spread(growth);
   out["raw_runs"] = by_count;
   const json g = out["growth_per_slave_percent"];
-  const bool separated =
-      g.value("n", 0) > 1 && Num(g, "/min") > 0.0 && Num(g, "/max") > 0.0;
+  const bool separated = g.value("n", 0) > 1 && Num(g, "/min") > 0.0 && Num(g, "/max") > 0.0;
   out["separated_from_noise"] = separated;
   AddGoal(goals, printed,
-          {"round-trip p99 growth per added slave (1 -> 16, fit per repetition)",
-           Num(g, "/median"), "<=", 3.0, "%"},
+          {"round-trip p99 growth per added slave (1 -> 16, fit per repetition)", Num(g, "/median"),
+           "<=", 3.0, "%"},
           "spread " + FmtSpreadUs(g, 1) + " % over " + std::to_string(g.value("n", 0)) +
               " repetition(s)" + (separated ? ", every repetition grows" : ""));
   return out;
@@ -257,8 +257,8 @@ json RunSetupsOnce(Settings& s, int count) {
   const int run = ++s.run_counter;
   const fs::path demo = fs::path(s.config_dir) / "demo.yaml";
   const std::string base = ReadText(demo);
-  std::cout << "  setups_" << count << "_" << run << ": " << count << " x (master + proxy + slave), "
-            << cycles << " cycles..." << std::flush;
+  std::cout << "  setups_" << count << "_" << run << ": " << count
+            << " x (master + proxy + slave), " << cycles << " cycles..." << std::flush;
   const double t0 = NowS();
   struct Setup {
     std::unique_ptr<Child> master, proxy, slave;
@@ -269,8 +269,8 @@ json RunSetupsOnce(Settings& s, int count) {
     Setup& u = setups[static_cast<std::size_t>(i)];
     // Its own DDS domain per setup (no discovery between them), in [150, 229].
     const int domain = 150 + (s.domain - 150 + 1 + i) % 80;
-    const std::string tag = "setups" + std::to_string(count) + "_" + std::to_string(run) + "_" +
-                            std::to_string(i + 1);
+    const std::string tag =
+        "setups" + std::to_string(count) + "_" + std::to_string(run) + "_" + std::to_string(i + 1);
     const fs::path config = s.raw / (tag + ".yaml");
     std::ofstream(config) << BenchConfigYaml(base, demo.string(), domain,
                                              "bench_setup_" + std::to_string(i + 1), true, 1);
@@ -287,8 +287,8 @@ json RunSetupsOnce(Settings& s, int count) {
     std::vector<std::string> master = common;
     master.insert(master.end(), {"--stats-json", u.stats.string(), "--stats-cycles",
                                  std::to_string(cycles), "--duration", timeout.str()});
-    u.proxy = std::make_unique<Child>(s.bin_dir + "/proxy_node", proxy,
-                                      s.raw / (tag + "_proxy.log"));
+    u.proxy =
+        std::make_unique<Child>(s.bin_dir + "/proxy_node", proxy, s.raw / (tag + "_proxy.log"));
     u.slave = std::make_unique<Child>(s.bin_dir + "/slave_node", slave, u.slave_log);
     u.master = std::make_unique<Child>(s.bin_dir + "/master_node", master, u.master_log);
   }
@@ -333,8 +333,8 @@ json RunSetupsOnce(Settings& s, int count) {
   const bool holds = all_ok && min_rate >= 990.0 && trips == 0 && proxy_losses == 0;
   std::cout << std::fixed << std::setprecision(0) << " worst p99 " << worst_p99
             << " us, slowest stream " << min_rate << " Hz, watchdog trips " << trips << ", "
-            << (holds ? "holds" : "does NOT hold") << " (" << std::setprecision(1)
-            << NowS() - t0 << " s)\n";
+            << (holds ? "holds" : "does NOT hold") << " (" << std::setprecision(1) << NowS() - t0
+            << " s)\n";
   return {{"setups", count},
           {"per_setup", per},
           {"worst_round_trip_p99_us", worst_p99},
@@ -439,9 +439,10 @@ void AppendRealtimeMarkdown(const fs::path& path, const json& doc) {
            Fmt(m.value("chain16_ns", json(nullptr)), 1) + " ns (" +
            m.value("state", std::string("?")) + " state)";
   };
-  md << "\n## Real-time quality and scale (issue 17)\n\nMachine before: " << machine("machine_before")
-     << "; after: " << machine("machine_after") << ".\n\n"
-     << "| Goal (ratio in the same run) | Value | Limit | Result | Figures |\n|---|---|---|---|---|\n";
+  md << "\n## Real-time quality and scale (issue 17)\n\nMachine before: "
+     << machine("machine_before") << "; after: " << machine("machine_after") << ".\n\n"
+     << "| Goal (ratio in the same run) | Value | Limit | Result | Figures "
+        "|\n|---|---|---|---|---|\n";
   for (const json& g : rt["goals"]) {
     md << "| " << g["goal"].get<std::string>() << " | " << Fmt(g["value"], 2) << " | "
        << g["limit"].get<std::string>() << " | " << g["result"].get<std::string>() << " | "

@@ -239,13 +239,13 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     if (!hosts) return std::make_unique<Child>(program, args, log, env);
     std::vector<std::string> host_env = env;
     host_env.push_back("TELEOP_DDS_INTERFACE=" + hosts->Address(host));
-    return std::make_unique<Child>(
-        ChildProgram(), ChildCommand(hosts->Namespace(host), SIGTERM, program, args), log,
-        host_env);
+    return std::make_unique<Child>(ChildProgram(),
+                                   ChildCommand(hosts->Namespace(host), SIGTERM, program, args),
+                                   log, host_env);
   };
   std::vector<std::unique_ptr<Child>> responders;  // proxy / pong first, then slaves.
   std::unique_ptr<Child> measurer;
-  std::unique_ptr<Child> emulator;  // kind "link": link_node at delay 0 (docs/link.md).
+  std::unique_ptr<Child> emulator;       // kind "link": link_node at delay 0 (docs/link.md).
   std::shared_ptr<Observers> observers;  // spec.observers: view + client, recorder.
   if (spec.kind == "nodes" || spec.kind == "link" || spec.kind == "hosts") {
     const fs::path config =
@@ -409,8 +409,7 @@ json HostsOffsetRun(Settings& s) {
   const fs::path demo = fs::path(s.config_dir) / "demo.yaml";
   const fs::path config = s.raw / (tag + ".yaml");
   std::ofstream(config) << BenchConfigYaml(ReadText(demo), demo.string(), s.domain,
-                                           "bench_" + std::to_string(getpid()) + "_" + tag, true,
-                                           1)
+                                           "bench_" + std::to_string(getpid()) + "_" + tag, true, 1)
                         << "\nhosts:\n  list:\n"
                         << "    - {name: operator, nodes: [master], monotonic_offset_s: 1000}\n"
                         << "    - {name: lab, nodes: [proxy, slaves]}\n";
@@ -420,17 +419,16 @@ json HostsOffsetRun(Settings& s) {
   const fs::path log = s.raw / (tag + ".log");
   std::cout << "  " << tag << ": teleop launch on two emulated hosts, the master's clock +1000 s, "
             << d.str() << " s..." << std::flush;
-  Child launch(s.bin_dir + "/teleop", {"launch", config.string(), "--duration", d.str(),
-                                      "--insecure"},
-               log, {});
+  Child launch(s.bin_dir + "/teleop",
+               {"launch", config.string(), "--duration", d.str(), "--insecure"}, log, {});
   json result;
   if (!launch.Wait(duration + 30.0)) launch.Stop(SIGINT, 5.0);
   const std::string text = ReadText(log);
   const std::string label = "clock master<-proxy: offset ";
   const std::size_t at = text.find(label);
   if (launch.ExitCode() != 0 || at == std::string::npos) {
-    result["error"] = "teleop launch failed (exit " + std::to_string(launch.ExitCode()) + "), see " +
-                      log.string();
+    result["error"] = "teleop launch failed (exit " + std::to_string(launch.ExitCode()) +
+                      "), see " + log.string();
     std::cout << " failed\n";
     return result;
   }

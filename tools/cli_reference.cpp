@@ -12,8 +12,7 @@ namespace {
 
 void AddOptions(const CLI::App& app, CommandEntry& entry) {
   for (const CLI::Option* option : app.get_options()) {
-    if (option->get_positional() && option->get_lnames().empty() &&
-        option->get_snames().empty()) {
+    if (option->get_positional() && option->get_lnames().empty() && option->get_snames().empty()) {
       continue;
     }
     const bool takes_value = option->get_type_size_max() > 0;
@@ -130,14 +129,17 @@ std::string CliMarkdown(const CLI::App& root, const std::string& root_name,
     << "check fails. Commands that run longer than a few seconds (`sim experiment`,\n"
     << "`sim delay-sweep`, `sim figures`, `bench`) show their progress on stderr: one line "
     << "rewritten in place on a\nterminal, a plain line every 10 s otherwise.\n\n";
-  for (const CommandEntry& entry : tree) s << "- [`" << entry.path << "`](#" << [&] {
-      std::string anchor;
-      for (const char c : entry.path) anchor += c == ' ' ? '-' : c;
-      return anchor;
-    }() << ")\n";
+  for (const CommandEntry& entry : tree)
+    s << "- [`" << entry.path << "`](#" <<
+        [&] {
+          std::string anchor;
+          for (const char c : entry.path) anchor += c == ' ' ? '-' : c;
+          return anchor;
+        }()
+      << ")\n";
   for (const CommandEntry& entry : tree) {
-    std::string help = entry.app->get_formatter()->make_help(entry.app, entry.path,
-                                                             CLI::AppFormatMode::Normal);
+    std::string help =
+        entry.app->get_formatter()->make_help(entry.app, entry.path, CLI::AppFormatMode::Normal);
     for (const auto& [from, to] : replacements) {
       if (from.empty()) continue;
       for (std::size_t at = help.find(from); at != std::string::npos;
@@ -164,8 +166,9 @@ void RegisterCliReferenceCommands(CLI::App& app, int& exit_code) {
   completion->require_subcommand(1);
   auto completion_output = std::make_shared<std::string>();
   auto* bash = completion->add_subcommand(
-      "bash", "bash: `source <(teleop completion bash)`, or write it where bash-completion "
-              "looks: /usr/share/bash-completion/completions/teleop (`cmake --install` does)");
+      "bash",
+      "bash: `source <(teleop completion bash)`, or write it where bash-completion "
+      "looks: /usr/share/bash-completion/completions/teleop (`cmake --install` does)");
   bash->add_option("-o,--output", *completion_output, "Write it to this file instead of stdout");
   bash->callback([&app, &exit_code, completion_output] {
     const std::string script = BashCompletion(app, "teleop");

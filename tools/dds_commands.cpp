@@ -120,9 +120,9 @@ std::string Format(const ProxyState& s) {
     << " stale master/slaves " << s.master_stale() << "/" << s.slaves_stale() << " slave "
     << s.energy_slave_id() << " channel: epoch " << s.slave_energy_epoch() << " W "
     << s.slave_passivity_budget() << " alpha " << s.slave_passivity_damping()
-    << (s.slaves_passivity_alarm() ? " PASSIVITY ALARM (slave channels)" : "")
-    << " guidance tank " << s.guidance_tank_energy() << " J P_g " << s.guidance_power()
-    << " W beta " << s.guidance_tank_scale();
+    << (s.slaves_passivity_alarm() ? " PASSIVITY ALARM (slave channels)" : "") << " guidance tank "
+    << s.guidance_tank_energy() << " J P_g " << s.guidance_power() << " W beta "
+    << s.guidance_tank_scale();
   return o.str();
 }
 std::string Format(const SlaveState& s) {
@@ -251,10 +251,9 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->add_option("--record-csv", *record_csv,
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
-    cmd->callback(
-        [=, &exit_code] {
-          exit_code = Launch(*config, *options, *duration, *record_csv, *realtime);
-        });
+    cmd->callback([=, &exit_code] {
+      exit_code = Launch(*config, *options, *duration, *record_csv, *realtime);
+    });
   }
   // fixture
   {

@@ -18,9 +18,12 @@ bool StartsWith(const std::string& s, const std::string& prefix) {
 
 const char* StatusName(Status status) {
   switch (status) {
-    case Status::kOk: return "OK";
-    case Status::kWarn: return "WARN";
-    case Status::kFail: return "FAIL";
+    case Status::kOk:
+      return "OK";
+    case Status::kWarn:
+      return "WARN";
+    case Status::kFail:
+      return "FAIL";
   }
   return "?";
 }
@@ -58,8 +61,9 @@ CheckResult CheckSharedMemory(const std::vector<std::string>& dev_shm_names) {
   r.detail = std::to_string(count) + " Fast DDS file(s) in /dev/shm (e.g. " + first +
              "): a running participant's, or leftovers of a process that died; a node with the "
              "shared-memory transport can stall on a dead peer's segment";
-  r.fix = "`fastdds shm clean` (removes the segments no process holds), or with no DDS process "
-          "running: rm /dev/shm/fastrtps_* /dev/shm/sem.fastrtps_*";
+  r.fix =
+      "`fastdds shm clean` (removes the segments no process holds), or with no DDS process "
+      "running: rm /dev/shm/fastrtps_* /dev/shm/sem.fastrtps_*";
   return r;
 }
 
@@ -79,16 +83,19 @@ CheckResult CheckRealtime(const RealtimeFacts& facts) {
   if (facts.rt_runtime_us && *facts.rt_runtime_us == 0) {
     r.status = Status::kFail;
     r.detail += ": the kernel gives SCHED_FIFO tasks no time";
-    r.fix = "sysctl -w kernel.sched_rt_runtime_us=950000 (and in /etc/sysctl.d/ to keep it; in a "
-            "container, give its cgroup a real-time budget: docker --cpu-rt-runtime=950000)";
+    r.fix =
+        "sysctl -w kernel.sched_rt_runtime_us=950000 (and in /etc/sysctl.d/ to keep it; in a "
+        "container, give its cgroup a real-time budget: docker --cpu-rt-runtime=950000)";
     return r;
   }
   if (!facts.cap_sys_nice && facts.rtprio_soft == 0) {
     r.status = Status::kWarn;
-    r.detail += ": this user may not use SCHED_FIFO; the 1 kHz loops run at normal priority and "
-                "their jitter grows with the load";
-    r.fix = "allow it: echo '@realtime - rtprio 98' > /etc/security/limits.d/teleop.conf, add "
-            "the user to group realtime and log in again; or run the nodes as root";
+    r.detail +=
+        ": this user may not use SCHED_FIFO; the 1 kHz loops run at normal priority and "
+        "their jitter grows with the load";
+    r.fix =
+        "allow it: echo '@realtime - rtprio 98' > /etc/security/limits.d/teleop.conf, add "
+        "the user to group realtime and log in again; or run the nodes as root";
     return r;
   }
   r.detail += ": SCHED_FIFO allowed";
@@ -126,18 +133,19 @@ CheckResult CheckPorts(int domain, const std::vector<PortProbe>& probes) {
   if (!failed.empty()) {
     r.status = Status::kFail;
     r.detail = domain_text + ": UDP ports cannot be bound (" + failed + ")";
-    r.fix = "the nodes need UDP sockets on these ports: check the firewall or sandbox (seccomp, "
-            "network namespace without lo up: ip link set lo up)";
+    r.fix =
+        "the nodes need UDP sockets on these ports: check the firewall or sandbox (seccomp, "
+        "network namespace without lo up: ip link set lo up)";
     return r;
   }
   if (held_count > 0) {
     r.status = Status::kWarn;
     r.detail = domain_text + ": " + std::to_string(held_count) + " of " +
                std::to_string(probes.size()) + " RTPS ports held (" + held +
-               (held_count > 6 ? ", ..." : "") +
-               "): a DDS participant already runs on this domain";
-    r.fix = "if it is not your running system, pick a free domain (--domain N or dds.domain) or "
-            "a namespace (dds.namespace) so the two do not see each other's topics";
+               (held_count > 6 ? ", ..." : "") + "): a DDS participant already runs on this domain";
+    r.fix =
+        "if it is not your running system, pick a free domain (--domain N or dds.domain) or "
+        "a namespace (dds.namespace) so the two do not see each other's topics";
     return r;
   }
   r.detail = domain_text + ": all " + std::to_string(probes.size()) + " RTPS ports free";
@@ -147,13 +155,14 @@ CheckResult CheckPorts(int domain, const std::vector<PortProbe>& probes) {
 std::vector<CheckResult> CheckClocks(const ClockFacts& facts) {
   std::vector<CheckResult> out;
   CheckResult res{"clock resolution", Status::kOk, "", ""};
-  res.detail = "CLOCK_MONOTONIC resolution " + std::to_string(facts.monotonic_resolution_ns) +
-               " ns";
+  res.detail =
+      "CLOCK_MONOTONIC resolution " + std::to_string(facts.monotonic_resolution_ns) + " ns";
   if (facts.monotonic_resolution_ns > 1000) {
     res.status = Status::kFail;
     res.detail += ": coarser than 1 us, the 1 kHz deadlines cannot be kept";
-    res.fix = "boot a kernel with high-resolution timers (CONFIG_HIGH_RES_TIMERS, not "
-              "highres=off on the command line)";
+    res.fix =
+        "boot a kernel with high-resolution timers (CONFIG_HIGH_RES_TIMERS, not "
+        "highres=off on the command line)";
   }
   out.push_back(res);
 
@@ -168,8 +177,9 @@ std::vector<CheckResult> CheckClocks(const ClockFacts& facts) {
     if (slow && tsc) {
       source.status = Status::kWarn;
       source.detail += ": each clock read costs ~1 us (tsc is available)";
-      source.fix = "echo tsc > /sys/devices/system/clocksource/clocksource0/current_clocksource "
-                   "(or clocksource=tsc on the kernel command line)";
+      source.fix =
+          "echo tsc > /sys/devices/system/clocksource/clocksource0/current_clocksource "
+          "(or clocksource=tsc on the kernel command line)";
     }
   }
   out.push_back(source);
@@ -181,8 +191,9 @@ std::vector<CheckResult> CheckClocks(const ClockFacts& facts) {
     sync.detail = "system clock synchronised (NTP/PTP)";
   } else {
     sync.status = Status::kWarn;
-    sync.detail = "system clock not synchronised: wall-clock stamps of two hosts (recordings, "
-                  "logs) disagree; the nodes' ClockSync still corrects the ages they judge";
+    sync.detail =
+        "system clock not synchronised: wall-clock stamps of two hosts (recordings, "
+        "logs) disagree; the nodes' ClockSync still corrects the ages they judge";
     sync.fix = "apt-get install chrony (or linuxptp for sub-microsecond sync between hosts)";
   }
   out.push_back(sync);
@@ -211,8 +222,8 @@ std::vector<ServerAddress> ParseDiscoveryServers(const std::string& text, std::s
       char* stop = nullptr;
       const long value = std::strtol(port.c_str(), &stop, 10);
       if (port.empty() || *stop != '\0' || value < 1 || value > 65535) {
-        error = "'" + entry + "': expected host:port with a port in [1, 65535], found '" + port +
-                "'";
+        error =
+            "'" + entry + "': expected host:port with a port in [1, 65535], found '" + port + "'";
         return {};
       }
       address.port = static_cast<int>(value);
@@ -287,7 +298,8 @@ CheckResult CheckKeystore(const KeystoreFacts& facts) {
                std::to_string(facts.roles) + " roles refused: " + facts.role_errors.front();
     r.fix = "renew it: teleop keys create " + facts.dir +
             " --force (with the same --slaves, --domain, --namespace; docs/security.md), then "
-            "`teleop keys check " + facts.dir + "`";
+            "`teleop keys check " +
+            facts.dir + "`";
     return r;
   }
   r.detail = facts.dir + ": " + std::to_string(facts.roles) + " roles valid";

@@ -13,7 +13,7 @@ namespace teleop::tools::doctor {
 enum class Status { kOk, kWarn, kFail };
 
 struct CheckResult {
-  std::string name;    ///< "shared memory", "real-time", ...
+  std::string name;  ///< "shared memory", "real-time", ...
   Status status = Status::kOk;
   std::string detail;  ///< What was found.
   std::string fix;     ///< What to do; empty for OK.
@@ -49,8 +49,8 @@ CheckResult CheckRealtime(const RealtimeFacts& facts);
 /// DG 250, PG 2, d0 0, d1 10, d2 1, d3 11) of `domain` for participant ids 0..participants-1,
 /// those whose ports are at most 65535 (domain 232 has room for 63).
 struct RtpsPorts {
-  int discovery_multicast = 0;       ///< PB + DG * domain + d0.
-  int user_multicast = 0;            ///< PB + DG * domain + d2.
+  int discovery_multicast = 0;         ///< PB + DG * domain + d0.
+  int user_multicast = 0;              ///< PB + DG * domain + d2.
   std::vector<int> discovery_unicast;  ///< PB + DG * domain + d1 + PG * id.
   std::vector<int> user_unicast;       ///< PB + DG * domain + d3 + PG * id.
 };

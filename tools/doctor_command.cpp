@@ -63,8 +63,8 @@ RealtimeFacts GatherRealtime() {
   RealtimeFacts f;
   rlimit limit{};
   if (getrlimit(RLIMIT_RTPRIO, &limit) == 0) {
-    f.rtprio_soft = limit.rlim_cur == RLIM_INFINITY ? UINT64_MAX
-                                                    : static_cast<std::uint64_t>(limit.rlim_cur);
+    f.rtprio_soft =
+        limit.rlim_cur == RLIM_INFINITY ? UINT64_MAX : static_cast<std::uint64_t>(limit.rlim_cur);
   }
   // CapEff of /proc/self/status, bit 23 = CAP_SYS_NICE.
   std::ifstream status("/proc/self/status");
@@ -194,8 +194,7 @@ int RunDoctor(const DoctorArgs& args) {
   const int domain = args.domain.value_or(config.dds.domain);
   std::string security_dir = config.dds.security_dir;
   if (!security_dir.empty() && security_dir[0] != '/' && !args.config.empty()) {
-    security_dir =
-        (std::filesystem::absolute(args.config).parent_path() / security_dir).string();
+    security_dir = (std::filesystem::absolute(args.config).parent_path() / security_dir).string();
   }
   if (args.secure) security_dir = *args.secure;
 
@@ -219,8 +218,7 @@ int RunDoctor(const DoctorArgs& args) {
 
   for (const CheckResult& r : results) std::cout << FormatResult(r);
   const int code = ExitCode(results);
-  std::cout << (code == 0 ? "doctor: nothing fails" : "doctor: some checks FAIL (see fix)")
-            << "\n";
+  std::cout << (code == 0 ? "doctor: nothing fails" : "doctor: some checks FAIL (see fix)") << "\n";
   return code;
 }
 
@@ -241,8 +239,9 @@ void RegisterDoctorCommand(CLI::App& app, int& exit_code) {
                      "Keystore to check (default: dds.security_dir; none: security off)");
   doctor->add_option("--discovery-server", args->discovery_server,
                      "Discovery Servers, host:port;... (default: $ROS_DISCOVERY_SERVER)");
-  doctor->add_option("--participants", args->participants,
-                     "Participant ids whose unicast ports are tried (default 10)")
+  doctor
+      ->add_option("--participants", args->participants,
+                   "Participant ids whose unicast ports are tried (default 10)")
       ->check(CLI::Range(1, 120));
   doctor->callback([args, &exit_code] { exit_code = RunDoctor(*args); });
 }

@@ -1,9 +1,9 @@
 // Emulated hosts: network namespaces on a private bridge, the Discovery Server (hosts.hpp).
 #include "hosts.hpp"
 
+#include <fcntl.h>
 #include <sched.h>
 #include <signal.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -20,9 +20,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kPrefix = "tlh";          // Every namespace of teleop launch: tlh<PID>-.
-constexpr const char* kSubnet = "10.77.0.";     // Host i: 10.77.0.(10 + i)/24.
-constexpr const char* kSwitch = "sw";           // The bridge's namespace: tlh<PID>-sw.
+constexpr const char* kPrefix = "tlh";       // Every namespace of teleop launch: tlh<PID>-.
+constexpr const char* kSubnet = "10.77.0.";  // Host i: 10.77.0.(10 + i)/24.
+constexpr const char* kSwitch = "sw";        // The bridge's namespace: tlh<PID>-sw.
 
 std::string FindProgram(const std::vector<std::string>& candidates) {
   for (const std::string& c : candidates) {
@@ -56,10 +56,9 @@ bool Ip(const std::vector<std::string>& args, bool may_fail = false) {
     std::string command = "ip";
     for (const std::string& a : args) command += " " + a;
     while (!output.empty() && output.back() == '\n') output.pop_back();
-    throw std::runtime_error("hosts: `" + command + "` failed (" + ip.DescribeExit() + "): " +
-                             output +
-                             (geteuid() != 0 ? " (network namespaces need root: CAP_SYS_ADMIN)"
-                                             : ""));
+    throw std::runtime_error(
+        "hosts: `" + command + "` failed (" + ip.DescribeExit() + "): " + output +
+        (geteuid() != 0 ? " (network namespaces need root: CAP_SYS_ADMIN)" : ""));
   }
   return ok;
 }
@@ -78,8 +77,7 @@ std::string ChildProgram() { return (rt::ExecutableDir() / "teleop_netns_exec").
 std::vector<std::string> ChildCommand(const std::string& netns, int signal,
                                       const std::string& program,
                                       const std::vector<std::string>& args) {
-  std::vector<std::string> out = {netns, std::to_string(getpid()), std::to_string(signal),
-                                  program};
+  std::vector<std::string> out = {netns, std::to_string(getpid()), std::to_string(signal), program};
   out.insert(out.end(), args.begin(), args.end());
   return out;
 }
@@ -192,8 +190,8 @@ std::string EmulatedHosts::Namespace(const std::string& name) const { return Fin
 std::string EmulatedHosts::Address(const std::string& name) const { return Find(name).address; }
 
 void EmulatedHosts::StartDiscoveryServers() {
-  const std::string program = FindProgram({"/usr/bin/fast-discovery-server",
-                                           "/usr/local/bin/fast-discovery-server"});
+  const std::string program =
+      FindProgram({"/usr/bin/fast-discovery-server", "/usr/local/bin/fast-discovery-server"});
   if (program.empty()) {
     throw std::runtime_error(
         "hosts: fast-discovery-server (package fastdds-tools) is not installed; the Discovery "
@@ -203,8 +201,10 @@ void EmulatedHosts::StartDiscoveryServers() {
   if (config_.discovery_backup) server_hosts.push_back("ds2");
   for (std::size_t id = 0; id < server_hosts.size(); ++id) {
     const Host& host = Find(server_hosts[id]);
-    const std::vector<std::string> args = {"-i", std::to_string(id), "-l", host.address, "-p",
-                                           std::to_string(config_.discovery_port + static_cast<int>(id))};
+    const std::vector<std::string> args = {
+        "-i", std::to_string(id),
+        "-l", host.address,
+        "-p", std::to_string(config_.discovery_port + static_cast<int>(id))};
     discovery_.push_back(std::make_unique<rt::ChildProcess>(
         ChildProgram(), ChildCommand(host.netns, SIGKILL, program, args),
         "/tmp/" + prefix_ + "discovery" + std::to_string(id) + ".log"));

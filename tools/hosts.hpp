@@ -3,12 +3,14 @@
 // namespace per host, each joined to a private bridge (its own namespace) by a veth pair, on
 // 10.77.0.0/24 with no route anywhere else; a Fast DDS Discovery Server (and optionally a backup)
 // on a host of its own (tlh<PID>-ds, 10.77.0.2; -ds2, 10.77.0.3), so that no participant shares
-// a namespace with it; every child started through teleop_netns_exec, which enters its host's namespace
-// and dies with the launcher (PR_SET_PDEATHSIG). Setup-time code: it allocates and throws.
+// a namespace with it; every child started through teleop_netns_exec, which enters its host's
+// namespace and dies with the launcher (PR_SET_PDEATHSIG). Setup-time code: it allocates and
+// throws.
 //
-// Names: /run/netns/tlh<PID>-<host>, tlh<PID>-ds and tlh<PID>-sw, PID the launcher's. The destructor removes
-// them; a launcher that was SIGKILLed leaves them, and the next launch removes every tlh<PID>-*
-// whose PID no longer runs a `teleop` process (after SIGKILLing what still runs inside).
+// Names: /run/netns/tlh<PID>-<host>, tlh<PID>-ds and tlh<PID>-sw, PID the launcher's. The
+// destructor removes them; a launcher that was SIGKILLed leaves them, and the next launch removes
+// every tlh<PID>-* whose PID no longer runs a `teleop` process (after SIGKILLing what still runs
+// inside).
 
 #include <teleop/config/hosts_config.hpp>
 #include <teleop/rt/process.hpp>

@@ -1,7 +1,7 @@
 // `teleop launch`: the nodes of one configuration as child processes, the monitor's status line
 // and report, and the relay that keeps steering commands alive for a restarted proxy.
-#include "install_dirs.hpp"
 #include "hosts.hpp"
+#include "install_dirs.hpp"
 #include "launch.hpp"
 #include "monitor.hpp"
 
@@ -355,8 +355,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     }
   }
   const fs::path bin = rt::ExecutableDir();
-  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node",
-                           "teleop_netns_exec"}) {
+  for (const char* node :
+       {"master_node", "proxy_node", "slave_node", "link_node", "teleop_netns_exec"}) {
     if (std::string(node) == "link_node" && !cfg.link.enabled) continue;
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
@@ -383,8 +383,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::vector<std::string> link_args = args;
     link_args.push_back("--domain-b");
     link_args.push_back(std::to_string(cfg.link.domain));
-    children.push_back({"link_node", placement.Start("link", bin / "link_node", link_args,
-                                                     "link_node")});
+    children.push_back(
+        {"link_node", placement.Start("link", bin / "link_node", link_args, "link_node")});
     args = OnDomain(args, cfg.link.domain);
     std::cerr << "teleop launch: link emulator between domain " << dds_cfg.domain
               << " (master) and " << cfg.link.domain << " (proxy, slaves)\n";

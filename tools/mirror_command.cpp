@@ -52,8 +52,8 @@ class PartWriters {
       : publisher_(publisher) {
     pose_ = Make<geometry_msgs::msg::dds_::PoseStamped_PubSubType>(participant, name_space, part,
                                                                    "pose");
-    twist_ = Make<geometry_msgs::msg::dds_::TwistStamped_PubSubType>(participant, name_space,
-                                                                     part, "twist");
+    twist_ = Make<geometry_msgs::msg::dds_::TwistStamped_PubSubType>(participant, name_space, part,
+                                                                     "twist");
     wrench_ = Make<geometry_msgs::msg::dds_::WrenchStamped_PubSubType>(participant, name_space,
                                                                        part, "wrench");
   }
@@ -76,7 +76,8 @@ class PartWriters {
     fdds::TypeSupport type(new PubSubType());
     type.register_type(participant);  // Once per participant; again is OK.
     const std::string name = MirrorTopic(name_space, part, kind);
-    fdds::Topic* topic = participant->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::Topic* topic =
+        participant->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw std::runtime_error("cannot create the mirror topic " + name);
     fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
     qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
@@ -162,8 +163,8 @@ int RunMirror(const MirrorArgs& args) {
         });
 
     std::cerr << "teleop ros2-mirror: " << MirrorTopic(ns, "master", "pose") << ", twist, wrench "
-              << "(and proxy, slave_<id>) as geometry_msgs at " << mirror.rate_hz
-              << " Hz, frame '" << mirror.frame_id << "'\n";
+              << "(and proxy, slave_<id>) as geometry_msgs at " << mirror.rate_hz << " Hz, frame '"
+              << mirror.frame_id << "'\n";
     // Written when the stream has a sample newer than the last one written.
     std::uint64_t master_written = 0, proxy_written = 0;
     std::map<std::uint32_t, std::uint64_t> slave_written;

@@ -300,16 +300,15 @@ class Monitor {
           << Vec(l.force_on_proxy()) << " N, samples at a limit " << stats.limited << "\n";
       out << "  slave " << id << " passivity: budget W_S " << l.passivity_budget()
           << " J, energy in " << l.energy_in() + l.energy_reserve() << " J out " << l.energy_out()
-          << " J (epoch " << l.energy_epoch() << ", " << l.energy_epochs()
-          << " started), drift " << l.passivity_drift() << " m, controller duty "
-          << l.passivity_active_duty() << ", alarm " << (l.passivity_alarm() ? "ON" : "off")
-          << " (raised " << l.passivity_alarms() << "x), packets rejected "
-          << l.energy_rejected_invalid() << " invalid " << l.energy_rejected_decreasing()
-          << " decreasing; proxy's side: "
-          << (stats.have_proxy_side ? "" : "(not reported) ") << "budget " << stats.proxy_budget
-          << " J (epoch " << stats.proxy_epoch << "), damping " << stats.proxy_damping
-          << " N s/m, dissipated " << stats.proxy_dissipated << " J, active in "
-          << stats.proxy_share << " of the steps\n";
+          << " J (epoch " << l.energy_epoch() << ", " << l.energy_epochs() << " started), drift "
+          << l.passivity_drift() << " m, controller duty " << l.passivity_active_duty()
+          << ", alarm " << (l.passivity_alarm() ? "ON" : "off") << " (raised "
+          << l.passivity_alarms() << "x), packets rejected " << l.energy_rejected_invalid()
+          << " invalid " << l.energy_rejected_decreasing()
+          << " decreasing; proxy's side: " << (stats.have_proxy_side ? "" : "(not reported) ")
+          << "budget " << stats.proxy_budget << " J (epoch " << stats.proxy_epoch << "), damping "
+          << stats.proxy_damping << " N s/m, dissipated " << stats.proxy_dissipated
+          << " J, active in " << stats.proxy_share << " of the steps\n";
     }
     if (have_proxy_) {
       out << "  proxy passivity of the slave channels: controller duty "
@@ -388,7 +387,7 @@ class Monitor {
   double latency_sum_ms_ = 0.0, latency_max_ms_ = 0.0, window_latency_sum_ = 0.0;
   std::uint64_t latency_n_ = 0, window_latency_n_ = 0;
   double speed_error_sum_ = 0.0, window_speed_error_ = NAN, max_applied_ = 0.0;
-  double max_master_damping_ = 0.0;  // N s/m, largest passivity damping seen.
+  double max_master_damping_ = 0.0;      // N s/m, largest passivity damping seen.
   double min_guidance_tank_ = INFINITY;  // J, lowest guidance tank energy seen.
   std::uint64_t tank_limited_ = 0;       // Proxy states with the fixture scaled by the tank.
   std::uint64_t speed_error_n_ = 0;

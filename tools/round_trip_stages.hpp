@@ -31,8 +31,7 @@ class RoundTripStages {
     s.proxy_write = c.stamp_ns();
   }
   void OnMaster(const teleop_msgs::msg::MasterState& m) {
-    if (m.round_trip_ns() <= 0 || m.last_command_seq() == 0 ||
-        m.last_command_seq() == last_seq_) {
+    if (m.round_trip_ns() <= 0 || m.last_command_seq() == 0 || m.last_command_seq() == last_seq_) {
       return;
     }
     last_seq_ = m.last_command_seq();

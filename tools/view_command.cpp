@@ -20,7 +20,6 @@
 #include "mcap_commands.hpp"
 
 #include <teleop/core/trajectory_spec.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/mcap/ros2msg.hpp>
@@ -507,11 +506,10 @@ class View {
       return name.is_string() && f.name == name.get<std::string>();
     });
     if (found == files.end() || !found->problem.empty()) {
-      return Error("file: expected one of the trajectory files of " +
-                   (options_.trajectories.empty() ? std::string("(no folder)")
-                                                  : options_.trajectories) +
-                   " (" + (names.empty() ? std::string("none") : names) + "), found " +
-                   name.dump());
+      return Error(
+          "file: expected one of the trajectory files of " +
+          (options_.trajectories.empty() ? std::string("(no folder)") : options_.trajectories) +
+          " (" + (names.empty() ? std::string("none") : names) + "), found " + name.dump());
     }
     const std::string path = (std::filesystem::path(options_.trajectories) / found->name).string();
     Trajectory msg;

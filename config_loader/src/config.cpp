@@ -242,8 +242,7 @@ void CrossSectionRules(const TeleopConfig& c, std::vector<std::string>& problems
   }
 }
 
-void Validate(const TeleopConfig& c, const HostsConfig& hosts,
-              std::vector<std::string>& problems) {
+void Validate(const TeleopConfig& c, const HostsConfig& hosts, std::vector<std::string>& problems) {
   // 1. The core's own rules (their messages name the paper's symbols).
   AppendCore(problems, "engine", c.engine.Validate());
   AppendCore(problems, "master_plant", c.master_plant.Validate());

@@ -149,8 +149,10 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   }
   if (!hosts.enabled()) {
     if (!hosts.launcher.empty()) {
-      problems.push_back("hosts.launcher: expected no host without hosts.list (every node on this "
-                         "machine), found '" + hosts.launcher + "'");
+      problems.push_back(
+          "hosts.launcher: expected no host without hosts.list (every node on this "
+          "machine), found '" +
+          hosts.launcher + "'");
     }
     return;
   }
@@ -163,8 +165,7 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   for (std::size_t i = 0; i < hosts.list.size(); ++i) {
     const HostConfig& host = hosts.list[i];
     const std::string key = "hosts.list[" + std::to_string(i) + "]";
-    if (!ValidHostName(host.name) || host.name == "sw" || host.name == "ds" ||
-        host.name == "ds2") {
+    if (!ValidHostName(host.name) || host.name == "sw" || host.name == "ds" || host.name == "ds2") {
       problems.push_back(key + ".name: expected 1 to 12 characters of [A-Za-z0-9_] (a host " +
                          "name; sw, ds and ds2 are the launcher's own), found '" + host.name + "'");
     } else if (!names.insert(host.name).second) {
@@ -172,7 +173,8 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
                          "' again");
     }
     if (host.monotonic_offset_s < -1'000'000 || host.monotonic_offset_s > 1'000'000) {
-      problems.push_back(key + ".monotonic_offset_s: expected an integer in [-1000000, 1000000] s, " +
+      problems.push_back(key +
+                         ".monotonic_offset_s: expected an integer in [-1000000, 1000000] s, " +
                          "found " + std::to_string(host.monotonic_offset_s));
     }
     for (std::size_t j = 0; j < host.nodes.size(); ++j) {
@@ -184,8 +186,8 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
       if (!known) {
         problems.push_back(at + ": expected one of master, proxy, slaves, slave:ID (an id of " +
                            "`slaves`)" + std::string(c.link.enabled ? ", link" : "") +
-                           (node == "link" ? " (link only with link.enabled)" : "") +
-                           ", found '" + node + "'");
+                           (node == "link" ? " (link only with link.enabled)" : "") + ", found '" +
+                           node + "'");
         continue;
       }
       if (id >= 0 && slave_ids.count(id) == 0) {

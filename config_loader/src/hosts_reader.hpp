@@ -11,7 +11,6 @@
 
 namespace teleop::config {
 
-void ReadHosts(yaml_tree::TreeReader& root, HostsConfig& hosts,
-               std::vector<std::string>& problems);
+void ReadHosts(yaml_tree::TreeReader& root, HostsConfig& hosts, std::vector<std::string>& problems);
 
 }  // namespace teleop::config

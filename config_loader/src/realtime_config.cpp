@@ -10,15 +10,15 @@ const RealtimeNodeConfig* RealtimeFor(const RealtimeConfig& r, const std::string
 }
 
 void AppendRealtimeProblems(const RealtimeConfig& r, std::vector<std::string>& problems) {
-  for (const auto& [name, n] : {std::pair<const char*, const RealtimeNodeConfig&>{"master", r.master},
-                                {"proxy", r.proxy},
-                                {"slave", r.slave}}) {
+  for (const auto& [name, n] :
+       {std::pair<const char*, const RealtimeNodeConfig&>{"master", r.master},
+        {"proxy", r.proxy},
+        {"slave", r.slave}}) {
     if (n.priority > 0 && n.dds_priority > n.priority) {
-      problems.push_back(std::string("realtime.") + name +
-                         ".dds_priority: expected at most realtime." + name + ".priority (" +
-                         std::to_string(n.priority) +
-                         ": the DDS threads must not preempt the loop), found " +
-                         std::to_string(n.dds_priority));
+      problems.push_back(
+          std::string("realtime.") + name + ".dds_priority: expected at most realtime." + name +
+          ".priority (" + std::to_string(n.priority) +
+          ": the DDS threads must not preempt the loop), found " + std::to_string(n.dds_priority));
     }
   }
 }

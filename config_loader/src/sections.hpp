@@ -577,8 +577,7 @@ inline const Table<RealtimeNodeConfig>& RealtimeNodeTable() {
       {"dds_priority", &R::dds_priority, "", Closed(0.0, 99.0),
        "SCHED_FIFO priority of the DDS threads (inherited from the thread that creates the "
        "participant), at most `priority`; 0: SCHED_OTHER."},
-      {"cpu", &R::cpu, "", Closed(-1.0, 1023.0),
-       "CPU the loop thread is pinned to; -1: any."},
+      {"cpu", &R::cpu, "", Closed(-1.0, 1023.0), "CPU the loop thread is pinned to; -1: any."},
   };
   return t;
 }

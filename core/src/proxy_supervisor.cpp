@@ -338,8 +338,8 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   StepInstabilityMonitor(params.passivity.alarm, state.monitor, on ? withheld : needed,
                          on ? port.active : needed > 0.0, input.dt);
 
-  input.external_force = StepSlavePorts(params, state, std::clamp(input.dt, 0.0,
-                                                                  params.engine.max_step));
+  input.external_force =
+      StepSlavePorts(params, state, std::clamp(input.dt, 0.0, params.engine.max_step));
   state.last_output = StepEngine(params.engine, field, selection, state.engine, input, workspace);
   ++state.steps;
   state.port_force = state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();

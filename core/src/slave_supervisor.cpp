@@ -248,9 +248,9 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
     }
   }
   state.withheld_energy += withheld;
-  out.passivity_alarm = StepInstabilityMonitor(params.passivity.alarm, state.monitor,
-                                               on ? withheld : needed,
-                                               on ? active : needed > 0.0, input.dt);
+  out.passivity_alarm =
+      StepInstabilityMonitor(params.passivity.alarm, state.monitor, on ? withheld : needed,
+                             on ? active : needed > 0.0, input.dt);
   state.port_holding = hold;
 
   out.channel = StepSlaveChannel(params.channel, filter, state.scale, state.channel, channel_input);

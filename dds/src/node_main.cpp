@@ -15,11 +15,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -83,14 +83,12 @@ class JsonLineSink final : public spdlog::sinks::base_sink<std::mutex> {
 
  protected:
   void sink_it_(const spdlog::details::log_msg& msg) override {
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                        msg.time.time_since_epoch())
-                        .count();
+    const auto ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(msg.time.time_since_epoch()).count();
     const auto level = spdlog::level::to_string_view(msg.level);
-    std::string line =
-        JsonLogLine(static_cast<std::int64_t>(ns), node_,
-                    std::string_view(level.data(), level.size()),
-                    std::string_view(msg.payload.data(), msg.payload.size()));
+    std::string line = JsonLogLine(static_cast<std::int64_t>(ns), node_,
+                                   std::string_view(level.data(), level.size()),
+                                   std::string_view(msg.payload.data(), msg.payload.size()));
     line += '\n';
     std::fwrite(line.data(), 1, line.size(), stderr);
   }
@@ -169,8 +167,9 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   app.add_flag("--realtime", realtime,
                "real-time options of the `realtime` section (sets realtime.enabled: true; "
                "docs/realtime.md)");
-  app.add_option("--rt-priority", rt_priority,
-                 "SCHED_FIFO priority of the loop thread, 0: SCHED_OTHER (realtime.<node>.priority)")
+  app.add_option(
+         "--rt-priority", rt_priority,
+         "SCHED_FIFO priority of the loop thread, 0: SCHED_OTHER (realtime.<node>.priority)")
       ->check(CLI::Range(0, 99));
   app.add_option("--rt-dds-priority", rt_dds_priority,
                  "SCHED_FIFO priority of the DDS threads (realtime.<node>.dds_priority)")

@@ -65,8 +65,7 @@ void AcrossHosts(fdds::DomainParticipantQos& qos) {
 }
 }  // namespace
 
-Participant::Participant(const DdsConfig& config, const std::string& node_name)
-    : config_(config) {
+Participant::Participant(const DdsConfig& config, const std::string& node_name) : config_(config) {
   if (!config.security_dir.empty()) {
     SecurityRole role;
     if (!RoleForParticipant(node_name, role)) {

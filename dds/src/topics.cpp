@@ -1,6 +1,6 @@
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/topics.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <random>
 #include <stdexcept>

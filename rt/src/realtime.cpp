@@ -6,10 +6,10 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <dirent.h>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <dirent.h>
 #include <fstream>
 #include <sstream>
 
@@ -95,7 +95,8 @@ RealtimeLimits ReadRealtimeLimits() {
     l.rtprio_limit = lim.rlim_cur == RLIM_INFINITY ? 99 : static_cast<long>(lim.rlim_cur);
   }
   if (getrlimit(RLIMIT_MEMLOCK, &lim) == 0) {
-    l.memlock_limit_kb = lim.rlim_cur == RLIM_INFINITY ? -1 : static_cast<long>(lim.rlim_cur / 1024);
+    l.memlock_limit_kb =
+        lim.rlim_cur == RLIM_INFINITY ? -1 : static_cast<long>(lim.rlim_cur / 1024);
   }
   l.rt_runtime_us = ReadLong("/proc/sys/kernel/sched_rt_runtime_us", -1);
   cpu_set_t set;
@@ -124,8 +125,8 @@ RealtimeOutcome ApplyProcessRealtime(const RealtimeRequest& r, const RealtimeLim
       o.applied.push_back("SCHED_FIFO " + Num(r.dds_priority) +
                           " for the threads created before the loop (DDS)");
     } else {
-      o.refused.push_back("SCHED_FIFO " + Num(r.dds_priority) + " for the DDS threads refused: " +
-                          error + "; they run SCHED_OTHER");
+      o.refused.push_back("SCHED_FIFO " + Num(r.dds_priority) +
+                          " for the DDS threads refused: " + error + "; they run SCHED_OTHER");
     }
   }
   return o;
@@ -137,12 +138,12 @@ RealtimeOutcome ApplyLoopRealtime(const RealtimeRequest& r, const RealtimeLimits
   const std::string why = WhyFifoRefused(limits, r.loop_priority);
   const std::string error = why.empty() ? SetThisThread(r.loop_priority) : why;
   if (error.empty()) {
-    o.applied.push_back(PolicyName(r.loop_priority > 0 ? SCHED_FIFO : SCHED_OTHER,
-                                   r.loop_priority) +
-                        " on the loop thread");
+    o.applied.push_back(
+        PolicyName(r.loop_priority > 0 ? SCHED_FIFO : SCHED_OTHER, r.loop_priority) +
+        " on the loop thread");
   } else {
-    o.refused.push_back("SCHED_FIFO " + Num(r.loop_priority) + " on the loop thread refused: " +
-                        error + "; it runs SCHED_OTHER");
+    o.refused.push_back("SCHED_FIFO " + Num(r.loop_priority) +
+                        " on the loop thread refused: " + error + "; it runs SCHED_OTHER");
   }
   if (r.cpu >= 0) {
     std::string cpu_error = WhyCpuRefused(limits, r.cpu);

@@ -309,8 +309,9 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       channel_in.slave_position = slave_plant.position;
       channel_in.slave_velocity = slave_plant.velocity;
       channel_in.dt = T;
-      const core::SlaveChannelOutput channel_out = core::StepSlaveChannel(
-          slave->supervisor.channel, filter, slave->supervisor.channel.scaling.scale, channel, channel_in);
+      const core::SlaveChannelOutput channel_out =
+          core::StepSlaveChannel(slave->supervisor.channel, filter,
+                                 slave->supervisor.channel.scaling.scale, channel, channel_in);
       force_on_proxy = channel_out.force_on_proxy;
       ForceMessage reply;
       reply.source = 1;
@@ -319,7 +320,8 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       // stiffness seen at the proxy, force_scale K_2 S per axis.
       reply.force = force_on_proxy;
       if (!clutched) {
-        reply.force -= slave->supervisor.channel.coupling.force_scale * slave->supervisor.channel.coupling.stiffness *
+        reply.force -= slave->supervisor.channel.coupling.force_scale *
+                       slave->supervisor.channel.coupling.stiffness *
                        slave->supervisor.channel.scaling.scale.cwiseProduct(offset);
       }
       reply.energy = core::MakePacket(slave_link);

@@ -279,8 +279,7 @@ std::vector<SpeedDiscoveryTrial> RunSpeedDiscovery(const ExperimentSetup& setup,
     trial.profile = k < static_cast<int>(profiles.size()) && setup.trials >= 4 ? k : pick(draw);
     auto field = std::make_shared<const core::GuidanceField>(
         core::Circle(core::Vec3::Zero(), core::Vec3::UnitZ(), radius, core::Vec3::UnitX()),
-        profiles[static_cast<std::size_t>(trial.profile)].profile,
-        setup.device.guidance);
+        profiles[static_cast<std::size_t>(trial.profile)].profile, setup.device.guidance);
     HumanOperator human(setup.device.human_operator,
                         DeviceTask(Intention::kHapticGuidance, field, setup),
                         Mix(setup.seed, 3, static_cast<std::uint64_t>(k)));
@@ -352,8 +351,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   const core::Helix helix(core::Vec3::Zero(), core::Vec3::UnitX(), task.radius, task.pitch,
                           task.turns, core::Vec3::UnitY());
   auto expert_field = std::make_shared<const core::GuidanceField>(
-      helix, core::CosineSpeed{task.mean, task.amplitude, task.turns, 0.0},
-      setup.device.guidance);
+      helix, core::CosineSpeed{task.mean, task.amplitude, task.turns, 0.0}, setup.device.guidance);
   // The expert: knows the spiral and its speed exactly, no learning; demonstrates freehand.
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;

@@ -52,8 +52,7 @@ PointerHandOutput PointerHandForce(const PointerHandParams& params, const Pointe
 bool PointerClutch(const PointerHandParams& params, const PointerSample& sample,
                    std::int64_t now_ns) noexcept {
   const std::int64_t age = now_ns - sample.stamp_ns;
-  return sample.received && sample.clutch && age <= params.max_age_ns &&
-         age >= -params.max_age_ns;
+  return sample.received && sample.clutch && age <= params.max_age_ns && age >= -params.max_age_ns;
 }
 
 }  // namespace teleop::sim

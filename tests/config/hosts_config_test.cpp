@@ -43,13 +43,13 @@ TEST(HostsConfig, AbsentMeansEveryNodeOnThisMachine) {
 
 TEST(HostsConfig, PlacesEveryNodeAndTheLauncherDefaultsToTheProxysHost) {
   const HostsConfig h = Load(std::string(kTwoSlaves) +
-                                        "hosts:\n"
-                                        "  list:\n"
-                                        "    - {name: operator, nodes: [master], "
-                                        "monotonic_offset_s: 1000}\n"
-                                        "    - {name: lab, nodes: [proxy, slave:1]}\n"
-                                        "    - {name: robot2, nodes: [slave:2], "
-                                        "monotonic_offset_s: -5}\n");
+                             "hosts:\n"
+                             "  list:\n"
+                             "    - {name: operator, nodes: [master], "
+                             "monotonic_offset_s: 1000}\n"
+                             "    - {name: lab, nodes: [proxy, slave:1]}\n"
+                             "    - {name: robot2, nodes: [slave:2], "
+                             "monotonic_offset_s: -5}\n");
   ASSERT_TRUE(h.enabled());
   ASSERT_EQ(h.list.size(), 3u);
   EXPECT_EQ(HostOf(h, "master")->name, "operator");
@@ -64,12 +64,12 @@ TEST(HostsConfig, PlacesEveryNodeAndTheLauncherDefaultsToTheProxysHost) {
 
 TEST(HostsConfig, SlavesPlacesEverySlaveNotNamedElsewhere) {
   const HostsConfig h = Load(std::string(kTwoSlaves) +
-                                        "hosts:\n"
-                                        "  launcher: a\n"
-                                        "  discovery_backup: true\n"
-                                        "  list:\n"
-                                        "    - {name: a, nodes: [master, proxy, slave:2]}\n"
-                                        "    - {name: b, nodes: [slaves]}\n");
+                             "hosts:\n"
+                             "  launcher: a\n"
+                             "  discovery_backup: true\n"
+                             "  list:\n"
+                             "    - {name: a, nodes: [master, proxy, slave:2]}\n"
+                             "    - {name: b, nodes: [slaves]}\n");
   EXPECT_EQ(HostOf(h, "slave:1")->name, "b");
   EXPECT_EQ(HostOf(h, "slave:2")->name, "a");
   EXPECT_EQ(LauncherHost(h)->name, "a");
@@ -83,9 +83,10 @@ TEST(HostsConfig, EveryBadPlacementIsNamed) {
               "of `slaves`), found 'mastr'");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: [proxy, slaves]}\n",
               "hosts.list: expected master on a host (in one entry's nodes), found it on none");
-  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master]}\n    - {name: b, nodes: "
-              "[proxy]}\n",
-              "hosts.list: expected slave 1 (slave:1 or slaves) on a host");
+  ExpectError(
+      "hosts:\n  list:\n    - {name: a, nodes: [master]}\n    - {name: b, nodes: "
+      "[proxy]}\n",
+      "hosts.list: expected slave 1 (slave:1 or slaves) on a host");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, slave:7]}\n" + ok_tail,
               "hosts.list[0].nodes[1]: expected the id of an entry of `slaves`, found 'slave:7' "
               "(no slave has id 7)");
@@ -102,22 +103,23 @@ TEST(HostsConfig, EveryBadPlacementIsNamed) {
   ExpectError("hosts:\n  list:\n    - {name: ds, nodes: [master]}\n" + ok_tail,
               "hosts.list[0].name: expected 1 to 12 characters of [A-Za-z0-9_] (a host name; sw, "
               "ds and ds2 are the launcher's own), found 'ds'");
-  ExpectError("hosts:\n  discovery_backup: 3\n  list:\n    - {name: a, nodes: [master]}\n" +
-                  ok_tail,
-              "hosts.discovery_backup: expected");
+  ExpectError(
+      "hosts:\n  discovery_backup: 3\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
+      "hosts.discovery_backup: expected");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, link]}\n" + ok_tail,
               "(link only with link.enabled), found 'link'");
-  ExpectError("link: {enabled: true, domain: 5}\nhosts:\n  list:\n    - {name: a, nodes: "
-              "[master]}\n" +
-                  ok_tail,
-              "hosts.list: expected link (link.enabled) on a host");
-  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 1.5}\n" +
-                  ok_tail,
-              "hosts.list[0].monotonic_offset_s: expected an integer");
-  ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 2000000}\n" +
-                  ok_tail,
-              "hosts.list[0].monotonic_offset_s: expected an integer in [-1000000, 1000000] s, "
-              "found 2000000");
+  ExpectError(
+      "link: {enabled: true, domain: 5}\nhosts:\n  list:\n    - {name: a, nodes: "
+      "[master]}\n" +
+          ok_tail,
+      "hosts.list: expected link (link.enabled) on a host");
+  ExpectError(
+      "hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 1.5}\n" + ok_tail,
+      "hosts.list[0].monotonic_offset_s: expected an integer");
+  ExpectError(
+      "hosts:\n  list:\n    - {name: a, nodes: [master], monotonic_offset_s: 2000000}\n" + ok_tail,
+      "hosts.list[0].monotonic_offset_s: expected an integer in [-1000000, 1000000] s, "
+      "found 2000000");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: master}\n" + ok_tail,
               "hosts.list[0].nodes: expected a list of node names");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master], clock: 3}\n" + ok_tail,

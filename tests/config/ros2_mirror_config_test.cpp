@@ -54,9 +54,7 @@ TEST(Ros2MirrorConfig, EnabledIsRefusedWithDdsSecurity) {
   EXPECT_EQ(ErrorOf("ros2_mirror: {enabled: false}\ndds: {security_dir: keys}"), "");
 }
 
-TEST(Ros2MirrorConfig, UnknownKeyIsAnError) {
-  ExpectError("ros2_mirror: {rate: 10}", "rate");
-}
+TEST(Ros2MirrorConfig, UnknownKeyIsAnError) { ExpectError("ros2_mirror: {rate: 10}", "rate"); }
 
 }  // namespace
 }  // namespace teleop::config

@@ -39,13 +39,13 @@ struct TankRun {
 };
 
 // `steps` steps of the engine with the master driven along the circle at `master_speed`.
-TankRun DriveAlongCircle(const EngineParams& params, FixtureSelection selection, double desired_speed,
-            double master_speed, int steps, EngineState& state) {
+TankRun DriveAlongCircle(const EngineParams& params, FixtureSelection selection,
+                         double desired_speed, double master_speed, int steps, EngineState& state) {
   const GuidanceField field = Circle5cm(desired_speed);
   EngineWorkspace workspace;
   TankRun run;
-  const double initial = state.tank_energy < 0.0 ? params.guidance_tank.capacity
-                                                 : state.tank_energy;
+  const double initial =
+      state.tank_energy < 0.0 ? params.guidance_tank.capacity : state.tank_energy;
   for (int i = 0; i < steps; ++i) {
     const EngineInput in = MasterOnCircle(master_speed, i * kDt);
     const EngineOutput out = StepEngine(params, field, selection, state, in, workspace);
@@ -87,8 +87,8 @@ TEST(GuidanceTank, TheActiveFixturesWorkStaysWithinCapacityPlusRefill) {
     unbounded.guidance_tank.enabled = false;
     EngineState free_state;
     const TankRun free_run = DriveAlongCircle(unbounded, selection, 0.3, 0.05, 20000, free_state);
-    EXPECT_GT(free_run.work, 2.0 * (params.guidance_tank.capacity +
-                                    params.guidance_tank.refill_power * 20.0));
+    EXPECT_GT(free_run.work,
+              2.0 * (params.guidance_tank.capacity + params.guidance_tank.refill_power * 20.0));
     EXPECT_EQ(free_run.limited_steps, 0);
     // ... with it, the work never exceeds E_max + P t, and the tank scaled the force.
     EXPECT_LE(run.max_excess, 1e-12);

@@ -822,9 +822,9 @@ TEST(SlavePassivity, ClutchReleaseAndLossProposeANewEpochTheProxyMustAcknowledge
 TEST(SlavePassivity, OnlyPacketsAboutThisSlavesProcessFromTheLockedProxyAreTaken) {
   PassiveSlave slave;
   Proxy proxy{42}, other{43};
-  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0, 2)});  // About slave 2.
+  slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0, 2)});            // About slave 2.
   slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0, 1, kOwn + 1)});  // Another process.
-  slave.Step({WithEnergy(other.Next(Vec3::Zero()), 1, 0, 1.0)});  // A foreign proxy.
+  slave.Step({WithEnergy(other.Next(Vec3::Zero()), 1, 0, 1.0)});               // A foreign proxy.
   EXPECT_EQ(slave.state.energy.epoch, 0u);
   EXPECT_EQ(Budget(slave.state.energy), 0.0);
   slave.Step({WithEnergy(proxy.Next(Vec3::Zero()), 1, 0, 1.0)});

@@ -4,6 +4,7 @@
 // payloads go over real DDS to real nodes in tests/integration/malformed_test.cpp.
 #include "wire_harness.hpp"
 
+#include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 
 #include <gtest/gtest.h>

@@ -8,10 +8,10 @@
 // be made (not root, kernel < 5.6). Figures are printed ("[clock] ...").
 #include "process.hpp"
 
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/node_main.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>

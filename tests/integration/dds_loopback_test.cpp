@@ -6,10 +6,10 @@
 #include <teleop/config/config.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/recording/trajectory.hpp>
+#include <teleop/rt/clock.hpp>
 #include <teleop/sim/operator.hpp>
 
 #include <gtest/gtest.h>

@@ -13,9 +13,9 @@
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>

@@ -13,9 +13,10 @@
 // almost none were lost in the 50 ms it judges.
 #include "process.hpp"
 
-#include <teleop/rt/clock.hpp>
+#include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>

@@ -62,10 +62,10 @@ std::string NamespacesUnavailable() {
   return "";
 }
 
-#define SKIP_WITHOUT_NAMESPACES()                                                             \
-  do {                                                                                        \
-    const std::string why = NamespacesUnavailable();                                          \
-    if (!why.empty()) GTEST_SKIP() << "emulated hosts need network namespaces: " << why;      \
+#define SKIP_WITHOUT_NAMESPACES()                                                        \
+  do {                                                                                   \
+    const std::string why = NamespacesUnavailable();                                     \
+    if (!why.empty()) GTEST_SKIP() << "emulated hosts need network namespaces: " << why; \
   } while (0)
 
 /// The namespaces of the launcher `pid` still in /run/netns.
@@ -92,8 +92,15 @@ int Domain() { return 30 + static_cast<int>(getpid() % 150); }
 
 /// `teleop launch CONFIG --duration S --insecure` on a domain and namespace of this test's own.
 std::vector<std::string> LaunchArgs(const std::string& config, const std::string& duration) {
-  return {"launch",   config,  "--duration", duration, "--insecure", "--domain",
-          std::to_string(Domain()), "--namespace", "hosts" + std::to_string(getpid())};
+  return {"launch",
+          config,
+          "--duration",
+          duration,
+          "--insecure",
+          "--domain",
+          std::to_string(Domain()),
+          "--namespace",
+          "hosts" + std::to_string(getpid())};
 }
 
 std::string LogPath(const std::string& tag) {
@@ -161,9 +168,10 @@ TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscovery
     mean.proxy += w.proxy / static_cast<double>(steady.size());
     mean.slave += w.slave / static_cast<double>(steady.size());
   }
-  std::printf("three hosts, %zu s steady: master %.0f Hz, commands %.0f Hz, proxy %.0f Hz, slave "
-              "%.0f Hz\n",
-              steady.size(), mean.master, mean.command, mean.proxy, mean.slave);
+  std::printf(
+      "three hosts, %zu s steady: master %.0f Hz, commands %.0f Hz, proxy %.0f Hz, slave "
+      "%.0f Hz\n",
+      steady.size(), mean.master, mean.command, mean.proxy, mean.slave);
   EXPECT_GE(mean.master, 950.0) << text;
   EXPECT_GE(mean.command, 950.0);
   EXPECT_GE(mean.proxy, 950.0);
@@ -261,9 +269,10 @@ TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutResta
   for (std::size_t i = resume; i < std::min(rows.size(), resume + 500); ++i) {
     resume_step = std::max(resume_step, std::abs(rows[i].force - rows[i - 1].force));
   }
-  std::printf("outage: zero force %.1f ms after the last command; commanded again after %.2f s; "
-              "largest force step per cycle %.4f N steady, %.4f N on resume\n",
-              (rows[zero].t - last_commanded) * 1e3, outage_s, steady_step, resume_step);
+  std::printf(
+      "outage: zero force %.1f ms after the last command; commanded again after %.2f s; "
+      "largest force step per cycle %.4f N steady, %.4f N on resume\n",
+      (rows[zero].t - last_commanded) * 1e3, outage_s, steady_step, resume_step);
   EXPECT_LE(resume_step, 2.0 * steady_step + 0.01) << "the force jumped on resume";
   EXPECT_EQ(rows.back().status, kCommanded) << "not commanded at the end";
 }
@@ -318,9 +327,9 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
 // watchdog only after watchdog_ms without any); the proxy integrates the gap as one longer step
 // (at most engine.max_step); a slave holds the last command. Independent 20 % loss each way.
 TEST(Hosts, TwentyPercentLossKeepsTheOneKilohertzLoopWithTheLostSamplesHeld) {
-  const std::string config = Config(
-      "loss", "link: {enabled: true, domain: " + std::to_string(Domain() + 1) +
-                  ", a_to_b: {loss: 0.2}, b_to_a: {loss: 0.2}}\n");
+  const std::string config =
+      Config("loss", "link: {enabled: true, domain: " + std::to_string(Domain() + 1) +
+                         ", a_to_b: {loss: 0.2}, b_to_a: {loss: 0.2}}\n");
   Process launch(BinDir() + "/teleop", LaunchArgs(config, "10"), LogPath("loss"));
   ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
   CleanSharedMemory();

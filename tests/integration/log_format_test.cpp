@@ -7,8 +7,8 @@
 #include <teleop/dds/log_format.hpp>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <sstream>
 #include <string>

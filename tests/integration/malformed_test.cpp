@@ -7,8 +7,9 @@
 #include "../fuzz/wire_harness.hpp"
 #include "process.hpp"
 
-#include <teleop/rt/clock.hpp>
+#include <teleop/config/config.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>

@@ -5,11 +5,11 @@
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/mcap/mcap.hpp>
 #include <teleop/mcap/ros2msg.hpp>
 #include <teleop/recording/recording.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -322,9 +322,9 @@ TEST_F(McapRecording, EightSlavesAreRecordedAndWhatWasMissedIsCounted) {
   EXPECT_EQ(counts["slave_state"][1], 8u) << record.Log();
   const double fraction = static_cast<double>(missed) / static_cast<double>(written + missed);
   const double own_fraction =
-      own_last > own_first ? 1.0 - static_cast<double>(own_received) /
-                                       static_cast<double>(own_last - own_first + 1)
-                           : 1.0;
+      own_last > own_first
+          ? 1.0 - static_cast<double>(own_received) / static_cast<double>(own_last - own_first + 1)
+          : 1.0;
   std::cerr << "8 slaves, load " << load << ": recorder wrote " << written << " 1 kHz samples, "
             << "missed " << missed << " (" << 100.0 * fraction << " %); this test's own "
             << "master/state reader missed " << 100.0 * own_fraction << " %\n"

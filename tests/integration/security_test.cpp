@@ -7,9 +7,10 @@
 // checked, never silently replaced.
 #include "process.hpp"
 
-#include <teleop/rt/clock.hpp>
+#include <teleop/config/config.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>

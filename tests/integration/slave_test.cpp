@@ -8,9 +8,9 @@
 
 #include <teleop/config/config.hpp>
 #include <teleop/core/slave.hpp>
-#include <teleop/rt/clock.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <signal.h>

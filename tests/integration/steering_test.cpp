@@ -15,10 +15,11 @@
 // above 10 Hz where the loops run at 1 kHz); nothing here is timing-sensitive at the ms scale.
 #include "process.hpp"
 
-#include <teleop/rt/clock.hpp>
+#include <teleop/config/config.hpp>
 #include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 #include <teleop/dds/topics.hpp>
+#include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
 #include <unistd.h>

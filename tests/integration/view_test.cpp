@@ -145,8 +145,8 @@ class View : public ::testing::Test {
     config_ = WriteTempFile("view.yaml", Yaml(domain_, ns_));
   }
   void StartView(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> args{"view",       "--config", config_, "--insecure",
-                                  "--port",     std::to_string(port_)};
+    std::vector<std::string> args{"view",       "--config", config_,
+                                  "--insecure", "--port",   std::to_string(port_)};
     args.insert(args.end(), extra.begin(), extra.end());
     view_ = std::make_unique<Process>(BinDir() + "/teleop", args, tag_ + "_view.log");
     std::string body;
@@ -173,8 +173,8 @@ class View : public ::testing::Test {
   /// tools/js/check_view.mjs URL ARGS: its last JSON line (the test fails without one).
   Json Check(const std::string& args) {
     int status = 0;
-    const std::string out =
-        RunCommand("node " + SourceDir() + "/tools/js/check_view.mjs " + Url() + " " + args, status);
+    const std::string out = RunCommand(
+        "node " + SourceDir() + "/tools/js/check_view.mjs " + Url() + " " + args, status);
     EXPECT_EQ(status, 0) << out << "\n" << view_->Log() << (launch_ ? launch_->Log() : "");
     const Json r = LastJson(out);
     EXPECT_TRUE(r.is_object()) << out;
@@ -448,8 +448,8 @@ TEST_F(View, ClutchButtonDecouplesTheSlaveAsTheDeviceButtonDoes) {
   dds::Participant participant(Dds(), "teleop_monitor");
   std::mutex mutex;
   std::vector<std::pair<std::int64_t, bool>> master_clutch;  // (stamp, bit 0)
-  std::vector<std::array<double, 3>> master_during;           // positions while clutched
-  std::vector<std::array<double, 3>> slave_clutched;          // slave targets while clutched
+  std::vector<std::array<double, 3>> master_during;          // positions while clutched
+  std::vector<std::array<double, 3>> slave_clutched;         // slave targets while clutched
   int slave_following_after = 0;
   bool was_clutched = false;
   auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
@@ -463,7 +463,8 @@ TEST_F(View, ClutchButtonDecouplesTheSlaveAsTheDeviceButtonDoes) {
     if (s.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kClutched)) {
       slave_clutched.push_back(s.target());
       was_clutched = true;
-    } else if (was_clutched && s.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kFollowing)) {
+    } else if (was_clutched &&
+               s.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kFollowing)) {
       ++slave_following_after;
     }
   });
@@ -557,8 +558,8 @@ TEST_F(View, PlottedSpeedIsTheMastersWithinTheDecimation) {
     std::uint64_t master_seq;
   };
   std::mutex mutex;
-  std::map<std::uint64_t, MasterState> masters;  // by seq (one master)
-  std::map<std::uint64_t, Proxy> proxies;         // by seq
+  std::map<std::uint64_t, MasterState> masters;            // by seq (one master)
+  std::map<std::uint64_t, Proxy> proxies;                  // by seq
   std::map<std::uint64_t, std::uint64_t> proxy_of_master;  // master seq -> proxy seq
   auto reader = participant.MakeReader<MasterState>([&](const MasterState& m) {
     std::lock_guard<std::mutex> lock(mutex);

@@ -51,8 +51,7 @@ class Bytes {
 template <typename PubSubType, typename Msg>
 std::vector<unsigned char> Serialise(Msg& msg) {
   PubSubType type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(
-      type.getSerializedSizeProvider(&msg)());
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&msg)());
   EXPECT_TRUE(type.serialize(&msg, &payload));
   return {payload.data, payload.data + payload.length};
 }
@@ -91,9 +90,11 @@ TEST(MirrorTypes, PoseStampedGoldenBytes) {
   tools::mirror::Mirrored m = tools::mirror::FromMaster(Master(), "world", kStampNs);
   const std::vector<unsigned char> expected = Bytes()
                                                   .Header(1'797'433'404, 123, "world")
-                                                  .Vec(0.125, -0.25, 0.375)       // position
-                                                  .Put(0.0).Put(0.0).Put(0.0)     // x, y, z
-                                                  .Put(1.0)                       // w
+                                                  .Vec(0.125, -0.25, 0.375)  // position
+                                                  .Put(0.0)
+                                                  .Put(0.0)
+                                                  .Put(0.0)  // x, y, z
+                                                  .Put(1.0)  // w
                                                   .data();
   // "world": 12 + 6 bytes, 6 of padding to the doubles at 24: 4 + 24 + 56 = 84 bytes.
   ASSERT_EQ(expected.size(), 84u);

@@ -13,8 +13,8 @@ namespace {
 
 ExperimentSetup MakeSetup(std::uint64_t seed, int trials) {
   ExperimentSetup setup;
-  setup.device = config::ExperimentDeviceFor(config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
-                                        "/config/experiment_omni.yaml"));
+  setup.device = config::ExperimentDeviceFor(config::LoadConfigFile(
+      std::string(std::getenv("TELEOP_SOURCE_DIR")) + "/config/experiment_omni.yaml"));
   setup.seed = seed;
   setup.trials = trials;
   setup.keep_traces = false;

@@ -139,20 +139,19 @@ TEST(Lockstep, ThreeSlavesFollowOneProxyAtTheirScales) {
 // force_scale times the contact force at rest, with MasterSafety in the loop; settled (within
 // 0.3 %) in the window 2.4-3.4 s, exact to 0.1 % in 4.4-5.4 s.
 TEST(Lockstep, WallForceReachesTheMasterTimesTheForceScale) {
-  Scene scene(
-      SlaveYaml("  - id: 1\n"
-                "    scaling: {scale: 0.2}\n"
-                "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
-                "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, "
-                "0.0], stiffness: 2000.0, damping: 5.0}\n",
-                "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1),
-      // The slave's passivity controller off (its observer still runs), as in
-      // SlaveTool.WallForceReachesTheMasterTimesTheForceScale for the master channel: at rest in
-      // contact what the slave's admittance port cut while loading stays as drift x_md - x_r,
-      // which only motion pays back, and the master feels force_scale K_2 S drift more than
-      // force_scale x contact (5 %: 0.400 N against 0.380 N, issue 13, docs/passivity.md).
-      // This test is about the force scaling of the slave chain.
-      false);
+  Scene scene(SlaveYaml("  - id: 1\n"
+                        "    scaling: {scale: 0.2}\n"
+                        "    coupling: {stiffness: 300.0, damping: 5.0, force_scale: 0.5}\n"
+                        "    wall: {enabled: true, point: [0.004, 0.0, 0.0], normal: [-1.0, 0.0, "
+                        "0.0], stiffness: 2000.0, damping: 5.0}\n",
+                        "operator: {type: step, step_force: [0.4, 0.0, 0.0]}\n", 0.1),
+              // The slave's passivity controller off (its observer still runs), as in
+              // SlaveTool.WallForceReachesTheMasterTimesTheForceScale for the master channel: at
+              // rest in contact what the slave's admittance port cut while loading stays as drift
+              // x_md - x_r, which only motion pays back, and the master feels force_scale K_2 S
+              // drift more than force_scale x contact (5 %: 0.400 N against 0.380 N, issue 13,
+              // docs/passivity.md). This test is about the force scaling of the slave chain.
+              false);
   double contact_sum = 0.0, master_sum = 0.0, depth_sum = 0.0, max_depth = -1.0;
   double low = 0.0, high = -1e9, early_contact = 0.0, early_master = 0.0;
   int n = 0, early_n = 0;

@@ -39,8 +39,8 @@ TEST(OperatorDistributions, LogUniformMedianIsTheGeometricMean) {
 
 PopulationSetup SmallPopulation(int threads) {
   PopulationSetup setup;
-  setup.base.device = config::ExperimentDeviceFor(config::LoadConfigFile(std::string(std::getenv("TELEOP_SOURCE_DIR")) +
-                                             "/config/experiment_omni.yaml"));
+  setup.base.device = config::ExperimentDeviceFor(config::LoadConfigFile(
+      std::string(std::getenv("TELEOP_SOURCE_DIR")) + "/config/experiment_omni.yaml"));
   setup.base.trials = 4;
   setup.operators = 3;
   setup.population_seed = 9;

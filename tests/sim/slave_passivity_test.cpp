@@ -62,9 +62,9 @@ struct WallRun {
   double mean_force = 0.0;          ///< Contact force, from 1 s after contact to release, N.
   double early_pp = 0.0;            ///< Its peak-to-peak in the first half of that window, N.
   double late_pp = 0.0;             ///< ... and in the second half, N.
-  double max_bounce = 0.0;  ///< Largest gap opened after first contact, before release, m.
-  double max_speed_late = 0.0;  ///< |v_m| from 2 s after release to the end, m/s.
-  double max_drift_late = 0.0;  ///< Slave port's |x_md - x_r| 2 s after release, m.
+  double max_bounce = 0.0;          ///< Largest gap opened after first contact, before release, m.
+  double max_speed_late = 0.0;      ///< |v_m| from 2 s after release to the end, m/s.
+  double max_drift_late = 0.0;      ///< Slave port's |x_md - x_r| 2 s after release, m.
   double slave_active_share = 0.0;
   double proxy_active_share = 0.0;
   bool alarm = false;  ///< The slave channels' alarm at the proxy or at the slave, ever.
@@ -91,13 +91,12 @@ WallRun RunWall(double delay, bool passivity, bool high_gain = false,
     const core::EnergyLink& proxy_side = sim.proxy().slaves[0].energy;
     const core::EnergyLink& slave_side = sim.slave_supervisor(0).energy;
     r.min_budget = std::min({r.min_budget, core::Budget(proxy_side), core::Budget(slave_side)});
-    if (proxy_side.epoch != 0 && proxy_side.epoch == slave_side.epoch &&
-        !proxy_side.awaiting_ack && !slave_side.awaiting_ack) {
+    if (proxy_side.epoch != 0 && proxy_side.epoch == slave_side.epoch && !proxy_side.awaiting_ack &&
+        !slave_side.awaiting_ack) {
       ++r.epoch_samples;
-      r.min_channel_energy = std::min(r.min_channel_energy, proxy_side.own.in +
-                                                                 slave_side.own.in -
-                                                                 proxy_side.own.out -
-                                                                 slave_side.own.out);
+      r.min_channel_energy =
+          std::min(r.min_channel_energy,
+                   proxy_side.own.in + slave_side.own.in - proxy_side.own.out - slave_side.own.out);
     }
     r.alarm = r.alarm || sim.proxy().slave_monitor.alarm || sim.slave_supervisor(0).monitor.alarm;
     const double contact = -s.contact_force.x();  // > 0 pressing.
@@ -120,8 +119,7 @@ WallRun RunWall(double delay, bool passivity, bool high_gain = false,
     }
     if (m.time >= release + 2.0) {
       r.max_speed_late = std::max(r.max_speed_late, m.master_velocity.norm());
-      r.max_drift_late =
-          std::max(r.max_drift_late, sim.slave_supervisor(0).port_output.drift);
+      r.max_drift_late = std::max(r.max_drift_late, sim.slave_supervisor(0).port_output.drift);
     }
   }
   r.mean_force = n > 0 ? sum / static_cast<double>(n) : 0.0;

@@ -72,8 +72,7 @@ bool SubscribingClient::Start(double timeout_s, std::string& error) {
     }
   });
   s.started = true;
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   while (std::chrono::steady_clock::now() < deadline) {
     std::error_code ec;
     WsClient::connection_ptr con = s.ws.get_connection(s.url, ec);

@@ -55,3 +55,23 @@ int64 clock_delay_ns  # One-way delay estimate, ns.
 int64 clock_uncertainty_ns  # Bound of the offset's error, ns; -1: no estimate.
 uint32 master_stale  # Master samples older than proxy.master_timeout_ms by age.
 uint32 slaves_stale  # Slave samples older than proxy.slave_timeout_ms by age.
+uint32 energy_slave_id  # slaves[].id the packet is about; 0: none.
+uint32 energy_slave_source_id  # Its process (SlaveState.source_id).
+uint32 slave_energy_epoch  # Proxy's epoch of that channel; 0: none yet.
+uint32 slave_energy_ack_epoch  # Epoch of the last SlaveState packet received from it.
+float64 slave_energy_in  # J into the channel at the proxy's port, less its reserve.
+float64 slave_energy_out  # J out of the channel at the proxy's port this epoch.
+float64 slave_passivity_budget  # W of the proxy's port of that channel, J.
+float64 slave_passivity_damping  # alpha on that slave's force at the last step, N s/m.
+bool slave_passivity_active  # That port's controller acted at the last step.
+float64 slave_passivity_dissipated  # J dissipated by that port since start.
+float64 slave_passivity_active_share  # Share of that port's steps with the controller active.
+float64 slaves_passivity_active_duty  # Share of steps with a port active, mean over the window.
+float64 slaves_passivity_dissipation_rate  # W dissipated by the ports, same window.
+bool slaves_passivity_alarm  # Instability alarm of the slave channels.
+uint32 slaves_passivity_alarms  # Times raised since start.
+uint32 fixture_epochs  # Epochs proposed on a fixture switch (every channel).
+uint32 clutch_epochs  # Epochs of the master channel proposed on clutch release.
+float64 guidance_tank_energy  # E, J, in [0, engine.guidance_tank.capacity].
+float64 guidance_power  # Power of the fixture's force on the tool, W.
+float64 guidance_tank_scale  # Share of the fixture's force the tank paid, [0, 1].

@@ -25,3 +25,19 @@ int64 clock_offset_ns  # The proxy's clock minus this slave's, ns.
 int64 clock_delay_ns  # One-way delay estimate, ns.
 int64 clock_uncertainty_ns  # Bound of the offset's error, ns; -1: no estimate.
 uint64 proxy_stale  # Proxy samples of the locked source older than slave.proxy_timeout_ms by age.
+uint32 energy_epoch  # Sender's energy epoch; 0: none yet (a fresh node).
+uint32 energy_ack_epoch  # Epoch of the last ProxyState packet for this slave received.
+float64 energy_in  # J into the channel at the slave's port this epoch, less its reserve.
+float64 energy_out  # J out of the channel at the slave's port this epoch.
+float64 energy_reserve  # J of the slave's input kept as its local reserve.
+float64 passivity_budget  # W_S = E_in(proxy, received) - E_out(slave) + reserve, J.
+float64 passivity_kept  # Share of the proxy's step along the force kept, [0, 1].
+bool passivity_active  # The step was shrunk this cycle.
+float64 passivity_drift  # |x_md - x_r|, m: the drift still to compensate.
+float64 passivity_active_duty  # Share of cycles shrunk, mean over passivity.alarm_window_ms.
+float64 passivity_dissipation_rate  # W withheld from the proxy's steps, same window.
+bool passivity_alarm  # Instability alarm.
+uint32 passivity_alarms  # Times raised since start.
+uint32 energy_epochs  # Energy epochs started (proposed or adopted).
+uint32 energy_rejected_invalid  # Packets with a non-finite or negative energy.
+uint32 energy_rejected_decreasing  # Packets with an energy below one already received.

@@ -3,7 +3,8 @@
 // every 1 kHz stream of a `teleop launch` and decodes plausible values; Cyclone writers
 // send a FixtureCommand and a Trajectory that the proxy adopts (its ProxyState, read by Cyclone,
 // reports their revisions); with ros2_mirror enabled, Cyclone reads the mirrors as standard
-// geometry_msgs types (docs/ros2.md, "Mirrors to standard types"). Run inside a private network namespace (tools/test.sh).
+// geometry_msgs types (docs/ros2.md, "Mirrors to standard types"). Run inside a private network
+// namespace (tools/test.sh).
 #include "FixtureCommand_.h"
 #include "ForceCommand_.h"
 #include "MasterState_.h"
@@ -349,7 +350,6 @@ TEST(CycloneInterop, CommandsOfAnotherVendorAreAdoptedByTheProxy) {
   EXPECT_EQ(launch.ExitCode(), 0) << launch.DescribeExit() << "\n" << launch.Log();
 }
 
-
 /// Takes every valid sample of `reader` as T into `out`, with the time Cyclone got it.
 template <typename T, typename F>
 void TakeAll(dds_entity_t reader, F&& keep) {
@@ -381,8 +381,7 @@ dds_entity_t Reader(dds_entity_t participant, const dds_topic_descriptor_t* desc
 }
 
 double SteadyS() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
@@ -391,10 +390,10 @@ TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
   const std::string ns = "mirror" + std::to_string(getpid());
   const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cyclone_mirror";
   constexpr double kRateHz = 50.0;
-  const std::string config =
-      WriteTempFile("cyclone_mirror.yaml",
-                    Yaml(domain, ns) + "ros2_mirror: {enabled: true, rate_hz: 50, frame_id: "
-                                       "tool_base}\n");
+  const std::string config = WriteTempFile(
+      "cyclone_mirror.yaml", Yaml(domain, ns) +
+                                 "ros2_mirror: {enabled: true, rate_hz: 50, frame_id: "
+                                 "tool_base}\n");
 
   const dds_entity_t participant = CycloneParticipant(domain);
   ASSERT_GT(participant, 0) << dds_strretcode(participant);
@@ -433,7 +432,8 @@ TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
   while (SteadyS() < end) {
     const double now = SteadyS();
     TakeAll<teleop_msgs_msg_dds__MasterState_>(master, [&](const auto& m) {
-      states.push_back({now, {m.position[0], m.position[1], m.position[2]},
+      states.push_back({now,
+                        {m.position[0], m.position[1], m.position[2]},
                         {m.velocity[0], m.velocity[1], m.velocity[2]}});
     });
     TakeAll<geometry_msgs_msg_dds__PoseStamped_>(pose, [&](const auto& m) {

@@ -8,8 +8,8 @@
 // (`watchdog_ms`, `rate_hz`).
 
 #include <teleop/config/link_config.hpp>
-#include <teleop/config/ros2_mirror_config.hpp>
 #include <teleop/config/realtime_config.hpp>
+#include <teleop/config/ros2_mirror_config.hpp>
 #include <teleop/core/demonstration.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/core/master_plant.hpp>
@@ -116,9 +116,9 @@ struct TeleopConfig {
   /// key `passivity` (and `passivity.alarm`): time-domain passivity of the master-proxy channel
   /// (docs/passivity.md); on by default.
   core::ChannelPassivityParams passivity;
-  LinkConfig link;  ///< key `link`: the link emulator (docs/link.md); off by default.
+  LinkConfig link;               ///< key `link`: the link emulator (docs/link.md); off by default.
   Ros2MirrorConfig ros2_mirror;  ///< key `ros2_mirror` (docs/ros2.md); off by default.
-  RealtimeConfig realtime;  ///< key `realtime`: SCHED_FIFO, mlockall, CPU (docs/realtime.md).
+  RealtimeConfig realtime;       ///< key `realtime`: SCHED_FIFO, mlockall, CPU (docs/realtime.md).
   core::Vec3 initial_master_position = core::Vec3::Zero();  ///< key `initial_position`, m.
 };
 

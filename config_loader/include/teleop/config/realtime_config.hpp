@@ -18,8 +18,8 @@ struct RealtimeNodeConfig {
 };
 
 struct RealtimeConfig {
-  bool enabled = false;      ///< Apply the options below (also: the node flag --realtime).
-  bool lock_memory = true;   ///< mlockall(MCL_CURRENT | MCL_FUTURE) at start.
+  bool enabled = false;     ///< Apply the options below (also: the node flag --realtime).
+  bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) at start.
   RealtimeNodeConfig master;
   RealtimeNodeConfig proxy;
   RealtimeNodeConfig slave;

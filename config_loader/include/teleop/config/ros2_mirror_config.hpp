@@ -14,9 +14,9 @@ struct DdsConfig;
 namespace teleop::config {
 
 struct Ros2MirrorConfig {
-  bool enabled = false;             ///< `teleop launch` starts `teleop ros2-mirror`.
-  double rate_hz = 30.0;            ///< Mirrored messages per second and stream (decimated), Hz.
-  std::string frame_id = "world";   ///< header.frame_id of every mirrored message.
+  bool enabled = false;            ///< `teleop launch` starts `teleop ros2-mirror`.
+  double rate_hz = 30.0;           ///< Mirrored messages per second and stream (decimated), Hz.
+  std::string frame_id = "world";  ///< header.frame_id of every mirrored message.
 };
 
 /// The rules no single key states: frame_id a non-empty ROS frame name, and no DDS Security

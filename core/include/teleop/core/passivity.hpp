@@ -1,7 +1,8 @@
 #pragma once
 // Time-domain passivity (TDPA) of a delayed channel between two nodes (docs/passivity.md; the
-// active guidance's energy tank is the engine's, core/engine.hpp). Params / State / Step: nothing here allocates,
-// every step is noexcept; a node calls take -> Step -> write with these plain structs.
+// active guidance's energy tank is the engine's, core/engine.hpp). Params / State / Step: nothing
+// here allocates, every step is noexcept; a node calls take -> Step -> write with these plain
+// structs.
 //
 // References: Hannaford & Ryu, IEEE TRA 18(1) 2002 (observer and controller); Ryu & Preusche,
 // ICRA 2007 and Artigas, Ryu, Preusche & Hirzinger, IROS 2011 (split energies over a delayed

@@ -136,8 +136,8 @@ struct ProxySupervisorState {
   Vec3 slave_force = Vec3::Zero();
   Vec3 slave_force_rendered = Vec3::Zero();  ///< Of the last engine step, N.
   InstabilityMonitorState slave_monitor;     ///< Of the slave channels' ports, together.
-  std::uint8_t slaves_active = 0;   ///< Heard within slave_timeout.
-  std::uint8_t slaves_lost = 0;     ///< Heard before, silent longer.
+  std::uint8_t slaves_active = 0;            ///< Heard within slave_timeout.
+  std::uint8_t slaves_lost = 0;              ///< Heard before, silent longer.
 
   // Time-domain passivity of the master channel (docs/passivity.md).
   EnergyLink energy;                 ///< The proxy's port: its energies, the master's received.
@@ -270,7 +270,6 @@ struct SlaveEnergyReport {
   double active_share = 0.0;    ///< Share of this port's steps with the controller active.
 };
 /// The report of slot `turn` % slaves_used (the same turn as ReportSlaveClock).
-SlaveEnergyReport ReportSlaveEnergy(const ProxySupervisorState& state,
-                                    std::uint64_t turn) noexcept;
+SlaveEnergyReport ReportSlaveEnergy(const ProxySupervisorState& state, std::uint64_t turn) noexcept;
 
 }  // namespace teleop::core

@@ -97,8 +97,7 @@ void FromEnergyPacket(const core::EnergyPacket& packet,
                       teleop_msgs::msg::ForceCommand& msg) noexcept;
 /// The slave's packet (SlaveState: its channel with the proxy it follows).
 core::EnergyPacket ToEnergyPacket(const teleop_msgs::msg::SlaveState& msg) noexcept;
-void FromEnergyPacket(const core::EnergyPacket& packet,
-                      teleop_msgs::msg::SlaveState& msg) noexcept;
+void FromEnergyPacket(const core::EnergyPacket& packet, teleop_msgs::msg::SlaveState& msg) noexcept;
 /// ProxyState's slave channel of this state (one slave per state, in turn): the packet and
 /// whom it is about.
 void ToSlaveChannelPacket(const teleop_msgs::msg::ProxyState& msg, core::EnergyPacket& packet,

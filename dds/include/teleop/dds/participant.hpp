@@ -4,9 +4,9 @@
 // order, each checked, and deleted in reverse order by the destructors. Set-up throws
 // std::runtime_error with a message saying what failed; Write/Take never throw.
 
-#include <teleop/dds/settings.hpp>
 #include <teleop/dds/guarded_type.hpp>
 #include <teleop/dds/security.hpp>
+#include <teleop/dds/settings.hpp>
 #include <teleop/dds/topics.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -129,8 +129,7 @@ class Participant {
   /// throws SecurityError.
   Participant(const DdsConfig& config, const std::string& node_name);
   /// The same with an explicit security role (used when `config.security_dir` is set).
-  Participant(const DdsConfig& config, const std::string& node_name,
-              const SecurityRole& role);
+  Participant(const DdsConfig& config, const std::string& node_name, const SecurityRole& role);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

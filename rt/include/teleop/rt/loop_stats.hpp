@@ -171,8 +171,7 @@ class WakeupTracker {
 class StageTracker {
  public:
   static constexpr int kStages = 5;
-  static constexpr const char* kNames[kStages] = {"own_step", "out", "responder", "back",
-                                                  "pickup"};
+  static constexpr const char* kNames[kStages] = {"own_step", "out", "responder", "back", "pickup"};
   void Reserve(std::size_t capacity) {
     for (auto& r : stages_) r.Reserve(capacity);
   }
@@ -180,8 +179,8 @@ class StageTracker {
   void Add(std::int64_t wake_ns, std::int64_t publish_ns, std::int64_t responder_wake_ns,
            std::int64_t responder_write_ns, std::int64_t arrival_ns,
            std::int64_t pickup_ns) noexcept {
-    const std::int64_t t[6] = {wake_ns,           publish_ns, responder_wake_ns,
-                               responder_write_ns, arrival_ns, pickup_ns};
+    const std::int64_t t[6] = {wake_ns,    publish_ns, responder_wake_ns, responder_write_ns,
+                               arrival_ns, pickup_ns};
     for (int i = 0; i < kStages; ++i) {
       if (t[i] <= 0 || t[i + 1] <= 0) continue;
       const std::int64_t d = t[i + 1] - t[i];

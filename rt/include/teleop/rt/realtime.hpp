@@ -67,10 +67,10 @@ std::string ThisThreadPolicy();
 /// One thread of a process as /proc/<pid>/task/<tid>/stat tells it.
 struct ThreadSchedule {
   int tid = 0;
-  std::string name;      ///< comm, e.g. "master_node", "dds.udp.7400".
-  int policy = 0;        ///< SCHED_OTHER 0, SCHED_FIFO 1, SCHED_RR 2, ...
-  int rt_priority = 0;   ///< 1..99 under SCHED_FIFO/RR, 0 otherwise.
-  int last_cpu = -1;     ///< The CPU it last ran on.
+  std::string name;     ///< comm, e.g. "master_node", "dds.udp.7400".
+  int policy = 0;       ///< SCHED_OTHER 0, SCHED_FIFO 1, SCHED_RR 2, ...
+  int rt_priority = 0;  ///< 1..99 under SCHED_FIFO/RR, 0 otherwise.
+  int last_cpu = -1;    ///< The CPU it last ran on.
 };
 /// Parses the text of /proc/<pid>/task/<tid>/stat (pure; the comm may hold spaces and ')').
 bool ParseThreadStat(const std::string& text, ThreadSchedule& out);
