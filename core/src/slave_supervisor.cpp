@@ -33,6 +33,10 @@ bool IsValidMotionScale(const Vec3& scale) noexcept {
 
 namespace {
 
+bool PlausiblePosition(const Vec3& x) {
+  return x.allFinite() && x.cwiseAbs().maxCoeff() <= kMaxProxyPosition;
+}
+
 // Rule 8: the proxy's packet of its channel with this slave's process (from an accepted sample
 // of the locked proxy only; ReceivePacket rejects bad or decreasing energies and counts them).
 void TakeEnergy(const SlaveSupervisorParams& params, SlaveSupervisorState& state,
@@ -146,7 +150,7 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   // cannot take over a source that is still speaking).
   for (int i = 0; i < n; ++i) {
     const ProxySample& s = input.samples[i];
-    if (!s.position.allFinite()) continue;
+    if (!PlausiblePosition(s.position)) continue;
     if (state.locked && s.source_id == state.source_id) {
       TakeClock(params, state, s);
       if (StaleByAge(state, s, input.now_ns, timeout_ns)) {
@@ -162,7 +166,7 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   const bool kept = state.locked;  // Its samples were taken in the first pass.
   for (int i = 0; i < n; ++i) {
     const ProxySample& s = input.samples[i];
-    if (!s.position.allFinite()) {
+    if (!PlausiblePosition(s.position)) {
       ++state.counters.non_finite;
       out.non_finite_input = true;
       continue;

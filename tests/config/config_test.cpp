@@ -468,10 +468,13 @@ TEST(ConfigRanges, EveryRateTimeAndDurationKeyHasAPhysicalBound) {
       return f.key.size() >= suffix.size() &&
              f.key.compare(f.key.size() - suffix.size(), suffix.size(), suffix) == 0;
     };
-    if (ends_with("_hz")) {
+    if (ends_with("_hz") && f.section != "ros2_mirror") {  // The loops' rates.
       ++rates;
       EXPECT_EQ(f.range.min, schema::kMinRateHz) << name;
       EXPECT_EQ(f.range.max, schema::kMaxRateHz) << name;
+    } else if (ends_with("_hz")) {  // A publication rate: within (0, the loops' largest].
+      EXPECT_GT(f.range.min, 0.0) << name;
+      EXPECT_LE(f.range.max, schema::kMaxRateHz) << name;
     }
     if (ends_with("_ms")) {
       ++times_ms;

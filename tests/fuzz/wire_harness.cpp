@@ -143,7 +143,15 @@ class ForceCommandTarget final : public TypedTarget<ForceCommand> {
       return Violation("the pre-filter drops what the step accepts");
     }
     if (k.accepted == 0) return Rejected();
-    if (!Finite(c.force) || std::llabs(c.stamp_ns - kNow) > std::llround(params_.stale_ms * 1e6)) {
+    // Its age (docs/safety.md "Staleness by age"): a command that echoes a state stamp
+    // (master_stamp_ns) is judged by that echo or by the clock estimate its own four timestamps
+    // give (core/master_safety.cpp, unit-tested there): it may never echo a state from the
+    // future. One without an echo is judged by its own stamp.
+    const std::int64_t stale_ns = std::llround(params_.stale_ms * 1e6);
+    const bool stale = c.answers_stamp_ns != 0
+                           ? c.answers_stamp_ns > kNow
+                           : c.stamp_ns < kNow - stale_ns || c.stamp_ns > kNow + stale_ns;
+    if (!Finite(c.force) || stale) {
       return Violation("accepted a non-finite or stale command");
     }
     if (out.source_id != c.source_id) return Violation("accepted, not the commanding source");

@@ -20,12 +20,13 @@ using Json = nlohmann::json;
 
 TEST(JsonLogLine, ParsesBackToTheSameFieldsWithQuotesControlsAndUtf8) {
   const std::string message = "say \"hi\"\\ to\ta\nnew line \x01 \xc3\xa9";
-  // 2026-12-16T15:10:04.123456Z, with 789 ns that the microseconds cut off.
+  // 2026-12-16T15:03:24.123456Z (date -u -d @1797433404), with 789 ns that the microseconds
+  // cut off.
   const std::int64_t ns = 1'797'433'404'123'456'789LL;
   const std::string line = dds::JsonLogLine(ns, "master_node", "warning", message);
   EXPECT_EQ(line.find('\n'), std::string::npos) << line;
   const Json j = Json::parse(line);
-  EXPECT_EQ(j.at("time"), "2026-12-16T15:10:04.123456Z");
+  EXPECT_EQ(j.at("time"), "2026-12-16T15:03:24.123456Z");
   EXPECT_EQ(j.at("node"), "master_node");
   EXPECT_EQ(j.at("level"), "warning");
   EXPECT_EQ(j.at("message"), message);

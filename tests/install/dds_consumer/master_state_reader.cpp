@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: master_state_reader DOMAIN COUNT TIMEOUT_S\n");
     return 2;
   }
-  teleop::config::DdsConfig config;
+  teleop::dds::DdsConfig config;
   config.domain = std::atoi(argv[1]);
   const int count = std::atoi(argv[2]);
   const double timeout_s = std::atof(argv[3]);

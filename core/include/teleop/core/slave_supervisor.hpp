@@ -21,7 +21,8 @@
 //     re-takes its anchor at the new proxy position instead of jumping there; so is a gap of
 //     more than `proxy_timeout` between two accepted tracking samples that no step saw as a loss
 //     (this slave itself stalled), which also counts as a loss.
-//  4. Non-finite positions are rejected (`non_finite`) before any other rule looks at them.
+//  4. Non-finite positions, or beyond kMaxProxyPosition, are rejected (`non_finite`) before any
+//     other rule looks at them.
 //  5. Scale commands (TakeScaleCommand): for this slave (or 0: every slave), newer revision than
 //     the last one seen, finite factors > 0; the channel takes the new scale with a new anchor.
 //  6. Force ramp: after any hold (clutch, loss, adoption, start) the force on the proxy returns
@@ -49,6 +50,11 @@
 #include <cstdint>
 
 namespace teleop::core {
+
+/// A proxy sample with a position component beyond this (m) is implausible for any tool: rejected
+/// like a non-finite one (finite values near 1e308 overflowed the admittance port to NaN), as the
+/// proxy rejects masters beyond kMaxMasterPosition.
+constexpr double kMaxProxyPosition = 1e3;
 
 /// One proxy state as the slave receives it (converted from the wire at the node's edge).
 struct ProxySample {
@@ -115,7 +121,7 @@ struct SlaveSupervisorParams {
 /// Counters since start (reported by the node, never reset).
 struct SlaveSupervisorCounters {
   std::uint64_t cycles = 0;
-  std::uint64_t non_finite = 0;    ///< Proxy samples with a non-finite position.
+  std::uint64_t non_finite = 0;    ///< Proxy samples with a non-finite or implausible position.
   std::uint64_t foreign = 0;       ///< Samples of another source while the lock was alive.
   std::uint64_t out_of_order = 0;  ///< Samples of the locked source, seq not above the last.
   std::uint64_t seq_jumps = 0;     ///< Samples of the locked source, seq implausibly far ahead.
