@@ -11,7 +11,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   zlib1g-dev libzstd-dev liblz4-dev libwebsocketpp-dev libasio-dev chromium
   cyclonedds-dev cyclonedds-tools
-  python3 python3-matplotlib python3-yaml procps iproute2 clang-format
+  python3 python3-matplotlib python3-yaml procps iproute2 clang-format ccache
 )
 # Node and npm for the checks with the reference JavaScript libraries: Debian's, unless a node
 # with its npm is already there (e.g. NodeSource's nodejs, which bundles npm and conflicts with
@@ -49,5 +49,13 @@ if [ ! -f tools/js/node_modules/.package-lock.json ] ||
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release ${TELEOP_CMAKE_ARGS:-}
+# ccache (Debian's) keeps the compiled objects in ~/.cache/ccache: a second clone or a clean
+# build of the same sources compiles only what changed. CCACHE_BASEDIR makes the paths below the
+# clone relative, so that clones in different folders share the entries.
+launcher=()
+if command -v ccache >/dev/null 2>&1; then
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" ${TELEOP_CMAKE_ARGS:-}
 cmake --build build -j "$jobs"

@@ -39,6 +39,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -279,6 +280,15 @@ class View {
 
   int Run() {
     server_->Start();
+    std::thread keeper([this] { KeepPointer(); });
+    struct JoinKeeper {
+      std::atomic<bool>& stop;
+      std::thread& thread;
+      ~JoinKeeper() {
+        stop.store(true);
+        thread.join();
+      }
+    } join_keeper{keeper_stop_, keeper};
     std::cerr << "teleop view: http://" << options_.host << ":" << options_.port
               << "/ (page) and ws://" << options_.host << ":" << options_.port
               << " (Foxglove WebSocket) on " << Describe(dds_) << "; Ctrl-C stops\n";
@@ -560,12 +570,40 @@ class View {
       msg.stiffness(k);
       msg.damping(b);
     }
-    msg.stamp_ns(rt::MonotonicNs());
+    const std::int64_t now = rt::MonotonicNs();
+    std::lock_guard<std::mutex> lock(pointer_mutex_);
+    msg.stamp_ns(now);
     msg.source_id(pointer_source_);
     msg.seq(++pointer_seq_);
+    held_pointer_ = msg;
+    last_page_pointer_ns_ = now;
+    last_pointer_write_ns_ = now;
     if (!pointer_writer_->Write(msg))
       return {500, "application/json", R"({"ok":false,"error":"write failed"})"};
     return {200, "application/json", R"({"ok":true})"};
+  }
+
+  /// The pointer keeper's thread: while the page's newest request holds the drag or the clutch,
+  /// came less than kPageSilenceNs ago and some page is connected (a WebSocket client), the same
+  /// input goes out again, newly stamped, every kPointerResendNs. A browser whose timers and
+  /// fetches a loaded machine slows (5-20 requests a second seen, gaps over 1 s under ctest -j2)
+  /// then never lets the master's 200 ms freshness rule drop a held drag or clutch. A release
+  /// goes out at once; a closed page lets go when its WebSocket closes, a frozen one
+  /// kPageSilenceNs after its last request (docs/view.md).
+  void KeepPointer() {
+    while (!keeper_stop_.load()) {
+      std::this_thread::sleep_for(std::chrono::nanoseconds(kPointerResendNs / 4));
+      const bool page_connected = server_->Counts().clients > 0;
+      const std::int64_t now = rt::MonotonicNs();
+      std::lock_guard<std::mutex> lock(pointer_mutex_);
+      if (!pointer_writer_ || !(held_pointer_.active() || held_pointer_.clutch())) continue;
+      if (now - last_page_pointer_ns_ > kPageSilenceNs || !page_connected) continue;
+      if (now - last_pointer_write_ns_ < kPointerResendNs) continue;
+      held_pointer_.stamp_ns(now);
+      held_pointer_.seq(++pointer_seq_);
+      pointer_writer_->Write(held_pointer_);
+      last_pointer_write_ns_ = now;
+    }
   }
 
   static constexpr double kMaxPointerTarget = 10.0;   // m.
@@ -577,7 +615,13 @@ class View {
   ViewOptions options_;
   config::DdsConfig dds_;
   const std::uint32_t pointer_source_ = dds::NewSourceId();
-  std::uint64_t pointer_seq_ = 0;  // I/O thread only.
+  static constexpr std::int64_t kPointerResendNs = 20'000'000;  // 50 Hz.
+  static constexpr std::int64_t kPageSilenceNs = 3'000'000'000;
+  std::mutex pointer_mutex_;  // The I/O thread's requests and the keeper.
+  std::uint64_t pointer_seq_ = 0;
+  OperatorInput held_pointer_;  // The page's newest input, as written.
+  std::int64_t last_page_pointer_ns_ = 0, last_pointer_write_ns_ = 0;
+  std::atomic<bool> keeper_stop_{false};
   Json curve_ = Json::array();
   std::string curve_source_ = "none";
   std::uint64_t curve_revision_ = 0, sent_curve_revision_ = 0, frames_ = 0;

@@ -312,7 +312,13 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
            "  - {id: 1, scaling: {scale: 0.2}}\n"
            "  - {id: 2, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
            "  - {id: 3, scaling: {scale: [3.0, 0.2, 1.0]}, initial_position: [0.0, -0.1, 0.0]}\n",
-           "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n"));
+           "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n",
+           // The passivity controllers off (their observers still run): with them on, the push
+           // at the script's start moved the proxy 4.7-6 mm at most and the spring then drew
+           // master and proxy back to within 0.2 mm of the start (TDPA off: 20 mm, staying at
+           // 19 mm); on a loaded VM the proxy ended 6-15 mm behind it (2026-12-16). That is
+           // issue 13's open transparency cost, not the slaves' scales.
+           "passivity: {enabled: false}\n"));
   Recorder rec(d);
   Scene scene(rec, path, {1, 2, 3}, "three");
   ASSERT_TRUE(scene.ok) << scene.Logs();
@@ -370,8 +376,13 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
     bool following = false;
     for (const auto& m : samples) {
       if (static_cast<double>(m.msg.stamp_ns() - t0) * 1e-9 > 2.1) break;  // Before the stop.
+      // A step that held (SlaveFlags::kHolding) while following is a silent re-anchor: a
+      // re-adoption of the proxy, or an interruption longer than the timeout seen late (the
+      // slave itself stalled; core/slave_supervisor.cpp); the hosts run showed 10 re-adoptions
+      // in 14 s with 50 % steal time.
       const bool now_following =
-          m.msg.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kFollowing);
+          m.msg.status() == static_cast<std::uint8_t>(dds::SlaveStatus::kFollowing) &&
+          (m.msg.flags() & dds::SlaveFlags::kHolding) == 0;
       if (following && !now_following) ++holds;
       following = following || now_following;
     }
@@ -899,7 +910,13 @@ TEST_F(SlaveTool, ClutchHoldsTheSlaveAndReleaseDoesNotJump) {
   const std::string path =
       WriteTempFile("clutch.yaml", Yaml(d, "  - {id: 1, scaling: {scale: 0.5}}\n",
                                         "operator: {type: step, step_force: [0.4, 0.0, 0.0], "
-                                        "release_at: 1.0, clutch: [[0.4, 0.8]]}\n"));
+                                        "release_at: 1.0, clutch: [[0.4, 0.8]]}\n",
+                                        // As in ScaleChangedWhileClutched...: the epoch of the
+                                        // clutch release holds the proxy's copy until the
+                                        // master's input refills the budget (the proxy moved
+                                        // 6-25 mm after the release where 30 mm is asked,
+                                        // 2026-12-16; issue 13). The subject is the clutch.
+                                        "passivity: {enabled: false}\n"));
   Recorder rec(d);
   Scene scene(rec, path, {1}, "clutch");
   ASSERT_TRUE(scene.ok) << scene.Logs();

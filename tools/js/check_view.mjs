@@ -130,6 +130,10 @@ try {
       await page.mouse.down();
       await page.mouse.move(x1, y1, { steps: 8 });
     }
+    // The page may handle the last move late on a loaded machine (the target seen 1/8 short):
+    // wait until it holds a target near the aim (2 s at most), then judge that target.
+    await page.waitForFunction((a) => { const t = window.__viz.pointer.target;
+      return t && Math.hypot(t[0] - a[0], t[1] - a[1], t[2] - a[2]) < 0.003; }, aimed, { timeout: 2000 }).catch(() => {});
     const target = await page.evaluate(() => window.__viz.pointer.target);
     const distanceBefore = dist(before, target);
     await page.waitForTimeout(1500);
