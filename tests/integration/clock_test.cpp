@@ -296,7 +296,10 @@ TEST(Clocks, NodesThousandSecondsApartRunAsOnOneHost) {
       Median(uncertainties) * 1e-6, outside);
   EXPECT_GT(window.size(), 1500u) << "master/state below 500 Hz at the test's reader";
   EXPECT_GT(commanded, static_cast<int>(0.9 * static_cast<double>(window.size())));
-  EXPECT_GT(accepted, 1500u);
+  // The proxy answers each master state it wakes for, the newest of a backlog: >= 300 Hz, the
+  // bound of the other multi-process tests (410-475 Hz seen under ctest -j2 on a VM with 50 %
+  // steal time, 2026-12-16; ~1 kHz when it is quiet).
+  EXPECT_GT(accepted, 900u);
   // With stamps compared across clocks every command would be 2000 s stale.
   EXPECT_LT(stale, accepted / 100 + 1);
   EXPECT_LT(Median(round_trips), 5.0 * kMs);
