@@ -363,6 +363,18 @@ void TakeAll(dds_entity_t reader, F&& keep) {
   if (n > 0) dds_return_loan(reader, samples, n);
 }
 
+/// Takes and drops every sample `reader` holds.
+void Drain(dds_entity_t reader) {
+  constexpr int kMax = 64;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
+    if (n <= 0) return;
+    dds_return_loan(reader, samples, n);
+  }
+}
+
 dds_entity_t Reader(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
                     const std::string& name, bool reliable) {
   const dds_entity_t topic =
@@ -384,10 +396,9 @@ double SteadyS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// DISABLED on main (2026-12-16, its first run): 217 poses where 3 s at 50 Hz allow 182, and 164 of
-// 217 equal a master state (bound 90 %), in 3 of 3 tries. The counting window or the mirror's
-// decimation is wrong; not yet known which. Issue 15's note says so.
-TEST(CycloneInterop, DISABLED_MirrorsToStandardTypesFollowTheMasterDecimated) {
+// It failed 3 of 3 on its first run (217 poses where 3 s at 50 Hz allow 182, 164 of them equal to
+// a master state): the reliable readers' backlog from before the window was counted.
+TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
   CleanSharedMemory();
   const int domain = 35 + static_cast<int>((getpid() + 7) % 180);
   const std::string ns = "mirror" + std::to_string(getpid());
@@ -430,6 +441,10 @@ TEST(CycloneInterop, DISABLED_MirrorsToStandardTypesFollowTheMasterDecimated) {
   std::vector<std::string> frames;
   int twists = 0, wrenches = 0, slave_poses = 0, proxy_poses = 0;
   bool identity = true;
+  // What the reliable readers (KEEP_LAST 256) queued since they matched is from before the
+  // window: taken and dropped first, or it is counted as window samples older than any master
+  // state the best-effort reader holds (217 poses for 182 allowed, 75 % matched, before this).
+  for (const dds_entity_t r : {pose, twist, wrench, slave_pose, proxy_pose, master}) Drain(r);
   const double window_s = 3.0;
   const double end = SteadyS() + window_s;
   while (SteadyS() < end) {
