@@ -8,8 +8,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh >/dev/null
 jobs=$(nproc 2>/dev/null || echo 2)
+launcher=()
+if command -v ccache >/dev/null 2>&1; then  # As tools/setup.sh does.
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTELEOP_SANITIZE=ON \
-  -DTELEOP_BUILD_DDS=OFF -DTELEOP_BUILD_BENCH=OFF ${TELEOP_CMAKE_ARGS:-}
+  -DTELEOP_BUILD_DDS=OFF -DTELEOP_BUILD_BENCH=OFF "${launcher[@]}" ${TELEOP_CMAKE_ARGS:-}
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 if [ "${1:-}" = "--core" ]; then
