@@ -11,6 +11,9 @@ jobs=$(nproc 2>/dev/null || echo 2)
 launcher=()
 if command -v ccache >/dev/null 2>&1; then  # As tools/setup.sh does.
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+  # RelWithDebInfo compiles with -g, for which ccache hashes the build folder's absolute path
+  # unless told not to: clones in other folders would never share the entries.
+  export CCACHE_NOHASHDIR=1
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 fi
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTELEOP_SANITIZE=ON \

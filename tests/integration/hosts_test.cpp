@@ -403,8 +403,8 @@ TEST(Hosts, TwentyPercentLossKeepsTheOneKilohertzLoopWithTheLostSamplesHeld) {
   for (std::size_t at = text.find("received ", stopping); at != std::string::npos;
        at = text.find("received ", at + 1)) {
     double received = 0, forwarded = 0, lost = 0;
-    if (std::sscanf(text.c_str() + at, "received %lf forwarded %lf lost %lf", &received,
-                    &forwarded, &lost) == 3 &&
+    if (std::sscanf(text.c_str() + at, "received %lf forwarded %lf lost %lf", &received, &forwarded,
+                    &lost) == 3 &&
         received > 0) {
       lost_fraction.push_back(lost / received);
     }
