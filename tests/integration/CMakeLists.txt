@@ -71,8 +71,8 @@ add_dependencies(link_integration_test link_node)
 if(TARGET teleop_webview)
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(view_integration_test view_test.cpp process.cpp)
-  target_link_libraries(view_integration_test PRIVATE teleop_dds nlohmann_json::nlohmann_json
-                        teleop_rt GTest::gtest_main teleop_warnings)
+  target_link_libraries(view_integration_test PRIVATE teleop_dds teleop_webview
+                        nlohmann_json::nlohmann_json teleop_rt GTest::gtest_main teleop_warnings)
   set_target_properties(view_integration_test PROPERTIES
                         RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(view_integration_test PRIVATE

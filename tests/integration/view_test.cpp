@@ -14,6 +14,8 @@
 #include <teleop/config/config.hpp>
 #include <teleop/dds/convert.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/rt/clock.hpp>
+#include <teleop/webview/client.hpp>
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -188,6 +190,70 @@ class View : public ::testing::Test {
   std::string ns_, tag_, config_;
   std::unique_ptr<Process> view_, launch_;
 };
+
+// The view's pointer keeper (docs/view.md): a held drag goes out again at 50 Hz only while a
+// page is connected (a WebSocket client) and its last request is under 3 s old; a release goes
+// out at once and ends it. Read on OperatorInput over DDS; no browser, no system needed.
+TEST_F(View, AHeldPointerIsResentOnlyWhileAPageIsConnectedAndUntilReleasedOrSilent) {
+  StartView();
+  dds::Participant participant(Dds(), "teleop_monitor");
+  std::mutex mutex;
+  std::vector<std::pair<std::int64_t, OperatorInput>> inputs;  // (arrival ns, sample)
+  auto reader = participant.MakeReader<OperatorInput>([&](const OperatorInput& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    inputs.push_back({rt::MonotonicNs(), m});
+  });
+  SleepS(1.0);  // Discovery.
+  auto since = [&](std::int64_t from_ns) {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::vector<OperatorInput> out;
+    for (const auto& [at, m] : inputs) {
+      if (at >= from_ns) out.push_back(m);
+    }
+    return out;
+  };
+  const std::string held = R"({"active":true,"target":[0.01,0.02,0.0],"stiffness":50})";
+  std::string body;
+
+  // No page connected: the request is written once, never again.
+  std::int64_t t = rt::MonotonicNs();
+  ASSERT_EQ(Http(port_, "POST", "/api/pointer", body, held), 200) << body;
+  SleepS(1.0);
+  EXPECT_EQ(since(t).size(), 1u) << "re-sent with no page connected";
+
+  // A page connected: re-sent, newly stamped and numbered, with the request's content.
+  webview::SubscribingClient page("ws://127.0.0.1:" + std::to_string(port_));
+  std::string error;
+  ASSERT_TRUE(page.Start(10.0, error)) << error;
+  SleepS(0.3);
+  t = rt::MonotonicNs();
+  ASSERT_EQ(Http(port_, "POST", "/api/pointer", body, held), 200) << body;
+  SleepS(1.0);
+  const std::vector<OperatorInput> kept = since(t);
+  EXPECT_GT(kept.size(), 10u) << "50 Hz for 1 s (10: a loaded machine)";
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    EXPECT_TRUE(kept[i].active());
+    EXPECT_EQ(kept[i].target()[1], 0.02);
+    EXPECT_EQ(kept[i].stiffness(), 50.0);
+    if (i > 0) {
+      EXPECT_EQ(kept[i].seq(), kept[i - 1].seq() + 1);
+      EXPECT_GT(kept[i].stamp_ns(), kept[i - 1].stamp_ns());
+    }
+  }
+
+  // Released: the release goes out and nothing active follows it.
+  ASSERT_EQ(Http(port_, "POST", "/api/pointer", body, R"({"active":false})"), 200) << body;
+  t = rt::MonotonicNs();
+  SleepS(0.5);
+  for (const OperatorInput& m : since(t)) EXPECT_FALSE(m.active()) << "re-sent after release";
+
+  // Held again, then silent: the re-sending ends 3 s after the page's last request.
+  ASSERT_EQ(Http(port_, "POST", "/api/pointer", body, held), 200) << body;
+  const std::int64_t last_request = rt::MonotonicNs();
+  SleepS(4.0);
+  EXPECT_GT(since(last_request + 2'500'000'000).size(), 0u) << "not kept for 3 s";
+  EXPECT_EQ(since(last_request + 3'200'000'000).size(), 0u) << "kept beyond 3 s of silence";
+}
 
 TEST_F(View, ServesThePageAndRefusesBadCommands) {
   StartView();
