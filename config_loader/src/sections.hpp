@@ -475,8 +475,16 @@ inline const Table<core::PassivityParams>& PassivityTable() {
        "released device to rest), else 0; at most the device's own."},
       {"reserve_fraction", &P::reserve_fraction, "", Closed(0.0, 1.0),
        "Share of the energy entering at a port kept there as a local reserve (not advertised) "
-       "until its budget reaches reserve_capacity."},
+       "until its budget reaches reserve_capacity (see reserve_window)."},
       {"reserve_capacity", &P::reserve_capacity, "J", AtLeast(0.0), "See reserve_fraction."},
+      {"reserve_window", &P::reserve_window, "s", Closed(0.0, kMaxDelayS),
+       "The reserve is taken only from inputs within this long after the port last had energy "
+       "to output (a flow that reverses, as at rest in contact); a one-way flow is advertised "
+       "whole, so the peer is not starved. 0: no reserve."},
+      {"proxy_damping_share", &P::proxy_damping_share, "", Closed(0.0, 0.99),
+       "Share of the proxy's own dissipation (its pseudo-admittance is a damper of 1/k + b "
+       "N s/m) counted into the observers of its ports, split equally between the master "
+       "channel and each live slave channel; the rest brings the proxy to rest."},
       {"drift_gain", &P::drift_gain, "1/s", AtLeast(0.0),
        "Drift compensation at the proxy: x_r moves toward x_m at this rate, from surplus energy "
        "only."},

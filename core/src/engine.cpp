@@ -184,6 +184,8 @@ EngineOutput StepEngine(const EngineParams& params, const GuidanceField& field,
       output.guidance_power = work / dt;
     }
     if (dt > 0.0) state.proxy_velocity = (state.proxy_position - previous) / dt;
+    const double fastest = std::max(law.rate_along, law.rate_across);
+    output.proxy_damping = fastest > 0.0 ? params.coupling.stiffness / fastest : 0.0;
     force = params.coupling.stiffness * (state.proxy_position - x_master);  // eq. 9
   }
 

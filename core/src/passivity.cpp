@@ -16,6 +16,11 @@ ProblemList PassivityParams::Validate() const {
             "reserve_fraction", "a share in [0, 1]", reserve_fraction);
   p.Require(std::isfinite(reserve_capacity) && reserve_capacity >= 0.0, "reserve_capacity",
             "an energy >= 0 J", reserve_capacity);
+  p.Require(std::isfinite(reserve_window) && reserve_window >= 0.0, "reserve_window",
+            "a time >= 0 s", reserve_window);
+  p.Require(
+      std::isfinite(proxy_damping_share) && proxy_damping_share >= 0.0 && proxy_damping_share < 1.0,
+      "proxy_damping_share", "a share in [0, 1)", proxy_damping_share);
   p.Require(std::isfinite(drift_gain) && drift_gain >= 0.0, "drift_gain", "a rate >= 0 1/s",
             drift_gain);
   p.Require(std::isfinite(max_drift_speed) && max_drift_speed >= 0.0, "max_drift_speed",
@@ -128,7 +133,7 @@ double Budget(const EnergyLink& link) noexcept {
 void BookPortEnergy(const PassivityParams& params, EnergyLink& link,
                     double work_on_channel) noexcept {
   if (work_on_channel > 0.0) {
-    if (params.enabled) {
+    if (params.enabled && link.since_output <= params.reserve_window) {
       const double room = std::max(0.0, params.reserve_capacity - Budget(link));
       link.withheld += std::min(params.reserve_fraction * work_on_channel, room);
     }
@@ -139,6 +144,13 @@ void BookPortEnergy(const PassivityParams& params, EnergyLink& link,
 }
 
 // ---- Impedance port ----------------------------------------------------------------------------
+
+namespace {
+// The reserve's gate: how long since the port last had energy to output.
+void NoteFlow(EnergyLink& link, double dt, bool wants_output) noexcept {
+  link.since_output = wants_output ? 0.0 : link.since_output + dt;
+}
+}  // namespace
 
 ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink& link,
                                       const ImpedancePortInput& input) noexcept {
@@ -154,6 +166,7 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
   Vec3 f = input.force;
   // What the device's own damper dissipates this step, counted as input of the observed port.
   const double credit = dt * std::max(0.0, input.device_damping) * v2;
+  NoteFlow(link, dt, dt * f.dot(v) > credit);
   if (params.enabled && dt > 0.0 && v2 > 0.0) {
     const double budget = Budget(link) + credit;
     const double excess = dt * f.dot(v) - budget;  // J the step would output beyond W.
@@ -221,7 +234,8 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
                                         AdmittancePortState& state,
                                         const AdmittancePortInput& input) noexcept {
   AdmittancePortOutput out;
-  if (!input.target.allFinite() || !input.port_force.allFinite() || !std::isfinite(input.dt)) {
+  if (!input.target.allFinite() || !input.port_force.allFinite() || !std::isfinite(input.dt) ||
+      !std::isfinite(input.damping_credit)) {
     out.position = state.position;
     out.offset = state.target - state.position;
     out.drift = out.offset.norm();
@@ -234,11 +248,13 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
   const Vec3 peer_step = input.target - state.target;
   state.target = input.target;
 
+  const double credit = std::max(0.0, input.damping_credit);
+  NoteFlow(link, dt, StepCost(F, peer_step) > credit);
   Vec3 step = peer_step;
   if (!params.enabled) {
     step = input.target - state.position;  // The plain channel: x_r = x_md.
   } else {
-    const double budget = Budget(link);
+    const double budget = Budget(link) + credit;
     const double cost = StepCost(F, peer_step);
     if (cost > 0.0 && cost > budget) {
       // Only the component along F costs energy (F . across = 0): shrink it. cost > 0: F != 0.
@@ -264,7 +280,7 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
       }
     }
   }
-  BookPortEnergy(params, link, -StepCost(F, step));
+  BookPortEnergy(params, link, credit - StepCost(F, step));
   state.position += step;
   out.position = state.position;
   out.offset = state.target - state.position;

@@ -186,11 +186,25 @@ void CombineSlaves(const ProxySupervisorParams& params, ProxySupervisorState& st
   }
 }
 
+// The damping each port of the proxy may count for the proxy's own dissipation, N s/m: the
+// share of B_p split equally between the master channel and the live slave channels.
+double PortDampingCredit(const ProxySupervisorParams& params,
+                         const ProxySupervisorState& state) noexcept {
+  if (!(state.proxy_damping > 0.0) || !std::isfinite(state.proxy_damping)) return 0.0;
+  return params.passivity.controller.proxy_damping_share * state.proxy_damping /
+         (1.0 + static_cast<double>(state.slaves_active));
+}
+
 // The proxy's side of each slave channel: one impedance port per live slave on its force at
 // the proxy's velocity over the coming step of `dt` s; returns the sum the engine gets, N.
 Vec3 StepSlavePorts(const ProxySupervisorParams& params, ProxySupervisorState& state,
                     double dt) noexcept {
-  const PassivityParams& pc = params.passivity.controller;
+  // The proxy is an admittance (v = F / B_p) and the damping acts on the last step's velocity:
+  // above B_p / 2 it would reverse the proxy's motion (an explicit loop gain alpha / B_p > 1/2).
+  PassivityParams pc = params.passivity.controller;
+  if (state.proxy_damping > 0.0)
+    pc.max_damping = std::min(pc.max_damping, 0.5 * state.proxy_damping);
+  const double credit = PortDampingCredit(params, state);
   const Vec3& v = state.engine.proxy_velocity;
   Vec3 sum = Vec3::Zero();
   double dissipated = 0.0, needed = 0.0;
@@ -207,6 +221,7 @@ Vec3 StepSlavePorts(const ProxySupervisorParams& params, ProxySupervisorState& s
     in.force = s.force_on_proxy;
     in.velocity = v;
     in.dt = dt;
+    in.device_damping = credit;
     s.port = StepImpedancePort(pc, s.energy, in);
     if (!s.port.valid) continue;
     sum += s.port.force;
@@ -286,6 +301,7 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
     ResetAdmittancePort(state.port, m.position);
     StartEpoch(state.energy);  // No budget of the channel before this re-initialisation.
     state.port_force.setZero();
+    state.proxy_damping = 0.0;
     ++state.master_resets;
     state.tracking = ProxyTracking::kTracking;
     if (m.source_id == state.second_master_source) {
@@ -316,6 +332,9 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   port_in.target = m.position;
   port_in.port_force = state.port_force;
   port_in.dt = input.dt;
+  port_in.damping_credit = PortDampingCredit(params, state) *
+                           state.engine.proxy_velocity.squaredNorm() *
+                           std::clamp(input.dt, 0.0, params.engine.max_step);
   // Off: what the step would output beyond the budget (the monitor reports an active channel).
   const double would_cost = -state.port_force.dot(m.position - target_before);
   const double needed = std::isfinite(would_cost)
@@ -343,6 +362,7 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   state.last_output = StepEngine(params.engine, field, selection, state.engine, input, workspace);
   ++state.steps;
   state.port_force = state.last_output.valid ? state.last_output.force_on_master : Vec3::Zero();
+  state.proxy_damping = state.last_output.valid ? state.last_output.proxy_damping : 0.0;
   // The coupling force at x_md: the operator feels the drift (core/passivity.hpp).
   state.force_on_master = state.port_force;
   if (state.last_output.valid && port.valid) {

@@ -68,6 +68,11 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
   }
   const double T = options.period;
   const core::PassivityParams& pc = options.passivity;
+  // The proxy's ports as core::StepProxySupervisor has them: each counts its share of the
+  // proxy's own dissipation (proxy_damping_share of B_p, split between the channels), and the
+  // damping on a slave's force stays below B_p / 2.
+  double proxy_damping = 0.0;  // B_p of the last engine step, N s/m.
+  const double channels = options.with_slave ? 2.0 : 1.0;
   const double force_limit = params.master.force_limit;
   const double watchdog = params.master.watchdog_ms * 1e-3;
   const double fade = params.master.fade_ms * 1e-3;
@@ -200,6 +205,7 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       have_master = false;
       force_on_master.setZero();
       slave_force.setZero();
+      proxy_damping = 0.0;
     }
     for (const MasterMessage& m : forward.Deliver(t)) {
       core::ReceivePacket(proxy_link, m.energy);
@@ -222,6 +228,8 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       port_in.target = master_received;
       port_in.port_force = force_on_master;
       port_in.dt = T;
+      const double credit_damping = pc.proxy_damping_share * proxy_damping / channels;
+      port_in.damping_credit = credit_damping * engine.proxy_velocity.squaredNorm() * T;
       const core::Vec3 previous_copy = proxy_port.position;
       const core::AdmittancePortOutput port_out =
           core::StepAdmittancePort(pc, proxy_link, proxy_port, port_in);
@@ -234,14 +242,20 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
         slave_in.force = slave_force;
         slave_in.velocity = engine.proxy_velocity;
         slave_in.dt = T;
+        slave_in.device_damping = credit_damping;
+        core::PassivityParams slave_pc = pc;
+        if (proxy_damping > 0.0) {
+          slave_pc.max_damping = std::min(slave_pc.max_damping, 0.5 * proxy_damping);
+        }
         const core::ImpedancePortOutput slave_out =
-            core::StepImpedancePort(pc, proxy_slave_link, slave_in);
+            core::StepImpedancePort(slave_pc, proxy_slave_link, slave_in);
         engine_in.external_force = slave_out.force;
         sample.slave_pc_active = slave_out.active;
       }
       const core::EngineOutput engine_out =
           StepProxyEngine(engine_params, field, params.fixture, engine, engine_in, workspace);
       if (engine_out.valid) force_on_master = engine_out.force_on_master;
+      proxy_damping = engine_out.valid ? engine_out.proxy_damping : 0.0;
       ForceMessage reply;
       reply.source = proxy_source;
       reply.seq = ++proxy_seq;

@@ -48,9 +48,10 @@ TEST(PassivityParams, EachBadValueIsNamed) {
   p.max_drift_speed = -0.1;
   p.reserve_fraction = 1.5;
   p.reserve_capacity = -1.0;
+  p.reserve_window = kNaN;
   const ProblemList problems = p.Validate();
   for (const char* key : {"max_damping", "min_speed", "drift_gain", "max_drift_speed",
-                          "reserve_fraction", "reserve_capacity"}) {
+                          "reserve_fraction", "reserve_capacity", "reserve_window"}) {
     EXPECT_TRUE(Mentions(problems, key)) << key;
   }
 }
@@ -399,6 +400,7 @@ TEST(LocalReserve, WithheldEnergyIsSpentOnlyHereAndTheSumStaysPassive) {
   p.reserve_fraction = 0.5;  // Capacity 1 mJ (the default).
   EnergyLink a, b;
   Handshake(a, b);
+  a.since_output = 0.0;        // a's flow just reversed (the reserve's gate is open).
   BookPortEnergy(p, a, 1e-3);  // 1 mJ in at a.
   EXPECT_NEAR(a.withheld, 5e-4, 1e-18);
   EXPECT_NEAR(MakePacket(a).energy_in, 5e-4, 1e-18);  // Only the rest is advertised.
@@ -409,6 +411,56 @@ TEST(LocalReserve, WithheldEnergyIsSpentOnlyHereAndTheSumStaysPassive) {
   // The reserve stops growing at its capacity.
   BookPortEnergy(p, a, 1.0);
   EXPECT_NEAR(Budget(a), p.reserve_capacity, 1e-15);
+}
+
+TEST(LocalReserve, AOneWayFlowIsAdvertisedWholeAndAReversalOpensTheReserve) {
+  PassivityParams p;  // reserve_fraction 0.1.
+  p.reserve_window = 0.1;
+  EnergyLink link;
+  StartEpoch(link);
+  AdmittancePortState port;
+  ResetAdmittancePort(port, Vec3::Zero());
+  // The environment pushes x_r along its motion: every step is an input (a one-way flow).
+  AdmittancePortInput in;
+  in.port_force = Vec3(1.0, 0.0, 0.0);  // N.
+  in.dt = 1e-3;
+  for (int i = 1; i <= 200; ++i) {
+    in.target = Vec3(1e-4 * i, 0.0, 0.0);
+    StepAdmittancePort(p, link, port, in);
+  }
+  EXPECT_NEAR(link.own.in, 0.02, 1e-15);  // 200 steps of 1 N x 0.1 mm.
+  EXPECT_EQ(link.withheld, 0.0);          // Nothing kept back: the peer may spend it all.
+  EXPECT_EQ(MakePacket(link).energy_in, link.own.in);
+  // One step that would output (the motion reverses against the force), then inputs again:
+  // for reserve_window s they feed the reserve.
+  in.target = Vec3(0.0199, 0.0, 0.0);
+  StepAdmittancePort(p, link, port, in);
+  EXPECT_EQ(link.since_output, 0.0);
+  const double in_before = link.own.in;
+  for (int i = 1; i <= 50; ++i) {  // 50 ms, inside the window.
+    in.target = Vec3(0.0199 + 1e-5 * i, 0.0, 0.0);
+    StepAdmittancePort(p, link, port, in);
+  }
+  EXPECT_NEAR(link.withheld, 0.1 * (link.own.in - in_before), 1e-15);
+  const double withheld = link.withheld;
+  for (int i = 51; i <= 200; ++i) {  // Past the window: advertised whole again.
+    in.target = Vec3(0.0199 + 1e-5 * i, 0.0, 0.0);
+    StepAdmittancePort(p, link, port, in);
+  }
+  EXPECT_GT(link.withheld, withheld);  // Up to 0.1 s after the reversal ...
+  const double at_window = link.withheld;
+  for (int i = 201; i <= 300; ++i) {
+    in.target = Vec3(0.0199 + 1e-5 * i, 0.0, 0.0);
+    StepAdmittancePort(p, link, port, in);
+  }
+  EXPECT_EQ(link.withheld, at_window);  // ... and no longer.
+  // reserve_window 0: never a reserve.
+  p.reserve_window = 0.0;
+  EnergyLink none;
+  StartEpoch(none);
+  none.since_output = 1e-3;
+  BookPortEnergy(p, none, 1e-3);
+  EXPECT_EQ(none.withheld, 0.0);
 }
 
 TEST(PassivitySteps, AllocateNothing) {
@@ -607,6 +659,7 @@ TEST(ProxyPassivity, TheMastersStepIntoTheSpringWaitsForItsEnergyAndTheDriftIsFe
   ProxySupervisorParams params;
   params.engine.coupling.stiffness = 100.0;
   params.passivity.controller.reserve_fraction = 0.0;  // Exact bookkeeping.
+  params.passivity.controller.proxy_damping_share = 0.0;
   params.passivity.controller.drift_gain = 0.0;
   const GuidanceField field(LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.05},
                             GuidanceParams{});
@@ -660,6 +713,54 @@ TEST(ProxyPassivity, TheMastersStepIntoTheSpringWaitsForItsEnergyAndTheDriftIsFe
   EXPECT_GT(proxy.energy.epoch, epoch);
   EXPECT_LE(Budget(proxy.energy), 1e-15);
   EXPECT_EQ(proxy.port.position, x);
+}
+
+TEST(ProxyPassivity, TheProxysDampingCreditIsAShareOfWhatTheProxyDissipatesNeverMore) {
+  // The scene above with the credit on: the proxy's admittance port may now output, beyond the
+  // master's input, at most proxy_damping_share of B_p |v_p|^2 T per step (no slave: the
+  // master channel gets the whole share), which is below what the proxy's damper dissipates
+  // (B_p = 1 / k + b; the law's exact step dissipates at least B_p |dx|^2 / T).
+  ProxySupervisorParams params;
+  params.engine.coupling.stiffness = 100.0;
+  params.passivity.controller.reserve_fraction = 0.0;
+  params.passivity.controller.drift_gain = 0.0;
+  const double share = params.passivity.controller.proxy_damping_share;
+  ASSERT_GT(share, 0.0);
+  const GuidanceField field(LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.05},
+                            GuidanceParams{});
+  const FixtureSelection freehand{FixtureKind::kFreehand, false};
+  const double damping = 1.0 / params.engine.admittance.velocity_scale +
+                         params.engine.coupling.damping;  // B_p of the freehand law, N s/m.
+  ProxySupervisorState proxy;
+  EnergyLink master;
+  std::uint64_t seq = 0;
+  Vec3 x = Vec3::Zero();
+  auto cycle = [&](const Vec3& position) {
+    AcceptMasterSample(proxy, MasterAt(++seq, position, master));
+    StepProxySupervisor(params, field, freehand, proxy, proxy.pending_sample.arrival_ns);
+    ReceivePacket(master, MakePacket(proxy.energy));
+  };
+  for (int i = 0; i < 4; ++i) cycle(x);
+  ASSERT_EQ(master.epoch, proxy.energy.epoch);
+  double out_energy = 0.0, allowed = 0.0, dissipated = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    x.x() += 1e-4;  // 0.1 m/s.
+    const Vec3 before = proxy.port.position;
+    const Vec3 f = proxy.port_force;
+    const double v2 = proxy.engine.proxy_velocity.squaredNorm();
+    EXPECT_TRUE(proxy.proxy_damping == 0.0 || std::abs(proxy.proxy_damping - damping) < 1e-9)
+        << proxy.proxy_damping;
+    allowed += share * proxy.proxy_damping * v2 * 1e-3;
+    dissipated += damping * v2 * 1e-3;
+    cycle(x);
+    out_energy += -f.dot(proxy.port.position - before);
+    EXPECT_LE(out_energy, master.own.in + allowed + 1e-12);
+  }
+  EXPECT_LT(allowed, dissipated);
+  EXPECT_EQ(master.own.in, 0.0);
+  EXPECT_GT(out_energy, 0.0);  // Spent from the credit alone: the master sent nothing.
+  RecordProperty("credit_spent_J", std::to_string(out_energy));
+  RecordProperty("credit_allowed_J", std::to_string(allowed));
 }
 
 TEST(ProxyPassivity, DisabledTheCopyIsTheMastersPosition) {

@@ -321,11 +321,12 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
            "  - {id: 2, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
            "  - {id: 3, scaling: {scale: [3.0, 0.2, 1.0]}, initial_position: [0.0, -0.1, 0.0]}\n",
            "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n",
-           // The passivity controllers off (their observers still run): with them on, the push
-           // at the script's start moved the proxy 4.7-6 mm at most and the spring then drew
-           // master and proxy back to within 0.2 mm of the start (TDPA off: 20 mm, staying at
-           // 19 mm); on a loaded VM the proxy ended 6-15 mm behind it (2026-12-16). That is
-           // issue 13's open transparency cost, not the slaves' scales.
+           // The passivity controllers off (their observers still run): this test is about the
+           // scales. With them on the proxy travelled 4.7-6 mm and was drawn back to its start
+           // until the damping on a slave's force was bounded by B_p / 2 and the proxy's ports
+           // got their damping credit (docs/passivity.md); since then (2026-12-16, quiet VM) it
+           // passes with them on too, the proxy travelling 11.8-13.6 mm along x against
+           // 16.7 mm off: issue 13's remaining transparency cost, not the slaves' scales.
            "passivity: {enabled: false}\n"));
   Recorder rec(d);
   Scene scene(rec, path, {1, 2, 3}, "three");

@@ -248,9 +248,9 @@ Transparency MeasureTransparency() {
 
 TEST(DelayedPassivity, TransparentAtOneMillisecond) {
   // The bounds: each controller active in < 1 % of the samples, RMS force error < 5 % of
-  // the force without TDPA. Measured (docs/passivity.md): master 0 %, proxy 0.70 %, error
-  // 0.24 %. They hold because the master's observer counts half of the simulated device's damper
-  // (passivity.device_damping: each rise of the coupling force, one round trip late at the
+  // the force without TDPA. Measured (docs/passivity.md): master 0.12 %, proxy 0 %,
+  // error 0.37 %. They hold because the master's observer counts half of the simulated device's
+  // damper (passivity.device_damping: each rise of the coupling force, one round trip late at the
   // master, is a small deficit the damper pays for) and keeps a 10 % local reserve; with the bare
   // channel (device_damping 0) it was 4.4 %, 18.6 % and 5.1 %.
   const Transparency t = MeasureTransparency();
@@ -267,10 +267,69 @@ TEST(DelayedPassivity, WithoutTheDampingCreditTheBareChannelIsCutMoreOften) {
   // the transparency above, not a weaker controller).
   config::TeleopConfig c = LoadShipped("slave_wall.yaml");
   c.passivity.controller.device_damping = 0.0;
-  const DelayedRunResult on = RunFile(c, Sine(0.001, true));
+  DelayedRunOptions o = Sine(0.001, true);
+  o.passivity.proxy_damping_share = 0.0;  // Nor the proxy's (docs/passivity.md).
+  const DelayedRunResult on = RunFile(c, o);
   const Summary s = Summarise(on, -1.0);
   EXPECT_GT(s.master_active + s.proxy_active, 0.03);
   ExpectInvariant(on);
+}
+
+// The push of slave_wall.yaml at 1 ms one-way on both channels, with the slave (free, and into
+// its wall), TDPA on against off: how often each controller acts and the RMS force error.
+struct SlaveTransparency {
+  double master_active = 0.0, proxy_active = 0.0, slave_active = 0.0, rms_error_ratio = 0.0;
+};
+
+SlaveTransparency MeasureSlaveTransparency(bool wall, double proxy_damping_share) {
+  config::TeleopConfig c = LoadShipped("slave_wall.yaml");
+  c.slaves.front().wall.enabled = wall;
+  DelayedRunResult runs[2];
+  for (int tdpa = 0; tdpa < 2; ++tdpa) {
+    DelayedRunOptions o = WallPush(0.001, tdpa == 1, 1.5, 2.5);
+    o.slave_forward.delay = o.slave_backward.delay = 0.001;
+    o.passivity.proxy_damping_share = proxy_damping_share;
+    runs[tdpa] = RunFile(c, o);
+  }
+  SlaveTransparency t;
+  double error2 = 0.0, force2 = 0.0;
+  const auto& on = runs[1].samples;
+  for (std::size_t i = 0; i < on.size(); ++i) {
+    error2 += (on[i].device_force - runs[0].samples[i].device_force).squaredNorm();
+    force2 += runs[0].samples[i].device_force.squaredNorm();
+    t.master_active += on[i].master_pc_active ? 1.0 : 0.0;
+    t.proxy_active += on[i].proxy_pc_active ? 1.0 : 0.0;
+    t.slave_active += on[i].slave_pc_active ? 1.0 : 0.0;
+  }
+  const double n = static_cast<double>(on.size());
+  t.master_active /= n;
+  t.proxy_active /= n;
+  t.slave_active /= n;
+  t.rms_error_ratio = std::sqrt(error2 / std::max(force2, 1e-300));
+  return t;
+}
+
+TEST(DelayedPassivity, TransparentAtOneMillisecondWithASlave) {
+  // Measured (docs/passivity.md, "Proxy damping credit"): free and into the wall, the proxy's
+  // admittance port acts in 1.2 % of the samples, the slave channel in 0.08 / 0.28 %. The
+  // proxy's admittance port is above the 1 % here (a one-way push at k_sv = 0.05); the
+  // bound below is 2 % for it, 1 % for the others.
+  for (bool wall : {false, true}) {
+    SCOPED_TRACE(wall ? "into the wall" : "free");
+    const SlaveTransparency t = MeasureSlaveTransparency(wall, 0.4);
+    RecordProperty(wall ? "wall_proxy_active" : "free_proxy_active",
+                   std::to_string(t.proxy_active));
+    RecordProperty(wall ? "wall_slave_active" : "free_slave_active",
+                   std::to_string(t.slave_active));
+    EXPECT_LT(t.master_active, 0.01);
+    EXPECT_LT(t.proxy_active, 0.02);
+    EXPECT_LT(t.slave_active, 0.01);
+    EXPECT_LT(t.rms_error_ratio, 0.05);
+    // Without the proxy's damping credit the slave channel is cut far more often: the credit is
+    // what buys the transparency (the slave's port was starved: 6-16 % of the samples).
+    const SlaveTransparency bare = MeasureSlaveTransparency(wall, 0.0);
+    EXPECT_GT(bare.slave_active, 0.04);
+  }
 }
 
 TEST(DelayedPassivity, DriftClosesWithinTwoSecondsOfStopping) {

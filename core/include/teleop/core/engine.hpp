@@ -86,6 +86,10 @@ struct EngineOutput {
   /// W_g / dt: the power of the active fixture's force on the tool this step, W (> 0: injected).
   double guidance_power = 0.0;
   double tank_scale = 1.0;  ///< beta, [0, 1]: share of the fixture's force the tank paid for.
+  /// B_p, N s/m: the least viscous damping of this step's proxy law over the directions,
+  /// K_r / max(rate_along, rate_across) = 1 / k_max + b (eq. 8, 14-21): the proxy dissipates at
+  /// least B_p |v_p|^2 (docs/passivity.md, "Proxy damping credit"). 0 for eq. 13 (no proxy).
+  double proxy_damping = 0.0;
 };
 
 /// Puts the proxy on the master (no coupling force) and forgets the match: call when a master

@@ -57,6 +57,16 @@ struct PassivityParams {
   /// in contact can absorb the small back-and-forth of its device without cutting the force.
   double reserve_fraction = 0.1;
   double reserve_capacity = 1e-3;  ///< J.
+  /// s: the reserve is taken only from inputs within this long after the port last had energy
+  /// to output (its flow reverses, as a device at rest in contact does). In a one-way flow (a
+  /// push) the port advertises everything: a reserve taken there starves the peer, whose
+  /// controller then acts in ~10 % of the steps (docs/passivity.md). 0: no reserve.
+  double reserve_window = 0.2;
+  /// Share of the proxy's own dissipation, B_p |v_p|^2 (EngineOutput::proxy_damping: its
+  /// pseudo-admittance is a damper of 1/k + b N s/m), counted into the observers of its ports:
+  /// split equally between the master channel and each live slave channel, in [0, 1). Proxy
+  /// only; the rest brings the proxy to rest (docs/passivity.md, "Proxy damping credit").
+  double proxy_damping_share = 0.4;
   /// Drift compensation of an admittance port: x_r moves toward x_md at this rate, 1/s ...
   double drift_gain = 5.0;
   /// ... at most this fast, m/s, and only from surplus budget (Artigas et al. 2010).
@@ -130,6 +140,9 @@ struct EnergyLink {
   double withheld = 0.0;
   double peer_in = 0.0;   ///< Largest E_in of the peer received in this epoch, J.
   double peer_out = 0.0;  ///< Largest E_out of the peer received in this epoch, J.
+  /// s since this port's last step that had energy to output (before its controller); infinity:
+  /// none yet. Gates the local reserve (PassivityParams::reserve_window).
+  double since_output = std::numeric_limits<double>::infinity();
   std::uint64_t rejected_invalid = 0;
   std::uint64_t rejected_decreasing = 0;
   std::uint64_t ignored_epoch = 0;
@@ -145,7 +158,8 @@ PacketVerdict ReceivePacket(EnergyLink& link, const EnergyPacket& packet) noexce
 /// W = peer E_in (as received) + withheld - own E_out, J: what this port may still output.
 double Budget(const EnergyLink& link) noexcept;
 /// Books `work_on_channel` J (dE of the header) at this port; with the controllers enabled,
-/// part of an input goes to the local reserve (reserve_fraction, reserve_capacity).
+/// part of an input goes to the local reserve (reserve_fraction, reserve_capacity) when the port
+/// had energy to output within reserve_window (link.since_output, kept by the port steps).
 void BookPortEnergy(const PassivityParams& params, EnergyLink& link,
                     double work_on_channel) noexcept;
 
@@ -196,6 +210,9 @@ struct AdmittancePortInput {
   /// proxy: the last f_cm = K_r (x_p - x_r); for a slave: the last force_on_proxy).
   Vec3 port_force = Vec3::Zero();
   double dt = 0.001;  ///< s.
+  /// J (>= 0): what a damper on the environment's side is known to dissipate over this step,
+  /// counted as input of the observed port (as ImpedancePortInput::device_damping does).
+  double damping_credit = 0.0;
 };
 
 struct AdmittancePortOutput {

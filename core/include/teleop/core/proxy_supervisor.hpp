@@ -146,6 +146,9 @@ struct ProxySupervisorState {
   Vec3 port_force = Vec3::Zero();    ///< f_cm of the last step (the force on x_r), N.
   InstabilityMonitorState monitor;
   double withheld_energy = 0.0;  ///< J of master steps not passed on, since start.
+  /// B_p of the last engine step, N s/m (EngineOutput::proxy_damping; 0 after a reset): with
+  /// passivity.proxy_damping_share it sets the ports' damping credit for the proxy's motion.
+  double proxy_damping = 0.0;
   // Epochs of local causes (docs/passivity.md "Epochs"): the fixture in use at the last step,
   // and counts of the epochs proposed for a fixture switch (every channel) and on the clutch's
   // release (the master channel; each slave proposes its own).

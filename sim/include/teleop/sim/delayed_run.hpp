@@ -67,11 +67,12 @@ struct DelayedSample {
   core::Vec3 contact_force = core::Vec3::Zero();    ///< Wall on the slave, N.
   double master_damping = 0.0;                      ///< alpha_M, N s/m.
   bool master_pc_active = false;
-  bool proxy_pc_active = false;  ///< Master channel, admittance side.
-  bool slave_pc_active = false;  ///< Either side of the slave channel.
-  double drift = 0.0;            ///< |x_md - x_r| at the proxy, m.
-  double master_budget = 0.0;    ///< W_M, J.
-  double proxy_budget = 0.0;     ///< W_P, J.
+  bool proxy_pc_active = false;        ///< Master channel, admittance side.
+  bool slave_pc_active = false;        ///< Either side of the slave channel.
+  bool proxy_slave_pc_active = false;  ///< The proxy's (impedance) side of the slave channel.
+  double drift = 0.0;                  ///< |x_md - x_r| at the proxy, m.
+  double master_budget = 0.0;          ///< W_M, J.
+  double proxy_budget = 0.0;           ///< W_P, J.
   /// Master channel energy E_in^M + E_in^P - E_out^M - E_out^P (undelayed, same epoch), J.
   double channel_energy = 0.0;
   double proxy_slave_budget = 0.0;    ///< W at the proxy's slave port, J.
