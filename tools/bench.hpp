@@ -103,6 +103,13 @@ json SummariseRuns(const std::vector<json>& runs);
 /// Ratio ours / raw of a percentile, paired by repetition.
 json Ratio(const std::vector<json>& ours, const std::vector<json>& raw, const std::string& p);
 std::string Fmt(const json& v, int precision = 1);
+/// Lines of the node log `log` holding `needle` whose stamp ("[HH:MM:SS.mmm]", the nodes' log
+/// format) is before the first line of `until` holding `until_needle`: e.g. a slave's proxy
+/// losses before its master ended the measurement (the loss the master's own exit causes after
+/// it is not a loss of the run). -1 when `until` has no such line; unstamped lines not counted.
+/// A run across midnight is not handled.
+long long CountLoggedBefore(const std::string& log, const std::string& needle,
+                            const std::string& until, const std::string& until_needle);
 json GoalsJson(const std::vector<Goal>& goals);
 void WriteMarkdown(const fs::path& path, const json& doc);
 

@@ -319,15 +319,20 @@ json RunSetupsOnce(Settings& s, int count) {
     r["round_trip_p99_us"] = Num(st, "/round_trip/p99_ns") * 1e-3;
     r["lost_samples"] = st.value("lost_samples", 0);
     r["watchdog_trips"] = LastNumberAfter(ReadText(u.master_log), "watchdog trips ");
-    r["slave_proxy_losses"] = LastNumberAfter(ReadText(u.slave_log), "proxy losses ");
+    // Losses while the master measured: after its exit the slave loses the proxy once (the
+    // proxy stops stepping without master samples), which is the end of the run, not a loss.
+    r["slave_proxy_losses"] =
+        CountLoggedBefore(ReadText(u.slave_log), "proxy lost:", ReadText(u.master_log), "stats: ");
+    r["slave_proxy_losses_with_shutdown"] = LastNumberAfter(ReadText(u.slave_log), "proxy losses ");
     worst_p99 = std::max(worst_p99, Num(r, "/round_trip_p99_us"));
     missed = std::max(missed, Num(r, "/missed_periods_per_10k"));
     min_rate = std::min({min_rate, Num(r, "/master_state_hz"), Num(r, "/force_command_hz")});
     trips += std::max(0LL, r["watchdog_trips"].get<long long>());
     proxy_losses += std::max(0LL, r["slave_proxy_losses"].get<long long>());
     lost += r["lost_samples"].get<long long>();
-    // A trip count we could not read (-1) is not a pass.
+    // A trip or loss count we could not read (-1) is not a pass.
     if (r["watchdog_trips"].get<long long>() != 0) all_ok = false;
+    if (r["slave_proxy_losses"].get<long long>() != 0) all_ok = false;
     per.push_back(r);
   }
   const bool holds = all_ok && min_rate >= 990.0 && trips == 0 && proxy_losses == 0;
@@ -368,6 +373,7 @@ json RunSetups(Settings& s, std::vector<Goal>& goals, json& printed) {
     summary["worst_missed_periods_per_10k"] = SpreadOf(reps, "/worst_missed_periods_per_10k");
     summary["slowest_stream_hz"] = SpreadOf(reps, "/slowest_stream_hz");
     summary["watchdog_trips"] = SpreadOf(reps, "/watchdog_trips");
+    summary["slave_proxy_losses"] = SpreadOf(reps, "/slave_proxy_losses");
     summary["runs"] = reps;
     out.push_back(summary);
     // The largest count that holds with every smaller count holding too.
@@ -375,7 +381,8 @@ json RunSetups(Settings& s, std::vector<Goal>& goals, json& printed) {
     smaller_hold = smaller_hold && holds;
   }
   AddGoal(goals, printed,
-          {"largest number of setups holding every stream >= 990 Hz, no watchdog trip",
+          {"largest number of setups holding every stream >= 990 Hz, no watchdog trip, no slave "
+           "proxy loss",
            static_cast<double>(largest), ">=", 8.0, ""},
           "of 1, 2, 4, 8; each count held in every repetition");
   return {{"counts", out}, {"largest_holding", largest}};
@@ -498,12 +505,16 @@ void AppendRealtimeMarkdown(const fs::path& path, const json& doc) {
   }
   if (rt.contains("setups") && rt["setups"].contains("counts")) {
     md << "\n### Complete setups on one machine (real-time on)\n\n| Setups | worst RT p99 (us) | "
-          "worst missed / 10k | slowest stream (Hz) | watchdog trips | holds |\n"
-          "|---|---|---|---|---|---|\n";
+          "worst missed / 10k | slowest stream (Hz) | watchdog trips | slave proxy losses | "
+          "holds |\n"
+          "|---|---|---|---|---|---|---|\n";
     for (const json& c : rt["setups"]["counts"]) {
       md << "| " << c["setups"] << " | " << FmtSpreadUs(c["worst_round_trip_p99_us"]) << " | "
          << FmtSpreadUs(c["worst_missed_periods_per_10k"], 1) << " | "
          << FmtSpreadUs(c["slowest_stream_hz"]) << " | " << FmtSpreadUs(c["watchdog_trips"])
+         << " | "
+         << (c.contains("slave_proxy_losses") ? FmtSpreadUs(c["slave_proxy_losses"])
+                                              : std::string("?"))
          << " | " << (c["holds_every_repetition"].get<bool>() ? "yes" : "no") << " |\n";
     }
     md << "\nLargest count holding: " << rt["setups"]["largest_holding"] << ".\n";

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -96,6 +97,40 @@ std::string Fmt(const json& v, int precision) {
   o << std::fixed << std::setprecision(precision) << v.get<double>();
   return o.str();
 }
+namespace {
+// Milliseconds of the day of a line stamped "[HH:MM:SS.mmm]", -1 when it is not.
+long long LineStampMs(const std::string& line) {
+  int h = 0, m = 0, s = 0, ms = 0;
+  char close = 0;
+  if (std::sscanf(line.c_str(), "[%2d:%2d:%2d.%3d%c", &h, &m, &s, &ms, &close) != 5 ||
+      close != ']') {
+    return -1;
+  }
+  return ((h * 60LL + m) * 60LL + s) * 1000LL + ms;
+}
+}  // namespace
+
+long long CountLoggedBefore(const std::string& log, const std::string& needle,
+                            const std::string& until, const std::string& until_needle) {
+  long long end = -1;
+  std::istringstream until_lines(until);
+  for (std::string line; std::getline(until_lines, line);) {
+    if (line.find(until_needle) != std::string::npos) {
+      end = LineStampMs(line);
+      break;
+    }
+  }
+  if (end < 0) return -1;
+  long long count = 0;
+  std::istringstream lines(log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(needle) == std::string::npos) continue;
+    const long long at = LineStampMs(line);
+    if (at >= 0 && at < end) ++count;
+  }
+  return count;
+}
+
 namespace {
 /// "median [min-max]" of a Spread.
 std::string FmtSpread(const json& s, int precision = 1) {

@@ -48,5 +48,30 @@ TEST(BenchConfig, ABadBaseFileIsAnErrorBeforeAnyProcessStarts) {
                config::ConfigError);
 }
 
+// The slave's proxy losses of a setup run: only those logged before the master's "stats:" line
+// (the measurement's end). This log is what the nodes wrote in a 1-setup run of
+// `teleop bench --sections setups` (2026-12-16): the one loss 61 ms after the master stopped,
+// which every run showed, made a perfect run fail the rule.
+TEST(BenchLogs, AProxyLossAfterTheMasterEndedIsNotALossOfTheRun) {
+  const std::string master =
+      "[21:37:00.500] [master_node] [info] started\n"
+      "[21:37:11.567] [master_node] [info] stats: 10000 cycles, round trip p50 149 us\n"
+      "[21:37:11.571] [master_node] [info] stopped\n";
+  const std::string slave =
+      "[21:37:00.820] [slave_node] [info] status: following\n"
+      "[21:37:11.632] [slave_node] [warning] proxy lost: no tracking proxy state for 50 ms\n"
+      "[21:37:11.834] [slave_node] [info] slave 1: cycles 11021 proxy losses 1\n";
+  EXPECT_EQ(CountLoggedBefore(slave, "proxy lost:", master, "stats: "), 0);
+  const std::string during =
+      "[21:37:05.100] [slave_node] [warning] proxy lost: no tracking proxy state for 50 ms\n"
+      "[21:37:05.300] [slave_node] [warning] proxy lost: no tracking proxy state for 50 ms\n" +
+      slave;
+  EXPECT_EQ(CountLoggedBefore(during, "proxy lost:", master, "stats: "), 2);
+  // No end line (the master failed): unknown, not zero.
+  EXPECT_EQ(CountLoggedBefore(during, "proxy lost:", "[21:37:00.500] started\n", "stats: "), -1);
+  // An unstamped line is not counted.
+  EXPECT_EQ(CountLoggedBefore("proxy lost: x\n", "proxy lost:", master, "stats: "), 0);
+}
+
 }  // namespace
 }  // namespace teleop::tools::benchmarks
