@@ -514,6 +514,15 @@ TEST_F(View, TouchDragPullsTheMasterWithThePagesClampedStiffness) {
 TEST_F(View, ClutchButtonDecouplesTheSlaveAsTheDeviceButtonDoes) {
   const std::string missing = NodeMissing(true);
   if (!missing.empty()) GTEST_SKIP() << "the browser check needs node and chromium: " << missing;
+  // A constant 0.1 m/s along the circle: with the scene's cosine profile (0.01-0.41 m/s) the
+  // master's travel while clutched depended on where in the circle the page pressed the clutch,
+  // and on a quiet machine (the page faster) it fell in the slow part: 1.8-2.0 cm in 3 of 3
+  // runs of a clean-clone CI (2026-12-16), under the 3 cm this test asks of the scene.
+  std::string yaml = Yaml(domain_, ns_);
+  const std::string cosine = "speed: {type: cosine, mean: 0.21, amplitude: 0.2}";
+  ASSERT_NE(yaml.find(cosine), std::string::npos);
+  yaml.replace(yaml.find(cosine), cosine.size(), "speed: {type: constant, speed: 0.1}");
+  config_ = WriteTempFile("view_clutch.yaml", yaml);
   StartLaunch();
   StartView();
   dds::Participant participant(Dds(), "teleop_monitor");
