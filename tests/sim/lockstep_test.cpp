@@ -134,6 +134,51 @@ TEST(Lockstep, ThreeSlavesFollowOneProxyAtTheirScales) {
   EXPECT_EQ(scene.sim.proxy().slaves_lost, 0);
 }
 
+// The three-slave push of SlaveTool.ThreeSlaves... with the passivity controllers on, against off
+// (issue 13's transparency with slaves). On ideal links the proxy ends where it ends without them
+// (16.6 against 16.7 mm along x, 2026-12-16). With 1 ms +- 1 ms of jitter on every link (what the
+// DDS run looks like to the energy packets) it ends at 82 % of it: each rise of the coupling force
+// reaches the master one jittered round trip late (a delayed spring: about K_r times 4-6 ms =
+// 0.4-0.6 N s/m of negative damping against the 0.25 N s/m credited for the device's damper), the
+// proxy's admittance port shrinks 11-18 steps of the push, and after the hand lets go nobody pays
+// for the drift compensation, so the master is drawn back to the proxy's copy. Over DDS the same
+// scene kept 41-82 % (docs/passivity.md). The bounds guard what is reached; the goal is 100 %.
+TEST(Lockstep, ThreeSlavesKeepTheirTravelWithThePassivityControllers) {
+  auto travel = [](bool tdpa, double jitter) {
+    const config::TeleopConfig config = config::LoadConfigText(SlaveYaml(
+        "  - {id: 1, scaling: {scale: 0.2}}\n"
+        "  - {id: 2, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
+        "  - {id: 3, scaling: {scale: [3.0, 0.2, 1.0]}, initial_position: [0.0, -0.1, 0.0]}\n",
+        std::string("operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n") +
+            (tdpa ? "" : "passivity: {enabled: false}\n")));
+    SimParams params = config::SimParamsFor(config);
+    std::uint64_t seed = 1;
+    for (SimLink* link : {&params.links.master_to_proxy, &params.links.proxy_to_master,
+                          &params.links.proxy_to_slave, &params.links.slave_to_proxy}) {
+      if (jitter <= 0.0) break;
+      link->ideal = false;
+      link->params.delay = 0.001;
+      link->params.jitter = jitter;
+      link->params.seed = seed++;
+    }
+    if (!tdpa) {
+      for (SimSlaveParams& slave : params.slaves) {
+        slave.supervisor.passivity.controller.enabled = false;
+      }
+    }
+    LockstepSimulation sim(params, recording::BuildGuidanceField(config.trajectory));
+    while (sim.time() <= 2.1) sim.Step();
+    return Vec3(sim.proxy().engine.proxy_position);
+  };
+  const Vec3 ideal_off = travel(false, 0.0), ideal_on = travel(true, 0.0);
+  ASSERT_GT(ideal_off.x(), 0.01);
+  EXPECT_GT(ideal_on.x(), 0.97 * ideal_off.x());
+  EXPECT_GT(ideal_on.y(), 0.97 * ideal_off.y());
+  const Vec3 jitter_off = travel(false, 0.001), jitter_on = travel(true, 0.001);
+  RecordProperty("jittered_on_over_off_x", std::to_string(jitter_on.x() / jitter_off.x()));
+  EXPECT_GT(jitter_on.x(), 0.75 * jitter_off.x());
+  EXPECT_GT(jitter_on.y(), 0.75 * jitter_off.y());
+}
 // ---------------------------------------------------------------------------------------------
 // SlaveTool.WallForceReachesTheMasterTimesTheForceScale: the master's rendered force is
 // force_scale times the contact force at rest, with MasterSafety in the loop; settled (within

@@ -88,6 +88,8 @@ class LockstepSimulation {
   }
   const core::ProxySupervisorState& proxy() const noexcept { return proxy_; }
   const core::MasterSafetyState& master_safety() const noexcept { return safety_; }
+  /// The master's side of the master-proxy channel (its link, monitor and controller counts).
+  const core::MasterPassivityState& master_passivity() const noexcept { return master_passivity_; }
   /// Periods run before the loop closed (the master's adoption of the proxy's commands).
   long startup_periods() const noexcept { return engaged_tick_; }
 
