@@ -120,6 +120,8 @@ if(TELEOP_BUILD_DDS)
                    teleop_ros2_std_msgs)
   target_sources(mirror_cdr_test PRIVATE ${CMAKE_SOURCE_DIR}/tools/mirror.cpp)
   add_subdirectory(ros2/cyclone)  # A Cyclone DDS reader against a launch (skipped without it).
+  # The launch report's round trip by stage, from hand-made stamps (no DDS traffic).
+  teleop_add_gtest(${CMAKE_CURRENT_SOURCE_DIR}/tools/round_trip_stages_test.cpp teleop_dds)
 endif()
 
 # The installed package: find_package(teleop), pkg-config, the .deb (docs/install.md).

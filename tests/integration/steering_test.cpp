@@ -285,6 +285,10 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
   EXPECT_NE(launch.Log().find("fixture revision " + std::to_string(fixture_revision)),
             std::string::npos)
       << launch.Log();
+  // The report's round trip by stage (tools/round_trip_stages.hpp): one host, so every stage.
+  EXPECT_NE(launch.Log().find("  round trip by stage (us, p50 / p99 / max, "), std::string::npos)
+      << launch.Log();
+  EXPECT_NE(launch.Log().find("; proxy -> master callback "), std::string::npos) << launch.Log();
   // It said it ran secure: at the start, on every status line and in the report.
   EXPECT_NE(
       launch.Log().find("teleop launch: security on: keystore " + keystore + " (created now)"),
