@@ -290,6 +290,23 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
   return out;
 }
 
+// ---- The proxy's ports --------------------------------------------------------------------------
+
+double ProxyPortCreditDamping(const PassivityParams& params, double proxy_damping,
+                              int live_slaves) noexcept {
+  if (!(proxy_damping > 0.0) || !std::isfinite(proxy_damping)) return 0.0;
+  return params.proxy_damping_share * proxy_damping /
+         (1.0 + static_cast<double>(std::max(0, live_slaves)));
+}
+
+PassivityParams ProxySlavePortParams(const PassivityParams& params, double proxy_damping) noexcept {
+  PassivityParams p = params;
+  if (proxy_damping > 0.0 && std::isfinite(proxy_damping)) {
+    p.max_damping = std::min(p.max_damping, 0.5 * proxy_damping);
+  }
+  return p;
+}
+
 // ---- Master side ------------------------------------------------------------------------------
 
 MasterPassivityOutput StepMasterPassivity(const ChannelPassivityParams& params,

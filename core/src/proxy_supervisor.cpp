@@ -186,25 +186,13 @@ void CombineSlaves(const ProxySupervisorParams& params, ProxySupervisorState& st
   }
 }
 
-// The damping each port of the proxy may count for the proxy's own dissipation, N s/m: the
-// share of B_p split equally between the master channel and the live slave channels.
-double PortDampingCredit(const ProxySupervisorParams& params,
-                         const ProxySupervisorState& state) noexcept {
-  if (!(state.proxy_damping > 0.0) || !std::isfinite(state.proxy_damping)) return 0.0;
-  return params.passivity.controller.proxy_damping_share * state.proxy_damping /
-         (1.0 + static_cast<double>(state.slaves_active));
-}
-
 // The proxy's side of each slave channel: one impedance port per live slave on its force at
 // the proxy's velocity over the coming step of `dt` s; returns the sum the engine gets, N.
 Vec3 StepSlavePorts(const ProxySupervisorParams& params, ProxySupervisorState& state,
                     double dt) noexcept {
-  // The proxy is an admittance (v = F / B_p) and the damping acts on the last step's velocity:
-  // above B_p / 2 it would reverse the proxy's motion (an explicit loop gain alpha / B_p > 1/2).
-  PassivityParams pc = params.passivity.controller;
-  if (state.proxy_damping > 0.0)
-    pc.max_damping = std::min(pc.max_damping, 0.5 * state.proxy_damping);
-  const double credit = PortDampingCredit(params, state);
+  const PassivityParams pc = ProxySlavePortParams(params.passivity.controller, state.proxy_damping);
+  const double credit =
+      ProxyPortCreditDamping(params.passivity.controller, state.proxy_damping, state.slaves_active);
   const Vec3& v = state.engine.proxy_velocity;
   Vec3 sum = Vec3::Zero();
   double dissipated = 0.0, needed = 0.0;
@@ -332,7 +320,8 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   port_in.target = m.position;
   port_in.port_force = state.port_force;
   port_in.dt = input.dt;
-  port_in.damping_credit = PortDampingCredit(params, state) *
+  port_in.damping_credit = ProxyPortCreditDamping(params.passivity.controller, state.proxy_damping,
+                                                  state.slaves_active) *
                            state.engine.proxy_velocity.squaredNorm() *
                            std::clamp(input.dt, 0.0, params.engine.max_step);
   // Off: what the step would output beyond the budget (the monitor reports an active channel).

@@ -72,7 +72,7 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
   // proxy's own dissipation (proxy_damping_share of B_p, split between the channels), and the
   // damping on a slave's force stays below B_p / 2.
   double proxy_damping = 0.0;  // B_p of the last engine step, N s/m.
-  const double channels = options.with_slave ? 2.0 : 1.0;
+  const int live_slaves = options.with_slave ? 1 : 0;
   const double force_limit = params.master.force_limit;
   const double watchdog = params.master.watchdog_ms * 1e-3;
   const double fade = params.master.fade_ms * 1e-3;
@@ -228,7 +228,7 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       port_in.target = master_received;
       port_in.port_force = force_on_master;
       port_in.dt = T;
-      const double credit_damping = pc.proxy_damping_share * proxy_damping / channels;
+      const double credit_damping = core::ProxyPortCreditDamping(pc, proxy_damping, live_slaves);
       port_in.damping_credit = credit_damping * engine.proxy_velocity.squaredNorm() * T;
       const core::Vec3 previous_copy = proxy_port.position;
       const core::AdmittancePortOutput port_out =
@@ -243,12 +243,8 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
         slave_in.velocity = engine.proxy_velocity;
         slave_in.dt = T;
         slave_in.device_damping = credit_damping;
-        core::PassivityParams slave_pc = pc;
-        if (proxy_damping > 0.0) {
-          slave_pc.max_damping = std::min(slave_pc.max_damping, 0.5 * proxy_damping);
-        }
-        const core::ImpedancePortOutput slave_out =
-            core::StepImpedancePort(slave_pc, proxy_slave_link, slave_in);
+        const core::ImpedancePortOutput slave_out = core::StepImpedancePort(
+            core::ProxySlavePortParams(pc, proxy_damping), proxy_slave_link, slave_in);
         engine_in.external_force = slave_out.force;
         sample.slave_pc_active = slave_out.active;
       }

@@ -763,6 +763,64 @@ TEST(ProxyPassivity, TheProxysDampingCreditIsAShareOfWhatTheProxyDissipatesNever
   RecordProperty("credit_allowed_J", std::to_string(allowed));
 }
 
+TEST(ProxyPassivity, TheCreditIsSplitBetweenTheChannelsAndTheSlavePortsDampingIsHalfTheProxys) {
+  PassivityParams p;
+  p.proxy_damping_share = 0.4;
+  EXPECT_DOUBLE_EQ(ProxyPortCreditDamping(p, 20.0, 0), 8.0);  // The master channel alone.
+  EXPECT_DOUBLE_EQ(ProxyPortCreditDamping(p, 20.0, 3), 2.0);  // Four channels.
+  EXPECT_EQ(ProxyPortCreditDamping(p, 0.0, 1), 0.0);          // Eq. 13: no proxy.
+  EXPECT_EQ(ProxyPortCreditDamping(p, kNaN, 1), 0.0);
+  EXPECT_EQ(ProxyPortCreditDamping(p, std::numeric_limits<double>::infinity(), 1), 0.0);
+  p.max_damping = 20.0;
+  EXPECT_EQ(ProxySlavePortParams(p, 1.35).max_damping, 0.675);
+  EXPECT_EQ(ProxySlavePortParams(p, 100.0).max_damping, 20.0);  // The device's limit stays.
+  EXPECT_EQ(ProxySlavePortParams(p, 0.0).max_damping, 20.0);
+  EXPECT_EQ(ProxySlavePortParams(p, kNaN).max_damping, 20.0);
+}
+
+TEST(ProxyPassivity, TheDampingOnASlavesForceStaysBelowHalfTheProxysOwnDamping) {
+  // k_sv = 1: the freehand proxy is a damper of B_p = 1/k + b = 1.35 N s/m, far below the
+  // device's 20 N s/m. A slave pulls the moving proxy along its motion with no budget to pay
+  // for it: its port must damp, by at most B_p / 2.
+  ProxySupervisorParams params;
+  params.engine.coupling.stiffness = 100.0;
+  params.engine.admittance.velocity_scale = 1.0;
+  params.master_timeout = 0.05;
+  params.slave_timeout = 0.05;
+  const double proxy_damping = 1.0 / 1.0 + params.engine.coupling.damping;
+  ASSERT_LT(0.5 * proxy_damping, params.passivity.controller.max_damping);
+  const GuidanceField field(LineSegment(Vec3(-1, 0, 0), Vec3(1, 0, 0)), ConstantSpeed{0.05},
+                            GuidanceParams{});
+  const FixtureSelection freehand{FixtureKind::kFreehand, false};
+  ProxySupervisorState proxy;
+  EnergyLink master;
+  Vec3 x = Vec3::Zero();
+  int active = 0;
+  double most = 0.0;
+  for (std::uint64_t seq = 1; seq <= 200; ++seq) {
+    ProxySlaveSample slave;
+    slave.slave_id = 1;
+    slave.source_id = 0x55u;
+    slave.arrival_ns = static_cast<std::int64_t>(seq) * 1'000'000;
+    slave.force_on_proxy = Vec3(0.5, 0.0, 0.0);  // N, along the motion.
+    AcceptSlaveSample(params, proxy, slave);
+    x.x() += 1e-4;  // 0.1 m/s.
+    AcceptMasterSample(proxy, MasterAt(seq, x, master));
+    StepProxySupervisor(params, field, freehand, proxy, proxy.pending_sample.arrival_ns);
+    ReceivePacket(master, MakePacket(proxy.energy));
+    const ImpedancePortOutput& port = proxy.slaves[0].port;
+    if (port.active) ++active;
+    most = std::max(most, port.damping);
+  }
+  EXPECT_NEAR(proxy.proxy_damping, proxy_damping, 1e-12);
+  EXPECT_GT(active, 100);
+  // Reached, never above (unbounded, the step would have asked ~4.7 N s/m here). What the
+  // damping cannot remove is cut from the force (cut_force); that alternates with the step's
+  // velocity in a 3-step cycle here, the spring drawing back a proxy the unpaid pull had put
+  // ahead of the master (docs/passivity.md).
+  EXPECT_NEAR(most, 0.5 * proxy_damping, 1e-12);
+}
+
 TEST(ProxyPassivity, DisabledTheCopyIsTheMastersPosition) {
   ProxySupervisorParams params;
   params.passivity.controller.enabled = false;

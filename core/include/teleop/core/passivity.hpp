@@ -243,6 +243,18 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
                                         AdmittancePortState& state,
                                         const AdmittancePortInput& input) noexcept;
 
+// ---- The proxy's ports: its own damping (docs/passivity.md, "Proxy damping credit") ----------
+
+/// The viscous damping each port of the proxy may count for the proxy's own dissipation, N s/m:
+/// proxy_damping_share of B_p (EngineOutput::proxy_damping) split equally between the master
+/// channel and the `live_slaves` slave channels. 0 when B_p is not a positive finite damping.
+double ProxyPortCreditDamping(const PassivityParams& params, double proxy_damping,
+                              int live_slaves) noexcept;
+/// The controller parameters of the proxy's impedance port toward a slave: max_damping at most
+/// B_p / 2. The proxy answers a force with v = F / B_p and the damping acts on the last step's
+/// velocity, an explicit loop of gain alpha / B_p; above 1 it reverses the proxy every step.
+PassivityParams ProxySlavePortParams(const PassivityParams& params, double proxy_damping) noexcept;
+
 // ---- The master's side of the master-proxy channel, one cycle ------------------------------
 
 /// An energy packet with the command source that sent it.
