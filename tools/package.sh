@@ -8,7 +8,9 @@
 #   BUILD_DIR:    packs that build as it is (it must be built); ctest Install.Deb does this.
 #   --check-fresh-root: then makes a fresh Debian 12 root from the archive (mmdebstrap, as root;
 #                 needs Debian's mirror, ~4 min), installs the teleop package there with apt and
-#                 runs `teleop sim step` in it (no DDS participant: no network namespace needed).
+#                 runs `teleop sim step` in it, then `teleop launch` of the installed demo.yaml
+#                 for 3 s in a private network namespace of that root (iproute2 added to bring
+#                 its loopback up; DDS Security on, the launch's default).
 # Then: sudo apt install ./out/package/teleop_*.deb
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -50,6 +52,9 @@ if [ $fresh_root -eq 1 ]; then
     --customize-hook="copy-in $deb /tmp" \
     --customize-hook='chroot "$1" env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends /tmp/'"$(basename "$deb")" \
     --customize-hook='chroot "$1" sh -c "cd /tmp && teleop sim step --duration 1 --csv step.csv && test \$(wc -l < step.csv) -gt 900 && master_node --help > /dev/null"' \
+    --customize-hook='chroot "$1" unshare --net sh -c "ip link set lo up && ip link set lo multicast on && cd /tmp && teleop launch /usr/share/teleop/config/demo.yaml --duration 3 > launch.txt 2>&1; code=\$?; cat launch.txt; exit \$code"' \
+    --include=iproute2 \
     bookworm "$root/root"
-  echo "package: $(basename "$deb") installed with apt in a fresh Debian 12 root; teleop sim step ran"
+  echo "package: $(basename "$deb") installed with apt in a fresh Debian 12 root; teleop sim step and" \
+    "a secure teleop launch of the installed demo.yaml ran"
 fi

@@ -13,6 +13,10 @@
 //      watchdog_ms + fade_ms of its last command; the link comes back, the peers find each other
 //      again through the Discovery Server, and the master is commanded again, the force ramped
 //      up (no step), no node restarted.
+//   2b. A backup Discovery Server (`hosts.discovery_backup`): the primary's host is cut off for
+//      good, and a participant started 4 s later on the lab's host (`teleop echo`) still finds
+//      the running master through the backup. (Without the backup the same echo receives 0 of 5
+//      samples: tried by hand, docs/deployment.md.)
 //   3. A SIGKILLed launcher: its nodes die with it (PR_SET_PDEATHSIG) and the next launch removes
 //      its namespaces.
 //   4. 20 % loss each way through the link emulator: the master keeps its 1 kHz loop, the lost
@@ -30,6 +34,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -223,21 +228,16 @@ std::vector<MasterRow> MasterRows(const std::string& csv) {
   return rows;
 }
 
-TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutRestarts) {
-  SKIP_WITHOUT_NAMESPACES();
-  // The launcher (the monitor) on the master's host: the master is seen throughout while the
-  // proxy's host is cut off.
-  const std::string config = Config("outage", R"(hosts:
-  launcher: operator
-  list:
-    - {name: operator, nodes: [master]}
-    - {name: lab, nodes: [proxy]}
-    - {name: robot, nodes: [slaves]}
-)");
-  const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_outage.csv";
+/// The proxy's host cut off for 4.5 s (longer than a lease) in a running 18 s launch with
+/// `hosts_yaml`; `before_outage(launcher_pid)` runs 1.5 s into the 1 kHz run, before the cut.
+/// Checks the watchdog's fade, the recovery without restarts and the bumpless resume.
+void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml,
+                        const std::function<void(pid_t)>& before_outage) {
+  const std::string config = Config(tag, hosts_yaml);
+  const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_" + tag + ".csv";
   std::vector<std::string> args = LaunchArgs(config, "18");
   args.insert(args.end(), {"--record-csv", csv});
-  Process launch(BinDir() + "/teleop", args, LogPath("outage"));
+  Process launch(BinDir() + "/teleop", args, LogPath(tag));
   // Wait for the 1 kHz run (a status line with every stream flowing).
   bool flowing = false;
   for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
@@ -249,6 +249,7 @@ TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutResta
   }
   ASSERT_TRUE(flowing) << launch.Log();
   SleepS(1.5);
+  before_outage(launch.pid());
   const std::string lab = "tlh" + std::to_string(launch.pid()) + "-lab";
   ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 down").c_str()), 0);
   SleepS(4.5);
@@ -309,6 +310,80 @@ TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutResta
   std::printf("force 60 cycles after the resume %.4f N\n", resumed_force);
   EXPECT_LE(resume_step, steady_step + 0.005 + resumed_force / 5.0) << "the force jumped on resume";
   EXPECT_EQ(rows.back().status, kCommanded) << "not commanded at the end";
+}
+
+// The launcher (the monitor) on the master's host: the master is seen throughout while the
+// proxy's host is cut off.
+constexpr const char* kOutageHosts = R"(hosts:
+  launcher: operator
+  list:
+    - {name: operator, nodes: [master]}
+    - {name: lab, nodes: [proxy]}
+    - {name: robot, nodes: [slaves]}
+)";
+
+TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutRestarts) {
+  SKIP_WITHOUT_NAMESPACES();
+  RunProxyHostOutage("outage", kOutageHosts, [](pid_t) {});
+}
+
+/// The text after `label` up to the end of its line in `text` (empty when absent).
+std::string LineAfter(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + label.size();
+  return text.substr(from, text.find('\n', from) - from);
+}
+
+/// `teleop echo master_state --count 5` started on the lab's host after the primary Discovery
+/// Server's host is gone (its link down for good, 4 s: longer than a lease). Returns the echo's
+/// exit code, its output in `output`.
+int EchoOnTheLabAfterThePrimaryServerIsGone(bool backup, std::string& output) {
+  const std::string tag = backup ? "backup" : "nobackup";
+  const std::string config =
+      Config(tag, std::string(kOutageHosts) + (backup ? "  discovery_backup: true\n" : ""));
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "16"), LogPath(tag));
+  bool flowing = false;
+  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
+    SleepS(0.1);
+    for (const Window& w : Windows(launch.Log())) flowing = flowing || w.master > 800;
+  }
+  EXPECT_TRUE(flowing) << launch.Log();
+  const std::string prefix = "tlh" + std::to_string(launch.pid()) + "-";
+  EXPECT_EQ(std::system(("ip -n " + prefix + "ds link set h0 down").c_str()), 0);
+  SleepS(4.0);
+  // What the launcher gives a node of the lab's host (tools/launch_command.cpp).
+  const std::string log = launch.Log();
+  const std::string servers = LineAfter(log, "Discovery Server(s): ");
+  const std::string lab = LineAfter(log, "host lab: namespace " + prefix + "lab, ");
+  const std::string address = lab.substr(0, lab.find(','));
+  EXPECT_FALSE(servers.empty() || address.empty()) << log;
+  const std::string out = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_echo.txt";
+  const std::string command =
+      "ip netns exec " + prefix +
+      "lab env 'ROS_DISCOVERY_SERVER=" + servers.substr(0, servers.find(' ')) +
+      "' TELEOP_DDS_INTERFACE=" + address + " " + BinDir() +
+      "/teleop echo master_state --count 5 --timeout 6 --insecure --domain " +
+      std::to_string(Domain()) + " --namespace hosts" + std::to_string(getpid()) + " > " + out +
+      " 2>&1";
+  const int status = std::system(command.c_str());
+  output = ReadFile(out) + "\n(" + command + ")";
+  fs::remove(out);
+  EXPECT_TRUE(launch.Wait(40.0)) << launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();
+  EXPECT_EQ(launch.Log().find("died unexpectedly"), std::string::npos) << launch.Log();
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Discovery survives the loss of the primary server (`hosts.discovery_backup`): a participant
+// that joins after its host is gone finds the running system through the backup alone. The
+// running nodes are not disturbed (they exchange data peer to peer, and no lease expires).
+TEST(Hosts, WithABackupDiscoveryServerANewParticipantJoinsAfterThePrimaryIsGone) {
+  SKIP_WITHOUT_NAMESPACES();
+  std::string output;
+  EXPECT_EQ(EchoOnTheLabAfterThePrimaryServerIsGone(true, output), 0) << output;
+  EXPECT_NE(output.find("seq"), std::string::npos) << output;
 }
 
 TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespaces) {
