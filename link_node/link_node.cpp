@@ -1,5 +1,8 @@
 #include "link_node.hpp"
 
+#include "datagram_relay.hpp"
+#include "direction.hpp"
+
 #include <teleop/config/config.hpp>
 #include <teleop/dds/topics.hpp>
 #include <teleop/link_node/wire.hpp>
@@ -11,13 +14,15 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
 
-#include <pthread.h>
+#include <fcntl.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
-#include <sys/prctl.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <stdexcept>
 
 namespace teleop::link_node {
@@ -26,35 +31,8 @@ namespace fdds = eprosima::fastdds::dds;
 using namespace teleop_msgs::msg;
 using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
 
-namespace {
-
-/// A sample in flight: its release time, its arrival order (ties), where it is kept.
-struct Pending {
-  std::int64_t release_ns = 0;
-  std::uint64_t order = 0;
-  std::int64_t arrival_ns = 0;
-  std::int64_t bytes = 0;
-  int lane = 0;
-  int slot = 0;
-};
-/// Min-heap order: earliest release first, then arrival order.
-struct Later {
-  bool operator()(const Pending& a, const Pending& b) const {
-    return a.release_ns != b.release_ns ? a.release_ns > b.release_ns : a.order > b.order;
-  }
-};
-
-struct DirectionStats {
-  std::uint64_t received = 0, forwarded = 0, dropped_loss = 0, dropped_queue = 0;
-  std::uint64_t dropped_overflow = 0, duplicated = 0, bytes = 0, late_over_100us = 0;
-  std::array<std::uint64_t, link::kHistogramBins> histogram{};
-  double delay_sum = 0.0, delay_max = 0.0, lateness_sum = 0.0, lateness_max = 0.0;
-};
-
-/// A reliable topic (commands, trajectories) is delayed, jittered and ordered like a stream but
-/// never lost, queue-dropped or duplicated: a reliable DDS writer would have retransmitted it
-/// (docs/link.md, "Reliable topics"). Independent loss 0 draws nothing from the generator, so the
-/// streams' Gilbert-Elliott chain is left as it is.
+// A reliable DDS writer would have retransmitted what the model drops. Independent loss 0 draws
+// nothing from the generator, so the streams' Gilbert-Elliott chain is left as it is.
 link::ImpairmentParams ReliableVariant(link::ImpairmentParams p) {
   p.loss = 0.0;
   p.loss_model = link::LossModel::kIndependent;
@@ -62,29 +40,6 @@ link::ImpairmentParams ReliableVariant(link::ImpairmentParams p) {
   p.queue_bytes = 1e12;
   return p;
 }
-
-}  // namespace
-
-struct LinkNode::Direction {
-  explicit Direction(int index_, const link::ImpairmentParams& p, std::uint64_t seed)
-      : index(index_),
-        params(p),
-        reliable_params(ReliableVariant(p)),
-        state(link::MakeImpairmentState(seed)) {}
-  const int index;
-  std::mutex mutex;
-  std::condition_variable wake;
-  link::ImpairmentParams params;
-  link::ImpairmentParams reliable_params;
-  link::ImpairmentState state;
-  std::vector<Pending> heap;  // Capacity reserved once: every lane's slots.
-  std::uint64_t order = 0;
-  std::int64_t last_arrival_ns = 0;
-  bool stop = false;
-  bool realtime = false;  // The release thread runs SCHED_FIFO (set by the thread itself).
-  DirectionStats stats;
-  std::thread thread;
-};
 
 class LinkNode::LaneBase {
  public:
@@ -212,55 +167,6 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
   Msg scratch_;  // Listener calls of one reader are serialised by Fast DDS.
 };
 
-/// SCHED_FIFO priority of the release threads where allowed: they sleep to each deadline and
-/// write (a few us per sample), so they never take a core for long, and a loaded machine's
-/// other threads no longer delay their wake-up. Refused (no privilege): normal scheduling.
-constexpr int kReleasePriority = 20;
-
-void ReleaseLoop(LinkNode::Direction& d,
-                 const std::vector<std::unique_ptr<LinkNode::LaneBase>>& lanes) {
-  // Wake-ups to the ns the kernel can (the default slack of a normal thread is 50 us).
-  prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  sched_param priority{};
-  priority.sched_priority = kReleasePriority;
-  const bool realtime = pthread_setschedparam(pthread_self(), SCHED_FIFO, &priority) == 0;
-  std::unique_lock<std::mutex> lock(d.mutex);
-  d.realtime = realtime;
-  while (!d.stop) {
-    if (d.heap.empty()) {
-      d.wake.wait(lock);
-      continue;
-    }
-    const Pending top = d.heap.front();
-    if (top.release_ns > rt::MonotonicNs()) {
-      // An absolute CLOCK_MONOTONIC deadline (libstdc++: pthread_cond_clockwait), woken early
-      // by an arrival that is due sooner.
-      d.wake.wait_until(
-          lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(top.release_ns)));
-      continue;
-    }
-    std::pop_heap(d.heap.begin(), d.heap.end(), Later{});
-    d.heap.pop_back();
-    lock.unlock();
-    const std::int64_t written_ns = rt::MonotonicNs();
-    lanes[static_cast<std::size_t>(top.lane)]->Write(top.slot);
-    lock.lock();
-    lanes[static_cast<std::size_t>(top.lane)]->Free(top.slot);
-    DirectionStats& s = d.stats;
-    ++s.forwarded;
-    s.bytes += static_cast<std::uint64_t>(top.bytes);
-    const std::int64_t delay_ns = written_ns - top.arrival_ns;
-    const double delay = static_cast<double>(delay_ns) * 1e-9;
-    const double late = static_cast<double>(written_ns - top.release_ns) * 1e-9;
-    ++s.histogram[static_cast<std::size_t>(link::HistogramBin(delay_ns))];
-    s.delay_sum += delay;
-    s.delay_max = std::max(s.delay_max, delay);
-    s.lateness_sum += late;
-    s.lateness_max = std::max(s.lateness_max, late);
-    if (late > 100e-6) ++s.late_over_100us;
-  }
-}
-
 }  // namespace
 
 LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : context_(context) {
@@ -270,10 +176,11 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
         "dds.security_dir (--secure): the link emulator has no DDS Security role yet; run "
         "the setup with --insecure (docs/link.md)");
   }
+  const bool datagrams = !options.datagram_port_a.empty();
   domain_a_ = cfg.dds.domain;
-  domain_b_ = options.domain_b ? *options.domain_b : cfg.link.domain;
+  domain_b_ = datagrams ? domain_a_ : options.domain_b ? *options.domain_b : cfg.link.domain;
   seed_ = options.seed ? *options.seed : static_cast<std::uint64_t>(cfg.link.seed);
-  if (domain_b_ == domain_a_) {
+  if (!datagrams && domain_b_ == domain_a_) {
     throw config::ConfigError("link.domain (--domain-b): expected a domain other than domain A (" +
                               std::to_string(domain_a_) + "), found " + std::to_string(domain_b_));
   }
@@ -285,41 +192,76 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   if (!problems.empty())
     throw config::ConfigError(core::ParameterError(problems.problems()).what());
   source_id_ = dds::NewSourceId();
+  directions_[0] = std::make_unique<Direction>(0, ab, seed_);
+  directions_[1] = std::make_unique<Direction>(1, ba, seed_ + 1);
 
   config::DdsConfig dds_a = cfg.dds, dds_b = cfg.dds;
   dds_b.domain = domain_b_;
-  a_ = std::make_unique<dds::Participant>(dds_a, "teleop_link_a");
-  b_ = std::make_unique<dds::Participant>(dds_b, "teleop_link_b");
-  sub_a_ = a_->raw()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  sub_b_ = b_->raw()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (sub_a_ == nullptr || sub_b_ == nullptr) throw std::runtime_error("link_node: no subscriber");
-  directions_[0] = std::make_unique<Direction>(0, ab, seed_);
-  directions_[1] = std::make_unique<Direction>(1, ba, seed_ + 1);
-  const std::size_t capacity = 4 * kStreamSlots + 3 * kCommandSlots;
-  for (auto& d : directions_) d->heap.reserve(capacity);
+  if (datagrams) {
+    relay_ = std::make_unique<DatagramRelay>(options.datagram_port_a, options.datagram_port_b,
+                                             *directions_[0], *directions_[1]);
+    if (!options.dds_netns.empty()) {
+      // The ports stay in the namespace they were opened in; the participant joins a host's.
+      const std::string path = "/run/netns/" + options.dds_netns;
+      const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
+        const std::string why = std::strerror(errno);
+        if (fd >= 0) close(fd);
+        throw std::runtime_error("link_node: --dds-netns: cannot enter " + path + ": " + why);
+      }
+      close(fd);
+    }
+    a_ = std::make_unique<dds::Participant>(dds_a, "teleop_link_a");
+  } else {
+    a_ = std::make_unique<dds::Participant>(dds_a, "teleop_link_a");
+    b_ = std::make_unique<dds::Participant>(dds_b, "teleop_link_b");
+    sub_a_ = a_->raw()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    sub_b_ = b_->raw()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    if (sub_a_ == nullptr || sub_b_ == nullptr)
+      throw std::runtime_error("link_node: no subscriber");
+    const std::size_t capacity = 4 * kStreamSlots + 3 * kCommandSlots;
+    for (auto& d : directions_) d->heap.reserve(capacity);
 
-  AddTopic<MasterState>(kStreamSlots);
-  AddTopic<ForceCommand>(kStreamSlots);
-  AddTopic<ProxyState>(kStreamSlots);
-  AddTopic<SlaveState>(kStreamSlots);
-  AddTopic<FixtureCommand>(kCommandSlots);
-  AddTopic<Trajectory>(kCommandSlots);
-  AddTopic<SlaveCommand>(kCommandSlots);
-  for (auto& d : directions_) {
-    Direction& direction = *d;
-    direction.thread = std::thread([this, &direction] { ReleaseLoop(direction, lanes_); });
+    AddTopic<MasterState>(kStreamSlots);
+    AddTopic<ForceCommand>(kStreamSlots);
+    AddTopic<ProxyState>(kStreamSlots);
+    AddTopic<SlaveState>(kStreamSlots);
+    AddTopic<FixtureCommand>(kCommandSlots);
+    AddTopic<Trajectory>(kCommandSlots);
+    AddTopic<SlaveCommand>(kCommandSlots);
+    for (auto& d : directions_) {
+      Direction& direction = *d;
+      direction.thread = std::thread([this, &direction] {
+        ReleaseLoop(
+            direction,
+            [this](const Pending& p) {
+              lanes_[static_cast<std::size_t>(p.lane)]->Write(p.slot);
+              return true;
+            },
+            [this](const Pending& p) { lanes_[static_cast<std::size_t>(p.lane)]->Free(p.slot); });
+      });
+    }
   }
 
   state_a_ = a_->MakeWriter<LinkState>();
-  state_b_ = b_->MakeWriter<LinkState>();
+  if (b_) state_b_ = b_->MakeWriter<LinkState>();
   const auto on_command = [this](const LinkCommand& c) {
     std::lock_guard<std::mutex> lock(command_mutex_);
     if (commands_.size() < 64) commands_.push_back(c);
   };
   command_a_ = a_->MakeReader<LinkCommand>(on_command);
-  command_b_ = b_->MakeReader<LinkCommand>(on_command);
-  spdlog::info("link {}: domain A {} <-> domain B {}, namespace '{}', seed {}", cfg.link.id,
-               domain_a_, domain_b_, cfg.dds.name_space, seed_);
+  if (b_) command_b_ = b_->MakeReader<LinkCommand>(on_command);
+  if (datagrams) {
+    relay_->Start();
+    spdlog::info(
+        "link {}: datagram relay between port {} (A: the master's host) and port {} (B: the "
+        "bridge), domain {}, namespace '{}', seed {}",
+        cfg.link.id, options.datagram_port_a, options.datagram_port_b, domain_a_,
+        cfg.dds.name_space, seed_);
+  } else {
+    spdlog::info("link {}: domain A {} <-> domain B {}, namespace '{}', seed {}", cfg.link.id,
+                 domain_a_, domain_b_, cfg.dds.name_space, seed_);
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(20));  // The threads set their policy.
   for (auto& d : directions_) {
     std::lock_guard<std::mutex> lock(d->mutex);
@@ -329,6 +271,9 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
           "latency is in LinkState's lateness)",
           d->index == 0 ? "A -> B" : "B -> A");
     }
+  }
+  if (relay_ && !relay_->ReceiversRealtime()) {
+    spdlog::info("datagram receivers: SCHED_FIFO refused, normal scheduling");
   }
   spdlog::info("A -> B: {}", Describe(ab));
   spdlog::info("B -> A: {}", Describe(ba));
@@ -348,6 +293,7 @@ void LinkNode::AddTopic(int slots) {
 }
 
 LinkNode::~LinkNode() {
+  relay_.reset();  // Its receivers and release threads end first.
   command_a_.reset();
   command_b_.reset();
   for (auto& lane : lanes_) lane->Close();
@@ -441,7 +387,7 @@ void LinkNode::Publish() {
     out.late_over_100us(st.late_over_100us);
   }
   state_a_->Write(s);
-  state_b_->Write(s);
+  if (state_b_) state_b_->Write(s);
   last_state_ = s;
 }
 
@@ -469,6 +415,10 @@ int LinkNode::Run() {
     rt::WaitForNextPeriod(deadline, kPublishNs);
   }
   spdlog::info("stopping: {}", Describe(last_state_));
+  if (relay_) {
+    spdlog::info("datagram relay: transport checksums completed in {} frames (checksum offload)",
+                 relay_->ChecksumsCompleted());
+  }
   return 0;
 }
 

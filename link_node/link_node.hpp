@@ -3,6 +3,9 @@
 // (dds.domain: the master's side) and one in domain B (link.domain: the proxy's and the slaves'),
 // forward every project topic both ways; each direction applies its own impairment model
 // (link/impairment.hpp) and releases each sample at its absolute deadline from a release thread.
+// With --datagrams (link.relay: datagrams, emulated hosts) it relays Ethernet frames instead
+// (datagram_relay.hpp), one domain, and its one participant only publishes LinkState and takes
+// LinkCommand.
 //
 // Threads and their contracts:
 //   DDS listeners  take a sample, skip the emulator's own writes (by publication handle), run
@@ -37,7 +40,15 @@ namespace teleop::link_node {
 struct Options {
   std::optional<int> domain_b;        ///< --domain-b: overrides link.domain.
   std::optional<std::uint64_t> seed;  ///< --seed: overrides link.seed.
+  /// --datagrams PORT_A,PORT_B: relay the Ethernet frames between these two interfaces of the
+  /// namespace it starts in (datagram_relay.hpp) instead of the topics between two domains.
+  std::string datagram_port_a, datagram_port_b;
+  /// --dds-netns NAME: with --datagrams, the network namespace (/run/netns/NAME) its DDS
+  /// participant (LinkState, LinkCommand) lives in, entered after the ports are open.
+  std::string dds_netns;
 };
+
+class DatagramRelay;
 
 /// Preallocated slots per stream topic and direction: 4 s of a 1 kHz stream in flight. A longer
 /// delay at that rate overflows them (counted as dropped_overflow, never a block).
@@ -70,6 +81,7 @@ class LinkNode {
   eprosima::fastdds::dds::Subscriber* sub_a_ = nullptr;  // The lanes' readers (link_node.cpp).
   eprosima::fastdds::dds::Subscriber* sub_b_ = nullptr;
   std::array<std::unique_ptr<Direction>, 2> directions_;  // [0] A -> B, [1] B -> A.
+  std::unique_ptr<DatagramRelay> relay_;                  // --datagrams: instead of the lanes.
   std::vector<std::unique_ptr<LaneBase>> lanes_;
   std::unique_ptr<dds::Writer<teleop_msgs::msg::LinkState>> state_a_, state_b_;
   std::unique_ptr<dds::Reader<teleop_msgs::msg::LinkCommand>> command_a_, command_b_;

@@ -8,13 +8,14 @@
 
 namespace {
 
-/// Takes --domain-b N and --seed N (not part of the common node command line) out of argv.
-/// Returns false with a message on stderr for a missing or malformed value.
+/// Takes --domain-b N, --seed N, --datagrams PORT_A,PORT_B and --dds-netns NAME (not part of the
+/// common node command line) out of argv. Returns false with a message on stderr for a missing
+/// or malformed value.
 bool TakeLinkOptions(std::vector<char*>& args, teleop::link_node::Options& options) {
   std::vector<char*> rest;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string arg = args[i];
-    if (arg != "--domain-b" && arg != "--seed") {
+    if (arg != "--domain-b" && arg != "--seed" && arg != "--datagrams" && arg != "--dds-netns") {
       rest.push_back(args[i]);
       continue;
     }
@@ -23,6 +24,29 @@ bool TakeLinkOptions(std::vector<char*>& args, teleop::link_node::Options& optio
       return false;
     }
     const std::string value = args[++i];
+    if (arg == "--datagrams") {
+      const std::size_t comma = value.find(',');
+      if (comma == std::string::npos || comma == 0 || comma + 1 == value.size() ||
+          value.find(',', comma + 1) != std::string::npos) {
+        std::fprintf(stderr,
+                     "link_node: --datagrams: expected two interface names PORT_A,PORT_B, "
+                     "found '%s'\n",
+                     value.c_str());
+        return false;
+      }
+      options.datagram_port_a = value.substr(0, comma);
+      options.datagram_port_b = value.substr(comma + 1);
+      continue;
+    }
+    if (arg == "--dds-netns") {
+      if (value.empty() || value.find('/') != std::string::npos) {
+        std::fprintf(stderr, "link_node: --dds-netns: expected a name of /run/netns, found '%s'\n",
+                     value.c_str());
+        return false;
+      }
+      options.dds_netns = value;
+      continue;
+    }
     char* end = nullptr;
     const unsigned long long n = std::strtoull(value.c_str(), &end, 10);
     const bool domain = arg == "--domain-b";
@@ -55,7 +79,10 @@ int main(int argc, char** argv) {
       "dds.domain: the master's side) and domain B (--domain-b N, link.domain: the proxy's and "
       "the slaves'), each direction with the delay, jitter, loss, reordering, duplication and "
       "bandwidth of the `link` section (docs/link.md); `teleop link set` changes them while it "
-      "runs. --seed N overrides link.seed. Publishes rt/<ns>/teleop/link/state in both domains.",
+      "runs. --seed N overrides link.seed. Publishes rt/<ns>/teleop/link/state in both domains. "
+      "--datagrams PORT_A,PORT_B (emulated hosts, link.relay: datagrams; started by teleop "
+      "launch): relays the Ethernet frames between the two interfaces instead, in one domain, "
+      "its participant in the namespace --dds-netns NAME.",
       [&options](const teleop::dds::NodeContext& context) {
         teleop::link_node::LinkNode node(context, options);
         return node.Run();

@@ -40,7 +40,7 @@ struct Settings {
 
 /// One distributed run.
 struct RunSpec {
-  std::string kind = "nodes";  // nodes | raw | link | hosts
+  std::string kind = "nodes";  // nodes | raw | link | hosts | datagram (hosts + the relay)
   bool udp_only = false;
   bool load = false;
   int slaves = 0;

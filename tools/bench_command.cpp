@@ -277,33 +277,53 @@ int RunBench(Settings& s, const std::string& command_line) {
   }
 
   // 5c. The link emulator's added latency at delay 0 (docs/link.md): the same nodes, UDP only,
-  // in one domain and through link_node (two hops per round trip), alternating.
+  // in one domain and through link_node (two hops per round trip), alternating; then the
+  // datagram relay against the same two emulated hosts without it (docs/link.md, "Datagrams").
   if (s.Has("link")) {
-    std::cout << "round trip: nodes direct vs through link_node at delay 0, " << s.dds_repetitions
-              << " repetition(s)\n";
-    std::vector<json> direct, through;
+    std::cout << "round trip: nodes direct vs through link_node at delay 0 (topics; datagrams on "
+                 "two emulated hosts), "
+              << s.dds_repetitions << " repetition(s)\n";
+    std::vector<json> direct, through, hosted, relayed;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
       RunSpec a{"nodes", true, false, 0, s.cycles, ""};
       RunSpec b{"link", true, false, 0, s.cycles, ""};
-      if (rep % 2 == 1) std::swap(a, b);
-      for (const RunSpec& spec : {a, b}) {
-        (spec.kind == "link" ? through : direct).push_back(RunLoop(s, spec));
+      RunSpec c{"hosts", true, false, 0, s.cycles, ""};
+      RunSpec d{"datagram", true, false, 0, s.cycles, ""};
+      if (rep % 2 == 1) {
+        std::swap(a, b);
+        std::swap(c, d);
+      }
+      for (const RunSpec& spec : {a, b, c, d}) {
+        (spec.kind == "link"       ? through
+         : spec.kind == "hosts"    ? hosted
+         : spec.kind == "datagram" ? relayed
+                                   : direct)
+            .push_back(RunLoop(s, spec));
       }
     }
     json lk;
     lk["transport"] = "udp_only";
     lk["direct"] = SummariseRuns(direct);
     lk["link"] = SummariseRuns(through);
+    lk["hosts"] = SummariseRuns(hosted);
+    lk["datagram"] = SummariseRuns(relayed);
     for (const char* p : {"p50", "p99"}) {
       lk["added_us"][p] = Num(lk, std::string("/link/round_trip_us/") + p + "/median") -
                           Num(lk, std::string("/direct/round_trip_us/") + p + "/median");
+      lk["datagram_added_us"][p] =
+          Num(lk, std::string("/datagram/round_trip_us/") + p + "/median") -
+          Num(lk, std::string("/hosts/round_trip_us/") + p + "/median");
     }
     doc["link"] = lk;
-    doc["raw_runs"]["link"] = {{"direct", direct}, {"link", through}};
-    goals.push_back({"round trip added by link_node at delay 0, p50, UDP only",
-                     Num(lk, "/added_us/p50"), "<=", 50.0, "us"});
-    std::cout << "  added by the emulator at p50: " << Fmt(lk["added_us"]["p50"])
-              << " us, at p99: " << Fmt(lk["added_us"]["p99"]) << " us\n";
+    doc["raw_runs"]["link"] = {
+        {"direct", direct}, {"link", through}, {"hosts", hosted}, {"datagram", relayed}};
+    goals.push_back(
+        {"round trip added by link_node at delay 0, p50 (datagram relay, emulated hosts)",
+         Num(lk, "/datagram_added_us/p50"), "<=", 50.0, "us"});
+    std::cout << "  added by the topic relay at p50: " << Fmt(lk["added_us"]["p50"])
+              << " us, at p99: " << Fmt(lk["added_us"]["p99"])
+              << " us; by the datagram relay at p50: " << Fmt(lk["datagram_added_us"]["p50"])
+              << " us, at p99: " << Fmt(lk["datagram_added_us"]["p99"]) << " us\n";
   }
 
   // 5d. Passivity under delay over DDS (docs/passivity.md, "The sweep over DDS").

@@ -226,11 +226,12 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   if (spec.load) load = std::make_unique<BusyLoad>(timeout_s + 5.0);
   // kind "hosts": the master and the proxy on two emulated hosts, the Discovery Server
   // (tools/hosts.hpp); outlives the children.
+  // kind "datagram": the same hosts, the operator's behind link_node's datagram relay at delay 0.
   std::unique_ptr<EmulatedHosts> hosts;
-  if (spec.kind == "hosts") {
+  if (spec.kind == "hosts" || spec.kind == "datagram") {
     config::HostsConfig h;
     h.list = {{"operator", {"master"}, 0}, {"lab", {"proxy", "slaves"}, 0}};
-    hosts = std::make_unique<EmulatedHosts>(h);
+    hosts = std::make_unique<EmulatedHosts>(h, spec.kind == "datagram" ? "operator" : "");
     hosts->StartDiscoveryServers();
     env.push_back("ROS_DISCOVERY_SERVER=" + hosts->DiscoveryServers());
   }
@@ -247,7 +248,8 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   std::unique_ptr<Child> measurer;
   std::unique_ptr<Child> emulator;       // kind "link": link_node at delay 0 (docs/link.md).
   std::shared_ptr<Observers> observers;  // spec.observers: view + client, recorder.
-  if (spec.kind == "nodes" || spec.kind == "link" || spec.kind == "hosts") {
+  if (spec.kind == "nodes" || spec.kind == "link" || spec.kind == "hosts" ||
+      spec.kind == "datagram") {
     const fs::path config =
         WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
     std::vector<std::string> common = {"--config", config.string(), "--log-level", "warn"};
@@ -262,6 +264,18 @@ json RunLoop(Settings& s, const RunSpec& spec) {
       args.insert(args.end(), {"--domain-b", domain_b});
       emulator = start(s.bin_dir + "/link_node", args, s.raw / (tag + "_link.log"), "lab");
       far.insert(far.end(), {"--domain", domain_b});
+    }
+    if (spec.kind == "datagram") {
+      // Its packet sockets in the bridge's namespace, its participant on the lab's host.
+      std::vector<std::string> args = common;
+      args.insert(args.end(),
+                  {"--datagrams", hosts->RelayPorts(), "--dds-netns", hosts->Namespace("lab")});
+      std::vector<std::string> link_env = env;
+      link_env.push_back("TELEOP_DDS_INTERFACE=" + hosts->Address("lab"));
+      emulator = std::make_unique<Child>(
+          ChildProgram(),
+          ChildCommand(hosts->SwitchNamespace(), SIGTERM, s.bin_dir + "/link_node", args),
+          s.raw / (tag + "_link.log"), link_env);
     }
     responders.push_back(
         start(s.bin_dir + "/proxy_node", far, s.raw / (tag + "_proxy.log"), "lab"));

@@ -117,7 +117,7 @@ int RemoveStaleHosts() {
   return static_cast<int>(stale.size());
 }
 
-EmulatedHosts::EmulatedHosts(const config::HostsConfig& hosts)
+EmulatedHosts::EmulatedHosts(const config::HostsConfig& hosts, const std::string& relay_host)
     : config_(hosts), prefix_(std::string(kPrefix) + std::to_string(getpid()) + "-") {
   if (hosts.list.size() > 200) throw std::runtime_error("hosts: at most 200 hosts");
   RemoveStaleHosts();
@@ -150,8 +150,20 @@ EmulatedHosts::EmulatedHosts(const config::HostsConfig& hosts)
       Ip({"-n", host.netns, "link", "set", "h0", "multicast", "off"});
       Ip({"-n", host.netns, "link", "set", "h0", "up"});
       Ip({"-n", host.netns, "link", "set", "lo", "up"});
-      Ip({"-n", sw, "link", "set", port, "master", "br0"});
+      if (host.name == relay_host) {
+        relay_ports_ = port + ",ra";  // Joined to the bridge by the relay, not by the kernel.
+      } else {
+        Ip({"-n", sw, "link", "set", port, "master", "br0"});
+      }
       Ip({"-n", sw, "link", "set", port, "up"});
+    }
+    if (!relay_host.empty()) {
+      if (relay_ports_.empty())
+        throw std::runtime_error("hosts: no host named '" + relay_host + "'");
+      Ip({"-n", sw, "link", "add", "ra", "type", "veth", "peer", "name", "rb"});
+      Ip({"-n", sw, "link", "set", "rb", "master", "br0"});
+      Ip({"-n", sw, "link", "set", "ra", "up"});
+      Ip({"-n", sw, "link", "set", "rb", "up"});
     }
   } catch (...) {
     Remove();
@@ -187,6 +199,7 @@ const EmulatedHosts::Host& EmulatedHosts::Find(const std::string& name) const {
 }
 
 std::string EmulatedHosts::Namespace(const std::string& name) const { return Find(name).netns; }
+std::string EmulatedHosts::SwitchNamespace() const { return prefix_ + kSwitch; }
 std::string EmulatedHosts::Address(const std::string& name) const { return Find(name).address; }
 
 void EmulatedHosts::StartDiscoveryServers() {

@@ -25,8 +25,11 @@ namespace teleop::tools {
 class EmulatedHosts {
  public:
   /// Removes the leftovers of dead launchers and creates the namespaces, the bridge and the
-  /// veths of `hosts`. Throws std::runtime_error saying what failed (e.g. not root).
-  explicit EmulatedHosts(const config::HostsConfig& hosts);
+  /// veths of `hosts`. With `relay_host` (a host's name; empty: none) that host's port is left
+  /// off the bridge, and a veth pair `ra` / `rb` (rb on the bridge) is made beside it: the
+  /// datagram relay (link.relay: datagrams) joins the two. Throws std::runtime_error saying what
+  /// failed (e.g. not root).
+  explicit EmulatedHosts(const config::HostsConfig& hosts, const std::string& relay_host = "");
   ~EmulatedHosts();
   EmulatedHosts(const EmulatedHosts&) = delete;
   EmulatedHosts& operator=(const EmulatedHosts&) = delete;
@@ -39,6 +42,11 @@ class EmulatedHosts {
   const std::string& DiscoveryServers() const { return servers_; }
   /// Starts the Discovery Server(s) (fast-discovery-server) in their hosts.
   void StartDiscoveryServers();
+  /// The datagram relay's two interfaces in the bridge's namespace, "PORT_A,PORT_B" (A: the
+  /// relay host's port, B: `ra`), or "" without a relay host.
+  const std::string& RelayPorts() const { return relay_ports_; }
+  /// The bridge's namespace (where the relay's ports are).
+  std::string SwitchNamespace() const;
   /// Moves the calling thread (and the threads it creates later) into host `name`'s namespace.
   void Enter(const std::string& name) const;
 
@@ -56,6 +64,7 @@ class EmulatedHosts {
   std::string prefix_;  // "tlh<PID>-"
   std::vector<Host> hosts_;
   std::string servers_;
+  std::string relay_ports_;
   std::vector<std::unique_ptr<rt::ChildProcess>> discovery_;
   bool created_ = false;
 };

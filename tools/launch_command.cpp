@@ -237,7 +237,9 @@ std::vector<std::string> ClockEnvironment(const std::string& offset, const std::
 /// launcher (SIGTERM when it dies, even by SIGKILL).
 class Placement {
  public:
-  Placement(const config::HostsConfig& hosts, config::DdsConfig& dds_cfg) : hosts_cfg_(hosts) {
+  /// `datagrams`: link.relay datagrams, the master's host behind the datagram relay.
+  Placement(const config::HostsConfig& hosts, config::DdsConfig& dds_cfg, bool datagrams)
+      : hosts_cfg_(hosts), datagrams_(datagrams) {
     if (!hosts.enabled()) {
       try {
         RemoveStaleHosts();  // What a SIGKILLed launcher with hosts left behind.
@@ -254,7 +256,8 @@ class Placement {
     }
     // Between hosts there is no shared memory: UDP unicast only, discovery by the server.
     dds_cfg.udp_only = true;
-    hosts_ = std::make_unique<EmulatedHosts>(hosts);
+    hosts_ = std::make_unique<EmulatedHosts>(
+        hosts, datagrams ? config::HostOf(hosts, "master")->name : std::string());
     hosts_->StartDiscoveryServers();
     // The launcher (its monitor and relay) lives on hosts.launcher (default: the proxy's host),
     // a client of the Discovery Server like every node (dds/src/participant.cpp).
@@ -274,9 +277,16 @@ class Placement {
                                           const std::string& name) const {
     std::string netns = "-";
     std::vector<std::string> env;
+    std::vector<std::string> all_args = args;
     if (hosts_) {
       const config::HostConfig* host = config::HostOf(hosts_cfg_, node);
       netns = hosts_->Namespace(host->name);
+      if (node == "link" && datagrams_) {
+        // Its packet sockets on the bridge's namespace, its participant on its host's.
+        all_args.insert(all_args.end(),
+                        {"--datagrams", hosts_->RelayPorts(), "--dds-netns", netns});
+        netns = hosts_->SwitchNamespace();
+      }
       if (host->monotonic_offset_s != 0) {
         env.push_back(std::string(dds::kMonotonicOffsetVariable) + "=" +
                       std::to_string(host->monotonic_offset_s));
@@ -289,11 +299,12 @@ class Placement {
           ClockOffsetFor(slave ? "slave" : node, slave ? std::stoi(node.substr(6)) : 0), name);
     }
     return std::make_unique<rt::ChildProcess>(
-        ChildProgram(), ChildCommand(netns, SIGTERM, program.string(), args), "", env);
+        ChildProgram(), ChildCommand(netns, SIGTERM, program.string(), all_args), "", env);
   }
 
  private:
   const config::HostsConfig hosts_cfg_;
+  const bool datagrams_;
   std::unique_ptr<EmulatedHosts> hosts_;
 };
 
@@ -364,7 +375,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   }
 
   rt::InstallStopHandlers();
-  const Placement placement(config::ReadHostsFile(config_path.string()), dds_cfg);
+  const bool datagrams = cfg.link.enabled && cfg.link.relay == "datagrams";
+  const Placement placement(config::ReadHostsFile(config_path.string()), dds_cfg, datagrams);
   for (std::string& arg : args) {
     if (placement.Emulated() && arg == "--shared-memory") arg = "--udp-only";
   }
@@ -379,7 +391,14 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   // With link.enabled the master stays in domain A (the launcher's, and the CLI's) and the
   // proxy and the slaves run in domain B, link_node between them (docs/link.md).
   const std::vector<std::string> master_args = args;
-  if (cfg.link.enabled) {
+  if (datagrams) {
+    // One domain; the relay joins the master's host to the bridge (docs/link.md, "Datagrams").
+    children.push_back(
+        {"link_node", placement.Start("link", bin / "link_node", args, "link_node")});
+    std::cerr << "teleop launch: link emulator: datagram relay between the master's host and the "
+                 "bridge, domain "
+              << dds_cfg.domain << "\n";
+  } else if (cfg.link.enabled) {
     std::vector<std::string> link_args = args;
     link_args.push_back("--domain-b");
     link_args.push_back(std::to_string(cfg.link.domain));

@@ -147,6 +147,11 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
     problems.push_back("hosts.discovery_port: expected an integer in [1024, 65534], found " +
                        std::to_string(hosts.discovery_port));
   }
+  if (c.link.enabled && c.link.relay == "datagrams" && !hosts.enabled()) {
+    problems.push_back(
+        "link.relay: expected topics without emulated hosts (datagrams relays the frames "
+        "between the hosts of a `hosts` section), found 'datagrams'");
+  }
   if (!hosts.enabled()) {
     if (!hosts.launcher.empty()) {
       problems.push_back(
@@ -219,6 +224,18 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   require_placed("master", "master");
   require_placed("proxy", "proxy");
   if (c.link.enabled) require_placed("link", "link (link.enabled)");
+  if (c.link.enabled && c.link.relay == "datagrams" && placed.count("master") != 0) {
+    // The relay stands between the master's host and the bridge: nothing the link separates from
+    // the master may share that host.
+    const HostConfig* master = HostOf(hosts, "master");
+    for (const std::string& node : master->nodes) {
+      if (node == "master" || node == "link") continue;
+      problems.push_back("hosts.list: expected " + node + " on a host other than the master's ('" +
+                         master->name +
+                         "') with link.relay datagrams (the relay joins that host to the "
+                         "others), found it there");
+    }
+  }
   for (const SlaveConfig& slave : c.slaves) {
     const std::string node = "slave:" + std::to_string(slave.id);
     require_placed(node, "slave " + std::to_string(slave.id) + " (" + node + " or slaves)");

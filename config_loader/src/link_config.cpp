@@ -40,7 +40,7 @@ void AppendLinkProblems(const LinkConfig& link, const dds::DdsConfig& dds,
       }
     }
   }
-  if (link.enabled && link.domain == dds.domain) {
+  if (link.enabled && link.relay == "topics" && link.domain == dds.domain) {
     problems.push_back(
         "link.domain: expected a DDS domain other than dds.domain (" + std::to_string(dds.domain) +
         ": the master's side) for the proxy and the slaves, found " + std::to_string(link.domain));

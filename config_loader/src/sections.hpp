@@ -530,6 +530,15 @@ inline const Table<LinkConfig>& LinkTable() {
        "Domain B (the proxy's and the slaves' side); other than dds.domain when enabled."},
       {"seed", &LinkConfig::seed, "", Closed(0.0, 2147483647.0),
        "Seed of the impairment models (B -> A uses seed + 1): a run's losses and jitter repeat."},
+      {"relay",
+       &LinkConfig::relay,
+       "",
+       AnyFinite(),
+       "topics: link_node forwards every project topic between domain A and domain B; "
+       "datagrams (emulated hosts only): it relays the Ethernet frames between the master's "
+       "host and the bridge, one domain, discovery and retransmissions included (docs/link.md, "
+       "\"Datagrams\").",
+       {"topics", "datagrams"}},
   };
   return t;
 }

@@ -129,5 +129,27 @@ TEST(HostsConfig, EveryBadPlacementIsNamed) {
               "hosts.discovery_port: expected an integer in [1024, 65534]");
 }
 
+// link.relay datagrams (docs/link.md, "Datagrams"): only between emulated hosts, and nothing the
+// link separates from the master on the master's host. One domain, so link.domain may equal
+// dds.domain.
+TEST(HostsConfig, TheDatagramRelayNeedsHostsAndTheMasterOnAHostOfItsOwn) {
+  const std::string link = "link: {enabled: true, relay: datagrams, domain: 0}\n";
+  const HostsConfig h = Load(link +
+                             "hosts:\n  list:\n    - {name: a, nodes: [master, link]}\n"
+                             "    - {name: b, nodes: [proxy, slaves]}\n");
+  EXPECT_TRUE(h.enabled());
+  ExpectError(link, "link.relay: expected topics without emulated hosts");
+  ExpectError(link + "hosts:\n  list:\n    - {name: a, nodes: [master, proxy, link]}\n" +
+                  "    - {name: b, nodes: [slaves]}\n",
+              "hosts.list: expected proxy on a host other than the master's ('a') with link.relay "
+              "datagrams (the relay joins that host to the others), found it there");
+  ExpectError(link + "hosts:\n  list:\n    - {name: a, nodes: [master, slaves]}\n" +
+                  "    - {name: b, nodes: [proxy, link]}\n",
+              "hosts.list: expected slaves on a host other than the master's ('a')");
+  ExpectError("link: {enabled: true, relay: frames}\n", "link.relay: expected one of");
+  // The topic relay still needs two domains.
+  ExpectError("link: {enabled: true, domain: 0}\n", "link.domain: expected a DDS domain other");
+}
+
 }  // namespace
 }  // namespace teleop::config

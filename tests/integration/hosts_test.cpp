@@ -335,6 +335,34 @@ std::string LineAfter(const std::string& text, const std::string& label) {
   return text.substr(from, text.find('\n', from) - from);
 }
 
+/// What `teleop launch` (log `log`, launcher `launcher`) gives a node of `host`: the command
+/// prefix that runs a program there as one (tools/launch_command.cpp).
+std::string OnHost(const std::string& log, pid_t launcher, const std::string& host) {
+  const std::string prefix = "tlh" + std::to_string(launcher) + "-";
+  const std::string servers = LineAfter(log, "Discovery Server(s): ");
+  const std::string line = LineAfter(log, "host " + host + ": namespace " + prefix + host + ", ");
+  const std::string address = line.substr(0, line.find(','));
+  EXPECT_FALSE(servers.empty() || address.empty()) << log;
+  return "ip netns exec " + prefix + host +
+         " env 'ROS_DISCOVERY_SERVER=" + servers.substr(0, servers.find(' ')) +
+         "' TELEOP_DDS_INTERFACE=" + address + " ";
+}
+
+/// Runs `teleop ARGS` on `host` with the test's domain and namespace; its exit code, the output
+/// in `output`.
+int TeleopOnHost(const Process& launch, const std::string& host, const std::string& args,
+                 std::string& output) {
+  const std::string out = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_tool.txt";
+  const std::string command = OnHost(launch.Log(), launch.pid(), host) + BinDir() + "/teleop " +
+                              args + " --insecure --domain " + std::to_string(Domain()) +
+                              " --namespace hosts" + std::to_string(getpid()) + " > " + out +
+                              " 2>&1";
+  const int status = std::system(command.c_str());
+  output = ReadFile(out) + "\n(" + command + ")";
+  fs::remove(out);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 /// `teleop echo master_state --count 5` started on the lab's host after the primary Discovery
 /// Server's host is gone (its link down for good, 4 s: longer than a lease). Returns the echo's
 /// exit code, its output in `output`.
@@ -352,28 +380,12 @@ int EchoOnTheLabAfterThePrimaryServerIsGone(bool backup, std::string& output) {
   const std::string prefix = "tlh" + std::to_string(launch.pid()) + "-";
   EXPECT_EQ(std::system(("ip -n " + prefix + "ds link set h0 down").c_str()), 0);
   SleepS(4.0);
-  // What the launcher gives a node of the lab's host (tools/launch_command.cpp).
-  const std::string log = launch.Log();
-  const std::string servers = LineAfter(log, "Discovery Server(s): ");
-  const std::string lab = LineAfter(log, "host lab: namespace " + prefix + "lab, ");
-  const std::string address = lab.substr(0, lab.find(','));
-  EXPECT_FALSE(servers.empty() || address.empty()) << log;
-  const std::string out = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_echo.txt";
-  const std::string command =
-      "ip netns exec " + prefix +
-      "lab env 'ROS_DISCOVERY_SERVER=" + servers.substr(0, servers.find(' ')) +
-      "' TELEOP_DDS_INTERFACE=" + address + " " + BinDir() +
-      "/teleop echo master_state --count 5 --timeout 6 --insecure --domain " +
-      std::to_string(Domain()) + " --namespace hosts" + std::to_string(getpid()) + " > " + out +
-      " 2>&1";
-  const int status = std::system(command.c_str());
-  output = ReadFile(out) + "\n(" + command + ")";
-  fs::remove(out);
+  const int code = TeleopOnHost(launch, "lab", "echo master_state --count 5 --timeout 6", output);
   EXPECT_TRUE(launch.Wait(40.0)) << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();
   EXPECT_EQ(launch.Log().find("died unexpectedly"), std::string::npos) << launch.Log();
   EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return code;
 }
 
 // Discovery survives the loss of the primary server (`hosts.discovery_backup`): a participant
@@ -384,6 +396,93 @@ TEST(Hosts, WithABackupDiscoveryServerANewParticipantJoinsAfterThePrimaryIsGone)
   std::string output;
   EXPECT_EQ(EchoOnTheLabAfterThePrimaryServerIsGone(true, output), 0) << output;
   EXPECT_NE(output.find("seq"), std::string::npos) << output;
+}
+
+/// The median of the `rtt_ms` fields of `teleop echo master_state` output, ms (NaN: none).
+double MedianRoundTripMs(const std::string& echo, int* count) {
+  std::vector<double> v;
+  std::istringstream lines(echo);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const double rtt = NumberAfter(line, " rtt_ms ");
+    if (line.find("status commanded") != std::string::npos && std::isfinite(rtt) && rtt > 0) {
+      v.push_back(rtt);
+    }
+  }
+  *count = static_cast<int>(v.size());
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// link.relay: datagrams (docs/link.md, "Datagrams"): the master's host behind link_node's
+// datagram relay, which delays every Ethernet frame, discovery included, on one domain. The
+// master's own round trip (MasterState.rtt, read on the master's host: no relay between) is 2 D
+// within 1 ms at D = 20 ms; `teleop link set --delay-ms 5` changes it live to 2 x 5 ms;
+// `--loss 1` cuts the link (the master's watchdog trips: nothing reaches it), `--loss 0` (from
+// the lab's host, the Discovery Server's side) and it is commanded again, no node restarted.
+// Measured 2026-12-17 on an idle VM: 40.40-40.53 and 10.38-10.50 ms (the topic relay in the same
+// hour: 40.54 and 10.51 ms, link_test.cpp).
+TEST(Hosts, TheDatagramRelayDelaysEveryFrameAndLinkSetChangesItLive) {
+  SKIP_WITHOUT_NAMESPACES();
+  const std::string config = Config("datagram", R"(link:
+  enabled: true
+  relay: datagrams
+  a_to_b: {delay_ms: 20}
+  b_to_a: {delay_ms: 20}
+hosts:
+  launcher: operator
+  list:
+    - {name: operator, nodes: [master]}
+    - {name: lab, nodes: [proxy, slaves, link]}
+)");
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "24"), LogPath("datagram"));
+  bool flowing = false;
+  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
+    SleepS(0.1);
+    for (const Window& w : Windows(launch.Log())) flowing = flowing || w.command > 300;
+  }
+  ASSERT_TRUE(flowing) << launch.Log();
+  SleepS(1.0);
+  // `teleop link` from the lab (link_node's host, the Discovery Server's side): on the master's
+  // host, with every frame lost, it could not find the Discovery Server, nor see the LinkState
+  // that confirms the command.
+  std::string echo20, set5, echo5, cut, heal, after;
+  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo20),
+            0)
+      << echo20;
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --delay-ms 5", set5), 0) << set5;
+  SleepS(1.0);  // Frames queued at 20 ms are out.
+  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo5),
+            0)
+      << echo5;
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 1", cut), 0) << cut;
+  SleepS(1.0);
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 0", heal), 0) << heal;
+  SleepS(2.0);
+  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 200 --timeout 8", after), 0)
+      << after;
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_EQ(text.find("died unexpectedly"), std::string::npos) << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  int n20 = 0, n5 = 0, n_after = 0;
+  const double rtt20 = MedianRoundTripMs(echo20, &n20);
+  const double rtt5 = MedianRoundTripMs(echo5, &n5);
+  MedianRoundTripMs(after, &n_after);
+  std::printf(
+      "datagram relay: round trip median %.3f ms at D = 20 ms (%d samples), %.3f ms at "
+      "D = 5 ms (%d samples); commanded after the cut: %d of 200\n",
+      rtt20, n20, rtt5, n5, n_after);
+  EXPECT_GT(n20, 1000) << echo20;
+  EXPECT_GT(n5, 1000) << echo5;
+  EXPECT_NEAR(rtt20, 40.0, 1.0);
+  EXPECT_NEAR(rtt5, 10.0, 1.0);
+  EXPECT_GE(NumberAfter(text, "watchdog trips "), 1.0) << "the cut did not reach the master\n"
+                                                       << text;
+  EXPECT_GT(n_after, 100) << "not commanded again after --loss 0\n" << after;
+  EXPECT_NE(text.find("datagram relay between port"), std::string::npos) << text;
 }
 
 TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespaces) {

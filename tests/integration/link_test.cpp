@@ -315,7 +315,8 @@ TEST(LinkEmulator, OneWayDelayDGivesTheMasterARoundTripOfTwoDAndLinkSetChangesIt
   // load 11-15); on the merged tree (clocks, view, pointer) the median is 2 D + 2.7-3.4 ms at
   // both delays, alone or beside other tests: a constant excess whose cause is not found yet
   // (session 6 note, issue 12); on a VM with 50 % steal time it grew to 4.6-6.4 ms, again at
-  // both delays (45.7-46.4 against 14.6-15.8 ms, 2026-12-16). Asserted: never below 2 D, at most
+  // both delays (45.7-46.4 against 14.6-15.8 ms, 2026-12-16); on an idle VM on 2026-12-17 it was
+  // gone (40.54 and 10.51 ms), so it comes with the load. Asserted: never below 2 D, at most
   // 2 D + 10 ms, and the change of D by 15 ms each way changes the round trip by 30 +- 3 ms (the
   // constant excess cancels).
   EXPECT_GE(rtt20, 40.0 - 0.5);

@@ -38,6 +38,9 @@ struct LinkConfig {
   int seed = 1;                ///< Seed of the impairment models (direction B -> A uses seed + 1).
   LinkDirectionConfig a_to_b;  ///< Master -> proxy (and every topic written in domain A).
   LinkDirectionConfig b_to_a;  ///< Proxy -> master (and every topic written in domain B).
+  /// topics: the topics between two domains; datagrams: the frames between the master's
+  /// emulated host and the others (hosts only), one domain (docs/link.md, "Datagrams").
+  std::string relay = "topics";
 };
 
 /// The model's parameters of one direction (ms -> s, names -> enums). Validate the result.
