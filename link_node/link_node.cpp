@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -180,6 +181,16 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   domain_a_ = cfg.dds.domain;
   domain_b_ = datagrams ? domain_a_ : options.domain_b ? *options.domain_b : cfg.link.domain;
   seed_ = options.seed ? *options.seed : static_cast<std::uint64_t>(cfg.link.seed);
+  if (!datagrams && std::getenv("ROS_DISCOVERY_SERVER") != nullptr &&
+      *std::getenv("ROS_DISCOVERY_SERVER") != '\0') {
+    // One Discovery Server does not keep domains A and B apart: the lanes would read their own
+    // writes (Fast DDS 2.9 then crashed in its intraprocess delivery).
+    throw config::ConfigError(
+        "ROS_DISCOVERY_SERVER: expected unset for the topic relay (domains A and B would meet "
+        "through the server and the relay forward its own output; across hosts use link.relay: "
+        "datagrams, docs/link.md), found '" +
+        std::string(std::getenv("ROS_DISCOVERY_SERVER")) + "'");
+  }
   if (!datagrams && domain_b_ == domain_a_) {
     throw config::ConfigError("link.domain (--domain-b): expected a domain other than domain A (" +
                               std::to_string(domain_a_) + "), found " + std::to_string(domain_b_));

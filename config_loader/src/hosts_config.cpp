@@ -224,6 +224,14 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   require_placed("master", "master");
   require_placed("proxy", "proxy");
   if (c.link.enabled) require_placed("link", "link (link.enabled)");
+  if (c.link.enabled && c.link.relay == "topics") {
+    // Measured: through one Discovery Server the two domains' participants match each other, the
+    // relay forwards its own output, and Fast DDS 2.9 crashed in its intraprocess delivery.
+    problems.push_back(
+        "link.relay: expected datagrams with emulated hosts (over the Discovery Server domains A "
+        "and B are not kept apart, so the topic relay would forward its own output), found "
+        "'topics'");
+  }
   if (c.link.enabled && c.link.relay == "datagrams" && placed.count("master") != 0) {
     // The relay stands between the master's host and the bridge: nothing the link separates from
     // the master may share that host.

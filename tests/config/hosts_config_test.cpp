@@ -147,6 +147,12 @@ TEST(HostsConfig, TheDatagramRelayNeedsHostsAndTheMasterOnAHostOfItsOwn) {
                   "    - {name: b, nodes: [proxy, link]}\n",
               "hosts.list: expected slaves on a host other than the master's ('a')");
   ExpectError("link: {enabled: true, relay: frames}\n", "link.relay: expected one of");
+  ExpectError(
+      "link: {enabled: true, domain: 5}\nhosts:\n  list:\n    - {name: a, nodes: "
+      "[master]}\n    - {name: b, nodes: [proxy, slaves, link]}\n",
+      "link.relay: expected datagrams with emulated hosts (over the Discovery Server "
+      "domains A and B are not kept apart, so the topic relay would forward its own "
+      "output), found 'topics'");
   // The topic relay still needs two domains.
   ExpectError("link: {enabled: true, domain: 0}\n", "link.domain: expected a DDS domain other");
 }

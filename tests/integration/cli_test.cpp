@@ -10,6 +10,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -84,6 +86,42 @@ TEST(NodeCommandLine, RefusesANonFiniteDurationNamingTheOption) {
                 std::string::npos)
           << p.Log();
     }
+  }
+}
+
+// link_node's own options (docs/link.md): each refusal names the option or variable, what was
+// expected and what was found, and nothing starts.
+TEST(NodeCommandLine, LinkNodeRefusesBadRelayOptions) {
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> env;
+    std::string message;
+    int exit_code = 2;  // 2: a bad command line or configuration; 1: a failure at start.
+  };
+  const std::vector<Case> cases = {
+      {{"--datagrams", "p1"},
+       {},
+       "--datagrams: expected two interface names PORT_A,PORT_B, "
+       "found 'p1'"},
+      {{"--datagrams", "a,b,c"}, {}, "found 'a,b,c'"},
+      {{"--dds-netns", "../x"}, {}, "--dds-netns: expected a name of /run/netns, found '../x'"},
+      {{"--domain-b", "300"}, {}, "--domain-b: expected a DDS domain id in [0, 232], found '300'"},
+      {{"--datagrams", "nosuch0,nosuch1", "--duration", "1"},
+       {},
+       "datagram relay, port nosuch0: no such interface",
+       1},
+      {{"--domain", "3", "--domain-b", "4", "--duration", "1"},
+       {"ROS_DISCOVERY_SERVER=127.0.0.1:11811"},
+       "ROS_DISCOVERY_SERVER: expected unset for the topic relay"},
+  };
+  for (const Case& c : cases) {
+    const std::string log = "/tmp/teleop_it_" + std::to_string(getpid()) + "_link_cli.log";
+    rt::ChildProcess p(BinDir() + "/link_node", c.args, log, c.env);
+    ASSERT_TRUE(p.Wait(10.0)) << "link_node started";
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(p.ExitCode(), c.exit_code) << text;
+    EXPECT_NE(text.find(c.message), std::string::npos) << "expected: " << c.message << "\n" << text;
   }
 }
 
