@@ -336,42 +336,35 @@ int RunBench(Settings& s, const std::string& command_line) {
   // 7. Issue 17: real-time options, stage breakdown, 16 slaves, setups (bench_realtime.cpp).
   RunRealtimeSections(s, doc, goals);
   // 5d. Emulated hosts (docs/deployment.md): the round trip with the master and the proxy in two
-  // network namespaces over the Discovery Server vs both on loopback (UDP only, alternating);
-  // link_node's added latency at delay 0; the clock offset estimate's error over an idle link.
+  // network namespaces over the Discovery Server vs both on loopback (UDP only, alternating); the
+  // clock offset estimate's error over an idle link. (link_node's added latency on these hosts,
+  // the datagram relay's, is the link section's.)
   if (s.Has("hosts")) {
     std::cout << "round trip: nodes on loopback vs on two emulated hosts, " << s.dds_repetitions
               << " repetition(s)\n";
-    std::vector<json> direct, hosted, through;
+    std::vector<json> direct, hosted;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
       RunSpec a{"nodes", true, false, 0, s.cycles, ""};
       RunSpec b{"hosts", true, false, 0, s.cycles, ""};
-      RunSpec c{"link", true, false, 0, s.cycles, ""};
       if (rep % 2 == 1) std::swap(a, b);
-      for (const RunSpec& spec : {a, b, c}) {
-        (spec.kind == "hosts"  ? hosted
-         : spec.kind == "link" ? through
-                               : direct)
-            .push_back(RunLoop(s, spec));
+      for (const RunSpec& spec : {a, b}) {
+        (spec.kind == "hosts" ? hosted : direct).push_back(RunLoop(s, spec));
       }
     }
     json h;
     h["transport"] = "udp_only";
     h["loopback"] = SummariseRuns(direct);
     h["hosts"] = SummariseRuns(hosted);
-    h["link"] = SummariseRuns(through);
     for (const char* p : {"p50", "p99"}) {
       h["hosts_added_us"][p] = Num(h, std::string("/hosts/round_trip_us/") + p + "/median") -
                                Num(h, std::string("/loopback/round_trip_us/") + p + "/median");
-      h["link_added_us"][p] = Num(h, std::string("/link/round_trip_us/") + p + "/median") -
-                              Num(h, std::string("/loopback/round_trip_us/") + p + "/median");
     }
     h["offset"] = HostsOffsetRun(s);
     doc["hosts"] = h;
-    doc["raw_runs"]["hosts"] = {{"loopback", direct}, {"hosts", hosted}, {"link", through}};
+    doc["raw_runs"]["hosts"] = {{"loopback", direct}, {"hosts", hosted}};
     goals.push_back({"clock offset estimate's error, emulated hosts, idle link",
                      Num(h, "/offset/error_us"), "<=", 200.0, "us"});
     std::cout << "  added by two emulated hosts at p50: " << Fmt(h["hosts_added_us"]["p50"])
-              << " us; by link_node at delay 0: " << Fmt(h["link_added_us"]["p50"])
               << " us; offset estimate's error " << Fmt(h["offset"]["error_us"]) << " us\n";
   }
 
