@@ -1,6 +1,7 @@
 // `teleop bench`, issue 17's sections (bench.hpp, docs/benchmarks.md "Real-time quality and
 // scale"): every goal a ratio of two figures measured in the same run, printed PASS/MISS with the
 // state of the machine (load average and engine_bench's reference rows) before and after.
+// Over 500 lines: four sections of one issue that share its run helpers and goal rules.
 //   realtime  1 kHz regularity of master_node vs bare_loop, idle and under a busy loop, with and
 //             without the real-time options (--realtime); the round trip of the nodes vs raw Fast
 //             DDS with the options on, its per-stage breakdown, the proxy's CPU vs raw pong's;

@@ -1,5 +1,8 @@
 // `teleop launch`: the nodes of one configuration as child processes, the monitor's status line
 // and report, and the relay that keeps steering commands alive for a restarted proxy.
+// Over 500 lines: the launch is one sequence (validate, keystore, place on hosts, start in order,
+// monitor, report, stop) whose steps share the placement and the children; the monitor and the
+// hosts are in their own files (monitor.hpp, hosts.cpp).
 #include "hosts.hpp"
 #include "install_dirs.hpp"
 #include "launch.hpp"

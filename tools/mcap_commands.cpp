@@ -1,6 +1,8 @@
 // `teleop record --mcap FILE`: every chosen topic as it arrives, into an MCAP file (profile ros2,
 // cdr channels, ros2msg schemas from idl/), and `teleop replay FILE`: a recording republished on
 // its topics with its original timing. docs/recording.md, "MCAP recordings".
+// Over 500 lines: the recorder and the replayer share the topic table, the schemas and the
+// type-support plumbing of every message type; apart, each would repeat them.
 //
 // Threads of the recorder: the DDS listener threads only copy each sample into a preallocated
 // ring of its topic (no allocation for the 1 kHz types, no lock, no I/O; a full ring drops the

@@ -1,5 +1,7 @@
 // `teleop view [--port N]`: the live browser view and the Foxglove WebSocket protocol on one
 // port (docs/view.md).
+// Over 500 lines: one View object whose HTTP handlers, Foxglove channels and frame builder share
+// its subscriptions and slots; the page is in web/, the HTTP and WebSocket server in webview/.
 //
 // Threads: the monitor participant's DDS listeners only copy each sample into a LatestSlot of its
 // topic (a per-slave table for slave/state) and count it; one view thread wakes at --rate Hz,
