@@ -7,6 +7,7 @@
 #include <teleop/dds/topics.hpp>
 #include <teleop/link_node/wire.hpp>
 #include <teleop/rt/clock.hpp>
+#include <teleop/rt/process.hpp>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -14,16 +15,11 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TopicDescription.hpp>
 
-#include <fcntl.h>
-#include <sched.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cstdlib>
-#include <cstring>
 #include <stdexcept>
 
 namespace teleop::link_node {
@@ -211,17 +207,8 @@ LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : co
   if (datagrams) {
     relay_ = std::make_unique<DatagramRelay>(options.datagram_port_a, options.datagram_port_b,
                                              *directions_[0], *directions_[1]);
-    if (!options.dds_netns.empty()) {
-      // The ports stay in the namespace they were opened in; the participant joins a host's.
-      const std::string path = "/run/netns/" + options.dds_netns;
-      const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-      if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
-        const std::string why = std::strerror(errno);
-        if (fd >= 0) close(fd);
-        throw std::runtime_error("link_node: --dds-netns: cannot enter " + path + ": " + why);
-      }
-      close(fd);
-    }
+    // The ports stay in the namespace they were opened in; the participant joins a host's.
+    if (!options.dds_netns.empty()) rt::EnterNetworkNamespace(options.dds_netns);
     a_ = std::make_unique<dds::Participant>(dds_a, "teleop_link_a");
   } else {
     a_ = std::make_unique<dds::Participant>(dds_a, "teleop_link_a");

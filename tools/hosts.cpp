@@ -1,13 +1,9 @@
 // Emulated hosts: network namespaces on a private bridge, the Discovery Server (hosts.hpp).
 #include "hosts.hpp"
 
-#include <fcntl.h>
-#include <sched.h>
 #include <signal.h>
 #include <unistd.h>
 
-#include <cerrno>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <set>
@@ -225,14 +221,7 @@ void EmulatedHosts::StartDiscoveryServers() {
 }
 
 void EmulatedHosts::Enter(const std::string& name) const {
-  const std::string path = "/run/netns/" + Namespace(name);
-  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0 || setns(fd, CLONE_NEWNET) != 0) {
-    const std::string why = std::strerror(errno);
-    if (fd >= 0) close(fd);
-    throw std::runtime_error("hosts: cannot enter " + path + ": " + why);
-  }
-  close(fd);
+  rt::EnterNetworkNamespace(Namespace(name));
 }
 
 std::string EmulatedHosts::Describe() const {

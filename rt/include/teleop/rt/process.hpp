@@ -54,4 +54,9 @@ std::string DescribeExitStatus(int status);
 /// The directory of this process's executable (/proc/self/exe), "." when unknown.
 std::filesystem::path ExecutableDir();
 
+/// Moves the calling thread (and the threads it creates later) into the network namespace
+/// /run/netns/`name`; sockets opened before keep theirs. Throws std::runtime_error naming the
+/// path and the reason (e.g. not root).
+void EnterNetworkNamespace(const std::string& name);
+
 }  // namespace teleop::rt
