@@ -335,6 +335,16 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         "link.enabled: the link emulator has no DDS Security role yet; launch with --insecure "
         "(docs/link.md)");
   }
+  const config::HostsConfig hosts_cfg = config::ReadHostsFile(config_path.string());
+  if (hosts_cfg.enabled() && !options.insecure) {
+    // Tried: every client's secure builtin endpoints are refused by a plain server and nothing
+    // flows; a server given an identity (fast-discovery-server -x) authenticates, but still
+    // relays nothing. eProsima added the secure Discovery Server in Fast DDS 2.10.
+    throw config::ConfigError(
+        "hosts: DDS Security across emulated hosts needs a secure Discovery Server, which Fast "
+        "DDS 2.9 (Debian 12's) does not have; launch with --insecure (docs/deployment.md, "
+        "\"Security across hosts\")");
+  }
   if (cfg.ros2_mirror.enabled && !options.insecure) {
     throw config::ConfigError(
         "ros2_mirror.enabled: the mirrors are plain topics for ROS tools without the keystore; "
@@ -379,7 +389,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
 
   rt::InstallStopHandlers();
   const bool datagrams = cfg.link.enabled && cfg.link.relay == "datagrams";
-  const Placement placement(config::ReadHostsFile(config_path.string()), dds_cfg, datagrams);
+  const Placement placement(hosts_cfg, dds_cfg, datagrams);
   for (std::string& arg : args) {
     if (placement.Emulated() && arg == "--shared-memory") arg = "--udp-only";
   }

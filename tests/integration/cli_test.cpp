@@ -149,6 +149,16 @@ TEST(SecurityOptions, AreRefusedWhereTheyContradictOrNameNoKeystore) {
       "dds: {domain: 231, namespace: " + where + ", security_dir: keys}\nslaves:\n  - {id: 1}\n");
   ExpectRefused({"launch", config, "--insecure", "--duration", "1"},
                 "--insecure: the configuration sets dds.security_dir: 'keys'");
+  // Emulated hosts with security (the launch's default): Fast DDS 2.9 has no secure Discovery
+  // Server, so the launch refuses before it makes a keystore or a namespace.
+  const std::string hosts = WriteTempFile(
+      "cli_hosts_" + std::to_string(getpid()) + ".yaml",
+      "dds: {domain: 231, namespace: " + where +
+          "}\nslaves:\n  - {id: 1}\nhosts:\n  list:\n    - {name: a, nodes: [master]}\n"
+          "    - {name: b, nodes: [proxy, slaves]}\n");
+  ExpectRefused({"launch", hosts, "--duration", "1"},
+                "hosts: DDS Security across emulated hosts needs a secure Discovery Server, which "
+                "Fast DDS 2.9 (Debian 12's) does not have; launch with --insecure");
 }
 
 }  // namespace
