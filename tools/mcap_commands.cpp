@@ -19,6 +19,7 @@
 #include <teleop/mcap/mcap.hpp>
 #include <teleop/mcap/ros2msg.hpp>
 #include <teleop/rt/clock.hpp>
+#include <teleop/rt/realtime.hpp>
 #include <teleop/rt/signals.hpp>
 
 #include <algorithm>
@@ -293,7 +294,20 @@ int RecordMcap(const McapRecordOptions& options, const DdsOptions& dds_options) 
                  {"realtime_minus_monotonic_ns", std::to_string(RealtimeNs() - rt::MonotonicNs())},
                  {"domain", std::to_string(dds_cfg.domain)},
                  {"namespace", dds_cfg.name_space}});
+  if (options.dds_priority > 0) {
+    // The participant's threads inherit this thread's policy (rt/realtime.hpp).
+    rt::RealtimeRequest request;
+    request.enabled = true;
+    request.dds_priority = options.dds_priority;
+    const rt::RealtimeOutcome outcome = rt::ApplyProcessRealtime(request, rt::ReadRealtimeLimits());
+    for (const std::string& line : outcome.applied) std::cerr << "teleop record: " << line << "\n";
+    for (const std::string& line : outcome.refused) std::cerr << "teleop record: " << line << "\n";
+  }
   dds::Participant participant(dds_cfg, "teleop_record");
+  if (options.dds_priority > 0) {
+    const std::string error = rt::MakeThisThreadNormal();  // The main thread and the writer.
+    if (!error.empty()) std::cerr << "teleop record: " << error << "\n";
+  }
   std::vector<std::unique_ptr<ChannelRecorder>> recorders;
   for (TopicId id : topics) {
     const std::string type = std::string("teleop_msgs/msg/") + TopicTypeName(id);

@@ -16,6 +16,10 @@ struct McapRecordOptions {
   double duration = 0.0;  ///< s; 0: until Ctrl-C / SIGTERM.
   double chunk_s = 1.0;   ///< A chunk is written at least this often, s.
   std::string seen_log;   ///< Optional CSV of every sample taken from the queues (tests).
+  /// SCHED_FIFO priority (1..99) of the recorder's DDS threads, which take the samples; its
+  /// writer thread (compression, file) stays SCHED_OTHER. 0: off. A busy machine then cannot
+  /// starve the takers (docs/recording.md, "Keeping up").
+  int dds_priority = 0;
 };
 
 /// Records the chosen topics into an MCAP file; returns the exit code.

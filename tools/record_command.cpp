@@ -275,6 +275,12 @@ void RegisterRecordCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--seen-log", options->mcap.seen_log,
                   "With --mcap: also write a CSV of every sample recorded (for tests)")
       ->needs(mcap_option);
+  cmd->add_option("--realtime-dds", options->mcap.dds_priority,
+                  "With --mcap: SCHED_FIFO priority of the DDS threads that take the samples "
+                  "(the file writer stays normal); refused without the privilege, said so, and "
+                  "the recording goes on (docs/recording.md)")
+      ->check(CLI::Range(1, 99))
+      ->needs(mcap_option);
   auto* from_option =
       cmd->add_option(
              "--from-mcap", options->from_mcap,

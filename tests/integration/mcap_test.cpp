@@ -288,7 +288,10 @@ TEST_F(McapRecording, EightSlavesAreRecordedAndWhatWasMissedIsCounted) {
     ++own_received;
   });
   const std::string file = tag_ + "_8.mcap";
-  std::vector<std::string> args{"record", "--mcap", file, "--duration", "6"};
+  // The recorder's DDS threads at SCHED_FIFO where allowed (root), so that nine nodes on two
+  // cores cannot starve the threads that take the samples.
+  std::vector<std::string> args{"record", "--mcap",         file, "--duration",
+                                "6",      "--realtime-dds", "30"};
   for (const auto& a : Dds()) args.push_back(a);
   Process record(BinDir() + "/teleop", args, tag_ + "_8_record.log");
   ASSERT_TRUE(record.Wait(40.0)) << record.Log();
@@ -331,11 +334,18 @@ TEST_F(McapRecording, EightSlavesAreRecordedAndWhatWasMissedIsCounted) {
             << record.Log();
   // 6 s of 11 streams: 66 000 samples at 1 kHz; a loaded 2-core machine runs them slower.
   EXPECT_GT(written, 15000u);
-  // No bound on `fraction` yet: at load 25 on the shared 2-core VM the recorder missed 36 % (43 %
-  // of master/state) while this test's own master/state reader missed 0 %: the recorder's DDS
-  // readers are overrun (history depth 16) when its listener thread is starved, which no bound a
-  // loaded machine cannot cross would catch. Reported here and in docs/recording.md; the
-  // recorder's own queues (above) drop nothing.
+  const bool fifo = record.Log().find("teleop record: SCHED_FIFO 30") != std::string::npos;
+  RecordProperty("missed_fraction", std::to_string(fraction));
+  if (fifo) {
+    // Without the privilege the recorder warns and records on, unbounded (below).
+    EXPECT_LE(fraction, 0.01) << "the recorder, its DDS threads at SCHED_FIFO, missed samples";
+  }
+  // At normal priority, at load 25 on the shared 2-core VM the recorder missed 36 % (43 % of
+  // master/state) while this test's own master/state reader missed 0 %: the recorder's DDS
+  // readers are overrun (history depth 16) when its listener thread is starved. With its DDS
+  // threads at SCHED_FIFO (--realtime-dds) the bound above applies; without the privilege none
+  // a loaded machine cannot cross would. docs/recording.md; the recorder's own queues (above)
+  // drop nothing.
   const mcap::McapFile rec = mcap::ReadMcap(file);
   ASSERT_TRUE(rec.complete) << rec.stopped;
   std::uint64_t total = 0;
