@@ -34,7 +34,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -133,6 +132,19 @@ std::vector<Window> Windows(const std::string& log) {
   return out;
 }
 
+/// Waits (at most 20 s, while the launcher runs) for a per-second status line for which
+/// `flowing(window)` holds; true when one came.
+template <typename Pred>
+bool WaitForWindow(Process& launch, Pred flowing) {
+  for (int i = 0; i < 200 && launch.running(); ++i) {
+    SleepS(0.1);
+    for (const Window& w : Windows(launch.Log())) {
+      if (flowing(w)) return true;
+    }
+  }
+  return false;
+}
+
 double NumberAfter(const std::string& text, const std::string& label) {
   const std::size_t at = text.find(label);
   return at == std::string::npos ? NAN : std::strtod(text.c_str() + at + label.size(), nullptr);
@@ -229,27 +241,20 @@ std::vector<MasterRow> MasterRows(const std::string& csv) {
 }
 
 /// The proxy's host cut off for 4.5 s (longer than a lease) in a running 18 s launch with
-/// `hosts_yaml`; `before_outage(launcher_pid)` runs 1.5 s into the 1 kHz run, before the cut.
-/// Checks the watchdog's fade, the recovery without restarts and the bumpless resume.
-void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml,
-                        const std::function<void(pid_t)>& before_outage) {
+/// `hosts_yaml`: checks the watchdog's fade, the recovery without restarts and the bumpless
+/// resume.
+void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml) {
   const std::string config = Config(tag, hosts_yaml);
   const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_" + tag + ".csv";
   std::vector<std::string> args = LaunchArgs(config, "18");
   args.insert(args.end(), {"--record-csv", csv});
   Process launch(BinDir() + "/teleop", args, LogPath(tag));
-  // Wait for the 1 kHz run (a status line with every stream flowing).
-  bool flowing = false;
-  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
-    SleepS(0.1);
-    for (const Window& w : Windows(launch.Log())) {
-      // Flowing: the bounds of the test above (a loaded VM's proxy answers at 430-740 Hz).
-      flowing = flowing || (w.master > 800 && w.command > 300 && w.slave > 800);
-    }
-  }
-  ASSERT_TRUE(flowing) << launch.Log();
+  // Wait for the 1 kHz run: the bounds of the test above (a loaded VM's proxy answers at
+  // 430-740 Hz).
+  ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) {
+    return w.master > 800 && w.command > 300 && w.slave > 800;
+  })) << launch.Log();
   SleepS(1.5);
-  before_outage(launch.pid());
   const std::string lab = "tlh" + std::to_string(launch.pid()) + "-lab";
   ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 down").c_str()), 0);
   SleepS(4.5);
@@ -324,7 +329,7 @@ constexpr const char* kOutageHosts = R"(hosts:
 
 TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutRestarts) {
   SKIP_WITHOUT_NAMESPACES();
-  RunProxyHostOutage("outage", kOutageHosts, [](pid_t) {});
+  RunProxyHostOutage("outage", kOutageHosts);
 }
 
 /// The text after `label` up to the end of its line in `text` (empty when absent).
@@ -371,12 +376,8 @@ int EchoOnTheLabAfterThePrimaryServerIsGone(bool backup, std::string& output) {
   const std::string config =
       Config(tag, std::string(kOutageHosts) + (backup ? "  discovery_backup: true\n" : ""));
   Process launch(BinDir() + "/teleop", LaunchArgs(config, "16"), LogPath(tag));
-  bool flowing = false;
-  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
-    SleepS(0.1);
-    for (const Window& w : Windows(launch.Log())) flowing = flowing || w.master > 800;
-  }
-  EXPECT_TRUE(flowing) << launch.Log();
+  EXPECT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.master > 800; }))
+      << launch.Log();
   const std::string prefix = "tlh" + std::to_string(launch.pid()) + "-";
   EXPECT_EQ(std::system(("ip -n " + prefix + "ds link set h0 down").c_str()), 0);
   SleepS(4.0);
@@ -438,12 +439,8 @@ hosts:
 )");
   // Long enough for every step on a loaded machine; stopped by SIGINT after the last one.
   Process launch(BinDir() + "/teleop", LaunchArgs(config, "90"), LogPath("datagram"));
-  bool flowing = false;
-  for (int i = 0; i < 200 && !flowing && launch.running(); ++i) {
-    SleepS(0.1);
-    for (const Window& w : Windows(launch.Log())) flowing = flowing || w.command > 300;
-  }
-  ASSERT_TRUE(flowing) << launch.Log();
+  ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.command > 300; }))
+      << launch.Log();
   SleepS(1.0);
   // `teleop link` from the lab (link_node's host, the Discovery Server's side): on the master's
   // host, with every frame lost, it could not find the Discovery Server, nor see the LinkState
