@@ -98,9 +98,12 @@ void Participant::Create(const std::string& node_name) {
   fdds::DomainParticipantQos qos = factory->get_default_participant_qos();
   if (factory->get_participant_qos_from_profile(kParticipantProfile, qos) !=
       ReturnCode_t::RETCODE_OK) {
-    // Explicit defaults: a dead peer is forgotten after 3 s instead of 20 s.
+    // Explicit defaults: a dead peer is forgotten after 3.5 s instead of 20 s. The lease is no
+    // multiple of the 1 s announcement period on purpose: with 3 s, an outage that lost two
+    // announcements had the third arrive as the Discovery Server's lease expired, and Fast DDS
+    // 2.9's server then dropped the client for good (docs/deployment.md, "Outages").
     qos.wire_protocol().builtin.discovery_config.leaseDuration =
-        eprosima::fastrtps::Duration_t(3, 0);
+        eprosima::fastrtps::Duration_t(3, 500'000'000);
     qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
         eprosima::fastrtps::Duration_t(1, 0);
   }

@@ -9,10 +9,11 @@
 //      the 1 kHz quality is `teleop bench --sections hosts`); the clock estimates within 0.2 ms
 //      of the true offsets (the link is idle); nothing left behind.
 //   2. The proxy's host loses its link (veth down) for 4.5 s, longer than a participant's lease
-//      (3 s, dds/src/participant.cpp): the master's watchdog fades the force to zero within
+//      (3.5 s, dds/src/participant.cpp): the master's watchdog fades the force to zero within
 //      watchdog_ms + fade_ms of its last command; the link comes back, the peers find each other
 //      again through the Discovery Server, and the master is commanded again, the force ramped
-//      up (no step), no node restarted.
+//      up (no step), no node restarted. The same for a 2.0 s outage, shorter than a lease: with
+//      a 3 s lease it was lost for good in 3 of 3 runs (Fast DDS 2.9's server, docs/deployment.md).
 //   2b. A backup Discovery Server (`hosts.discovery_backup`): the primary's host is cut off for
 //      good, and a participant started 4 s later on the lab's host (`teleop echo`) still finds
 //      the running master through the backup. (Without the backup the same echo receives 0 of 5
@@ -240,10 +241,9 @@ std::vector<MasterRow> MasterRows(const std::string& csv) {
   return rows;
 }
 
-/// The proxy's host cut off for 4.5 s (longer than a lease) in a running 18 s launch with
-/// `hosts_yaml`: checks the watchdog's fade, the recovery without restarts and the bumpless
-/// resume.
-void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml) {
+/// The proxy's host cut off for `cut_s` in a running 18 s launch with `hosts_yaml`: checks the
+/// watchdog's fade, the recovery without restarts and the bumpless resume.
+void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml, double cut_s) {
   const std::string config = Config(tag, hosts_yaml);
   const std::string csv = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_" + tag + ".csv";
   std::vector<std::string> args = LaunchArgs(config, "18");
@@ -257,7 +257,7 @@ void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml) {
   SleepS(1.5);
   const std::string lab = "tlh" + std::to_string(launch.pid()) + "-lab";
   ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 down").c_str()), 0);
-  SleepS(4.5);
+  SleepS(cut_s);
   ASSERT_EQ(std::system(("ip -n " + lab + " link set h0 up").c_str()), 0);
   ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
   const std::string text = launch.Log();
@@ -294,8 +294,8 @@ void RunProxyHostOutage(const std::string& tag, const std::string& hosts_yaml) {
   while (resume < rows.size() && rows[resume].status != kCommanded) ++resume;
   ASSERT_LT(resume, rows.size()) << "the master was never commanded again\n" << text;
   const double outage_s = rows[resume].t - last_commanded;
-  EXPECT_GT(outage_s, 4.0);
-  EXPECT_LT(outage_s, 12.0) << "recovery took too long";
+  EXPECT_GT(outage_s, cut_s - 0.5);
+  EXPECT_LT(outage_s, cut_s + 7.5) << "recovery took too long";
   double steady_step = 0.0, resume_step = 0.0;
   for (std::size_t i = std::max<std::size_t>(trip, 2000) - 1000; i < trip; ++i) {
     steady_step = std::max(steady_step, std::abs(rows[i].force - rows[i - 1].force));
@@ -329,7 +329,14 @@ constexpr const char* kOutageHosts = R"(hosts:
 
 TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutRestarts) {
   SKIP_WITHOUT_NAMESPACES();
-  RunProxyHostOutage("outage", kOutageHosts);
+  RunProxyHostOutage("outage", kOutageHosts, 4.5);
+}
+
+// Two announcements lost, the third due as the server's lease ends: the case a 3 s lease lost
+// for good (the client dropped as its announcement arrived; Fast DDS 2.9 then ignored it).
+TEST(Hosts, AnOutageShorterThanALeaseRecoversToo) {
+  SKIP_WITHOUT_NAMESPACES();
+  RunProxyHostOutage("short", kOutageHosts, 2.0);
 }
 
 /// The text after `label` up to the end of its line in `text` (empty when absent).
@@ -455,13 +462,12 @@ hosts:
             0)
       << echo5;
   EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 1", cut), 0) << cut;
-  // Longer than a lease (3 s), as the veth outage above. A cut of about 2 s (between a lease
-  // announcement and a lease) once left the master unmatched for good: the Discovery Server
-  // dropped it while it still counted itself matched (docs/link.md, "Datagrams").
+  // Longer than a lease (3.5 s), as the veth outage above; the short outage is
+  // Hosts.AnOutageShorterThanALeaseRecoversToo.
   SleepS(4.5);
   EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 0", heal), 0) << heal;
   SleepS(2.0);
-  // The cut may have outlived a lease (3 s): re-discovery first, then commands again.
+  // The cut outlived a lease: re-discovery first, then commands again.
   EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 1000 --timeout 20", after),
             0)
       << after;
