@@ -211,8 +211,13 @@ TEST(MalformedSamples, NoPayloadCrashesANodeAndTheStreamsGoOn) {
       }
     }
     ASSERT_GE(corpus, 4u) << target.wire_type;
+    // Paced (1 ms apart): a burst of ~90 best-effort samples could be lost whole to a stalled
+    // reader on a loaded machine, and a node that received none of them cannot show it drops them.
     for (const Bytes& payload : payloads) {
-      for (int repeat = 0; repeat < 3; ++repeat) writer.Write(payload);
+      for (int repeat = 0; repeat < 3; ++repeat) {
+        writer.Write(payload);
+        SleepS(0.001);
+      }
     }
     SleepS(0.3);
     ASSERT_TRUE(master->running()) << target.type_name << "\n" << master->Log();

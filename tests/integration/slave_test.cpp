@@ -320,14 +320,13 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
            "  - {id: 1, scaling: {scale: 0.2}}\n"
            "  - {id: 2, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
            "  - {id: 3, scaling: {scale: [3.0, 0.2, 1.0]}, initial_position: [0.0, -0.1, 0.0]}\n",
-           "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n",
-           // The passivity controllers off (their observers still run): this test is about the
-           // scales. With them on the proxy travelled 4.7-6 mm and was drawn back to its start
-           // until the damping on a slave's force was bounded by B_p / 2 and the proxy's ports
-           // got their damping credit (docs/passivity.md); since then (2026-12-16, quiet VM) it
-           // passes with them on too, the proxy travelling 11.8-13.6 mm along x against
-           // 16.7 mm off: issue 13's remaining transparency cost, not the slaves' scales.
-           "passivity: {enabled: false}\n"));
+           // The passivity controllers on, as by default. Off, this scene is three couplings
+           // behind the delays a stolen CPU makes, with nothing to keep them passive: at 33 %
+           // steal it failed 3 of 3 (the proxy ended 20.7 mm backwards; slaves at twice the
+           // travel, one of the wrong sign). On, the proxy travels less (11.8-13.6 mm along x
+           // against 16.7 mm off, quiet VM: issue 13's transparency cost), and each slave
+           // follows its copy x_r of the proxy, which may end a reported drift away from it.
+           "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n"));
   Recorder rec(d);
   Scene scene(rec, path, {1, 2, 3}, "three");
   ASSERT_TRUE(scene.ok) << scene.Logs();
@@ -363,10 +362,29 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
   // The scene means something: the proxy moved by mm at least (> 1 cm in lockstep; a loaded
   // machine shortens the push, 2.7 mm along x seen at load ~12: the device integrates at most
   // 0.1 s per cycle and the watchdog fades the force through stalls).
+  // Either way: starved by 3 busy loops (2026-12-17), the chain bounced the proxy back past its
+  // start in 4 of 6 runs (-8 to -11 mm along x, the slaves at their scales of it; once
+  // +0.46 mm, with 7.7 mm along y); what is tested
+  // here is the slaves' scales of the proxy's motion, whichever way it went.
   RecordProperty("proxy_travel_x_m", std::to_string(proxy_travel.x()));
   RecordProperty("proxy_travel_y_m", std::to_string(proxy_travel.y()));
-  ASSERT_GT(proxy_travel.x(), 1e-3) << "the proxy did not move: " << proxy_travel.transpose();
-  ASSERT_GT(proxy_travel.y(), 0.5e-3) << "the proxy did not move: " << proxy_travel.transpose();
+  ASSERT_GT(proxy_travel.norm(), 1e-3) << "the proxy did not move: " << proxy_travel.transpose();
+  // At rest over the window, or not: starved, the same runs kept oscillating (about 5 Hz, the
+  // proxy +-0.8 mm, +-0.4 N at the master with every budget spent: issue 13), and a slave,
+  // which lags its target while it moves, is then judged by the loose bounds below.
+  double proxy_sway = 0.0;
+  {
+    Vec3 low = Vec3::Constant(INFINITY), high = Vec3::Constant(-INFINITY);
+    for (const auto& p : proxies) {
+      const double t = static_cast<double>(p.msg.stamp_ns() - t0) * 1e-9;
+      if (t < 1.8 || t > 2.1) continue;
+      low = low.cwiseMin(dds::ToVec3(p.msg.position()));
+      high = high.cwiseMax(dds::ToVec3(p.msg.position()));
+    }
+    proxy_sway = (high - low).maxCoeff();
+  }
+  RecordProperty("proxy_sway_m", std::to_string(proxy_sway));
+  const bool at_rest = proxy_sway < 0.1e-3;
   // Slave 3 is scaled per axis: 3 along x, 0.2 along y.
   const std::map<int, std::pair<Vec3, Vec3>> expected = {
       {1, {Vec3::Constant(0.2), Vec3::Zero()}},
@@ -402,21 +420,39 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
     RecordProperty("slave" + std::to_string(id) + "_anchor_proxy_x_m", std::to_string(anchor.x()));
     const Vec3 want = e.first.cwiseProduct(proxy_end - anchor);
     RecordProperty("slave" + std::to_string(id) + "_travel_m", std::to_string(travel.x()));
-    // Without a hold: 2 % of the expected travel + 50 um (at rest the second spring carries no
-    // force; the recorder's proxy sample may be one before the anchor). A hold (the machine
-    // stalled a process > 50 ms) re-anchors the slave and loses the proxy's motion meanwhile: at
-    // load ~14 the six processes of this scene starved so that each slave lost its proxy 10-757
-    // times in 2 s and kept 12-13 % of the motion along x. Then each axis must have moved the
-    // expected way, by at most 1.2 times the expected travel (a slave at a wrong, larger scale
-    // or one that jumps fails). The exact relation is
+    // Without a hold, at rest: 2 % of the expected travel + 50 um (at rest the second spring
+    // carries no force; the recorder's proxy sample may be one before the anchor). A hold (the
+    // machine stalled a process > 50 ms) re-anchors the slave and loses the proxy's motion
+    // meanwhile: at load ~14 the six processes of this scene starved so that each slave lost its
+    // proxy 10-757 times in 2 s and kept 12-13 % of the motion along x. Then each axis must have
+    // moved the expected way, by at most 1.2 times the expected travel (a slave at a wrong, larger
+    // scale or one that jumps fails). The exact relation is
     // Lockstep.ThreeSlavesFollowOneProxyAtTheirScales (tests/sim/lockstep_test.cpp).
-    if (holds == 0) {
-      EXPECT_LT((travel - want).norm(), 0.02 * want.norm() + 50e-6)
-          << "travel " << travel.transpose() << " expected " << want.transpose();
+    // The slave's port follows its copy x_r of the proxy (rule 8 of core/slave_supervisor.hpp):
+    // at rest the slave is S (x_r - anchor) away from its start, within its scale times the
+    // drift |x_md - x_r| it reports.
+    double drift = 0.0;
+    int drift_samples = 0;
+    for (const auto& m : samples) {
+      const double t = static_cast<double>(m.msg.stamp_ns() - t0) * 1e-9;
+      if (t < 1.8 || t > 2.1) continue;
+      drift += m.msg.passivity_drift();
+      ++drift_samples;
+    }
+    drift = drift_samples > 0 ? drift / drift_samples : NAN;
+    ASSERT_TRUE(std::isfinite(drift));
+    RecordProperty("slave" + std::to_string(id) + "_drift_m", std::to_string(drift));
+    if (holds == 0 && at_rest) {
+      EXPECT_LT((travel - want).norm(), 0.02 * want.norm() + 50e-6 + e.first.maxCoeff() * drift)
+          << "travel " << travel.transpose() << " expected " << want.transpose() << ", drift "
+          << drift << " m";
     } else {
       for (int axis = 0; axis < 2; ++axis) {
-        EXPECT_GT(travel[axis] / want[axis], 0.02) << "axis " << axis << ", " << holds << " holds";
-        EXPECT_LT(travel[axis] / want[axis], 1.2) << "axis " << axis << ", " << holds << " holds";
+        if (std::abs(want[axis]) < 0.5e-3 * e.first[axis]) continue;  // No travel to scale.
+        EXPECT_GT(travel[axis] / want[axis], 0.02)
+            << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
+        EXPECT_LT(travel[axis] / want[axis], 1.2)
+            << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
       }
     }
     // The slave's own loop rate, from its sequence numbers and stamps over the run.
