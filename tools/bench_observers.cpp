@@ -121,12 +121,33 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
   ob["recorder_missed"] = Spread(missed);
   goals.push_back({"round trip with view + client + recorder / without, p50, UDP only",
                    Num(ob, "/ratio/p50/median"), "<=", 1.1, "x"});
+  // The same pairs with the nodes at real-time priority (--realtime, docs/realtime.md), the
+  // observers at normal priority: what is left when the observers cannot take the nodes' CPU.
+  std::vector<json> alone_rt, observed_rt;
+  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+    RunSpec a{"nodes", true, false, 0, s.cycles, ""};
+    a.realtime = true;
+    RunSpec b = a;
+    b.observers = true;
+    if (rep % 2 == 1) std::swap(a, b);
+    for (const RunSpec& spec : {a, b})
+      (spec.observers ? observed_rt : alone_rt).push_back(RunLoop(s, spec));
+  }
+  ob["realtime"]["alone"] = SummariseRuns(alone_rt);
+  ob["realtime"]["observed"] = SummariseRuns(observed_rt);
+  ob["realtime"]["ratio"]["p50"] = Ratio(observed_rt, alone_rt, "p50");
+  ob["realtime"]["ratio"]["p99"] = Ratio(observed_rt, alone_rt, "p99");
+  goals.push_back({"the same with the nodes at --realtime, p50, UDP only",
+                   Num(ob, "/realtime/ratio/p50/median"), "<=", 1.1, "x"});
   std::cout << "  observed / alone at p50: "
             << Fmt(ob["ratio"]["p50"].value("median", json(nullptr)), 2)
             << "x, at p99: " << Fmt(ob["ratio"]["p99"].value("median", json(nullptr)), 2)
             << "x; client frames " << Fmt(ob["client_frames"].value("median", json(nullptr)), 0)
             << ", recorder missed " << Fmt(ob["recorder_missed"].value("median", json(nullptr)), 0)
-            << "\n";
+            << "\n  the same with the nodes at --realtime: "
+            << Fmt(ob["realtime"]["ratio"]["p50"].value("median", json(nullptr)), 2) << "x at p50, "
+            << Fmt(ob["realtime"]["ratio"]["p99"].value("median", json(nullptr)), 2)
+            << "x at p99\n";
   return ob;
 }
 
@@ -159,8 +180,21 @@ void WriteObserversMarkdown(std::ostream& md, const json& doc) {
     }
   }
   md << "| **ratio with/without** | " << Fmt(ob["ratio"]["p50"].value("median", json(nullptr)), 2)
-     << " | | " << Fmt(ob["ratio"]["p99"].value("median", json(nullptr)), 2)
-     << " | | | | | | |\n\n";
+     << " | | " << Fmt(ob["ratio"]["p99"].value("median", json(nullptr)), 2) << " | | | | | | |\n";
+  if (ob.contains("realtime")) {
+    const json& rt = ob["realtime"];
+    for (const char* who : {"alone", "observed"}) {
+      md << "| nodes at --realtime, "
+         << (std::string(who) == "alone" ? "alone" : "with view + recorder");
+      for (const char* p : {"p50", "p90", "p99", "p999", "max"})
+        md << " | " << med(rt[who]["round_trip_us"][p]);
+      md << " | " << med(rt[who]["lost_samples"]) << " | | | |\n";
+    }
+    md << "| **ratio with/without, nodes at --realtime** | "
+       << Fmt(rt["ratio"]["p50"].value("median", json(nullptr)), 2) << " | | "
+       << Fmt(rt["ratio"]["p99"].value("median", json(nullptr)), 2) << " | | | | | | |\n";
+  }
+  md << "\n";
 }
 
 }  // namespace teleop::tools::benchmarks
