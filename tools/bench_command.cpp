@@ -274,6 +274,27 @@ int RunBench(Settings& s, const std::string& command_line) {
               << Fmt(sec["ratio"]["p50"].value("median", json(nullptr)), 2)
               << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2)
               << "x\n";
+    // The same pairs with every node at --realtime: the crypto's own cost, without the CPU the
+    // secure nodes' extra work takes from each other on 2 cores.
+    std::vector<json> secure_rt, insecure_rt;
+    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
+      a.realtime = true;
+      RunSpec b = a;
+      b.keystore = keystore.string();
+      if (rep % 2 == 1) std::swap(a, b);
+      for (const RunSpec& spec : {a, b}) {
+        (spec.keystore.empty() ? insecure_rt : secure_rt).push_back(RunLoop(s, spec));
+      }
+    }
+    json& rt = doc["security"]["realtime"];
+    rt["secure"] = SummariseRuns(secure_rt);
+    rt["insecure"] = SummariseRuns(insecure_rt);
+    rt["ratio"]["p50"] = Ratio(secure_rt, insecure_rt, "p50");
+    rt["ratio"]["p99"] = Ratio(secure_rt, insecure_rt, "p99");
+    std::cout << "  the same with the nodes at --realtime: "
+              << Fmt(rt["ratio"]["p50"].value("median", json(nullptr)), 2) << "x at p50, "
+              << Fmt(rt["ratio"]["p99"].value("median", json(nullptr)), 2) << "x at p99\n";
   }
 
   // 5c. The link emulator's added latency at delay 0 (docs/link.md): the same nodes, UDP only,
