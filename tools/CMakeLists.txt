@@ -8,7 +8,7 @@ endif()
 # `teleop bench` runs the programs of bench/ (and reads the allocation counter's files).
 if(TELEOP_BUILD_DDS AND TELEOP_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_command.cpp)
   list(APPEND teleop_cli_sources bench_command.cpp bench_runs.cpp bench_report.cpp
-       bench_delay.cpp bench_observers.cpp bench_realtime.cpp)
+       bench_delay.cpp bench_observers.cpp bench_realtime.cpp bench_security.cpp)
   set(teleop_cli_bench ON)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/experiment_commands.cpp)

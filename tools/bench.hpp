@@ -90,6 +90,9 @@ std::shared_ptr<Observers> StartObservers(Settings& s, const std::string& tag,
 json StopObservers(Observers& observers);
 json RunObserversSection(Settings& s, std::vector<Goal>& goals);
 void WriteObserversMarkdown(std::ostream& md, const json& doc);
+// bench_security.cpp: secure vs insecure, at normal priority and at --realtime; into
+// doc["security"] and doc["raw_runs"]["security"].
+void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals);
 
 // bench_report.cpp: statistics and the report.
 /// Median, min and max of the finite values.

@@ -19,8 +19,6 @@
 #include "commands.hpp"
 #include "progress.hpp"
 
-#include <teleop/dds/security.hpp>
-
 #include <sys/utsname.h>
 #include <unistd.h>
 
@@ -241,61 +239,8 @@ int RunBench(Settings& s, const std::string& command_line) {
     }
   }
 
-  // 5b. Security: secure vs insecure round trip, UDP only, alternating.
-  if (s.Has("security")) {
-    std::cout << "round trip: secure vs insecure nodes, " << s.dds_repetitions
-              << " repetition(s)\n";
-    const fs::path keystore = s.raw / "keys";
-    dds::KeystoreOptions keys;
-    keys.domain = s.domain;
-    keys.force = true;
-    keys.valid_days = 1.0;
-    dds::CreateKeystore(keystore.string(), keys);
-    std::vector<json> secure, insecure;
-    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-      RunSpec b{"nodes", true, false, 0, s.cycles, keystore.string()};
-      if (rep % 2 == 1) std::swap(a, b);
-      for (const RunSpec& spec : {a, b}) {
-        (spec.keystore.empty() ? insecure : secure).push_back(RunLoop(s, spec));
-      }
-    }
-    json sec;
-    sec["transport"] = "udp_only";
-    sec["secure"] = SummariseRuns(secure);
-    sec["insecure"] = SummariseRuns(insecure);
-    sec["ratio"]["p50"] = Ratio(secure, insecure, "p50");
-    sec["ratio"]["p99"] = Ratio(secure, insecure, "p99");
-    doc["security"] = sec;
-    doc["raw_runs"]["security"] = {{"secure", secure}, {"insecure", insecure}};
-    goals.push_back({"round trip secure / insecure at p50, UDP only", Num(sec, "/ratio/p50/median"),
-                     "<=", 1.3, "x"});
-    std::cout << "  secure / insecure at p50: "
-              << Fmt(sec["ratio"]["p50"].value("median", json(nullptr)), 2)
-              << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2)
-              << "x\n";
-    // The same pairs with every node at --realtime: the crypto's own cost, without the CPU the
-    // secure nodes' extra work takes from each other on 2 cores.
-    std::vector<json> secure_rt, insecure_rt;
-    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-      a.realtime = true;
-      RunSpec b = a;
-      b.keystore = keystore.string();
-      if (rep % 2 == 1) std::swap(a, b);
-      for (const RunSpec& spec : {a, b}) {
-        (spec.keystore.empty() ? insecure_rt : secure_rt).push_back(RunLoop(s, spec));
-      }
-    }
-    json& rt = doc["security"]["realtime"];
-    rt["secure"] = SummariseRuns(secure_rt);
-    rt["insecure"] = SummariseRuns(insecure_rt);
-    rt["ratio"]["p50"] = Ratio(secure_rt, insecure_rt, "p50");
-    rt["ratio"]["p99"] = Ratio(secure_rt, insecure_rt, "p99");
-    std::cout << "  the same with the nodes at --realtime: "
-              << Fmt(rt["ratio"]["p50"].value("median", json(nullptr)), 2) << "x at p50, "
-              << Fmt(rt["ratio"]["p99"].value("median", json(nullptr)), 2) << "x at p99\n";
-  }
+  // 5b. Security: secure vs insecure round trip, UDP only, alternating (bench_security.cpp).
+  if (s.Has("security")) RunSecuritySection(s, doc, goals);
 
   // 5c. The link emulator's added latency at delay 0 (docs/link.md): the same nodes, UDP only,
   // in one domain and through link_node (two hops per round trip), alternating; then the

@@ -257,7 +257,22 @@ void WriteMarkdown(const fs::path& path, const json& doc) {
          << Fmt(json(Num(r, "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";
     }
     md << "| **ratio secure/insecure** | " << FmtSpread(sec["ratio"]["p50"], 2) << " | | "
-       << FmtSpread(sec["ratio"]["p99"], 2) << " | | | | |\n\n";
+       << FmtSpread(sec["ratio"]["p99"], 2) << " | | | | |\n";
+    if (sec.contains("realtime")) {
+      const json& rt = sec["realtime"];
+      for (const char* who : {"insecure", "secure"}) {
+        const json& r = rt[who];
+        md << "| " << who << ", nodes at --realtime";
+        for (const char* p : {"p50", "p90", "p99", "p999", "max"})
+          md << " | " << FmtSpread(r["round_trip_us"][p], 0);
+        md << " | " << FmtSpread(r["lost_samples"], 0) << " | "
+           << Fmt(json(Num(r, "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";
+      }
+      md << "| **ratio secure/insecure, nodes at --realtime** | "
+         << FmtSpread(rt["ratio"]["p50"], 2) << " | | " << FmtSpread(rt["ratio"]["p99"], 2)
+         << " | | | | |\n";
+    }
+    md << "\n";
   }
 
   WriteObserversMarkdown(md, doc);
