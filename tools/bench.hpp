@@ -71,6 +71,12 @@ std::string BenchConfigYaml(const std::string& base_yaml, const std::string& ori
                             const std::string& name_space, bool udp_only, int slaves);
 /// One measured run: (master_node + proxy_node [+ slaves]) or (raw ping + pong).
 json RunLoop(Settings& s, const RunSpec& spec);
+/// The runs of `a` and of `b`, s.dds_repetitions of each, alternating (the order flipped every
+/// repetition, so that a drift of the machine favours neither side).
+struct RunPairs {
+  std::vector<json> a, b;
+};
+RunPairs RunAlternating(Settings& s, const RunSpec& a, const RunSpec& b);
 /// build/bench/bare_loop, with or without a busy-loop process (and --realtime).
 json RunBareLoop(Settings& s, bool with_load, bool realtime = false);
 /// `teleop launch` on two emulated hosts, the master's clock +1000 s: the clock offset

@@ -308,15 +308,10 @@ int RunBench(Settings& s, const std::string& command_line) {
   if (s.Has("hosts")) {
     std::cout << "round trip: nodes on loopback vs on two emulated hosts, " << s.dds_repetitions
               << " repetition(s)\n";
-    std::vector<json> direct, hosted;
-    for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-      RunSpec b{"hosts", true, false, 0, s.cycles, ""};
-      if (rep % 2 == 1) std::swap(a, b);
-      for (const RunSpec& spec : {a, b}) {
-        (spec.kind == "hosts" ? hosted : direct).push_back(RunLoop(s, spec));
-      }
-    }
+    const RunPairs runs = RunAlternating(s, RunSpec{"nodes", true, false, 0, s.cycles, ""},
+                                         RunSpec{"hosts", true, false, 0, s.cycles, ""});
+    const std::vector<json>& direct = runs.a;
+    const std::vector<json>& hosted = runs.b;
     json h;
     h["transport"] = "udp_only";
     h["loopback"] = SummariseRuns(direct);

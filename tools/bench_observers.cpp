@@ -93,15 +93,12 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
   std::cout << "round trip: nodes alone vs with teleop view (+ a client) and teleop record "
                "--mcap, "
             << s.dds_repetitions << " repetition(s)\n";
-  std::vector<json> alone, observed;
-  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-    RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-    RunSpec b = a;
-    b.observers = true;
-    if (rep % 2 == 1) std::swap(a, b);
-    for (const RunSpec& spec : {a, b})
-      (spec.observers ? observed : alone).push_back(RunLoop(s, spec));
-  }
+  const RunSpec alone_spec{"nodes", true, false, 0, s.cycles, ""};
+  RunSpec observed_spec = alone_spec;
+  observed_spec.observers = true;
+  const RunPairs runs = RunAlternating(s, alone_spec, observed_spec);
+  const std::vector<json>& alone = runs.a;
+  const std::vector<json>& observed = runs.b;
   json ob;
   ob["transport"] = "udp_only";
   ob["alone"] = SummariseRuns(alone);
@@ -123,16 +120,11 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
                    Num(ob, "/ratio/p50/median"), "<=", 1.1, "x"});
   // The same pairs with the nodes at real-time priority (--realtime, docs/realtime.md), the
   // observers at normal priority: what is left when the observers cannot take the nodes' CPU.
-  std::vector<json> alone_rt, observed_rt;
-  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-    RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-    a.realtime = true;
-    RunSpec b = a;
-    b.observers = true;
-    if (rep % 2 == 1) std::swap(a, b);
-    for (const RunSpec& spec : {a, b})
-      (spec.observers ? observed_rt : alone_rt).push_back(RunLoop(s, spec));
-  }
+  RunSpec alone_rt_spec = alone_spec, observed_rt_spec = observed_spec;
+  alone_rt_spec.realtime = observed_rt_spec.realtime = true;
+  const RunPairs rt_runs = RunAlternating(s, alone_rt_spec, observed_rt_spec);
+  const std::vector<json>& alone_rt = rt_runs.a;
+  const std::vector<json>& observed_rt = rt_runs.b;
   ob["realtime"]["alone"] = SummariseRuns(alone_rt);
   ob["realtime"]["observed"] = SummariseRuns(observed_rt);
   ob["realtime"]["ratio"]["p50"] = Ratio(observed_rt, alone_rt, "p50");

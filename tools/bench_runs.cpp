@@ -200,6 +200,20 @@ json RunGoogleBenchmark(const Settings& s, const std::string& name) {
 
 /// One measured run: (master_node + proxy_node [+ slaves]) or (raw ping + pong). Returns the
 /// measuring side's statistics plus the responder's CPU time, allocations and memory.
+RunPairs RunAlternating(Settings& s, const RunSpec& a, const RunSpec& b) {
+  RunPairs out;
+  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
+    if (rep % 2 == 0) {
+      out.a.push_back(RunLoop(s, a));
+      out.b.push_back(RunLoop(s, b));
+    } else {
+      out.b.push_back(RunLoop(s, b));
+      out.a.push_back(RunLoop(s, a));
+    }
+  }
+  return out;
+}
+
 json RunLoop(Settings& s, const RunSpec& spec) {
   const std::string tag = Tag(spec, ++s.run_counter);
   const std::string name_space =

@@ -19,15 +19,12 @@ void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals) {
   keys.force = true;
   keys.valid_days = 1.0;
   dds::CreateKeystore(keystore.string(), keys);
-  std::vector<json> secure, insecure;
-  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-    RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-    RunSpec b{"nodes", true, false, 0, s.cycles, keystore.string()};
-    if (rep % 2 == 1) std::swap(a, b);
-    for (const RunSpec& spec : {a, b}) {
-      (spec.keystore.empty() ? insecure : secure).push_back(RunLoop(s, spec));
-    }
-  }
+  const RunSpec insecure_spec{"nodes", true, false, 0, s.cycles, ""};
+  RunSpec secure_spec = insecure_spec;
+  secure_spec.keystore = keystore.string();
+  const RunPairs runs = RunAlternating(s, insecure_spec, secure_spec);
+  const std::vector<json>& insecure = runs.a;
+  const std::vector<json>& secure = runs.b;
   json sec;
   sec["transport"] = "udp_only";
   sec["secure"] = SummariseRuns(secure);
@@ -43,17 +40,11 @@ void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals) {
             << "x, at p99: " << Fmt(sec["ratio"]["p99"].value("median", json(nullptr)), 2) << "x\n";
   // The same pairs with every node at --realtime: the crypto's own cost, without the CPU the
   // secure nodes' extra work takes from each other on 2 cores.
-  std::vector<json> secure_rt, insecure_rt;
-  for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-    RunSpec a{"nodes", true, false, 0, s.cycles, ""};
-    a.realtime = true;
-    RunSpec b = a;
-    b.keystore = keystore.string();
-    if (rep % 2 == 1) std::swap(a, b);
-    for (const RunSpec& spec : {a, b}) {
-      (spec.keystore.empty() ? insecure_rt : secure_rt).push_back(RunLoop(s, spec));
-    }
-  }
+  RunSpec insecure_rt_spec = insecure_spec, secure_rt_spec = secure_spec;
+  insecure_rt_spec.realtime = secure_rt_spec.realtime = true;
+  const RunPairs rt_runs = RunAlternating(s, insecure_rt_spec, secure_rt_spec);
+  const std::vector<json>& insecure_rt = rt_runs.a;
+  const std::vector<json>& secure_rt = rt_runs.b;
   json& rt = doc["security"]["realtime"];
   rt["secure"] = SummariseRuns(secure_rt);
   rt["insecure"] = SummariseRuns(insecure_rt);
