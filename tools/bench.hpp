@@ -111,6 +111,8 @@ json SpreadOf(const std::vector<json>& runs, const std::string& pointer, double 
 json SummariseRuns(const std::vector<json>& runs);
 /// Ratio ours / raw of a percentile, paired by repetition.
 json Ratio(const std::vector<json>& ours, const std::vector<json>& raw, const std::string& p);
+/// {a_name: SummariseRuns(a), b_name: SummariseRuns(b), ratio: {p50, p99} of b over a}.
+json ComparePairs(const RunPairs& runs, const std::string& a_name, const std::string& b_name);
 std::string Fmt(const json& v, int precision = 1);
 /// Lines of the node log `log` holding `needle` whose stamp ("[HH:MM:SS.mmm]", the nodes' log
 /// format) is before the first line of `until` holding `until_needle`: e.g. a slave's proxy

@@ -97,14 +97,9 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
   RunSpec observed_spec = alone_spec;
   observed_spec.observers = true;
   const RunPairs runs = RunAlternating(s, alone_spec, observed_spec);
-  const std::vector<json>& alone = runs.a;
   const std::vector<json>& observed = runs.b;
-  json ob;
+  json ob = ComparePairs(runs, "alone", "observed");
   ob["transport"] = "udp_only";
-  ob["alone"] = SummariseRuns(alone);
-  ob["observed"] = SummariseRuns(observed);
-  ob["ratio"]["p50"] = Ratio(observed, alone, "p50");
-  ob["ratio"]["p99"] = Ratio(observed, alone, "p99");
   std::vector<double> frames, messages, missed;
   for (const json& r : observed) {
     const json o = r.value("observers", json::object());
@@ -122,13 +117,8 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
   // observers at normal priority: what is left when the observers cannot take the nodes' CPU.
   RunSpec alone_rt_spec = alone_spec, observed_rt_spec = observed_spec;
   alone_rt_spec.realtime = observed_rt_spec.realtime = true;
-  const RunPairs rt_runs = RunAlternating(s, alone_rt_spec, observed_rt_spec);
-  const std::vector<json>& alone_rt = rt_runs.a;
-  const std::vector<json>& observed_rt = rt_runs.b;
-  ob["realtime"]["alone"] = SummariseRuns(alone_rt);
-  ob["realtime"]["observed"] = SummariseRuns(observed_rt);
-  ob["realtime"]["ratio"]["p50"] = Ratio(observed_rt, alone_rt, "p50");
-  ob["realtime"]["ratio"]["p99"] = Ratio(observed_rt, alone_rt, "p99");
+  ob["realtime"] =
+      ComparePairs(RunAlternating(s, alone_rt_spec, observed_rt_spec), "alone", "observed");
   goals.push_back({"the same with the nodes at --realtime, p50, UDP only",
                    Num(ob, "/realtime/ratio/p50/median"), "<=", 1.1, "x"});
   std::cout << "  observed / alone at p50: "

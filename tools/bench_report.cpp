@@ -39,6 +39,14 @@ json SpreadOf(const std::vector<json>& runs, const std::string& pointer, double 
 }
 
 /// Summary of runs of one kind: spreads of the round trip and lateness percentiles, losses.
+json ComparePairs(const RunPairs& runs, const std::string& a_name, const std::string& b_name) {
+  json out;
+  out[a_name] = SummariseRuns(runs.a);
+  out[b_name] = SummariseRuns(runs.b);
+  for (const char* p : {"p50", "p99"}) out["ratio"][p] = Ratio(runs.b, runs.a, p);
+  return out;
+}
+
 json SummariseRuns(const std::vector<json>& runs) {
   std::vector<json> ok;
   for (const json& r : runs) {

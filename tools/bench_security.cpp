@@ -23,16 +23,10 @@ void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals) {
   RunSpec secure_spec = insecure_spec;
   secure_spec.keystore = keystore.string();
   const RunPairs runs = RunAlternating(s, insecure_spec, secure_spec);
-  const std::vector<json>& insecure = runs.a;
-  const std::vector<json>& secure = runs.b;
-  json sec;
+  json sec = ComparePairs(runs, "insecure", "secure");
   sec["transport"] = "udp_only";
-  sec["secure"] = SummariseRuns(secure);
-  sec["insecure"] = SummariseRuns(insecure);
-  sec["ratio"]["p50"] = Ratio(secure, insecure, "p50");
-  sec["ratio"]["p99"] = Ratio(secure, insecure, "p99");
   doc["security"] = sec;
-  doc["raw_runs"]["security"] = {{"secure", secure}, {"insecure", insecure}};
+  doc["raw_runs"]["security"] = {{"secure", runs.b}, {"insecure", runs.a}};
   goals.push_back({"round trip secure / insecure at p50, UDP only", Num(sec, "/ratio/p50/median"),
                    "<=", 1.3, "x"});
   std::cout << "  secure / insecure at p50: "
@@ -42,14 +36,8 @@ void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals) {
   // secure nodes' extra work takes from each other on 2 cores.
   RunSpec insecure_rt_spec = insecure_spec, secure_rt_spec = secure_spec;
   insecure_rt_spec.realtime = secure_rt_spec.realtime = true;
-  const RunPairs rt_runs = RunAlternating(s, insecure_rt_spec, secure_rt_spec);
-  const std::vector<json>& insecure_rt = rt_runs.a;
-  const std::vector<json>& secure_rt = rt_runs.b;
-  json& rt = doc["security"]["realtime"];
-  rt["secure"] = SummariseRuns(secure_rt);
-  rt["insecure"] = SummariseRuns(insecure_rt);
-  rt["ratio"]["p50"] = Ratio(secure_rt, insecure_rt, "p50");
-  rt["ratio"]["p99"] = Ratio(secure_rt, insecure_rt, "p99");
+  const json& rt = doc["security"]["realtime"] =
+      ComparePairs(RunAlternating(s, insecure_rt_spec, secure_rt_spec), "insecure", "secure");
   std::cout << "  the same with the nodes at --realtime: "
             << Fmt(rt["ratio"]["p50"].value("median", json(nullptr)), 2) << "x at p50, "
             << Fmt(rt["ratio"]["p99"].value("median", json(nullptr)), 2) << "x at p99\n";
