@@ -1,3 +1,5 @@
+#include "config_errors.hpp"
+
 #include <teleop/config/config.hpp>
 #include <teleop/config/schema.hpp>
 #include <teleop/dds/settings.hpp>
@@ -14,21 +16,6 @@
 
 namespace teleop::config {
 namespace {
-
-std::string ErrorOf(const std::string& yaml) {
-  try {
-    LoadConfigText(yaml, "test.yaml");
-  } catch (const ConfigError& error) {
-    return error.what();
-  }
-  return "";
-}
-
-void ExpectError(const std::string& yaml, const std::string& expected) {
-  const std::string message = ErrorOf(yaml);
-  EXPECT_NE(message.find(expected), std::string::npos)
-      << "yaml: " << yaml << "\nmessage: " << message << "\nexpected to contain: " << expected;
-}
 
 TEST(Config, ShippedFilesLoad) {
   const std::string dir = std::string(TELEOP_TEST_SOURCE_DIR) + "/config/";

@@ -1,6 +1,8 @@
 // The `hosts` section (config_loader/include/teleop/config/hosts_config.hpp,
 // docs/deployment.md): placement of every node, and one test per error, each naming the key, the
 // expected and the found value.
+#include "config_errors.hpp"
+
 #include <teleop/config/config.hpp>
 #include <teleop/config/hosts_config.hpp>
 
@@ -10,21 +12,6 @@
 
 namespace teleop::config {
 namespace {
-
-std::string ErrorOf(const std::string& yaml) {
-  try {
-    LoadConfigText(yaml, "test.yaml");
-  } catch (const ConfigError& error) {
-    return error.what();
-  }
-  return "";
-}
-
-void ExpectError(const std::string& yaml, const std::string& expected) {
-  const std::string message = ErrorOf(yaml);
-  EXPECT_NE(message.find(expected), std::string::npos)
-      << "yaml: " << yaml << "\nmessage: " << message << "\nexpected to contain: " << expected;
-}
 
 const char* kTwoSlaves = "slaves: [{id: 1}, {id: 2}]\n";
 

@@ -1,6 +1,8 @@
 // The `link` section (config_loader/include/teleop/config/link_config.hpp, docs/link.md): its
 // conversion into the model's SI parameters and one test per error, each naming the key, the
 // expected and the found value.
+#include "config_errors.hpp"
+
 #include <teleop/config/config.hpp>
 
 #include <gtest/gtest.h>
@@ -9,21 +11,6 @@
 
 namespace teleop::config {
 namespace {
-
-std::string ErrorOf(const std::string& yaml) {
-  try {
-    LoadConfigText(yaml, "test.yaml");
-  } catch (const ConfigError& error) {
-    return error.what();
-  }
-  return "";
-}
-
-void ExpectError(const std::string& yaml, const std::string& expected) {
-  const std::string message = ErrorOf(yaml);
-  EXPECT_NE(message.find(expected), std::string::npos)
-      << "yaml: " << yaml << "\nmessage: " << message << "\nexpected to contain: " << expected;
-}
 
 TEST(LinkConfig, DefaultsAreOffAndTheModelsDefaults) {
   const TeleopConfig c = LoadConfigText("{}");

@@ -38,8 +38,6 @@ using namespace teleop_msgs::msg;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kS = 1'000'000'000;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 // "" when this process can give a child a time namespace with offsets of +-1000 s, else why not.
 std::string TimeNamespaceProblem() {
   if (geteuid() != 0) return "not root: time namespaces (unshare --time) need CAP_SYS_ADMIN";

@@ -30,8 +30,6 @@ namespace {
 
 using namespace teleop_msgs::msg;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 /// Domain and namespace unique to this test process (ctest runs each test in its own process).
 config::DdsConfig UniqueDds(bool udp_only, int offset = 0) {
   config::DdsConfig d;

@@ -42,8 +42,6 @@ namespace {
 
 using namespace teleop_msgs::msg;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 /// Takes `Msg` from one participant and writes it on another `delay_ns` after its arrival, from
 /// its own thread (never from the listener). `tap` sees every sample on arrival.
 template <typename Msg>

@@ -40,8 +40,6 @@ namespace {
 using namespace teleop_msgs::msg;
 constexpr std::int64_t kMs = 1'000'000;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 double Norm(const std::array<double, 3>& a) {
   return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
 }

@@ -45,8 +45,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
   std::stringstream text;

@@ -41,8 +41,6 @@ namespace {
 
 using namespace teleop_msgs::msg;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 struct Sample {
   std::int64_t rx_ns;
   std::int64_t round_trip_ns;

@@ -35,8 +35,6 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Bytes = std::vector<unsigned char>;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 /// A type support that writes whatever bytes it is given, under another type's name.
 class RawBytesType : public fdds::TopicDataType {
  public:

@@ -2,9 +2,12 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <thread>
 
 namespace teleop::testing {
 
@@ -34,6 +37,23 @@ void CleanSharedMemory() {
   if (std::system("fastdds shm clean >/dev/null 2>&1") != 0) {
     // Best effort: the tool may be missing; leftovers do not break later runs.
   }
+}
+
+void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+std::string CircleSceneYaml(int domain, const std::string& ns, const std::string& fixture) {
+  return "fixture: " + fixture +
+         "\n"
+         "engine: {coupling: {stiffness: 100.0}}\n"
+         "master_plant: {mass: 0.06, damping: 0.5}\n"
+         "trajectory:\n"
+         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
+         "reference: [1, 0, 0]}\n"
+         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
+         "initial_position: [0.1, 0, 0]\n"
+         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
+         "dds: {domain: " +
+         std::to_string(domain) + ", namespace: " + ns + "}\n";
 }
 
 }  // namespace teleop::testing

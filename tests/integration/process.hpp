@@ -28,5 +28,12 @@ std::string SourceDir();
 std::string WriteTempFile(const std::string& name, const std::string& text);
 /// Removes shared-memory files of dead Fast DDS processes (`fastdds shm clean`).
 void CleanSharedMemory();
+/// Sleeps `s` seconds.
+void SleepS(double s);
+/// The circle scene several multi-process tests run on `domain` and namespace `ns`: a 0.1 m
+/// circle at a cosine speed of 0.01-0.41 m/s from (0.1, 0, 0), the tracking hand, K = 100 N/m,
+/// M = 0.06 kg; `fixture` the flow map of the fixture section. No `slaves:` section.
+std::string CircleSceneYaml(int domain, const std::string& ns,
+                            const std::string& fixture = "{kind: passive, speed_guidance: true}");
 
 }  // namespace teleop::testing

@@ -19,17 +19,7 @@ namespace teleop::testing {
 namespace {
 
 std::string Config(int domain, const std::string& name_space) {
-  return "fixture: {kind: freehand, speed_guidance: false}\n"
-         "engine: {coupling: {stiffness: 100.0}}\n"
-         "master_plant: {mass: 0.06, damping: 0.5}\n"
-         "trajectory:\n"
-         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
-         "reference: [1, 0, 0]}\n"
-         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
-         "initial_position: [0.1, 0, 0]\n"
-         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " +
-         std::to_string(domain) + ", namespace: " + name_space + "}\n";
+  return CircleSceneYaml(domain, name_space, "{kind: freehand, speed_guidance: false}");
 }
 
 TEST(Record, RecordsTheMastersMotionAt100HzAndItBecomesGuidance) {

@@ -42,8 +42,6 @@ using teleop_msgs::msg::MasterState;
 using teleop_msgs::msg::ProxyState;
 using teleop_msgs::msg::SlaveState;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 std::string Slurp(const fs::path& path) {
   std::ifstream in(path);
   std::ostringstream text;

@@ -32,8 +32,6 @@ namespace {
 using namespace teleop_msgs::msg;
 using core::Vec3;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 /// Domain and namespace unique to this test process; `offset` separates tests of one process.
 config::DdsConfig UniqueDds(int offset) {
   config::DdsConfig d;

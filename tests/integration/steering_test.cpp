@@ -42,8 +42,6 @@ namespace {
 
 using namespace teleop_msgs::msg;
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
 namespace fs = std::filesystem;
 
 /// $XDG_STATE_HOME of this test process and of every process it starts (they inherit it): where

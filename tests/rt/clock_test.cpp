@@ -22,7 +22,10 @@ TEST(Clock, SleepUntilReturnsNotBeforeTheDeadline) {
 }
 
 TEST(Clock, WaitForNextPeriodAdvancesTheDeadlineByOnePeriodWhenOnTime) {
-  const std::int64_t period = 1'000'000;
+  // 50 ms, not 1 ms: "on time" must hold on a loaded machine, where the test thread may lose the
+  // CPU for several milliseconds (5.5 ms seen in a CI run beside a build), which at 1 ms is
+  // rightly an overrun.
+  const std::int64_t period = 50'000'000;
   std::int64_t deadline = MonotonicNs();
   const std::int64_t first = deadline;
   for (int i = 1; i <= 5; ++i) {

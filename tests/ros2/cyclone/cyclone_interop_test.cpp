@@ -31,21 +31,7 @@
 namespace teleop::testing {
 namespace {
 
-void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
-
-std::string Yaml(int domain, const std::string& ns) {
-  return "fixture: {kind: passive, speed_guidance: true}\n"
-         "engine: {coupling: {stiffness: 100.0}}\n"
-         "master_plant: {mass: 0.06, damping: 0.5}\n"
-         "trajectory:\n"
-         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
-         "reference: [1, 0, 0]}\n"
-         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
-         "initial_position: [0.1, 0, 0]\n"
-         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " +
-         std::to_string(domain) + ", namespace: " + ns + "}\n";
-}
+std::string Yaml(int domain, const std::string& ns) { return CircleSceneYaml(domain, ns); }
 
 /// A Cyclone DDS participant on `domain` that finds our nodes inside a loopback-only namespace.
 dds_entity_t CycloneParticipant(int domain) {
