@@ -130,21 +130,8 @@ class Observer {
 
 /// A small scene: one slave, the demo's circle, the simulated tracking operator.
 std::string Yaml(int domain, const std::string& ns, const std::string& link) {
-  return "engine: {coupling: {stiffness: 100.0, damping: 0.35}}\n"
-         "master_plant: {mass: 0.06, damping: 0.5}\n"
-         "fixture: {kind: passive, speed_guidance: false}\n"
-         "trajectory:\n"
-         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
-         "reference: [1, 0, 0]}\n"
-         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
-         "initial_position: [0.1, 0, 0]\n"
-         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " +
-         std::to_string(domain) + ", namespace: " + ns +
-         ", udp_only: true}\n"
-         "slaves:\n"
-         "  - {id: 1}\n" +
-         link;
+  return CircleSceneYaml(domain, ns, "{kind: passive, speed_guidance: false}", "udp_only: true") +
+         "slaves:\n  - {id: 1}\n" + link;
 }
 
 struct Domains {

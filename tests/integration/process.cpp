@@ -41,7 +41,8 @@ void CleanSharedMemory() {
 
 void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
-std::string CircleSceneYaml(int domain, const std::string& ns, const std::string& fixture) {
+std::string CircleSceneYaml(int domain, const std::string& ns, const std::string& fixture,
+                            const std::string& dds_extra) {
   return "fixture: " + fixture +
          "\n"
          "engine: {coupling: {stiffness: 100.0}}\n"
@@ -53,7 +54,8 @@ std::string CircleSceneYaml(int domain, const std::string& ns, const std::string
          "initial_position: [0.1, 0, 0]\n"
          "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
          "dds: {domain: " +
-         std::to_string(domain) + ", namespace: " + ns + "}\n";
+         std::to_string(domain) + ", namespace: " + ns +
+         (dds_extra.empty() ? "" : ", " + dds_extra) + "}\n";
 }
 
 }  // namespace teleop::testing

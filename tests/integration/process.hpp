@@ -32,8 +32,10 @@ void CleanSharedMemory();
 void SleepS(double s);
 /// The circle scene several multi-process tests run on `domain` and namespace `ns`: a 0.1 m
 /// circle at a cosine speed of 0.01-0.41 m/s from (0.1, 0, 0), the tracking hand, K = 100 N/m,
-/// M = 0.06 kg; `fixture` the flow map of the fixture section. No `slaves:` section.
+/// M = 0.06 kg; `fixture` the flow map of the fixture section, `dds_extra` more keys of the dds
+/// section ("udp_only: true"). No `slaves:` section.
 std::string CircleSceneYaml(int domain, const std::string& ns,
-                            const std::string& fixture = "{kind: passive, speed_guidance: true}");
+                            const std::string& fixture = "{kind: passive, speed_guidance: true}",
+                            const std::string& dds_extra = "");
 
 }  // namespace teleop::testing

@@ -147,21 +147,8 @@ std::pair<int, bool> StatusLinesEndWith(const std::string& log, const std::strin
 }
 
 std::string Yaml(const config::DdsConfig& d) {
-  return "engine: {coupling: {stiffness: 100.0, damping: 0.35}}\n"
-         "master_plant: {mass: 0.06, damping: 0.5}\n"
-         "fixture: {kind: passive, speed_guidance: false}\n"
-         "trajectory:\n"
-         "  curve: {type: circle, centre: [0, 0, 0], normal: [0, 0, 1], radius: 0.1, "
-         "reference: [1, 0, 0]}\n"
-         "  speed: {type: cosine, mean: 0.21, amplitude: 0.2}\n"
-         "initial_position: [0.1, 0, 0]\n"
-         "operator: {type: tracking, hand_stiffness: 50.0, hand_damping: 2.0, lead_time: 0.05}\n"
-         "dds: {domain: " +
-         std::to_string(d.domain) + ", namespace: " + d.name_space +
-         "}\n"
-         "slaves:\n"
-         "  - {id: 1}\n"
-         "  - {id: 2}\n";
+  return CircleSceneYaml(d.domain, d.name_space, "{kind: passive, speed_guidance: false}") +
+         "slaves:\n  - {id: 1}\n  - {id: 2}\n";
 }
 
 /// Runs `teleop args... --domain D --namespace NS`, expects exit 0 within 25 s; its output.
