@@ -77,6 +77,9 @@ struct RunPairs {
   std::vector<json> a, b;
 };
 RunPairs RunAlternating(Settings& s, const RunSpec& a, const RunSpec& b);
+/// Why `--realtime` nodes would run at SCHED_OTHER here (the loops' default SCHED_FIFO priority
+/// refused), or "" when it is granted.
+std::string WhyRealtimeRefused();
 /// build/bench/bare_loop, with or without a busy-loop process (and --realtime).
 json RunBareLoop(Settings& s, bool with_load, bool realtime = false);
 /// `teleop launch` on two emulated hosts, the master's clock +1000 s: the clock offset

@@ -117,19 +117,29 @@ json RunObserversSection(Settings& s, std::vector<Goal>& goals) {
   // observers at normal priority: what is left when the observers cannot take the nodes' CPU.
   RunSpec alone_rt_spec = alone_spec, observed_rt_spec = observed_spec;
   alone_rt_spec.realtime = observed_rt_spec.realtime = true;
-  ob["realtime"] =
-      ComparePairs(RunAlternating(s, alone_rt_spec, observed_rt_spec), "alone", "observed");
-  goals.push_back({"the same with the nodes at --realtime, p50, UDP only",
-                   Num(ob, "/realtime/ratio/p50/median"), "<=", 1.1, "x"});
+  const std::string refused = WhyRealtimeRefused();
+  if (refused.empty()) {
+    ob["realtime"] =
+        ComparePairs(RunAlternating(s, alone_rt_spec, observed_rt_spec), "alone", "observed");
+    goals.push_back({"the same with the nodes at --realtime, p50, UDP only",
+                     Num(ob, "/realtime/ratio/p50/median"), "<=", 1.1, "x"});
+  } else {
+    ob["realtime_skipped"] = refused;  // At SCHED_OTHER the rows would repeat the ones above.
+  }
   std::cout << "  observed / alone at p50: "
             << Fmt(ob["ratio"]["p50"].value("median", json(nullptr)), 2)
             << "x, at p99: " << Fmt(ob["ratio"]["p99"].value("median", json(nullptr)), 2)
             << "x; client frames " << Fmt(ob["client_frames"].value("median", json(nullptr)), 0)
             << ", recorder missed " << Fmt(ob["recorder_missed"].value("median", json(nullptr)), 0)
-            << "\n  the same with the nodes at --realtime: "
-            << Fmt(ob["realtime"]["ratio"]["p50"].value("median", json(nullptr)), 2) << "x at p50, "
-            << Fmt(ob["realtime"]["ratio"]["p99"].value("median", json(nullptr)), 2)
-            << "x at p99\n";
+            << "\n  the same with the nodes at --realtime: ";
+  if (refused.empty()) {
+    std::cout << Fmt(ob["realtime"]["ratio"]["p50"].value("median", json(nullptr)), 2)
+              << "x at p50, "
+              << Fmt(ob["realtime"]["ratio"]["p99"].value("median", json(nullptr)), 2)
+              << "x at p99\n";
+  } else {
+    std::cout << "skipped (" << refused << ")\n";
+  }
   return ob;
 }
 

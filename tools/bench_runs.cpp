@@ -7,6 +7,7 @@
 #include <teleop/bench/alloc_counter.hpp>
 #include <teleop/config/config.hpp>
 #include <teleop/rt/process.hpp>
+#include <teleop/rt/realtime.hpp>
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -200,6 +201,10 @@ json RunGoogleBenchmark(const Settings& s, const std::string& name) {
 
 /// One measured run: (master_node + proxy_node [+ slaves]) or (raw ping + pong). Returns the
 /// measuring side's statistics plus the responder's CPU time, allocations and memory.
+std::string WhyRealtimeRefused() {
+  return rt::WhyFifoRefused(rt::ReadRealtimeLimits(), config::RealtimeConfig{}.master.priority);
+}
+
 RunPairs RunAlternating(Settings& s, const RunSpec& a, const RunSpec& b) {
   RunPairs out;
   for (int rep = 0; rep < s.dds_repetitions; ++rep) {

@@ -36,6 +36,12 @@ void RunSecuritySection(Settings& s, json& doc, std::vector<Goal>& goals) {
   // secure nodes' extra work takes from each other on 2 cores.
   RunSpec insecure_rt_spec = insecure_spec, secure_rt_spec = secure_spec;
   insecure_rt_spec.realtime = secure_rt_spec.realtime = true;
+  if (const std::string why = WhyRealtimeRefused(); !why.empty()) {
+    // Refused, the nodes would run at SCHED_OTHER and the rows would repeat the ones above.
+    doc["security"]["realtime_skipped"] = why;
+    std::cout << "  the same with the nodes at --realtime: skipped (" << why << ")\n";
+    return;
+  }
   const json& rt = doc["security"]["realtime"] =
       ComparePairs(RunAlternating(s, insecure_rt_spec, secure_rt_spec), "insecure", "secure");
   std::cout << "  the same with the nodes at --realtime: "

@@ -445,13 +445,16 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
           << "travel " << travel.transpose() << " expected " << want.transpose() << ", drift "
           << drift << " m";
     } else {
+      int judged = 0;
       for (int axis = 0; axis < 2; ++axis) {
         if (std::abs(want[axis]) < 0.5e-3 * e.first[axis]) continue;  // No travel to scale.
+        ++judged;
         EXPECT_GT(travel[axis] / want[axis], 0.02)
             << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
         EXPECT_LT(travel[axis] / want[axis], 1.2)
             << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
       }
+      EXPECT_GT(judged, 0) << "no axis with 0.5 mm of proxy travel to judge the scale by";
     }
     // The slave's own loop rate, from its sequence numbers and stamps over the run.
     const auto& first = samples.front().msg;
