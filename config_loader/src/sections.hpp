@@ -448,6 +448,12 @@ inline const Table<HumanOperatorParams>& HumanOperatorTable() {
        "RMS error of a remembered path across it."},
       {"speed_memory_error", &H::speed_memory_error, "", AtLeast(0.0),
        "RMS relative error of a remembered speed profile."},
+      {"path_memory_shift", &H::path_memory_shift, "m", AtLeast(0.0),
+       "RMS length of the shift of a remembered path as a whole."},
+      {"path_memory_scale", &H::path_memory_scale, "", AtLeast(0.0),
+       "RMS relative error of a remembered path's size (log scale)."},
+      {"haptic_position_sd", &H::haptic_position_sd, "m", Above(0.0),
+       "sd of a position felt through the hand: the haptic cue's reliability."},
   };
   return t;
 }

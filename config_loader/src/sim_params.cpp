@@ -70,6 +70,7 @@ sim::ExperimentDevice ExperimentDeviceFor(const TeleopConfig& config) {
   d.guidance = config.trajectory.guidance;
   d.human_operator = config.human_operator;
   d.rate_hz = config.sim.rate_hz;
+  d.force_limit = config.master.force_limit;
   return d;
 }
 

@@ -17,6 +17,7 @@
 namespace teleop::sim {
 namespace {
 using teleop::core::kTwoPi;
+constexpr double kDoneHold = 0.5;  // s a student stands at its path's end before it is done.
 
 // splitmix64: independent seeds for conditions and trials from one experiment seed.
 std::uint64_t Mix(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0) {
@@ -69,6 +70,10 @@ Loop RunLoop(const ExperimentDevice& device, const core::GuidanceField& field,
     input.dt = dt;
     const core::EngineOutput out =
         core::StepEngine(device.engine, field, selection, engine, input, workspace);
+    // What the device renders: the coupling force, saturated at the device's limit.
+    core::Vec3 rendered = out.force_on_master;
+    const double magnitude = rendered.norm();
+    if (magnitude > device.force_limit) rendered *= device.force_limit / magnitude;
     const core::Vec3 hand =
         human ? human->Step(state.position, state.velocity) : core::Vec3::Zero();
     TraceRow row;
@@ -79,7 +84,7 @@ Loop RunLoop(const ExperimentDevice& device, const core::GuidanceField& field,
     row.desired_speed = out.guidance.speed;
     row.s = out.guidance.s;
     row.hand_force = hand;
-    row.coupling_force = out.force_on_master;
+    row.coupling_force = rendered;
     loop.trace.push_back(row);
     loop.time = row.time;
     loop.final_s = row.s;
@@ -87,7 +92,7 @@ Loop RunLoop(const ExperimentDevice& device, const core::GuidanceField& field,
       loop.reached = true;
       break;
     }
-    core::StepMasterPlant(plant, state, out.force_on_master + hand, dt);
+    core::StepMasterPlant(plant, state, rendered + hand, dt);
   }
   if (human) human->EndTrial();
   return loop;
@@ -173,7 +178,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   std::vector<ConditionResult> results;
   const auto conditions = TableConditions();
   for (std::size_t c = 0; c < conditions.size(); ++c) {
-    ConditionResult result{conditions[c], {}, {}, {}, {}};
+    ConditionResult result{conditions[c], {}, {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
                         DeviceTask(Intention::kVisualProfile, field, setup), Mix(setup.seed, 1, c));
@@ -355,6 +360,8 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   // The expert: knows the spiral and its speed exactly, no learning; demonstrates freehand.
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
+  expert_params.path_memory_shift = 0.0;
+  expert_params.path_memory_scale = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
   HumanOperator expert(expert_params, DeviceTask(Intention::kRememberedPath, expert_field, setup),
@@ -371,19 +378,25 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       DemonstrationField(result.reference, setup.device));
   const double max_time = 3.0 * result.reference.duration;
   for (const auto& condition : TableConditions()) {
-    result.conditions.push_back({condition, {}, {}, {}, {}});
+    result.conditions.push_back({condition, {}, {}, {}, {}, {}});
   }
-  for (int k = 0; k < setup.trials; ++k) {
-    for (auto& c : result.conditions) {
-      // The same student (same memory errors) in every condition of trial k.
-      // It is told whether a fixture guides it (the conditions are announced).
-      OperatorTask task = DeviceTask(Intention::kRememberedPath, reference, setup);
-      task.guided = c.condition.selection.kind != core::FixtureKind::kFreehand;
-      HumanOperator student(setup.device.human_operator, std::move(task),
-                            Mix(setup.seed, 5, static_cast<std::uint64_t>(k)));
-      const Loop loop = RunLoop(setup.device, *reference, c.condition.selection, &student,
-                                result.demonstration.front().position, max_time,
-                                [](const TraceRow& r) { return r.s >= 0.999; });
+  for (auto& c : result.conditions) {
+    // The same student (the same first memory) starts every condition's series; within a series
+    // its memories of the path and the speed carry over and learn from trial to trial. It is told
+    // whether a fixture guides it (the conditions are announced).
+    OperatorTask student_task = DeviceTask(Intention::kRememberedPath, reference, setup);
+    student_task.guided = c.condition.selection.kind != core::FixtureKind::kFreehand;
+    student_task.haptics_only = true;
+    HumanOperator student(setup.device.human_operator, std::move(student_task), Mix(setup.seed, 5));
+    for (int k = 0; k < setup.trials; ++k) {
+      c.memory_errors.push_back(student.PathMemoryError());
+      // The trial ends at the end of the reference, or when the student has stopped where it
+      // believes the path ends (the user's trajectory ends there: eq. 24's l).
+      const Loop loop =
+          RunLoop(setup.device, *reference, c.condition.selection, &student,
+                  result.demonstration.front().position, max_time, [&student](const TraceRow& r) {
+                    return r.s >= 0.999 || student.BelievesDone(kDoneHold);
+                  });
       const TrajectoryErrors e = TrajectoryMatchingErrors(*reference, Motion(loop.trace));
       // Unfinished trials pay for the rest as eq. 23 does (metrics.hpp).
       c.errors.push_back(e.position_completed);
@@ -408,7 +421,7 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     }
   }
   std::ofstream errors = OpenOut(dir + "/errors.csv");
-  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m,finished\n";
+  errors << "condition,fixture,speed_guidance,trial,err_p_m,err_s_m,finished,memory_error_m\n";
   std::ofstream table = OpenOut(dir + "/table3.md");
   table << "Trajectory matching (VI.C, table III): Err_p (eq. 24, time-mean distance) and "
            "Err_s (eq. 25, integrated speed difference), both in mm; demonstration: spiral about "
@@ -421,7 +434,8 @@ void WriteTrajectoryMatching(const TrajectoryResult& result, const std::string& 
     for (std::size_t k = 0; k < c.errors.size(); ++k) {
       errors << c.condition.name << "," << Fixture(c.condition) << "," << Guidance(c.condition)
              << "," << k + 1 << "," << c.errors[k] << "," << c.speed_errors[k] << ","
-             << (k < c.finished.size() && !c.finished[k] ? 0 : 1) << "\n";
+             << (k < c.finished.size() && !c.finished[k] ? 0 : 1) << ","
+             << (k < c.memory_errors.size() ? c.memory_errors[k] : 0.0) << "\n";
       p.push_back(c.errors[k] * 1e3);
       s.push_back(c.speed_errors[k] * 1e3);
     }
@@ -440,6 +454,8 @@ PauseResult RunPauseDemonstration(const ExperimentSetup& setup, double pause_dur
                                                                   setup.device.guidance);
   HumanOperatorParams expert_params = setup.device.human_operator;
   expert_params.path_memory_error = 0.0;
+  expert_params.path_memory_shift = 0.0;
+  expert_params.path_memory_scale = 0.0;
   expert_params.speed_memory_error = 0.0;
   expert_params.learning_rate = 0.0;
   OperatorTask expert_task = DeviceTask(Intention::kRememberedPath, expert_field, setup);

@@ -152,6 +152,15 @@ const std::vector<ParameterDistribution>& OperatorDistributions() {
        "reproducing remembered positions without vision: cm (Soechting & Flanders 1989)"},
       {"speed_memory_error", &P::speed_memory_error, Shape::kUniform, 0.1, 0.3,
        "reproduced movement tempo errors 10-30 %"},
+      // Drawn after the others, so that every operator keeps the values drawn before these existed.
+      {"path_memory_shift", &P::path_memory_shift, Shape::kLogUniform, 0.005, 0.04,
+       "remembered targets reached without vision miss by cm (Soechting & Flanders 1989)"},
+      {"path_memory_scale", &P::path_memory_scale, Shape::kUniform, 0.05, 0.2,
+       "haptically explored lengths and sizes misjudged by 10-20 % (Lederman, Klatzky & "
+       "Barber 1985)"},
+      {"haptic_position_sd", &P::haptic_position_sd, Shape::kLogUniform, 0.005, 0.02,
+       "proprioceptive hand localisation sd ~1 cm, 0.5-2 cm with direction (van Beers, Sittig "
+       "& Denier van der Gon 1998)"},
   };
   return table;
 }
@@ -191,6 +200,7 @@ OperatorOutcome RunOperator(const PopulationSetup& setup, int index) {
     o.err_p.push_back(c.errors);
     o.err_s.push_back(c.speed_errors);
     for (bool f : c.finished) o.unfinished += f ? 0 : 1;
+    o.memory_error.push_back(c.memory_errors);
   }
   return o;
 }
@@ -554,7 +564,24 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
   md << "\nTrajectory-matching trials that ended before the path did (their Err_p and Err_s "
         "include the rest, as eq. 23 does): "
      << unfinished << " of " << n * kConditions * static_cast<std::size_t>(r.setup.base.trials)
-     << ".\n\n## Paired comparisons over operators (a against b)\n\n"
+     << ".\n\n## The student's path memory over the table III series\n\n"
+     << "Its error across the path (HumanOperator::PathMemoryError) at the start of the first "
+        "and of the last trial, mm: median [quartiles] over operators. It learns towards where "
+        "its hand went.\n\n| Condition | first trial | last trial |\n|---|---|---|\n";
+  for (int c = 0; c < kConditions; ++c) {
+    std::vector<double> first, last;
+    for (const auto& o : r.operators) {
+      if (o.memory_error.size() <= static_cast<std::size_t>(c) || o.memory_error[c].empty()) {
+        continue;
+      }
+      first.push_back(o.memory_error[c].front() * 1e3);
+      last.push_back(o.memory_error[c].back() * 1e3);
+    }
+    if (first.empty()) continue;
+    md << "| " << kNames[c] << " | " << MedianIqr(first, 1) << " | " << MedianIqr(last, 1)
+       << " |\n";
+  }
+  md << "\n## Paired comparisons over operators (a against b)\n\n"
      << "Relative effect: mean over operators of 1 - a/b; the paper's: 1 - a/b of its table. "
         "Wilcoxon signed-rank (two-sided p), matched-pairs rank-biserial r (negative: a "
         "smaller), Cohen's d_z of a - b.\n\n"

@@ -35,7 +35,11 @@ TEST_P(Seeded, TableTwoSpeedGuidanceBeatsFreehandAndNoGuidance) {
   EXPECT_LT(Mean(r[3].errors), Mean(r[4].errors));
 }
 
-TEST_P(Seeded, TableThreeFixturesHelpPositionSpeedGuidanceHelpsSpeed) {
+// Table III with the haptics-only student: every fixture lowers Err_p against freehand, and the
+// student's path memory improves over a guided series while it stays put in freehand (nothing
+// teaches it there). Err_s is not asserted: speed guidance lowers it for a minority of the
+// population (docs/results-experiments.md, "Table III Err_s").
+TEST_P(Seeded, TableThreeFixturesHelpPositionAndTeachThePath) {
   TrajectoryTask task;
   const auto r = RunTrajectoryMatching(MakeSetup(GetParam(), 10), task, "");
   const auto& c = r.conditions;
@@ -45,8 +49,12 @@ TEST_P(Seeded, TableThreeFixturesHelpPositionSpeedGuidanceHelpsSpeed) {
   EXPECT_LT(Mean(c[2].errors), Mean(c[0].errors)) << "passive, Err_p";
   EXPECT_LT(Mean(c[3].errors), Mean(c[0].errors)) << "active with speed guidance, Err_p";
   EXPECT_LT(Mean(c[4].errors), Mean(c[0].errors)) << "active, Err_p";
-  EXPECT_LT(Mean(c[1].speed_errors), Mean(c[2].speed_errors)) << "passive, Err_s";
-  EXPECT_LT(Mean(c[3].speed_errors), Mean(c[4].speed_errors)) << "active, Err_s";
+  ASSERT_EQ(c[0].memory_errors.size(), 10u);
+  EXPECT_NEAR(c[0].memory_errors.back() / c[0].memory_errors.front(), 1.0, 0.02) << "freehand";
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    EXPECT_EQ(c[k].memory_errors.front(), c[0].memory_errors.front()) << "one first memory";
+    EXPECT_LT(c[k].memory_errors.back(), 0.9 * c[k].memory_errors.front()) << c[k].condition.name;
+  }
 }
 
 TEST_P(Seeded, FigureFiveErrorDecreasesOverTheTrialForBothKinds) {

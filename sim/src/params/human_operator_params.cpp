@@ -40,6 +40,9 @@ core::ProblemList HumanOperatorParams::Problems() const {
   non_negative(comfortable_speed, "comfortable_speed", "m/s");
   non_negative(path_memory_error, "path_memory_error", "m");
   non_negative(speed_memory_error, "speed_memory_error", "");
+  non_negative(path_memory_shift, "path_memory_shift", "m");
+  non_negative(path_memory_scale, "path_memory_scale", "");
+  positive(haptic_position_sd, "haptic_position_sd", "m");
   return p;
 }
 

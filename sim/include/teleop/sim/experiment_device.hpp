@@ -16,6 +16,9 @@ struct ExperimentDevice {
   core::GuidanceParams guidance;  ///< Of every field built for a trial (trajectory.guidance).
   HumanOperatorParams human_operator;
   double rate_hz = 1000.0;  ///< The loop's rate (sim.rate_hz), Hz.
+  /// Largest force norm the device renders (master.force_limit), N: a PHANToM Omni saturates at
+  /// about 3.3 N. The coupling force is clipped to it, in direction kept.
+  double force_limit = 3.3;
 };
 
 }  // namespace teleop::sim

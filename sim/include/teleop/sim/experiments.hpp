@@ -52,6 +52,9 @@ struct ConditionResult {
   /// Per trial, trajectory matching only: the student reached the end of the reference (an
   /// unfinished trial's Err_p and Err_s include the rest, metrics.hpp).
   std::vector<bool> finished;
+  /// Per trial, trajectory matching only: the student's path memory error across the path at the
+  /// trial's start (HumanOperator::PathMemoryError), m.
+  std::vector<double> memory_errors;
   std::vector<std::vector<TraceRow>> traces;
 };
 

@@ -19,7 +19,14 @@
 // profile (visual), a learned memory of the speed along the path (haptic, remembered), or a blend.
 // The memory learns at a fixed fraction per pass: from the error seen on the display (visual:
 // error-based), or towards the executed speed (haptic, remembered: use-dependent);
-// docs/operator.md. Everything is sized in BeginTrial(); Step() never allocates.
+// docs/operator.md. A remembered path (the haptics-only student) is the demonstration rescaled,
+// shifted and displaced; it learns, trial by trial, towards where the hand went. That student
+// weighs a felt cue against its memory by reliability (Ernst & Banks 2002) and by plausibility
+// (causal inference): across the path its shift a relaxes to w p c, with c = a - f_perp / K_perp
+// where the cue says the path is, w = sigma_m^2 / (sigma_m^2 + sigma_h^2) and
+// p = exp(-|c|^2 / (2 (sigma_m^2 + sigma_h^2))); along it the yield is scaled by w_v p_v; an
+// implausible cue is resisted with a stiffer grip. Everything is sized in BeginTrial(); Step()
+// never allocates.
 
 #include <teleop/core/guidance_field.hpp>
 #include <teleop/sim/human_operator_params.hpp>
@@ -50,6 +57,11 @@ struct OperatorTask {
   /// The operator knows a fixture guides it and lets it steer across the path: its arm is
   /// relaxed there (stiffness relaxed_stiffness instead of hand_stiffness).
   bool guided = false;
+  /// The haptics-only student of section VI.C (kRememberedPath only): its memory of the path is
+  /// also shifted and rescaled as a whole and learns over trials; it weighs felt cues against
+  /// its memories by reliability and plausibility, and resists what it does not believe
+  /// (docs/operator.md, "A haptics-only student"). false: the laws of every other operator.
+  bool haptics_only = false;
   /// A scripted pause (the expert of the pause demonstration): on passing s = pause_at the
   /// intended speed is zero for pause_duration seconds. pause_at < 0: none.
   double pause_at = -1.0;
@@ -75,10 +87,26 @@ class HumanOperator {
   /// Remembered speed at s (m/s), for plots and tests.
   double RememberedSpeed(double s) const;
   const core::Curve& path_model() const { return path_model_; }
+  /// RMS distance across the path between the path model and the reference, m (0 unless the
+  /// intention is kRememberedPath): the memory's error, improving over guided trials of a
+  /// haptics-only student.
+  double PathMemoryError() const;
+  /// Weight of the haptic cue across the path against the memory this trial (Ernst & Banks 2002):
+  /// sigma_m^2 / (sigma_m^2 + haptic_position_sd^2); 1 unless OperatorTask::haptics_only.
+  double cue_weight() const { return cue_weight_; }
+  /// How much stiffer than relaxed_stiffness the grip across the path is now, N/m: > 0 while the
+  /// operator resists a cue it finds implausible.
+  double resisting() const { return resisting_; }
   int trials() const { return trials_; }
+  /// The operator believes it reached the end of its (open) path at least `hold` s ago: it has
+  /// stopped there and would say it is done.
+  bool BelievesDone(double hold) const {
+    return end_reached_at_ >= 0.0 && time_ - end_reached_at_ >= hold;
+  }
 
  private:
   std::size_t Bin(double s) const;
+  void RebuildPathModel(bool closed);
   const core::Vec3& Delayed(const std::vector<core::Vec3>& ring, std::size_t steps) const;
 
   HumanOperatorParams params_;
@@ -86,6 +114,16 @@ class HumanOperator {
   std::mt19937_64 random_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   core::Curve path_model_;
+  std::vector<core::Vec3> model_points_;  // The path model's samples, m.
+  std::vector<core::Vec3> truth_points_;  // The reference at the same s, m.
+  std::vector<core::Vec3> truth_tangents_;
+  std::vector<double> model_arc_;       // Per sample: its normalised arc length on the model.
+  std::vector<core::Vec3> offset_sum_;  // Per sample: sum of the trusted shifts this trial, m.
+  std::vector<int> offset_count_;
+  double memory_sd_ = 0.0;         // sigma_m this trial, m.
+  double cue_weight_ = 1.0;        // Haptic cue weight across the path.
+  double speed_cue_weight_ = 1.0;  // Haptic cue weight along it.
+  double resisting_ = 0.0;
   std::vector<double> memory_;       // Remembered speed per bin, m/s.
   std::vector<unsigned char> seen_;  // Visual intention: bin visited in a previous trial.
   bool memory_ready_ = false;
@@ -105,6 +143,7 @@ class HumanOperator {
   double stiffness_across_ = 0.0;  // N/m: hand_stiffness, or relaxed_stiffness when guided.
   double s_predicted_ = 0.0, s_delayed_ = 0.0, s_visual_ = 0.0;
   double time_ = 0.0, pause_until_ = -1.0;
+  double end_reached_at_ = -1.0;  // s: when s_predicted_ reached the end; < 0: not yet.
   bool paused_once_ = false;
 };
 

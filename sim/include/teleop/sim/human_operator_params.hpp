@@ -37,6 +37,12 @@ struct HumanOperatorParams {
   double comfortable_speed = 0.1;     ///< Prior speed when the profile is unknown, m/s.
   double path_memory_error = 0.01;    ///< RMS error of a remembered path across it, m.
   double speed_memory_error = 0.2;    ///< RMS relative error of a remembered speed profile.
+  // A remembered path's memory as a whole (docs/operator.md, "A haptics-only student").
+  double path_memory_shift = 0.015;  ///< RMS length of the whole memory's shift, m.
+  double path_memory_scale = 0.1;    ///< RMS relative error of the remembered size (log scale).
+  /// sigma_h: sd of a position felt through the hand (proprioception), m; the reliability the
+  /// haptic cue is weighed with against the path memory (Ernst & Banks 2002).
+  double haptic_position_sd = 0.01;
   /// Every problem as "field: expected ..., found ...".
   core::ProblemList Problems() const;
   /// Throws core::ParameterError listing Problems(), if any.
