@@ -212,15 +212,33 @@ ImpedancePortOutput StepImpedancePort(const PassivityParams& params, EnergyLink&
 
 namespace {
 
-/// Largest t in [0, 1] with base + slope t <= w, given base <= w: the share of a step affordable.
-double AffordableShare(double base, double slope, double w) {
-  if (base + slope <= w) return 1.0;  // Here slope > 0.
+/// Largest t in [0, 1] with base + slope t + curvature t^2 <= w, given base <= w and
+/// curvature >= 0: the share of a step affordable.
+double AffordableShare(double base, double slope, double w, double curvature = 0.0) {
+  if (base + slope + curvature <= w) return 1.0;
+  const double room = std::max(0.0, w - base);
+  double t = 1.0;
+  if (curvature > 0.0) {
+    // The positive root of curvature t^2 + slope t - room, in the form without cancellation.
+    const double root = std::sqrt(slope * slope + 4.0 * curvature * room);
+    t = slope > 0.0 ? 2.0 * room / (slope + root) : (root - slope) / (2.0 * curvature);
+  } else if (slope > 0.0) {
+    t = room / slope;
+  }
   // Below the exact share by a rounding margin: the booked cost never exceeds w.
-  return std::clamp((w - base) / slope * (1.0 - 1e-12), 0.0, 1.0);
+  return std::clamp(t * (1.0 - 1e-12), 0.0, 1.0);
 }
 
-// Energy the admittance port outputs by moving x_r by dx against the held force, J.
-double StepCost(const Vec3& force, const Vec3& dx) { return -force.dot(dx); }
+/// Energy the admittance port outputs by moving x_r by dx against the held force F, with the
+/// environment's spring K (per axis) at the port: -F.dx + 1/2 sum K_i dx_i^2, J.
+double StepCost(const Vec3& force, const Vec3& stiffness, const Vec3& dx) {
+  return -force.dot(dx) + 0.5 * stiffness.dot(dx.cwiseProduct(dx));
+}
+
+/// sum K_i a_i b_i: the cross term of the spring's share between two parts of a step.
+double Cross(const Vec3& stiffness, const Vec3& a, const Vec3& b) {
+  return stiffness.dot(a.cwiseProduct(b));
+}
 
 }  // namespace
 
@@ -235,7 +253,7 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
                                         const AdmittancePortInput& input) noexcept {
   AdmittancePortOutput out;
   if (!input.target.allFinite() || !input.port_force.allFinite() || !std::isfinite(input.dt) ||
-      !std::isfinite(input.damping_credit)) {
+      !std::isfinite(input.damping_credit) || !input.port_stiffness.allFinite()) {
     out.position = state.position;
     out.offset = state.target - state.position;
     out.drift = out.offset.norm();
@@ -249,20 +267,32 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
   state.target = input.target;
 
   const double credit = std::max(0.0, input.damping_credit);
-  NoteFlow(link, dt, StepCost(F, peer_step) > credit);
+  const Vec3 K = input.port_stiffness.cwiseMax(0.0);
+  NoteFlow(link, dt, StepCost(F, K, peer_step) > credit);
   Vec3 step = peer_step;
   if (!params.enabled) {
     step = input.target - state.position;  // The plain channel: x_r = x_md.
   } else {
     const double budget = Budget(link) + credit;
-    const double cost = StepCost(F, peer_step);
+    const double cost = StepCost(F, K, peer_step);
     if (cost > 0.0 && cost > budget) {
-      // Only the component along F costs energy (F . across = 0): shrink it. cost > 0: F != 0.
+      // The held force's work is along F alone; the spring's share (K) is on the whole step.
+      // Shrink the part along F; if the part across alone costs more than the budget, that too.
       const double f2 = F.squaredNorm();
-      const Vec3 along = (peer_step.dot(F) / f2) * F;
+      const Vec3 along = f2 > 0.0 ? Vec3((peer_step.dot(F) / f2) * F) : Vec3::Zero();
       const Vec3 across = peer_step - along;
-      out.kept = budget > 0.0 ? AffordableShare(0.0, -F.dot(along), budget) : 0.0;
-      step = across + out.kept * along;
+      const double across_cost = StepCost(F, K, across);
+      if (across_cost > std::max(0.0, budget)) {
+        out.kept = 0.0;
+        step = std::sqrt(std::max(0.0, budget) / across_cost) * (1.0 - 1e-12) * across;
+      } else if (budget <= 0.0) {
+        out.kept = 0.0;
+        step = across;  // Costs nothing: K = 0 across it, or no across part.
+      } else {
+        out.kept = AffordableShare(across_cost, -F.dot(along) + Cross(K, across, along), budget,
+                                   0.5 * Cross(K, along, along));
+        step = across + out.kept * along;
+      }
       out.active = true;
     }
     // Drift compensation from the surplus left after the step.
@@ -272,15 +302,16 @@ AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLin
       const double length =
           std::min({gap_norm, params.drift_gain * dt * gap_norm, params.max_drift_speed * dt});
       const Vec3 drift = gap * (length / gap_norm);
-      const double base = StepCost(F, step);
+      const double base = StepCost(F, K, step);
       if (base <= budget) {
-        const double share = AffordableShare(base, -F.dot(drift), budget);
+        const double share = AffordableShare(base, -F.dot(drift) + Cross(K, step, drift), budget,
+                                             0.5 * Cross(K, drift, drift));
         step += share * drift;
         out.drift_step = share * length;
       }
     }
   }
-  BookPortEnergy(params, link, credit - StepCost(F, step));
+  BookPortEnergy(params, link, credit - StepCost(F, K, step));
   state.position += step;
   out.position = state.position;
   out.offset = state.target - state.position;

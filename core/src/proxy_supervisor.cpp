@@ -320,6 +320,7 @@ ProxySupervisorOutput StepProxySupervisor(const ProxySupervisorParams& params,
   port_in.target = m.position;
   port_in.port_force = state.port_force;
   port_in.dt = input.dt;
+  port_in.port_stiffness = Vec3::Constant(params.engine.coupling.stiffness);
   port_in.damping_credit = ProxyPortCreditDamping(params.passivity.controller, state.proxy_damping,
                                                   state.slaves_active) *
                            state.engine.proxy_velocity.squaredNorm() *

@@ -228,6 +228,7 @@ DelayedRunResult RunDelayed(const SimParams& params, const core::GuidanceField& 
       port_in.target = master_received;
       port_in.port_force = force_on_master;
       port_in.dt = T;
+      port_in.port_stiffness = core::Vec3::Constant(engine_params.coupling.stiffness);
       const double credit_damping = core::ProxyPortCreditDamping(pc, proxy_damping, live_slaves);
       port_in.damping_credit = credit_damping * engine.proxy_velocity.squaredNorm() * T;
       const core::Vec3 previous_copy = proxy_port.position;

@@ -346,6 +346,69 @@ TEST(AdmittancePort, ShrinksOnlyTheStepAlongTheForce) {
   EXPECT_LT(out.budget, 1e-15);
 }
 
+// The sampled spring (docs/passivity.md, "The sampled spring"): a step dx of x_r against a
+// spring K whose force F was read before the step changes the spring's energy by
+// -F.dx + K |dx|^2 / 2, exactly (the force falls linearly over the step).
+TEST(AdmittancePort, TheSampledSpringsShareIsBookedAndAffordedExactly) {
+  PassivityParams p;
+  p.drift_gain = 0.0;
+  const double K = 200.0;
+  // Towards the spring's anchor with budget to spare: the step is taken and its exact spring
+  // energy booked (F = K (x_p - x_r), x_p = 10 mm ahead).
+  {
+    EnergyLink link;
+    link.peer_in = 1.0;
+    AdmittancePortState state;
+    ResetAdmittancePort(state, Vec3::Zero());
+    AdmittancePortInput in;
+    in.port_force = Vec3(K * 0.01, 0.0, 0.0);
+    in.port_stiffness = Vec3::Constant(K);
+    in.target = Vec3(0.004, 0.0, 0.0);
+    const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
+    ASSERT_TRUE(out.valid);
+    EXPECT_FALSE(out.active);
+    const double before = 0.5 * K * 0.01 * 0.01, after = 0.5 * K * 0.006 * 0.006;
+    // The port output what the spring lost, negatively: it took energy back.
+    EXPECT_NEAR(link.own.out - link.own.in, after - before, 1e-15);
+  }
+  // No force yet (F = 0), a budget of 1 uJ: the step across the spring costs K |dx|^2 / 2, and is
+  // cut to the length that pays: |dx| = sqrt(2 W / K) = 0.1 mm, in the step's direction.
+  {
+    EnergyLink link;
+    link.peer_in = 1e-6;
+    AdmittancePortState state;
+    ResetAdmittancePort(state, Vec3::Zero());
+    AdmittancePortInput in;
+    in.port_stiffness = Vec3::Constant(K);
+    in.target = Vec3(0.0, 0.003, 0.004);
+    const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
+    ASSERT_TRUE(out.valid);
+    EXPECT_TRUE(out.active);
+    EXPECT_NEAR(out.position.norm(), std::sqrt(2e-6 / K), 1e-12);
+    EXPECT_NEAR(out.position.normalized().dot(in.target.normalized()), 1.0, 1e-12);
+    EXPECT_GE(out.budget, 0.0);
+    EXPECT_LT(out.budget, 1e-15);
+  }
+  // Against F with a budget: the kept share solves -F.dx + K |dx|^2 / 2 = W (a quadratic),
+  // against the linear share W / (F.dx) of a port that leaves the spring out.
+  {
+    EnergyLink link;
+    link.peer_in = 1e-4;
+    AdmittancePortState state;
+    ResetAdmittancePort(state, Vec3::Zero());
+    AdmittancePortInput in;
+    in.port_force = Vec3(1.0, 0.0, 0.0);
+    in.port_stiffness = Vec3::Constant(K);
+    in.target = Vec3(-0.01, 0.0, 0.0);
+    const AdmittancePortOutput out = StepAdmittancePort(p, link, state, in);
+    const double dx = -out.position.x();
+    EXPECT_NEAR(1.0 * dx + 0.5 * K * dx * dx, 1e-4, 1e-15);
+    EXPECT_LT(dx, 1e-4);  // The linear share would be 0.1 mm.
+    EXPECT_GE(out.budget, 0.0);
+    EXPECT_LT(out.budget, 1e-15);
+  }
+}
+
 TEST(AdmittancePort, DriftIsCompensatedFromSurplusOnly) {
   PassivityParams p;
   EnergyLink link;  // No budget.
@@ -742,6 +805,10 @@ TEST(ProxyPassivity, TheProxysDampingCreditIsAShareOfWhatTheProxyDissipatesNever
   };
   for (int i = 0; i < 4; ++i) cycle(x);
   ASSERT_EQ(master.epoch, proxy.energy.epoch);
+  // 10 nJ from the master start the proxy: from rest the credit is zero and the first step's
+  // sampled-spring share (K |dx|^2 / 2 = 0.5 nJ) has to be paid (docs/passivity.md).
+  const double seed = 1e-8;
+  master.own.in = seed;
   double out_energy = 0.0, allowed = 0.0, dissipated = 0.0;
   for (int i = 0; i < 200; ++i) {
     x.x() += 1e-4;  // 0.1 m/s.
@@ -753,12 +820,16 @@ TEST(ProxyPassivity, TheProxysDampingCreditIsAShareOfWhatTheProxyDissipatesNever
     allowed += share * proxy.proxy_damping * v2 * 1e-3;
     dissipated += damping * v2 * 1e-3;
     cycle(x);
-    out_energy += -f.dot(proxy.port.position - before);
+    // The held force's work and the sampled spring's share (AdmittancePortInput::port_stiffness).
+    const Vec3 dx = proxy.port.position - before;
+    out_energy += -f.dot(dx) + 0.5 * params.engine.coupling.stiffness * dx.squaredNorm();
     EXPECT_LE(out_energy, master.own.in + allowed + 1e-12);
   }
   EXPECT_LT(allowed, dissipated);
-  EXPECT_EQ(master.own.in, 0.0);
-  EXPECT_GT(out_energy, 0.0);  // Spent from the credit alone: the master sent nothing.
+  EXPECT_EQ(master.own.in, seed);
+  // Spent from the credit beyond the master's seed. Slowly: the proxy starts only as fast as the
+  // credit, which grows with |v_p|^2 T, pays for the spring's share, which grows with |dx|^2.
+  EXPECT_GT(out_energy, 1.5 * seed);
   RecordProperty("credit_spent_J", std::to_string(out_energy));
   RecordProperty("credit_allowed_J", std::to_string(allowed));
 }

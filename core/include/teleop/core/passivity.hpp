@@ -213,6 +213,12 @@ struct AdmittancePortInput {
   /// J (>= 0): what a damper on the environment's side is known to dissipate over this step,
   /// counted as input of the observed port (as ImpedancePortInput::device_damping does).
   double damping_credit = 0.0;
+  /// K, N/m per axis: how the environment's force on x_r falls as x_r moves (dF = -K dx, the
+  /// spring at the port: K_r for the proxy, force_scale K_s S for a slave). A step dx at the held
+  /// F outputs -F.dx + 1/2 sum K_i dx_i^2: the spring's energy beyond the held force's work,
+  /// K T / 2 of negative damping per step of period T that the observer would miss otherwise
+  /// (docs/passivity.md, "The sampled spring"). Zero: not counted.
+  Vec3 port_stiffness = Vec3::Zero();
 };
 
 struct AdmittancePortOutput {
@@ -235,10 +241,11 @@ struct AdmittancePortOutput {
 void ResetAdmittancePort(AdmittancePortState& state, const Vec3& position) noexcept;
 
 /// One step at an admittance port (Ryu & Preusche 2007's slave PC in position form): the peer's
-/// step dx = x_md(n) - x_md(n-1) would output cost(dx) = -F.dx J. If cost > W, the component of
-/// dx along F is shrunk until cost = W (the part across F costs nothing). Then x_r moves toward
-/// x_md (drift_gain, max_drift_speed) by as much as the remaining surplus pays for. Books
-/// dE = -cost of the step taken. Disabled: x_r = x_md (observer only).
+/// step dx = x_md(n) - x_md(n-1) would output cost(dx) = -F.dx + 1/2 sum K_i dx_i^2 J
+/// (K: port_stiffness). If cost > W, the component of dx along F is shrunk until cost = W (and
+/// the part across F too, when its spring share alone exceeds W). Then x_r moves toward x_md
+/// (drift_gain, max_drift_speed) by as much as the remaining surplus pays for. Books dE = -cost
+/// of the step taken. Disabled: x_r = x_md (observer only).
 AdmittancePortOutput StepAdmittancePort(const PassivityParams& params, EnergyLink& link,
                                         AdmittancePortState& state,
                                         const AdmittancePortInput& input) noexcept;
