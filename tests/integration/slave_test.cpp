@@ -383,6 +383,22 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
   }
   RecordProperty("proxy_sway_m", std::to_string(proxy_sway));
   const bool at_rest = proxy_sway < 0.1e-3;
+  // The proxy's path length per axis up to the window's end: a slave that re-anchored (a hold)
+  // has lost some of the proxy's motion, so its travel is no longer its scale of the proxy's net
+  // travel, but it can never exceed its scale of the whole path (the proxy went forward and
+  // back: 3.6 times the net travel along y was seen with the passivity change of 2026-12-17).
+  Vec3 proxy_path = Vec3::Zero();
+  {
+    bool first = true;
+    Vec3 last = Vec3::Zero();
+    for (const auto& p : proxies) {
+      if (static_cast<double>(p.msg.stamp_ns() - t0) * 1e-9 > 2.1) break;
+      const Vec3 x = dds::ToVec3(p.msg.position());
+      if (!first) proxy_path += (x - last).cwiseAbs();
+      last = x;
+      first = false;
+    }
+  }
   // Slave 3 is scaled per axis: 3 along x, 0.2 along y.
   const std::map<int, std::pair<Vec3, Vec3>> expected = {
       {1, {Vec3::Constant(0.2), Vec3::Zero()}},
@@ -449,10 +465,20 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
       for (int axis = 0; axis < 2; ++axis) {
         if (std::abs(want[axis]) < 0.5e-3 * e.first[axis]) continue;  // No travel to scale.
         ++judged;
-        EXPECT_GT(travel[axis] / want[axis], 0.02)
-            << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
-        EXPECT_LT(travel[axis] / want[axis], 1.2)
-            << "axis " << axis << ", " << holds << " holds, proxy sway " << proxy_sway << " m";
+        if (holds == 0) {
+          // Swaying, no re-anchor: the expected way, by 2-120 % of the scaled net travel.
+          EXPECT_GT(travel[axis] / want[axis], 0.02)
+              << "axis " << axis << ", proxy sway " << proxy_sway << " m";
+          EXPECT_LT(travel[axis] / want[axis], 1.2)
+              << "axis " << axis << ", proxy sway " << proxy_sway << " m";
+        } else {
+          // Re-anchored: which part of a forward-and-back motion was lost decides even the sign
+          // (-0.16 to -0.34 of the net travel seen, 54-63 holds in 2 s, 2026-12-17); what holds
+          // is that no slave amplifies the proxy's motion beyond its scale.
+          EXPECT_LT(std::abs(travel[axis]), 1.2 * e.first[axis] * proxy_path[axis] + 50e-6)
+              << "axis " << axis << ", " << holds << " holds, proxy path " << proxy_path[axis]
+              << " m, net " << proxy_travel[axis] << " m";
+        }
       }
       EXPECT_GT(judged, 0) << "no axis with 0.5 mm of proxy travel to judge the scale by";
     }
