@@ -178,7 +178,7 @@ std::vector<ConditionResult> RunSpeedMatching(const ExperimentSetup& setup,
   std::vector<ConditionResult> results;
   const auto conditions = TableConditions();
   for (std::size_t c = 0; c < conditions.size(); ++c) {
-    ConditionResult result{conditions[c], {}, {}, {}, {}, {}};
+    ConditionResult result{conditions[c], {}, {}, {}, {}, {}, {}};
     // One operator per condition, learning across its consecutive trials (section VI.A).
     HumanOperator human(setup.device.human_operator,
                         DeviceTask(Intention::kVisualProfile, field, setup), Mix(setup.seed, 1, c));
@@ -378,7 +378,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       DemonstrationField(result.reference, setup.device));
   const double max_time = 3.0 * result.reference.duration;
   for (const auto& condition : TableConditions()) {
-    result.conditions.push_back({condition, {}, {}, {}, {}, {}});
+    result.conditions.push_back({condition, {}, {}, {}, {}, {}, {}});
   }
   for (auto& c : result.conditions) {
     // The same student (the same first memory) starts every condition's series; within a series
@@ -402,6 +402,7 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
       c.errors.push_back(e.position_completed);
       c.speed_errors.push_back(e.speed_completed);
       c.finished.push_back(e.finished);
+      c.final_s.push_back(e.final_s);
       if (setup.keep_traces) c.traces.push_back(loop.trace);
     }
   }

@@ -200,6 +200,7 @@ OperatorOutcome RunOperator(const PopulationSetup& setup, int index) {
     o.err_p.push_back(c.errors);
     o.err_s.push_back(c.speed_errors);
     for (bool f : c.finished) o.unfinished += f ? 0 : 1;
+    for (double s : c.final_s) o.unfinished_far += s < 0.99 ? 1 : 0;
     o.memory_error.push_back(c.memory_errors);
   }
   return o;
@@ -476,7 +477,7 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
     }
     for (const char* name : kNames) out << ",errp_" << name << "_m";
     for (const char* name : kNames) out << ",errs_" << name << "_m";
-    out << ",unfinished";
+    out << ",unfinished,unfinished_far";
     for (const auto& c : r.claims) out << "," << c.id;
     out << "\n";
     out.precision(7);
@@ -496,7 +497,7 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
       }
       for (const auto& e : o.err_p) out << "," << Mean(e);
       for (const auto& e : o.err_s) out << "," << Mean(e);
-      out << "," << o.unfinished;
+      out << "," << o.unfinished << "," << o.unfinished_far;
       for (const auto& c : r.claims) out << "," << (c.holds[i] ? 1 : 0);
       out << "\n";
     }
@@ -539,7 +540,7 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
   }
   // Per-condition summaries over operators.
   std::vector<double> t2[kConditions], ep[kConditions], es[kConditions];
-  int unfinished = 0;
+  int unfinished = 0, unfinished_far = 0;
   for (const auto& o : r.operators) {
     for (int c = 0; c < kConditions; ++c) {
       t2[c].push_back(Mean(o.table2[c]) * 1e4);
@@ -547,6 +548,7 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
       es[c].push_back(Mean(o.err_s[c]) * 1e3);
     }
     unfinished += o.unfinished;
+    unfinished_far += o.unfinished_far;
   }
   md << "\n## Per condition over operators (each operator's mean): median [quartiles], and "
         "mean +- sd (a single diverged trial dominates the latter)\n\n"
@@ -564,7 +566,10 @@ void WritePopulation(const PopulationResult& r, const std::string& dir) {
   md << "\nTrajectory-matching trials that ended before the path did (their Err_p and Err_s "
         "include the rest, as eq. 23 does): "
      << unfinished << " of " << n * kConditions * static_cast<std::size_t>(r.setup.base.trials)
-     << ".\n\n## The student's path memory over the table III series\n\n"
+     << "; of them " << unfinished_far
+     << " ended more than 1 % of the path short of its end (the rest within 1 %, where "
+        "the rest adds at most 1 % of the path's length to Err_s)."
+     << "\n\n## The student's path memory over the table III series\n\n"
      << "Its error across the path (HumanOperator::PathMemoryError) at the start of the first "
         "and of the last trial, mm: median [quartiles] over operators. It learns towards where "
         "its hand went.\n\n| Condition | first trial | last trial |\n|---|---|---|\n";

@@ -50,6 +50,12 @@ TEST_P(Seeded, TableThreeFixturesHelpPositionAndTeachThePath) {
   EXPECT_LT(Mean(c[3].errors), Mean(c[0].errors)) << "active with speed guidance, Err_p";
   EXPECT_LT(Mean(c[4].errors), Mean(c[0].errors)) << "active, Err_p";
   ASSERT_EQ(c[0].memory_errors.size(), 10u);
+  for (const auto& condition : c) {
+    ASSERT_EQ(condition.final_s.size(), condition.finished.size());
+    for (std::size_t k = 0; k < condition.final_s.size(); ++k) {
+      EXPECT_EQ(condition.finished[k], condition.final_s[k] >= 0.999) << condition.condition.name;
+    }
+  }
   EXPECT_NEAR(c[0].memory_errors.back() / c[0].memory_errors.front(), 1.0, 0.02) << "freehand";
   for (std::size_t k = 1; k < c.size(); ++k) {
     EXPECT_EQ(c[k].memory_errors.front(), c[0].memory_errors.front()) << "one first memory";

@@ -52,6 +52,10 @@ struct ConditionResult {
   /// Per trial, trajectory matching only: the student reached the end of the reference (an
   /// unfinished trial's Err_p and Err_s include the rest, metrics.hpp).
   std::vector<bool> finished;
+  /// Per trial, trajectory matching only: the matched s of the trial's last sample
+  /// (TrajectoryErrors
+  /// ::final_s); a finished trial has final_s >= 0.999.
+  std::vector<double> final_s;
   /// Per trial, trajectory matching only: the student's path memory error across the path at the
   /// trial's start (HumanOperator::PathMemoryError), m.
   std::vector<double> memory_errors;

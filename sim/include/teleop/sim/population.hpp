@@ -54,6 +54,8 @@ struct OperatorOutcome {
   std::vector<SpeedDiscoveryTrial> discovery, discovery_control;  ///< Control: learning_rate 0.
   std::vector<std::vector<double>> err_p, err_s;  ///< [condition][trial], eq. 24-25 (completed), m.
   int unfinished = 0;  ///< Trajectory-matching trials that ended before the path did.
+  /// Of those, the trials that ended more than 1 % of the path short of its end (final_s < 0.99).
+  int unfinished_far = 0;
   /// [condition][trial]: the student's path memory error at the trial's start, m.
   std::vector<std::vector<double>> memory_error;
 };
