@@ -229,15 +229,15 @@ double AffordableShare(double base, double slope, double w, double curvature = 0
   return std::clamp(t * (1.0 - 1e-12), 0.0, 1.0);
 }
 
+/// sum K_i a_i b_i: the spring's quadratic form (K per axis) between two parts of a step.
+double Cross(const Vec3& stiffness, const Vec3& a, const Vec3& b) {
+  return stiffness.dot(a.cwiseProduct(b));
+}
+
 /// Energy the admittance port outputs by moving x_r by dx against the held force F, with the
 /// environment's spring K (per axis) at the port: -F.dx + 1/2 sum K_i dx_i^2, J.
 double StepCost(const Vec3& force, const Vec3& stiffness, const Vec3& dx) {
-  return -force.dot(dx) + 0.5 * stiffness.dot(dx.cwiseProduct(dx));
-}
-
-/// sum K_i a_i b_i: the cross term of the spring's share between two parts of a step.
-double Cross(const Vec3& stiffness, const Vec3& a, const Vec3& b) {
-  return stiffness.dot(a.cwiseProduct(b));
+  return -force.dot(dx) + 0.5 * Cross(stiffness, dx, dx);
 }
 
 }  // namespace

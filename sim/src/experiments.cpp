@@ -382,8 +382,8 @@ TrajectoryResult RunTrajectoryMatching(const ExperimentSetup& setup, const Traje
   }
   for (auto& c : result.conditions) {
     // The same student (the same first memory) starts every condition's series; within a series
-    // its memories of the path and the speed carry over and learn from trial to trial. It is told
-    // whether a fixture guides it (the conditions are announced).
+    // its path memory carries over and learns from trial to trial (its speed memory is kept,
+    // docs/operator.md). It is told whether a fixture guides it (the conditions are announced).
     OperatorTask student_task = DeviceTask(Intention::kRememberedPath, reference, setup);
     student_task.guided = c.condition.selection.kind != core::FixtureKind::kFreehand;
     student_task.haptics_only = true;

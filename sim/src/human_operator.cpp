@@ -24,17 +24,26 @@ double Plausibility(double squared, double variance) {
 
 double Wrap(double ds, bool closed) { return closed ? ds - std::round(ds) : ds; }
 
-/// The operator's path model sampled at s = i / kPathSamples (the last sample left out of a
-/// closed curve). A remembered path is the reference scaled about its centroid by
-/// exp(path_memory_scale N(0, 1)), shifted by a random vector of RMS length path_memory_shift, plus
-/// a smooth random displacement across the path of RMS path_memory_error (three spatial modes per
+/// The reference's samples at s = i / kPathSamples (the last left out of a closed curve), m.
+std::vector<core::Vec3> SampleReference(const core::Curve& reference) {
+  const int last = reference.IsClosed() ? kPathSamples - 1 : kPathSamples;
+  std::vector<core::Vec3> points;
+  points.reserve(last + 1);
+  for (int i = 0; i <= last; ++i) points.push_back(reference.Position(double(i) / kPathSamples));
+  return points;
+}
+
+/// The operator's path model at the same s as `truth` (SampleReference). A remembered path is
+/// the reference scaled about its centroid by exp(path_memory_scale N(0, 1)), shifted by a random
+/// vector of RMS length path_memory_shift (both for a haptics-only student, `as_a_whole`), plus a
+/// smooth random displacement across the path of RMS path_memory_error (three spatial modes per
 /// axis). Any other intention's model is the reference itself.
-std::vector<core::Vec3> BuildPathModel(const core::Curve& reference, bool remembered,
+std::vector<core::Vec3> BuildPathModel(const core::Curve& reference,
+                                       const std::vector<core::Vec3>& truth, bool remembered,
                                        bool as_a_whole, const HumanOperatorParams& params,
                                        std::mt19937_64& random) {
   std::normal_distribution<double> normal(0.0, 1.0);
   const bool closed = reference.IsClosed();
-  const int n = kPathSamples;
   // Memory error: a smooth random displacement across the path, three modes per axis.
   core::Vec3 amplitude[3], phase[3];
   for (int k = 0; k < 3; ++k) {
@@ -43,14 +52,14 @@ std::vector<core::Vec3> BuildPathModel(const core::Curve& reference, bool rememb
       phase[k][axis] = kTwoPi * std::uniform_real_distribution<double>(0.0, 1.0)(random);
     }
   }
-  const int last = closed ? n - 1 : n;
-  std::vector<core::Vec3> truth, displacement;
-  truth.reserve(last + 1);
-  displacement.reserve(last + 1);
+  if (!remembered) return truth;
+  const std::size_t count = truth.size();
+  std::vector<core::Vec3> displacement;
+  displacement.reserve(count);
   double sum_squares = 0.0;
   core::Vec3 centroid = core::Vec3::Zero();
-  for (int i = 0; i <= last; ++i) {
-    const double s = static_cast<double>(i) / n;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double s = static_cast<double>(i) / kPathSamples;
     core::Vec3 d = core::Vec3::Zero();
     for (int k = 0; k < 3; ++k) {
       const double frequency = closed ? kTwoPi * (k + 1) : kPi * (k + 1);
@@ -62,13 +71,11 @@ std::vector<core::Vec3> BuildPathModel(const core::Curve& reference, bool rememb
     d -= d.dot(tangent) * tangent;
     displacement.push_back(d);
     sum_squares += d.squaredNorm();
-    truth.push_back(reference.Position(s));
-    centroid += truth.back();
+    centroid += truth[i];
   }
-  if (!remembered) return truth;
-  centroid /= static_cast<double>(last + 1);
+  centroid /= static_cast<double>(count);
   const double scale =
-      sum_squares > 0.0 ? params.path_memory_error / std::sqrt(sum_squares / (last + 1)) : 0.0;
+      sum_squares > 0.0 ? params.path_memory_error / std::sqrt(sum_squares / count) : 0.0;
   // The haptics-only student's memory as a whole (drawn after the shape, so that the shape's
   // draws are those of any other remembering operator).
   double size = 1.0;
@@ -80,8 +87,8 @@ std::vector<core::Vec3> BuildPathModel(const core::Curve& reference, bool rememb
     }
   }
   std::vector<core::Vec3> points;
-  points.reserve(last + 1);
-  for (int i = 0; i <= last; ++i) {
+  points.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
     points.push_back(centroid + size * (truth[i] - centroid) + shift + scale * displacement[i]);
   }
   return points;
@@ -109,14 +116,9 @@ HumanOperator::HumanOperator(const HumanOperatorParams& params, OperatorTask tas
   p.ThrowIfAny();
   const bool remembered = task_.intention == Intention::kRememberedPath;
   const core::Curve& reference = task_.reference->curve();
-  model_points_ = BuildPathModel(reference, remembered, task_.haptics_only, params_, random_);
-  truth_points_.reserve(model_points_.size());
-  truth_tangents_.reserve(model_points_.size());
-  for (std::size_t i = 0; i < model_points_.size(); ++i) {
-    const double s = static_cast<double>(i) / kPathSamples;
-    truth_points_.push_back(reference.Position(s));
-    truth_tangents_.push_back(reference.Tangent(s));
-  }
+  truth_points_ = SampleReference(reference);
+  model_points_ =
+      BuildPathModel(reference, truth_points_, remembered, task_.haptics_only, params_, random_);
   offset_sum_.assign(model_points_.size(), core::Vec3::Zero());
   offset_count_.assign(model_points_.size(), 0);
   RebuildPathModel(reference.IsClosed());

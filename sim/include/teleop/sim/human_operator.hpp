@@ -116,9 +116,8 @@ class HumanOperator {
   core::Curve path_model_;
   std::vector<core::Vec3> model_points_;  // The path model's samples, m.
   std::vector<core::Vec3> truth_points_;  // The reference at the same s, m.
-  std::vector<core::Vec3> truth_tangents_;
-  std::vector<double> model_arc_;       // Per sample: its normalised arc length on the model.
-  std::vector<core::Vec3> offset_sum_;  // Per sample: sum of the trusted shifts this trial, m.
+  std::vector<double> model_arc_;         // Per sample: its normalised arc length on the model.
+  std::vector<core::Vec3> offset_sum_;    // Per sample: sum of the trusted shifts this trial, m.
   std::vector<int> offset_count_;
   double memory_sd_ = 0.0;         // sigma_m this trial, m.
   double cue_weight_ = 1.0;        // Haptic cue weight across the path.
