@@ -63,6 +63,7 @@ if(TELEOP_BUILD_DDS)
   add_subdirectory(master_node)
   add_subdirectory(proxy_node)
   add_subdirectory(slave_node)
+  add_subdirectory(setup_node)  # master + proxy + slave in one process (docs/deployment.md).
   add_subdirectory(link_node)  # The link emulator (docs/link.md).
 endif()
 add_subdirectory(webview)  # `teleop view`'s HTTP + Foxglove WebSocket server (docs/view.md).

@@ -71,7 +71,8 @@ endforeach()
 # own folder (tools/install_dirs.hpp), so an installed tree can be moved as a whole.
 set(teleop_programs teleop)
 if(TELEOP_BUILD_DDS)
-  list(APPEND teleop_programs master_node proxy_node slave_node link_node teleop_netns_exec)
+  list(APPEND teleop_programs master_node proxy_node slave_node setup_node link_node
+       teleop_netns_exec)
 endif()
 install(TARGETS ${teleop_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 install(TARGETS teleop_device_simulated LIBRARY DESTINATION ${TELEOP_INSTALL_PLUGINDIR}

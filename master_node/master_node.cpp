@@ -2,6 +2,7 @@
 
 #include <teleop/config/sim_params.hpp>
 #include <teleop/dds/convert.hpp>
+#include <teleop/dds/log_format.hpp>
 #include <teleop/device/make_device.hpp>
 #include <teleop/rt/clock.hpp>
 
@@ -12,11 +13,48 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
 #include <utility>
 
 namespace teleop::master_node {
+
+bool TakeStatsOptions(std::vector<char*>& args, StatsOptions& stats, const char* program) {
+  std::vector<char*> rest;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string arg = args[i];
+    const bool is_path = arg == "--stats-json";
+    const bool is_count =
+        arg == "--stats-cycles" || arg == "--stats-warmup" || arg == "--stats-drain";
+    if (!is_path && !is_count) {
+      rest.push_back(args[i]);
+      continue;
+    }
+    if (i + 1 >= args.size()) {
+      std::fprintf(stderr, "%s: %s needs a value\n", program, arg.c_str());
+      return false;
+    }
+    const std::string value = args[++i];
+    if (is_path) {
+      stats.json_path = value;
+      continue;
+    }
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(value.c_str(), &end, 10);
+    if (value.empty() || *end != '\0' || value[0] == '-' || (arg == "--stats-cycles" && n == 0)) {
+      std::fprintf(stderr, "%s: %s: expected a %s integer, found '%s'\n", program, arg.c_str(),
+                   arg == "--stats-cycles" ? "positive" : "non-negative", value.c_str());
+      return false;
+    }
+    if (arg == "--stats-cycles") stats.cycles = n;
+    if (arg == "--stats-warmup") stats.warmup_cycles = n;
+    if (arg == "--stats-drain") stats.drain_cycles = n;
+  }
+  args = rest;
+  return true;
+}
 
 using teleop_msgs::msg::ForceCommand;
 using teleop_msgs::msg::MasterState;
@@ -184,6 +222,7 @@ int MasterNode::Run() {
   bool report_done = false;
   std::thread reporter([&] {
     rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
+    const dds::ScopedLogNode log_node(context_.node_name);
     std::uint8_t status_seen = 255;
     bool alarm_seen = false;
     std::uint32_t epochs_seen = 0;

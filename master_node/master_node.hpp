@@ -31,6 +31,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace teleop::master_node {
 
@@ -38,6 +39,11 @@ namespace teleop::master_node {
 /// `warmup_cycles` more, `cycles` cycles are measured, answers are awaited for `drain_cycles`,
 /// then the loop ends and the report is written. Empty `json_path`: off.
 using StatsOptions = bench::ProbeOptions;
+
+/// Takes the benchmark options (--stats-json FILE, --stats-cycles N, --stats-warmup N,
+/// --stats-drain N; not part of the common node command line) out of `args`. Returns false with
+/// a message on stderr, prefixed by `program`, for a missing or malformed value.
+bool TakeStatsOptions(std::vector<char*>& args, StatsOptions& stats, const char* program);
 
 /// MasterSafety's parameters from the configuration, the force limit capped by the device's.
 /// Throws config::ConfigError naming the key.

@@ -3,6 +3,7 @@
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/engine.hpp>
 #include <teleop/dds/convert.hpp>
+#include <teleop/dds/log_format.hpp>
 #include <teleop/recording/trajectory.hpp>
 #include <teleop/rt/clock.hpp>
 
@@ -185,6 +186,7 @@ void ProxyNode::BuildTrajectories() {
   // Below the loops (nice 19, SCHED_OTHER): a large field takes only CPU time they leave. Not
   // SCHED_IDLE: on a busy machine that could postpone a trajectory indefinitely.
   rt::MakeThisThreadNormal();  // Inherited SCHED_FIFO would make nice 19 meaningless.
+  const dds::ScopedLogNode log_node(context_.node_name);
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 19) != 0) {
     spdlog::warn(
         "trajectory worker: cannot lower its priority (setpriority: {}); it runs at the "
@@ -320,6 +322,7 @@ int ProxyNode::Run() {
   std::atomic<bool> housekeeping_stop{false};
   std::thread housekeeping([&] {
     rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
+    const dds::ScopedLogNode log_node(context_.node_name);
     constexpr auto r = std::memory_order_relaxed;
     std::uint32_t resets_seen = 0, losses_seen = 0, slave_losses_seen = 0, active_seen = 0;
     std::uint32_t foreign_seen = 0, non_finite_seen = 0;

@@ -3,6 +3,7 @@
 #include <teleop/config/sim_params.hpp>
 #include <teleop/core/slave.hpp>
 #include <teleop/dds/convert.hpp>
+#include <teleop/dds/log_format.hpp>
 #include <teleop/rt/clock.hpp>
 
 #include <spdlog/spdlog.h>
@@ -87,6 +88,7 @@ int SlaveNode::Run() {
   bool report_done = false;
   std::thread reporter([&] {
     rt::MakeThisThreadNormal();  // Not at the DDS threads' real-time priority.
+    const dds::ScopedLogNode log_node(context_.node_name);
     std::uint8_t status_seen = 255;
     std::uint32_t source_seen = 0;
     std::uint64_t foreign_seen = 0, out_of_order_seen = 0;

@@ -249,7 +249,9 @@ long long LastNumberAfter(const std::string& text, const std::string& name) {
   return std::atoll(text.c_str() + at + name.size());
 }
 
-json RunSetupsOnce(Settings& s, int count) {
+/// `one_process`: each setup is one setup_node (master, proxy and slave in one process, joined
+/// in-process); otherwise three processes, master_node + proxy_node + slave_node.
+json RunSetupsOnce(Settings& s, int count, bool one_process) {
   const unsigned cycles = s.scaling_cycles;
   const double expected_s = cycles / 1000.0;
   const double timeout_s = 25.0 + 2.0 * expected_s;
@@ -259,7 +261,8 @@ json RunSetupsOnce(Settings& s, int count) {
   const fs::path demo = fs::path(s.config_dir) / "demo.yaml";
   const std::string base = ReadText(demo);
   std::cout << "  setups_" << count << "_" << run << ": " << count
-            << " x (master + proxy + slave), " << cycles << " cycles..." << std::flush;
+            << (one_process ? " x setup_node" : " x (master_node + proxy_node + slave_node)")
+            << ", " << cycles << " cycles..." << std::flush;
   const double t0 = NowS();
   struct Setup {
     std::unique_ptr<Child> master, proxy, slave;
@@ -270,8 +273,9 @@ json RunSetupsOnce(Settings& s, int count) {
     Setup& u = setups[static_cast<std::size_t>(i)];
     // Its own DDS domain per setup (no discovery between them), in [150, 229].
     const int domain = 150 + (s.domain - 150 + 1 + i) % 80;
-    const std::string tag =
-        "setups" + std::to_string(count) + "_" + std::to_string(run) + "_" + std::to_string(i + 1);
+    const std::string tag = std::string(one_process ? "setups_one_process" : "setups") +
+                            std::to_string(count) + "_" + std::to_string(run) + "_" +
+                            std::to_string(i + 1);
     const fs::path config = s.raw / (tag + ".yaml");
     std::ofstream(config) << BenchConfigYaml(base, demo.string(), domain,
                                              "bench_setup_" + std::to_string(i + 1), true, 1);
@@ -281,23 +285,46 @@ json RunSetupsOnce(Settings& s, int count) {
     u.master_log = s.raw / (tag + "_master.log");
     u.slave_log = s.raw / (tag + "_slave.log");
     fs::remove(u.stats);
+    std::vector<std::string> master = common;
+    master.insert(master.end(), {"--stats-json", u.stats.string(), "--stats-cycles",
+                                 std::to_string(cycles), "--duration", timeout.str()});
+    if (one_process) {
+      // One log: the master's and the slave's lines, each named by its node.
+      u.slave_log = u.master_log;
+      u.master = std::make_unique<Child>(s.bin_dir + "/setup_node", master, u.master_log);
+      continue;
+    }
     std::vector<std::string> slave = common;
     slave.insert(slave.end(), {"--slave-id", "1", "--duration", timeout.str()});
     std::vector<std::string> proxy = common;
     proxy.insert(proxy.end(), {"--duration", timeout.str()});
-    std::vector<std::string> master = common;
-    master.insert(master.end(), {"--stats-json", u.stats.string(), "--stats-cycles",
-                                 std::to_string(cycles), "--duration", timeout.str()});
     u.proxy =
         std::make_unique<Child>(s.bin_dir + "/proxy_node", proxy, s.raw / (tag + "_proxy.log"));
     u.slave = std::make_unique<Child>(s.bin_dir + "/slave_node", slave, u.slave_log);
     u.master = std::make_unique<Child>(s.bin_dir + "/master_node", master, u.master_log);
   }
+  // A bare 1 kHz timer alongside (bare_loop at the loops' priority), as long as the masters run:
+  // what the machine itself holds meanwhile. A count that fails while the bare timer also falls
+  // below 990 Hz or misses as many periods failed on the machine, not only on our code.
+  const fs::path bare_stats = s.raw / ("setups_bare_" + std::to_string(run) + ".json");
+  fs::remove(bare_stats);
+  Child bare(s.bench_dir + "/bare_loop",
+             {"--cycles", std::to_string(cycles + 1000), "--stats-json", bare_stats.string(),
+              "--realtime"},
+             s.raw / ("setups_bare_" + std::to_string(run) + ".log"), {});
   for (Setup& u : setups) u.master->Wait(timeout_s + 5.0 - (NowS() - t0));
+  if (!bare.Wait(std::max(1.0, timeout_s + 5.0 - (NowS() - t0)))) bare.Stop(SIGINT, 3.0);
+  double bare_hz = kNaN, bare_missed = kNaN;
+  if (fs::exists(bare_stats)) {
+    const json b = json::parse(ReadText(bare_stats));
+    const double wall_s = Num(b, "/wall_ns") * 1e-9, n = Num(b, "/cycles");
+    bare_hz = wall_s > 0 ? n / wall_s : kNaN;
+    bare_missed = n > 0 ? Num(b, "/missed_periods") * 1e4 / n : kNaN;
+  }
   for (Setup& u : setups) {
     if (u.master->Running()) u.master->Stop(SIGINT, 3.0);
-    u.proxy->Stop(SIGINT, 3.0);
-    u.slave->Stop(SIGINT, 3.0);
+    if (u.proxy) u.proxy->Stop(SIGINT, 3.0);
+    if (u.slave) u.slave->Stop(SIGINT, 3.0);
   }
   json per = json::array();
   double worst_p99 = 0.0, missed = 0.0, min_rate = 1e9;
@@ -338,10 +365,14 @@ json RunSetupsOnce(Settings& s, int count) {
   }
   const bool holds = all_ok && min_rate >= 990.0 && trips == 0 && proxy_losses == 0;
   std::cout << std::fixed << std::setprecision(0) << " worst p99 " << worst_p99
-            << " us, slowest stream " << min_rate << " Hz, watchdog trips " << trips << ", "
+            << " us, slowest stream " << min_rate << " Hz (bare timer " << bare_hz << " Hz, "
+            << bare_missed << " missed / 10k), watchdog trips " << trips << ", "
             << (holds ? "holds" : "does NOT hold") << " (" << std::setprecision(1) << NowS() - t0
             << " s)\n";
   return {{"setups", count},
+          {"one_process", one_process},
+          {"bare_timer_hz", bare_hz},
+          {"bare_timer_missed_periods_per_10k", bare_missed},
           {"per_setup", per},
           {"worst_round_trip_p99_us", worst_p99},
           {"worst_missed_periods_per_10k", missed},
@@ -352,19 +383,16 @@ json RunSetupsOnce(Settings& s, int count) {
           {"holds", holds}};
 }
 
-json RunSetups(Settings& s, std::vector<Goal>& goals, json& printed) {
-  std::cout << "complete setups on one machine at 1 kHz (real-time on), " << s.dds_repetitions
-            << " repetition(s)\n";
-  std::string why;
-  if (!SlavesReady(s, why)) return {{"missing", why}};
+/// Counts 1, 2, 4, 8 in one deployment; the largest count holding (with every smaller count).
+json RunSetupCounts(Settings& s, bool one_process, int& largest) {
   json out = json::array();
-  int largest = 0;
+  largest = 0;
   bool smaller_hold = true;
   for (int count : {1, 2, 4, 8}) {
     std::vector<json> reps;
     bool holds = true;
     for (int rep = 0; rep < s.dds_repetitions; ++rep) {
-      reps.push_back(RunSetupsOnce(s, count));
+      reps.push_back(RunSetupsOnce(s, count, one_process));
       holds = holds && reps.back().value("holds", false);
     }
     json summary;
@@ -375,18 +403,40 @@ json RunSetups(Settings& s, std::vector<Goal>& goals, json& printed) {
     summary["slowest_stream_hz"] = SpreadOf(reps, "/slowest_stream_hz");
     summary["watchdog_trips"] = SpreadOf(reps, "/watchdog_trips");
     summary["slave_proxy_losses"] = SpreadOf(reps, "/slave_proxy_losses");
+    summary["bare_timer_hz"] = SpreadOf(reps, "/bare_timer_hz");
+    summary["bare_timer_missed_periods_per_10k"] =
+        SpreadOf(reps, "/bare_timer_missed_periods_per_10k");
     summary["runs"] = reps;
     out.push_back(summary);
-    // The largest count that holds with every smaller count holding too.
     if (holds && smaller_hold) largest = count;
     smaller_hold = smaller_hold && holds;
   }
+  return out;
+}
+
+json RunSetups(Settings& s, std::vector<Goal>& goals, json& printed) {
+  std::cout << "complete setups on one machine at 1 kHz (real-time on), " << s.dds_repetitions
+            << " repetition(s)\n";
+  std::string why;
+  if (!SlavesReady(s, why)) return {{"missing", why}};
+  json result;
+  // Three processes per setup first, then one (setup_node): the same configurations.
+  int largest_processes = 0, largest_one_process = 0;
+  result["counts"] = RunSetupCounts(s, false, largest_processes);
+  result["largest_holding"] = largest_processes;
+  if (fs::exists(fs::path(s.bin_dir) / "setup_node")) {
+    result["one_process_counts"] = RunSetupCounts(s, true, largest_one_process);
+    result["one_process_largest_holding"] = largest_one_process;
+  }
   AddGoal(goals, printed,
           {"largest number of setups holding every stream >= 990 Hz, no watchdog trip, no slave "
-           "proxy loss",
-           static_cast<double>(largest), ">=", 8.0, ""},
+           "proxy loss, one setup_node per setup",
+           static_cast<double>(largest_one_process), ">=", 8.0, ""},
           "of 1, 2, 4, 8; each count held in every repetition");
-  return {{"counts", out}, {"largest_holding", largest}};
+  std::cout << "  reported: the same as three processes per setup (master_node + proxy_node + "
+               "slave_node): "
+            << largest_processes << " (docs/benchmarks.md: what each costs)\n";
+  return result;
 }
 
 }  // namespace
@@ -504,21 +554,32 @@ void AppendRealtimeMarkdown(const fs::path& path, const json& doc) {
     md << "\nGrowth per added slave (fit of ln p99 per repetition): "
        << FmtSpreadUs(rt["slaves16"]["growth_per_slave_percent"], 1) << " %.\n";
   }
-  if (rt.contains("setups") && rt["setups"].contains("counts")) {
-    md << "\n### Complete setups on one machine (real-time on)\n\n| Setups | worst RT p99 (us) | "
+  for (const auto& [key, title] :
+       {std::pair<const char*, const char*>{"counts", "three processes per setup"},
+        {"one_process_counts", "one setup_node per setup"}}) {
+    if (!rt.contains("setups") || !rt["setups"].contains(key)) continue;
+    md << "\n### Complete setups on one machine, " << title
+       << " (real-time on)\n\n| Setups | worst RT p99 (us) | "
           "worst missed / 10k | slowest stream (Hz) | watchdog trips | slave proxy losses | "
-          "holds |\n"
-          "|---|---|---|---|---|---|---|\n";
-    for (const json& c : rt["setups"]["counts"]) {
+          "holds | bare timer alongside: Hz, missed / 10k |\n"
+          "|---|---|---|---|---|---|---|---|\n";
+    for (const json& c : rt["setups"][key]) {
       md << "| " << c["setups"] << " | " << FmtSpreadUs(c["worst_round_trip_p99_us"]) << " | "
          << FmtSpreadUs(c["worst_missed_periods_per_10k"], 1) << " | "
          << FmtSpreadUs(c["slowest_stream_hz"]) << " | " << FmtSpreadUs(c["watchdog_trips"])
          << " | "
          << (c.contains("slave_proxy_losses") ? FmtSpreadUs(c["slave_proxy_losses"])
                                               : std::string("?"))
-         << " | " << (c["holds_every_repetition"].get<bool>() ? "yes" : "no") << " |\n";
+         << " | " << (c["holds_every_repetition"].get<bool>() ? "yes" : "no") << " | "
+         << (c.contains("bare_timer_hz")
+                 ? FmtSpreadUs(c["bare_timer_hz"]) + ", " +
+                       FmtSpreadUs(c["bare_timer_missed_periods_per_10k"], 1)
+                 : std::string("?"))
+         << " |\n";
     }
-    md << "\nLargest count holding: " << rt["setups"]["largest_holding"] << ".\n";
+    const std::string largest =
+        std::string(key) == "counts" ? "largest_holding" : "one_process_largest_holding";
+    md << "\nLargest count holding: " << rt["setups"].value(largest, 0) << ".\n";
   }
 }
 

@@ -245,6 +245,11 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
     cmd->add_flag("--realtime", *realtime,
                   "SCHED_FIFO, mlockall and CPUs of the `realtime` section for every node, when "
                   "the system allows it (docs/realtime.md)");
+    auto one_process = std::make_shared<bool>(false);
+    cmd->add_flag("--one-process", *one_process,
+                  "run the master, the proxy and every slave in one setup_node process (each "
+                  "its own participant and thread; Fast DDS delivers between them in-process: "
+                  "under half the CPU and the round trip of three processes; docs/deployment.md)");
     options->Add(cmd, false);
     cmd->add_option("--duration", *duration, "Stop after this many seconds (0: until Ctrl-C)")
         ->check(Duration());
@@ -252,7 +257,7 @@ void RegisterDdsCommands(CLI::App& app, int& exit_code) {
                     "Write every master, proxy and slave sample received to this CSV file "
                     "(tools/plot_slave.py plots it)");
     cmd->callback([=, &exit_code] {
-      exit_code = Launch(*config, *options, *duration, *record_csv, *realtime);
+      exit_code = Launch(*config, *options, *duration, *record_csv, *realtime, *one_process);
     });
   }
   // fixture

@@ -314,7 +314,7 @@ class Placement {
 }  // namespace
 
 int Launch(const std::string& config_arg, const DdsOptions& options, double duration,
-           const std::string& record_csv, bool realtime) {
+           const std::string& record_csv, bool realtime, bool one_process) {
   fs::path config_path = config_arg;
   if (config_arg.empty()) {
     config_path = "config/demo.yaml";
@@ -350,6 +350,24 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         "ros2_mirror.enabled: the mirrors are plain topics for ROS tools without the keystore; "
         "launch with --insecure (docs/ros2.md)");
   }
+  if (one_process) {
+    // One process has one clock and one network namespace.
+    if (cfg.link.enabled) {
+      throw config::ConfigError(
+          "--one-process: expected link.enabled: false (the link emulator sits between "
+          "processes), found true");
+    }
+    if (hosts_cfg.enabled()) {
+      throw config::ConfigError(
+          "--one-process: expected no `hosts` section (a process runs on one host), found " +
+          std::to_string(hosts_cfg.list.size()) + " host(s)");
+    }
+    if (std::getenv(kClockOffsetsVariable) != nullptr) {
+      throw config::ConfigError(std::string("--one-process: expected ") + kClockOffsetsVariable +
+                                " unset (one process has one clock), found '" +
+                                std::getenv(kClockOffsetsVariable) + "'");
+    }
+  }
   ClockOffsetFor("master", 0);  // A malformed TELEOP_CLOCK_OFFSETS fails before anything starts.
   const std::string security = PrepareSecurity(cfg, options, dds_cfg);
 
@@ -379,9 +397,10 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     }
   }
   const fs::path bin = rt::ExecutableDir();
-  for (const char* node :
-       {"master_node", "proxy_node", "slave_node", "link_node", "teleop_netns_exec"}) {
+  for (const char* node : {"master_node", "proxy_node", "slave_node", "link_node",
+                           "teleop_netns_exec", "setup_node"}) {
     if (std::string(node) == "link_node" && !cfg.link.enabled) continue;
+    if (std::string(node) == "setup_node" && !one_process) continue;
     if (!fs::exists(bin / node)) {
       throw std::runtime_error((bin / node).string() + " not found: build all targets first");
     }
@@ -421,8 +440,15 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::cerr << "teleop launch: link emulator between domain " << dds_cfg.domain
               << " (master) and " << cfg.link.domain << " (proxy, slaves)\n";
   }
+  if (one_process) {
+    children.push_back(
+        {"setup_node", placement.Start("proxy", bin / "setup_node", args, "setup_node")});
+    std::cerr << "teleop launch: one process (setup_node): the master, the proxy and "
+              << cfg.slaves.size() << " slave(s)\n";
+  }
   // One slave_node per `slaves` entry, then the proxy, then the master.
-  for (const config::SlaveConfig& slave : cfg.slaves) {
+  for (const config::SlaveConfig& slave :
+       one_process ? std::vector<config::SlaveConfig>{} : cfg.slaves) {
     std::vector<std::string> slave_args = args;
     slave_args.push_back("--slave-id");
     slave_args.push_back(std::to_string(slave.id));
@@ -440,7 +466,7 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   auto spawn = [&](const char* node, const char* role) {
     children.push_back({node, placement.Start(role, bin / node, args, node)});
   };
-  spawn("proxy_node", "proxy");
+  if (!one_process) spawn("proxy_node", "proxy");
   // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
   // anchor where the proxy starts: the simulated master holds still until its loop closes.
   const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
@@ -452,8 +478,10 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
     std::cerr
         << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
   }
-  children.push_back(
-      {"master_node", placement.Start("master", bin / "master_node", master_args, "master_node")});
+  if (!one_process) {
+    children.push_back({"master_node", placement.Start("master", bin / "master_node", master_args,
+                                                       "master_node")});
+  }
   if (cfg.ros2_mirror.enabled) {  // `teleop ros2-mirror` on the master's domain (docs/ros2.md).
     std::vector<std::string> mirror_args = master_args;
     mirror_args.insert(mirror_args.begin(), "ros2-mirror");

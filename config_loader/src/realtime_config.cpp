@@ -4,7 +4,8 @@ namespace teleop::config {
 
 const RealtimeNodeConfig* RealtimeFor(const RealtimeConfig& r, const std::string& node_name) {
   if (node_name == "master_node") return &r.master;
-  if (node_name == "proxy_node") return &r.proxy;
+  // setup_node (master, proxy and slaves in one process): the proxy's for the process part.
+  if (node_name == "proxy_node" || node_name == "setup_node") return &r.proxy;
   if (node_name == "slave_node") return &r.slave;
   return nullptr;
 }

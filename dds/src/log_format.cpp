@@ -71,4 +71,23 @@ std::string JsonLogLine(std::int64_t time_ns, std::string_view node, std::string
   return line;
 }
 
+namespace {
+// Set once by RunNodeMain before any thread is started; read afterwards only.
+std::string& ProcessLogNode() {
+  static std::string name;
+  return name;
+}
+thread_local const std::string* t_log_node = nullptr;
+}  // namespace
+
+std::string_view LogNodeName() noexcept {
+  return t_log_node != nullptr ? std::string_view(*t_log_node) : std::string_view(ProcessLogNode());
+}
+void SetProcessLogNode(std::string name) { ProcessLogNode() = std::move(name); }
+
+ScopedLogNode::ScopedLogNode(const std::string& name) noexcept : previous_(t_log_node) {
+  t_log_node = &name;
+}
+ScopedLogNode::~ScopedLogNode() { t_log_node = previous_; }
+
 }  // namespace teleop::dds

@@ -5,6 +5,7 @@
 #include <teleop/rt/clock.hpp>
 #include <teleop/rt/signals.hpp>
 
+#include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -78,24 +79,30 @@ std::string EnterTimeNamespaceFromEnvironment(std::optional<long long>& offset_s
 
 // `--log-format json`: one JSON object per line on stderr (JsonLogLine), for log collectors.
 class JsonLineSink final : public spdlog::sinks::base_sink<std::mutex> {
- public:
-  explicit JsonLineSink(std::string node) : node_(std::move(node)) {}
-
  protected:
   void sink_it_(const spdlog::details::log_msg& msg) override {
     const auto ns =
         std::chrono::duration_cast<std::chrono::nanoseconds>(msg.time.time_since_epoch()).count();
     const auto level = spdlog::level::to_string_view(msg.level);
-    std::string line = JsonLogLine(static_cast<std::int64_t>(ns), node_,
+    std::string line = JsonLogLine(static_cast<std::int64_t>(ns), LogNodeName(),
                                    std::string_view(level.data(), level.size()),
                                    std::string_view(msg.payload.data(), msg.payload.size()));
     line += '\n';
     std::fwrite(line.data(), 1, line.size(), stderr);
   }
   void flush_() override { std::fflush(stderr); }
+};
 
- private:
-  std::string node_;
+// `%*` in a text pattern: the node of the thread that logged (LogNodeName).
+class LogNodeFlag final : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg&, const std::tm&, spdlog::memory_buf_t& out) override {
+    const std::string_view name = LogNodeName();
+    out.append(name.data(), name.data() + name.size());
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<LogNodeFlag>();
+  }
 };
 
 }  // namespace
@@ -195,13 +202,16 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
   }
 
   if (log_format_name == "json") log_format = LogFormat::kJson;
+  SetProcessLogNode(node_name);
   std::shared_ptr<spdlog::logger> logger;
   if (log_format == LogFormat::kJson) {
-    logger = std::make_shared<spdlog::logger>(node_name, std::make_shared<JsonLineSink>(node_name));
+    logger = std::make_shared<spdlog::logger>(node_name, std::make_shared<JsonLineSink>());
     spdlog::register_logger(logger);
   } else {
     logger = spdlog::stderr_color_mt(node_name);
-    logger->set_pattern("[%H:%M:%S.%e] [" + node_name + "] [%^%l%$] %v");
+    auto formatter = std::make_unique<spdlog::pattern_formatter>();
+    formatter->add_flag<LogNodeFlag>('*').set_pattern("[%H:%M:%S.%e] [%*] [%^%l%$] %v");
+    logger->set_formatter(std::move(formatter));
   }
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(log_level));
@@ -281,6 +291,7 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
     spdlog::info("own time namespace: CLOCK_MONOTONIC {:+} s from the parent's ({})",
                  *monotonic_offset, kMonotonicOffsetVariable);
   }
+  context.node_name = node_name;
   context.config_path = config_path;
   context.duration_s = duration;
   context.start_ns = rt::MonotonicNs();

@@ -88,7 +88,7 @@ in_root /usr/bin/teleop sim step --duration 1 --csv /tmp/step.csv > "$work/step.
   { echo "FAIL: teleop sim step in the root"; cat "$work/step.log"; fail=1; }
 rows=$(wc -l < "$root/tmp/step.csv" 2>/dev/null || echo 0)
 [ "$rows" -gt 900 ] || { echo "FAIL: step.csv in the root has $rows lines"; fail=1; }
-for node in master_node proxy_node slave_node link_node; do  # Install.Prefix: all, with DDS.
+for node in master_node proxy_node slave_node setup_node link_node; do  # Install.Prefix: all, with DDS.
   [ -e "$root/usr/bin/$node" ] || continue
   in_root /usr/bin/$node --help > "$work/$node.log" 2>&1 ||
     { echo "FAIL: $node --help in the root"; cat "$work/$node.log"; fail=1; }

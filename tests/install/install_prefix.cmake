@@ -22,7 +22,7 @@ set(expected
     share/teleop/ros2/teleop_msgs/package.xml
     share/doc/teleop/README.md share/doc/teleop/docs/install.md)
 if(WITH_DDS)
-  list(APPEND expected bin/master_node bin/proxy_node bin/slave_node bin/link_node
+  list(APPEND expected bin/master_node bin/proxy_node bin/slave_node bin/setup_node bin/link_node
        ${LIBDIR}/libteleop_dds.a ${LIBDIR}/libteleop_msgs.a include/teleop/dds/participant.hpp
        include/teleop_msgs/msg/MasterState.h include/teleop_msgs/msg/MasterStatePubSubTypes.h)
 endif()

@@ -8,7 +8,7 @@ function(teleop_add_integration_test name source)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_compile_definitions(${name} PRIVATE TELEOP_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              TELEOP_TEST_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-  add_dependencies(${name} master_node proxy_node slave_node teleop)
+  add_dependencies(${name} master_node proxy_node slave_node setup_node teleop)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 60 LABELS integration RUN_SERIAL TRUE
                ENVIRONMENT "TELEOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
@@ -93,3 +93,6 @@ add_dependencies(log_format_integration_test link_node)
 # Root only (network namespaces), else skipped.
 teleop_add_integration_test(hosts_integration_test hosts_test.cpp)
 add_dependencies(hosts_integration_test link_node teleop_netns_exec)
+# setup_node: a complete setup in one process (its nodes' lines, its round trip, a failing node).
+teleop_add_integration_test(setup_node_integration_test setup_node_test.cpp teleop_dds
+                            nlohmann_json::nlohmann_json)

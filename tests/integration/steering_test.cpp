@@ -286,19 +286,26 @@ TEST(Steering, EveryReadmeCommandIsAcknowledgedTakesEffectAndTheLaunchKeepsMonit
       << launch.Log();
 }
 
-TEST(Steering, AnInsecureLaunchSaysSoAndIsSteeredWithInsecure) {
+/// Parameter: `teleop launch --one-process` (one setup_node, its participants joined
+/// in-process, seen and steered from the other processes over the network) or not.
+class SteeringDeployment : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SteeringDeployment, AnInsecureLaunchSaysSoAndIsSteeredWithInsecure) {
+  const bool one_process = GetParam();
   CleanSharedMemory();
   StateHome state("insecure");
   config::DdsConfig d;
-  d.domain = 40 + static_cast<int>((getpid() + 7) % 180);
-  d.name_space = "insecure" + std::to_string(getpid());
+  d.domain = 40 + static_cast<int>((getpid() + 7 + (one_process ? 3 : 0)) % 180);
+  d.name_space = "insecure" + std::to_string(getpid()) + (one_process ? "one" : "");
   const std::string config = WriteTempFile("insecure.yaml", Yaml(d));
-  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_insecure";
+  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_insecure" +
+                          (one_process ? "_one_process" : "");
   const double duration_s = 12.0;
   Latest latest(d);
-  Process launch(BinDir() + "/teleop",
-                 {"launch", config, "--insecure", "--duration", std::to_string(duration_s)},
-                 tag + "_launch.log");
+  std::vector<std::string> args = {"launch", config, "--insecure", "--duration",
+                                   std::to_string(duration_s)};
+  if (one_process) args.push_back("--one-process");
+  Process launch(BinDir() + "/teleop", args, tag + "_launch.log");
   ASSERT_TRUE(latest.Wait([&] { return latest.proxies > 0 && latest.slaves.size() == 2; }, 10.0))
       << launch.Log();
   const std::string fixture = RunTool(tag + "_fixture.log", {"fixture", "active", "--insecure"}, d);
@@ -317,7 +324,21 @@ TEST(Steering, AnInsecureLaunchSaysSoAndIsSteeredWithInsecure) {
   EXPECT_GT(insecure_lines, 5) << launch.Log();
   EXPECT_TRUE(all_insecure) << launch.Log();
   EXPECT_FALSE(fs::exists(dds::DefaultKeystoreDir(d.domain, d.name_space)));
+  // The launcher's own report heard the master and both slaves (from another process).
+  EXPECT_NE(launch.Log().find(one_process ? "children: setup_node exit code 0;"
+                                          : "master_node exit code 0;"),
+            std::string::npos)
+      << launch.Log();
+  if (!one_process) {
+    EXPECT_EQ(launch.Log().find("setup_node"), std::string::npos) << launch.Log();
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Launch, SteeringDeployment, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? std::string("OneProcess")
+                                             : std::string("ProcessPerNode");
+                         });
 
 }  // namespace
 }  // namespace teleop::testing

@@ -25,8 +25,9 @@ struct RealtimeConfig {
   RealtimeNodeConfig slave;
 };
 
-/// The options of the node named `node_name` ("master_node", "proxy_node", "slave_node");
-/// nullptr for any other program (link_node: docs/link.md).
+/// The options of the node named `node_name` ("master_node", "proxy_node", "slave_node"; for
+/// "setup_node", which runs them all in one process, the proxy's: docs/deployment.md); nullptr
+/// for any other program (link_node: docs/link.md).
 const RealtimeNodeConfig* RealtimeFor(const RealtimeConfig& realtime, const std::string& node_name);
 
 /// The rule no single key states: a node's DDS threads at most at its loop's priority.

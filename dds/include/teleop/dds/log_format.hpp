@@ -20,4 +20,24 @@ std::string JsonEscape(std::string_view s);
 std::string JsonLogLine(std::int64_t time_ns, std::string_view node, std::string_view level,
                         std::string_view message);
 
+/// The node a log line names: the calling thread's (ScopedLogNode), else the process's (the
+/// program's name, set by RunNodeMain). setup_node runs several nodes in one process, each on its
+/// own threads, and its lines still name the node that logged them.
+std::string_view LogNodeName() noexcept;
+/// The process's default for LogNodeName (RunNodeMain sets it to the program's name).
+void SetProcessLogNode(std::string name);
+
+/// Names the node of the calling thread's log lines while it lives; `name` must outlive it (the
+/// NodeContext's node_name). Nested scopes restore the outer name.
+class ScopedLogNode {
+ public:
+  explicit ScopedLogNode(const std::string& name) noexcept;
+  ~ScopedLogNode();
+  ScopedLogNode(const ScopedLogNode&) = delete;
+  ScopedLogNode& operator=(const ScopedLogNode&) = delete;
+
+ private:
+  const std::string* previous_;
+};
+
 }  // namespace teleop::dds

@@ -16,6 +16,9 @@
 namespace teleop::dds {
 
 struct NodeContext {
+  /// "master_node", "proxy_node", "slave_node": what its log lines and real-time options are
+  /// named by. Helper threads a node starts name it with ScopedLogNode (log_format.hpp).
+  std::string node_name;
   config::TeleopConfig config;
   std::string config_path;  ///< "" when the built-in defaults are used.
   double duration_s = 0.0;  ///< > 0: stop after this long.
