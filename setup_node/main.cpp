@@ -31,8 +31,8 @@ namespace {
 using teleop::dds::NodeContext;
 
 /// The context of one node of the setup: the process's, named for the node, with the loop's
-/// real-time options of its own `realtime.<node>` section (the process part, mlockall and the DDS
-/// threads' priority, is the proxy's: RunNodeMain applied it).
+/// real-time options of its own `realtime.<node>` section (the process part is the proxy's
+/// mlockall, applied by RunNodeMain; the DDS threads stay SCHED_OTHER: NodeOptions).
 NodeContext NodeContextFor(const NodeContext& process, const std::string& node_name,
                            int slave_index) {
   NodeContext node = process;
@@ -100,14 +100,16 @@ int main(int argc, char** argv) {
   teleop::master_node::StatsOptions stats;
   if (!teleop::master_node::TakeStatsOptions(args, stats, "setup_node")) return 2;
   args.push_back(nullptr);
+  teleop::dds::NodeOptions options;
+  options.dds_threads_sched_other = true;
   return teleop::dds::RunNodeMain(
       static_cast<int>(args.size()) - 1, args.data(), "setup_node",
       "A complete setup in one process: the master (master_node), the proxy (proxy_node) and "
       "every entry of `slaves` (slave_node), each with its own participant and loop thread, "
       "joined by the same topics; Fast DDS delivers between them in-process, other processes see "
       "every topic as usual (docs/deployment.md). The setup ends when one of its nodes ends. "
-      "--realtime: each loop takes its realtime.<node> section; --rt-priority, --rt-cpu and "
-      "--rt-dds-priority set the proxy's loop and the DDS threads. The master's benchmark options "
+      "--realtime: each loop takes its realtime.<node> section, the DDS threads stay SCHED_OTHER; "
+      "--rt-priority and --rt-cpu set the proxy's loop. The master's benchmark options "
       "(--stats-json FILE, --stats-cycles, --stats-warmup, --stats-drain) as for master_node.",
       [&stats](const NodeContext& context) {
         Setup setup;
@@ -129,5 +131,6 @@ int main(int argc, char** argv) {
         spdlog::info("setup: master, proxy and {} slave(s) in this process",
                      context.config.slaves.size());
         return setup.Run();
-      });
+      },
+      options);
 }

@@ -40,7 +40,8 @@ struct Settings {
 
 /// One distributed run.
 struct RunSpec {
-  std::string kind = "nodes";  // nodes | raw | link | hosts | datagram (hosts + the relay)
+  // nodes | raw | link | hosts | datagram (hosts + the relay) | setup (one setup_node)
+  std::string kind = "nodes";
   bool udp_only = false;
   bool load = false;
   int slaves = 0;

@@ -201,10 +201,10 @@ double GrowthPerSlave(const std::vector<std::pair<double, double>>& n_p99) {
   return 100.0 * (std::exp(slope) - 1.0);
 }
 
-json RunSlaves16(Settings& s, std::vector<Goal>& goals, json& printed) {
-  std::cout << "round-trip p99 with 1..16 slaves, " << s.dds_repetitions << " repetition(s)\n";
-  std::string why;
-  if (!SlavesReady(s, why)) return {{"missing", why}};
+/// 1, 2, 4, 8, 16 slaves of one kind of run ("nodes": a slave_node process each; "setup": all in
+/// one setup_node), the order reversed every repetition; the growth per slave fitted per
+/// repetition.
+json RunSlaveCounts(Settings& s, const std::string& kind) {
   const std::vector<int> counts = {1, 2, 4, 8, 16};
   json out;
   std::vector<double> growth;
@@ -216,7 +216,7 @@ json RunSlaves16(Settings& s, std::vector<Goal>& goals, json& printed) {
     std::vector<int> order = counts;
     if (rep % 2 == 1) std::reverse(order.begin(), order.end());
     for (int n : order) {
-      json run = RunLoop(s, RunSpec{"nodes", true, false, n, s.scaling_cycles, "", true});
+      json run = RunLoop(s, RunSpec{kind, true, false, n, s.scaling_cycles, "", true});
       points.push_back({static_cast<double>(n), Num(run, "/stats/round_trip/p99_ns")});
       by_count[n].push_back(run);
     }
@@ -230,13 +230,30 @@ json RunSlaves16(Settings& s, std::vector<Goal>& goals, json& printed) {
   out["growth_per_slave_percent"] = Spread(growth);
   out["raw_runs"] = by_count;
   const json g = out["growth_per_slave_percent"];
-  const bool separated = g.value("n", 0) > 1 && Num(g, "/min") > 0.0 && Num(g, "/max") > 0.0;
-  out["separated_from_noise"] = separated;
-  AddGoal(goals, printed,
-          {"round-trip p99 growth per added slave (1 -> 16, fit per repetition)", Num(g, "/median"),
-           "<=", 3.0, "%"},
-          "spread " + FmtSpreadUs(g, 1) + " % over " + std::to_string(g.value("n", 0)) +
-              " repetition(s)" + (separated ? ", every repetition grows" : ""));
+  out["separated_from_noise"] = g.value("n", 0) > 1 && Num(g, "/min") > 0.0 && Num(g, "/max") > 0.0;
+  return out;
+}
+
+json RunSlaves16(Settings& s, std::vector<Goal>& goals, json& printed) {
+  std::cout << "round-trip p99 with 1..16 slaves, " << s.dds_repetitions << " repetition(s)\n";
+  std::string why;
+  if (!SlavesReady(s, why)) return {{"missing", why}};
+  json out = RunSlaveCounts(s, "nodes");
+  auto add = [&](const json& o, const std::string& what) {
+    const json& g = o["growth_per_slave_percent"];
+    AddGoal(goals, printed,
+            {"round-trip p99 growth per added slave (1 -> 16, fit per repetition), " + what,
+             Num(g, "/median"), "<=", 3.0, "%"},
+            "spread " + FmtSpreadUs(g, 1) + " % over " + std::to_string(g.value("n", 0)) +
+                " repetition(s)" +
+                (o.value("separated_from_noise", false) ? ", every repetition grows" : ""));
+  };
+  add(out, "a slave_node process per slave");
+  if (fs::exists(fs::path(s.bin_dir) / "setup_node")) {
+    std::cout << "  the same with the proxy and its slaves in one setup_node:\n";
+    out["one_process"] = RunSlaveCounts(s, "setup");
+    add(out["one_process"], "all in one setup_node");
+  }
   return out;
 }
 
@@ -544,15 +561,31 @@ void AppendRealtimeMarkdown(const fs::path& path, const json& doc) {
     }
   }
   if (rt.contains("slaves16") && rt["slaves16"].contains("per_count")) {
+    const json& nodes = rt["slaves16"];
+    const json none = json::object();
+    const json& one = nodes.contains("one_process") ? nodes["one_process"] : none;
     md << "\n### Round trip with 1..16 slaves (real-time on)\n\n| Slaves | p50 (us) | p99 (us) | "
-          "proxy CPU/cycle (us) |\n|---|---|---|---|\n";
-    for (const json& c : rt["slaves16"]["per_count"]) {
+          "proxy CPU/cycle (us) | one setup_node: p50 (us) | p99 (us) |\n"
+          "|---|---|---|---|---|---|\n";
+    for (std::size_t k = 0; k < nodes["per_count"].size(); ++k) {
+      const json& c = nodes["per_count"][k];
       md << "| " << c["slaves"] << " | " << FmtSpreadUs(c["summary"]["round_trip_us"]["p50"])
          << " | " << FmtSpreadUs(c["summary"]["round_trip_us"]["p99"]) << " | "
-         << Fmt(json(Num(c["summary"], "/responder_cpu_ns_per_cycle/median") / 1e3), 1) << " |\n";
+         << Fmt(json(Num(c["summary"], "/responder_cpu_ns_per_cycle/median") / 1e3), 1);
+      if (one.contains("per_count") && k < one["per_count"].size()) {
+        const json& o = one["per_count"][k]["summary"]["round_trip_us"];
+        md << " | " << FmtSpreadUs(o["p50"]) << " | " << FmtSpreadUs(o["p99"]);
+      } else {
+        md << " | - | -";
+      }
+      md << " |\n";
     }
     md << "\nGrowth per added slave (fit of ln p99 per repetition): "
-       << FmtSpreadUs(rt["slaves16"]["growth_per_slave_percent"], 1) << " %.\n";
+       << FmtSpreadUs(nodes["growth_per_slave_percent"], 1) << " % with a process per slave";
+    if (one.contains("growth_per_slave_percent")) {
+      md << ", " << FmtSpreadUs(one["growth_per_slave_percent"], 1) << " % in one setup_node";
+    }
+    md << ".\n";
   }
   for (const auto& [key, title] :
        {std::pair<const char*, const char*>{"counts", "three processes per setup"},

@@ -309,6 +309,16 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     args.insert(args.end(), {"--stats-json", stats.string(), "--stats-cycles",
                              std::to_string(spec.cycles), "--duration", timeout.str()});
     measurer = start(s.bin_dir + "/master_node", args, s.raw / (tag + "_master.log"), "operator");
+  } else if (spec.kind == "setup") {
+    // One setup_node: the master, the proxy and the slaves in one process (docs/deployment.md).
+    // No responder process: the proxy's CPU is not sampled (its loop is not the main thread).
+    const fs::path config =
+        WriteConfig(s, tag, name_space, spec.udp_only, std::max(spec.slaves, 1));
+    std::vector<std::string> args = {"--config", config.string(), "--log-level", "warn"};
+    if (spec.realtime) args.push_back("--realtime");
+    args.insert(args.end(), {"--stats-json", stats.string(), "--stats-cycles",
+                             std::to_string(spec.cycles), "--duration", timeout.str()});
+    measurer = start(s.bin_dir + "/setup_node", args, s.raw / (tag + "_setup.log"), "operator");
   } else {
     std::vector<std::string> common = {"--domain", std::to_string(s.domain), "--namespace",
                                        name_space};
@@ -344,7 +354,9 @@ json RunLoop(Settings& s, const RunSpec& spec) {
   const double w1 = NowS();
   sample(cpu1, alloc1);
   json memory = json::object();
-  memory[measurer->name() == "raw_pingpong" ? "ping" : "master_node"] = Memory(measurer->pid());
+  memory[measurer->name() == "raw_pingpong" ? "ping"
+         : spec.kind == "setup"             ? "setup_node"
+                                            : "master_node"] = Memory(measurer->pid());
   for (std::size_t i = 0; i < responders.size(); ++i) {
     const std::string who = spec.kind == "raw" ? "pong"
                             : i == 0           ? "proxy_node"

@@ -279,6 +279,15 @@ int RunNodeMain(int argc, char** argv, const std::string& node_name, const std::
           (rt_priority || rt_dds_priority || rt_cpu) ? "--rt-* / realtime.<node>." : "realtime.";
       const std::string problem = rt::CheckRealtimeRequest(context.realtime, prefix);
       if (!problem.empty()) throw config::ConfigError(problem);
+      if (options.dds_threads_sched_other && context.realtime.enabled &&
+          context.realtime.dds_priority > 0) {
+        spdlog::info(
+            "real-time: the DDS threads stay SCHED_OTHER in this process (dds_priority {} not "
+            "applied: several participants in one process livelocked at SCHED_FIFO; "
+            "docs/realtime.md)",
+            context.realtime.dds_priority);
+        context.realtime.dds_priority = 0;
+      }
     }
   } catch (const config::ConfigError& e) {
     spdlog::error("bad configuration: {}", e.what());

@@ -7,6 +7,8 @@
 // steering_test.cpp (launch --one-process).
 #include "process.hpp"
 
+#include <teleop/rt/realtime.hpp>
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
@@ -103,6 +105,46 @@ TEST(SetupNode, ANodeThatFailsToStartStopsTheOthersAndNamesItsError) {
   EXPECT_NE(log.find("] [proxy_node] [info] steps "), std::string::npos) << log;
   EXPECT_NE(log.find("] [slave_node] [info] slave 1: cycles "), std::string::npos) << log;
   EXPECT_NE(log.find("] [setup_node] [info] stopped"), std::string::npos) << log;
+}
+
+// With --realtime the loops run SCHED_FIFO and every Fast DDS thread SCHED_OTHER: at SCHED_FIFO
+// two of them livelocked with five participants in one process (docs/realtime.md).
+TEST(SetupNode, UnderRealtimeOnlyTheLoopsRunFifoAndTheDdsThreadsDoNot) {
+  if (!rt::WhyFifoRefused(rt::ReadRealtimeLimits(), 80).empty()) {
+    GTEST_SKIP() << "SCHED_FIFO 80 not allowed here: "
+                 << rt::WhyFifoRefused(rt::ReadRealtimeLimits(), 80);
+  }
+  CleanSharedMemory();
+  const int domain = 60 + static_cast<int>((getpid() + 2) % 150);
+  const std::string ns = "setuprt" + std::to_string(getpid());
+  const std::string config = WriteTempFile(
+      "setup_rt.yaml",
+      CircleSceneYaml(domain, ns, "{kind: passive, speed_guidance: true}", "udp_only: true") +
+          "slaves:\n  - {id: 1}\n  - {id: 2}\n  - {id: 3}\n  - {id: 4}\n");
+  Process p(BinDir() + "/setup_node", {"--config", config, "--realtime", "--duration", "4"},
+            Tag("rt.log"));
+  SleepS(2.5);  // Every loop has entered (EnterLoop) by then.
+  int fifo_loops = 0, fifo_others = 0, threads = 0;
+  std::string seen;
+  for (const rt::ThreadSchedule& t : rt::ReadThreadSchedules(p.pid())) {
+    ++threads;
+    seen += " " + std::to_string(t.tid) + ":" + std::to_string(t.policy) + "/" +
+            std::to_string(t.rt_priority);
+    if (t.policy == 0) continue;
+    if (t.rt_priority == 80) {
+      ++fifo_loops;
+    } else {
+      ++fifo_others;
+    }
+  }
+  ASSERT_TRUE(p.Wait(30.0)) << "setup_node did not end at --duration:\n" << p.Log();
+  EXPECT_EQ(p.ExitCode(), 0) << p.Log();
+  // Master, proxy and 4 slaves: 6 loops at the default priority 80, nothing else at SCHED_FIFO.
+  EXPECT_EQ(fifo_loops, 6) << seen << "\n" << p.Log();
+  EXPECT_EQ(fifo_others, 0) << seen << "\n" << p.Log();
+  EXPECT_GT(threads, 20) << seen;  // The Fast DDS threads of six participants were there.
+  EXPECT_NE(p.Log().find("the DDS threads stay SCHED_OTHER in this process"), std::string::npos)
+      << p.Log();
 }
 
 TEST(SetupNode, RefusesTheMastersBenchmarkOptionsWithoutAValue) {

@@ -46,6 +46,10 @@ struct NodeOptions {
   /// Adds `--slave-id N`: the `slaves` entry to run. An id not in the configuration, or an empty
   /// `slaves` list, is a configuration error (exit 2).
   bool slave_id = false;
+  /// The Fast DDS threads stay SCHED_OTHER whatever the `dds_priority` asked (setup_node: with
+  /// several participants in one process, two of its SCHED_FIFO threads livelocked, each
+  /// spinning on the other's lock on its own CPU; docs/realtime.md). The loops keep theirs.
+  bool dds_threads_sched_other = false;
 };
 
 /// Runs `body` with the parsed context; `body` returns the exit code. Exceptions from `body`:
