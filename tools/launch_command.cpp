@@ -389,7 +389,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
       std::cerr << "teleop launch: real-time options on: loops SCHED_FIFO (master "
                 << cfg.realtime.master.priority << ", proxy " << cfg.realtime.proxy.priority
                 << ", slaves " << cfg.realtime.slave.priority << "), DDS threads "
-                << cfg.realtime.master.dds_priority
+                << (one_process ? std::string("SCHED_OTHER (setup_node)")
+                                : std::to_string(cfg.realtime.master.dds_priority))
                 << (cfg.realtime.lock_memory ? ", mlockall" : "") << " (docs/realtime.md)\n";
     } else {
       std::cerr << "teleop launch: real-time options refused: " << why
