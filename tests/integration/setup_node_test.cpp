@@ -7,12 +7,16 @@
 // steering_test.cpp (launch --one-process).
 #include "process.hpp"
 
+#include <teleop/config/config.hpp>
+#include <teleop/dds/participant.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/rt/realtime.hpp>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -105,6 +109,44 @@ TEST(SetupNode, ANodeThatFailsToStartStopsTheOthersAndNamesItsError) {
   EXPECT_NE(log.find("] [proxy_node] [info] steps "), std::string::npos) << log;
   EXPECT_NE(log.find("] [slave_node] [info] slave 1: cycles "), std::string::npos) << log;
   EXPECT_NE(log.find("] [setup_node] [info] stopped"), std::string::npos) << log;
+}
+
+// Secure: each node of the process authenticates with its own role of the keystore, the loop
+// closes, and a participant without the keystore hears none of it.
+TEST(SetupNode, RunsSecureWithEachNodesRoleAndAnInsecurePeerHearsNothing) {
+  CleanSharedMemory();
+  const std::string keys = Tag("keys");
+  std::filesystem::remove_all(keys);
+  dds::KeystoreOptions options;
+  options.valid_days = 2.0;
+  dds::CreateKeystore(keys, options);  // Roles master, proxy, launch, cli, monitor, slave_1.
+  config::DdsConfig d;
+  d.domain = 60 + static_cast<int>((getpid() + 3) % 150);
+  d.name_space = "setupsec" + std::to_string(getpid());
+  const std::string config = WriteTempFile(
+      "setup_secure.yaml", CircleSceneYaml(d.domain, d.name_space) + "slaves:\n  - {id: 1}\n");
+  std::atomic<int> overheard{0};
+  dds::Participant outsider(d, "teleop_outsider");
+  auto reader = outsider.MakeReader<teleop_msgs::msg::MasterState>(
+      [&](const teleop_msgs::msg::MasterState&) { ++overheard; });
+  const std::string stats = Tag("secure_stats.json");
+  std::filesystem::remove(stats);
+  const unsigned cycles = 1000;
+  Process p(BinDir() + "/setup_node",
+            {"--config", config, "--secure", keys, "--duration", "30", "--stats-json", stats,
+             "--stats-cycles", std::to_string(cycles)},
+            Tag("secure.log"));
+  ASSERT_TRUE(p.Wait(40.0)) << p.Log();
+  EXPECT_EQ(p.ExitCode(), 0) << p.Log();
+  EXPECT_NE(p.Log().find("security on ("), std::string::npos) << p.Log();
+  std::ifstream in(stats);
+  ASSERT_TRUE(in.good()) << p.Log();
+  const Json s = Json::parse(in);
+  EXPECT_GE(s.at("round_trip").at("count").get<double>(), 0.8 * cycles) << s.dump();
+  EXPECT_EQ(overheard.load(), 0);
+  reader.reset();
+  std::filesystem::remove(stats);
+  std::filesystem::remove_all(keys);
 }
 
 // With --realtime the loops run SCHED_FIFO and every Fast DDS thread SCHED_OTHER: at SCHED_FIFO
