@@ -467,19 +467,20 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   auto spawn = [&](const char* node, const char* role) {
     children.push_back({node, placement.Start(role, bin / node, args, node)});
   };
-  if (!one_process) spawn("proxy_node", "proxy");
-  // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
-  // anchor where the proxy starts: the simulated master holds still until its loop closes.
-  const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
-  while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until &&
-         !rt::StopRequested()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  if (!monitor->SlavesHearProxy(cfg.slaves)) {
-    std::cerr
-        << "teleop launch: not every slave hears the proxy after 5 s; starting the master anyway\n";
-  }
   if (!one_process) {
+    spawn("proxy_node", "proxy");
+    // The master starts once every slave hears the proxy (at most 5 s), so each slave takes its
+    // anchor where the proxy starts: the simulated master holds still until its loop closes.
+    // (In one setup_node they start together; the master holds still just the same.)
+    const std::int64_t wait_until = rt::MonotonicNs() + 5'000'000'000LL;
+    while (!monitor->SlavesHearProxy(cfg.slaves) && rt::MonotonicNs() < wait_until &&
+           !rt::StopRequested()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!monitor->SlavesHearProxy(cfg.slaves)) {
+      std::cerr << "teleop launch: not every slave hears the proxy after 5 s; starting the master "
+                   "anyway\n";
+    }
     children.push_back({"master_node", placement.Start("master", bin / "master_node", master_args,
                                                        "master_node")});
   }

@@ -75,13 +75,14 @@ TEST(SetupNode, RunsTheWholeSetupInOneProcessEachLineNamingItsNode) {
   EXPECT_TRUE(master_stats) << p.Log();
   EXPECT_TRUE(stopped) << p.Log();
 
-  // The master's loop was closed by the proxy of its own process: answers to most of the
-  // measured cycles, and the setup ended with the master's measurement, long before --duration.
+  // The master's loop was closed by the proxy of its own process: answers to at least half the
+  // measured cycles (a loop not closed has none; the loaded 2-core VM lost up to 22 % of them,
+  // 2026-12-17), and the setup ended with the master's measurement, long before --duration.
   std::ifstream in(stats);
   ASSERT_TRUE(in.good()) << p.Log();
   const Json s = Json::parse(in);
   EXPECT_EQ(s.at("cycles").get<unsigned>(), cycles);
-  EXPECT_GE(s.at("round_trip").at("count").get<double>(), 0.8 * cycles) << s.dump();
+  EXPECT_GE(s.at("round_trip").at("count").get<double>(), 0.5 * cycles) << s.dump();
   EXPECT_LT(s.at("wall_ns").get<double>(), 10e9) << s.dump();
   std::filesystem::remove(stats);
 }
@@ -142,7 +143,7 @@ TEST(SetupNode, RunsSecureWithEachNodesRoleAndAnInsecurePeerHearsNothing) {
   std::ifstream in(stats);
   ASSERT_TRUE(in.good()) << p.Log();
   const Json s = Json::parse(in);
-  EXPECT_GE(s.at("round_trip").at("count").get<double>(), 0.8 * cycles) << s.dump();
+  EXPECT_GE(s.at("round_trip").at("count").get<double>(), 0.5 * cycles) << s.dump();
   EXPECT_EQ(overheard.load(), 0);
   reader.reset();
   std::filesystem::remove(stats);
