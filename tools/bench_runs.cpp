@@ -251,14 +251,13 @@ json RunLoop(Settings& s, const RunSpec& spec) {
     config::HostsConfig h;
     h.list = {{"operator", {"master"}, 0}, {"lab", {"proxy", "slaves"}, 0}};
     hosts = std::make_unique<EmulatedHosts>(h, spec.kind == "datagram" ? "operator" : "");
-    hosts->StartDiscoveryServers();
-    env.push_back("ROS_DISCOVERY_SERVER=" + hosts->DiscoveryServers());
+    hosts->StartDiscovery();
   }
   auto start = [&](const std::string& program, const std::vector<std::string>& args,
                    const fs::path& log, const char* host) {
     if (!hosts) return std::make_unique<Child>(program, args, log, env);
     std::vector<std::string> host_env = env;
-    host_env.push_back("TELEOP_DDS_INTERFACE=" + hosts->Address(host));
+    for (std::string& variable : hosts->Environment(host)) host_env.push_back(variable);
     return std::make_unique<Child>(ChildProgram(),
                                    ChildCommand(hosts->Namespace(host), SIGTERM, program, args),
                                    log, host_env);
@@ -290,7 +289,7 @@ json RunLoop(Settings& s, const RunSpec& spec) {
       args.insert(args.end(),
                   {"--datagrams", hosts->RelayPorts(), "--dds-netns", hosts->Namespace("lab")});
       std::vector<std::string> link_env = env;
-      link_env.push_back("TELEOP_DDS_INTERFACE=" + hosts->Address("lab"));
+      for (std::string& variable : hosts->Environment("lab")) link_env.push_back(variable);
       emulator = std::make_unique<Child>(
           ChildProgram(),
           ChildCommand(hosts->SwitchNamespace(), SIGTERM, s.bin_dir + "/link_node", args),

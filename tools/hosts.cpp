@@ -125,8 +125,11 @@ EmulatedHosts::EmulatedHosts(const config::HostsConfig& hosts, const std::string
     Ip({"-n", sw, "link", "set", "br0", "up"});
     // The Discovery Server(s) on hosts of their own ("ds", "ds2": 10.77.0.2, .3), the
     // configuration's hosts from 10.77.0.10.
-    std::vector<std::pair<std::string, std::string>> all = {{"ds", std::string(kSubnet) + "2"}};
-    if (hosts.discovery_backup) all.push_back({"ds2", std::string(kSubnet) + "3"});
+    std::vector<std::pair<std::string, std::string>> all;
+    if (hosts.discovery_server()) all.push_back({"ds", std::string(kSubnet) + "2"});
+    if (hosts.discovery_server() && hosts.discovery_backup) {
+      all.push_back({"ds2", std::string(kSubnet) + "3"});
+    }
     for (std::size_t i = 0; i < hosts.list.size(); ++i) {
       all.push_back({hosts.list[i].name, kSubnet + std::to_string(10 + i)});
     }
@@ -165,9 +168,15 @@ EmulatedHosts::EmulatedHosts(const config::HostsConfig& hosts, const std::string
     Remove();
     throw;
   }
-  servers_ = Address("ds") + ":" + std::to_string(hosts.discovery_port);
-  if (hosts.discovery_backup) {
-    servers_ += ";" + Address("ds2") + ":" + std::to_string(hosts.discovery_port + 1);
+  if (hosts.discovery_server()) {
+    servers_ = Address("ds") + ":" + std::to_string(hosts.discovery_port);
+    if (hosts.discovery_backup) {
+      servers_ += ";" + Address("ds2") + ":" + std::to_string(hosts.discovery_port + 1);
+    }
+  } else {
+    for (const config::HostConfig& host : hosts.list) {
+      peers_ += (peers_.empty() ? "" : ";") + Address(host.name);
+    }
   }
 }
 
@@ -198,7 +207,25 @@ std::string EmulatedHosts::Namespace(const std::string& name) const { return Fin
 std::string EmulatedHosts::SwitchNamespace() const { return prefix_ + kSwitch; }
 std::string EmulatedHosts::Address(const std::string& name) const { return Find(name).address; }
 
-void EmulatedHosts::StartDiscoveryServers() {
+std::vector<std::string> EmulatedHosts::Environment(const std::string& name) const {
+  std::vector<std::string> env = {"TELEOP_DDS_INTERFACE=" + Address(name)};
+  if (config_.discovery_server()) {
+    env.push_back("ROS_DISCOVERY_SERVER=" + servers_);
+  } else {
+    env.push_back("ROS_STATIC_PEERS=" + peers_);
+  }
+  return env;
+}
+
+void EmulatedHosts::SetEnvironment(const std::string& name) const {
+  for (const std::string& variable : Environment(name)) {
+    const std::size_t equals = variable.find('=');
+    setenv(variable.substr(0, equals).c_str(), variable.substr(equals + 1).c_str(), 1);
+  }
+}
+
+void EmulatedHosts::StartDiscovery() {
+  if (!config_.discovery_server()) return;
   const std::string program =
       FindProgram({"/usr/bin/fast-discovery-server", "/usr/local/bin/fast-discovery-server"});
   if (program.empty()) {
@@ -226,7 +253,8 @@ void EmulatedHosts::Enter(const std::string& name) const {
 
 std::string EmulatedHosts::Describe() const {
   std::ostringstream out;
-  const std::size_t first = config_.discovery_backup ? 2 : 1;  // After the server hosts.
+  // After the server hosts.
+  const std::size_t first = config_.discovery_server() ? (config_.discovery_backup ? 2 : 1) : 0;
   for (std::size_t i = 0; i < config_.list.size(); ++i) {
     const config::HostConfig& c = config_.list[i];
     const Host& h = hosts_[first + i];
@@ -236,9 +264,14 @@ std::string EmulatedHosts::Describe() const {
     for (const std::string& n : c.nodes) out << " " << n;
     out << "\n";
   }
-  out << "  Discovery Server(s): " << servers_ << " (ROS_DISCOVERY_SERVER; namespace " << prefix_
-      << "ds" << (config_.discovery_backup ? ", " + prefix_ + "ds2" : "")
-      << "), UDP unicast only\n";
+  if (config_.discovery_server()) {
+    out << "  Discovery Server(s): " << servers_ << " (ROS_DISCOVERY_SERVER; namespace " << prefix_
+        << "ds" << (config_.discovery_backup ? ", " + prefix_ + "ds2" : "")
+        << "), UDP unicast only\n";
+  } else {
+    out << "  discovery: static peers " << peers_
+        << " (ROS_STATIC_PEERS; no server, no multicast), UDP unicast only\n";
+  }
   return out.str();
 }
 

@@ -1,10 +1,11 @@
 #pragma once
 // Emulated hosts for `teleop launch` (config key `hosts`, docs/deployment.md): one network
 // namespace per host, each joined to a private bridge (its own namespace) by a veth pair, on
-// 10.77.0.0/24 with no route anywhere else; a Fast DDS Discovery Server (and optionally a backup)
-// on a host of its own (tlh<PID>-ds, 10.77.0.2; -ds2, 10.77.0.3), so that no participant shares
-// a namespace with it; every child started through teleop_netns_exec, which enters its host's
-// namespace and dies with the launcher (PR_SET_PDEATHSIG). Setup-time code: it allocates and
+// 10.77.0.0/24 with no route anywhere else. Discovery (`hosts.discovery`): by unicast to every
+// host's address (peers), or through a Fast DDS Discovery Server (and optionally a backup) on a
+// host of its own (server: tlh<PID>-ds, 10.77.0.2; -ds2, 10.77.0.3), so that no participant
+// shares a namespace with it. Every child is started through teleop_netns_exec, which enters its
+// host's namespace and dies with the launcher (PR_SET_PDEATHSIG). Setup-time code: it allocates and
 // throws.
 //
 // Names: /run/netns/tlh<PID>-<host>, tlh<PID>-ds and tlh<PID>-sw, PID the launcher's. The
@@ -38,10 +39,15 @@ class EmulatedHosts {
   std::string Namespace(const std::string& name) const;
   /// The IPv4 address of host `name` on the bridge.
   std::string Address(const std::string& name) const;
-  /// ROS_DISCOVERY_SERVER for every participant: "IP:PORT" or "IP:PORT;IP:PORT".
-  const std::string& DiscoveryServers() const { return servers_; }
-  /// Starts the Discovery Server(s) (fast-discovery-server) in their hosts.
-  void StartDiscoveryServers();
+  /// The environment of a participant on host `name`: its interface (TELEOP_DDS_INTERFACE) and
+  /// its discovery, ROS_STATIC_PEERS ("IP;IP;...", every host) or ROS_DISCOVERY_SERVER
+  /// ("IP:PORT" or "IP:PORT;IP:PORT").
+  std::vector<std::string> Environment(const std::string& name) const;
+  /// Sets the variables of Environment(name) in this process (for its later participants).
+  void SetEnvironment(const std::string& name) const;
+  /// With hosts.discovery server, starts the Discovery Server(s) (fast-discovery-server) in
+  /// their hosts; with peers, nothing.
+  void StartDiscovery();
   /// The datagram relay's two interfaces in the bridge's namespace, "PORT_A,PORT_B" (A: the
   /// relay host's port, B: `ra`), or "" without a relay host.
   const std::string& RelayPorts() const { return relay_ports_; }
@@ -63,7 +69,8 @@ class EmulatedHosts {
   config::HostsConfig config_;
   std::string prefix_;  // "tlh<PID>-"
   std::vector<Host> hosts_;
-  std::string servers_;
+  std::string servers_;  // ROS_DISCOVERY_SERVER (hosts.discovery server).
+  std::string peers_;    // ROS_STATIC_PEERS (hosts.discovery peers).
   std::string relay_ports_;
   std::vector<std::unique_ptr<rt::ChildProcess>> discovery_;
   bool created_ = false;

@@ -257,17 +257,17 @@ class Placement {
                                 "its hosts.list[i].monotonic_offset_s), found '" +
                                 std::getenv(kClockOffsetsVariable) + "'");
     }
-    // Between hosts there is no shared memory: UDP unicast only, discovery by the server.
+    // Between hosts there is no shared memory: UDP unicast only, discovery by the static peers
+    // or the server (hosts.discovery).
     dds_cfg.udp_only = true;
     hosts_ = std::make_unique<EmulatedHosts>(
         hosts, datagrams ? config::HostOf(hosts, "master")->name : std::string());
-    hosts_->StartDiscoveryServers();
+    hosts_->StartDiscovery();
     // The launcher (its monitor and relay) lives on hosts.launcher (default: the proxy's host),
-    // a client of the Discovery Server like every node (dds/src/participant.cpp).
+    // and discovers like every node (dds/src/participant.cpp).
     const std::string home = config::LauncherHost(hosts)->name;
     hosts_->Enter(home);
-    setenv("ROS_DISCOVERY_SERVER", hosts_->DiscoveryServers().c_str(), 1);
-    setenv("TELEOP_DDS_INTERFACE", hosts_->Address(home).c_str(), 1);
+    hosts_->SetEnvironment(home);
     std::cerr << "teleop launch: emulated hosts (network namespaces on a private bridge):\n"
               << hosts_->Describe();
   }
@@ -294,8 +294,7 @@ class Placement {
         env.push_back(std::string(dds::kMonotonicOffsetVariable) + "=" +
                       std::to_string(host->monotonic_offset_s));
       }
-      env.push_back(std::string("ROS_DISCOVERY_SERVER=") + hosts_->DiscoveryServers());
-      env.push_back("TELEOP_DDS_INTERFACE=" + hosts_->Address(host->name));
+      for (std::string& variable : hosts_->Environment(host->name)) env.push_back(variable);
     } else if (node != "link") {
       const bool slave = node.rfind("slave:", 0) == 0;
       env = ClockEnvironment(
@@ -336,14 +335,14 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         "(docs/link.md)");
   }
   const config::HostsConfig hosts_cfg = config::ReadHostsFile(config_path.string());
-  if (hosts_cfg.enabled() && !options.insecure) {
+  if (hosts_cfg.enabled() && hosts_cfg.discovery_server() && !options.insecure) {
     // Tried: every client's secure builtin endpoints are refused by a plain server and nothing
     // flows; a server given an identity (fast-discovery-server -x) authenticates, but still
     // relays nothing. eProsima added the secure Discovery Server in Fast DDS 2.10.
     throw config::ConfigError(
-        "hosts: DDS Security across emulated hosts needs a secure Discovery Server, which Fast "
-        "DDS 2.9 (Debian 12's) does not have; launch with --insecure (docs/deployment.md, "
-        "\"Security across hosts\")");
+        "hosts.discovery: expected peers for a secure launch (DDS Security through a Discovery "
+        "Server needs Fast DDS 2.10; Debian 12 has 2.9), found 'server'; set discovery: peers "
+        "or launch with --insecure (docs/deployment.md, \"Security across hosts\")");
   }
   if (cfg.ros2_mirror.enabled && !options.insecure) {
     throw config::ConfigError(

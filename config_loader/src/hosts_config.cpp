@@ -26,6 +26,10 @@ const Table<HostsConfig>& HostsTable() {
   static const Table<HostsConfig> t = {
       {"launcher", &HostsConfig::launcher, "", AnyFinite(),
        "Host of `teleop launch` itself (its monitor and relay); empty: the proxy's host."},
+      {"discovery", &HostsConfig::discovery, "", AnyFinite(),
+       "peers: the participants find each other by unicast to every host's address (works with "
+       "DDS Security); server: through a Fast DDS Discovery Server (Fast DDS 2.9: --insecure "
+       "only)."},
       {"discovery_port", &HostsConfig::discovery_port, "", Closed(1024.0, 65534.0),
        "UDP port of the Fast DDS Discovery Server (a host of its own; a backup: next port)."},
       {"discovery_backup", &HostsConfig::discovery_backup, "", AnyFinite(),
@@ -146,6 +150,15 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   if (hosts.discovery_port < 1024 || hosts.discovery_port > 65534) {
     problems.push_back("hosts.discovery_port: expected an integer in [1024, 65534], found " +
                        std::to_string(hosts.discovery_port));
+  }
+  if (hosts.discovery != "peers" && hosts.discovery != "server") {
+    problems.push_back("hosts.discovery: expected peers or server, found '" + hosts.discovery +
+                       "'");
+  }
+  if (hosts.discovery_backup && hosts.discovery == "peers") {
+    problems.push_back(
+        "hosts.discovery_backup: expected false with hosts.discovery peers (no server to back "
+        "up; set discovery: server), found true");
   }
   if (c.link.enabled && c.link.relay == "datagrams" && !hosts.enabled()) {
     problems.push_back(

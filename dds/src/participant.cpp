@@ -8,7 +8,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <arpa/inet.h>
+
+#include <algorithm>
 #include <cstdlib>
+#include <stdexcept>
+#include <vector>
 
 namespace teleop::dds {
 
@@ -19,6 +24,7 @@ namespace {
 constexpr const char* kParticipantProfile = "teleop_participant";
 constexpr const char* kDiscoveryServerVariable = "ROS_DISCOVERY_SERVER";
 constexpr const char* kInterfaceVariable = "TELEOP_DDS_INTERFACE";
+constexpr const char* kStaticPeersVariable = "ROS_STATIC_PEERS";
 /// Participants of one host reached by unicast discovery on loopback (participant ids 0..N-1):
 /// a launch with 16 slaves, its monitors and command-line tools stay well below.
 constexpr std::uint32_t kLoopbackPeers = 48;
@@ -45,6 +51,52 @@ void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
   eprosima::fastrtps::rtps::Locator_t multicast;
   eprosima::fastrtps::rtps::IPLocator::setIPv4(multicast, 239, 255, 0, 1);
   builtin.initialPeersList.push_back(multicast);
+}
+
+/// The IPv4 addresses of ROS_STATIC_PEERS ("A;B;C", as ROS 2 writes it); throws naming the
+/// variable, what was expected and what was found.
+std::vector<std::string> StaticPeers(const std::string& text) {
+  std::vector<std::string> peers;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(';', begin), text.size());
+    const std::string peer = text.substr(begin, end - begin);
+    in_addr parsed{};
+    if (!peer.empty() && inet_pton(AF_INET, peer.c_str(), &parsed) != 1) {
+      throw std::invalid_argument(std::string(kStaticPeersVariable) +
+                                  ": expected IPv4 addresses separated by ';', found '" + peer +
+                                  "' in '" + text + "'");
+    }
+    if (!peer.empty()) peers.push_back(peer);
+    begin = end + 1;
+  }
+  if (peers.empty()) {
+    throw std::invalid_argument(std::string(kStaticPeersVariable) +
+                                ": expected at least one IPv4 address, found '" + text + "'");
+  }
+  return peers;
+}
+
+/// Across hosts without a server (docs/deployment.md, "Static peers"): with ROS_STATIC_PEERS
+/// set, the SIMPLE discovery of DDS by unicast to the participant ids 0..N-1 of each listed
+/// address, no multicast sent; UDPv4 on TELEOP_DDS_INTERFACE when given. Unlike the Discovery
+/// Server of Fast DDS 2.9, this works with DDS Security.
+void WithStaticPeers(fdds::DomainParticipantQos& qos, const std::vector<std::string>& peers) {
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  if (const char* address = std::getenv(kInterfaceVariable); address != nullptr && *address) {
+    udp->interfaceWhiteList = {address};
+  }
+  udp->maxInitialPeersRange = kLoopbackPeers;
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.clear();
+  qos.transport().user_transports.push_back(udp);
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.initialPeersList.clear();
+  for (const std::string& address : peers) {
+    eprosima::fastrtps::rtps::Locator_t peer;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, address);
+    builtin.initialPeersList.push_back(peer);
+  }
 }
 
 /// Across hosts (docs/deployment.md, "The network"): with ROS_DISCOVERY_SERVER set, Fast DDS
@@ -110,8 +162,18 @@ void Participant::Create(const std::string& node_name) {
   qos.name(node_name);
   // UDPv4 on loopback only, plus shared memory unless udp_only (data sharing is off on every
   // endpoint anyway).
-  if (const char* servers = std::getenv(kDiscoveryServerVariable); servers != nullptr && *servers) {
+  const char* servers = std::getenv(kDiscoveryServerVariable);
+  const char* static_peers = std::getenv(kStaticPeersVariable);
+  if (servers != nullptr && *servers && static_peers != nullptr && *static_peers) {
+    throw std::invalid_argument(std::string(kStaticPeersVariable) +
+                                ": expected unset with ROS_DISCOVERY_SERVER (one discovery: "
+                                "the server's or the static peers'), found '" +
+                                static_peers + "'");
+  }
+  if (servers != nullptr && *servers) {
     AcrossHosts(qos);
+  } else if (static_peers != nullptr && *static_peers) {
+    WithStaticPeers(qos, StaticPeers(static_peers));
   } else {
     StayOnLoopback(qos, !config.udp_only);
   }

@@ -26,6 +26,8 @@ TEST(HostsConfig, AbsentMeansEveryNodeOnThisMachine) {
   EXPECT_FALSE(h.enabled());
   EXPECT_EQ(HostOf(h, "master"), nullptr);
   EXPECT_EQ(h.discovery_port, 11811);
+  EXPECT_EQ(h.discovery, "peers");  // Static peers: the discovery DDS Security works with.
+  EXPECT_FALSE(h.discovery_server());
 }
 
 TEST(HostsConfig, PlacesEveryNodeAndTheLauncherDefaultsToTheProxysHost) {
@@ -53,6 +55,7 @@ TEST(HostsConfig, SlavesPlacesEverySlaveNotNamedElsewhere) {
   const HostsConfig h = Load(std::string(kTwoSlaves) +
                              "hosts:\n"
                              "  launcher: a\n"
+                             "  discovery: server\n"
                              "  discovery_backup: true\n"
                              "  list:\n"
                              "    - {name: a, nodes: [master, proxy, slave:2]}\n"
@@ -61,6 +64,7 @@ TEST(HostsConfig, SlavesPlacesEverySlaveNotNamedElsewhere) {
   EXPECT_EQ(HostOf(h, "slave:2")->name, "a");
   EXPECT_EQ(LauncherHost(h)->name, "a");
   EXPECT_TRUE(h.discovery_backup);
+  EXPECT_TRUE(h.discovery_server());
 }
 
 TEST(HostsConfig, EveryBadPlacementIsNamed) {
@@ -93,6 +97,13 @@ TEST(HostsConfig, EveryBadPlacementIsNamed) {
   ExpectError(
       "hosts:\n  discovery_backup: 3\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
       "hosts.discovery_backup: expected");
+  ExpectError(
+      "hosts:\n  discovery: multicast\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
+      "hosts.discovery: expected peers or server, found 'multicast'");
+  ExpectError(
+      "hosts:\n  discovery_backup: true\n  list:\n    - {name: a, nodes: [master]}\n" + ok_tail,
+      "hosts.discovery_backup: expected false with hosts.discovery peers (no server to back up; "
+      "set discovery: server), found true");
   ExpectError("hosts:\n  list:\n    - {name: a, nodes: [master, link]}\n" + ok_tail,
               "(link only with link.enabled), found 'link'");
   ExpectError(

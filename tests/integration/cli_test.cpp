@@ -149,16 +149,17 @@ TEST(SecurityOptions, AreRefusedWhereTheyContradictOrNameNoKeystore) {
       "dds: {domain: 231, namespace: " + where + ", security_dir: keys}\nslaves:\n  - {id: 1}\n");
   ExpectRefused({"launch", config, "--insecure", "--duration", "1"},
                 "--insecure: the configuration sets dds.security_dir: 'keys'");
-  // Emulated hosts with security (the launch's default): Fast DDS 2.9 has no secure Discovery
-  // Server, so the launch refuses before it makes a keystore or a namespace.
+  // Emulated hosts through a Discovery Server with security (the launch's default): Fast DDS
+  // 2.9 has no secure Discovery Server, so the launch refuses before it makes a keystore or a
+  // namespace (static peers, the default discovery, run secure: hosts_test.cpp).
   const std::string hosts = WriteTempFile(
       "cli_hosts_" + std::to_string(getpid()) + ".yaml",
       "dds: {domain: 231, namespace: " + where +
-          "}\nslaves:\n  - {id: 1}\nhosts:\n  list:\n    - {name: a, nodes: [master]}\n"
-          "    - {name: b, nodes: [proxy, slaves]}\n");
+          "}\nslaves:\n  - {id: 1}\nhosts:\n  discovery: server\n  list:\n"
+          "    - {name: a, nodes: [master]}\n    - {name: b, nodes: [proxy, slaves]}\n");
   ExpectRefused({"launch", hosts, "--duration", "1"},
-                "hosts: DDS Security across emulated hosts needs a secure Discovery Server, which "
-                "Fast DDS 2.9 (Debian 12's) does not have; launch with --insecure");
+                "hosts.discovery: expected peers for a secure launch (DDS Security through a "
+                "Discovery Server needs Fast DDS 2.10; Debian 12 has 2.9), found 'server'");
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 namespace teleop::testing {
@@ -489,6 +490,74 @@ TEST_P(Loopback, NamespacesAndDomainsDoNotCrossTalk) {
   EXPECT_TRUE(wrong_domain.Masters().empty());
   master->Signal(SIGTERM);
   EXPECT_TRUE(master->Wait(5.0));
+}
+
+/// Sets the environment variable `name` for the test's life and restores it after.
+class ScopedVariable {
+ public:
+  ScopedVariable(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    setenv(name, value.c_str(), 1);
+  }
+  void Set(const std::string& value) { setenv(name_, value.c_str(), 1); }
+  ~ScopedVariable() {
+    if (old_) {
+      setenv(name_, old_->c_str(), 1);
+    } else {
+      unsetenv(name_);
+    }
+  }
+  ScopedVariable(const ScopedVariable&) = delete;
+  ScopedVariable& operator=(const ScopedVariable&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+// ROS_STATIC_PEERS (docs/deployment.md, "Static peers"): discovery by unicast to the listed
+// addresses only. On loopback with multicast on, a master and a recorder that list an address
+// where neither listens never meet (so nothing goes by multicast); a recorder that lists the
+// master's address finds it. A list that is not IPv4 addresses, or one beside
+// ROS_DISCOVERY_SERVER, is refused naming the variable.
+TEST(StaticPeers, OnlyTheListedAddressesAreAskedAndBadListsAreRefused) {
+  const config::DdsConfig d = UniqueDds(true);
+  const std::string path = WriteTempFile("peers.yaml", Yaml(d, kTrackingOperator, kCircle));
+  ScopedVariable interface("TELEOP_DDS_INTERFACE", "127.0.0.1");
+  ScopedVariable peers("ROS_STATIC_PEERS", "127.0.0.2");  // Nobody listens there.
+  auto master = StartNode("master_node", path, "peers_master");
+  peers.Set("127.0.0.3");
+  {
+    Recorder elsewhere(d);
+    EXPECT_FALSE(elsewhere.WaitMaster([](const MasterState&) { return true; }, 3.0))
+        << "found without being listed\n"
+        << master->Log();
+  }
+  peers.Set("127.0.0.3;127.0.0.1");
+  {
+    Recorder listed(d);
+    EXPECT_TRUE(listed.WaitMaster([](const MasterState&) { return true; }, 10.0)) << master->Log();
+  }
+  master->Signal(SIGTERM);
+  EXPECT_TRUE(master->Wait(5.0));
+
+  auto refused = [&](const std::string& expected) {
+    try {
+      dds::Participant participant(d, "teleop_test");
+      ADD_FAILURE() << "accepted; expected: " << expected;
+    } catch (const std::exception& error) {
+      EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << error.what();
+    }
+  };
+  peers.Set("127.0.0.1;lab.local");
+  refused(
+      "ROS_STATIC_PEERS: expected IPv4 addresses separated by ';', found 'lab.local' in "
+      "'127.0.0.1;lab.local'");
+  peers.Set(";");
+  refused("ROS_STATIC_PEERS: expected at least one IPv4 address, found ';'");
+  peers.Set("127.0.0.1");
+  ScopedVariable servers("ROS_DISCOVERY_SERVER", "127.0.0.1:11811");
+  refused("ROS_STATIC_PEERS: expected unset with ROS_DISCOVERY_SERVER");
 }
 
 TEST_P(Loopback, XmlProfileOverridesTheQosOfTheCode) {

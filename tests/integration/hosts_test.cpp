@@ -1,19 +1,23 @@
 // Emulated hosts with real processes (issue 12 parts 3-5, docs/deployment.md): `teleop launch`
 // with a `hosts` section runs each host as a network namespace on a private bridge (veth pairs,
 // 10.77.0.0/24, no route out), with its own CLOCK_MONOTONIC (a time namespace), the nodes finding
-// each other through a Fast DDS Discovery Server over UDP unicast. Root only (else skipped).
+// each other over UDP unicast, by static peers (hosts.discovery peers, the default) or through a
+// Fast DDS Discovery Server (server). Root only (else skipped).
 //
 //   1. Three hosts (master +1000 s, proxy -1000 s, slave +500 s): config/demo.yaml at 1 kHz for
 //      10 s, every stream flowing in the launcher's per-second windows (the timer-driven master
 //      and slave >= 800 Hz, the proxy's answers >= 300 Hz: bounds a loaded VM does not cross;
 //      the 1 kHz quality is `teleop bench --sections hosts`); the clock estimates within 0.2 ms
-//      of the true offsets (the link is idle); nothing left behind.
+//      of the true offsets (the link is idle); nothing left behind. Insecure through the
+//      Discovery Server, and secure by default with static peers, where a participant with the
+//      setup's keystore on a host receives the master's states and one without receives none.
 //   2. The proxy's host loses its link (veth down) for 4.5 s, longer than a participant's lease
 //      (3.5 s, dds/src/participant.cpp): the master's watchdog fades the force to zero within
 //      watchdog_ms + fade_ms of its last command; the link comes back, the peers find each other
-//      again through the Discovery Server, and the master is commanded again, the force ramped
-//      up (no step), no node restarted. The same for a 2.0 s outage, shorter than a lease: with
-//      a 3 s lease it was lost for good in 3 of 3 runs (Fast DDS 2.9's server, docs/deployment.md).
+//      again (static peers), and the master is commanded again, the force ramped up (no step), no
+//      node restarted. The same for a 2.0 s outage, shorter than a lease, through the Discovery
+//      Server: with a 3 s lease it was lost for good in 3 of 3 runs (Fast DDS 2.9's server,
+//      docs/deployment.md).
 //   2b. A backup Discovery Server (`hosts.discovery_backup`): the primary's host is cut off for
 //      good, and a participant started 4 s later on the lab's host (`teleop echo`) still finds
 //      the running master through the backup. (Without the backup the same echo receives 0 of 5
@@ -95,17 +99,16 @@ std::string Config(const std::string& tag, const std::string& extra) {
 
 int Domain() { return 30 + static_cast<int>(getpid() % 150); }
 
-/// `teleop launch CONFIG --duration S --insecure` on a domain and namespace of this test's own.
-std::vector<std::string> LaunchArgs(const std::string& config, const std::string& duration) {
-  return {"launch",
-          config,
-          "--duration",
-          duration,
-          "--insecure",
-          "--domain",
-          std::to_string(Domain()),
-          "--namespace",
-          "hosts" + std::to_string(getpid())};
+/// `teleop launch CONFIG --duration S --insecure` (without `insecure`: secure, the keystore of
+/// the launch's own) on a domain and namespace of this test's own.
+std::vector<std::string> LaunchArgs(const std::string& config, const std::string& duration,
+                                    bool insecure = true) {
+  std::vector<std::string> args = {"launch",      config,
+                                   "--duration",  duration,
+                                   "--domain",    std::to_string(Domain()),
+                                   "--namespace", "hosts" + std::to_string(getpid())};
+  if (insecure) args.push_back("--insecure");
+  return args;
 }
 
 std::string LogPath(const std::string& tag) {
@@ -149,22 +152,9 @@ double NumberAfter(const std::string& text, const std::string& label) {
   return at == std::string::npos ? NAN : std::strtod(text.c_str() + at + label.size(), nullptr);
 }
 
-TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscoveryServer) {
-  SKIP_WITHOUT_NAMESPACES();
-  const std::string config = Config("three", R"(hosts:
-  list:
-    - {name: operator, nodes: [master], monotonic_offset_s: 1000}
-    - {name: lab, nodes: [proxy], monotonic_offset_s: -1000}
-    - {name: robot, nodes: [slaves], monotonic_offset_s: 500}
-)");
-  const std::string log = LogPath("three");
-  Process launch(BinDir() + "/teleop", LaunchArgs(config, "14"), log);
-  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
-  const std::string text = launch.Log();
-  EXPECT_EQ(launch.ExitCode(), 0) << text;
-  EXPECT_NE(text.find("Discovery Server(s): 10.77.0.2:11811"), std::string::npos) << text;
-  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
-
+/// Checks a finished 14 s launch of three hosts (master +1000 s, proxy -1000 s, slaves +500 s):
+/// every stream's steady rate and the clock estimates.
+void CheckThreeHostsRun(const std::string& text) {
   // Steady state: the windows from the second one in which every stream flows, the last cut.
   const std::vector<Window> all = Windows(text);
   std::vector<Window> steady;
@@ -216,6 +206,25 @@ TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscovery
     EXPECT_LT(uncertainty_s, 2e-3) << line;
     EXPECT_NEAR(NumberAfter(line, "offset "), offset, std::max(2e-4, uncertainty_s)) << line;
   }
+}
+
+constexpr const char* kThreeHosts = R"(hosts:
+  list:
+    - {name: operator, nodes: [master], monotonic_offset_s: 1000}
+    - {name: lab, nodes: [proxy], monotonic_offset_s: -1000}
+    - {name: robot, nodes: [slaves], monotonic_offset_s: 500}
+)";
+
+TEST(Hosts, ThreeHostsWithTheirOwnClocksRunTheDemoAtOneKilohertzOverTheDiscoveryServer) {
+  SKIP_WITHOUT_NAMESPACES();
+  const std::string config = Config("three", std::string(kThreeHosts) + "  discovery: server\n");
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "14"), LogPath("three"));
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_NE(text.find("Discovery Server(s): 10.77.0.2:11811"), std::string::npos) << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  CheckThreeHostsRun(text);
 }
 
 /// `--record-csv` rows of the master: stamp (master's clock, s from the launch), |force|, status.
@@ -331,10 +340,11 @@ TEST(Hosts, ALinkOutageTripsTheWatchdogAndTheSystemResumesBumplesslyWithoutResta
 }
 
 // Two announcements lost, the third due as the server's lease ends: the case a 3 s lease lost
-// for good (the client dropped as its announcement arrived; Fast DDS 2.9 then ignored it).
-TEST(Hosts, AnOutageShorterThanALeaseRecoversToo) {
+// for good (the client dropped as its announcement arrived; Fast DDS 2.9's server then ignored
+// it).
+TEST(Hosts, AnOutageShorterThanALeaseRecoversTooThroughTheDiscoveryServer) {
   SKIP_WITHOUT_NAMESPACES();
-  RunProxyHostOutage("short", kOutageHosts, 2.0);
+  RunProxyHostOutage("short", std::string(kOutageHosts) + "  discovery: server\n", 2.0);
 }
 
 /// The text after `label` up to the end of its line in `text` (empty when absent).
@@ -350,21 +360,24 @@ std::string LineAfter(const std::string& text, const std::string& label) {
 std::string OnHost(const std::string& log, pid_t launcher, const std::string& host) {
   const std::string prefix = "tlh" + std::to_string(launcher) + "-";
   const std::string servers = LineAfter(log, "Discovery Server(s): ");
+  const std::string peers = LineAfter(log, "discovery: static peers ");
   const std::string line = LineAfter(log, "host " + host + ": namespace " + prefix + host + ", ");
   const std::string address = line.substr(0, line.find(','));
-  EXPECT_FALSE(servers.empty() || address.empty()) << log;
-  return "ip netns exec " + prefix + host +
-         " env 'ROS_DISCOVERY_SERVER=" + servers.substr(0, servers.find(' ')) +
+  EXPECT_FALSE((servers.empty() && peers.empty()) || address.empty()) << log;
+  const std::string discovery =
+      servers.empty() ? "ROS_STATIC_PEERS=" + peers.substr(0, peers.find(' '))
+                      : "ROS_DISCOVERY_SERVER=" + servers.substr(0, servers.find(' '));
+  return "ip netns exec " + prefix + host + " env '" + discovery +
          "' TELEOP_DDS_INTERFACE=" + address + " ";
 }
 
-/// Runs `teleop ARGS` on `host` with the test's domain and namespace; its exit code, the output
-/// in `output`.
+/// Runs `teleop ARGS` on `host` with the test's domain and namespace (`security`: "--insecure",
+/// or "" for the launch's own keystore); its exit code, the output in `output`.
 int TeleopOnHost(const Process& launch, const std::string& host, const std::string& args,
-                 std::string& output) {
+                 std::string& output, const std::string& security = "--insecure") {
   const std::string out = "/tmp/teleop_it_" + std::to_string(getpid()) + "_hosts_tool.txt";
   const std::string command = OnHost(launch.Log(), launch.pid(), host) + BinDir() + "/teleop " +
-                              args + " --insecure --domain " + std::to_string(Domain()) +
+                              args + " " + security + " --domain " + std::to_string(Domain()) +
                               " --namespace hosts" + std::to_string(getpid()) + " > " + out +
                               " 2>&1";
   const int status = std::system(command.c_str());
@@ -373,13 +386,46 @@ int TeleopOnHost(const Process& launch, const std::string& host, const std::stri
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+// Secure by default across hosts (issue 11): with static peers (the default hosts.discovery),
+// plain SIMPLE discovery by unicast, which Fast DDS 2.9 secures, unlike its Discovery Server.
+// A participant with the setup's keystore on the robot's host hears the master; one without
+// hears nothing (what arrives is checked, not the logs).
+TEST(Hosts, ThreeHostsRunSecureByDefaultWithStaticPeersAndAPeerWithoutTheKeysHearsNothing) {
+  SKIP_WITHOUT_NAMESPACES();
+  StateHome state("hosts_secure");
+  const std::string config = Config("secure", kThreeHosts);
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "14", false), LogPath("secure"));
+  ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.master > 800; }))
+      << launch.Log();
+  std::string keyed, unkeyed;
+  const int keyed_code =
+      TeleopOnHost(launch, "robot", "echo master_state --count 3 --timeout 5", keyed, "");
+  const int unkeyed_code =
+      TeleopOnHost(launch, "robot", "echo master_state --count 3 --timeout 3", unkeyed);
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_NE(text.find("discovery: static peers 10.77.0.10;10.77.0.11;10.77.0.12"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("security on: keystore"), std::string::npos) << text;
+  EXPECT_NE(text.find("| secure"), std::string::npos) << "status lines say secure\n" << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  CheckThreeHostsRun(text);
+  EXPECT_EQ(keyed_code, 0) << keyed;
+  EXPECT_NE(keyed.find("seq "), std::string::npos) << keyed;
+  EXPECT_NE(unkeyed_code, 0) << unkeyed;
+  EXPECT_EQ(unkeyed.find("seq "), std::string::npos) << "an insecure participant heard\n"
+                                                     << unkeyed;
+}
+
 /// `teleop echo master_state --count 5` started on the lab's host after the primary Discovery
 /// Server's host is gone (its link down for good, 4 s: longer than a lease). Returns the echo's
 /// exit code, its output in `output`.
 int EchoOnTheLabAfterThePrimaryServerIsGone(bool backup, std::string& output) {
   const std::string tag = backup ? "backup" : "nobackup";
-  const std::string config =
-      Config(tag, std::string(kOutageHosts) + (backup ? "  discovery_backup: true\n" : ""));
+  const std::string config = Config(tag, std::string(kOutageHosts) + "  discovery: server\n" +
+                                             (backup ? "  discovery_backup: true\n" : ""));
   Process launch(BinDir() + "/teleop", LaunchArgs(config, "16"), LogPath(tag));
   EXPECT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.master > 800; }))
       << launch.Log();
@@ -447,9 +493,8 @@ hosts:
   ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.command > 300; }))
       << launch.Log();
   SleepS(1.0);
-  // `teleop link` from the lab (link_node's host, the Discovery Server's side): on the master's
-  // host, with every frame lost, it could not find the Discovery Server, nor see the LinkState
-  // that confirms the command.
+  // `teleop link` from the lab (link_node's host): on the master's host, with every frame lost,
+  // it could not find link_node, nor see the LinkState that confirms the command.
   std::string echo20, set5, echo5, cut, heal, after;
   EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo20),
             0)
@@ -461,7 +506,7 @@ hosts:
       << echo5;
   EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 1", cut), 0) << cut;
   // Longer than a lease (3.5 s), as the veth outage above; the short outage is
-  // Hosts.AnOutageShorterThanALeaseRecoversToo.
+  // Hosts.AnOutageShorterThanALeaseRecoversTooThroughTheDiscoveryServer.
   SleepS(4.5);
   EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 0", heal), 0) << heal;
   SleepS(2.0);
@@ -517,7 +562,7 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
   }
   ASSERT_TRUE(started) << first.Log();
   const pid_t pid = first.pid();
-  ASSERT_EQ(NamespacesOf(pid).size(), 4u);  // operator, lab, the server's, the bridge's.
+  ASSERT_EQ(NamespacesOf(pid).size(), 3u);  // operator, lab, the bridge's (static peers).
   first.Signal(SIGKILL);
   ASSERT_TRUE(first.Wait(5.0));
   // Every process inside the namespaces ends (the nodes by their death signal).
@@ -537,7 +582,7 @@ TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespa
     left = inside();
   }
   EXPECT_EQ(left, "") << "processes still run in the dead launcher's namespaces";
-  EXPECT_EQ(NamespacesOf(pid).size(), 4u) << "SIGKILL left nothing to clean up?";
+  EXPECT_EQ(NamespacesOf(pid).size(), 3u) << "SIGKILL left nothing to clean up?";
 
   Process second(BinDir() + "/teleop", LaunchArgs(config, "1"), LogPath("kill2"));
   ASSERT_TRUE(second.Wait(30.0)) << second.Log();

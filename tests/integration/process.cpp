@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -40,6 +41,19 @@ void CleanSharedMemory() {
 }
 
 void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+StateHome::StateHome(const std::string& tag)
+    : dir_("/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + "_state") {
+  std::filesystem::remove_all(dir_);
+  std::filesystem::create_directories(dir_);
+  setenv("XDG_STATE_HOME", dir_.c_str(), 1);
+}
+
+StateHome::~StateHome() {
+  unsetenv("XDG_STATE_HOME");
+  std::error_code ignored;
+  std::filesystem::remove_all(dir_, ignored);
+}
 
 std::string CircleSceneYaml(int domain, const std::string& ns, const std::string& fixture,
                             const std::string& dds_extra) {

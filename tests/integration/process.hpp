@@ -30,6 +30,19 @@ std::string WriteTempFile(const std::string& name, const std::string& text);
 void CleanSharedMemory();
 /// Sleeps `s` seconds.
 void SleepS(double s);
+
+/// $XDG_STATE_HOME of this test process and of every process it starts (they inherit it): where
+/// `teleop launch` keeps its keystores; a fresh folder under /tmp, removed at the end.
+class StateHome {
+ public:
+  explicit StateHome(const std::string& tag);
+  ~StateHome();
+  StateHome(const StateHome&) = delete;
+  StateHome& operator=(const StateHome&) = delete;
+
+ private:
+  std::string dir_;
+};
 /// The circle scene several multi-process tests run on `domain` and namespace `ns`: a 0.1 m
 /// circle at a cosine speed of 0.01-0.41 m/s from (0.1, 0, 0), the tracking hand, K = 100 N/m,
 /// M = 0.06 kg; `fixture` the flow map of the fixture section, `dds_extra` more keys of the dds

@@ -44,27 +44,6 @@ using namespace teleop_msgs::msg;
 
 namespace fs = std::filesystem;
 
-/// $XDG_STATE_HOME of this test process and of every process it starts (they inherit it): where
-/// `teleop launch` keeps its keystores, removed at the end.
-class StateHome {
- public:
-  explicit StateHome(const std::string& tag)
-      : dir_("/tmp/teleop_it_" + std::to_string(getpid()) + "_" + tag + "_state") {
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    setenv("XDG_STATE_HOME", dir_.c_str(), 1);
-  }
-  ~StateHome() {
-    unsetenv("XDG_STATE_HOME");
-    fs::remove_all(dir_);
-  }
-  StateHome(const StateHome&) = delete;
-  StateHome& operator=(const StateHome&) = delete;
-
- private:
-  std::string dir_;
-};
-
 /// Latest proxy and slave states seen by the test's participant (a monitor when secure).
 struct Latest {
   explicit Latest(const config::DdsConfig& d)

@@ -4,7 +4,8 @@
 // LoadConfigFile validates it with the rest, ReadHostsFile reads it.
 // Absent or with an empty `list`, every node is a plain process of the launcher's host. With
 // hosts, `teleop launch` emulates each as a network namespace on a private bridge and the nodes
-// discover each other through a Fast DDS Discovery Server on a host of its own (tools/hosts.cpp).
+// discover each other by unicast to every host's address, or through a Fast DDS Discovery Server
+// on a host of its own (`hosts.discovery`, tools/hosts.cpp).
 
 #include <string>
 #include <vector>
@@ -23,11 +24,16 @@ struct HostConfig {
 struct HostsConfig {
   /// Host of `teleop launch` itself (its monitor and relay); empty: the proxy's host.
   std::string launcher;
+  /// How the hosts' participants find each other: "peers" (SIMPLE discovery by unicast to every
+  /// host's address, ROS_STATIC_PEERS; works with DDS Security) or "server" (a Fast DDS
+  /// Discovery Server on a host of its own, ROS_DISCOVERY_SERVER; Fast DDS 2.9: insecure only).
+  std::string discovery = "peers";
   int discovery_port = 11811;     ///< UDP port of the Discovery Server (a host of its own).
   bool discovery_backup = false;  ///< A backup Discovery Server (another host, the next port).
   std::vector<HostConfig> list;   ///< key `hosts.list`; empty: no hosts, one machine.
 
   bool enabled() const { return !list.empty(); }
+  bool discovery_server() const { return discovery == "server"; }
 };
 
 /// The `hosts` section of a configuration file that LoadConfigFile accepted (an empty
