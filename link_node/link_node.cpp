@@ -168,11 +168,6 @@ class Lane final : public LinkNode::LaneBase, private fdds::DataReaderListener {
 
 LinkNode::LinkNode(const dds::NodeContext& context, const Options& options) : context_(context) {
   const config::TeleopConfig& cfg = context.config;
-  if (!cfg.dds.security_dir.empty()) {
-    throw config::ConfigError(
-        "dds.security_dir (--secure): the link emulator has no DDS Security role yet; run "
-        "the setup with --insecure (docs/link.md)");
-  }
   const bool datagrams = !options.datagram_port_a.empty();
   domain_a_ = cfg.dds.domain;
   domain_b_ = datagrams ? domain_a_ : options.domain_b ? *options.domain_b : cfg.link.domain;

@@ -21,6 +21,8 @@ struct KeysArgs {
   double days = 365.0;
   std::string name_space;
   std::optional<int> domain;
+  bool link = false;
+  std::optional<int> link_domain;
   bool force = false;
 };
 
@@ -38,6 +40,8 @@ int RunCreate(const KeysArgs& args) {
   options.valid_days = args.days;
   options.name_space = args.name_space;
   options.domain = args.domain.value_or(-1);
+  options.link = args.link;
+  options.link_domain = args.link_domain.value_or(-1);
   options.force = args.force;
   try {
     dds::CreateKeystore(args.dir, options);
@@ -49,11 +53,13 @@ int RunCreate(const KeysArgs& args) {
   for (int id : options.slave_ids) slaves += (slaves.empty() ? "" : ",") + std::to_string(id);
   std::cout << "keystore " << std::filesystem::absolute(args.dir).lexically_normal().string()
             << ": CA, governance, roles master, proxy, cli, launch, monitor, slaves " << slaves
+            << (options.link ? ", link (the link emulator: it may write every topic)" : "")
             << "; valid " << args.days << " days; topics of "
             << (options.name_space.empty() ? "any namespace"
                                            : "namespace '" + options.name_space + "'")
             << ", "
             << (options.domain < 0 ? "every domain" : "domain " + std::to_string(options.domain))
+            << (options.link_domain < 0 ? "" : " and " + std::to_string(options.link_domain))
             << ".\nKeep ca_key.pem off the machines that run the nodes (it signs new permissions); "
                "run the nodes with --secure DIR.\n";
   return 0;
@@ -90,7 +96,7 @@ void RegisterKeysCommand(CLI::App& app, int& exit_code) {
   auto* create = keys->add_subcommand(
       "create",
       "Create a CA, one identity per role (master, proxy, slave_<id>, cli, launch, "
-      "monitor), the signed governance and per-role permissions in DIR");
+      "monitor; link with --link), the signed governance and per-role permissions in DIR");
   create->add_option("dir", args->dir, "Keystore directory (refused if it exists, unless --force)")
       ->required();
   create->add_option("--slaves", args->slave_ids, "Slave ids to make identities for (default 1)")
@@ -102,6 +108,12 @@ void RegisterKeysCommand(CLI::App& app, int& exit_code) {
   create->add_option("--namespace", args->name_space,
                      "Allow only this topic namespace (default: any namespace)");
   create->add_option("--domain", args->domain, "Allow only this domain (default: 0..232)");
+  create->add_flag("--link", args->link,
+                   "Also an identity for the link emulator (link_node), which may read and write "
+                   "every topic: only for keystores of emulated links");
+  create->add_option("--link-domain", args->link_domain,
+                     "With --domain and --link: also allow this domain, the topic relay's domain "
+                     "B (link.domain)");
   create->add_flag("--force", args->force, "Replace an existing keystore in DIR");
   create->callback([args, &exit_code] { exit_code = RunCreate(*args); });
 

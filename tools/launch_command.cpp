@@ -147,14 +147,23 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
            std::to_string(dds_cfg.domain) + ", namespace '" + dds_cfg.name_space +
            "' can read every topic and command the nodes";
   }
-  std::vector<dds::SecurityRole> roles = {
-      {dds::RoleKind::kMaster, 0}, {dds::RoleKind::kProxy, 0}, {dds::RoleKind::kLaunch, 0}};
+  // Who runs where: with the topic relay the proxy and the slaves in domain B (link.domain).
+  const bool topic_relay = cfg.link.enabled && cfg.link.relay == "topics";
+  const int far_domain = topic_relay ? cfg.link.domain : dds_cfg.domain;
+  std::vector<std::pair<dds::SecurityRole, int>> roles = {
+      {{dds::RoleKind::kMaster, 0}, dds_cfg.domain},
+      {{dds::RoleKind::kProxy, 0}, far_domain},
+      {{dds::RoleKind::kLaunch, 0}, dds_cfg.domain}};
   for (const config::SlaveConfig& slave : cfg.slaves) {
-    roles.push_back({dds::RoleKind::kSlave, slave.id});
+    roles.push_back({{dds::RoleKind::kSlave, slave.id}, far_domain});
+  }
+  if (cfg.link.enabled) {
+    roles.push_back({{dds::RoleKind::kLink, 0}, dds_cfg.domain});
+    if (topic_relay) roles.push_back({{dds::RoleKind::kLink, 0}, far_domain});
   }
   if (!dds_cfg.security_dir.empty()) {
-    for (const dds::SecurityRole& role : roles) {
-      dds::CheckKeystore(dds_cfg.security_dir, role, dds_cfg.domain);
+    for (const auto& [role, domain] : roles) {
+      dds::CheckKeystore(dds_cfg.security_dir, role, domain);
     }
     return "security on: keystore " + dds_cfg.security_dir + " (given; every role checked)";
   }
@@ -163,6 +172,8 @@ std::string PrepareSecurity(const config::TeleopConfig& cfg, const DdsOptions& o
   keys.slave_ids.clear();
   for (const config::SlaveConfig& slave : cfg.slaves) keys.slave_ids.push_back(slave.id);
   keys.domain = dds_cfg.domain;
+  keys.link = cfg.link.enabled;
+  keys.link_domain = topic_relay ? cfg.link.domain : -1;
   keys.name_space = dds_cfg.name_space;
   dds::PreparedKeystore prepared;
   try {
@@ -328,11 +339,6 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   if (cfg.slaves.empty()) {
     throw config::ConfigError(config_path.string() +
                               ": slaves: expected at least one entry, found none");
-  }
-  if (cfg.link.enabled && !options.insecure) {
-    throw config::ConfigError(
-        "link.enabled: the link emulator has no DDS Security role yet; launch with --insecure "
-        "(docs/link.md)");
   }
   const config::HostsConfig hosts_cfg = config::ReadHostsFile(config_path.string());
   if (hosts_cfg.enabled() && hosts_cfg.discovery_server() && !options.insecure) {

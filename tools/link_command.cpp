@@ -144,7 +144,10 @@ int Exchange(const config::DdsConfig& dds_cfg, const std::optional<LinkCommand>&
             << (command ? " confirmed the command" : " answered") << " within " << timeout_s
             << " s on " << Describe(dds_cfg)
             << ": is one running (link.enabled, or build/bin/link_node)?"
-            << (dds_cfg.security_dir.empty() ? "" : " (the link emulator needs --insecure)")
+            << (dds_cfg.security_dir.empty()
+                    ? ""
+                    : " (secure: it needs the keystore's link identity, `teleop keys create "
+                      "--link`)")
             << "\n";
   return 1;
 }

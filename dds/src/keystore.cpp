@@ -121,9 +121,12 @@ Cert NewCertificate(EVP_PKEY* key, const std::string& common_name, X509* issuer,
   return cert;
 }
 
-std::string DomainsXml(int domain) {
-  if (domain >= 0) return "<domains><id>" + std::to_string(domain) + "</id></domains>";
-  return "<domains><id_range><min>0</min><max>232</max></id_range></domains>";
+std::string DomainsXml(const KeystoreOptions& options) {
+  if (options.domain < 0)
+    return "<domains><id_range><min>0</min><max>232</max></id_range></domains>";
+  std::string ids = "<id>" + std::to_string(options.domain) + "</id>";
+  if (options.link_domain >= 0) ids += "<id>" + std::to_string(options.link_domain) + "</id>";
+  return "<domains>" + ids + "</domains>";
 }
 
 std::string TopicPatterns(TopicId id, const std::string& name_space, const std::string& indent) {
@@ -151,7 +154,7 @@ std::string TopicRule(const std::string& expression, const char* metadata) {
          "        </topic_rule>\n";
 }
 
-std::string GovernanceXml(int domain) {
+std::string GovernanceXml(const KeystoreOptions& options) {
   // Authenticated, encrypted discovery and liveliness; every topic access-controlled on both
   // sides; every payload encrypted (AES-GCM: confidentiality and integrity, the writer's key);
   // no unauthenticated participant. Submessages signed (GMAC) on the reliable command topics,
@@ -161,7 +164,8 @@ std::string GovernanceXml(int domain) {
   // replayed stream sample is rejected by the nodes' own sequence and stamp checks
   // (docs/security.md, "Governance"). The first matching rule applies.
   std::string rules;
-  for (TopicId id : {TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand}) {
+  for (TopicId id : {TopicId::kFixtureCommand, TopicId::kTrajectory, TopicId::kSlaveCommand,
+                     TopicId::kLinkCommand}) {
     rules += TopicRule(std::string("*teleop/") + TopicSuffix(id), "SIGN");
   }
   rules += TopicRule("*", "NONE");
@@ -172,7 +176,7 @@ std::string GovernanceXml(int domain) {
          "  <domain_access_rules>\n"
          "    <domain_rule>\n"
          "      " +
-         DomainsXml(domain) +
+         DomainsXml(options) +
          "\n"
          "      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>\n"
          "      <enable_join_access_control>true</enable_join_access_control>\n"
@@ -218,7 +222,7 @@ std::string PermissionsXml(const SecurityRole& role, const std::string& subject,
          "      </validity>\n"
          "      <allow_rule>\n"
          "        " +
-         DomainsXml(options.domain) + "\n" + block("publish", topics.publish) +
+         DomainsXml(options) + "\n" + block("publish", topics.publish) +
          block("subscribe", topics.subscribe) +
          "      </allow_rule>\n"
          "      <default>DENY</default>\n"
@@ -254,6 +258,13 @@ void CheckOptions(const KeystoreOptions& o) {
   if (o.domain < -1 || o.domain > 232) {
     problems.push_back("--domain: expected an integer in [0, 232], found " +
                        std::to_string(o.domain));
+  }
+  if (o.link_domain != -1 && (o.link_domain < 0 || o.link_domain > 232 || o.domain < 0 ||
+                              o.link_domain == o.domain || !o.link)) {
+    problems.push_back(
+        "--link-domain: expected a domain in [0, 232] other than --domain, with "
+        "--domain and --link, found " +
+        std::to_string(o.link_domain));
   }
   const std::string ns_problem = CheckNamespace(o.name_space);
   if (!ns_problem.empty()) {
@@ -301,7 +312,7 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
     Cert ca = NewCertificate(ca_key.get(), "teleop CA", nullptr, ca_key.get(), options.valid_days);
     WriteNewFile(partial / "ca_cert.pem", CertPem(ca.get()), 0644);
     WriteNewFile(partial / "ca_key.pem", KeyPem(ca_key.get()), 0600);
-    const std::string governance = GovernanceXml(options.domain);
+    const std::string governance = GovernanceXml(options);
     WriteNewFile(partial / "governance.xml", governance, 0644);
     WriteNewFile(partial / "governance.p7s", SignWith(ca.get(), ca_key.get(), governance), 0644);
 
@@ -311,6 +322,7 @@ void CreateKeystore(const std::string& dir, const KeystoreOptions& options) {
                                        {RoleKind::kLaunch, 0},
                                        {RoleKind::kMonitor, 0}};
     for (int id : options.slave_ids) roles.push_back({RoleKind::kSlave, id});
+    if (options.link) roles.push_back({RoleKind::kLink, 0});
     for (const SecurityRole& role : roles) {
       const fs::path own = partial / role.Name();
       fs::create_directory(own, error);
@@ -393,6 +405,7 @@ PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& 
                                       {RoleKind::kLaunch, 0},
                                       {RoleKind::kMonitor, 0}};
   for (int id : options.slave_ids) needed.push_back({RoleKind::kSlave, id});
+  if (options.link) needed.push_back({RoleKind::kLink, 0});
   PreparedKeystore result;
   std::error_code error;
   const bool exists = fs::exists(dir, error);
@@ -415,6 +428,13 @@ PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& 
     for (const SecurityRole& role : needed) {
       if (!has(role)) missing += (missing.empty() ? "no " : ", ") + role.Name();
     }
+    if (missing.empty() && options.link_domain >= 0) {
+      try {
+        CheckKeystore(dir, {RoleKind::kMonitor, 0}, options.link_domain);
+      } catch (const DomainNotGrantedError&) {
+        missing = "domain " + std::to_string(options.link_domain) + " (link.domain) not granted";
+      }
+    }
     if (!missing.empty()) {
       KeystoreOptions create = options;
       create.force = true;
@@ -431,7 +451,10 @@ PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& 
       result.reason = missing;
     }
   }
-  for (const SecurityRole& role : needed) CheckKeystore(dir, role, options.domain);
+  for (const SecurityRole& role : needed) {
+    CheckKeystore(dir, role, options.domain);
+    if (options.link_domain >= 0) CheckKeystore(dir, role, options.link_domain);
+  }
   return result;
 }
 

@@ -111,16 +111,25 @@ std::string SecurityRole::Name() const {
       return "launch";
     case RoleKind::kMonitor:
       return "monitor";
+    case RoleKind::kLink:
+      return "link";
   }
   return "?";
 }
 
 bool RoleForParticipant(const std::string& name, SecurityRole& role) {
   static const std::pair<const char*, RoleKind> kTable[] = {
-      {"teleop_master", RoleKind::kMaster},  {"teleop_proxy", RoleKind::kProxy},
-      {"teleop_cli", RoleKind::kCli},        {"teleop_launch", RoleKind::kLaunch},
-      {"teleop_echo", RoleKind::kMonitor},   {"teleop_status", RoleKind::kMonitor},
-      {"teleop_record", RoleKind::kMonitor}, {"teleop_monitor", RoleKind::kMonitor},
+      {"teleop_master", RoleKind::kMaster},
+      {"teleop_proxy", RoleKind::kProxy},
+      {"teleop_cli", RoleKind::kCli},
+      {"teleop_launch", RoleKind::kLaunch},
+      {"teleop_echo", RoleKind::kMonitor},
+      {"teleop_status", RoleKind::kMonitor},
+      {"teleop_record", RoleKind::kMonitor},
+      {"teleop_monitor", RoleKind::kMonitor},
+      {"teleop_link", RoleKind::kLink},
+      {"teleop_link_a", RoleKind::kLink},
+      {"teleop_link_b", RoleKind::kLink},
       {"raw_ping", RoleKind::kMaster},  // bench/raw_pingpong: ping writes master/state,
       {"raw_pong", RoleKind::kProxy},   // pong answers with master/force_command.
   };
@@ -157,11 +166,15 @@ RoleTopics TopicsOf(RoleKind kind) {
     case RoleKind::kSlave:
       return {{T::kSlaveState}, {T::kProxyState, T::kSlaveCommand}};
     case RoleKind::kCli:
-      return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand, T::kOperatorInput}, {}};
+      return {{T::kFixtureCommand, T::kTrajectory, T::kSlaveCommand, T::kLinkCommand,
+               T::kOperatorInput},
+              {T::kLinkState}};  // `teleop link` waits for the state that confirms a command.
     case RoleKind::kLaunch:
       return {{T::kFixtureCommand, T::kTrajectory}, all};
     case RoleKind::kMonitor:
       return {{}, all};
+    case RoleKind::kLink:
+      return {all, all};
   }
   return {};
 }
@@ -238,19 +251,28 @@ void CheckKeystore(const std::string& dir, const SecurityRole& role, int domain)
                         " UTC; create a new keystore (`teleop keys create DIR --force`)");
   }
   const std::string domains = Element(grant, "domains");
-  const std::string single = Element(domains, "id");
   bool covered = false;
-  if (!single.empty()) {
-    covered = single == std::to_string(domain);
-  } else {
-    const std::string min = Element(domains, "min");
-    const std::string max = Element(domains, "max");
+  // Every <id> and every <id_range> of the grant.
+  for (std::size_t at = 0; !covered;) {
+    std::size_t end = 0;
+    const std::string id = Element(domains, "id", at, &end);
+    if (end == std::string::npos) break;
+    covered = id == std::to_string(domain);
+    at = end;
+  }
+  for (std::size_t at = 0; !covered;) {
+    std::size_t end = 0;
+    const std::string range = Element(domains, "id_range", at, &end);
+    if (end == std::string::npos) break;
+    const std::string min = Element(range, "min");
+    const std::string max = Element(range, "max");
     covered = !min.empty() && !max.empty() && std::atoi(min.c_str()) <= domain &&
               domain <= std::atoi(max.c_str());
+    at = end;
   }
   if (!covered) {
-    throw SecurityError(files.permissions + ": the grant does not cover domain " +
-                        std::to_string(domain) + " (domains " + domains + ")");
+    throw DomainNotGrantedError(files.permissions + ": the grant does not cover domain " +
+                                std::to_string(domain) + " (domains " + domains + ")");
   }
 }
 

@@ -468,7 +468,8 @@ double MedianRoundTripMs(const std::string& echo, int* count) {
 }
 
 // link.relay: datagrams (docs/link.md, "Datagrams"): the master's host behind link_node's
-// datagram relay, which delays every Ethernet frame, discovery included, on one domain. The
+// datagram relay, which delays every Ethernet frame, discovery included, on one domain; secure
+// (the relay carries the encrypted frames; link_node's own participant has the link identity). The
 // master's own round trip (MasterState.rtt, read on the master's host: no relay between) at
 // D = 20 ms, then `teleop link set --delay-ms 5` live: it changes by 2 x 15 ms;
 // `--loss 1` cuts the link (the master's watchdog trips: nothing reaches it), `--loss 0` (from
@@ -477,6 +478,7 @@ double MedianRoundTripMs(const std::string& echo, int* count) {
 // hour: 40.54 and 10.51 ms, link_test.cpp); in a clean-clone CI 41.66-42.31 and 11.05-12.63 ms.
 TEST(Hosts, TheDatagramRelayDelaysEveryFrameAndLinkSetChangesItLive) {
   SKIP_WITHOUT_NAMESPACES();
+  StateHome state("hosts_datagram");  // Secure, the launch's default: link_node has a role.
   const std::string config = Config("datagram", R"(link:
   enabled: true
   relay: datagrams
@@ -489,30 +491,30 @@ hosts:
     - {name: lab, nodes: [proxy, slaves, link]}
 )");
   // Long enough for every step on a loaded machine; stopped by SIGINT after the last one.
-  Process launch(BinDir() + "/teleop", LaunchArgs(config, "90"), LogPath("datagram"));
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "90", false), LogPath("datagram"));
   ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.command > 300; }))
       << launch.Log();
   SleepS(1.0);
   // `teleop link` from the lab (link_node's host): on the master's host, with every frame lost,
   // it could not find link_node, nor see the LinkState that confirms the command.
   std::string echo20, set5, echo5, cut, heal, after;
-  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo20),
-            0)
+  EXPECT_EQ(
+      TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo20, ""), 0)
       << echo20;
-  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --delay-ms 5", set5), 0) << set5;
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --delay-ms 5", set5, ""), 0) << set5;
   SleepS(1.0);  // Frames queued at 20 ms are out.
-  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo5),
-            0)
+  EXPECT_EQ(
+      TeleopOnHost(launch, "operator", "echo master_state --count 2000 --timeout 8", echo5, ""), 0)
       << echo5;
-  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 1", cut), 0) << cut;
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 1", cut, ""), 0) << cut;
   // Longer than a lease (3.5 s), as the veth outage above; the short outage is
   // Hosts.AnOutageShorterThanALeaseRecoversTooThroughTheDiscoveryServer.
   SleepS(4.5);
-  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 0", heal), 0) << heal;
+  EXPECT_EQ(TeleopOnHost(launch, "lab", "link set --loss 0", heal, ""), 0) << heal;
   SleepS(2.0);
   // The cut outlived a lease: re-discovery first, then commands again.
-  EXPECT_EQ(TeleopOnHost(launch, "operator", "echo master_state --count 1000 --timeout 20", after),
-            0)
+  EXPECT_EQ(
+      TeleopOnHost(launch, "operator", "echo master_state --count 1000 --timeout 20", after, ""), 0)
       << after;
   launch.Signal(SIGINT);
   ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
@@ -545,6 +547,7 @@ hosts:
                                                        << text;
   EXPECT_GT(n_after, 500) << "not commanded again after --loss 0\n" << after;
   EXPECT_NE(text.find("datagram relay between port"), std::string::npos) << text;
+  EXPECT_NE(text.find("security on: keystore"), std::string::npos) << text;
 }
 
 TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespaces) {

@@ -12,13 +12,16 @@
 //      `teleop bench --sections link`'s (docs/link.md).
 //   2. One-way delay D = 20 ms: median round trip 2 D +- 1 ms; then `teleop link set --delay-ms
 //      5` while it runs: 10 +- 1 ms, nothing restarted.
-//   3. Through `teleop launch` with link.enabled: `teleop link set --loss 1` trips the master's
-//      watchdog (status watchdog_zero, zero force); `--loss 0` and the master is commanded again,
-//      every node still the same process.
+//   3. Through `teleop launch` with link.enabled, secure (the launch's default: link_node has
+//      the keystore's link identity): `teleop link set --loss 1` trips the master's watchdog
+//      (status watchdog_zero, zero force); `--loss 0` and the master is commanded again, every
+//      node still the same process; a participant without the keystore hears nothing in either
+//      domain.
 #include "process.hpp"
 
 #include <teleop/config/config.hpp>
 #include <teleop/dds/participant.hpp>
+#include <teleop/dds/security.hpp>
 #include <teleop/rt/clock.hpp>
 
 #include <gtest/gtest.h>
@@ -52,7 +55,9 @@ struct Sample {
 /// The test's participant in domain A: every MasterState, the latest LinkState.
 class Observer {
  public:
-  explicit Observer(const config::DdsConfig& d) : participant_(d, "teleop_link_test") {
+  /// A monitor when `d` has a keystore.
+  explicit Observer(const config::DdsConfig& d)
+      : participant_(d, "teleop_link_test", dds::SecurityRole{dds::RoleKind::kMonitor, 0}) {
     master_ = participant_.MakeReader<MasterState>([this](const MasterState& m) {
       const double f = std::sqrt(m.applied_force()[0] * m.applied_force()[0] +
                                  m.applied_force()[1] * m.applied_force()[1] +
@@ -117,6 +122,10 @@ class Observer {
   Sample last() {
     std::lock_guard<std::mutex> lock(mutex_);
     return samples_.empty() ? Sample{} : samples_.back();
+  }
+  std::size_t count() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return samples_.size();
   }
 
  private:
@@ -327,6 +336,7 @@ TEST(LinkEmulator, OneWayDelayDGivesTheMasterARoundTripOfTwoDAndLinkSetChangesIt
 
 TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRestarts) {
   CleanSharedMemory();
+  StateHome state("link_secure");
   const Domains d = PickDomains(2);
   const std::string config = WriteTempFile(
       "link_outage.yaml",
@@ -334,14 +344,21 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   config::DdsConfig dds_a;
   dds_a.domain = d.a;
   dds_a.name_space = d.ns;
+  config::DdsConfig dds_b = dds_a;
+  dds_b.domain = d.b;
+  // Without the keystore, in both domains: they must hear nothing.
+  Observer outsider_a(dds_a), outsider_b(dds_b);
+  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "60"}, LogPath("launch"));
+  const std::string keystore = dds::DefaultKeystoreDir(d.a, d.ns);
+  for (int i = 0; i < 400 && !dds::IsKeystore(keystore) && launch.running(); ++i) SleepS(0.05);
+  ASSERT_TRUE(dds::IsKeystore(keystore)) << launch.Log();
+  dds_a.security_dir = keystore;
   Observer observer(dds_a);
-  Process launch(BinDir() + "/teleop", {"launch", config, "--insecure", "--duration", "60"},
-                 LogPath("launch"));
   ASSERT_TRUE(observer.WaitCommanded(20.0)) << launch.Log();
   SleepS(1.0);
   const Sample before = observer.last();
-  const std::vector<std::string> where = {"--domain", std::to_string(d.a), "--namespace", d.ns,
-                                          "--insecure"};
+  // The CLI finds the launch's keystore by domain and namespace.
+  const std::vector<std::string> where = {"--domain", std::to_string(d.a), "--namespace", d.ns};
   auto link_set = [&](const std::string& tag, const std::string& loss) {
     std::vector<std::string> args = {"link", "set", "--loss", loss};
     args.insert(args.end(), where.begin(), where.end());
@@ -392,6 +409,11 @@ TEST(LinkEmulator, FullLossTripsTheWatchdogAndTheMasterIsCommandedAgainWithoutRe
   ASSERT_TRUE(launch.Wait(15.0)) << launch.Log();
   EXPECT_EQ(launch.ExitCode(), 0) << launch.Log();
   EXPECT_EQ(launch.Log().find("died unexpectedly"), std::string::npos) << launch.Log();
+  EXPECT_NE(launch.Log().find("security on: keystore " + keystore), std::string::npos)
+      << launch.Log();
+  EXPECT_GT(observer.count(), 1000u);
+  EXPECT_EQ(outsider_a.count(), 0u) << "a participant without the keystore heard domain A";
+  EXPECT_EQ(outsider_b.count(), 0u) << "a participant without the keystore heard domain B";
 }
 
 }  // namespace

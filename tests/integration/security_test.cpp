@@ -683,6 +683,75 @@ TEST(DefaultKeystore, IsCreatedThenKeptThenCompletedWhenASlaveIsAdded) {
   fs::remove_all(root);
 }
 
+// The link emulator's identity (docs/security.md, "Roles"): only in a keystore made for it; it
+// may write every topic; with the topic relay every role is granted domain B as well, and a
+// keystore without it is re-created, saying why.
+TEST(DefaultKeystore, TheLinkIdentityAndDomainBComeOnlyWhenAskedFor) {
+  const fs::path root = fs::path("/tmp") / ("teleop_prepare_link_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const std::string dir = (root / "keys").string();
+  dds::KeystoreOptions options;
+  options.domain = 12;
+  using Action = dds::PreparedKeystore::Action;
+  EXPECT_EQ(dds::PrepareKeystore(dir, options).action, Action::kCreated);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "link")) << "a link identity nobody asked for";
+  EXPECT_THROW(dds::CheckKeystore(dir, {dds::RoleKind::kProxy, 0}, 13), dds::DomainNotGrantedError);
+
+  options.link = true;
+  const dds::PreparedKeystore with_link = dds::PrepareKeystore(dir, options);
+  EXPECT_EQ(with_link.action, Action::kRecreated);
+  EXPECT_EQ(with_link.reason, "no link");
+  const std::string grant = Slurp(fs::path(dir) / "link" / "permissions.xml");
+  const std::size_t publish = grant.find("<publish>");
+  const std::size_t subscribe = grant.find("<subscribe>");
+  ASSERT_NE(publish, std::string::npos) << grant;
+  ASSERT_NE(subscribe, std::string::npos) << grant;
+  for (int i = 0; i <= static_cast<int>(dds::TopicId::kOperatorInput); ++i) {
+    const std::string topic =
+        std::string("<topic>rt/teleop/") + dds::TopicSuffix(static_cast<dds::TopicId>(i));
+    const std::size_t written = grant.find(topic, publish);
+    EXPECT_LT(written, subscribe) << "the link may not write " << topic << "\n" << grant;
+    EXPECT_NE(grant.find(topic, subscribe), std::string::npos) << topic;
+  }
+  // The cli writes link commands and reads the state that confirms them; nothing else.
+  const std::string cli = Slurp(fs::path(dir) / "cli" / "permissions.xml");
+  const std::size_t cli_subscribe = cli.find("<subscribe>");
+  ASSERT_NE(cli_subscribe, std::string::npos) << cli;
+  EXPECT_NE(cli.find("<topic>rt/teleop/link/command</topic>"), std::string::npos) << cli;
+  EXPECT_NE(cli.find("<topic>rt/teleop/link/state</topic>", cli_subscribe), std::string::npos);
+  EXPECT_EQ(cli.find("<topic>rt/teleop/master/state</topic>", cli_subscribe), std::string::npos);
+
+  options.link_domain = 13;
+  const dds::PreparedKeystore with_b = dds::PrepareKeystore(dir, options);
+  EXPECT_EQ(with_b.action, Action::kRecreated);
+  EXPECT_EQ(with_b.reason, "domain 13 (link.domain) not granted");
+  for (const dds::SecurityRole role :
+       {dds::SecurityRole{dds::RoleKind::kProxy, 0}, dds::SecurityRole{dds::RoleKind::kSlave, 1},
+        dds::SecurityRole{dds::RoleKind::kLink, 0}}) {
+    EXPECT_NO_THROW(dds::CheckKeystore(dir, role, 12)) << role.Name();
+    EXPECT_NO_THROW(dds::CheckKeystore(dir, role, 13)) << role.Name();
+    EXPECT_THROW(dds::CheckKeystore(dir, role, 14), dds::DomainNotGrantedError) << role.Name();
+  }
+  EXPECT_NE(Slurp(fs::path(dir) / "governance.xml").find("<id>12</id><id>13</id>"),
+            std::string::npos);
+  EXPECT_EQ(dds::PrepareKeystore(dir, options).action, Action::kKept);
+
+  // Domain B without the link identity, or equal to domain A, is refused naming the option.
+  dds::KeystoreOptions bad = options;
+  bad.link = false;
+  try {
+    dds::CreateKeystore((root / "bad").string(), bad);
+    ADD_FAILURE() << "accepted --link-domain without --link";
+  } catch (const dds::SecurityError& error) {
+    EXPECT_NE(std::string(error.what())
+                  .find("--link-domain: expected a domain in [0, 232] other "
+                        "than --domain, with --domain and --link, found 13"),
+              std::string::npos)
+        << error.what();
+  }
+  fs::remove_all(root);
+}
+
 TEST(DefaultKeystore, ATamperedOrForeignDirectoryIsReportedNeverReplaced) {
   const fs::path root = fs::path("/tmp") / ("teleop_prepare_bad_" + std::to_string(getpid()));
   fs::remove_all(root);

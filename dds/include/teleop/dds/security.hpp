@@ -8,7 +8,8 @@
 //   governance.xml, governance.p7s   the domain rules, S/MIME-signed by the CA
 //   <role>/cert.pem, <role>/key.pem  the role's identity (subject O=teleop, CN=<role>)
 //   <role>/permissions.xml, .p7s     what the role may publish and subscribe, S/MIME-signed
-// Roles: master, proxy, slave_<id>, cli, launch, monitor.
+// Roles: master, proxy, slave_<id>, cli, launch, monitor, and link (the link emulator, only in
+// keystores made for it).
 //
 // Keys and certificates are made with the OpenSSL library (libssl, already a dependency of Fast
 // DDS): no shell, no command line to quote, exact error codes, and the same library checks the
@@ -29,13 +30,24 @@ class SecurityError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A role's permissions that do not grant the domain asked for.
+class DomainNotGrantedError : public SecurityError {
+ public:
+  using SecurityError::SecurityError;
+};
+
 enum class RoleKind {
   kMaster,  ///< Writes master/state; reads master/force_command.
   kProxy,   ///< Writes master/force_command, proxy/state; reads master, slave, fixture, trajectory.
   kSlave,   ///< Writes slave/state; reads proxy/state, slave/command.
-  kCli,     ///< Writes fixture/command, trajectory, slave/command; reads nothing.
+  kCli,     ///< Writes fixture/command, trajectory, slave/command, link/command,
+            ///< operator/input; reads link/state only.
   kLaunch,  ///< `teleop launch`: reads every topic, re-publishes fixture/command and trajectory.
   kMonitor,  ///< Reads every topic, writes nothing (echo, status, record).
+  /// link_node, the link emulator (docs/link.md): a man in the middle by design, it reads and
+  /// writes every topic (the topic relay forwards each between domains A and B). Only in a
+  /// keystore made with KeystoreOptions::link.
+  kLink,
 };
 
 struct SecurityRole {
@@ -63,7 +75,12 @@ struct KeystoreOptions {
   double valid_days = 365.0;  ///< Validity of certificates and permissions, days, (0, 36500].
   /// "" : topics of any namespace (rt/teleop/... and rt/*/teleop/...); else only this one.
   std::string name_space;
-  int domain = -1;     ///< -1: every domain 0..232; else only this one.
+  int domain = -1;  ///< -1: every domain 0..232; else only this one.
+  /// An identity `link` for the link emulator (RoleKind::kLink: may write every topic).
+  bool link = false;
+  /// With `domain` >= 0: a second domain granted to every role, the topic relay's domain B
+  /// (link.domain); -1: none.
+  int link_domain = -1;
   bool force = false;  ///< Replace an existing keystore (never a directory that is not one).
 };
 
@@ -92,8 +109,9 @@ struct PreparedKeystore {
 /// `teleop launch`'s keystore for a setup: creates `dir` with `options` when it is missing or
 /// empty; re-creates it (a new CA; the slave identities it had plus options.slave_ids) when it is
 /// a keystore that lacks one of the roles master, proxy, cli, launch, monitor, slave_<id> of
-/// options.slave_ids; then checks each of these roles with CheckKeystore on options.domain
-/// (required in [0, 232]). A keystore that fails the check (tampered, expired, foreign files) is
+/// options.slave_ids (and link with options.link), or does not grant options.link_domain; then
+/// checks each of these roles with CheckKeystore on options.domain (required in [0, 232]) and
+/// options.link_domain. A keystore that fails the check (tampered, expired, foreign files) is
 /// reported, never replaced. Throws SecurityError naming the file.
 PreparedKeystore PrepareKeystore(const std::string& dir, const KeystoreOptions& options);
 
