@@ -350,11 +350,6 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
         "Server needs Fast DDS 2.10; Debian 12 has 2.9), found 'server'; set discovery: peers "
         "or launch with --insecure (docs/deployment.md, \"Security across hosts\")");
   }
-  if (cfg.ros2_mirror.enabled && !options.insecure) {
-    throw config::ConfigError(
-        "ros2_mirror.enabled: the mirrors are plain topics for ROS tools without the keystore; "
-        "launch with --insecure (docs/ros2.md)");
-  }
   if (one_process) {
     // One process has one clock and one network namespace.
     if (cfg.link.enabled) {
@@ -492,7 +487,8 @@ int Launch(const std::string& config_arg, const DdsOptions& options, double dura
   if (cfg.ros2_mirror.enabled) {  // `teleop ros2-mirror` on the master's domain (docs/ros2.md).
     std::vector<std::string> mirror_args = master_args;
     mirror_args.insert(mirror_args.begin(), "ros2-mirror");
-    mirror_args.push_back("--insecure");
+    // Secure: it reads with the keystore and writes the mirrors in the clear (docs/ros2.md).
+    if (!secure) mirror_args.push_back("--insecure");
     children.push_back(
         {"ros2-mirror", placement.Start("master", bin / "teleop", mirror_args, "ros2-mirror")});
   }

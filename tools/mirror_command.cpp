@@ -118,28 +118,34 @@ int RunMirror(const MirrorArgs& args) {
   if (args.rate_hz) mirror.rate_hz = *args.rate_hz;
   if (args.frame_id) mirror.frame_id = *args.frame_id;
   const config::DdsConfig dds_cfg = args.dds.Resolve(cfg, args.dds.config_path);
-  if (!dds_cfg.security_dir.empty()) {
-    throw config::ConfigError(
-        "teleop ros2-mirror: expected no DDS Security (the mirrors are plain topics for ROS tools "
-        "without the keystore), found the keystore " +
-        dds_cfg.security_dir + ": pass --insecure, against a system launched with --insecure");
-  }
   std::vector<std::string> problems;
-  config::AppendRos2MirrorProblems(mirror, dds_cfg, problems);  // frame_id (--frame-id).
+  config::AppendRos2MirrorProblems(mirror, problems);  // frame_id (--frame-id).
   if (!problems.empty()) throw config::ConfigError(problems.front());
 
   rt::InstallStopHandlers();
-  dds::Participant participant(dds_cfg, "teleop_ros2_mirror");
-  fdds::Publisher* publisher = participant.raw()->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  // Secure: it reads as a monitor and writes the mirrors from a second, plain participant, so
+  // ROS tools without the keystore see them (and nothing else: they cannot match the secure
+  // participants, and the mirrors carry no command). The mirrors are then in the clear on the
+  // network: what ros2_mirror.enabled asks for (docs/ros2.md, "With DDS Security").
+  dds::Participant participant(dds_cfg, "teleop_ros2_mirror",
+                               dds::SecurityRole{dds::RoleKind::kMonitor, 0});
+  std::unique_ptr<dds::Participant> plain;
+  if (!dds_cfg.security_dir.empty()) {
+    config::DdsConfig plain_cfg = dds_cfg;
+    plain_cfg.security_dir.clear();
+    plain = std::make_unique<dds::Participant>(plain_cfg, "teleop_ros2_mirror_out");
+  }
+  fdds::DomainParticipant* out = plain ? plain->raw() : participant.raw();
+  fdds::Publisher* publisher = out->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   if (publisher == nullptr) throw std::runtime_error("cannot create the mirror's publisher");
   const std::string& ns = dds_cfg.name_space;
   {
-    PartWriters master_out(participant.raw(), publisher, ns, "master");
-    PartWriters proxy_out(participant.raw(), publisher, ns, "proxy");
+    PartWriters master_out(out, publisher, ns, "master");
+    PartWriters proxy_out(out, publisher, ns, "proxy");
     std::map<std::uint32_t, std::unique_ptr<PartWriters>> slave_out;
     for (const config::SlaveConfig& s : cfg.slaves) {
-      slave_out[static_cast<std::uint32_t>(s.id)] = std::make_unique<PartWriters>(
-          participant.raw(), publisher, ns, "slave_" + std::to_string(s.id));
+      slave_out[static_cast<std::uint32_t>(s.id)] =
+          std::make_unique<PartWriters>(out, publisher, ns, "slave_" + std::to_string(s.id));
     }
 
     Newest<teleop_msgs::msg::MasterState> master;
@@ -164,7 +170,11 @@ int RunMirror(const MirrorArgs& args) {
 
     std::cerr << "teleop ros2-mirror: " << MirrorTopic(ns, "master", "pose") << ", twist, wrench "
               << "(and proxy, slave_<id>) as geometry_msgs at " << mirror.rate_hz << " Hz, frame '"
-              << mirror.frame_id << "'\n";
+              << mirror.frame_id << "'"
+              << (plain ? "; secure: it reads as a monitor and writes the mirrors in the clear "
+                          "(a plain participant) for ROS tools without the keystore"
+                        : "")
+              << "\n";
     // Written when the stream has a sample newer than the last one written.
     std::uint64_t master_written = 0, proxy_written = 0;
     std::map<std::uint32_t, std::uint64_t> slave_written;
@@ -197,7 +207,7 @@ int RunMirror(const MirrorArgs& args) {
     proxy_in.reset();
     slave_in.reset();
   }
-  participant.raw()->delete_publisher(publisher);
+  out->delete_publisher(publisher);
   return 0;
 }
 

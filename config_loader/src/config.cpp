@@ -313,7 +313,7 @@ void Validate(const TeleopConfig& c, const HostsConfig& hosts, std::vector<std::
   // 5. Rules across sections.
   CrossSectionRules(c, problems);
   AppendLinkProblems(c.link, c.dds, problems);
-  AppendRos2MirrorProblems(c.ros2_mirror, c.dds, problems);
+  AppendRos2MirrorProblems(c.ros2_mirror, problems);
   AppendRealtimeProblems(c.realtime, problems);
   AppendHostsProblems(c, hosts, problems);
 }

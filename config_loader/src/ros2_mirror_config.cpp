@@ -1,12 +1,10 @@
 #include <teleop/config/ros2_mirror_config.hpp>
-#include <teleop/dds/settings.hpp>
 
 #include <cctype>
 
 namespace teleop::config {
 
-void AppendRos2MirrorProblems(const Ros2MirrorConfig& mirror, const dds::DdsConfig& dds,
-                              std::vector<std::string>& problems) {
+void AppendRos2MirrorProblems(const Ros2MirrorConfig& mirror, std::vector<std::string>& problems) {
   // tf2 frame ids: no leading '/', letters, digits, '_' and '/' (REP 105 names like base_link).
   bool frame_ok = !mirror.frame_id.empty() && mirror.frame_id.front() != '/';
   for (const char c : mirror.frame_id) {
@@ -17,11 +15,6 @@ void AppendRos2MirrorProblems(const Ros2MirrorConfig& mirror, const dds::DdsConf
         "ros2_mirror.frame_id: expected a tf2 frame name ([A-Za-z0-9_/], not starting with '/', "
         "e.g. world), found '" +
         mirror.frame_id + "'");
-  }
-  if (mirror.enabled && !dds.security_dir.empty()) {
-    problems.push_back(
-        "ros2_mirror.enabled: expected false with dds.security_dir set (the mirrors are plain "
-        "topics for ROS tools without the keystore), found true");
   }
 }
 

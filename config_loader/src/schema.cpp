@@ -225,8 +225,7 @@ std::string ConfigurationMarkdown() {
         "requires;\n"
      << "- `link.domain` other than `dds.domain` when `link.enabled`; with `loss_model: "
         "gilbert_elliott`, `loss` at most `burst_length / (1 + burst_length)` (docs/link.md);\n"
-     << "- `ros2_mirror.frame_id` a tf2 frame name; `ros2_mirror.enabled` only without "
-        "`dds.security_dir` (docs/ros2.md).\n\n"
+     << "- `ros2_mirror.frame_id` a tf2 frame name (docs/ros2.md).\n\n"
      << "Renamed keys: `engine.admittance.speed_gain` is read as `engine.admittance.k_p` (giving "
         "both is an error). A `trajectory.curve` of type `recording` takes its speed from the "
         "recording (`trajectory.speed` absent or of type `recording`).\n";

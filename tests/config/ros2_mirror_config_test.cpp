@@ -35,10 +35,9 @@ TEST(Ros2MirrorConfig, FrameIdMustBeATf2FrameName) {
   ExpectError("ros2_mirror: {frame_id: 'my frame'}", "found 'my frame'");
 }
 
-TEST(Ros2MirrorConfig, EnabledIsRefusedWithDdsSecurity) {
-  ExpectError("ros2_mirror: {enabled: true}\ndds: {security_dir: keys}",
-              "ros2_mirror.enabled: expected false with dds.security_dir set");
-  EXPECT_EQ(ErrorOf("ros2_mirror: {enabled: false}\ndds: {security_dir: keys}"), "");
+// With DDS Security the mirror reads with the keystore and writes in the clear (docs/ros2.md).
+TEST(Ros2MirrorConfig, EnabledIsAcceptedWithDdsSecurity) {
+  EXPECT_EQ(ErrorOf("ros2_mirror: {enabled: true}\ndds: {security_dir: keys}"), "");
 }
 
 TEST(Ros2MirrorConfig, UnknownKeyIsAnError) { ExpectError("ros2_mirror: {rate: 10}", "rate"); }

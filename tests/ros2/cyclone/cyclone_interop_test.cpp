@@ -495,5 +495,49 @@ TEST(CycloneInterop, MirrorsToStandardTypesFollowTheMasterDecimated) {
   EXPECT_NE(launch.Log().find("ros2-mirror"), std::string::npos) << launch.Log();
 }
 
+// With DDS Security (the launch's default) the mirror reads with the keystore and writes the
+// mirrors from a plain participant: Cyclone, which has no keystore, gets the mirrors and none of
+// the protected streams.
+TEST(CycloneInterop, ASecureLaunchMirrorsInTheClearAndKeepsItsStreamsFromCyclone) {
+  CleanSharedMemory();
+  StateHome state("cyclone_secure");
+  const int domain = 35 + static_cast<int>((getpid() + 11) % 180);
+  const std::string ns = "smirror" + std::to_string(getpid());
+  const std::string tag = "/tmp/teleop_it_" + std::to_string(getpid()) + "_cyclone_secure";
+  constexpr double kRateHz = 50.0;
+  const std::string config =
+      WriteTempFile("cyclone_secure_mirror.yaml",
+                    Yaml(domain, ns) + "ros2_mirror: {enabled: true, rate_hz: 50}\n");
+  const dds_entity_t participant = CycloneParticipant(domain);
+  ASSERT_GT(participant, 0) << dds_strretcode(participant);
+  const dds_entity_t pose = Reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc,
+                                   "rt/" + ns + "/teleop/master/pose", true);
+  const dds_entity_t master = Reader(participant, &teleop_msgs_msg_dds__MasterState__desc,
+                                     "rt/" + ns + "/teleop/master/state", false);
+  ASSERT_GT(pose, 0) << dds_strretcode(pose);
+  ASSERT_GT(master, 0) << dds_strretcode(master);
+  Process launch(BinDir() + "/teleop", {"launch", config, "--duration", "9"}, tag + "_launch.log");
+  SleepS(2.5);
+  Drain(pose);
+  int poses = 0, states = 0;
+  const double window_s = 3.0;
+  const double end = SteadyS() + window_s;
+  while (SteadyS() < end) {
+    TakeAll<geometry_msgs_msg_dds__PoseStamped_>(pose, [&](const auto&) { ++poses; });
+    TakeAll<teleop_msgs_msg_dds__MasterState_>(master, [&](const auto&) { ++states; });
+    SleepS(0.002);
+  }
+  dds_delete(participant);
+  ASSERT_TRUE(launch.Wait(15.0)) << launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << launch.DescribeExit() << "\n" << launch.Log();
+  std::cout << "[ CYCLONE ] secure launch: " << poses << " mirrored poses, " << states
+            << " master states in " << window_s << " s\n";
+  EXPECT_GT(static_cast<double>(poses), 0.4 * kRateHz * window_s) << launch.Log();
+  EXPECT_EQ(states, 0) << "a participant without the keystore read master/state";
+  EXPECT_NE(launch.Log().find("security on"), std::string::npos) << launch.Log();
+  EXPECT_NE(launch.Log().find("writes the mirrors in the clear"), std::string::npos)
+      << launch.Log();
+}
+
 }  // namespace
 }  // namespace teleop::testing

@@ -19,9 +19,9 @@ struct Ros2MirrorConfig {
   std::string frame_id = "world";  ///< header.frame_id of every mirrored message.
 };
 
-/// The rules no single key states: frame_id a non-empty ROS frame name, and no DDS Security
-/// (the mirrors are for ROS tools without our keystore). "ros2_mirror.KEY: expected ..., found".
-void AppendRos2MirrorProblems(const Ros2MirrorConfig& mirror, const dds::DdsConfig& dds,
-                              std::vector<std::string>& problems);
+/// The rule no single key states: frame_id a non-empty ROS frame name. "ros2_mirror.KEY:
+/// expected ..., found". (With DDS Security the mirror reads with the keystore and writes the
+/// mirrors in the clear: docs/ros2.md.)
+void AppendRos2MirrorProblems(const Ros2MirrorConfig& mirror, std::vector<std::string>& problems);
 
 }  // namespace teleop::config
