@@ -37,6 +37,15 @@ core::SlaveSupervisorParams SlaveSupervisorParamsFor(const TeleopConfig& config,
   p.proxy_timeout = config.slave.proxy_timeout_ms * 1e-3;
   p.passivity = config.passivity;  // The slave's side of its channel (docs/passivity.md).
   p.passivity.controller.device_damping = 0.0;  // The master device's: not at this port.
+  // The drift springs of all slaves reach the proxy, whose damping is at least the coupling's b,
+  // a period or more late: n K_d T / b <= 0.3 keeps that explicit loop stable for up to four
+  // periods of delay (a d-period delay allows 2 sin(pi / (2 (2 d + 1))), 0.347 at d = 4), and
+  // never stiffer than the proxy-master coupling K_r (docs/passivity.md, "The drift spring").
+  const double period = std::max(1.0 / slave_rate_hz, 1.0 / config.master.rate_hz);
+  const double slaves = static_cast<double>(std::max<std::size_t>(1, config.slaves.size()));
+  p.drift_stiffness_limit =
+      std::min(config.engine.coupling.stiffness,
+               0.3 * std::max(config.engine.coupling.damping, 1e-3) / (slaves * period));
   return p;
 }
 

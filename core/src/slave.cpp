@@ -140,6 +140,20 @@ double TremorFilterDesign::Magnitude(double frequency) const {
   return total;
 }
 
+double TremorFilterDesign::DirectGain() const {
+  double gain = 1.0;
+  for (int i = 0; i < count; ++i) gain *= sections[i].b0;
+  return gain;
+}
+
+Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDesign& filter,
+                          const Vec3& scale, double dt) noexcept {
+  if (!(dt > 0.0) || !std::isfinite(dt)) return Vec3::Zero();
+  const SlaveCouplingParams& c = params.coupling;
+  return (c.force_scale * std::abs(filter.DirectGain()) * (c.stiffness + c.damping / dt)) *
+         scale.cwiseAbs();
+}
+
 double TremorFilterDesign::Delay(double frequency) const {
   double phase = 0.0;
   for (int i = 0; i < count; ++i) {

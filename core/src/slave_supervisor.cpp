@@ -16,6 +16,8 @@ ProblemList SlaveSupervisorParams::Validate() const {
   p.Require(std::isfinite(max_seq_rate) && max_seq_rate > 0 && max_seq_rate <= 1e6, "max_seq_rate",
             "a rate in (0, 1e6] Hz", max_seq_rate);
   p.Append("passivity", passivity.Validate());
+  p.Require(std::isfinite(drift_stiffness_limit) && drift_stiffness_limit > 0,
+            "drift_stiffness_limit", "a stiffness > 0 N/m", drift_stiffness_limit);
   return p;
 }
 
@@ -236,6 +238,8 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
     port_in.target = state.proxy_position;
     port_in.port_force = state.port_force;
     port_in.dt = input.dt;
+    // The sampled spring (docs/passivity.md): how much the force on x_r changes within a step.
+    port_in.port_stiffness = ChannelPortStiffness(params.channel, filter, state.scale, input.dt);
     const double would_cost = -state.port_force.dot(peer_step);
     needed = std::isfinite(would_cost)
                  ? std::max(0.0, would_cost - std::max(0.0, Budget(state.energy)))
@@ -272,8 +276,12 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
   state.port_force = hold ? Vec3::Zero() : out.channel.force_on_proxy;
   if (!hold && state.port_output.valid) {
     const SlaveCouplingParams& c = params.channel.coupling;
-    out.channel.force_on_proxy -= (state.ramp * c.force_scale * c.stiffness) *
-                                  state.scale.cwiseProduct(state.port_output.offset);
+    // The drift spring: the coupling's own stiffness at the proxy, at most drift_stiffness_limit
+    // (an explicit spring fed back to the massless proxy a period or more late).
+    const Vec3 drift_stiffness =
+        ((state.ramp * c.force_scale * c.stiffness) * state.scale.cwiseAbs())
+            .cwiseMin(params.drift_stiffness_limit);
+    out.channel.force_on_proxy -= drift_stiffness.cwiseProduct(state.port_output.offset);
     // Never more than the channel's own limit on the proxy (force_scale max_force): the proxy's
     // port observes the force it renders, so limiting it here keeps the channel passive.
     const double limit = c.force_scale * params.channel.limits.max_force;

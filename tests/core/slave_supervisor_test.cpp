@@ -749,7 +749,9 @@ ProxySample WithEnergy(ProxySample s, std::uint32_t epoch, std::uint32_t ack, do
 TEST(SlavePassivity, WithoutBudgetTheCopyIsHeldAndTheProxyFeelsTheDrift) {
   // The tool is held at 0 (a stiff environment): the proxy's steps along +x would be done by
   // the channel against the spring's pull, with no energy received to pay for them.
-  PassiveSlave slave;
+  SlaveSupervisorParams params = PassiveParams();
+  params.drift_stiffness_limit = 1e9;  // The drift spring K_2 S itself (the limit: below).
+  PassiveSlave slave(params);
   Proxy proxy{42};
   const double K2 = slave.params.channel.coupling.stiffness;
   for (int i = 1; i <= 200; ++i) {
@@ -766,6 +768,73 @@ TEST(SlavePassivity, WithoutBudgetTheCopyIsHeldAndTheProxyFeelsTheDrift) {
               -K2 * out.passivity.offset.x(), 1e-12);
   EXPECT_NEAR(out.channel.force_on_proxy.x(), -K2 * (2e-3 - 1e-5), 0.02);
   EXPECT_EQ(out.energy.epoch, 0u);  // Fresh: waits for the proxy's proposal.
+}
+
+// The drift spring is force_scale K_2 S per axis, at most drift_stiffness_limit (the nodes: the
+// proxy-master coupling's stiffness): S = [3, 0.2, 1] and K_2 = 300 N/m give [900, 60, 300] N/m,
+// limited to 100 N/m: [100, 60, 100].
+TEST(SlavePassivity, TheDriftSpringIsLimitedPerAxis) {
+  SlaveSupervisorParams params = PassiveParams();
+  params.channel.scaling.scale = Vec3(3.0, 0.2, 1.0);
+  params.drift_stiffness_limit = 100.0;
+  ASSERT_EQ(params.channel.coupling.stiffness, 300.0);
+  PassiveSlave slave(params);
+  Proxy proxy{42};
+  for (int i = 1; i <= 200; ++i) slave.Step({proxy.Next(Vec3(1e-5 * i, 2e-5 * i, -1e-5 * i))});
+  const SlaveSupervisorOutput& out = slave.last;
+  ASSERT_TRUE(out.passivity.valid);
+  ASSERT_GT(out.passivity.drift, 1e-3);
+  ASSERT_EQ(out.ramp, 1.0);
+  const Vec3 spring = out.channel.force_on_proxy - slave.state.port_force;
+  const Vec3 expected = -Vec3(100.0, 60.0, 100.0).cwiseProduct(out.passivity.offset);
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_NEAR(spring[axis], expected[axis], 1e-12) << "axis " << axis;
+  }
+  params.drift_stiffness_limit = 0.0;
+  EXPECT_FALSE(params.Validate().empty());
+}
+
+// The sampled spring at the slave's port (docs/passivity.md): the force on x_r changes within a
+// step by force_scale S b0 (K_2 + B_2 / dt) per metre, b0 the tremor filter's direct gain: with
+// the default 4 Hz filter at 1 kHz a few N/m, without the filter K_2 + B_2 / dt itself.
+TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
+  SlaveChannelParams channel = Params().channel;
+  channel.tremor.enabled = true;  // The default 4 Hz filter (Params() turns it off).
+  channel.scaling.scale = Vec3(3.0, 0.2, 1.0);
+  channel.coupling.force_scale = 0.5;
+  const double K2 = channel.coupling.stiffness, B2 = channel.coupling.damping, dt = 1e-3;
+  const TremorFilterDesign filter = DesignTremorFilter(channel.tremor);
+  ASSERT_GT(filter.count, 0);
+  const double b0 = filter.DirectGain();
+  EXPECT_GT(b0, 0.0);
+  EXPECT_LT(b0, 1e-3);  // A 4 Hz low pass lets little of a step through in one sample.
+  const Vec3 k = ChannelPortStiffness(channel, filter, channel.scaling.scale, dt);
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_NEAR(k[axis], 0.5 * b0 * (K2 + B2 / dt) * channel.scaling.scale[axis], 1e-12);
+  }
+  // Checked against the channel itself: a step of the followed position moves the force on the
+  // proxy by that stiffness in the same sample (the tool held still).
+  SlaveChannelState state;
+  SlaveChannelInput input;
+  input.dt = dt;
+  const Vec3 scale = channel.scaling.scale;
+  for (int i = 0; i < 50; ++i) StepSlaveChannel(channel, filter, scale, state, input);
+  StepSlaveChannel(channel, filter, scale, state, input);
+  SlaveChannelState stepped = state;
+  SlaveChannelState held = state;
+  const Vec3 dx(1e-4, -2e-4, 3e-4);
+  SlaveChannelInput moved = input;
+  moved.proxy_position += dx;
+  const Vec3 f_moved = StepSlaveChannel(channel, filter, scale, stepped, moved).force_on_proxy;
+  const Vec3 f_held = StepSlaveChannel(channel, filter, scale, held, input).force_on_proxy;
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_NEAR(f_moved[axis] - f_held[axis], -k[axis] * dx[axis], 1e-9 * k[axis] + 1e-15)
+        << "axis " << axis;
+  }
+  channel.tremor.enabled = false;
+  const TremorFilterDesign none = DesignTremorFilter(channel.tremor);
+  EXPECT_EQ(none.DirectGain(), 1.0);
+  EXPECT_NEAR(ChannelPortStiffness(channel, none, scale, dt).x(), 0.5 * (K2 + B2 / dt) * 3.0, 1e-9);
 }
 
 TEST(SlavePassivity, TheProxysBudgetLetsTheCopyFollowExactly) {

@@ -321,9 +321,9 @@ TEST_F(SlaveTool, ThreeSlavesFollowOneProxyAtTheirScalesAt1kHz) {
            // The passivity controllers on, as by default. Off, this scene is three couplings
            // behind the delays a stolen CPU makes, with nothing to keep them passive: at 33 %
            // steal it failed 3 of 3 (the proxy ended 20.7 mm backwards; slaves at twice the
-           // travel, one of the wrong sign). On, the proxy travels less (11.8-13.6 mm along x
-           // against 16.7 mm off, quiet VM: issue 13's transparency cost), and each slave
-           // follows its copy x_r of the proxy, which may end a reported drift away from it.
+           // travel, one of the wrong sign). On, the proxy travels less (11.5-16.4 mm along x
+           // against 16.7 mm off, idle VM, 2026-12-17: issue 13's transparency cost), and each
+           // slave follows its copy x_r of the proxy, which may end a reported drift away from it.
            "operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n"));
   Recorder rec(d);
   Scene scene(rec, path, {1, 2, 3}, "three");

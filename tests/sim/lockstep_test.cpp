@@ -137,7 +137,9 @@ TEST(Lockstep, ThreeSlavesFollowOneProxyAtTheirScales) {
 // The three-slave push of SlaveTool.ThreeSlaves... with the passivity controllers on, against off
 // (issue 13's transparency with slaves). On ideal links the proxy ends where it ends without them
 // (16.6 against 16.7 mm along x, 2026-12-16). With 1 ms +- 1 ms of jitter on every link (what the
-// DDS run looks like to the energy packets) it ends at 82 % of it: each rise of the coupling force
+// DDS run looks like to the energy packets) it ended at 82 % of it (92 % since the slaves' ports
+// count their sampled springs and the drift springs are limited, docs/passivity.md): each rise of
+// the coupling force
 // reaches the master one jittered round trip late (a delayed spring: about K_r times 4-6 ms =
 // 0.4-0.6 N s/m of negative damping against the 0.25 N s/m credited for the device's damper), the
 // proxy's admittance port shrinks 11-18 steps of the push, and after the hand lets go nobody pays
@@ -176,8 +178,67 @@ TEST(Lockstep, ThreeSlavesKeepTheirTravelWithThePassivityControllers) {
   EXPECT_GT(ideal_on.y(), 0.97 * ideal_off.y());
   const Vec3 jitter_off = travel(false, 0.001), jitter_on = travel(true, 0.001);
   RecordProperty("jittered_on_over_off_x", std::to_string(jitter_on.x() / jitter_off.x()));
-  EXPECT_GT(jitter_on.x(), 0.75 * jitter_off.x());
-  EXPECT_GT(jitter_on.y(), 0.75 * jitter_off.y());
+  EXPECT_GT(jitter_on.x(), 0.85 * jitter_off.x());
+  EXPECT_GT(jitter_on.y(), 0.85 * jitter_off.y());
+}
+// The same push with every node at a period T of 2 or 5 ms, ideal links. Counting the slaves'
+// sampled spring with the stiffness of the channel itself (force_scale K_2 S per axis, ignoring
+// the tremor filter's small direct gain and the damper) made the chain sway by 1.3 m at 5 ms: the
+// ports held x_r back and the drift springs (up to 900 N/m) reached the massless proxy a period
+// late. With the channel's same-sample stiffness (ChannelPortStiffness) and the drift springs
+// limited (n K_d T / b <= 0.3, docs/passivity.md) the push keeps most of its travel and comes to
+// rest. Measured 2026-12-17: 16.21 mm (2 ms) and 15.42 mm (5 ms) against 16.88 and 17.26 off.
+TEST(Lockstep, ThreeSlavesComeToRestAtLongPeriodsWithTheirSampledSpringsCounted) {
+  auto run = [](double T, bool tdpa, double& sway) {
+    const std::string rate = std::to_string(1.0 / T);
+    std::string yaml = SlaveYaml(
+        "  - {id: 1, scaling: {scale: 0.2}}\n"
+        "  - {id: 2, scaling: {scale: 1.0}, initial_position: [0.0, 0.1, 0.0]}\n"
+        "  - {id: 3, scaling: {scale: [3.0, 0.2, 1.0]}, initial_position: [0.0, -0.1, 0.0]}\n",
+        std::string("operator: {type: step, step_force: [0.4, 0.2, 0.0], release_at: 0.25}\n") +
+            (tdpa ? "" : "passivity: {enabled: false}\n"));
+    auto replace = [&](const std::string& from, const std::string& to) {
+      const std::size_t at = yaml.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      yaml.replace(at, from.size(), to);
+    };
+    replace("master: {rate_hz: 1000.0", "master: {rate_hz: " + rate);
+    replace("slave: {rate_hz: 1000.0", "slave: {rate_hz: " + rate);
+    replace("watchdog_ms: 20.0", "watchdog_ms: " + std::to_string(4e3 * T + 20.0));
+    replace("fade_ms: 10.0", "fade_ms: " + std::to_string(2e3 * T + 10.0));
+    yaml += "sim: {rate_hz: " + rate + "}\n";
+    const config::TeleopConfig config = config::LoadConfigText(yaml);
+    SimParams params = config::SimParamsFor(config);
+    if (!tdpa) {
+      for (SimSlaveParams& slave : params.slaves) {
+        slave.supervisor.passivity.controller.enabled = false;
+      }
+    }
+    LockstepSimulation sim(params, recording::BuildGuidanceField(config.trajectory));
+    double low = 1e9, high = -1e9;
+    while (sim.time() <= 4.0) {
+      sim.Step();
+      const double x = sim.proxy().engine.proxy_position.x();
+      EXPECT_LT(std::abs(x), 0.03) << "T " << T << " at " << sim.time() << " s";
+      if (sim.time() > 3.5) {
+        low = std::min(low, x);
+        high = std::max(high, x);
+      }
+    }
+    sway = high - low;
+    return sim.proxy().engine.proxy_position.x();
+  };
+  for (const double T : {0.002, 0.005}) {
+    double sway_off = 0.0, sway_on = 0.0;
+    const double off = run(T, false, sway_off), on = run(T, true, sway_on);
+    std::printf(
+        "three-slave push at T = %.0f ms: proxy travel %.2f mm with TDPA, %.2f off; sway "
+        "over the last 0.5 s %.4f mm\n",
+        T * 1e3, on * 1e3, off * 1e3, sway_on * 1e3);
+    ASSERT_GT(off, 0.01);
+    EXPECT_GT(on, 0.85 * off) << "T " << T;
+    EXPECT_LT(sway_on, 1e-5) << "T " << T << ": not at rest";
+  }
 }
 // ---------------------------------------------------------------------------------------------
 // SlaveTool.WallForceReachesTheMasterTimesTheForceScale: the master's rendered force is

@@ -74,6 +74,9 @@ struct TremorFilterDesign {
   /// Magnitude (linear) and phase delay (s) of the whole cascade at `frequency` Hz.
   double Magnitude(double frequency) const;
   double Delay(double frequency) const;
+  /// The share of an input step that reaches the output in the same sample: the product of the
+  /// sections' b0 (1 without sections).
+  double DirectGain() const;
   double sample_rate = 1000.0;
 };
 TremorFilterDesign DesignTremorFilter(const TremorFilterParams& params);
@@ -121,6 +124,13 @@ struct SlaveChannelOutput {
   bool position_limited = false;
   bool speed_limited = false;
 };
+
+/// How much the channel's force on the proxy changes per metre of a step of the proxy position
+/// it follows, within the same sample (N/m, per axis): force_scale S b0 (K_2 + B_2 / dt), b0 the
+/// filter's DirectGain. The stiffness of the sampled spring at the slave's admittance port
+/// (docs/passivity.md, "The sampled spring"); an upper bound where a limit or the ramp acts.
+Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDesign& filter,
+                          const Vec3& scale, double dt) noexcept;
 
 /// One step of the channel: scale about the anchor (re-taken when the clutch is released, when the
 /// proxy comes back, when the scale changes and at the first proxy sample), filter, limit, and the

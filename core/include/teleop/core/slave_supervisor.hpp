@@ -36,11 +36,13 @@
 //     admittance port (StepAdmittancePort): its copy x_r of the proxy position, not the proxy
 //     position itself, goes to the channel; the proxy's step along the force on x_r is shrunk
 //     when the budget (the proxy's E_in received minus this port's E_out) is spent, and drift is
-//     compensated from surplus only. The force sent to the proxy is the one at x_md (the drift is
-//     felt there). Each time the channel leaves a hold x_r restarts on the proxy; after a clutch
-//     release, a loss or a re-adoption a new energy epoch is proposed too (the first follow
-//     proposes none: the proxy proposes on this slave's first packet, epoch 0). Energy packets
-//     are taken only from accepted samples of the locked proxy that address this slave's process.
+//     compensated from surplus only; the sampled spring's share (ChannelPortStiffness) is part of
+//     a step's cost. The force sent to the proxy is the one at x_md (the drift is felt there,
+//     through force_scale K_2 S per axis, at most drift_stiffness_limit). Each time the channel
+//     leaves a hold x_r restarts on the proxy; after a clutch release, a loss or a re-adoption a
+//     new energy epoch is proposed too (the first follow proposes none: the proxy proposes on this
+//     slave's first packet, epoch 0). Energy packets are taken only from accepted samples of the
+//     locked proxy that address this slave's process.
 
 #include <teleop/core/clock_sync.hpp>
 #include <teleop/core/passivity.hpp>
@@ -115,6 +117,11 @@ struct SlaveSupervisorParams {
   std::uint64_t seq_jump_margin = 64;
   /// The slave's side of its channel with the proxy (config section `passivity`; rule 8).
   ChannelPassivityParams passivity;
+  /// Stiffest drift spring felt at the proxy, N/m per axis (rule 8): the nodes take the
+  /// proxy-master coupling's engine.coupling.stiffness. The drift force reaches the massless
+  /// proxy a period or more after the step that made it; with force_scale K_2 S (900 N/m for
+  /// S = 3) the three-slave push at 5 ms periods swayed by 1.3 m (docs/passivity.md). > 0.
+  double drift_stiffness_limit = 100.0;
   ProblemList Validate() const;
 };
 
