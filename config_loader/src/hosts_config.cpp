@@ -237,13 +237,14 @@ void AppendHostsProblems(const TeleopConfig& c, const HostsConfig& hosts,
   require_placed("master", "master");
   require_placed("proxy", "proxy");
   if (c.link.enabled) require_placed("link", "link (link.enabled)");
-  if (c.link.enabled && c.link.relay == "topics") {
+  if (c.link.enabled && c.link.relay == "topics" && hosts.discovery_server()) {
     // Measured: through one Discovery Server the two domains' participants match each other, the
-    // relay forwards its own output, and Fast DDS 2.9 crashed in its intraprocess delivery.
+    // relay forwards its own output, and Fast DDS 2.9 crashed in its intraprocess delivery. With
+    // static peers each domain has its own ports, as on one machine.
     problems.push_back(
-        "link.relay: expected datagrams with emulated hosts (over the Discovery Server domains A "
-        "and B are not kept apart, so the topic relay would forward its own output), found "
-        "'topics'");
+        "link.relay: expected datagrams with hosts.discovery server (over the Discovery Server "
+        "domains A and B are not kept apart, so the topic relay would forward its own output; "
+        "static peers keep them apart), found 'topics'");
   }
   if (c.link.enabled && c.link.relay == "datagrams" && placed.count("master") != 0) {
     // The relay stands between the master's host and the bridge: nothing the link separates from

@@ -146,11 +146,16 @@ TEST(HostsConfig, TheDatagramRelayNeedsHostsAndTheMasterOnAHostOfItsOwn) {
               "hosts.list: expected slaves on a host other than the master's ('a')");
   ExpectError("link: {enabled: true, relay: frames}\n", "link.relay: expected one of");
   ExpectError(
-      "link: {enabled: true, domain: 5}\nhosts:\n  list:\n    - {name: a, nodes: "
-      "[master]}\n    - {name: b, nodes: [proxy, slaves, link]}\n",
-      "link.relay: expected datagrams with emulated hosts (over the Discovery Server "
-      "domains A and B are not kept apart, so the topic relay would forward its own "
-      "output), found 'topics'");
+      "link: {enabled: true, domain: 5}\nhosts:\n  discovery: server\n  list:\n"
+      "    - {name: a, nodes: [master]}\n    - {name: b, nodes: [proxy, slaves, link]}\n",
+      "link.relay: expected datagrams with hosts.discovery server (over the Discovery Server "
+      "domains A and B are not kept apart, so the topic relay would forward its own output; "
+      "static peers keep them apart), found 'topics'");
+  // With static peers (the default) each domain has its own ports: the topic relay is allowed.
+  EXPECT_TRUE(
+      Load("link: {enabled: true, domain: 5}\nhosts:\n  list:\n"
+           "    - {name: a, nodes: [master]}\n    - {name: b, nodes: [proxy, slaves, link]}\n")
+          .enabled());
   // The topic relay still needs two domains.
   ExpectError("link: {enabled: true, domain: 0}\n", "link.domain: expected a DDS domain other");
 }

@@ -550,6 +550,43 @@ hosts:
   EXPECT_NE(text.find("security on: keystore"), std::string::npos) << text;
 }
 
+// The topic relay across emulated hosts (link.relay: topics, allowed with static peers: each
+// domain has its own ports, so A and B stay apart as on one machine), secure: the master on its
+// host in domain A, the proxy, the slave and link_node on the lab's in domain B, 10 ms each way.
+// The master's round trip is 2 D plus the nodes' own path.
+TEST(Hosts, TheTopicRelayRunsSecureBetweenHostsWithStaticPeers) {
+  SKIP_WITHOUT_NAMESPACES();
+  StateHome state("hosts_topics");
+  const std::string config =
+      Config("topics", "link: {enabled: true, domain: " + std::to_string(Domain() + 1) +
+                           ", a_to_b: {delay_ms: 10}, b_to_a: {delay_ms: 10}}\n"
+                           "hosts:\n  list:\n    - {name: operator, nodes: [master]}\n"
+                           "    - {name: lab, nodes: [proxy, slaves, link]}\n");
+  Process launch(BinDir() + "/teleop", LaunchArgs(config, "16", false), LogPath("topics"));
+  ASSERT_TRUE(WaitForWindow(launch, [](const Window& w) { return w.command > 300; }))
+      << launch.Log();
+  std::string echo;
+  EXPECT_EQ(
+      TeleopOnHost(launch, "operator", "echo master_state --count 1000 --timeout 8", echo, ""), 0)
+      << echo;
+  ASSERT_TRUE(launch.Wait(40.0)) << launch.Log();
+  const std::string text = launch.Log();
+  EXPECT_EQ(launch.ExitCode(), 0) << text;
+  EXPECT_EQ(text.find("died unexpectedly"), std::string::npos) << text;
+  EXPECT_NE(text.find("link emulator between domain"), std::string::npos) << text;
+  EXPECT_NE(text.find("security on: keystore"), std::string::npos) << text;
+  EXPECT_TRUE(NamespacesOf(launch.pid()).empty()) << "namespaces left behind";
+  int n = 0;
+  const double rtt = MedianRoundTripMs(echo, &n);
+  std::printf(
+      "topic relay between hosts, secure: round trip median %.3f ms at D = 10 ms (%d "
+      "samples)\n",
+      rtt, n);
+  EXPECT_GT(n, 500) << echo;
+  EXPECT_GE(rtt, 20.0 - 0.5);
+  EXPECT_LE(rtt, 20.0 + 10.0);
+}
+
 TEST(Hosts, ASigkilledLauncherTakesItsNodesAlongAndTheNextStartRemovesItsNamespaces) {
   SKIP_WITHOUT_NAMESPACES();
   const std::string config = Config("kill", R"(hosts:
