@@ -238,6 +238,54 @@ std::vector<ServerAddress> ParseDiscoveryServers(const std::string& text, std::s
   return out;
 }
 
+CheckResult CheckStaticPeers(const StaticPeersFacts& f) {
+  CheckResult r{"static peers", Status::kOk, "", ""};
+  if (f.configured.empty()) {
+    r.detail = "not configured (ROS_STATIC_PEERS unset)";
+    return r;
+  }
+  if (f.discovery_server) {
+    r.status = Status::kFail;
+    r.detail = "ROS_STATIC_PEERS and ROS_DISCOVERY_SERVER are both set: every participant refuses";
+    r.fix = "unset one: static peers (they work with DDS Security) or the Discovery Server";
+    return r;
+  }
+  if (!f.parse_error.empty()) {
+    r.status = Status::kFail;
+    r.detail = f.parse_error;
+    r.fix = "list IPv4 addresses separated by ';': ROS_STATIC_PEERS=\"192.168.1.10;192.168.1.20\"";
+    return r;
+  }
+  if (!f.interface_address.empty() && !f.interface_local) {
+    r.status = Status::kFail;
+    r.detail = "TELEOP_DDS_INTERFACE=" + f.interface_address +
+               " is no address of this host: the participants bind UDP to it and cannot start";
+    r.fix = "set TELEOP_DDS_INTERFACE to this host's address on the network of its peers";
+    return r;
+  }
+  bool lists_this_host = false;
+  for (const StaticPeersFacts::Peer& p : f.peers) {
+    if (!p.route_error.empty()) {
+      r.status = Status::kFail;
+      r.detail = p.address + ": no route (" + p.route_error + ")";
+      r.fix = "check the address and this host's routes (ip route get " + p.address + ")";
+      return r;
+    }
+    lists_this_host = lists_this_host || p.local;
+  }
+  r.detail = std::to_string(f.peers.size()) +
+             " peer(s), each routed; discovery by unicast to "
+             "their participant ids 0-47, nothing sent by multicast";
+  if (!f.interface_address.empty()) r.detail += ", UDP on " + f.interface_address;
+  if (!lists_this_host && !f.interface_address.empty()) {
+    r.status = Status::kWarn;
+    r.detail += "; no address of this host is listed";
+    r.fix = "add " + f.interface_address +
+            " to ROS_STATIC_PEERS if other participants run on this host (nodes, teleop status)";
+  }
+  return r;
+}
+
 CheckResult CheckDiscoveryServers(const std::string& configured, const std::string& parse_error,
                                   const std::vector<ServerProbe>& probes) {
   CheckResult r{"discovery server", Status::kOk, "", ""};

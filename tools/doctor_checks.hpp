@@ -103,6 +103,27 @@ struct ServerProbe {
 CheckResult CheckDiscoveryServers(const std::string& configured, const std::string& parse_error,
                                   const std::vector<ServerProbe>& probes);
 
+/// Static peers (ROS_STATIC_PEERS, docs/deployment.md "The network"), as gathered.
+struct StaticPeersFacts {
+  std::string configured;         ///< ROS_STATIC_PEERS ("": unset).
+  std::string parse_error;        ///< dds::ParseStaticPeers's message, "" when it parsed.
+  bool discovery_server = false;  ///< ROS_DISCOVERY_SERVER set too.
+  std::string interface_address;  ///< TELEOP_DDS_INTERFACE ("": every interface).
+  bool interface_local = true;    ///< It is an address of this host.
+  /// Each peer and why a UDP socket could not connect() to it ("" when a route exists), and
+  /// whether it is an address of this host.
+  struct Peer {
+    std::string address, route_error;
+    bool local = false;
+  };
+  std::vector<Peer> peers;
+};
+/// OK when not configured or every peer parses and is routed; FAIL beside ROS_DISCOVERY_SERVER
+/// (the participant refuses both), for an entry that is no IPv4 address, a peer without a route,
+/// or a TELEOP_DDS_INTERFACE that is no address of this host; WARN when the list names no address
+/// of this host while the interface is one: other participants of this host are then not found.
+CheckResult CheckStaticPeers(const StaticPeersFacts& facts);
+
 /// The keystore check (dds::CheckKeystore of every role, as a node does before it starts).
 struct KeystoreFacts {
   std::string dir;                       ///< "" when security is off.

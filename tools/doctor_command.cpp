@@ -6,6 +6,7 @@
 #include "doctor_checks.hpp"
 
 #include <teleop/config/config.hpp>
+#include <teleop/dds/participant.hpp>
 #include <teleop/dds/security.hpp>
 
 #include <arpa/inet.h>
@@ -162,6 +163,38 @@ ServerProbe ProbeServer(const ServerAddress& server) {
   return probe;
 }
 
+StaticPeersFacts GatherStaticPeers(bool discovery_server) {
+  StaticPeersFacts f;
+  if (const char* peers = std::getenv("ROS_STATIC_PEERS")) f.configured = peers;
+  f.discovery_server = discovery_server;
+  if (const char* address = std::getenv("TELEOP_DDS_INTERFACE")) f.interface_address = address;
+  if (!f.interface_address.empty()) {
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    f.interface_local = inet_pton(AF_INET, f.interface_address.c_str(), &address.sin_addr) == 1 &&
+                        IsLocalAddress(address);
+  }
+  if (f.configured.empty()) return f;
+  std::vector<std::string> peers;
+  try {
+    peers = dds::ParseStaticPeers(f.configured);
+  } catch (const std::exception& error) {
+    f.parse_error = error.what();
+    return f;
+  }
+  for (const std::string& peer : peers) {
+    const ServerProbe probe = ProbeServer({peer, 7410});  // A participant's metatraffic port.
+    StaticPeersFacts::Peer p;
+    p.address = peer;
+    p.route_error = probe.route_error.empty() ? probe.resolve_error : probe.route_error;
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    p.local = inet_pton(AF_INET, peer.c_str(), &address.sin_addr) == 1 && IsLocalAddress(address);
+    f.peers.push_back(p);
+  }
+  return f;
+}
+
 KeystoreFacts GatherKeystore(const std::string& dir, int domain) {
   KeystoreFacts f;
   f.dir = dir;
@@ -214,6 +247,7 @@ int RunDoctor(const DoctorArgs& args) {
     probes.push_back(ProbeServer(a));
   }
   results.push_back(CheckDiscoveryServers(servers, parse_error, probes));
+  results.push_back(CheckStaticPeers(GatherStaticPeers(!servers.empty())));
   results.push_back(CheckKeystore(GatherKeystore(security_dir, domain)));
 
   for (const CheckResult& r : results) std::cout << FormatResult(r);
@@ -229,7 +263,8 @@ void RegisterDoctorCommand(CLI::App& app, int& exit_code) {
   auto* doctor = app.add_subcommand(
       "doctor",
       "Check what a deployment needs (Fast DDS shared-memory leftovers, real-time scheduling, "
-      "the domain's UDP ports, clocks, Discovery Server, keystore): OK/WARN/FAIL with a fix "
+      "the domain's UDP ports, clocks, Discovery Server, static peers, keystore): OK/WARN/FAIL "
+      "with a fix "
       "each; exit code 1 on FAIL");
   doctor->add_option("-c,--config", args->config, "Configuration to load and check against")
       ->check(CLI::ExistingFile);

@@ -53,9 +53,9 @@ void StayOnLoopback(fdds::DomainParticipantQos& qos, bool shared_memory) {
   builtin.initialPeersList.push_back(multicast);
 }
 
-/// The IPv4 addresses of ROS_STATIC_PEERS ("A;B;C", as ROS 2 writes it); throws naming the
-/// variable, what was expected and what was found.
-std::vector<std::string> StaticPeers(const std::string& text) {
+}  // namespace
+
+std::vector<std::string> ParseStaticPeers(const std::string& text) {
   std::vector<std::string> peers;
   std::size_t begin = 0;
   while (begin <= text.size()) {
@@ -76,6 +76,8 @@ std::vector<std::string> StaticPeers(const std::string& text) {
   }
   return peers;
 }
+
+namespace {
 
 /// Across hosts without a server (docs/deployment.md, "Static peers"): with ROS_STATIC_PEERS
 /// set, the SIMPLE discovery of DDS by unicast to the participant ids 0..N-1 of each listed
@@ -173,7 +175,7 @@ void Participant::Create(const std::string& node_name) {
   if (servers != nullptr && *servers) {
     AcrossHosts(qos);
   } else if (static_peers != nullptr && *static_peers) {
-    WithStaticPeers(qos, StaticPeers(static_peers));
+    WithStaticPeers(qos, ParseStaticPeers(static_peers));
   } else {
     StayOnLoopback(qos, !config.udp_only);
   }

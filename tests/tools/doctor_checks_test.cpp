@@ -122,6 +122,45 @@ TEST(DoctorDiscoveryServer, NotConfiguredOkUnresolvedUnroutedOrLocalSilentFail) 
   EXPECT_EQ(CheckDiscoveryServers("nowhere", "", {p}).status, Status::kFail);
 }
 
+TEST(DoctorStaticPeers, EachProblemFailsOrWarnsWithItsFix) {
+  StaticPeersFacts f;
+  EXPECT_EQ(CheckStaticPeers(f).status, Status::kOk);  // Not configured.
+  f.configured = "10.0.0.1;10.0.0.2";
+  f.interface_address = "10.0.0.1";
+  f.peers = {{"10.0.0.1", "", true}, {"10.0.0.2", "", false}};
+  const CheckResult good = CheckStaticPeers(f);
+  EXPECT_EQ(good.status, Status::kOk) << good.detail;
+  EXPECT_NE(good.detail.find("2 peer(s)"), std::string::npos) << good.detail;
+
+  StaticPeersFacts both = f;
+  both.discovery_server = true;
+  EXPECT_EQ(CheckStaticPeers(both).status, Status::kFail);
+
+  StaticPeersFacts bad = f;
+  bad.parse_error = "ROS_STATIC_PEERS: expected IPv4 addresses separated by ';', found 'lab'";
+  const CheckResult unparsed = CheckStaticPeers(bad);
+  EXPECT_EQ(unparsed.status, Status::kFail);
+  EXPECT_EQ(unparsed.detail, bad.parse_error);
+
+  StaticPeersFacts foreign = f;
+  foreign.interface_local = false;
+  const CheckResult elsewhere = CheckStaticPeers(foreign);
+  EXPECT_EQ(elsewhere.status, Status::kFail);
+  EXPECT_NE(elsewhere.detail.find("no address of this host"), std::string::npos);
+
+  StaticPeersFacts unrouted = f;
+  unrouted.peers[1].route_error = "Network is unreachable";
+  const CheckResult noroute = CheckStaticPeers(unrouted);
+  EXPECT_EQ(noroute.status, Status::kFail);
+  EXPECT_NE(noroute.detail.find("10.0.0.2: no route"), std::string::npos) << noroute.detail;
+
+  StaticPeersFacts alone = f;
+  alone.peers = {{"10.0.0.2", "", false}};
+  const CheckResult unlisted = CheckStaticPeers(alone);
+  EXPECT_EQ(unlisted.status, Status::kWarn);
+  EXPECT_NE(unlisted.fix.find("add 10.0.0.1"), std::string::npos) << unlisted.fix;
+}
+
 TEST(DoctorKeystore, OffOkMissingOrRefusedRoleFailsWithTheRenewCommand) {
   EXPECT_EQ(CheckKeystore({}).status, Status::kOk);
   KeystoreFacts f;

@@ -121,6 +121,10 @@ class Reader : private eprosima::fastdds::dds::DataReaderListener {
   std::atomic<std::uint64_t> received_{0};
 };
 
+/// The IPv4 addresses of ROS_STATIC_PEERS ("A;B;C", as ROS 2 writes it; empty entries skipped);
+/// throws std::invalid_argument naming the variable, what was expected and what was found.
+std::vector<std::string> ParseStaticPeers(const std::string& text);
+
 class Participant {
  public:
   /// Validates `config` (domain 0..232, namespace), creates the participant named `node_name`.
