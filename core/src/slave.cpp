@@ -150,8 +150,7 @@ Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDe
                           const Vec3& scale, double dt) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return Vec3::Zero();
   const SlaveCouplingParams& c = params.coupling;
-  return (c.force_scale * std::abs(filter.DirectGain()) * (c.stiffness + c.damping / dt)) *
-         scale.cwiseAbs();
+  return (c.force_scale * std::abs(filter.DirectGain()) * c.stiffness) * scale.cwiseAbs();
 }
 
 double TremorFilterDesign::Delay(double frequency) const {

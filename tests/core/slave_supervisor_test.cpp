@@ -794,9 +794,10 @@ TEST(SlavePassivity, TheDriftSpringIsLimitedPerAxis) {
   EXPECT_FALSE(params.Validate().empty());
 }
 
-// The sampled spring at the slave's port (docs/passivity.md): the force on x_r changes within a
-// step by force_scale S b0 (K_2 + B_2 / dt) per metre, b0 the tremor filter's direct gain: with
-// the default 4 Hz filter at 1 kHz a few N/m, without the filter K_2 + B_2 / dt itself.
+// The sampled spring at the slave's port (docs/passivity.md): the second spring's force on x_r
+// changes within a step by force_scale S b0 K_2 per metre, b0 the tremor filter's direct gain:
+// with the default 4 Hz filter at 1 kHz well below 1 N/m, without the filter K_2 itself. (The
+// damper's B_2 / dt is not counted: its share telescopes.)
 TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   SlaveChannelParams channel = Params().channel;
   channel.tremor.enabled = true;  // The default 4 Hz filter (Params() turns it off).
@@ -810,10 +811,10 @@ TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   EXPECT_LT(b0, 1e-3);  // A 4 Hz low pass lets little of a step through in one sample.
   const Vec3 k = ChannelPortStiffness(channel, filter, channel.scaling.scale, dt);
   for (int axis = 0; axis < 3; ++axis) {
-    EXPECT_NEAR(k[axis], 0.5 * b0 * (K2 + B2 / dt) * channel.scaling.scale[axis], 1e-12);
+    EXPECT_NEAR(k[axis], 0.5 * b0 * K2 * channel.scaling.scale[axis], 1e-12);
   }
   // Checked against the channel itself: a step of the followed position moves the force on the
-  // proxy by that stiffness in the same sample (the tool held still).
+  // proxy by that stiffness plus the damper's B_2 / dt in the same sample (the tool held still).
   SlaveChannelState state;
   SlaveChannelInput input;
   input.dt = dt;
@@ -828,13 +829,15 @@ TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   const Vec3 f_moved = StepSlaveChannel(channel, filter, scale, stepped, moved).force_on_proxy;
   const Vec3 f_held = StepSlaveChannel(channel, filter, scale, held, input).force_on_proxy;
   for (int axis = 0; axis < 3; ++axis) {
-    EXPECT_NEAR(f_moved[axis] - f_held[axis], -k[axis] * dx[axis], 1e-9 * k[axis] + 1e-15)
+    const double with_damper = k[axis] * (K2 + B2 / dt) / K2;
+    EXPECT_NEAR(f_moved[axis] - f_held[axis], -with_damper * dx[axis],
+                1e-9 * with_damper + 1e-15)
         << "axis " << axis;
   }
   channel.tremor.enabled = false;
   const TremorFilterDesign none = DesignTremorFilter(channel.tremor);
   EXPECT_EQ(none.DirectGain(), 1.0);
-  EXPECT_NEAR(ChannelPortStiffness(channel, none, scale, dt).x(), 0.5 * (K2 + B2 / dt) * 3.0, 1e-9);
+  EXPECT_NEAR(ChannelPortStiffness(channel, none, scale, dt).x(), 0.5 * K2 * 3.0, 1e-9);
 }
 
 TEST(SlavePassivity, TheProxysBudgetLetsTheCopyFollowExactly) {

@@ -125,10 +125,13 @@ struct SlaveChannelOutput {
   bool speed_limited = false;
 };
 
-/// How much the channel's force on the proxy changes per metre of a step of the proxy position
-/// it follows, within the same sample (N/m, per axis): force_scale S b0 (K_2 + B_2 / dt), b0 the
-/// filter's DirectGain. The stiffness of the sampled spring at the slave's admittance port
-/// (docs/passivity.md, "The sampled spring"); an upper bound where a limit or the ramp acts.
+/// The stiffness of the sampled spring at the slave's admittance port (docs/passivity.md, "The
+/// sampled spring"), N/m per axis: force_scale S b0 K_2, how much the second spring's force on
+/// the proxy changes within the same sample per metre of a step of the position it follows (b0
+/// the filter's DirectGain); an upper bound where a limit or the ramp acts. The damper B_2 moves
+/// the force by B_2 / dt too, but its share of a step's work telescopes (1/4 B_2 T (v_N^2 - v_0^2)
+/// plus 1/4 B_2 T sum |dv|^2, of order B_2 T^2 on the acceleration): it is no negative damping
+/// and is not counted (counted, it withheld an unfiltered slave's steps over DDS).
 Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDesign& filter,
                           const Vec3& scale, double dt) noexcept;
 
