@@ -830,8 +830,7 @@ TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   const Vec3 f_held = StepSlaveChannel(channel, filter, scale, held, input).force_on_proxy;
   for (int axis = 0; axis < 3; ++axis) {
     const double with_damper = k[axis] * (K2 + B2 / dt) / K2;
-    EXPECT_NEAR(f_moved[axis] - f_held[axis], -with_damper * dx[axis],
-                1e-9 * with_damper + 1e-15)
+    EXPECT_NEAR(f_moved[axis] - f_held[axis], -with_damper * dx[axis], 1e-9 * with_damper + 1e-15)
         << "axis " << axis;
   }
   channel.tremor.enabled = false;
