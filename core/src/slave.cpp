@@ -147,8 +147,7 @@ double TremorFilterDesign::DirectGain() const {
 }
 
 Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDesign& filter,
-                          const Vec3& scale, double dt) noexcept {
-  if (!(dt > 0.0) || !std::isfinite(dt)) return Vec3::Zero();
+                          const Vec3& scale) noexcept {
   const SlaveCouplingParams& c = params.coupling;
   return (c.force_scale * std::abs(filter.DirectGain()) * c.stiffness) * scale.cwiseAbs();
 }

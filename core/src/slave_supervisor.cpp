@@ -239,7 +239,7 @@ SlaveSupervisorOutput StepSlaveSupervisor(const SlaveSupervisorParams& params,
     port_in.port_force = state.port_force;
     port_in.dt = input.dt;
     // The sampled spring (docs/passivity.md): how much the force on x_r changes within a step.
-    port_in.port_stiffness = ChannelPortStiffness(params.channel, filter, state.scale, input.dt);
+    port_in.port_stiffness = ChannelPortStiffness(params.channel, filter, state.scale);
     const double would_cost = -state.port_force.dot(peer_step);
     needed = std::isfinite(would_cost)
                  ? std::max(0.0, would_cost - std::max(0.0, Budget(state.energy)))

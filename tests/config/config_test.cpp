@@ -571,3 +571,33 @@ TEST(ConfigSchema, KpAndKsHaveTheirPaperNames) {
 
 }  // namespace
 }  // namespace teleop::config
+
+#include <teleop/config/sim_params.hpp>
+
+namespace teleop::config {
+namespace {
+
+// The slaves' drift springs (docs/passivity.md, "The drift spring"): at most K_r, and at most
+// 0.3 b / (n T) with b = engine.coupling.damping, n slaves and T the slower of the master's and
+// the slave's periods.
+TEST(SlaveSupervisorParams, TheDriftSpringLimitFollowsTheStabilityRule) {
+  TeleopConfig one = LoadConfigText("slaves: [{id: 1}]\n");
+  one.engine.coupling.stiffness = 100.0;
+  one.engine.coupling.damping = 0.35;
+  one.master.rate_hz = 1000.0;
+  // One slave at 1 kHz: 0.3 x 0.35 / 1e-3 = 105 N/m, above K_r: K_r.
+  EXPECT_DOUBLE_EQ(SlaveSupervisorParamsFor(one, one.slaves[0], 1000.0).drift_stiffness_limit,
+                   100.0);
+  TeleopConfig three = LoadConfigText("slaves: [{id: 1}, {id: 2}, {id: 3}]\n");
+  three.engine.coupling.stiffness = 100.0;
+  three.engine.coupling.damping = 0.35;
+  three.master.rate_hz = 1000.0;
+  EXPECT_NEAR(SlaveSupervisorParamsFor(three, three.slaves[0], 1000.0).drift_stiffness_limit,
+              0.3 * 0.35 / (3 * 1e-3), 1e-9);
+  // The slower loop decides: a 200 Hz slave beside a 1 kHz master.
+  EXPECT_NEAR(SlaveSupervisorParamsFor(three, three.slaves[0], 200.0).drift_stiffness_limit,
+              0.3 * 0.35 / (3 * 5e-3), 1e-9);
+}
+
+}  // namespace
+}  // namespace teleop::config

@@ -809,7 +809,7 @@ TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   const double b0 = filter.DirectGain();
   EXPECT_GT(b0, 0.0);
   EXPECT_LT(b0, 1e-3);  // A 4 Hz low pass lets little of a step through in one sample.
-  const Vec3 k = ChannelPortStiffness(channel, filter, channel.scaling.scale, dt);
+  const Vec3 k = ChannelPortStiffness(channel, filter, channel.scaling.scale);
   for (int axis = 0; axis < 3; ++axis) {
     EXPECT_NEAR(k[axis], 0.5 * b0 * K2 * channel.scaling.scale[axis], 1e-12);
   }
@@ -836,7 +836,7 @@ TEST(SlavePassivity, ThePortsSampledSpringIsTheChannelsSameSampleStiffness) {
   channel.tremor.enabled = false;
   const TremorFilterDesign none = DesignTremorFilter(channel.tremor);
   EXPECT_EQ(none.DirectGain(), 1.0);
-  EXPECT_NEAR(ChannelPortStiffness(channel, none, scale, dt).x(), 0.5 * K2 * 3.0, 1e-9);
+  EXPECT_NEAR(ChannelPortStiffness(channel, none, scale).x(), 0.5 * K2 * 3.0, 1e-9);
 }
 
 TEST(SlavePassivity, TheProxysBudgetLetsTheCopyFollowExactly) {

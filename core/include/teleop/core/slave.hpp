@@ -133,7 +133,7 @@ struct SlaveChannelOutput {
 /// plus 1/4 B_2 T sum |dv|^2, of order B_2 T^2 on the acceleration): it is no negative damping
 /// and is not counted (counted, it withheld an unfiltered slave's steps over DDS).
 Vec3 ChannelPortStiffness(const SlaveChannelParams& params, const TremorFilterDesign& filter,
-                          const Vec3& scale, double dt) noexcept;
+                          const Vec3& scale) noexcept;
 
 /// One step of the channel: scale about the anchor (re-taken when the clutch is released, when the
 /// proxy comes back, when the scale changes and at the first proxy sample), filter, limit, and the

@@ -117,10 +117,10 @@ struct SlaveSupervisorParams {
   std::uint64_t seq_jump_margin = 64;
   /// The slave's side of its channel with the proxy (config section `passivity`; rule 8).
   ChannelPassivityParams passivity;
-  /// Stiffest drift spring felt at the proxy, N/m per axis (rule 8): the nodes take the
-  /// proxy-master coupling's engine.coupling.stiffness. The drift force reaches the massless
-  /// proxy a period or more after the step that made it; with force_scale K_2 S (900 N/m for
-  /// S = 3) the three-slave push at 5 ms periods swayed by 1.3 m (docs/passivity.md). > 0.
+  /// Stiffest drift spring felt at the proxy, N/m per axis (rule 8): the nodes take
+  /// min(K_r, 0.3 b / (n T)) (config::SlaveSupervisorParamsFor). The drift force reaches the
+  /// massless proxy a period or more after the step that made it; with force_scale K_2 S (900 N/m
+  /// for S = 3) the three-slave push at 5 ms periods swayed by 1.3 m (docs/passivity.md). > 0.
   double drift_stiffness_limit = 100.0;
   ProblemList Validate() const;
 };
